@@ -1,0 +1,49 @@
+# The C core (static library `ecompass`), its tests and examples.
+# pip never needs this file: setup.py compiles the same c/src/*.c sources.
+cmake_minimum_required(VERSION 3.16)
+project(ecompass VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(ECOMPASS_TESTS "Build the C tests" ON)
+option(ECOMPASS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+
+# Strict warnings for the core; -fno-math-errno lets sqrtf be one instruction,
+# -fno-trapping-math lets GCC if-convert (and so vectorise) float selects,
+# -ffp-contract=off keeps results identical across targets and to the Python
+# extension (setup.py uses the same flags).
+set(ECOMPASS_WARNINGS -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion
+    -Wundef -Werror)
+set(ECOMPASS_FP_FLAGS -fno-math-errno -fno-trapping-math -ffp-contract=off)
+
+file(GLOB ECOMPASS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/c/src/*.c)
+add_library(ecompass STATIC ${ECOMPASS_SOURCES})
+target_include_directories(ecompass PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/c/include)
+target_compile_options(ecompass PRIVATE ${ECOMPASS_WARNINGS} ${ECOMPASS_FP_FLAGS})
+if(NOT CMAKE_CROSSCOMPILING)
+  target_compile_options(ecompass PRIVATE -O3)
+  find_library(M_LIB m)
+  if(M_LIB)
+    target_link_libraries(ecompass PUBLIC ${M_LIB})
+  endif()
+endif()
+
+if(ECOMPASS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  target_compile_options(ecompass PRIVATE -fsanitize=address,undefined
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
+endif()
+
+if(ECOMPASS_TESTS AND NOT CMAKE_CROSSCOMPILING)
+  enable_testing()
+  add_subdirectory(tests/c)
+  add_subdirectory(examples/c)
+  add_subdirectory(bench/c)
+endif()

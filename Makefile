@@ -1,0 +1,53 @@
+# The two commands of the README's quick start:
+#   make demo  - set up and run the main job
+#   make test  - set up and run every test (C host, sanitizers, Cortex-M4F, Python)
+# Everything is installed into .venv and build/; nothing system-wide but the
+# apt packages scripts/bootstrap.sh adds when they are missing.
+
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.c src/ecompass/*.py) pyproject.toml setup.py
+
+.PHONY: demo test test-c test-asan test-arm test-python bench clean bootstrap-demo bootstrap-test
+
+demo: bootstrap-demo $(STAMP)
+	$(VENV)/bin/ecompass simulate --frame ned --n 8 --seed 1 --hard-iron-ut 30,-12,45 --mag-noise-ut 0.3
+
+test: bootstrap-test test-c test-asan test-arm test-python
+
+bootstrap-demo:
+	@scripts/bootstrap.sh demo
+
+bootstrap-test:
+	@scripts/bootstrap.sh test
+
+$(STAMP): $(SOURCES)
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install -q --disable-pip-version-check --upgrade pip
+	$(VPY) -m pip install -q --disable-pip-version-check ".[test]"
+	touch $@
+
+test-c:
+	cmake -S . -B build/host -DCMAKE_BUILD_TYPE=Release >/dev/null
+	cmake --build build/host -j2
+	cd build/host && ctest --output-on-failure
+
+test-asan:
+	cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DECOMPASS_SANITIZE=ON >/dev/null
+	cmake --build build/asan -j2
+	cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure
+
+test-arm:
+	scripts/arm_check.sh build/arm
+
+test-python: $(STAMP) test-c
+	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q
+
+bench: $(STAMP) test-c
+	$(VPY) -m pip install -q --disable-pip-version-check ".[bench]"
+	$(VPY) bench/bench_simulate.py --c-bench build/host/bench/c/bench_sim
+
+clean:
+	rm -rf build $(VENV) src/*.egg-info

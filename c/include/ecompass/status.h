@@ -1,0 +1,38 @@
+/**
+ * @file status.h
+ * @brief Explicit error channel of the ecompass C core.
+ *
+ * Every function that can fail returns an ec_status; results go out through
+ * out-parameters. EC_OK is 0 so that `if (st) ...` reads naturally.
+ */
+#ifndef ECOMPASS_STATUS_H
+#define ECOMPASS_STATUS_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Status codes. The numbering is part of the ABI (Python maps it). */
+typedef enum {
+    EC_OK = 0,                /**< success */
+    EC_ERR_NULL = 1,          /**< a required pointer was NULL */
+    EC_ERR_FRAME = 2,         /**< unknown coordinate frame */
+    EC_ERR_NONFINITE = 3,     /**< NaN or infinity in an input */
+    EC_ERR_FIELD = 4,         /**< field strength not finite or not > 0 */
+    EC_ERR_INCLINATION = 5,   /**< inclination outside [-90, 90] deg */
+    EC_ERR_SOFT_IRON = 6,     /**< soft-iron matrix W singular or non-finite */
+    EC_ERR_HARD_IRON = 7,     /**< hard-iron vector V non-finite */
+    EC_ERR_SCALE = 8,         /**< counts per g / per uT not finite or not > 0 */
+    EC_ERR_NOISE = 9,         /**< noise sigma negative or non-finite */
+    EC_ERR_MODE = 10,         /**< unknown orientation sampling mode */
+    EC_ERR_ANGLE = 11         /**< angle non-finite or beyond EC_SIM_MAX_ABS_ANGLE_DEG */
+} ec_status;
+
+/** Short, static, human-readable description of a status (never NULL). */
+const char *ec_status_str(ec_status status);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ECOMPASS_STATUS_H */

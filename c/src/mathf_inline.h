@@ -1,0 +1,143 @@
+/*
+ * Float32 elementary functions used inside the hot loops.
+ *
+ * Why our own: (1) they are written branch-free so that GCC vectorises the
+ * batch loops; (2) they take degrees, which allows an EXACT range reduction
+ * (x - 90 k is exact in float32 for |x| < 1.6e7 deg, because 90 k is an
+ * integer and the difference is a multiple of ulp(x) smaller than 2^24 ulp);
+ * (3) newlib's libm float functions may use double internally, which would
+ * pull soft-double code (__aeabi_d*) into a Cortex-M4F build. Only sqrtf is
+ * taken from libm: it is one instruction on both targets with -fno-math-errno.
+ *
+ * Series used (Abramowitz & Stegun 4.3.65/4.3.66 for sin/cos, 4.4.42 for
+ * atan, 4.1.27 for ln via atanh). Truncation errors on the reduced
+ * intervals are below 3e-9, far under float32's 6e-8 unit roundoff.
+ *
+ * Internal header: the names carry a double underscore and may change.
+ * Do not compile with -ffast-math: the rounding trick in ec__rint and the
+ * error analysis assume IEEE single precision without reassociation.
+ */
+#ifndef ECOMPASS_MATHF_INLINE_H
+#define ECOMPASS_MATHF_INLINE_H
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* Force inlining where the call site's constants specialise a hot loop
+ * (frame-specific loops vectorise; generic ones do not). Not under -Os, where
+ * one generic copy is the right trade for a microcontroller. */
+#if defined(__GNUC__) && !defined(__OPTIMIZE_SIZE__)
+#define EC__HOT_INLINE __attribute__((always_inline)) inline
+#else
+#define EC__HOT_INLINE inline
+#endif
+
+#define EC__PI_F 3.14159265358979323846f
+#define EC__DEG2RAD_F 0.0174532925199432957692f
+#define EC__RAD2DEG_F 57.2957795130823208768f
+
+/* Round to nearest, ties to even, for |v| < 2^22: adding 1.5 * 2^23 pushes
+ * the fraction bits out of the float32 mantissa in the current (nearest)
+ * rounding mode. Vectorises, unlike rintf on baseline SSE2. */
+static inline float ec__rint(float v)
+{
+    const float magic = 12582912.0f; /* 1.5 * 2^23 */
+    return (v + magic) - magic;
+}
+
+/* sin and cos of an angle in degrees, |x_deg| <= 1e5. */
+static inline void ec__sincos_deg(float x_deg, float *s_out, float *c_out)
+{
+    /* x = 90 k + r, |r| <= 45 deg (a few ulp more if x/90 rounds across a
+     * half-integer; the series still converges there). */
+    const float kf = ec__rint(x_deg * (1.0f / 90.0f));
+    const int32_t q = (int32_t)kf & 3;
+    const float r = x_deg - 90.0f * kf;
+    const float t = r * EC__DEG2RAD_F;
+    const float t2 = t * t;
+    /* Taylor series of sin and cos to t^9 and t^10 on |t| <= pi/4. */
+    const float s = t + t * t2 * ((-1.0f / 6.0f) + t2 * ((1.0f / 120.0f)
+                    + t2 * ((-1.0f / 5040.0f) + t2 * (1.0f / 362880.0f))));
+    const float c = 1.0f + t2 * (-0.5f + t2 * ((1.0f / 24.0f)
+                    + t2 * ((-1.0f / 720.0f) + t2 * ((1.0f / 40320.0f)
+                    + t2 * (-1.0f / 3628800.0f)))));
+    /* Quadrant q: sin(r + 90q) = (s, c, -s, -c)[q], cos = (c, -s, -c, s)[q]. */
+    const int32_t swap = q & 1;
+    const float sin_sign = 1.0f - (float)(q & 2);
+    const float cos_sign = 1.0f - (float)((q + 1) & 2);
+    *s_out = sin_sign * (swap ? c : s);
+    *c_out = cos_sign * (swap ? s : c);
+}
+
+/* atan2 in degrees, result in [-180, 180]; atan2(0, 0) = 0. */
+static inline float ec__atan2_deg(float y, float x)
+{
+    const float ax = fabsf(x);
+    const float ay = fabsf(y);
+    const int32_t steep = ay > ax;
+    const float num = steep ? ax : ay;
+    const float den = steep ? ay : ax;
+    const float z = den > 0.0f ? num / den : 0.0f; /* in [0, 1] */
+    /* Second reduction: atan z = 30 deg + atan((z sqrt3 - 1)/(z + sqrt3))
+     * when z > tan 15 deg, leaving |t| <= tan 15 deg = 0.268. */
+    const int32_t big = z > 0.26794919243f;
+    const float sqrt3 = 1.73205080757f;
+    const float t = big ? (z * sqrt3 - 1.0f) / (z + sqrt3) : z;
+    const float base_deg = big ? 30.0f : 0.0f;
+    const float t2 = t * t;
+    const float p = t + t * t2 * ((-1.0f / 3.0f) + t2 * ((1.0f / 5.0f)
+                    + t2 * ((-1.0f / 7.0f) + t2 * ((1.0f / 9.0f)
+                    + t2 * (-1.0f / 11.0f)))));
+    float a = base_deg + p * EC__RAD2DEG_F; /* atan(num/den) in [0, 45] */
+    a = steep ? 90.0f - a : a;
+    a = x < 0.0f ? 180.0f - a : a;
+    return y < 0.0f ? -a : a;
+}
+
+/* asin in degrees for |x| <= 1, through atan2 for accuracy near +-1. */
+static inline float ec__asin_deg(float x)
+{
+    return ec__atan2_deg(x, sqrtf((1.0f - x) * (1.0f + x)));
+}
+
+/* Natural logarithm of a positive, finite, normal float. */
+static inline float ec__logf(float x)
+{
+    uint32_t bits;
+    float m;
+    int32_t e;
+    memcpy(&bits, &x, sizeof bits);
+    e = (int32_t)((bits >> 23) & 0xffu) - 127;
+    bits = (bits & 0x007fffffu) | 0x3f800000u; /* mantissa in [1, 2) */
+    memcpy(&m, &bits, sizeof m);
+    if (m > 1.41421356237f) { /* centre on 1: m in [0.707, 1.414] */
+        m *= 0.5f;
+        e += 1;
+    }
+    {
+        /* ln m = 2 atanh(s), s = (m - 1)/(m + 1), |s| <= 0.1716 */
+        const float s = (m - 1.0f) / (m + 1.0f);
+        const float s2 = s * s;
+        const float lnm = 2.0f * s * (1.0f + s2 * ((1.0f / 3.0f)
+                          + s2 * ((1.0f / 5.0f) + s2 * ((1.0f / 7.0f)
+                          + s2 * (1.0f / 9.0f)))));
+        /* ln 2 split so that e * ln2_hi is exact (Cody & Waite). */
+        const float ln2_hi = 6.93145751953125e-01f;
+        const float ln2_lo = 1.42860682030941723212e-06f;
+        const float ef = (float)e;
+        return ef * ln2_hi + (lnm + ef * ln2_lo);
+    }
+}
+
+/* Wrap an angle in degrees into [0, 360); exact for |x| <= 1e5. */
+static inline float ec__wrap360(float x_deg)
+{
+    float k = (float)(int32_t)(x_deg * (1.0f / 360.0f)); /* truncated */
+    float r = x_deg - 360.0f * k; /* exact, in (-360, 360) up to rounding of k */
+    r = r < 0.0f ? r + 360.0f : r;
+    r = r >= 360.0f ? r - 360.0f : r;
+    return r >= 360.0f ? 0.0f : r; /* r + 360 may round up to 360 */
+}
+
+#endif /* ECOMPASS_MATHF_INLINE_H */

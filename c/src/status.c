@@ -1,0 +1,20 @@
+#include "ecompass/status.h"
+
+const char *ec_status_str(ec_status status)
+{
+    switch (status) {
+    case EC_OK: return "ok";
+    case EC_ERR_NULL: return "required pointer is NULL";
+    case EC_ERR_FRAME: return "unknown frame";
+    case EC_ERR_NONFINITE: return "non-finite input";
+    case EC_ERR_FIELD: return "field strength must be finite and > 0 uT";
+    case EC_ERR_INCLINATION: return "inclination must lie in [-90, 90] deg";
+    case EC_ERR_SOFT_IRON: return "soft-iron matrix W is singular or non-finite";
+    case EC_ERR_HARD_IRON: return "hard-iron vector V is non-finite";
+    case EC_ERR_SCALE: return "counts per g and per uT must be finite and > 0";
+    case EC_ERR_NOISE: return "noise sigma must be finite and >= 0";
+    case EC_ERR_MODE: return "unknown orientation mode";
+    case EC_ERR_ANGLE: return "angle is non-finite or too large";
+    }
+    return "unknown status";
+}

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Install what a fresh Debian machine lacks for `make demo` (a C compiler and
+# Python's venv) or `make test` (also cmake, the Cortex-M4F toolchain and
+# newlib). Idempotent: installs only missing packages; needs root or sudo
+# for apt-get when something is missing.
+set -euo pipefail
+need=${1:-test}
+
+pkgs=()
+command -v cc >/dev/null 2>&1 || pkgs+=(gcc libc6-dev)
+command -v make >/dev/null 2>&1 || pkgs+=(make)
+python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || pkgs+=(python3-venv)
+if [ "$need" = test ]; then
+  command -v cmake >/dev/null 2>&1 || pkgs+=(cmake)
+  command -v arm-none-eabi-gcc >/dev/null 2>&1 || pkgs+=(gcc-arm-none-eabi)
+  [ -e /usr/lib/arm-none-eabi/newlib/thumb/v7e-m+fp/hard/libc_nano.a ] \
+    || [ -d /usr/lib/arm-none-eabi/newlib ] || pkgs+=(libnewlib-arm-none-eabi)
+fi
+[ ${#pkgs[@]} -eq 0 ] && exit 0
+
+echo "bootstrap: installing ${pkgs[*]}" >&2
+if [ "$(id -u)" -eq 0 ]; then sudo=""; elif command -v sudo >/dev/null; then sudo="sudo"; else
+  echo "bootstrap: need root or sudo to install: ${pkgs[*]}" >&2; exit 2; fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null

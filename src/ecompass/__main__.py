@@ -1,0 +1,5 @@
+import sys
+
+from ecompass.cli import main
+
+sys.exit(main())

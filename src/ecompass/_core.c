@@ -1,0 +1,218 @@
+/*
+ * CPython glue for the C core: argument unpacking and buffer checks only.
+ * The Python layer (simulation.py) allocates NumPy arrays of the exact dtype
+ * and passes them through the buffer protocol, so the extension needs no
+ * NumPy headers at build time. Every buffer is checked for format, contiguity,
+ * writability and length before the core runs; the GIL is released while it
+ * runs.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <string.h>
+
+#include "ecompass/sim.h"
+
+#define N_PARAMS 18 /* B, delta, V[3], W[9], counts/g, counts/uT, sigma_a, sigma_m */
+
+typedef struct {
+    Py_buffer views[16];
+    int count;
+} buffer_set;
+
+static void release_all(buffer_set *bs)
+{
+    int i;
+    for (i = 0; i < bs->count; ++i) PyBuffer_Release(&bs->views[i]);
+    bs->count = 0;
+}
+
+/* Acquire obj as a C-contiguous buffer of `count` items of format `fmt`. */
+static void *acquire(buffer_set *bs, PyObject *obj, char fmt, Py_ssize_t count,
+                     int writable, const char *what)
+{
+    Py_buffer *v = &bs->views[bs->count];
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    const char *f;
+    if (PyObject_GetBuffer(obj, v, flags) != 0) return NULL;
+    bs->count++;
+    f = v->format ? v->format : "B";
+    if (f[0] == '=' || f[0] == '<' || f[0] == '@') f++;
+    if (f[0] != fmt || f[1] != '\0' || v->len != count * v->itemsize) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items of type '%c'",
+                     what, count, fmt);
+        return NULL;
+    }
+    return v->buf;
+}
+
+static int unpack_config(buffer_set *bs, PyObject *params, ec_sim_config *c)
+{
+    const float *p = acquire(bs, params, 'f', N_PARAMS, 0, "params");
+    int i;
+    if (!p) return -1;
+    c->field_ut = p[0];
+    c->inclination_deg = p[1];
+    c->hard_iron_ut.x = p[2];
+    c->hard_iron_ut.y = p[3];
+    c->hard_iron_ut.z = p[4];
+    for (i = 0; i < 9; ++i) c->soft_iron.m[i / 3][i % 3] = p[5 + i];
+    c->counts_per_g = p[14];
+    c->counts_per_ut = p[15];
+    c->accel_noise_g = p[16];
+    c->mag_noise_ut = p[17];
+    return 0;
+}
+
+/* The nine output arrays, in ec_sim_out order, each for n samples. */
+static int unpack_out(buffer_set *bs, PyObject *const *objs, Py_ssize_t n,
+                      ec_sim_out *o)
+{
+    if (!(o->roll_deg = acquire(bs, objs[0], 'f', n, 1, "roll_deg"))) return -1;
+    if (!(o->pitch_deg = acquire(bs, objs[1], 'f', n, 1, "pitch_deg"))) return -1;
+    if (!(o->yaw_deg = acquire(bs, objs[2], 'f', n, 1, "yaw_deg"))) return -1;
+    if (!(o->heading_deg = acquire(bs, objs[3], 'f', n, 1, "heading_deg"))) return -1;
+    if (!(o->accel_g = acquire(bs, objs[4], 'f', 3 * n, 1, "accel_g"))) return -1;
+    if (!(o->mag_ut = acquire(bs, objs[5], 'f', 3 * n, 1, "mag_ut"))) return -1;
+    if (!(o->accel_counts = acquire(bs, objs[6], 'h', 3 * n, 1, "accel_counts"))) return -1;
+    if (!(o->mag_counts = acquire(bs, objs[7], 'h', 3 * n, 1, "mag_counts"))) return -1;
+    if (!(o->saturated = acquire(bs, objs[8], 'B', n, 1, "saturated"))) return -1;
+    return 0;
+}
+
+static int unpack_rng(buffer_set *bs, PyObject *obj, ec_sim_rng **rng)
+{
+    if (obj == Py_None) {
+        *rng = NULL;
+        return 0;
+    }
+    *rng = acquire(bs, obj, 'I', 8, 1, "rng state");
+    return *rng ? 0 : -1;
+}
+
+/* check_config(frame, params) -> status */
+static PyObject *py_check_config(PyObject *self, PyObject *args)
+{
+    int frame;
+    PyObject *params;
+    buffer_set bs = {0};
+    ec_sim_config c;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iO", &frame, &params)) return NULL;
+    if (unpack_config(&bs, params, &c) != 0) {
+        release_all(&bs);
+        return NULL;
+    }
+    st = ec_sim_check_config((ec_frame)frame, &c);
+    release_all(&bs);
+    return PyLong_FromLong((long)st);
+}
+
+/* rng_seed(seed, state) fills the 8-word state from a 64-bit seed. */
+static PyObject *py_rng_seed(PyObject *self, PyObject *args)
+{
+    unsigned long long seed;
+    PyObject *state;
+    buffer_set bs = {0};
+    ec_sim_rng *rng;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "KO", &seed, &state)) return NULL;
+    if (unpack_rng(&bs, state, &rng) != 0 || !rng) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "rng state required");
+        release_all(&bs);
+        return NULL;
+    }
+    ec_sim_rng_seed(rng, (uint64_t)seed);
+    release_all(&bs);
+    Py_RETURN_NONE;
+}
+
+/* sim_random(frame, mode, n, state, params, 9 outputs) -> status */
+static PyObject *py_sim_random(PyObject *self, PyObject *args)
+{
+    int frame, mode;
+    Py_ssize_t n;
+    PyObject *state, *params, *outs[9];
+    buffer_set bs = {0};
+    ec_sim_config c;
+    ec_sim_out o;
+    ec_sim_rng *rng;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iinOOOOOOOOOOO", &frame, &mode, &n, &state, &params,
+                          &outs[0], &outs[1], &outs[2], &outs[3], &outs[4],
+                          &outs[5], &outs[6], &outs[7], &outs[8]))
+        return NULL;
+    if (n < 0) {
+        PyErr_SetString(PyExc_ValueError, "n must be >= 0");
+        return NULL;
+    }
+    if (unpack_config(&bs, params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
+        unpack_out(&bs, outs, n, &o) != 0) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_sim_batch_random((ec_frame)frame, &c, (ec_orient_mode)mode, (size_t)n, rng, &o);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    return PyLong_FromLong((long)st);
+}
+
+/* sim_angles(frame, state|None, params, roll, pitch, yaw, 9 outputs) -> status */
+static PyObject *py_sim_angles(PyObject *self, PyObject *args)
+{
+    int frame;
+    PyObject *state, *params, *in[3], *outs[9];
+    buffer_set bs = {0};
+    ec_sim_config c;
+    ec_sim_out o;
+    ec_sim_rng *rng;
+    const float *roll, *pitch, *yaw;
+    Py_buffer probe;
+    Py_ssize_t n;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iOOOOOOOOOOOOOO", &frame, &state, &params, &in[0],
+                          &in[1], &in[2], &outs[0], &outs[1], &outs[2], &outs[3],
+                          &outs[4], &outs[5], &outs[6], &outs[7], &outs[8]))
+        return NULL;
+    if (PyObject_GetBuffer(in[0], &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize : 0;
+    PyBuffer_Release(&probe);
+    if (unpack_config(&bs, params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
+        !(roll = acquire(&bs, in[0], 'f', n, 0, "roll_deg")) ||
+        !(pitch = acquire(&bs, in[1], 'f', n, 0, "pitch_deg")) ||
+        !(yaw = acquire(&bs, in[2], 'f', n, 0, "yaw_deg")) ||
+        unpack_out(&bs, outs, n, &o) != 0) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_sim_batch_angles((ec_frame)frame, &c, (size_t)n, roll, pitch, yaw, rng, &o);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    return PyLong_FromLong((long)st);
+}
+
+static PyObject *py_status_str(PyObject *self, PyObject *args)
+{
+    int st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "i", &st)) return NULL;
+    return PyUnicode_FromString(ec_status_str((ec_status)st));
+}
+
+static PyMethodDef methods[] = {
+    {"check_config", py_check_config, METH_VARARGS, "check_config(frame, params) -> status"},
+    {"rng_seed", py_rng_seed, METH_VARARGS, "rng_seed(seed, state): seed the 8-word state"},
+    {"sim_random", py_sim_random, METH_VARARGS, "sim_random(frame, mode, n, state, params, *outs) -> status"},
+    {"sim_angles", py_sim_angles, METH_VARARGS, "sim_angles(frame, state, params, roll, pitch, yaw, *outs) -> status"},
+    {"status_str", py_status_str, METH_VARARGS, "status_str(code) -> str"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "ecompass._core",
+                                    "C kernels of ecompass (internal).", -1, methods,
+                                    NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__core(void) { return PyModule_Create(&module); }

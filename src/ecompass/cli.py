@@ -1,0 +1,162 @@
+"""The ``ecompass`` command line: parse, call the library, format.
+
+No algorithm lives here. Exit status: 0 success, 1 a failed check, 2 bad
+usage or input (one line on stderr naming the problem; no output file is
+left behind).
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from typing import List, Optional, Sequence
+
+from ecompass import __version__
+from ecompass.csvio import read_columns
+from ecompass.errors import InputError
+from ecompass.progress import Progress
+from ecompass.simulation import simulate
+
+EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+
+# Options whose value is a comma-separated list that may start with '-'.
+_LIST_OPTIONS = ("--hard-iron-ut", "--soft-iron")
+_NUMBER_LIST = re.compile(r"^-?[0-9.]")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise InputError(f"{message} (see '{self.prog} --help')")
+
+
+def _floats(text: str, count: int, option: str) -> List[float]:
+    parts = [p for p in text.replace(" ", "").split(",")]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"{option}: expected {count} comma-separated numbers, got {text!r}") from None
+    if len(values) != count:
+        raise InputError(f"{option}: expected {count} comma-separated numbers, got {len(values)}")
+    return values
+
+
+def _join_negative_lists(argv: Sequence[str]) -> List[str]:
+    """Let '--hard-iron-ut -1,2,3' mean '--hard-iron-ut=-1,2,3' (argparse
+    would take '-1,2,3' for an option)."""
+    out: List[str] = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg in _LIST_OPTIONS and i + 1 < len(argv) and _NUMBER_LIST.match(argv[i + 1]):
+            out.append(f"{arg}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(arg)
+        i += 1
+    return out
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="ecompass",
+        description="Simulate, calibrate and validate tilt-compensated eCompasses "
+                    "in the NED, Android and Windows 8 frames.",
+        epilog="Exit status: 0 ok, 1 a check failed, 2 bad usage or input.")
+    parser.add_argument("--version", action="version", version=f"ecompass {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    sim = sub.add_parser(
+        "simulate", help="simulate accelerometer and magnetometer readings",
+        description="Simulate accelerometer (g) and magnetometer (uT) readings and their "
+                    "int16 counts for random or given orientations, with hard iron V and "
+                    "soft iron W (B_p = W R B_r + V, note eq. 25). Writes the project's "
+                    "CSV schema.",
+        epilog="examples:\n"
+               "  ecompass simulate --frame ned --n 1000 --seed 7 -o sim.csv\n"
+               "  ecompass simulate --frame win8 --n 500 --orientations uniform \\\n"
+               "      --hard-iron-ut 30,-12,45 --soft-iron 1.1,0.05,0,0.05,0.9,0,0,0,1 \\\n"
+               "      --mag-noise-ut 0.3\n"
+               "  ecompass simulate --frame android --angles poses.csv",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sim.add_argument("--frame", required=True, type=str.lower,
+                     choices=["ned", "android", "win8"], help="coordinate frame")
+    src = sim.add_mutually_exclusive_group(required=True)
+    src.add_argument("--n", type=int, metavar="N", help="number of random orientations")
+    src.add_argument("--angles", metavar="FILE.csv",
+                     help="given orientations: CSV with roll_deg,pitch_deg,yaw_deg ('-' = stdin)")
+    sim.add_argument("--seed", type=int, default=0,
+                     help="seed of the generator, 0 <= S < 2**64 (default 0)")
+    sim.add_argument("--orientations", choices=["euler", "uniform"], default="euler",
+                     help="euler: uniform per Euler angle (the note's sampling); "
+                          "uniform: Haar-uniform rotations (default euler)")
+    sim.add_argument("--field-ut", type=float, default=50.0, metavar="B",
+                     help="geomagnetic field strength, uT (default 50)")
+    sim.add_argument("--inclination-deg", type=float, default=50.0, metavar="D",
+                     help="inclination, deg in [-90, 90]; negative = south (default 50)")
+    sim.add_argument("--hard-iron-ut", default="0,0,0", metavar="X,Y,Z",
+                     help="hard iron V, uT (default 0,0,0)")
+    sim.add_argument("--soft-iron", default=None, metavar="W00,W01,...,W22",
+                     help="soft iron W, 9 numbers row by row (default identity)")
+    sim.add_argument("--counts-per-g", type=float, default=4096.0, metavar="C",
+                     help="accelerometer counts per g (default 4096)")
+    sim.add_argument("--counts-per-ut", type=float, default=10.0, metavar="C",
+                     help="magnetometer counts per uT (default 10)")
+    sim.add_argument("--accel-noise-g", type=float, default=0.0, metavar="S",
+                     help="accelerometer noise sigma, g (default 0)")
+    sim.add_argument("--mag-noise-ut", type=float, default=0.0, metavar="S",
+                     help="magnetometer noise sigma, uT (default 0)")
+    sim.add_argument("-o", "--output", metavar="OUT.csv",
+                     help="output file (default: standard output)")
+    sim.set_defaults(run=_run_simulate)
+    return parser
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
+    kwargs = dict(
+        field_ut=args.field_ut, inclination_deg=args.inclination_deg,
+        hard_iron_ut=_floats(args.hard_iron_ut, 3, "--hard-iron-ut"),
+        soft_iron=None if args.soft_iron is None else _floats(args.soft_iron, 9, "--soft-iron"),
+        counts_per_g=args.counts_per_g, counts_per_ut=args.counts_per_ut,
+        accel_noise_g=args.accel_noise_g, mag_noise_ut=args.mag_noise_ut)
+    progress = Progress("simulate")
+    try:
+        if args.angles is not None:
+            cols = read_columns(args.angles, ["roll_deg", "pitch_deg", "yaw_deg"])
+            if len(cols["roll_deg"]) == 0:
+                raise InputError(f"{args.angles}: no data rows")
+            sim = simulate(args.frame, roll_deg=cols["roll_deg"], pitch_deg=cols["pitch_deg"],
+                           yaw_deg=cols["yaw_deg"], seed=args.seed, progress=progress,
+                           **kwargs)
+        else:
+            if args.n < 0:
+                raise InputError(f"--n: must be >= 0, got {args.n}")
+            sim = simulate(args.frame, n=args.n, seed=args.seed,
+                           orientations=args.orientations, progress=progress, **kwargs)
+        progress.close()
+        write_progress = Progress("write") if args.output else None
+        sim.to_csv(args.output, progress=write_progress)
+        if write_progress:
+            write_progress.close()
+    finally:
+        progress.close()
+    return EXIT_OK
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``ecompass`` command; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = _build_parser()
+    try:
+        args = parser.parse_args(_join_negative_lists(argv))
+        return args.run(args)
+    except InputError as exc:
+        print(f"ecompass: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:  # e.g. piped into head
+        return EXIT_OK
+    except KeyboardInterrupt:
+        print("ecompass: interrupted", file=sys.stderr)
+        return 130

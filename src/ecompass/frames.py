@@ -1,0 +1,38 @@
+"""The note's three coordinate frames (section 2.1, Table 1), by name.
+
+| frame   | axes x,y,z | accel when flat | R (earth -> device)            | ranges (deg)                          | heading   |
+|---------|------------|-----------------|--------------------------------|---------------------------------------|-----------|
+| ned     | N, E, D    | +1 g on z       | Rx(roll) Ry(pitch) Rz(yaw)     | roll [-180,180) pitch [-90,90) yaw [0,360) | yaw       |
+| android | E, N, U    | +1 g on z       | Rx(pitch) Ry(roll) Rz(yaw), anticlockwise | roll [-90,90) pitch [-180,180) yaw [0,360) | yaw |
+| win8    | E, N, U    | -1 g on z       | Ry(roll) Rx(pitch) Rz(yaw)     | roll [-90,90) pitch [-180,180) yaw [0,360) | 360 - yaw |
+"""
+from __future__ import annotations
+
+from ecompass.errors import InputError
+
+#: Frame names and their C enum values (ec_frame; the note's NED/ANDROID/WIN8).
+FRAME_CODES = {"ned": 0, "android": 1, "win8": 2}
+
+#: Half-open Euler ranges of the simulation, (lo, hi) in degrees (Table 1).
+EULER_RANGES_DEG = {
+    "ned": {"roll": (-180.0, 180.0), "pitch": (-90.0, 90.0), "yaw": (0.0, 360.0)},
+    "android": {"roll": (-90.0, 90.0), "pitch": (-180.0, 180.0), "yaw": (0.0, 360.0)},
+    "win8": {"roll": (-90.0, 90.0), "pitch": (-180.0, 180.0), "yaw": (0.0, 360.0)},
+}
+
+#: Orientation sampling modes and their C enum values (ec_orient_mode).
+ORIENTATION_CODES = {"euler": 0, "uniform": 1}
+
+
+def frame_code(frame: str) -> int:
+    """The C enum value of a frame name ('ned', 'android' or 'win8')."""
+    if isinstance(frame, str) and frame.lower() in FRAME_CODES:
+        return FRAME_CODES[frame.lower()]
+    raise InputError(f"frame: unknown frame {frame!r} (expected ned, android or win8)")
+
+
+def orientation_code(mode: str) -> int:
+    """The C enum value of an orientation mode ('euler' or 'uniform')."""
+    if isinstance(mode, str) and mode.lower() in ORIENTATION_CODES:
+        return ORIENTATION_CODES[mode.lower()]
+    raise InputError(f"orientations: unknown mode {mode!r} (expected euler or uniform)")

@@ -1,0 +1,289 @@
+"""Accelerometer and magnetometer simulation (the note's sections 2 and 3).
+
+For every orientation in the chosen frame the C core computes
+
+    accel_g = R G_r                (eq. 10-15)
+    mag_ut  = W R B_r + V          (eq. 16-25)
+
+adds optional white Gaussian noise, and quantises both to int16 counts
+(round to nearest, ties to even; saturated and flagged, never wrapped).
+The random generator, the draw order and the Haar sampling of the
+``uniform`` mode are specified in ``c/include/ecompass/sim.h`` and
+``docs/simulation.md``; the same seed gives the same numbers from C and from
+Python.
+
+Example
+-------
+>>> import ecompass
+>>> sim = ecompass.simulate("ned", n=3, seed=1)
+>>> sim.accel_g.shape, sim.accel_counts.dtype
+((3, 3), dtype('int16'))
+>>> flat = ecompass.simulate("win8", roll_deg=0, pitch_deg=0, yaw_deg=90)
+>>> float(flat.heading_deg[0]), flat.accel_g[0].tolist()
+(270.0, [0.0, 0.0, -1.0])
+"""
+from __future__ import annotations
+
+import secrets
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence, TextIO, Union
+
+import numpy as np
+
+from ecompass import _core
+from ecompass.csvio import FLOAT32_FMT, SIM_COLUMNS, PathLike, write_csv
+from ecompass.errors import InputError
+from ecompass.frames import frame_code, orientation_code
+
+#: Largest |angle| accepted, deg (EC_SIM_MAX_ABS_ANGLE_DEG in sim.h).
+MAX_ABS_ANGLE_DEG = 1.0e5
+
+# ec_status values (status.h) that name a configuration argument.
+_CONFIG_ERRORS = {
+    4: "field_ut must be finite, > 0 and at most 1e6 uT",
+    5: "inclination_deg must lie in [-90, 90]",
+    6: "soft_iron: W must be finite (|Wij| <= 1e6) and invertible",
+    7: "hard_iron_ut must be finite, at most 1e6 uT per axis",
+    8: "counts_per_g and counts_per_ut must be finite and > 0",
+    9: "accel_noise_g and mag_noise_ut must be finite and >= 0",
+}
+
+_CHUNK = 1 << 18  # samples per C call when reporting progress
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Simulated readings, one row per orientation, in ``frame``.
+
+    Arrays are float32 (the core's precision) except the counts (int16) and
+    ``saturated`` (bool, True where any of the six counts was clamped).
+    """
+
+    frame: str
+    roll_deg: np.ndarray
+    pitch_deg: np.ndarray
+    yaw_deg: np.ndarray
+    heading_deg: np.ndarray
+    accel_g: np.ndarray
+    mag_ut: np.ndarray
+    accel_counts: np.ndarray
+    mag_counts: np.ndarray
+    saturated: np.ndarray
+    seed: Optional[int] = None
+    orientations: Optional[str] = None
+    params: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.roll_deg.shape[0])
+
+    def columns(self) -> dict:
+        """The CSV schema's columns as 1-D arrays, in schema order."""
+        cols = {
+            "roll_deg": self.roll_deg,
+            "pitch_deg": self.pitch_deg,
+            "yaw_deg": self.yaw_deg,
+            "heading_deg": self.heading_deg,
+        }
+        for k, axis in enumerate("xyz"):
+            cols[f"accel_{axis}_g"] = self.accel_g[:, k]
+        for k, axis in enumerate("xyz"):
+            cols[f"mag_{axis}_ut"] = self.mag_ut[:, k]
+        for k, axis in enumerate("xyz"):
+            cols[f"accel_{axis}_counts"] = self.accel_counts[:, k]
+        for k, axis in enumerate("xyz"):
+            cols[f"mag_{axis}_counts"] = self.mag_counts[:, k]
+        cols["saturated"] = self.saturated.astype(np.uint8)
+        return cols
+
+    def to_csv(self, dest: Union[PathLike, TextIO, None] = None,
+               progress: Optional[Callable[[int, int], None]] = None) -> None:
+        """Write the project's CSV schema to a path (atomically), a text
+        stream, or standard output when ``dest`` is None."""
+        cols = self.columns()
+        formats = [FLOAT32_FMT] * 10 + ["%d"] * 7
+        write_csv(dest, SIM_COLUMNS, [cols[name] for name in SIM_COLUMNS],
+                  formats, progress)
+
+
+def _vector(value, length: int, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected {length} numbers, got {value!r}") from None
+    if arr.size != length:
+        raise InputError(f"{name}: expected {length} numbers, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: values must be finite")
+    return arr
+
+
+def _scalar(value, name: str) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{name}: expected a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a number, got {value!r}") from None
+
+
+def _params(field_ut, inclination_deg, hard_iron_ut, soft_iron, counts_per_g,
+            counts_per_ut, accel_noise_g, mag_noise_ut) -> np.ndarray:
+    w = np.eye(3) if soft_iron is None else _vector(soft_iron, 9, "soft_iron")
+    with np.errstate(over="ignore"):  # out-of-float32-range values become inf: refused
+        return np.array(
+            [_scalar(field_ut, "field_ut"), _scalar(inclination_deg, "inclination_deg"),
+             *_vector(hard_iron_ut, 3, "hard_iron_ut"), *np.reshape(w, 9),
+             _scalar(counts_per_g, "counts_per_g"), _scalar(counts_per_ut, "counts_per_ut"),
+             _scalar(accel_noise_g, "accel_noise_g"), _scalar(mag_noise_ut, "mag_noise_ut")],
+            dtype=np.float32)
+
+
+def _angles(value, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected numbers") from None
+    if arr.ndim > 1:
+        raise InputError(f"{name}: expected a scalar or a 1-D array, got shape {arr.shape}")
+    arr = arr.reshape(-1)
+    bad = np.flatnonzero(~(np.abs(arr) <= MAX_ABS_ANGLE_DEG))
+    if bad.size:
+        raise InputError(f"{name}[{bad[0]}] = {arr[bad[0]]!r}: angles must be finite "
+                         f"and within +-{MAX_ABS_ANGLE_DEG:g} deg")
+    return arr.astype(np.float32)
+
+
+def _seed(seed) -> int:
+    if seed is None:
+        return secrets.randbits(64)
+    if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)):
+        raise InputError(f"seed: expected an integer, got {seed!r}")
+    seed = int(seed)
+    if not 0 <= seed < 1 << 64:
+        raise InputError(f"seed: must lie in [0, 2**64), got {seed}")
+    return seed
+
+
+def _outputs(n: int):
+    return (np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
+            np.empty(n, np.float32), np.empty((n, 3), np.float32),
+            np.empty((n, 3), np.float32), np.empty((n, 3), np.int16),
+            np.empty((n, 3), np.int16), np.empty(n, np.uint8))
+
+
+def _check(status: int) -> None:
+    if status:
+        raise InputError(_CONFIG_ERRORS.get(status, _core.status_str(status)))
+
+
+def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
+             roll_deg=None, pitch_deg=None, yaw_deg=None,
+             orientations: str = "euler", field_ut: float = 50.0,
+             inclination_deg: float = 50.0,
+             hard_iron_ut: Sequence[float] = (0.0, 0.0, 0.0), soft_iron=None,
+             counts_per_g: float = 4096, counts_per_ut: float = 10,
+             accel_noise_g: float = 0.0, mag_noise_ut: float = 0.0,
+             progress: Optional[Callable[[int, int], None]] = None) -> Simulation:
+    """Simulate accelerometer and magnetometer readings in ``frame``.
+
+    Parameters
+    ----------
+    frame : {'ned', 'android', 'win8'}
+        Coordinate frame (note section 2.1, Table 1).
+    n : int, optional
+        Number of random orientations; give either ``n`` or all three angles.
+    seed : int in [0, 2**64), optional
+        Seed of the specified generator (xoshiro128+ seeded by SplitMix64).
+        None draws a fresh seed, kept in ``result.seed`` for replay.
+    roll_deg, pitch_deg, yaw_deg : float or 1-D array_like
+        Given orientations, degrees, finite, within +-1e5. Echoed unchanged.
+    orientations : {'euler', 'uniform'}
+        ``euler``: uniform in each angle over the frame's half-open ranges (the
+        note's sampling); ``uniform``: Haar-uniform over all rotations.
+    field_ut, inclination_deg : float
+        Geomagnetic field strength B (uT, > 0) and inclination delta (deg in
+        [-90, 90], negative in the southern hemisphere).
+    hard_iron_ut : 3 floats
+        Hard iron V, uT, device frame.
+    soft_iron : 3x3 array_like, optional
+        Soft iron W (invertible); identity by default.
+    counts_per_g, counts_per_ut : float
+        Sensor scales (defaults 4096 counts/g and 10 counts/uT, as the note).
+    accel_noise_g, mag_noise_ut : float
+        White Gaussian noise sigmas, added before quantisation (default 0).
+    progress : callable(done, total), optional
+        Called as the simulation advances (the result does not depend on it).
+
+    Returns
+    -------
+    Simulation
+        Arrays named like the CSV columns; ``accel_g`` and ``mag_ut`` (n, 3).
+
+    Raises
+    ------
+    InputError
+        Naming the argument at fault: unknown frame or mode, bad shape,
+        non-finite value, singular W, n with angles, and so on.
+    """
+    code = frame_code(frame)
+    params = _params(field_ut, inclination_deg, hard_iron_ut, soft_iron,
+                     counts_per_g, counts_per_ut, accel_noise_g, mag_noise_ut)
+    _check(_core.check_config(code, params))
+    given = [a is not None for a in (roll_deg, pitch_deg, yaw_deg)]
+    if any(given) and n is not None:
+        raise InputError("give either n or roll_deg/pitch_deg/yaw_deg, not both")
+    noisy = params[16] > 0 or params[17] > 0
+    info = dict(field_ut=float(params[0]), inclination_deg=float(params[1]),
+                hard_iron_ut=params[2:5].tolist(),
+                soft_iron=params[5:14].reshape(3, 3).tolist(),
+                counts_per_g=float(params[14]), counts_per_ut=float(params[15]),
+                accel_noise_g=float(params[16]), mag_noise_ut=float(params[17]))
+    if any(given):
+        if not all(given):
+            raise InputError("roll_deg, pitch_deg and yaw_deg must be given together")
+        roll, pitch, yaw = (_angles(a, name) for a, name in
+                            ((roll_deg, "roll_deg"), (pitch_deg, "pitch_deg"),
+                             (yaw_deg, "yaw_deg")))
+        if not roll.size == pitch.size == yaw.size:
+            raise InputError(f"roll_deg, pitch_deg and yaw_deg differ in length "
+                             f"({roll.size}, {pitch.size}, {yaw.size})")
+        seed_used = _seed(seed) if noisy else (None if seed is None else _seed(seed))
+        state = None
+        if noisy:
+            state = np.empty(8, np.uint32)
+            _core.rng_seed(seed_used, state)
+        outs = _outputs(roll.size)
+        _run_chunks(roll.size, progress, lambda a, b: _core.sim_angles(
+            code, state, params, roll[a:b], pitch[a:b], yaw[a:b],
+            *(o[a:b] for o in outs)))
+        mode = None
+    else:
+        if n is None:
+            raise InputError("give n (with an optional seed) or roll_deg/pitch_deg/yaw_deg")
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise InputError(f"n: expected a non-negative integer, got {n!r}")
+        n = int(n)
+        mode_code = orientation_code(orientations)
+        seed_used = _seed(seed)
+        state = np.empty(8, np.uint32)
+        _core.rng_seed(seed_used, state)
+        outs = _outputs(n)
+        _run_chunks(n, progress, lambda a, b: _core.sim_random(
+            code, mode_code, b - a, state, params, *(o[a:b] for o in outs)))
+        mode = orientations.lower()
+    roll_o, pitch_o, yaw_o, heading, accel, mag, acc_c, mag_c, sat = outs
+    return Simulation(frame=frame.lower(), roll_deg=roll_o, pitch_deg=pitch_o,
+                      yaw_deg=yaw_o, heading_deg=heading, accel_g=accel, mag_ut=mag,
+                      accel_counts=acc_c, mag_counts=mag_c, saturated=sat.view(bool),
+                      seed=seed_used, orientations=mode, params=info)
+
+
+def _run_chunks(n: int, progress, call) -> None:
+    """One C call, or chunks of _CHUNK samples when progress is reported; the
+    generator state carries over, so the result is the same either way."""
+    step = _CHUNK if progress else max(n, 1)
+    for start in range(0, n, step):
+        stop = min(n, start + step)
+        _check(call(start, stop))
+        if progress:
+            progress(stop, n)

@@ -1,0 +1,7 @@
+set(ECOMPASS_VECTORS ${CMAKE_CURRENT_SOURCE_DIR}/../vectors)
+foreach(t test_mathf test_sim test_compat test_vectors)
+  add_executable(${t} ${t}.c)
+  target_link_libraries(${t} PRIVATE ecompass)
+  target_compile_options(${t} PRIVATE -Wall -Wextra -Werror)
+  add_test(NAME ${t} COMMAND ${t} ${ECOMPASS_VECTORS})
+endforeach()

@@ -1,0 +1,136 @@
+"""The CLI in-process (main(argv)), and the C example against it."""
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import ecompass
+from ecompass.cli import main
+from ecompass.csvio import read_columns
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_simulate_to_stdout_matches_the_api(capsys):
+    code, out, err = run(["simulate", "--frame", "android", "--n", "50", "--seed", "3",
+                          "--orientations", "uniform", "--hard-iron-ut", "-10,20,-30.5"], capsys)
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[0] == ",".join(ecompass.SIM_COLUMNS)
+    assert len(lines) == 51
+    sim = ecompass.simulate("android", n=50, seed=3, orientations="uniform",
+                            hard_iron_ut=(-10, 20, -30.5))
+    data = np.loadtxt(lines[1:], delimiter=",")
+    # %.9g round-trips float32 exactly.
+    np.testing.assert_array_equal(data[:, 7:10].astype(np.float32), sim.mag_ut)
+    np.testing.assert_array_equal(data[:, 13:16], sim.mag_counts)
+
+
+def test_file_output_round_trips_through_the_reader(tmp_path, capsys):
+    out = tmp_path / "sim.csv"
+    code, _, err = run(["simulate", "--frame", "win8", "--n", "1000", "--seed", "5",
+                        "--soft-iron", "1.1,0.05,0,0.05,0.9,0,0,0,1", "--mag-noise-ut", "0.3",
+                        "-o", str(out)], capsys)
+    assert code == 0 and err == ""
+    cols = read_columns(out, ecompass.SIM_COLUMNS)
+    sim = ecompass.simulate("win8", n=1000, seed=5, mag_noise_ut=0.3,
+                            soft_iron=[1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1])
+    for name, values in sim.columns().items():
+        np.testing.assert_array_equal(cols[name].astype(values.dtype), values, err_msg=name)
+    assert [p.name for p in tmp_path.iterdir()] == ["sim.csv"]  # no temp file left
+
+
+def test_angles_file(tmp_path, capsys):
+    angles = tmp_path / "poses.csv"
+    angles.write_text("pose,roll_deg,pitch_deg,yaw_deg\nflat,0,0,0\nnorth_up,0,90,0\n")
+    code, out, _ = run(["simulate", "--frame", "ned", "--angles", str(angles)], capsys)
+    assert code == 0
+    data = np.loadtxt(out.splitlines()[1:], delimiter=",")
+    np.testing.assert_allclose(data[0, 4:7], [0, 0, 1])
+    np.testing.assert_allclose(data[1, 4:7], [-1, 0, 0], atol=1e-7)  # nose up: -sin(theta)
+
+
+BAD = [
+    (["simulate", "--frame", "xyz", "--n", "3"], "--frame"),
+    (["simulate", "--frame", "ned"], "--n --angles"),
+    (["simulate", "--frame", "ned", "--n", "x"], "--n"),
+    (["simulate", "--frame", "ned", "--n", "-4"], "--n"),
+    (["simulate", "--frame", "ned", "--n", "3", "--field-ut", "1e"], "--field-ut"),
+    (["simulate", "--frame", "ned", "--n", "3", "--hard-iron-ut", "1,2"], "--hard-iron-ut"),
+    (["simulate", "--frame", "ned", "--n", "3", "--hard-iron-ut", "1,b,2"], "--hard-iron-ut"),
+    (["simulate", "--frame", "ned", "--n", "3", "--soft-iron", "1,0,0,0,1,0,0,0"], "--soft-iron"),
+    (["simulate", "--frame", "ned", "--n", "3", "--soft-iron", "1,0,0,1,0,0,0,0,1"], "soft_iron"),
+    (["simulate", "--frame", "ned", "--n", "3", "--inclination-deg", "120"], "inclination"),
+    (["simulate", "--frame", "ned", "--n", "3", "--field-ut", "nan"], "field_ut"),
+    (["simulate", "--frame", "ned", "--n", "3", "--seed", "-1"], "seed"),
+    (["simulate", "--frame", "ned", "--n", "3", "--orientations", "haar"], "--orientations"),
+    (["bogus"], "invalid choice"),
+]
+
+
+@pytest.mark.parametrize("argv, fragment", BAD)
+def test_bad_input_one_line_exit_2_no_file(argv, fragment, tmp_path, capsys):
+    out = tmp_path / "out.csv"
+    code, stdout, err = run(argv + ["-o", str(out)] if argv[0] == "simulate" else argv, capsys)
+    assert code == 2
+    assert stdout == ""
+    assert len(err.strip().splitlines()) == 1 and fragment in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("", "empty file"),
+    ("roll_deg,pitch_deg\n1,2\n", "missing column 'yaw_deg'"),
+    ("roll_deg,pitch_deg,yaw_deg\n", "no data rows"),
+    ("roll_deg,pitch_deg,yaw_deg\n1,2,3\n4,x,6\n", "x"),
+    ("roll_deg,pitch_deg,yaw_deg\n1,2,3\n4,5\n", "data row"),
+    ("roll_deg,pitch_deg,yaw_deg\n1,nan,3\n", "pitch_deg[0]"),
+])
+def test_bad_angles_file(content, fragment, tmp_path, capsys):
+    angles = tmp_path / "a.csv"
+    angles.write_text(content)
+    out = tmp_path / "out.csv"
+    out.write_text("precious")
+    code, stdout, err = run(["simulate", "--frame", "ned", "--angles", str(angles),
+                             "-o", str(out)], capsys)
+    assert code == 2 and stdout == ""
+    assert len(err.strip().splitlines()) == 1 and fragment in err, err
+    assert out.read_text() == "precious"  # an existing file is never clobbered on error
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "out.csv"]
+
+
+def test_missing_angles_file(tmp_path, capsys):
+    code, _, err = run(["simulate", "--frame", "ned", "--angles", str(tmp_path / "nope.csv")], capsys)
+    assert code == 2 and "no such file" in err
+
+
+def test_help_has_examples(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--help"])
+    assert info.value.code == 0
+    assert "examples:" in capsys.readouterr().out
+
+
+C_BUILD = os.environ.get("ECOMPASS_C_BUILD")
+
+
+@pytest.mark.skipif(not C_BUILD, reason="set ECOMPASS_C_BUILD to the CMake build (make test does)")
+@pytest.mark.parametrize("frame", ["ned", "android", "win8"])
+@pytest.mark.parametrize("mode", ["euler", "uniform"])
+def test_c_and_python_give_identical_output(frame, mode, capsys):
+    """Same seed, same bytes: the CMake-built C library and the Python extension."""
+    exe = ROOT / C_BUILD / "examples" / "c" / "simulate_demo"
+    c_out = subprocess.run([str(exe), "300", "77", frame, mode], check=True,
+                           capture_output=True, text=True).stdout
+    code, py_out, _ = run(["simulate", "--frame", frame, "--n", "300", "--seed", "77",
+                           "--orientations", mode], capsys)
+    assert code == 0
+    assert c_out == py_out
