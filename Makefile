@@ -47,7 +47,9 @@ test-python: $(STAMP) test-c
 
 bench: $(STAMP) test-c
 	$(VPY) -m pip install -q --disable-pip-version-check ".[bench]"
+	scripts/arm_check.sh build/arm >/dev/null
 	$(VPY) bench/bench_simulate.py --c-bench build/host/bench/c/bench_sim
+	$(VPY) bench/bench_compass.py --build build/host --arm-build build/arm
 
 clean:
 	rm -rf build $(VENV) src/*.egg-info

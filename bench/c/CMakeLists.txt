@@ -1,3 +1,6 @@
 add_executable(bench_sim bench_sim.c)
 target_link_libraries(bench_sim PRIVATE ecompass)
 target_compile_options(bench_sim PRIVATE -O2)
+add_executable(bench_compass bench_compass.c)
+target_link_libraries(bench_compass PRIVATE ecompass)
+target_compile_options(bench_compass PRIVATE -O2)

@@ -74,3 +74,86 @@ static inline float ec__heading_deg(ec_frame frame, float yaw_deg)
 }
 
 #endif /* ECOMPASS_FRAME_INLINE_H */
+
+/* ---- Reading Euler angles back from R (eq. 1-3 inverted) ---------------- */
+
+/* |cos(middle angle)| below this is gimbal lock: the outer angle is set to 0. */
+#define EC__GIMBAL_EPS 1.0e-6f
+
+/* Map an atan2 result from [-180, 180] into [-180, 180). */
+static inline float ec__half_open_180(float a_deg)
+{
+    return a_deg >= 180.0f ? a_deg - 360.0f : a_deg;
+}
+
+/* Roll and pitch from the third column z = (R02, R12, R22) of R, in the
+ * frame's ranges; *lock is set at gimbal lock (the outer angle is then 0). */
+static inline void ec__tilt_from_z(ec_frame frame, float zx, float zy, float zz,
+                                   float *roll, float *pitch, int32_t *lock)
+{
+    if (frame == EC_FRAME_NED) { /* z = (-s_th, c_th s_ph, c_th c_ph) */
+        const float c = sqrtf(zy * zy + zz * zz);
+        *lock = c < EC__GIMBAL_EPS;
+        *pitch = ec__atan2_deg(-zx, c);
+        *roll = *lock ? 0.0f : ec__half_open_180(ec__atan2_deg(zy, zz));
+    } else if (frame == EC_FRAME_ANDROID) { /* z = (s_ph, -c_ph s_th, c_ph c_th) */
+        const float c = sqrtf(zy * zy + zz * zz);
+        *lock = c < EC__GIMBAL_EPS;
+        *roll = ec__atan2_deg(zx, c);
+        *pitch = *lock ? 0.0f : ec__half_open_180(ec__atan2_deg(-zy, zz));
+    } else { /* Windows 8: z = (-s_ph c_th, s_th, c_ph c_th); c_ph >= 0 */
+        const float s = zz >= 0.0f ? 1.0f : -1.0f; /* sign of cos(theta) */
+        const float c = sqrtf(zx * zx + zz * zz);
+        *lock = c < EC__GIMBAL_EPS;
+        *pitch = ec__half_open_180(ec__atan2_deg(zy, s * c));
+        *roll = *lock ? 0.0f : ec__atan2_deg(-zx * s, zz * s);
+    }
+}
+
+/* Yaw in [0, 360) from R (row-major r[9]) given the lock flag of
+ * ec__tilt_from_z; at lock the outer angle is 0 and yaw takes it all. */
+static inline float ec__yaw_from_r(ec_frame frame, const float r[9], int32_t lock)
+{
+    float y;
+    if (frame == EC_FRAME_NED) /* R01 = c_th s_ps, R00 = c_th c_ps; lock: R10 = -s_ps, R11 = c_ps */
+        y = lock ? ec__atan2_deg(-r[3], r[4]) : ec__atan2_deg(r[1], r[0]);
+    else if (frame == EC_FRAME_ANDROID) /* R01 = -c_ph s_ps, R00 = c_ph c_ps; lock: R10, R11 */
+        y = lock ? ec__atan2_deg(r[3], r[4]) : ec__atan2_deg(-r[1], r[0]);
+    else { /* Win8: R10 = -c_th s_ps, R11 = c_th c_ps; lock: R01 = s_ps, R00 = c_ps */
+        const float s = r[8] >= 0.0f ? 1.0f : -1.0f;
+        y = lock ? ec__atan2_deg(r[1], r[0]) : ec__atan2_deg(-r[3] * s, r[4] * s);
+    }
+    return ec__wrap360(y);
+}
+
+/* Unit quaternion (w, x, y, z), Hamilton, of rotation matrix r, w >= 0.
+ * Shepperd's method: divide by the largest of 4w^2, 4x^2, 4y^2, 4z^2 for
+ * accuracy; written with selects so that it vectorises. */
+static inline void ec__quat_from_r(const float r[9], float q[4])
+{
+    const float t = r[0] + r[4] + r[8];
+    const float a = r[7] - r[5], b = r[2] - r[6], c = r[3] - r[1]; /* 4wx 4wy 4wz */
+    const float d = r[1] + r[3], e = r[2] + r[6], f = r[5] + r[7]; /* 4xy 4xz 4yz */
+    /* bitwise, not logical, operators: no branches for the vectoriser */
+    const int32_t kx = (r[0] >= r[4]) & (r[0] >= r[8]) & (r[0] > t);
+    const int32_t ky = (kx ^ 1) & (r[4] >= r[8]) & (r[4] > t);
+    const int32_t kz = (kx ^ 1) & (ky ^ 1) & (r[8] > t);
+    float diag = t * 0.5f, w, x, y, z, big, inv;
+    diag = kx ? r[0] : diag; /* two-way selects only: they if-convert */
+    diag = ky ? r[4] : diag;
+    diag = kz ? r[8] : diag;
+    /* 4 c^2 = 1 + 2 diag - t for the chosen component c (1 + t for w). */
+    big = 0.5f * sqrtf(1.0f + 2.0f * diag - ((kx | ky | kz) ? t : 0.0f));
+    inv = 0.25f / big;
+    w = big, x = a * inv, y = b * inv, z = c * inv; /* w largest */
+    w = kx ? a * inv : w, x = kx ? big : x, y = kx ? d * inv : y, z = kx ? e * inv : z;
+    w = ky ? b * inv : w, x = ky ? d * inv : x, y = ky ? big : y, z = ky ? f * inv : z;
+    w = kz ? c * inv : w, x = kz ? e * inv : x, y = kz ? f * inv : y, z = kz ? big : z;
+    {
+        const float sgn = w < 0.0f ? -1.0f : 1.0f;
+        q[0] = sgn * w;
+        q[1] = sgn * x;
+        q[2] = sgn * y;
+        q[3] = sgn * z;
+    }
+}

@@ -3,6 +3,8 @@ before the board exists.
 
 The public API is Python; the kernels are the project's C99 core.
 """
+from ecompass.calibration import Calibration, load_calibration
+from ecompass.compass import STATUS_NAMES, Attitude, attitude, tilt
 from ecompass.csvio import SIM_COLUMNS
 from ecompass.errors import InputError
 from ecompass.frames import EULER_RANGES_DEG, FRAME_CODES
@@ -10,5 +12,6 @@ from ecompass.simulation import Simulation, simulate
 
 __version__ = "0.1.0"
 
-__all__ = ["EULER_RANGES_DEG", "FRAME_CODES", "InputError", "SIM_COLUMNS",
-           "Simulation", "simulate", "__version__"]
+__all__ = ["Attitude", "Calibration", "EULER_RANGES_DEG", "FRAME_CODES", "InputError",
+           "SIM_COLUMNS", "STATUS_NAMES", "Simulation", "attitude", "load_calibration",
+           "simulate", "tilt", "__version__"]

@@ -10,6 +10,7 @@
 #include <Python.h>
 #include <string.h>
 
+#include "ecompass/compass.h"
 #include "ecompass/sim.h"
 
 #define N_PARAMS 18 /* B, delta, V[3], W[9], counts/g, counts/uT, sigma_a, sigma_m */
@@ -195,6 +196,95 @@ static PyObject *py_sim_angles(PyObject *self, PyObject *args)
     return PyLong_FromLong((long)st);
 }
 
+
+/* compass_batch(frame, accel, mag, cal|None, roll, pitch, yaw, heading, incl,
+ * field, rotation, quaternion, status) -> (status, n_ok). cal is 12 floats:
+ * V[3] then W^-1 row-major. */
+static PyObject *py_compass_batch(PyObject *self, PyObject *args)
+{
+    int frame;
+    PyObject *acc_o, *mag_o, *cal_o, *outs[9];
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *acc, *mag;
+    ec_calibration cal, *calp = NULL;
+    ec_compass_out o;
+    size_t n_ok = 0;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iOOOOOOOOOOOO", &frame, &acc_o, &mag_o, &cal_o, &outs[0],
+                          &outs[1], &outs[2], &outs[3], &outs[4], &outs[5], &outs[6],
+                          &outs[7], &outs[8]))
+        return NULL;
+    if (PyObject_GetBuffer(outs[0], &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize : 0;
+    PyBuffer_Release(&probe);
+    if (!(acc = acquire(&bs, acc_o, 'f', 3 * n, 0, "accel")) ||
+        !(mag = acquire(&bs, mag_o, 'f', 3 * n, 0, "mag")) ||
+        !(o.roll_deg = acquire(&bs, outs[0], 'f', n, 1, "roll_deg")) ||
+        !(o.pitch_deg = acquire(&bs, outs[1], 'f', n, 1, "pitch_deg")) ||
+        !(o.yaw_deg = acquire(&bs, outs[2], 'f', n, 1, "yaw_deg")) ||
+        !(o.heading_deg = acquire(&bs, outs[3], 'f', n, 1, "heading_deg")) ||
+        !(o.inclination_deg = acquire(&bs, outs[4], 'f', n, 1, "inclination_deg")) ||
+        !(o.field_ut = acquire(&bs, outs[5], 'f', n, 1, "field_ut")) ||
+        !(o.rotation = acquire(&bs, outs[6], 'f', 9 * n, 1, "rotation")) ||
+        !(o.quaternion_wxyz = acquire(&bs, outs[7], 'f', 4 * n, 1, "quaternion")) ||
+        !(o.status = acquire(&bs, outs[8], 'B', n, 1, "status"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    if (cal_o != Py_None) {
+        const float *c = acquire(&bs, cal_o, 'f', 12, 0, "calibration");
+        int i;
+        if (!c) {
+            release_all(&bs);
+            return NULL;
+        }
+        cal.hard_iron_ut.x = c[0];
+        cal.hard_iron_ut.y = c[1];
+        cal.hard_iron_ut.z = c[2];
+        for (i = 0; i < 9; ++i) cal.inv_soft_iron.m[i / 3][i % 3] = c[3 + i];
+        calp = &cal;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_compass_batch((ec_frame)frame, (size_t)n, acc, mag, calp, &o, &n_ok);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    return Py_BuildValue("in", (int)st, (Py_ssize_t)n_ok);
+}
+
+/* compass_tilt(frame, accel, roll, pitch, status) -> status */
+static PyObject *py_compass_tilt(PyObject *self, PyObject *args)
+{
+    int frame;
+    PyObject *acc_o, *roll_o, *pitch_o, *st_o;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *acc;
+    float *roll, *pitch;
+    uint8_t *sts;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iOOOO", &frame, &acc_o, &roll_o, &pitch_o, &st_o)) return NULL;
+    if (PyObject_GetBuffer(roll_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize : 0;
+    PyBuffer_Release(&probe);
+    if (!(acc = acquire(&bs, acc_o, 'f', 3 * n, 0, "accel")) ||
+        !(roll = acquire(&bs, roll_o, 'f', n, 1, "roll_deg")) ||
+        !(pitch = acquire(&bs, pitch_o, 'f', n, 1, "pitch_deg")) ||
+        !(sts = acquire(&bs, st_o, 'B', n, 1, "status"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_compass_tilt_batch((ec_frame)frame, (size_t)n, acc, roll, pitch, sts);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    return PyLong_FromLong((long)st);
+}
+
 static PyObject *py_status_str(PyObject *self, PyObject *args)
 {
     int st;
@@ -208,6 +298,8 @@ static PyMethodDef methods[] = {
     {"rng_seed", py_rng_seed, METH_VARARGS, "rng_seed(seed, state): seed the 8-word state"},
     {"sim_random", py_sim_random, METH_VARARGS, "sim_random(frame, mode, n, state, params, *outs) -> status"},
     {"sim_angles", py_sim_angles, METH_VARARGS, "sim_angles(frame, state, params, roll, pitch, yaw, *outs) -> status"},
+    {"compass_batch", py_compass_batch, METH_VARARGS, "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
+    {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"status_str", py_status_str, METH_VARARGS, "status_str(code) -> str"},
     {NULL, NULL, 0, NULL}};
 

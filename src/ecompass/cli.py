@@ -12,7 +12,8 @@ import sys
 from typing import List, Optional, Sequence
 
 from ecompass import __version__
-from ecompass.csvio import read_columns
+from ecompass.compass import STATUS_NAMES, attitude
+from ecompass.csvio import FLOAT32_FMT, read_columns, read_header, read_text, write_csv
 from ecompass.errors import InputError
 from ecompass.progress import Progress
 from ecompass.simulation import simulate
@@ -58,6 +59,18 @@ def _join_negative_lists(argv: Sequence[str]) -> List[str]:
     return out
 
 
+def _command(sub, name: str, help: str, description: str, examples: Sequence[str],
+             frame: bool = True) -> argparse.ArgumentParser:
+    """A subcommand with examples in its --help and, usually, --frame."""
+    cmd = sub.add_parser(name, help=help, description=description,
+                         epilog="examples:\n" + "\n".join(f"  {e}" for e in examples),
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    if frame:
+        cmd.add_argument("--frame", required=True, type=str.lower,
+                         choices=["ned", "android", "win8"], help="coordinate frame")
+    return cmd
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="ecompass",
@@ -68,21 +81,17 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
-    sim = sub.add_parser(
-        "simulate", help="simulate accelerometer and magnetometer readings",
-        description="Simulate accelerometer (g) and magnetometer (uT) readings and their "
-                    "int16 counts for random or given orientations, with hard iron V and "
-                    "soft iron W (B_p = W R B_r + V, note eq. 25). Writes the project's "
-                    "CSV schema.",
-        epilog="examples:\n"
-               "  ecompass simulate --frame ned --n 1000 --seed 7 -o sim.csv\n"
-               "  ecompass simulate --frame win8 --n 500 --orientations uniform \\\n"
-               "      --hard-iron-ut 30,-12,45 --soft-iron 1.1,0.05,0,0.05,0.9,0,0,0,1 \\\n"
-               "      --mag-noise-ut 0.3\n"
-               "  ecompass simulate --frame android --angles poses.csv",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
-    sim.add_argument("--frame", required=True, type=str.lower,
-                     choices=["ned", "android", "win8"], help="coordinate frame")
+    sim = _command(
+        sub, "simulate", "simulate accelerometer and magnetometer readings",
+        "Simulate accelerometer (g) and magnetometer (uT) readings and their "
+        "int16 counts for random or given orientations, with hard iron V and "
+        "soft iron W (B_p = W R B_r + V, note eq. 25). Writes the project's "
+        "CSV schema.",
+        ["ecompass simulate --frame ned --n 1000 --seed 7 -o sim.csv",
+         "ecompass simulate --frame win8 --n 500 --orientations uniform \\\n"
+         "      --hard-iron-ut 30,-12,45 --soft-iron 1.1,0.05,0,0.05,0.9,0,0,0,1 \\\n"
+         "      --mag-noise-ut 0.3",
+         "ecompass simulate --frame android --angles poses.csv"])
     src = sim.add_mutually_exclusive_group(required=True)
     src.add_argument("--n", type=int, metavar="N", help="number of random orientations")
     src.add_argument("--angles", metavar="FILE.csv",
@@ -111,6 +120,30 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("-o", "--output", metavar="OUT.csv",
                      help="output file (default: standard output)")
     sim.set_defaults(run=_run_simulate)
+
+    hd = _command(
+        sub, "heading", "tilt-compensated eCompass: orientation and heading per row",
+        "Solve the tilt-compensated eCompass for every row of a CSV in the "
+        "project's schema: roll, pitch, yaw and heading in the frame's ranges, "
+        "inclination and field strength, with a status per row (ok, free_fall, "
+        "no_field, field_parallel, nonfinite; NaN outputs when not ok). Reads "
+        "accel_*_g and mag_*_ut, or the *_counts columns when the float ones "
+        "are absent.",
+        ["ecompass simulate --frame ned --n 100 | ecompass heading --frame ned -",
+         "ecompass heading --frame win8 --calibration cal.json --declination-deg 15.2 "
+         "log.csv -o headings.csv"])
+    hd.add_argument("--calibration", metavar="CAL.json",
+                    help="hard_iron_ut and inv_soft_iron to apply first")
+    hd.add_argument("--declination-deg", type=float, metavar="D",
+                    help="magnetic declination, east positive: adds true_heading_deg")
+    hd.add_argument("--counts-per-g", type=float, metavar="C",
+                    help="scale of accel_*_counts (default 4096, used only with counts)")
+    hd.add_argument("--counts-per-ut", type=float, metavar="C",
+                    help="scale of mag_*_counts (default 10, used only with counts)")
+    hd.add_argument("input", metavar="IN.csv", help="input CSV ('-' = stdin)")
+    hd.add_argument("-o", "--output", metavar="OUT.csv",
+                    help="output file (default: standard output)")
+    hd.set_defaults(run=_run_heading)
     return parser
 
 
@@ -142,6 +175,46 @@ def _run_simulate(args: argparse.Namespace) -> int:
             write_progress.close()
     finally:
         progress.close()
+    return EXIT_OK
+
+
+def _sensor_columns(path, header, sensor: str, unit: str):
+    """The float columns of a sensor if all present, else its counts."""
+    floats = [f"{sensor}_{a}_{unit}" for a in "xyz"]
+    counts = [f"{sensor}_{a}_counts" for a in "xyz"]
+    if all(c in header for c in floats):
+        return floats, False
+    if all(c in header for c in counts):
+        return counts, True
+    raise InputError(f"{path}: missing columns {','.join(floats)} (or {','.join(counts)})")
+
+
+def _run_heading(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    header = read_header(source, text)
+    acc_cols, acc_counts = _sensor_columns(source, header, "accel", "g")
+    mag_cols, mag_counts = _sensor_columns(source, header, "mag", "ut")
+    cols = read_columns(source, acc_cols + mag_cols, text=text)
+    accel = np.column_stack([cols[c] for c in acc_cols])
+    mag = np.column_stack([cols[c] for c in mag_cols])
+    att = attitude(args.frame, accel, mag, calibration=args.calibration,
+                   declination_deg=args.declination_deg,
+                   counts_per_g=(args.counts_per_g or 4096.0) if acc_counts else None,
+                   counts_per_ut=(args.counts_per_ut or 10.0) if mag_counts else None)
+    names = ["roll_deg", "pitch_deg", "yaw_deg", "heading_deg", "inclination_deg", "field_ut"]
+    columns = [getattr(att, n) for n in names]
+    formats = [FLOAT32_FMT] * len(names)
+    if att.true_heading_deg is not None:
+        names.append("true_heading_deg")
+        columns.append(att.true_heading_deg)
+        formats.append(FLOAT32_FMT)
+    names.append("status")
+    columns.append(np.asarray(STATUS_NAMES, dtype=object)[att.status])
+    formats.append("%s")
+    write_csv(args.output, names, columns, formats, Progress("write") if args.output else None)
     return EXIT_OK
 
 

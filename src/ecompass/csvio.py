@@ -99,22 +99,30 @@ def read_header(path: PathLike, text: str) -> list:
     return [name.strip() for name in first.split(",")]
 
 
+def read_text(path: PathLike) -> str:
+    """The whole text of a file, or of standard input for '-'."""
+    try:
+        return sys.stdin.read() if str(path) == "-" else Path(path).read_text()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read ({exc})") from None
+
+
 def read_columns(path: PathLike, required: Iterable[str],
-                 optional: Iterable[str] = ()) -> Mapping[str, np.ndarray]:
+                 optional: Iterable[str] = (), text: Optional[str] = None
+                 ) -> Mapping[str, np.ndarray]:
     """Read named numeric columns of a CSV file with a header line.
 
     Returns float64 arrays keyed by name for every required column and every
     optional one that is present. A missing required column, a malformed
     number or a short line raises InputError naming the file and the place.
-    ``path`` may be '-' for standard input.
+    ``path`` may be '-' for standard input; ``text``, when given, is the
+    file's content already read (``path`` then only names it in messages).
     """
     required = list(required)
-    try:
-        text = sys.stdin.read() if str(path) == "-" else Path(path).read_text()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read ({exc})") from None
+    if text is None:
+        text = read_text(path)
     header = read_header(path, text)
     index = {name: i for i, name in enumerate(header)}
     missing = [name for name in required if name not in index]

@@ -5,60 +5,12 @@
 #include <string.h>
 
 #include "check.h"
+#include "reference.h"
 #include "ecompass/sim.h"
 
-#define PI 3.14159265358979323846
 #define N_BIG 200000
 
 static const ec_frame FRAMES[3] = {EC_FRAME_NED, EC_FRAME_ANDROID, EC_FRAME_WIN8};
-
-/* Test-local generator (not the core's) for picking angles. */
-static uint64_t lcg = 88172645463325252u;
-static double urand(void)
-{
-    lcg = lcg * 6364136223846793005u + 1442695040888963407u;
-    return (double)(lcg >> 11) * (1.0 / 9007199254740992.0);
-}
-
-static void mat_mul(const double a[3][3], const double b[3][3], double c[3][3])
-{
-    int i, j, k;
-    for (i = 0; i < 3; ++i)
-        for (j = 0; j < 3; ++j) {
-            c[i][j] = 0.0;
-            for (k = 0; k < 3; ++k) c[i][j] += a[i][k] * b[k][j];
-        }
-}
-
-/* Passive elementary rotation about axis (0 x, 1 y, 2 z); anticlockwise
- * (Android) is its transpose, i.e. the rotation by -angle. */
-static void elem(int axis, double deg, double r[3][3])
-{
-    const double c = cos(deg * PI / 180.0), s = sin(deg * PI / 180.0);
-    const int i = (axis + 1) % 3, j = (axis + 2) % 3;
-    memset(r, 0, 9 * sizeof(double));
-    r[axis][axis] = 1.0;
-    r[i][i] = c;
-    r[j][j] = c;
-    r[i][j] = s;
-    r[j][i] = -s;
-}
-
-/* Table 1 composition of R for a frame. */
-static void table1_rotation(ec_frame f, double roll, double pitch, double yaw,
-                            double r[3][3])
-{
-    double a[3][3], b[3][3], c[3][3], t[3][3];
-    if (f == EC_FRAME_NED) {
-        elem(0, roll, a), elem(1, pitch, b), elem(2, yaw, c);
-    } else if (f == EC_FRAME_ANDROID) {
-        elem(0, -pitch, a), elem(1, -roll, b), elem(2, -yaw, c);
-    } else {
-        elem(1, roll, a), elem(0, pitch, b), elem(2, yaw, c);
-    }
-    mat_mul(a, b, t);
-    mat_mul(t, c, r);
-}
 
 static void test_rotation_matches_table1(void)
 {

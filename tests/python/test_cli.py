@@ -1,4 +1,5 @@
 """The CLI in-process (main(argv)), and the C example against it."""
+import json
 import os
 import pathlib
 import subprocess
@@ -134,3 +135,77 @@ def test_c_and_python_give_identical_output(frame, mode, capsys):
                            "--orientations", mode], capsys)
     assert code == 0
     assert c_out == py_out
+
+
+def _sim_csv(tmp_path, frame="ned", **kw):
+    path = tmp_path / "sim.csv"
+    ecompass.simulate(frame, n=200, seed=8, **kw).to_csv(path)
+    return path
+
+
+def test_heading_matches_the_api_and_truth(tmp_path, capsys):
+    path = _sim_csv(tmp_path, "android", orientations="uniform")
+    code, out, err = run(["heading", "--frame", "android", str(path)], capsys)
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[0] == "roll_deg,pitch_deg,yaw_deg,heading_deg,inclination_deg,field_ut,status"
+    rows = [line.split(",") for line in lines[1:]]
+    assert all(r[-1] == "ok" for r in rows) and len(rows) == 200
+    heading = np.array([float(r[3]) for r in rows])
+    sim = read_columns(path, ["heading_deg"])
+    d = np.abs(heading - sim["heading_deg"]) % 360
+    assert np.minimum(d, 360 - d).max() < 0.01
+
+
+def test_heading_from_counts_with_calibration_and_declination(tmp_path, capsys):
+    v, w = [120, -60, 30], np.diag([1.2, 0.9, 1.0])
+    sim = ecompass.simulate("win8", n=100, seed=9, hard_iron_ut=v, soft_iron=w)
+    counts = tmp_path / "counts.csv"
+    cols = sim.columns()
+    names = [n for n in ecompass.SIM_COLUMNS if n.endswith("_counts")]
+    np.savetxt(counts, np.column_stack([cols[n] for n in names]), fmt="%d", delimiter=",",
+               header=",".join(names), comments="")
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"hard_iron_ut": v, "inv_soft_iron": np.linalg.inv(w).tolist()}))
+    out = tmp_path / "out.csv"
+    code, _, err = run(["heading", "--frame", "win8", "--calibration", str(cal),
+                        "--declination-deg", "7.5", str(counts), "-o", str(out)], capsys)
+    assert code == 0 and err == ""
+    got = read_columns(out, ["heading_deg", "true_heading_deg"])
+    d = np.abs(got["heading_deg"] - sim.heading_deg) % 360
+    assert np.minimum(d, 360 - d).max() < 0.5  # quantised counts
+    d = np.abs(got["true_heading_deg"] - got["heading_deg"] - 7.5) % 360
+    assert np.minimum(d, 360 - d).max() < 1e-3
+
+
+def test_heading_marks_bad_rows(tmp_path, capsys):
+    path = tmp_path / "in.csv"
+    path.write_text("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n"
+                    "0,0,1,30,0,40\n0,0,0,30,0,40\nnan,0,1,30,0,40\n0,0,1,0,0,40\n")
+    code, out, _ = run(["heading", "--frame", "ned", str(path)], capsys)
+    assert code == 0
+    rows = [line.split(",") for line in out.splitlines()[1:]]
+    assert [r[-1] for r in rows] == ["ok", "free_fall", "nonfinite", "field_parallel"]
+    assert rows[0][3] == "0"
+    assert all(v == "nan" for r in rows[1:] for v in r[:-1])
+
+
+@pytest.mark.parametrize("content, extra, fragment", [
+    ("accel_x_g,accel_y_g,mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3,4,5\n", [], "missing columns accel_x_g"),
+    ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3,4,5,x\n", [], "x"),
+    ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,1,0,1\n",
+     ["--calibration", "CAL"], "not valid JSON"),
+    ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,1,0,1\n",
+     ["--declination-deg", "400"], "declination"),
+])
+def test_heading_bad_input(content, extra, fragment, tmp_path, capsys):
+    path = tmp_path / "in.csv"
+    path.write_text(content)
+    cal = tmp_path / "cal.json"
+    cal.write_text("{not json")
+    out = tmp_path / "out.csv"
+    argv = ["heading", "--frame", "ned"] + [str(cal) if a == "CAL" else a for a in extra]
+    code, stdout, err = run(argv + [str(path), "-o", str(out)], capsys)
+    assert code == 2 and stdout == ""
+    assert len(err.strip().splitlines()) == 1 and fragment in err, err
+    assert not out.exists()

@@ -1,0 +1,87 @@
+"""Magnetic calibration parameters: V and W^-1, applied as
+Bc = W^-1 (Bp - V) (the note's eq. 25 inverted).
+
+The JSON form, shared by ``ecompass calibrate`` and ``ecompass heading``::
+
+    {"hard_iron_ut": [Vx, Vy, Vz], "inv_soft_iron": [[...], [...], [...]], ...}
+
+Other keys are kept but not needed here.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Union
+
+import numpy as np
+
+from ecompass.errors import InputError
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Hard iron V (uT, device frame) and inverse soft iron W^-1."""
+
+    hard_iron_ut: np.ndarray
+    inv_soft_iron: np.ndarray
+
+    def as_params(self) -> np.ndarray:
+        """12 float32 values, V then W^-1 row-major, for the C core."""
+        return np.concatenate([self.hard_iron_ut, self.inv_soft_iron.reshape(9)]).astype(np.float32)
+
+    def to_dict(self) -> dict:
+        return {"hard_iron_ut": self.hard_iron_ut.tolist(),
+                "inv_soft_iron": self.inv_soft_iron.tolist()}
+
+
+def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
+    for key in ("hard_iron_ut", "inv_soft_iron"):
+        if key not in data:
+            raise InputError(f"{where}: missing key {key!r}")
+    try:
+        v = np.asarray(data["hard_iron_ut"], dtype=np.float64)
+        w = np.asarray(data["inv_soft_iron"], dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: hard_iron_ut and inv_soft_iron must be numbers") from None
+    if v.shape != (3,):
+        raise InputError(f"{where}: hard_iron_ut must have 3 numbers, got shape {v.shape}")
+    if w.shape != (3, 3):
+        raise InputError(f"{where}: inv_soft_iron must be 3x3, got shape {w.shape}")
+    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(w))):
+        raise InputError(f"{where}: calibration values must be finite")
+    scale = np.prod(np.linalg.norm(w, axis=1))
+    if not (scale > 0 and abs(np.linalg.det(w)) >= 1e-9 * scale):
+        raise InputError(f"{where}: inv_soft_iron is singular")
+    return Calibration(hard_iron_ut=v, inv_soft_iron=w)
+
+
+def as_calibration(obj: Union[None, Calibration, Mapping[str, Any], str, Path],
+                   name: str = "calibration"):
+    """A Calibration from a Calibration, a mapping with the JSON keys, an
+    object with those attributes, or a path to a JSON file; None stays None."""
+    if obj is None or isinstance(obj, Calibration):
+        return obj
+    if isinstance(obj, (str, Path)):
+        return load_calibration(obj)
+    if isinstance(obj, Mapping):
+        return _from_mapping(obj, name)
+    if hasattr(obj, "hard_iron_ut") and hasattr(obj, "inv_soft_iron"):
+        return _from_mapping({"hard_iron_ut": obj.hard_iron_ut,
+                              "inv_soft_iron": obj.inv_soft_iron}, name)
+    raise InputError(f"{name}: expected a Calibration, a mapping or a JSON path, got {type(obj).__name__}")
+
+
+def load_calibration(path: Union[str, Path]) -> Calibration:
+    """Read a calibration JSON file (the format ``ecompass calibrate`` writes)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read ({exc})") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: expected a JSON object")
+    return _from_mapping(data, str(path))

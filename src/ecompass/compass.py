@@ -1,0 +1,161 @@
+"""Tilt-compensated eCompass in the NED, Android and Windows 8 frames.
+
+From accelerometer and (calibrated) magnetometer readings recover R (earth ->
+device, the frame's eq. 1-3), its quaternion, roll, pitch and yaw in the
+frame's ranges, the compass heading, the inclination and the field strength.
+The method, the ranges and the singular sets are documented in
+``c/include/ecompass/compass.h`` and ``docs/ecompass.md``.
+
+Example
+-------
+>>> import ecompass
+>>> sim = ecompass.simulate("android", roll_deg=10, pitch_deg=-20, yaw_deg=135)
+>>> att = ecompass.attitude("android", sim.accel_g, sim.mag_ut)
+>>> [round(float(x), 3) for x in (att.roll_deg[0], att.pitch_deg[0], att.heading_deg[0])]
+[10.0, -20.0, 135.0]
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ecompass import _core
+from ecompass.calibration import as_calibration
+from ecompass.errors import InputError
+from ecompass.frames import frame_code
+
+#: Per-sample status codes (ec_compass_status) and their names.
+STATUS_NAMES = ("ok", "free_fall", "no_field", "field_parallel", "nonfinite")
+
+
+@dataclass(frozen=True)
+class Attitude:
+    """Solved orientations. One sample in gives scalars (and a (3, 3)
+    rotation, a (4,) quaternion); n samples give arrays with a leading n.
+
+    ``quaternion`` is scalar-first (w, x, y, z), Hamilton convention, the
+    unit quaternion whose rotation matrix is ``rotation``, with w >= 0.
+    Samples whose ``status`` is not 0 ("ok") hold NaN in every output.
+    """
+
+    frame: str
+    roll_deg: np.ndarray
+    pitch_deg: np.ndarray
+    yaw_deg: np.ndarray
+    heading_deg: np.ndarray
+    inclination_deg: np.ndarray
+    field_ut: np.ndarray
+    rotation: np.ndarray
+    quaternion: np.ndarray
+    status: np.ndarray
+    true_heading_deg: Optional[np.ndarray] = None
+
+    @property
+    def ok(self) -> np.ndarray:
+        """True where the sample was solved."""
+        return self.status == 0
+
+    @property
+    def status_names(self) -> np.ndarray:
+        """The status as words: ok, free_fall, no_field, field_parallel, nonfinite."""
+        return np.asarray(STATUS_NAMES, dtype=object)[self.status]
+
+
+def _readings(value, name: str, scale: Optional[float]) -> np.ndarray:
+    """(n, 3) C-contiguous float32 in the physical unit; float32 input is
+    used as it is (no copy), counts are divided by their scale."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype != np.float32 or scale is not None:
+            arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected numbers") from None
+    if arr.ndim not in (1, 2) or arr.shape[-1] != 3:
+        raise InputError(f"{name}: expected shape (3,) or (n, 3), got {arr.shape}")
+    if scale is not None:
+        if not (np.isfinite(scale) and scale > 0):
+            raise InputError(f"{name}: counts per unit must be finite and > 0, got {scale}")
+        arr = arr / scale
+    return np.ascontiguousarray(arr.reshape(-1, 3), dtype=np.float32)
+
+
+def _wrap360(x: np.ndarray) -> np.ndarray:
+    r = np.mod(x, np.float32(360.0)).astype(np.float32)
+    return np.where(r >= 360.0, np.float32(0.0), r)
+
+
+def attitude(frame: str, accel, mag, *, calibration=None,
+             declination_deg: Optional[float] = None,
+             counts_per_g: Optional[float] = None,
+             counts_per_ut: Optional[float] = None) -> Attitude:
+    """Solve the eCompass for (3,) or (n, 3) readings.
+
+    Parameters
+    ----------
+    frame : {'ned', 'android', 'win8'}
+    accel : array_like, (3,) or (n, 3)
+        Accelerometer in the frame's convention, g (only its direction is used).
+    mag : array_like, (3,) or (n, 3)
+        Magnetometer, uT (raw when ``calibration`` is given).
+    calibration : Calibration, mapping, or path to a calibration JSON, optional
+        Applied first: Bc = W^-1 (Bp - V).
+    declination_deg : float, optional
+        Magnetic declination, east positive; adds ``true_heading_deg``.
+    counts_per_g, counts_per_ut : float, optional
+        Give these when ``accel`` / ``mag`` are int16 counts.
+
+    Returns
+    -------
+    Attitude
+        With a per-sample ``status`` (0 = ok) and NaN outputs where not ok.
+    """
+    code = frame_code(frame)
+    a = _readings(accel, "accel", counts_per_g)
+    m = _readings(mag, "mag", counts_per_ut)
+    if a.shape != m.shape:
+        raise InputError(f"accel and mag differ in shape: {a.shape} vs {m.shape}")
+    cal = as_calibration(calibration)
+    if declination_deg is not None:
+        try:
+            declination_deg = float(declination_deg)
+        except (TypeError, ValueError):
+            raise InputError(f"declination_deg: expected a number, got {declination_deg!r}") from None
+        if not (np.isfinite(declination_deg) and abs(declination_deg) <= 180):
+            raise InputError(f"declination_deg must lie in [-180, 180], got {declination_deg}")
+    n = a.shape[0]
+    outs = [np.empty(n, np.float32) for _ in range(6)]
+    rot = np.empty((n, 3, 3), np.float32)
+    quat = np.empty((n, 4), np.float32)
+    status = np.empty(n, np.uint8)
+    st, _ = _core.compass_batch(code, a, m, None if cal is None else cal.as_params(),
+                                *outs, rot, quat, status)
+    if st:
+        raise InputError(f"calibration: {_core.status_str(st)}")
+    true_heading = None
+    if declination_deg is not None:
+        true_heading = _wrap360(outs[3] + np.float32(declination_deg))
+    single = np.ndim(accel) == 1
+    pick = (lambda x: x[0]) if single else (lambda x: x)
+    return Attitude(frame=frame.lower(), roll_deg=pick(outs[0]), pitch_deg=pick(outs[1]),
+                    yaw_deg=pick(outs[2]), heading_deg=pick(outs[3]),
+                    inclination_deg=pick(outs[4]), field_ut=pick(outs[5]),
+                    rotation=pick(rot), quaternion=pick(quat), status=pick(status),
+                    true_heading_deg=None if true_heading is None else pick(true_heading))
+
+
+def tilt(frame: str, accel, *, counts_per_g: Optional[float] = None):
+    """Accelerometer-only roll and pitch (heading unknown).
+
+    Returns ``(roll_deg, pitch_deg, status)`` for (3,) or (n, 3) input; NaN
+    and a nonzero status (free_fall, nonfinite) where it cannot be solved.
+    """
+    code = frame_code(frame)
+    a = _readings(accel, "accel", counts_per_g)
+    n = a.shape[0]
+    roll, pitch, status = np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.uint8)
+    _core.compass_tilt(code, a, roll, pitch, status)
+    if np.ndim(accel) == 1:
+        return roll[0], pitch[0], status[0]
+    return roll, pitch, status
