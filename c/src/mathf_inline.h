@@ -130,6 +130,21 @@ static inline float ec__logf(float x)
     }
 }
 
+/* Cube root of a positive, finite, normal float: an exponent-thirds first
+ * guess (the integer trick of Kahan's cbrt notes), then Newton steps
+ * y -= (y^3 - x) / (3 y^2), each doubling the correct bits. */
+static inline float ec__cbrt_pos(float x)
+{
+    uint32_t bits;
+    float y;
+    int i;
+    memcpy(&bits, &x, sizeof bits);
+    bits = bits / 3u + 709921077u;
+    memcpy(&y, &bits, sizeof y);
+    for (i = 0; i < 4; ++i) y -= (y * y * y - x) / (3.0f * y * y);
+    return y;
+}
+
 /* Wrap an angle in degrees into [0, 360); exact for |x| <= 1e5. */
 static inline float ec__wrap360(float x_deg)
 {

@@ -15,6 +15,8 @@ const char *ec_status_str(ec_status status)
     case EC_ERR_NOISE: return "noise sigma must be finite and >= 0";
     case EC_ERR_MODE: return "unknown orientation mode";
     case EC_ERR_ANGLE: return "angle is non-finite or too large";
+    case EC_ERR_TOO_FEW: return "fewer samples than the model needs";
+    case EC_ERR_DEGENERATE: return "the samples determine no ellipsoid";
     }
     return "unknown status";
 }

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "ecompass/compass.h"
+#include "ecompass/magcal.h"
 #include "ecompass/sim.h"
 
 #define N_PARAMS 18 /* B, delta, V[3], W[9], counts/g, counts/uT, sigma_a, sigma_m */
@@ -285,6 +286,68 @@ static PyObject *py_compass_tilt(PyObject *self, PyObject *args)
     return PyLong_FromLong((long)st);
 }
 
+
+static PyObject *fit_tuple(const ec_magcal_result *f)
+{
+    const float *w = &f->inv_soft_iron.m[0][0];
+    return Py_BuildValue("i(ddd)(ddddddddd)dddi", (int)f->model, (double)f->hard_iron_ut.x,
+                         (double)f->hard_iron_ut.y, (double)f->hard_iron_ut.z, (double)w[0],
+                         (double)w[1], (double)w[2], (double)w[3], (double)w[4], (double)w[5],
+                         (double)w[6], (double)w[7], (double)w[8], (double)f->field_ut,
+                         (double)f->fitted_field_ut, (double)f->fit_error_pct, (int)f->refined);
+}
+
+/* magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)
+ * fit = (model, V, W^-1, B, fitted B, fit error %, refined), figures =
+ * (coverage %, field spread %, wobble %, fit error %). */
+static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
+{
+    int model, refine;
+    float field_ut;
+    PyObject *mag_o, *res;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *mag;
+    ec_magcal_result fit;
+    ec_magcal_figures q;
+    uint32_t why = 0u;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iOfp", &model, &mag_o, &field_ut, &refine)) return NULL;
+    if (PyObject_GetBuffer(mag_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
+    PyBuffer_Release(&probe);
+    if (!(mag = acquire(&bs, mag_o, 'f', 3 * n, 0, "mag"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    memset(&fit, 0, sizeof fit);
+    memset(&q, 0, sizeof q);
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_magcal_fit((int32_t)model, mag, (size_t)n, field_ut, refine, &fit);
+    if (st == EC_OK) st = ec_magcal_quality(mag, (size_t)n, &fit, &q);
+    if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    if (st != EC_OK) return Py_BuildValue("iOOk", (int)st, Py_None, Py_None, 0ul);
+    res = fit_tuple(&fit);
+    return Py_BuildValue("iN(ddddddd)k", (int)st, res, (double)q.coverage_pct,
+                         (double)q.field_spread_pct, (double)q.wobble_pct,
+                         (double)q.fit_error_pct, (double)q.hard_iron_sigma_ut,
+                         (double)q.soft_iron_sigma, (double)q.heading_sigma_deg,
+                         (unsigned long)why);
+}
+
+/* magcal_reason_str(bit) -> str */
+static PyObject *py_magcal_reason_str(PyObject *self, PyObject *args)
+{
+    unsigned long bit;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "k", &bit)) return NULL;
+    return PyUnicode_FromString(ec_magcal_reason_str((uint32_t)bit));
+}
+
 static PyObject *py_status_str(PyObject *self, PyObject *args)
 {
     int st;
@@ -300,6 +363,8 @@ static PyMethodDef methods[] = {
     {"sim_angles", py_sim_angles, METH_VARARGS, "sim_angles(frame, state, params, roll, pitch, yaw, *outs) -> status"},
     {"compass_batch", py_compass_batch, METH_VARARGS, "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
+    {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
+    {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
     {"status_str", py_status_str, METH_VARARGS, "status_str(code) -> str"},
     {NULL, NULL, 0, NULL}};
 

@@ -15,6 +15,8 @@ from ecompass import __version__
 from ecompass.compass import STATUS_NAMES, attitude
 from ecompass.csvio import FLOAT32_FMT, read_columns, read_header, read_text, write_csv
 from ecompass.errors import InputError
+from ecompass.exports import FORMATS, export
+from ecompass.magcal import calibrate
 from ecompass.progress import Progress
 from ecompass.simulation import simulate
 
@@ -144,6 +146,36 @@ def _build_parser() -> argparse.ArgumentParser:
     hd.add_argument("-o", "--output", metavar="OUT.csv",
                     help="output file (default: standard output)")
     hd.set_defaults(run=_run_heading)
+
+    cal = _command(
+        sub, "calibrate", "fit a hard/soft-iron calibration (4, 7 or 10 elements)",
+        "Fit V and W^-1 (Bc = W^-1 (Bp - V)) to the magnetometer columns of a CSV "
+        "(mag_*_ut, or mag_*_counts with --counts-per-ut). Rows with NaN are dropped; "
+        "rows flagged in a 'saturated' column are dropped too. Prints the calibration "
+        "with its fit error, coverage, predicted heading uncertainty and verdict. Exit "
+        "status 0 when accepted, 1 when fitted but not accepted (the reasons are in the "
+        "output), 2 for bad input.",
+        ["ecompass simulate --frame ned --n 300 --orientations uniform --hard-iron-ut 40,-25,60 "
+         "-o sim.csv",
+         "ecompass calibrate sim.csv -o cal.json",
+         "ecompass calibrate --model 7 --field-ut 50.2 --format c sim.csv > ec_cal.h",
+         "ecompass calibrate --format ardupilot log.csv"], frame=False)
+    cal.add_argument("--model", default="auto", choices=["auto", "4", "7", "10"],
+                     help="4: V and B; 7: plus diagonal W^-1; 10: plus symmetric W^-1; "
+                          "auto: the highest that passes acceptance (default)")
+    cal.add_argument("--field-ut", type=float, metavar="B",
+                     help="reference field strength: scale W^-1 so that |Bc| = B "
+                          "(default: det W^-1 = 1)")
+    cal.add_argument("--no-refine", action="store_true",
+                     help="skip the geometric (Levenberg-Marquardt) refinement")
+    cal.add_argument("--counts-per-ut", type=float, metavar="C",
+                     help="scale of mag_*_counts (default 10, used only with counts)")
+    cal.add_argument("--format", default="json", choices=list(FORMATS),
+                     help="json (default), a C header, or the conventions of x-io Fusion, "
+                          "MATLAB magcal or ArduPilot")
+    cal.add_argument("input", metavar="IN.csv", help="input CSV ('-' = stdin)")
+    cal.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    cal.set_defaults(run=_run_calibrate)
     return parser
 
 
@@ -216,6 +248,35 @@ def _run_heading(args: argparse.Namespace) -> int:
     formats.append("%s")
     write_csv(args.output, names, columns, formats, Progress("write") if args.output else None)
     return EXIT_OK
+
+
+def _run_calibrate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ecompass.csvio import atomic_write
+
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    header = read_header(source, text)
+    cols_names, counts = _sensor_columns(source, header, "mag", "ut")
+    cols = read_columns(source, cols_names, optional=["saturated"], text=text)
+    mag = np.column_stack([cols[c] for c in cols_names])
+    saturated = cols["saturated"] != 0 if "saturated" in cols else None
+    result = calibrate(mag, model=args.model if args.model == "auto" else int(args.model),
+                       field_ut=args.field_ut, refine=not args.no_refine,
+                       counts_per_ut=(args.counts_per_ut or 10.0) if counts else None,
+                       saturated=saturated)
+    out = export(result, args.format)
+    if args.output:
+        from pathlib import Path
+        atomic_write(Path(args.output), lambda f: f.write(out))
+        verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
+        print(f"ecompass: model {result.model}, {verdict}; fit error {result.fit_error_pct:.2f} %, "
+              f"coverage {result.coverage_pct:.0f} %, heading sigma {result.heading_sigma_deg:.2f} deg",
+              file=sys.stderr)
+    else:
+        sys.stdout.write(out)
+    return EXIT_OK if result.accepted else EXIT_FAIL
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -25,7 +25,9 @@ typedef enum {
     EC_ERR_SCALE = 8,         /**< counts per g / per uT not finite or not > 0 */
     EC_ERR_NOISE = 9,         /**< noise sigma negative or non-finite */
     EC_ERR_MODE = 10,         /**< unknown orientation sampling mode */
-    EC_ERR_ANGLE = 11         /**< angle non-finite or beyond EC_SIM_MAX_ABS_ANGLE_DEG */
+    EC_ERR_ANGLE = 11,        /**< angle non-finite or beyond EC_SIM_MAX_ABS_ANGLE_DEG */
+    EC_ERR_TOO_FEW = 12,      /**< fewer samples than the model has parameters */
+    EC_ERR_DEGENERATE = 13    /**< the data determine no ellipsoid (e.g. all in a plane) */
 } ec_status;
 
 /** Short, static, human-readable description of a status (never NULL). */

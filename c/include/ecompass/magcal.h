@@ -1,0 +1,149 @@
+/**
+ * @file magcal.h
+ * @brief Hard- and soft-iron magnetic calibration: 4-, 7- and 10-element
+ * fits, a geometric refinement, quality figures and acceptance.
+ *
+ * Model (note eq. 25): Bp = W Bc + V, so the calibrated field is
+ * Bc = W^-1 (Bp - V) with |Bc| = B in every orientation.
+ *
+ * | model | unknowns                       | algebraic fit                       |
+ * |-------|--------------------------------|-------------------------------------|
+ * | 4     | V, B (W^-1 = I)                | linear least squares: b.b = 2 b.V + (B^2 - V.V) |
+ * | 7     | V, B, diagonal W^-1            | smallest singular vector, 7 monomials  |
+ * | 10    | V, B, symmetric W^-1           | smallest singular vector, 10 monomials |
+ *
+ * The samples are centred on their mean and scaled by their RMS radius for
+ * conditioning; the design rows are folded one by one into a triangular
+ * factor R with Givens rotations (an incremental QR, so memory does not
+ * grow with n and the conditioning is that of the data, not of its square);
+ * the 7/10-element solution is the smallest right singular vector of R, by
+ * inverse iteration with triangular solves. W^-1 is the symmetric square
+ * root of the fitted quadric, normalised to det W^-1 = 1 with the scale in B
+ * (the companion software's convention), or to |Bc| = field_ut when a
+ * reference field strength is given.
+ *
+ * Limit: magnetometer data determine W^-1 only up to a rotation. The fit
+ * returns the symmetric W^-1; a soft-iron matrix with a rotational part
+ * leaves a heading error equal to that rotation angle, which no calibration
+ * from magnetometer data alone can remove.
+ *
+ * Refinement: Levenberg-Marquardt on | W^-1 (b - V) | - B from the algebraic
+ * fit. It reduces the bias noise puts into algebraic fits. It runs only when
+ * the algebraic fit's coverage is at least EC_MAGCAL_REFINE_MIN_COVERAGE_PCT,
+ * and is kept only if it lowers the cost and stays plausible (the centre
+ * moves less than half a radius, the soft-iron eigenvalues change by less
+ * than 2x): on partial coverage geometric fits slide toward a huge offset
+ * and a tiny W^-1 that look perfect, and even bounded steps that way cost
+ * heading accuracy.
+ *
+ * Memory: no heap, no globals; the caller owns the samples. Stack: about
+ * 1.3 KB in the deepest call (ec_magcal_fit with refinement).
+ */
+#ifndef ECOMPASS_MAGCAL_H
+#define ECOMPASS_MAGCAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ecompass/status.h"
+#include "ecompass/types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Coverage below which the geometric refinement is not attempted, %. */
+#define EC_MAGCAL_REFINE_MIN_COVERAGE_PCT 70.0f
+
+/** A fitted calibration. */
+typedef struct {
+    int32_t model;          /**< 4, 7 or 10 */
+    ec_vec3 hard_iron_ut;   /**< V, uT */
+    ec_mat3 inv_soft_iron;  /**< W^-1, symmetric */
+    float field_ut;         /**< B, uT: the reference field when one was given */
+    float fitted_field_ut;  /**< B the data imply (before any reference scaling), uT */
+    float fit_error_pct;    /**< 50 sqrt(mean((|Bc|^2 - B^2)^2)) / B^2: ~ relative RMS error of |B|, % */
+    int32_t refined;        /**< 1 if the geometric refinement was kept */
+} ec_magcal_result;
+
+/** Quality of a calibration on a set of samples. */
+typedef struct {
+    float coverage_pct;     /**< share of 100 equal-area sphere regions of Bc directions holding a sample */
+    float field_spread_pct; /**< 100 std(|Bc|) / mean(|Bc|) */
+    float wobble_pct;       /**< centre of the best-fit sphere of Bc from the origin, % of B */
+    float fit_error_pct;    /**< as in ec_magcal_result */
+    float hard_iron_sigma_ut; /**< 1-sigma uncertainty of V from the fit's covariance, uT */
+    float soft_iron_sigma;    /**< 1-sigma relative uncertainty of W^-1 */
+    float heading_sigma_deg;  /**< heading uncertainty they imply for a horizontal field, deg */
+} ec_magcal_figures;
+
+/** Acceptance bounds; copy EC_MAGCAL_LIMITS_DEFAULT and edit. */
+typedef struct {
+    float min_field_ut, max_field_ut; /**< plausible B, uT (companion software: 10, 90) */
+    float max_fit_error_pct;          /**< default 5 (companion software: 15) */
+    float min_coverage_pct[3];        /**< per model 4, 7, 10 */
+    uint32_t min_samples[3];          /**< per model 4, 7, 10 */
+    float max_soft_iron_ratio;        /**< largest / smallest eigenvalue of W^-1 */
+    float max_heading_sigma_deg;      /**< predicted heading uncertainty */
+} ec_magcal_limits;
+
+extern const ec_magcal_limits EC_MAGCAL_LIMITS_DEFAULT;
+
+/** Reasons a calibration is not accepted (bit flags). */
+enum {
+    EC_MAGCAL_TOO_FEW_SAMPLES = 1u << 0,
+    EC_MAGCAL_LOW_COVERAGE = 1u << 1,
+    EC_MAGCAL_FIELD_RANGE = 1u << 2,
+    EC_MAGCAL_FIT_ERROR = 1u << 3,
+    EC_MAGCAL_SOFT_IRON = 1u << 4,
+    EC_MAGCAL_FIT_FAILED = 1u << 5,
+    EC_MAGCAL_UNCERTAIN = 1u << 6
+};
+
+/**
+ * Algebraic fit of @p model (4, 7 or 10) to n samples.
+ * @param mag_ut    [n][3] raw magnetometer, uT, finite
+ * @param field_ut  reference |Bc| in uT, or 0 for det W^-1 = 1
+ * @return EC_OK, EC_ERR_NULL, EC_ERR_MODE (bad model), EC_ERR_NONFINITE,
+ *         EC_ERR_FIELD (negative/non-finite field_ut), EC_ERR_TOO_FEW
+ *         (n < model) or EC_ERR_DEGENERATE (no ellipsoid fits)
+ */
+ec_status ec_magcal_fit_algebraic(int32_t model, const float *mag_ut, size_t n,
+                                  float field_ut, ec_magcal_result *out);
+
+/**
+ * Geometric refinement of @p fit in place; keeps the input when the
+ * refinement does not lower the cost or leaves the plausible region
+ * (fit->refined tells which). @return as ec_magcal_fit_algebraic
+ */
+ec_status ec_magcal_refine(const float *mag_ut, size_t n, float field_ut,
+                           ec_magcal_result *fit);
+
+/** Algebraic fit then refinement (when @p refine). */
+ec_status ec_magcal_fit(int32_t model, const float *mag_ut, size_t n,
+                        float field_ut, int refine, ec_magcal_result *out);
+
+/** Quality figures of @p fit on n samples. */
+ec_status ec_magcal_quality(const float *mag_ut, size_t n,
+                            const ec_magcal_result *fit, ec_magcal_figures *q);
+
+/**
+ * Reasons (EC_MAGCAL_* bits) why @p fit with quality @p q from n samples
+ * fails @p limits (NULL: the defaults); 0 means accepted. The field range
+ * applies to fit->fitted_field_ut, the plausibility of the data.
+ */
+uint32_t ec_magcal_reasons(const ec_magcal_result *fit, const ec_magcal_figures *q,
+                           size_t n, const ec_magcal_limits *limits);
+
+/** Name of one reason bit ("too_few_samples", ...), or "unknown". */
+const char *ec_magcal_reason_str(uint32_t reason_bit);
+
+/** Apply a calibration: bc = W^-1 (b - V) for n samples (may alias). */
+ec_status ec_magcal_apply(const ec_magcal_result *fit, const float *mag_ut, size_t n,
+                          float *calibrated_ut);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ECOMPASS_MAGCAL_H */

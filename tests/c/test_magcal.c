@@ -1,0 +1,207 @@
+/* Magnetic calibration in float32 against the truth the simulation was
+ * given (V, W): expected values never come from the fit itself. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "ecompass/magcal.h"
+#include "ecompass/sim.h"
+
+#define N 300
+
+typedef struct {
+    float ang[4 * N], acc[3 * N], mag[3 * N];
+    int16_t c[6 * N];
+    uint8_t s[N];
+} buf;
+
+static void simulate(buf *b, ec_sim_config *cfg, ec_orient_mode mode, uint64_t seed, size_t n)
+{
+    ec_sim_rng rng;
+    ec_sim_out o = {b->ang, b->ang + N, b->ang + 2 * N, b->ang + 3 * N, b->acc, b->mag,
+                    b->c, b->c + 3 * N, b->s};
+    ec_sim_rng_seed(&rng, seed);
+    CHECK(ec_sim_batch_random(EC_FRAME_NED, cfg, mode, n, &rng, &o) == EC_OK);
+}
+
+/* W^-1 normalised to det 1, in double, from the W given to the simulation */
+static void inverse_normalised(const ec_mat3 *w, double out[3][3])
+{
+    double a[3][3], det, k;
+    int i, j;
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) a[i][j] = w->m[i][j];
+    det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+          a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+          a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) {
+            const int i1 = (j + 1) % 3, i2 = (j + 2) % 3, j1 = (i + 1) % 3, j2 = (i + 2) % 3;
+            out[i][j] = (a[i1][j1] * a[i2][j2] - a[i1][j2] * a[i2][j1]) / det; /* adjugate */
+        }
+    k = cbrt(1.0 / det); /* det(W^-1) = 1 / det W */
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) out[i][j] /= k;
+}
+
+static void test_noise_free_recovery(buf *b)
+{
+    /* V up to 500 uT, W symmetric within +-30 % scale and 0.1 off-diagonal */
+    const float vs[3][3] = {{500.0f, -20.0f, 10.0f}, {-150.0f, 300.0f, -250.0f}, {0.0f, 0.0f, -480.0f}};
+    int t, model;
+    for (t = 0; t < 3; ++t)
+        for (model = 4; model <= 10; model += 3) {
+            ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+            ec_magcal_result fit;
+            double winv[3][3], worst_w = 0.0;
+            int i, j, refine;
+            cfg.hard_iron_ut.x = vs[t][0], cfg.hard_iron_ut.y = vs[t][1], cfg.hard_iron_ut.z = vs[t][2];
+            if (model >= 7) { /* 7: diagonal W; 10: symmetric */
+                cfg.soft_iron.m[0][0] = 1.3f - 0.25f * (float)t;
+                cfg.soft_iron.m[1][1] = 0.72f + 0.1f * (float)t;
+                cfg.soft_iron.m[2][2] = 1.05f;
+            }
+            if (model == 10) {
+                cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.1f;
+                cfg.soft_iron.m[0][2] = cfg.soft_iron.m[2][0] = -0.07f;
+                cfg.soft_iron.m[1][2] = cfg.soft_iron.m[2][1] = 0.04f * (float)(t + 1);
+            }
+            simulate(b, &cfg, EC_ORIENT_UNIFORM, (uint64_t)(40 + t), N);
+            inverse_normalised(&cfg.soft_iron, winv);
+            for (refine = 0; refine <= 1; ++refine) {
+                CHECK(ec_magcal_fit(model, b->mag, N, 0.0f, refine, &fit) == EC_OK);
+                CHECK(fit.model == model);
+                CHECK_NEAR(fit.hard_iron_ut.x, vs[t][0], 0.01);
+                CHECK_NEAR(fit.hard_iron_ut.y, vs[t][1], 0.01);
+                CHECK_NEAR(fit.hard_iron_ut.z, vs[t][2], 0.01);
+                worst_w = 0.0;
+                for (i = 0; i < 3; ++i)
+                    for (j = 0; j < 3; ++j)
+                        if (fabs(fit.inv_soft_iron.m[i][j] - winv[i][j]) > worst_w)
+                            worst_w = fabs(fit.inv_soft_iron.m[i][j] - winv[i][j]);
+                CHECK(worst_w <= 1e-4);
+                /* B = 50 uT seen through det W: |det W|^(1/3) * 50 */
+                CHECK(fit.fit_error_pct < 0.01f);
+            }
+        }
+}
+
+static void test_reference_field_scaling(buf *b)
+{
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+    ec_magcal_result fit;
+    ec_magcal_figures q;
+    float bc[3 * N];
+    size_t i;
+    cfg.soft_iron.m[0][0] = 1.2f, cfg.soft_iron.m[1][1] = 0.9f;
+    cfg.hard_iron_ut.y = 33.0f;
+    simulate(b, &cfg, EC_ORIENT_UNIFORM, 3u, N);
+    CHECK(ec_magcal_fit(10, b->mag, N, 48.5f, 1, &fit) == EC_OK);
+    CHECK(fit.field_ut == 48.5f);
+    CHECK(ec_magcal_apply(&fit, b->mag, N, bc) == EC_OK);
+    for (i = 0; i < N; ++i)
+        CHECK_NEAR(sqrt((double)bc[3 * i] * bc[3 * i] + (double)bc[3 * i + 1] * bc[3 * i + 1] +
+                        (double)bc[3 * i + 2] * bc[3 * i + 2]), 48.5, 1e-3);
+    CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+    CHECK(q.coverage_pct > 85.0f);
+    CHECK(q.field_spread_pct < 1e-3f);
+    CHECK(q.wobble_pct < 1e-3f);
+    CHECK(ec_magcal_reasons(&fit, &q, N, NULL) == 0u);
+}
+
+static double winv_error(const ec_magcal_result *f, const double winv[3][3])
+{
+    double e = 0.0;
+    int i, j;
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) e += pow(f->inv_soft_iron.m[i][j] - winv[i][j], 2);
+    return sqrt(e);
+}
+
+static void test_refinement_reduces_noise_bias(buf *b)
+{
+    /* With 3 uT of noise the refined soft iron is closer to the truth on
+     * average, and the hard iron is not made worse. */
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+    ec_magcal_result alg, ref;
+    double winv[3][3], w_alg = 0.0, w_ref = 0.0, v_alg = 0.0, v_ref = 0.0;
+    int t, kept = 0;
+    const int trials = 30;
+    cfg.mag_noise_ut = 3.0f;
+    cfg.hard_iron_ut.x = 120.0f, cfg.hard_iron_ut.z = -60.0f;
+    cfg.soft_iron.m[0][0] = 1.15f, cfg.soft_iron.m[1][1] = 0.85f;
+    cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.06f;
+    inverse_normalised(&cfg.soft_iron, winv);
+    for (t = 0; t < trials; ++t) {
+        simulate(b, &cfg, EC_ORIENT_UNIFORM, (uint64_t)(100 + t), N);
+        CHECK(ec_magcal_fit(10, b->mag, N, 0.0f, 0, &alg) == EC_OK);
+        ref = alg;
+        CHECK(ec_magcal_refine(b->mag, N, 0.0f, &ref) == EC_OK);
+        kept += ref.refined;
+        w_alg += winv_error(&alg, winv), w_ref += winv_error(&ref, winv);
+        v_alg += pow(alg.hard_iron_ut.x - 120.0, 2) + pow(alg.hard_iron_ut.y, 2) + pow(alg.hard_iron_ut.z + 60.0, 2);
+        v_ref += pow(ref.hard_iron_ut.x - 120.0, 2) + pow(ref.hard_iron_ut.y, 2) + pow(ref.hard_iron_ut.z + 60.0, 2);
+    }
+    printf("3 uT noise, %d/%d refinements kept: W^-1 error %.4f -> %.4f, V RMS error %.3f -> %.3f uT\n",
+           kept, trials, w_alg / trials, w_ref / trials, sqrt(v_alg / trials), sqrt(v_ref / trials));
+    CHECK(kept > trials / 2);
+    CHECK(w_ref < w_alg);
+    CHECK(v_ref <= 1.05 * v_alg);
+}
+
+static void test_flat_turn_and_small_cap_are_refused(buf *b)
+{
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+    ec_sim_rng rng;
+    float roll[N], pitch[N], yaw[N];
+    ec_sim_out o = {b->ang, b->ang + N, b->ang + 2 * N, b->ang + 3 * N, b->acc, b->mag,
+                    b->c, b->c + 3 * N, b->s};
+    int model;
+    size_t i;
+    for (i = 0; i < N; ++i) roll[i] = 0.0f, pitch[i] = 0.0f, yaw[i] = 360.0f * (float)i / N;
+    cfg.hard_iron_ut.x = 80.0f;
+    cfg.mag_noise_ut = 0.3f;
+    ec_sim_rng_seed(&rng, 9u);
+    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, N, roll, pitch, yaw, &rng, &o) == EC_OK);
+    for (model = 4; model <= 10; model += 3) {
+        ec_magcal_result fit;
+        ec_magcal_figures q;
+        const ec_status st = ec_magcal_fit(model, b->mag, N, 0.0f, 1, &fit);
+        if (st == EC_ERR_DEGENERATE) continue; /* refused even more firmly */
+        CHECK(st == EC_OK);
+        CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+        CHECK(q.coverage_pct < 30.0f);
+        CHECK(ec_magcal_reasons(&fit, &q, N, NULL) & EC_MAGCAL_LOW_COVERAGE);
+    }
+}
+
+static void test_bad_input(buf *b)
+{
+    ec_magcal_result fit;
+    float plane[3 * 40];
+    int i;
+    CHECK(ec_magcal_fit(10, b->mag, 9, 0.0f, 0, &fit) == EC_ERR_TOO_FEW);
+    CHECK(ec_magcal_fit(5, b->mag, N, 0.0f, 0, &fit) == EC_ERR_MODE);
+    CHECK(ec_magcal_fit(10, b->mag, N, -1.0f, 0, &fit) == EC_ERR_FIELD);
+    CHECK(ec_magcal_fit(10, NULL, N, 0.0f, 0, &fit) == EC_ERR_NULL);
+    b->mag[7] = strtof("nan", NULL);
+    CHECK(ec_magcal_fit(4, b->mag, N, 0.0f, 0, &fit) == EC_ERR_NONFINITE);
+    for (i = 0; i < 40; ++i) { /* all samples on one line: no ellipsoid */
+        plane[3 * i] = (float)i, plane[3 * i + 1] = 2.0f * (float)i, plane[3 * i + 2] = 5.0f;
+    }
+    CHECK(ec_magcal_fit(10, plane, 40, 0.0f, 0, &fit) == EC_ERR_DEGENERATE);
+    CHECK(strcmp(ec_magcal_reason_str(EC_MAGCAL_LOW_COVERAGE), "insufficient_coverage") == 0);
+}
+
+int main(void)
+{
+    buf *b = malloc(sizeof *b);
+    if (!b) return 2;
+    test_noise_free_recovery(b);
+    test_reference_field_scaling(b);
+    test_refinement_reduces_noise_bias(b);
+    test_flat_turn_and_small_cap_are_refused(b);
+    test_bad_input(b);
+    free(b);
+    return CHECK_REPORT("test_magcal");
+}
