@@ -50,6 +50,7 @@ bench: $(STAMP) test-c
 	scripts/arm_check.sh build/arm >/dev/null
 	$(VPY) bench/bench_simulate.py --c-bench build/host/bench/c/bench_sim
 	$(VPY) bench/bench_compass.py --build build/host --arm-build build/arm
+	$(VPY) bench/bench_calibrate.py
 
 clean:
 	rm -rf build $(VENV) src/*.egg-info

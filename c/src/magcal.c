@@ -14,6 +14,7 @@
 #include "mathf_inline.h"
 
 #define QR_MAX 11 /* 10 monomials + 1 right-hand side */
+#define EC_MAGCAL_MAX_INDEPENDENT 300u
 
 /* Defaults, each with its reason. A calibration that would leave a large
  * heading error must not pass: on partial coverage a sphere (4) or an
@@ -560,7 +561,13 @@ static int fit_uncertainty(const ec_magcal_result *fit, const float *mag, size_t
     if ((int)n <= np || !samples_normalise(&s)) return 0;
     fit_to_params(fit, &s, th);
     cost = lm_cost(fit->model, &s, th, jtj, jtr);
+    /* Residual variance, and the information counted as if at most
+     * EC_MAGCAL_MAX_INDEPENDENT samples were independent: the noise-induced
+     * bias of a fit on partial coverage does not shrink with more samples,
+     * while (J^T J)^-1 would (measured: hemispheres at N = 1000 otherwise pass
+     * with 2-10 deg of heading error). */
     s2 = cost / (float)((int)n - np);
+    if (n > EC_MAGCAL_MAX_INDEPENDENT) s2 *= (float)n / (float)EC_MAGCAL_MAX_INDEPENDENT;
     for (i = 0; i < np; ++i) { /* diagonal of (J^T J)^-1, column by column */
         float a[81], e[9], x[9];
         memcpy(a, jtj, sizeof a);

@@ -18,31 +18,40 @@ from ecompass.errors import InputError
 
 
 def _f(x: float) -> str:
+    """Enough digits to read back the same float32."""
     return f"{float(x):.9g}"
+
+
+def _cf(x: float) -> str:
+    """A C float literal: 40 -> 40.0f (a bare 40f is not C)."""
+    text = _f(x)
+    if not any(ch in text for ch in ".en"):
+        text += ".0"
+    return text + "f"
 
 
 def to_c(cal) -> str:
     v, w = cal.hard_iron_ut, cal.inv_soft_iron
-    rows = ",\n    ".join("{" + ", ".join(f"{_f(x)}f" for x in row) + "}" for row in w)
+    rows = ",\n    ".join("{" + ", ".join(_cf(x) for x in row) + "}" for row in w)
     return (
         "/* Magnetic calibration from ecompass calibrate: Bc = W^-1 (Bp - V). */\n"
         "#ifndef ECOMPASS_CALIBRATION_CONSTANTS_H\n#define ECOMPASS_CALIBRATION_CONSTANTS_H\n\n"
         "#include \"ecompass/compass.h\"\n\n"
         f"/* model {cal.model}, B = {_f(cal.field_ut)} uT, fit error {_f(cal.fit_error_pct)} %, "
         f"coverage {_f(cal.coverage_pct)} %, accepted {str(bool(cal.accepted)).lower()} */\n"
-        f"#define EC_CAL_FIELD_UT {_f(cal.field_ut)}f\n"
+        f"#define EC_CAL_FIELD_UT {_cf(cal.field_ut)}\n"
         "static const ec_calibration EC_CAL = {\n"
-        f"    {{{', '.join(f'{_f(x)}f' for x in v)}}},\n"
+        f"    {{{', '.join(_cf(x) for x in v)}}},\n"
         f"    {{{{\n    {rows}}}}}\n}};\n\n#endif\n")
 
 
 def to_fusion(cal) -> str:
     v, w = cal.hard_iron_ut, cal.inv_soft_iron
-    flat = ", ".join(f"{_f(x)}f" for x in w.reshape(9))
+    flat = ", ".join(_cf(x) for x in w.reshape(9))
     return ("/* x-io Fusion: calibrated = FusionModelMagnetic(m, softIronMatrix, hardIronOffset)"
             " = S (m - h) */\n"
             f"const FusionMatrix softIronMatrix = {{{flat}}};\n"
-            f"const FusionVector hardIronOffset = {{{', '.join(f'{_f(x)}f' for x in v)}}};\n")
+            f"const FusionVector hardIronOffset = {{{', '.join(_cf(x) for x in v)}}};\n")
 
 
 def to_matlab(cal) -> str:

@@ -17,6 +17,7 @@ Example
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import List, Optional, TextIO, Union
@@ -33,6 +34,13 @@ from ecompass.errors import InputError
 _REASON_BITS = [1 << k for k in range(7)]
 SATURATED_LIMIT = 0.05
 MODELS = (4, 7, 10)
+#: A 4- or 7-element fit is "too simple" when the 10-element fit of the same
+#: samples has a fit error below 1 / MODEL_ERROR_RATIO of its own (less the
+#: allowance MODEL_ERROR_FLOOR_PCT): with noise alone the three agree within
+#: ~15 % at 30 samples, while a soft iron the model cannot express shows as a
+#: several-fold gap (and degrees of heading error, bench/bench_calibrate.py).
+MODEL_ERROR_RATIO = 1.5
+MODEL_ERROR_FLOOR_PCT = 0.3
 
 
 @dataclass(frozen=True)
@@ -87,7 +95,11 @@ class CalibrationResult(Calibration):
         }
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2) + "\n"
+        """Indented JSON with each vector (and matrix row) on one line."""
+        text = json.dumps(self.to_dict(), indent=2)
+        flat = re.sub(r"\[\s+([^\[\]{}]*?)\s+\]",
+                      lambda m: "[" + ", ".join(p.strip() for p in m.group(1).split(",")) + "]", text)
+        return flat + "\n"
 
     def save(self, path: Union[str, Path]) -> None:
         """Write the JSON atomically (what ``load_calibration`` reads)."""
@@ -184,9 +196,9 @@ def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[flo
             raise InputError(f"mag_ut: {b_used.shape[0]} usable samples; a {m}-element fit needs {m}")
         candidates = [m]
     results = []
+    ten = None
     for m in candidates:
         st, fit, figures, why = _fit_one(m, b_used, ref, bool(refine))
-        reasons = []
         if st == 13:  # EC_ERR_DEGENERATE: no ellipsoid
             results.append(_failed(m, b_used.shape[0], n_dropped))
             continue
@@ -195,19 +207,30 @@ def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[flo
         reasons = [_core.magcal_reason_str(bit) for bit in _REASON_BITS if why & bit]
         if b.shape[0] and n_sat > SATURATED_LIMIT * b.shape[0]:
             reasons.append("saturated_samples")
-        model_out, v, wi, b_ut, b_fit, fit_err, refined = fit
-        coverage, spread, wobble, _, sig_v, sig_w, sig_h = figures
-        res = CalibrationResult(
-            hard_iron_ut=np.array(v), inv_soft_iron=np.array(wi).reshape(3, 3),
-            model=model_out, field_ut=b_ut, fitted_field_ut=b_fit, fit_error_pct=fit_err,
-            coverage_pct=coverage, field_spread_pct=spread, wobble_pct=wobble,
-            hard_iron_sigma_ut=sig_v, soft_iron_sigma=sig_w, heading_sigma_deg=sig_h,
-            n_samples=int(b_used.shape[0]), n_dropped=n_dropped, refined=bool(refined),
-            accepted=not reasons, reasons=reasons)
+        if m < 10 and b_used.shape[0] >= 10:
+            if ten is None:
+                ten = _fit_one(10, b_used, ref, False)
+            if ten[0] == 0 and fit[5] > MODEL_ERROR_RATIO * ten[1][5] + MODEL_ERROR_FLOOR_PCT:
+                reasons.append("model_too_simple")
+        res = _result(fit, figures, reasons, b_used.shape[0], n_dropped)
+        if m == 10:
+            ten = (st, fit)
         if res.accepted:
             return res
         results.append(res)
     return results[0]
+
+
+def _result(fit, figures, reasons, n_samples, n_dropped) -> CalibrationResult:
+    model_out, v, wi, b_ut, b_fit, fit_err, refined = fit
+    coverage, spread, wobble, _, sig_v, sig_w, sig_h = figures
+    return CalibrationResult(
+        hard_iron_ut=np.array(v), inv_soft_iron=np.array(wi).reshape(3, 3),
+        model=model_out, field_ut=b_ut, fitted_field_ut=b_fit, fit_error_pct=fit_err,
+        coverage_pct=coverage, field_spread_pct=spread, wobble_pct=wobble,
+        hard_iron_sigma_ut=sig_v, soft_iron_sigma=sig_w, heading_sigma_deg=sig_h,
+        n_samples=int(n_samples), n_dropped=n_dropped, refined=bool(refined),
+        accepted=not reasons, reasons=reasons)
 
 
 def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:

@@ -209,3 +209,87 @@ def test_heading_bad_input(content, extra, fragment, tmp_path, capsys):
     assert code == 2 and stdout == ""
     assert len(err.strip().splitlines()) == 1 and fragment in err, err
     assert not out.exists()
+
+
+def _cal_input(tmp_path, **kw):
+    path = tmp_path / "sim.csv"
+    ecompass.simulate("ned", n=300, seed=4, orientations="uniform", **kw).to_csv(path)
+    return path
+
+
+def test_calibrate_writes_json_and_exit_0_when_accepted(tmp_path, capsys):
+    path = _cal_input(tmp_path, hard_iron_ut=(40, -25, 60), mag_noise_ut=0.3)
+    out = tmp_path / "cal.json"
+    code, stdout, err = run(["calibrate", str(path), "-o", str(out)], capsys)
+    assert code == 0 and stdout == ""
+    assert "accepted" in err and len(err.strip().splitlines()) == 1
+    data = json.loads(out.read_text())
+    assert data["accepted"] and data["model"] == 10 and data["n_samples"] == 300
+    np.testing.assert_allclose(data["hard_iron_ut"], [40, -25, 60], atol=0.3)
+    # the heading command applies it
+    code, stdout, _ = run(["heading", "--frame", "ned", "--calibration", str(out), str(path)], capsys)
+    assert code == 0 and all(line.endswith(",ok") for line in stdout.splitlines()[1:])
+
+
+def test_calibrate_exit_1_when_not_accepted_and_reasons_given(tmp_path, capsys):
+    path = tmp_path / "flat.csv"
+    ecompass.simulate("ned", roll_deg=np.zeros(200), pitch_deg=np.zeros(200),
+                      yaw_deg=np.linspace(0, 359, 200), hard_iron_ut=(30, 0, 0),
+                      mag_noise_ut=0.3, seed=1).to_csv(path)
+    code, stdout, _ = run(["calibrate", str(path)], capsys)
+    assert code == 1
+    data = json.loads(stdout)
+    assert not data["accepted"] and data["reasons"]
+
+
+def test_calibrate_counts_and_formats(tmp_path, capsys):
+    path = _cal_input(tmp_path, hard_iron_ut=(100, 20, -30))
+    text = path.read_text().splitlines()
+    header = text[0].split(",")
+    keep = [i for i, h in enumerate(header) if h.startswith("mag_") and h.endswith("_counts")]
+    counts = tmp_path / "counts.csv"
+    counts.write_text("\n".join(",".join(line.split(",")[i] for i in keep) for line in text) + "\n")
+    code, stdout, _ = run(["calibrate", "--model", "4", str(counts)], capsys)
+    assert code == 0
+    assert abs(json.loads(stdout)["hard_iron_ut"][0] - 100) < 0.1  # 0.1 uT counts
+    for fmt, marker in [("c", "ec_calibration EC_CAL"), ("fusion", "softIronMatrix"),
+                        ("matlab", "A = ["), ("ardupilot", "COMPASS_OFS_X")]:
+        code, stdout, _ = run(["calibrate", "--format", fmt, str(path)], capsys)
+        assert code == 0 and marker in stdout, fmt
+
+
+@pytest.mark.skipif(not C_BUILD, reason="needs the CMake build (make test)")
+def test_c_header_export_compiles_and_calibrates(tmp_path, capsys):
+    path = _cal_input(tmp_path, hard_iron_ut=(40, -25, 60))
+    header = tmp_path / "ec_cal.h"
+    assert run(["calibrate", "--format", "c", str(path), "-o", str(header)], capsys)[0] == 0
+    prog = tmp_path / "use.c"
+    prog.write_text('#include <stdio.h>\n#include "ec_cal.h"\n'
+                    "int main(void) {\n"
+                    "    ec_vec3 a = {0.0f, 0.0f, 1.0f}, m = {40.0f + 32.139f, -25.0f, 60.0f + 38.302f};\n"
+                    "    ec_attitude att;\n"
+                    "    if (ec_compass_solve(EC_FRAME_NED, a, m, &EC_CAL, &att) != EC_COMPASS_OK) return 1;\n"
+                    '    printf("%.3f\\n", (double)att.heading_deg);\n    return 0;\n}\n')
+    exe = tmp_path / "use"
+    lib = ROOT / C_BUILD / "libecompass.a"
+    subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", f"-I{ROOT / 'c' / 'include'}",
+                    f"-I{tmp_path}", str(prog), str(lib), "-lm", "-o", str(exe)], check=True)
+    heading = float(subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout)
+    assert min(heading, 360 - heading) < 0.05  # flat, facing north
+
+
+@pytest.mark.parametrize("content, extra, fragment", [
+    ("mag_x_ut,mag_y_ut\n1,2\n", [], "missing columns mag_x_ut"),
+    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--model", "10"], "needs 10"),
+    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--model", "5"], "--model"),
+    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,x\n", [], "x"),
+    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--format", "xml"], "--format"),
+])
+def test_calibrate_bad_input(content, extra, fragment, tmp_path, capsys):
+    path = tmp_path / "in.csv"
+    path.write_text(content)
+    out = tmp_path / "cal.json"
+    code, stdout, err = run(["calibrate"] + extra + [str(path), "-o", str(out)], capsys)
+    assert code == 2 and stdout == ""
+    assert len(err.strip().splitlines()) == 1 and fragment in err, err
+    assert not out.exists()
