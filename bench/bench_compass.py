@@ -128,7 +128,7 @@ def main() -> int:
         worst_c, worst_py = max(worst_c, c_ns[frame]), max(worst_py, py_ns)
 
         conv, a_sign = fusion_conv[frame]
-        m_peer = min(n, 200_000)  # per-call Python loop: time a slice
+        m_peer = n  # per-call Python loop over every sample
         acc64 = (a_sign * sim.accel_g[:m_peer]).astype(np.float64)
         mag64 = sim.mag_ut[:m_peer].astype(np.float64)
         t0 = time.perf_counter()
