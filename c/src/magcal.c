@@ -40,19 +40,12 @@ const ec_magcal_limits EC_MAGCAL_LIMITS_DEFAULT = {
 
 /* ---- sample access -------------------------------------------------------- */
 
-typedef struct {
-    const float *b;       /* [n][3] */
-    size_t n;
-    const float *wi;      /* W^-1 row-major, or NULL for raw samples */
-    float v[3];           /* V when wi != NULL */
-    float centre[3];
-    float scale;
-} samples;
+typedef ec__magcal_samples samples;
 
 static void sample_raw(const samples *s, size_t i, float t[3])
 {
     const float *b = s->b + 3 * i;
-    if (s->wi) {
+    if (s->has_cal) {
         const float x = b[0] - s->v[0], y = b[1] - s->v[1], z = b[2] - s->v[2];
         t[0] = s->wi[0] * x + s->wi[1] * y + s->wi[2] * z;
         t[1] = s->wi[3] * x + s->wi[4] * y + s->wi[5] * z;
@@ -73,34 +66,56 @@ static void sample_p(const samples *s, size_t i, float p[3])
     p[2] = (t[2] - s->centre[2]) * k;
 }
 
-/* Centre (mean) and scale (RMS radius about it); 0 if degenerate. */
-static int samples_normalise(samples *s)
+/* Sum of T(b_i) over [i0, i1). */
+static void acc_sum(const samples *s, size_t i0, size_t i1, float sum[3])
 {
-    float sum[3] = {0.0f, 0.0f, 0.0f}, r2 = 0.0f;
     size_t i;
-    s->centre[0] = s->centre[1] = s->centre[2] = 0.0f;
-    s->scale = 1.0f;
-    for (i = 0; i < s->n; ++i) {
+    for (i = i0; i < i1; ++i) {
         float t[3];
         sample_raw(s, i, t);
         sum[0] += t[0], sum[1] += t[1], sum[2] += t[2];
     }
-    for (i = 0; i < 3; ++i) s->centre[i] = sum[i] / (float)s->n;
-    for (i = 0; i < s->n; ++i) {
+}
+
+/* Add |T(b_i) - centre|^2 over [i0, i1) into *r2 (scale must be 1). The
+ * acc_* functions add into a running sum so that a pass split into slices
+ * rounds exactly as the pass in one go. */
+static void acc_r2(const samples *s, size_t i0, size_t i1, float *r2)
+{
+    size_t i;
+    for (i = i0; i < i1; ++i) {
         float p[3];
         sample_p(s, i, p);
-        r2 += p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+        *r2 += p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
     }
+}
+
+static void set_centre(samples *s, const float sum[3])
+{
+    int k;
+    for (k = 0; k < 3; ++k) s->centre[k] = sum[k] / (float)s->n;
+    s->scale = 1.0f;
+}
+
+static int set_scale(samples *s, float r2)
+{
     s->scale = sqrtf(r2 / (float)s->n);
     return s->scale > 0.0f && isfinite(s->scale);
 }
 
+/* Centre (mean) and scale (RMS radius about it); 0 if degenerate. */
+static int samples_normalise(samples *s)
+{
+    float sum[3] = {0.0f, 0.0f, 0.0f}, r2 = 0.0f;
+    acc_sum(s, 0, s->n, sum);
+    set_centre(s, sum);
+    acc_r2(s, 0, s->n, &r2);
+    return set_scale(s, r2);
+}
+
 /* ---- incremental QR by Givens rotations ------------------------------------ */
 
-typedef struct {
-    float r[QR_MAX][QR_MAX]; /* upper triangular */
-    int w;
-} qr;
+typedef ec__magcal_qr qr;
 
 static void qr_init(qr *q, int w)
 {
@@ -252,25 +267,38 @@ static int solve3(const float m[9], const float y[3], float x[3])
 
 /* ---- the fits --------------------------------------------------------------- */
 
-/* In scaled units: centre c, symmetric L (row-major) with |L (p - c)| = 1 on
- * the fitted ellipsoid. Returns 0 when no ellipsoid fits. */
-static int fit_scaled(int32_t model, const samples *s, float c[3], float l[9])
+static int qr_width(int32_t model) { return model == 4 ? 5 : model == 7 ? 7 : 10; }
+
+/* Fold the design rows of samples [i0, i1) into q (qr_init(q, qr_width)). */
+static void fold_range(int32_t model, const samples *s, qr *q, size_t i0, size_t i1)
 {
-    qr q;
-    float row[QR_MAX], x[QR_MAX];
+    float row[QR_MAX];
     size_t i;
-    int k;
-    for (k = 0; k < 9; ++k) l[k] = (k % 4 == 0) ? 1.0f : 0.0f;
-    if (model == 4) { /* |p|^2 = 2 p.c + (r^2 - |c|^2): linear in (c, k) */
-        qr_init(&q, 5);
-        for (i = 0; i < s->n; ++i) {
-            float p[3];
-            sample_p(s, i, p);
+    for (i = i0; i < i1; ++i) {
+        float p[3];
+        int m = 0;
+        sample_p(s, i, p);
+        if (model == 4) { /* |p|^2 = 2 p.c + (r^2 - |c|^2): linear in (c, k) */
             row[0] = 2.0f * p[0], row[1] = 2.0f * p[1], row[2] = 2.0f * p[2], row[3] = 1.0f;
             row[4] = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-            qr_fold(&q, row);
+        } else { /* quadric monomials x2 y2 z2 [xy xz yz] x y z 1 */
+            row[m++] = p[0] * p[0], row[m++] = p[1] * p[1], row[m++] = p[2] * p[2];
+            if (model == 10) row[m++] = p[0] * p[1], row[m++] = p[0] * p[2], row[m++] = p[1] * p[2];
+            row[m++] = p[0], row[m++] = p[1], row[m++] = p[2], row[m++] = 1.0f;
         }
-        if (!qr_solve_ls(&q, x)) return 0;
+        qr_fold(q, row);
+    }
+}
+
+/* From the folded factor, in scaled units: centre c and symmetric L with
+ * |L (p - c)| = 1 on the fitted ellipsoid. Returns 0 when no ellipsoid fits. */
+static int solve_scaled(int32_t model, const qr *q, float c[3], float l[9])
+{
+    float x[QR_MAX];
+    int k;
+    for (k = 0; k < 9; ++k) l[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    if (model == 4) {
+        if (!qr_solve_ls(q, x)) return 0;
         c[0] = x[0], c[1] = x[1], c[2] = x[2];
         {
             const float r2 = x[3] + c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
@@ -280,20 +308,10 @@ static int fit_scaled(int32_t model, const samples *s, float c[3], float l[9])
         return 1;
     }
     {
-        /* Quadric p^T A p + g.p + h = 0; monomials x2 y2 z2 [xy xz yz] x y z 1. */
+        /* Quadric p^T A p + g.p + h = 0 */
         const int full = model == 10, w = full ? 10 : 7;
         float a[9], g[3], h, ev[3], evec[9], kk, root[3];
-        qr_init(&q, w);
-        for (i = 0; i < s->n; ++i) {
-            float p[3];
-            int m = 0;
-            sample_p(s, i, p);
-            row[m++] = p[0] * p[0], row[m++] = p[1] * p[1], row[m++] = p[2] * p[2];
-            if (full) row[m++] = p[0] * p[1], row[m++] = p[0] * p[2], row[m++] = p[1] * p[2];
-            row[m++] = p[0], row[m++] = p[1], row[m++] = p[2], row[m++] = 1.0f;
-            qr_fold(&q, row);
-        }
-        qr_null_vector(&q, x);
+        qr_null_vector(q, x);
         memset(a, 0, sizeof a);
         a[0] = x[0], a[4] = x[1], a[8] = x[2];
         if (full) {
@@ -324,6 +342,14 @@ static int fit_scaled(int32_t model, const samples *s, float c[3], float l[9])
     }
 }
 
+static int fit_scaled(int32_t model, const samples *s, float c[3], float l[9])
+{
+    qr q;
+    qr_init(&q, qr_width(model));
+    fold_range(model, s, &q, 0, s->n);
+    return solve_scaled(model, &q, c, l);
+}
+
 /* From scaled (c, L) to uT; det W^-1 = 1 or |Bc| = field_ut. */
 static void unscale(int32_t model, const samples *s, const float c[3], const float l[9],
                     float field_ut, ec_magcal_result *out)
@@ -352,26 +378,34 @@ static void fit_to_samples(const ec_magcal_result *fit, const float *mag, size_t
     int i;
     s->b = mag;
     s->n = n;
-    s->wi = &fit->inv_soft_iron.m[0][0];
+    s->has_cal = 1;
+    for (i = 0; i < 9; ++i) s->wi[i] = fit->inv_soft_iron.m[i / 3][i % 3];
     s->v[0] = fit->hard_iron_ut.x, s->v[1] = fit->hard_iron_ut.y, s->v[2] = fit->hard_iron_ut.z;
     for (i = 0; i < 3; ++i) s->centre[i] = 0.0f;
     s->scale = 1.0f;
 }
 
-/* 50 sqrt(mean((|Bc|^2 - B^2)^2)) / B^2 */
-static float fit_error_pct(const ec_magcal_result *fit, const float *mag, size_t n)
+/* Add (|Bc|^2 / B^2 - 1)^2 over [i0, i1) into *sum. */
+static void acc_fit_error(const ec_magcal_result *fit, const float *mag, size_t i0, size_t i1,
+                          float *sum)
 {
     samples s;
-    float sum = 0.0f;
     const float b2 = fit->field_ut * fit->field_ut;
     size_t i;
-    fit_to_samples(fit, mag, n, &s);
-    for (i = 0; i < n; ++i) {
+    fit_to_samples(fit, mag, i1, &s);
+    for (i = i0; i < i1; ++i) {
         float t[3], e;
         sample_raw(&s, i, t);
         e = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / b2 - 1.0f;
-        sum += e * e;
+        *sum += e * e;
     }
+}
+
+/* 50 sqrt(mean((|Bc|^2 - B^2)^2)) / B^2 */
+static float fit_error_pct(const ec_magcal_result *fit, const float *mag, size_t n)
+{
+    float sum = 0.0f;
+    acc_fit_error(fit, mag, 0, n, &sum);
     return 50.0f * sqrtf(sum / (float)n);
 }
 
@@ -426,19 +460,17 @@ static void params_to_l(int32_t model, const float *th, float l[9])
     }
 }
 
-/* Cost sum r_i^2, r_i = |L (p_i - c)| - 1, and optionally J^T J, J^T r. */
-static float lm_cost(int32_t model, const samples *s, const float *th, float *jtj, float *jtr)
+/* Over samples [i0, i1): adds sum r_i^2, r_i = |L (p_i - c)| - 1, into
+ * *cost, and into the lower triangle of J^T J and J^T r when jtj is given. */
+static void lm_acc(int32_t model, const samples *s, const float *th, size_t i0, size_t i1,
+                   float *jtj, float *jtr, float *cost)
 {
     const int np = n_params(model);
-    float l[9], cost = 0.0f;
+    float l[9];
     size_t i;
     int a, b;
     params_to_l(model, th, l);
-    if (jtj) {
-        memset(jtj, 0, (size_t)(np * np) * sizeof(float));
-        memset(jtr, 0, (size_t)np * sizeof(float));
-    }
-    for (i = 0; i < s->n; ++i) {
+    for (i = i0; i < i1; ++i) {
         float p[3], d[3], u[3], rho, r, j[9];
         sample_p(s, i, p);
         d[0] = p[0] - th[0], d[1] = p[1] - th[1], d[2] = p[2] - th[2];
@@ -447,7 +479,7 @@ static float lm_cost(int32_t model, const samples *s, const float *th, float *jt
         u[2] = l[6] * d[0] + l[7] * d[1] + l[8] * d[2];
         rho = sqrtf(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         r = rho - 1.0f;
-        cost += r * r;
+        *cost += r * r;
         if (!jtj || !(rho > 0.0f)) continue;
         /* d rho / d c = -L u / rho (L symmetric) */
         for (a = 0; a < 3; ++a)
@@ -467,9 +499,27 @@ static float lm_cost(int32_t model, const samples *s, const float *th, float *jt
             for (b = 0; b <= a; ++b) jtj[a * np + b] += j[a] * j[b];
         }
     }
-    if (jtj)
-        for (a = 0; a < np; ++a)
-            for (b = a + 1; b < np; ++b) jtj[a * np + b] = jtj[b * np + a];
+}
+
+static void lm_symmetrise(float *jtj, int np)
+{
+    int a, b;
+    for (a = 0; a < np; ++a)
+        for (b = a + 1; b < np; ++b) jtj[a * np + b] = jtj[b * np + a];
+}
+
+/* lm_acc over all samples, with J^T J complete when asked for. */
+static float lm_cost(int32_t model, const samples *s, const float *th, float *jtj, float *jtr)
+{
+    const int np = n_params(model);
+    float cost;
+    if (jtj) {
+        memset(jtj, 0, (size_t)(np * np) * sizeof(float));
+        memset(jtr, 0, (size_t)np * sizeof(float));
+    }
+    cost = 0.0f;
+    lm_acc(model, s, th, 0, s->n, jtj, jtr, &cost);
+    if (jtj) lm_symmetrise(jtj, np);
     return cost;
 }
 
@@ -548,19 +598,14 @@ static void fit_to_params(const ec_magcal_result *fit, const samples *s, float *
  * and the heading error they cause for a horizontal field (deg): a hard-iron
  * error dV turns a horizontal field B by up to dV / B, a relative soft-iron
  * error e by up to e. Returns 0 when J^T J is singular (undetermined). */
-static int fit_uncertainty(const ec_magcal_result *fit, const float *mag, size_t n,
-                           ec_magcal_figures *q)
+/* The figures from a complete J^T J and cost on n samples of scale s. */
+static int uncertainty_finish(const ec_magcal_result *fit, float scale, size_t n,
+                              const float *jtj, float cost, ec_magcal_figures *q)
 {
-    samples s;
-    float th[9], jtj[81], jtr[9], cost, s2, var_c = 0.0f, var_l = 0.0f;
-    int np, i, k;
-    memset(&s, 0, sizeof s);
-    s.b = mag;
-    s.n = n;
-    np = n_params(fit->model);
-    if ((int)n <= np || !samples_normalise(&s)) return 0;
-    fit_to_params(fit, &s, th);
-    cost = lm_cost(fit->model, &s, th, jtj, jtr);
+    const int np = n_params(fit->model);
+    float s2, var_c = 0.0f, var_l = 0.0f;
+    int i, k;
+    if ((int)n <= np) return 0;
     /* Residual variance, and the information counted as if at most
      * EC_MAGCAL_MAX_INDEPENDENT samples were independent: the noise-induced
      * bias of a fit on partial coverage does not shrink with more samples,
@@ -570,20 +615,42 @@ static int fit_uncertainty(const ec_magcal_result *fit, const float *mag, size_t
     if (n > EC_MAGCAL_MAX_INDEPENDENT) s2 *= (float)n / (float)EC_MAGCAL_MAX_INDEPENDENT;
     for (i = 0; i < np; ++i) { /* diagonal of (J^T J)^-1, column by column */
         float a[81], e[9], x[9];
-        memcpy(a, jtj, sizeof a);
+        memcpy(a, jtj, (size_t)(np * np) * sizeof(float));
         for (k = 0; k < np; ++k) e[k] = k == i ? 1.0f : 0.0f;
         if (!cholesky_solve(a, np, e, x)) return 0;
         if (i < 3) var_c += s2 * x[i];
-        else if (fit->model == 4) var_l += s2 * x[i] / (th[3] * th[3]); /* relative radius */
         else var_l += s2 * x[i];
     }
-    q->hard_iron_sigma_ut = s.scale * sqrtf(var_c);
+    if (fit->model == 4) { /* the radius r: relative error var(r) / r^2 */
+        const float r = fit->field_ut / fit->inv_soft_iron.m[0][0] / scale;
+        var_l /= r * r;
+    }
+    q->hard_iron_sigma_ut = scale * sqrtf(var_c);
     q->soft_iron_sigma = sqrtf(var_l);
     {
         const float dv = q->hard_iron_sigma_ut / fit->fitted_field_ut;
         q->heading_sigma_deg = EC__RAD2DEG_F * sqrtf(dv * dv + var_l);
     }
     return isfinite(q->heading_sigma_deg);
+}
+
+/* Linearised covariance of the fit, cov = s2 (J^T J)^-1 with s2 the
+ * residual variance, reduced to 1-sigma figures: V (uT), W^-1 (relative),
+ * and the heading error they cause for a horizontal field (deg): a hard-iron
+ * error dV turns a horizontal field B by up to dV / B, a relative soft-iron
+ * error e by up to e. Returns 0 when J^T J is singular (undetermined). */
+static int fit_uncertainty(const ec_magcal_result *fit, const float *mag, size_t n,
+                           ec_magcal_figures *q)
+{
+    samples s;
+    float th[9], jtj[81], jtr[9], cost;
+    memset(&s, 0, sizeof s);
+    s.b = mag;
+    s.n = n;
+    if ((int)n <= n_params(fit->model) || !samples_normalise(&s)) return 0;
+    fit_to_params(fit, &s, th);
+    cost = lm_cost(fit->model, &s, th, jtj, jtr);
+    return uncertainty_finish(fit, s.scale, n, jtj, cost, q);
 }
 
 /* Coverage (% of the 100 regions) of the calibrated directions. */
@@ -676,60 +743,82 @@ static int region(const float u[3])
     return 10 * band + sector;
 }
 
-static float coverage_pct(const ec_magcal_result *fit, const float *mag, size_t n)
+/* Mark the regions of the directions of T(b_i), i in [i0, i1); add |T(b_i)|
+ * into *sum. Returns 0 on a zero or non-finite sample. */
+static int acc_cover(const samples *s, size_t i0, size_t i1, uint32_t occupied[4], float *sum)
 {
-    samples s;
-    uint32_t occupied[4] = {0u, 0u, 0u, 0u};
     size_t i;
-    int k, count = 0;
-    fit_to_samples(fit, mag, n, &s);
-    for (i = 0; i < n; ++i) {
+    for (i = i0; i < i1; ++i) {
         float t[3], m;
-        sample_raw(&s, i, t);
+        sample_raw(s, i, t);
         m = sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-        if (m > 0.0f) {
+        if (!(m > 0.0f) || !isfinite(m)) return 0;
+        {
             const float u[3] = {t[0] / m, t[1] / m, t[2] / m};
             const int r = region(u);
             occupied[r / 32] |= 1u << (r % 32);
         }
+        *sum += m;
     }
+    return 1;
+}
+
+static float count_regions(const uint32_t occupied[4])
+{
+    int k, count = 0;
     for (k = 0; k < 100; ++k) count += (int)((occupied[k / 32] >> (k % 32)) & 1u);
     return (float)count;
+}
+
+/* Add (|T(b_i)| - mean)^2 over [i0, i1) into *dev2: the spread's second pass. */
+static void acc_dev2(const samples *s, size_t i0, size_t i1, float mean, float *dev2)
+{
+    size_t i;
+    for (i = i0; i < i1; ++i) {
+        float t[3], d;
+        sample_raw(s, i, t);
+        d = sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) - mean;
+        *dev2 += d * d;
+    }
+}
+
+static float coverage_pct(const ec_magcal_result *fit, const float *mag, size_t n)
+{
+    samples s;
+    uint32_t occupied[4] = {0u, 0u, 0u, 0u};
+    float sum = 0.0f;
+    fit_to_samples(fit, mag, n, &s);
+    (void)acc_cover(&s, 0, n, occupied, &sum);
+    return count_regions(occupied);
+}
+
+/* Wobble from the scaled sphere fit (c) of the calibrated samples s. */
+static float wobble_pct(const samples *s, const float c[3], float field_ut)
+{
+    float o[3];
+    int k;
+    for (k = 0; k < 3; ++k) o[k] = s->centre[k] + s->scale * c[k];
+    return 100.0f * sqrtf(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]) / field_ut;
 }
 
 ec_status ec_magcal_quality(const float *mag_ut, size_t n, const ec_magcal_result *fit,
                             ec_magcal_figures *q)
 {
     samples s;
-    float sum = 0.0f, dev2 = 0.0f, mean, c[3], l[9];
-    size_t i;
-    int k;
+    uint32_t occupied[4] = {0u, 0u, 0u, 0u};
+    float sum = 0.0f, mean, dev2 = 0.0f, c[3], l[9];
     if (!fit || !q || (n > 0 && !mag_ut)) return EC_ERR_NULL;
     if (n == 0) return EC_ERR_TOO_FEW;
     fit_to_samples(fit, mag_ut, n, &s);
-    for (i = 0; i < n; ++i) {
-        float t[3], m;
-        sample_raw(&s, i, t);
-        m = sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-        if (!(m > 0.0f) || !isfinite(m)) return EC_ERR_NONFINITE;
-        sum += m;
-    }
-    q->coverage_pct = coverage_pct(fit, mag_ut, n);
+    if (!acc_cover(&s, 0, n, occupied, &sum)) return EC_ERR_NONFINITE;
+    q->coverage_pct = count_regions(occupied);
     mean = sum / (float)n;
-    for (i = 0; i < n; ++i) { /* second pass: no cancellation in the variance */
-        float t[3], d;
-        sample_raw(&s, i, t);
-        d = sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) - mean;
-        dev2 += d * d;
-    }
+    acc_dev2(&s, 0, n, mean, &dev2);
     q->field_spread_pct = 100.0f * sqrtf(dev2 / (float)n) / mean;
     /* wobble: centre of the sphere best fitting the calibrated samples */
     q->wobble_pct = NAN;
-    if (n >= 4 && samples_normalise(&s) && fit_scaled(4, &s, c, l)) {
-        float o[3];
-        for (k = 0; k < 3; ++k) o[k] = s.centre[k] + s.scale * c[k];
-        q->wobble_pct = 100.0f * sqrtf(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]) / fit->field_ut;
-    }
+    if (n >= 4 && samples_normalise(&s) && fit_scaled(4, &s, c, l))
+        q->wobble_pct = wobble_pct(&s, c, fit->field_ut);
     q->fit_error_pct = fit_error_pct(fit, mag_ut, n);
     if (!fit_uncertainty(fit, mag_ut, n, q))
         q->hard_iron_sigma_ut = q->soft_iron_sigma = q->heading_sigma_deg = INFINITY;
@@ -788,4 +877,166 @@ ec_status ec_magcal_apply(const ec_magcal_result *fit, const float *mag_ut, size
         calibrated_ut[3 * i + 2] = t[2];
     }
     return EC_OK;
+}
+
+/* ---- the same fit and figures in bounded slices --------------------------------- */
+
+enum {
+    J_MEAN, J_R2, J_FOLD, J_SOLVE, J_ERR, J_COVER, J_DEV,
+    J_WMEAN, J_WR2, J_WFOLD, J_WSOLVE, J_UNC, J_UNCFIN, J_DONE
+};
+
+static void job_finish(ec_magcal_job *j, ec_status st)
+{
+    j->status = st;
+    j->phase = J_DONE;
+}
+
+ec_status ec_magcal_job_start(ec_magcal_job *j, int32_t model, const float *mag_ut, size_t n,
+                              float field_ut)
+{
+    ec_status st;
+    if (!j) return EC_ERR_NULL;
+    memset(j, 0, sizeof *j);
+    j->model = model;
+    j->field_ut = field_ut;
+    j->raw.b = mag_ut;
+    j->raw.n = n;
+    j->raw.scale = 1.0f;
+    st = check_input(model, mag_ut, n, field_ut, j);
+    j->phase = J_MEAN;
+    if (st != EC_OK) job_finish(j, st);
+    return st;
+}
+
+/* Advance one stage's pass over [next, next + budget); 1 when the pass ended. */
+static int job_pass(ec_magcal_job *j, size_t budget, size_t *i0, size_t *i1)
+{
+    *i0 = j->next;
+    *i1 = j->raw.n - j->next < budget ? j->raw.n : j->next + budget;
+    j->next = *i1;
+    if (j->next < j->raw.n) return 0;
+    j->next = 0;
+    return 1;
+}
+
+int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
+{
+    const size_t n = j ? j->raw.n : 0;
+    const size_t budget = max_samples ? max_samples : 1;
+    size_t a, b;
+    float c[3], l[9];
+    if (!j || j->phase == J_DONE) return 0;
+    switch (j->phase) {
+    case J_MEAN:
+        if (job_pass(j, budget, &a, &b), acc_sum(&j->raw, a, b, j->sum), j->next == 0) {
+            set_centre(&j->raw, j->sum);
+            j->acc = 0.0f;
+            j->phase = J_R2;
+        }
+        break;
+    case J_R2:
+        if (job_pass(j, budget, &a, &b), acc_r2(&j->raw, a, b, &j->acc), j->next == 0) {
+            if (!set_scale(&j->raw, j->acc)) {
+                job_finish(j, EC_ERR_DEGENERATE);
+                break;
+            }
+            qr_init(&j->q, qr_width(j->model));
+            j->phase = J_FOLD;
+        }
+        break;
+    case J_FOLD:
+        if (job_pass(j, budget, &a, &b), fold_range(j->model, &j->raw, &j->q, a, b), j->next == 0)
+            j->phase = J_SOLVE;
+        break;
+    case J_SOLVE:
+        if (!solve_scaled(j->model, &j->q, c, l)) {
+            job_finish(j, EC_ERR_DEGENERATE);
+            break;
+        }
+        unscale(j->model, &j->raw, c, l, j->field_ut, &j->fit);
+        j->fit.refined = 0;
+        fit_to_samples(&j->fit, j->raw.b, n, &j->cal);
+        j->acc = 0.0f;
+        j->phase = J_ERR;
+        break;
+    case J_ERR:
+        if (job_pass(j, budget, &a, &b), acc_fit_error(&j->fit, j->raw.b, a, b, &j->acc),
+            j->next == 0) {
+            j->fit.fit_error_pct = 50.0f * sqrtf(j->acc / (float)n);
+            j->figures.fit_error_pct = j->fit.fit_error_pct;
+            j->acc = 0.0f;
+            j->phase = J_COVER;
+        }
+        break;
+    case J_COVER:
+        job_pass(j, budget, &a, &b);
+        if (!acc_cover(&j->cal, a, b, j->occupied, &j->acc)) {
+            job_finish(j, EC_ERR_NONFINITE);
+            break;
+        }
+        if (j->next == 0) {
+            j->figures.coverage_pct = count_regions(j->occupied);
+            j->sum[0] = j->acc / (float)n; /* mean |Bc| */
+            j->acc = 0.0f;
+            j->phase = J_DEV;
+        }
+        break;
+    case J_DEV:
+        if (job_pass(j, budget, &a, &b), acc_dev2(&j->cal, a, b, j->sum[0], &j->acc),
+            j->next == 0) {
+            j->figures.field_spread_pct = 100.0f * sqrtf(j->acc / (float)n) / j->sum[0];
+            j->sum[0] = j->sum[1] = j->sum[2] = 0.0f;
+            j->phase = J_WMEAN;
+        }
+        break;
+    case J_WMEAN:
+        if (job_pass(j, budget, &a, &b), acc_sum(&j->cal, a, b, j->sum), j->next == 0) {
+            set_centre(&j->cal, j->sum);
+            j->acc = 0.0f;
+            j->phase = J_WR2;
+        }
+        break;
+    case J_WR2:
+        if (job_pass(j, budget, &a, &b), acc_r2(&j->cal, a, b, &j->acc), j->next == 0) {
+            j->figures.wobble_pct = NAN;
+            if (n >= 4 && set_scale(&j->cal, j->acc)) {
+                qr_init(&j->q, qr_width(4));
+                j->phase = J_WFOLD;
+            } else {
+                j->q.w = 0; /* no wobble */
+                j->phase = J_WSOLVE;
+            }
+        }
+        break;
+    case J_WFOLD:
+        if (job_pass(j, budget, &a, &b), fold_range(4, &j->cal, &j->q, a, b), j->next == 0)
+            j->phase = J_WSOLVE;
+        break;
+    case J_WSOLVE:
+        if (j->q.w == 5 && solve_scaled(4, &j->q, c, l))
+            j->figures.wobble_pct = wobble_pct(&j->cal, c, j->fit.field_ut);
+        fit_to_params(&j->fit, &j->raw, j->th);
+        memset(j->jtj, 0, sizeof j->jtj);
+        memset(j->jtr, 0, sizeof j->jtr);
+        j->acc = 0.0f;
+        j->phase = (int)n > n_params(j->model) ? J_UNC : J_UNCFIN;
+        break;
+    case J_UNC:
+        if (job_pass(j, budget, &a, &b),
+            lm_acc(j->model, &j->raw, j->th, a, b, j->jtj, j->jtr, &j->acc), j->next == 0)
+            j->phase = J_UNCFIN;
+        break;
+    case J_UNCFIN:
+        lm_symmetrise(j->jtj, n_params(j->model));
+        if (!uncertainty_finish(&j->fit, j->raw.scale, n, j->jtj, j->acc, &j->figures))
+            j->figures.hard_iron_sigma_ut = j->figures.soft_iron_sigma =
+                j->figures.heading_sigma_deg = INFINITY;
+        job_finish(j, EC_OK);
+        break;
+    default:
+        job_finish(j, EC_ERR_MODE);
+        break;
+    }
+    return j->phase != J_DONE;
 }

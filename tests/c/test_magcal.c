@@ -175,6 +175,35 @@ static void test_flat_turn_and_small_cap_are_refused(buf *b)
     }
 }
 
+static void test_sliced_job_equals_one_shot(buf *b)
+{
+    /* The job in slices of 7 samples gives the one-shot fit and figures bit
+     * for bit, for every model. */
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+    int model;
+    cfg.hard_iron_ut.x = 70.0f, cfg.soft_iron.m[1][1] = 0.8f, cfg.mag_noise_ut = 0.4f;
+    simulate(b, &cfg, EC_ORIENT_UNIFORM, 77u, N);
+    for (model = 4; model <= 10; model += 3) {
+        ec_magcal_job job;
+        ec_magcal_result fit;
+        ec_magcal_figures q;
+        int steps = 0;
+        CHECK(ec_magcal_fit_algebraic(model, b->mag, N, 0.0f, &fit) == EC_OK);
+        CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+        CHECK(ec_magcal_job_start(&job, model, b->mag, N, 0.0f) == EC_OK);
+        while (ec_magcal_job_step(&job, 7)) ++steps;
+        CHECK(job.status == EC_OK);
+        CHECK(steps > 8 * (N / 7));
+        CHECK(memcmp(&job.fit, &fit, sizeof fit) == 0);
+        CHECK(memcmp(&job.figures, &q, sizeof q) == 0);
+    }
+    {
+        ec_magcal_job job;
+        CHECK(ec_magcal_job_start(&job, 10, b->mag, 5, 0.0f) == EC_ERR_TOO_FEW);
+        CHECK(ec_magcal_job_step(&job, 7) == 0 && job.status == EC_ERR_TOO_FEW);
+    }
+}
+
 static void test_bad_input(buf *b)
 {
     ec_magcal_result fit;
@@ -201,6 +230,7 @@ int main(void)
     test_reference_field_scaling(b);
     test_refinement_reduces_noise_bias(b);
     test_flat_turn_and_small_cap_are_refused(b);
+    test_sliced_job_equals_one_shot(b);
     test_bad_input(b);
     free(b);
     return CHECK_REPORT("test_magcal");

@@ -89,6 +89,56 @@ typedef struct {
 
 extern const ec_magcal_limits EC_MAGCAL_LIMITS_DEFAULT;
 
+/* Internal state types, public only so that callers can own a job by value
+ * (sizeof); treat their fields as private. */
+typedef struct {
+    const float *b;   /* [n][3] samples */
+    size_t n;
+    int32_t has_cal;  /* apply wi, v before use */
+    float wi[9], v[3];
+    float centre[3], scale;
+} ec__magcal_samples;
+
+typedef struct {
+    float r[11][11]; /* upper-triangular factor */
+    int32_t w;
+} ec__magcal_qr;
+
+/**
+ * A fit with its quality figures, computed in bounded slices so that a
+ * sensor loop can run it one ec_magcal_job_step() per period. Caller-owned,
+ * about 1 KB; no pointers into itself, so it may be copied.
+ */
+typedef struct {
+    int32_t model, phase;
+    float field_ut;
+    size_t next;
+    ec__magcal_samples raw, cal;
+    ec__magcal_qr q;
+    float sum[3], acc;
+    uint32_t occupied[4];
+    float th[9], jtj[81], jtr[9];
+    ec_magcal_result fit;
+    ec_magcal_figures figures;
+    ec_status status;
+} ec_magcal_job;
+
+/**
+ * Start an algebraic fit of @p model to n samples plus its figures (as
+ * ec_magcal_fit_algebraic() then ec_magcal_quality(); no refinement). The
+ * samples must stay unchanged until the job is done.
+ * @return EC_OK, or the input error (then the job is done with that status)
+ */
+ec_status ec_magcal_job_start(ec_magcal_job *job, int32_t model, const float *mag_ut,
+                              size_t n, float field_ut);
+
+/**
+ * Advance the job by at most @p max_samples sample visits (at least one
+ * stage without samples). @return 1 while running, 0 when done: then
+ * job->status, job->fit and job->figures hold the result.
+ */
+int ec_magcal_job_step(ec_magcal_job *job, size_t max_samples);
+
 /** Reasons a calibration is not accepted (bit flags). */
 enum {
     EC_MAGCAL_TOO_FEW_SAMPLES = 1u << 0,
