@@ -16,5 +16,14 @@ if [ "$((data + bss))" -ne 0 ]; then echo "FAIL: .data + .bss = $((data + bss)) 
 bad=$(arm-none-eabi-nm "$lib" | grep -E ' (U|T|t) (malloc|calloc|realloc|free|__aeabi_d[a-z0-9_]*)$' || true)
 if [ -n "$bad" ]; then echo "FAIL: forbidden symbols:"; echo "$bad"; fail=1; fi
 echo "undefined symbols: $(arm-none-eabi-nm "$lib" | awk '$1 == "U" {print $2}' | grep -v '^ec_\|^EC_' | sort -u | tr '\n' ' ')"
+# The firmware example, linked for Cortex-M4F (only compiled, not run): code
+# size and the RAM of its static engine + storage for 256 samples.
+elf="$build/online_demo.elf"
+arm-none-eabi-gcc -std=c99 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -Os \
+  -ffunction-sections -fdata-sections -fno-math-errno -fno-trapping-math -ffp-contract=off \
+  -Wall -Wextra -Werror -DEC_EXAMPLE_QUIET -Ic/include examples/c/online_demo.c "$lib" \
+  --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections -lm -o "$elf"
+echo "examples/c/online_demo.c for Cortex-M4F (capacity 256; .bss = engine + storage):"
+arm-none-eabi-size "$elf"
 [ "$fail" -eq 0 ] && echo "arm check: .text $text B, .data+.bss 0 B, no heap, no soft-double: ok"
 exit "$fail"

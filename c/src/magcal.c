@@ -523,8 +523,8 @@ static float lm_cost(int32_t model, const samples *s, const float *th, float *jt
     return cost;
 }
 
-/* Solve (m) x = y, m symmetric positive definite np x np, by Cholesky. */
-static int cholesky_solve(float *m, int np, const float *y, float *x)
+/* Cholesky factor m = L L^T in place (lower triangle); 0 if not positive definite. */
+static int cholesky_factor(float *m, int np)
 {
     int i, j, k;
     for (j = 0; j < np; ++j) {
@@ -539,6 +539,13 @@ static int cholesky_solve(float *m, int np, const float *y, float *x)
             m[i * np + j] = t / d;
         }
     }
+    return 1;
+}
+
+/* Solve L L^T x = y with a factor from cholesky_factor (x may alias y). */
+static void cholesky_apply(const float *m, int np, const float *y, float *x)
+{
+    int i, k;
     for (i = 0; i < np; ++i) {
         float t = y[i];
         for (k = 0; k < i; ++k) t -= m[i * np + k] * x[k];
@@ -549,6 +556,13 @@ static int cholesky_solve(float *m, int np, const float *y, float *x)
         for (k = i + 1; k < np; ++k) t -= m[k * np + i] * x[k];
         x[i] = t / m[i * np + i];
     }
+}
+
+/* Solve (m) x = y, m symmetric positive definite np x np, by Cholesky. */
+static int cholesky_solve(float *m, int np, const float *y, float *x)
+{
+    if (!cholesky_factor(m, np)) return 0;
+    cholesky_apply(m, np, y, x);
     return 1;
 }
 
@@ -613,13 +627,17 @@ static int uncertainty_finish(const ec_magcal_result *fit, float scale, size_t n
      * with 2-10 deg of heading error). */
     s2 = cost / (float)((int)n - np);
     if (n > EC_MAGCAL_MAX_INDEPENDENT) s2 *= (float)n / (float)EC_MAGCAL_MAX_INDEPENDENT;
-    for (i = 0; i < np; ++i) { /* diagonal of (J^T J)^-1, column by column */
-        float a[81], e[9], x[9];
+    {
+        float a[81];
         memcpy(a, jtj, (size_t)(np * np) * sizeof(float));
-        for (k = 0; k < np; ++k) e[k] = k == i ? 1.0f : 0.0f;
-        if (!cholesky_solve(a, np, e, x)) return 0;
-        if (i < 3) var_c += s2 * x[i];
-        else var_l += s2 * x[i];
+        if (!cholesky_factor(a, np)) return 0;
+        for (i = 0; i < np; ++i) { /* diagonal of (J^T J)^-1, column by column */
+            float e[9], x[9];
+            for (k = 0; k < np; ++k) e[k] = k == i ? 1.0f : 0.0f;
+            cholesky_apply(a, np, e, x);
+            if (i < 3) var_c += s2 * x[i];
+            else var_l += s2 * x[i];
+        }
     }
     if (fit->model == 4) { /* the radius r: relative error var(r) / r^2 */
         const float r = fit->field_ut / fit->inv_soft_iron.m[0][0] / scale;
@@ -848,6 +866,11 @@ uint32_t ec_magcal_reasons(const ec_magcal_result *fit, const ec_magcal_figures 
     return why;
 }
 
+int ec_magcal_model_too_simple(float lower_pct, float ten_pct)
+{
+    return lower_pct > 1.5f * ten_pct + 0.3f;
+}
+
 const char *ec_magcal_reason_str(uint32_t bit)
 {
     switch (bit) {
@@ -858,6 +881,7 @@ const char *ec_magcal_reason_str(uint32_t bit)
     case EC_MAGCAL_SOFT_IRON: return "implausible_soft_iron";
     case EC_MAGCAL_FIT_FAILED: return "fit_failed";
     case EC_MAGCAL_UNCERTAIN: return "uncertain";
+    case EC_MAGCAL_MODEL_TOO_SIMPLE: return "model_too_simple";
     default: return "unknown";
     }
 }

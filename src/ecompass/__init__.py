@@ -10,10 +10,11 @@ from ecompass.errors import InputError
 from ecompass.exports import export
 from ecompass.frames import EULER_RANGES_DEG, FRAME_CODES
 from ecompass.magcal import CalibrationResult, calibrate
+from ecompass.online import OnlineCalibrator
 from ecompass.simulation import Simulation, simulate
 
 __version__ = "0.1.0"
 
-__all__ = ["Attitude", "Calibration", "CalibrationResult", "calibrate", "export", "EULER_RANGES_DEG", "FRAME_CODES", "InputError",
+__all__ = ["Attitude", "Calibration", "CalibrationResult", "calibrate", "export", "EULER_RANGES_DEG", "FRAME_CODES", "InputError", "OnlineCalibrator",
            "SIM_COLUMNS", "STATUS_NAMES", "Simulation", "attitude", "load_calibration",
            "simulate", "tilt", "__version__"]

@@ -31,7 +31,7 @@ from ecompass.errors import InputError
 
 #: Reason words, one per EC_MAGCAL_* bit of the C core, plus the Python-side
 #: "saturated_samples" (more than SATURATED_LIMIT of the rows were clamped).
-_REASON_BITS = [1 << k for k in range(7)]
+_REASON_BITS = [1 << k for k in range(7)]  # EC_MAGCAL_* bits 0-6 (7 is model_too_simple)
 SATURATED_LIMIT = 0.05
 MODELS = (4, 7, 10)
 #: A 4- or 7-element fit is "too simple" when the 10-element fit of the same

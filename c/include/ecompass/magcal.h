@@ -147,8 +147,18 @@ enum {
     EC_MAGCAL_FIT_ERROR = 1u << 3,
     EC_MAGCAL_SOFT_IRON = 1u << 4,
     EC_MAGCAL_FIT_FAILED = 1u << 5,
-    EC_MAGCAL_UNCERTAIN = 1u << 6
+    EC_MAGCAL_UNCERTAIN = 1u << 6,
+    EC_MAGCAL_MODEL_TOO_SIMPLE = 1u << 7
 };
+
+/**
+ * 1 when a 4- or 7-element fit with fit error @p lower_pct is too simple
+ * for data whose 10-element fit error is @p ten_pct: lower > 1.5 ten + 0.3 %.
+ * With noise alone the three fit errors agree within ~15 % at 30 samples;
+ * a soft iron the lower model cannot express shows as a several-fold gap and
+ * degrees of heading error (bench/bench_calibrate.py).
+ */
+int ec_magcal_model_too_simple(float lower_pct, float ten_pct);
 
 /**
  * Algebraic fit of @p model (4, 7 or 10) to n samples.

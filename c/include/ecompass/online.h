@@ -1,0 +1,170 @@
+/**
+ * @file online.h
+ * @brief Online magnetic calibration for firmware: a direction-binned
+ * measurement buffer, periodic time-sliced fits, acceptance with fit-error
+ * aging, detection of a changed magnetic environment, and a CRC-checked
+ * flash blob.
+ *
+ * Use from a sensor loop, one call of each per sample:
+ *
+ *     ec_online_update(&e, mag_ut, t_s);   // store the sample (bounded cost)
+ *     ec_online_step(&e, &event);          // one slice of fit work, if any
+ *
+ * Buffer. The caller owns the state and EC_ONLINE_STORAGE_BYTES(capacity)
+ * bytes of sample storage; there is no heap. A sample is binned by the
+ * direction of its calibrated field (before the first calibration, or after
+ * a change of environment, by its direction from the buffer's mean: the raw
+ * direction is dominated by the hard iron) into at most capacity equal-area
+ * regions of the sphere (b bands of equal height in z x s sectors, s ~ 2b;
+ * 11 x 23 for 256), so a full buffer keeps one sample per region:
+ *  - a sample within min_distance_ut (L1) of any stored sample is not
+ *    stored twice (so sensor noise of a still device adds nothing);
+ *  - a sample in an occupied region replaces the one there;
+ *  - a sample in a new region is appended, or, when the buffer is full,
+ *    retires the oldest stored sample.
+ * So a device held still cannot fill the buffer with one direction. The
+ * binning needs no accelerometer.
+ *
+ * Fits. Every fit_interval updates (once min_samples[0] samples are
+ * stored) a round tries the 10-, 7- and 4-element models whose minimum
+ * sample count is met, highest first, each as an ec_magcal_job run
+ * slice_samples sample visits per step, on a snapshot of the buffer taken
+ * when the round starts (the buffer keeps collecting meanwhile). A candidate
+ * is accepted when ec_magcal_reasons() finds nothing (with a predicted
+ * heading sigma bound of 0.5 deg by default), the lower models are not too
+ * simple for the round's 10-element fit, and either there is no current
+ * calibration, or the current one is stale, or the candidate's fit error is
+ * at most the current calibration's aged fit error, or it is a higher
+ * model, or its predicted heading uncertainty is lower (fit errors are
+ * noise-dominated once the model is right). Aging adds age_pct_per_day to the current
+ * fit error per day, so a calibration is eventually refreshed.
+ *
+ * Changed environment. A running mean (window change_window) of
+ * | |W^-1 (b - V)| / B - 1 | over incoming samples above change_misfit_pct
+ * means the calibration no longer fits (the device moved to another mount,
+ * a magnet came near): the buffer is cleared, the calibration is marked
+ * stale (still reported, replaced by the next acceptable fit) and collection
+ * restarts. Aging alone would take days.
+ *
+ * Cost, the documented bound (x86 instructions per call, callgrind, checked
+ * by bench/bench_online.py at capacity 256 and slice 24):
+ *   ec_online_update <= 6000 (the duplicate and region scan: ~20 per stored
+ *                       sample, plus the misfit monitor),
+ *   ec_online_step   <= 20000 (at most slice_samples visits of the costliest
+ *                       pass, ~780 instructions each, or one solve stage).
+ * Memory: sizeof(ec_online) (~1.5 KB) + EC_ONLINE_STORAGE_BYTES(capacity)
+ * (7.5 KB for 256) + about 1 KB of stack.
+ */
+#ifndef ECOMPASS_ONLINE_H
+#define ECOMPASS_ONLINE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ecompass/magcal.h"
+#include "ecompass/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Bytes of sample storage for @p capacity samples: the buffer (float[3],
+ * uint32 stamp, uint16 region) and a float[3] snapshot that a fit reads
+ * while the buffer keeps collecting. 30 bytes per sample: 7.5 KB for 256. */
+#define EC_ONLINE_STORAGE_BYTES(capacity) ((size_t)(capacity) * 30u)
+
+/** Size of the persisted calibration blob, bytes. */
+#define EC_ONLINE_BLOB_BYTES 76u
+
+/** Engine settings; copy EC_ONLINE_CONFIG_DEFAULT and edit. */
+typedef struct {
+    uint16_t capacity;         /**< stored samples, 16..4096 (default 256) */
+    uint16_t slice_samples;    /**< sample visits per step (default 24) */
+    uint16_t min_samples[3];   /**< stored samples before trying 4, 7, 10 elements */
+    uint16_t change_window;    /**< samples in the running misfit (default 50) */
+    uint32_t fit_interval;     /**< updates between fit rounds (default 200) */
+    float min_distance_ut;     /**< L1 distance under which a sample is a duplicate (5 uT) */
+    float age_pct_per_day;     /**< fit-error aging (1 % per day) */
+    float update_rate_hz;      /**< clock when update() gets no time (100 Hz) */
+    float change_misfit_pct;   /**< running misfit that means a changed environment (10 %) */
+    ec_magcal_limits limits;   /**< acceptance bounds (EC_MAGCAL_LIMITS_DEFAULT) */
+} ec_online_config;
+
+extern const ec_online_config EC_ONLINE_CONFIG_DEFAULT;
+
+/** Reason bit (beside the EC_MAGCAL_* ones) of a candidate that passed
+ * acceptance but was not better than the current calibration. */
+#define EC_ONLINE_NOT_BETTER (1u << 8)
+
+/** What a step decided. */
+typedef enum {
+    EC_ONLINE_NONE = 0,     /**< nothing decided (collecting, or a fit in progress) */
+    EC_ONLINE_ACCEPTED = 1, /**< a new calibration was accepted */
+    EC_ONLINE_REJECTED = 2, /**< a fit round ended with no acceptable candidate */
+    EC_ONLINE_RESET = 3     /**< a changed environment cleared the buffer */
+} ec_online_event;
+
+/** The engine (caller-owned; about 1.3 KB plus the sample storage). */
+typedef struct {
+    ec_online_config cfg;
+    float *mag;        /* [capacity][3] */
+    float *snap;       /* [capacity][3] what the running fit reads */
+    uint32_t round_count; /* samples in the snapshot */
+    uint32_t bands, sectors; /* the region grid */
+    uint32_t *stamp;   /* [capacity] update count when stored */
+    uint16_t *region;  /* [capacity] */
+    uint32_t count, clock, last_round, cal_clock;
+    float sum[3];      /* sum of stored samples */
+    float time_s, cal_time_s, misfit;
+    int32_t have_cal, stale, fitting, round_next, round_models[3];
+    float round_ten_error_pct;
+    ec_magcal_result cal;
+    ec_magcal_figures cal_figures;
+    ec_magcal_job job;
+    int32_t last_event, last_model;
+    uint32_t last_reasons, n_accepted, n_rejected, n_resets;
+} ec_online;
+
+/**
+ * Initialise with caller storage of at least EC_ONLINE_STORAGE_BYTES(cfg->capacity)
+ * bytes, aligned for float. @return EC_OK, EC_ERR_NULL, or EC_ERR_MODE for a bad config
+ */
+ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storage,
+                         size_t storage_bytes);
+
+/**
+ * Offer one magnetometer sample (uT, raw) taken at @p t_s seconds (a
+ * negative t_s means "one update period after the last"). Non-finite samples
+ * are refused with EC_ERR_NONFINITE and change nothing. May detect a changed
+ * environment (then ec_online_step reports EC_ONLINE_RESET).
+ */
+ec_status ec_online_update(ec_online *e, const float mag_ut[3], float t_s);
+
+/** One slice of fit work; *event (may be NULL) tells what was decided. */
+ec_status ec_online_step(ec_online *e, ec_online_event *event);
+
+/** Clear the buffer (after a disturbance or a mechanical change); the calibration stays. */
+ec_status ec_online_clear(ec_online *e);
+
+/** Aged fit error of the current calibration, %, or +inf without one (or when stale). */
+float ec_online_aged_error_pct(const ec_online *e);
+
+/**
+ * Serialise the current calibration: little-endian, magic "ECMC", version
+ * 1, model, V, W^-1, B, fitted B, fit error, CRC-32 (IEEE 802.3) of the
+ * preceding 72 bytes. @return EC_OK, EC_ERR_NULL, or EC_ERR_TOO_FEW without a calibration
+ */
+ec_status ec_online_save(const ec_online *e, uint8_t blob[EC_ONLINE_BLOB_BYTES]);
+
+/**
+ * Restore a calibration from a blob; a blob with a wrong magic, version,
+ * length, CRC, model or a non-finite value is refused (EC_ERR_DEGENERATE)
+ * and nothing changes. The restored calibration is current and not stale.
+ */
+ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTES]);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ECOMPASS_ONLINE_H */

@@ -1,0 +1,346 @@
+/* Online magnetic calibration; the buffer rules, the fit schedule, the
+ * acceptance and the blob layout are documented in ecompass/online.h. */
+#include "ecompass/online.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "mathf_inline.h"
+
+const ec_online_config EC_ONLINE_CONFIG_DEFAULT = {
+    256u,              /* capacity */
+    24u,               /* slice: ~650 instructions per sample in the 10-element fold */
+    {40u, 80u, 100u},  /* min samples for 4, 7, 10 elements */
+    50u,               /* change window, samples */
+    200u,              /* fit interval, updates: 2 s at 100 Hz */
+    5.0f,              /* duplicate distance, uT (companion software, REFERENCES.md) */
+    1.0f,              /* aging, % per day (companion software) */
+    100.0f,            /* update rate, Hz */
+    10.0f,             /* changed-environment misfit, %: well above the 3 % fit-error
+                        * bound and the extrapolation error of a partial-coverage
+                        * calibration in directions it has not seen (4 % reset
+                        * good calibrations in simulation); a new mount moving V by
+                        * 10 uT gives ~20 % */
+    /* The offline bounds, but a predicted heading sigma of 0.5 deg: a firmware
+     * keeps what it accepts, and the true error runs up to ~2x the prediction */
+    {10.0f, 90.0f, 3.0f, {70.0f, 70.0f, 40.0f}, {12u, 21u, 30u}, 3.0f, 0.5f}
+};
+
+/* Equal-area regions: bands of equal height in z (equal area, Archimedes)
+ * times equal sectors; bands x sectors <= capacity, so a full buffer holds
+ * one sample per region and never has to retire coverage it has. */
+static uint16_t region_of(const ec_online *e, const float d[3])
+{
+    const float m = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const int nb = (int)e->bands, ns = (int)e->sectors;
+    int band, sector;
+    if (!(m > 0.0f)) return 0u;
+    band = (int)((d[2] / m + 1.0f) * 0.5f * (float)nb);
+    sector = (int)((ec__atan2_deg(d[1], d[0]) + 180.0f) * ((float)ns / 360.0f));
+    band = band < 0 ? 0 : band > nb - 1 ? nb - 1 : band;
+    sector = sector < 0 ? 0 : sector > ns - 1 ? ns - 1 : sector;
+    return (uint16_t)(ns * band + sector);
+}
+
+static void calibrated(const ec_magcal_result *c, const float b[3], float out[3])
+{
+    const float x = b[0] - c->hard_iron_ut.x, y = b[1] - c->hard_iron_ut.y,
+                z = b[2] - c->hard_iron_ut.z;
+    int k;
+    for (k = 0; k < 3; ++k)
+        out[k] = c->inv_soft_iron.m[k][0] * x + c->inv_soft_iron.m[k][1] * y +
+                 c->inv_soft_iron.m[k][2] * z;
+}
+
+ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storage,
+                         size_t storage_bytes)
+{
+    const ec_online_config *c = cfg ? cfg : &EC_ONLINE_CONFIG_DEFAULT;
+    uint8_t *p = (uint8_t *)storage;
+    if (!e || !storage) return EC_ERR_NULL;
+    if (c->capacity < 16u || c->capacity > 4096u || c->slice_samples == 0u ||
+        c->change_window == 0u || c->fit_interval == 0u || !(c->update_rate_hz > 0.0f) ||
+        !(c->min_samples[0] >= 4u && c->min_samples[1] >= 7u && c->min_samples[2] >= 10u) ||
+        !(c->min_distance_ut >= 0.0f) || !(c->age_pct_per_day >= 0.0f) ||
+        !(c->change_misfit_pct > 0.0f))
+        return EC_ERR_MODE;
+    if (storage_bytes < EC_ONLINE_STORAGE_BYTES(c->capacity)) return EC_ERR_TOO_FEW;
+    memset(e, 0, sizeof *e);
+    e->cfg = *c;
+    e->mag = (float *)(void *)p;
+    e->snap = (float *)(void *)(p + 12u * c->capacity);
+    e->stamp = (uint32_t *)(void *)(p + 24u * c->capacity);
+    e->region = (uint16_t *)(void *)(p + 28u * c->capacity);
+    e->last_model = 0;
+    /* about twice as many sectors as bands keeps the regions square-ish */
+    e->bands = 1u;
+    while ((e->bands + 1u) * (e->bands + 1u) * 2u <= c->capacity) e->bands++;
+    e->sectors = c->capacity / e->bands;
+    return EC_OK;
+}
+
+ec_status ec_online_clear(ec_online *e)
+{
+    if (!e) return EC_ERR_NULL;
+    e->count = 0u;
+    e->sum[0] = e->sum[1] = e->sum[2] = 0.0f;
+    e->fitting = 0; /* a round on the old samples is abandoned */
+    return EC_OK;
+}
+
+float ec_online_aged_error_pct(const ec_online *e)
+{
+    if (!e || !e->have_cal || e->stale) return INFINITY;
+    return e->cal.fit_error_pct +
+           e->cfg.age_pct_per_day * (e->time_s - e->cal_time_s) * (1.0f / 86400.0f);
+}
+
+/* Store b in slot i (replacing what was there when i < count). */
+static void store(ec_online *e, uint32_t i, const float b[3], uint16_t region)
+{
+    int k;
+    if (i < e->count)
+        for (k = 0; k < 3; ++k) e->sum[k] -= e->mag[3 * i + (uint32_t)k];
+    else
+        e->count = i + 1u;
+    for (k = 0; k < 3; ++k) {
+        e->mag[3 * i + (uint32_t)k] = b[k];
+        e->sum[k] += b[k];
+    }
+    e->stamp[i] = e->clock;
+    e->region[i] = region;
+}
+
+ec_status ec_online_update(ec_online *e, const float b[3], float t_s)
+{
+    float d[3];
+    uint32_t i, slot, oldest;
+    uint16_t r;
+    int k;
+    if (!e || !b) return EC_ERR_NULL;
+    if (!(isfinite(b[0]) && isfinite(b[1]) && isfinite(b[2]))) return EC_ERR_NONFINITE;
+    e->clock++;
+    e->time_s = t_s >= 0.0f ? t_s : e->time_s + 1.0f / e->cfg.update_rate_hz;
+    if (e->have_cal && !e->stale) { /* does the calibration still fit? */
+        calibrated(&e->cal, b, d);
+        {
+            const float m = fabsf(sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) /
+                                  e->cal.field_ut - 1.0f);
+            e->misfit += (m - e->misfit) / (float)e->cfg.change_window;
+        }
+        if (e->clock - e->cal_clock >= e->cfg.change_window &&
+            e->misfit > 0.01f * e->cfg.change_misfit_pct) {
+            ec_online_clear(e);
+            e->stale = 1;
+            e->misfit = 0.0f;
+            e->last_event = EC_ONLINE_RESET;
+            e->n_resets++;
+            e->last_round = e->clock;
+        }
+    }
+    if (e->have_cal && !e->stale) {
+        calibrated(&e->cal, b, d);
+    } else { /* direction from the buffer's mean: the hard iron dominates raw directions */
+        for (k = 0; k < 3; ++k) d[k] = e->count ? b[k] - e->sum[k] / (float)e->count : 0.0f;
+    }
+    r = region_of(e, d);
+    slot = e->count;
+    oldest = 0u;
+    for (i = 0; i < e->count; ++i) {
+        const float l1 = fabsf(b[0] - e->mag[3 * i]) + fabsf(b[1] - e->mag[3 * i + 1]) +
+                         fabsf(b[2] - e->mag[3 * i + 2]);
+        if (l1 < e->cfg.min_distance_ut) return EC_OK; /* not stored twice */
+        if (e->region[i] == r) slot = i;
+        if (e->stamp[i] < e->stamp[oldest]) oldest = i;
+    }
+    if (slot == e->count && e->count == e->cfg.capacity) slot = oldest; /* full: retire */
+    store(e, slot, b, r);
+    return EC_OK;
+}
+
+/* Start the job of the round's next model; 0 when the round is over. */
+static int next_job(ec_online *e)
+{
+    while (e->round_next < 3 && e->round_models[e->round_next] != 0) {
+        const int32_t m = e->round_models[e->round_next++];
+        if (ec_magcal_job_start(&e->job, m, e->snap, e->round_count, 0.0f) == EC_OK) return 1;
+    }
+    return 0;
+}
+
+static int start_round(ec_online *e)
+{
+    int k = 0;
+    const int32_t models[3] = {10, 7, 4};
+    const uint16_t mins[3] = {e->cfg.min_samples[2], e->cfg.min_samples[1], e->cfg.min_samples[0]};
+    int j;
+    for (j = 0; j < 3; ++j)
+        if (e->count >= mins[j]) e->round_models[k++] = models[j];
+    for (; k < 3; ++k) e->round_models[k] = 0;
+    memcpy(e->snap, e->mag, (size_t)e->count * 3u * sizeof(float));
+    e->round_count = e->count;
+    e->round_next = 0;
+    e->round_ten_error_pct = -1.0f;
+    e->last_round = e->clock;
+    e->fitting = next_job(e);
+    return e->fitting;
+}
+
+/* Decide on the finished job; 1 when it was accepted. */
+static int decide(ec_online *e)
+{
+    const ec_magcal_job *j = &e->job;
+    uint32_t why;
+    if (j->status != EC_OK) {
+        why = EC_MAGCAL_FIT_FAILED;
+    } else {
+        why = ec_magcal_reasons(&j->fit, &j->figures, e->round_count, &e->cfg.limits);
+        if (j->model == 10) e->round_ten_error_pct = j->fit.fit_error_pct;
+        else if (e->round_ten_error_pct >= 0.0f &&
+                 ec_magcal_model_too_simple(j->fit.fit_error_pct, e->round_ten_error_pct))
+            why |= EC_MAGCAL_MODEL_TOO_SIMPLE;
+    }
+    e->last_model = j->model;
+    e->last_reasons = why;
+    if (why != 0u) return 0;
+    /* Better: a lower fit error than the current's aged one, a higher model,
+     * or (beyond the companion software's rules) a lower predicted heading
+     * uncertainty - fit errors are noise-dominated once the model is right,
+     * so without it a first, partial-coverage calibration would never be
+     * replaced by the fuller ones that follow. */
+    if (e->have_cal && !e->stale && j->fit.fit_error_pct > ec_online_aged_error_pct(e) &&
+        j->model <= e->cal.model &&
+        !(j->figures.heading_sigma_deg < e->cal_figures.heading_sigma_deg)) {
+        e->last_reasons = EC_ONLINE_NOT_BETTER;
+        return 0; /* not better than what we have */
+    }
+    e->cal = j->fit;
+    e->cal_figures = j->figures;
+    e->have_cal = 1;
+    e->stale = 0;
+    e->cal_time_s = e->time_s;
+    e->cal_clock = e->clock;
+    e->misfit = 0.0f;
+    return 1;
+}
+
+ec_status ec_online_step(ec_online *e, ec_online_event *event)
+{
+    ec_online_event ev = EC_ONLINE_NONE;
+    if (!e) return EC_ERR_NULL;
+    if (e->last_event == EC_ONLINE_RESET) { /* reported once, from update() */
+        ev = EC_ONLINE_RESET;
+        e->last_event = EC_ONLINE_NONE;
+    } else if (!e->fitting) {
+        if (e->count >= e->cfg.min_samples[0] && e->clock - e->last_round >= e->cfg.fit_interval)
+            (void)start_round(e);
+    } else if (!ec_magcal_job_step(&e->job, e->cfg.slice_samples)) {
+        if (decide(e)) {
+            ev = EC_ONLINE_ACCEPTED;
+            e->n_accepted++;
+            e->fitting = 0;
+        } else if (!next_job(e)) {
+            ev = EC_ONLINE_REJECTED;
+            e->n_rejected++;
+            e->fitting = 0;
+        }
+    }
+    if (event) *event = ev;
+    return EC_OK;
+}
+
+/* ---- persistence ---------------------------------------------------------------- */
+
+/* CRC-32, IEEE 802.3 (reflected polynomial 0xEDB88320), bitwise: no table. */
+static uint32_t crc32(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; ++i) {
+        c ^= p[i];
+        for (k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v, p[1] = (uint8_t)(v >> 8), p[2] = (uint8_t)(v >> 16), p[3] = (uint8_t)(v >> 24);
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void put_f32(uint8_t *p, float f)
+{
+    uint32_t v;
+    memcpy(&v, &f, sizeof v);
+    put_u32(p, v);
+}
+
+static float get_f32(const uint8_t *p)
+{
+    const uint32_t v = get_u32(p);
+    float f;
+    memcpy(&f, &v, sizeof f);
+    return f;
+}
+
+ec_status ec_online_save(const ec_online *e, uint8_t blob[EC_ONLINE_BLOB_BYTES])
+{
+    const ec_magcal_result *c;
+    int k;
+    if (!e || !blob) return EC_ERR_NULL;
+    if (!e->have_cal) return EC_ERR_TOO_FEW;
+    c = &e->cal;
+    memset(blob, 0, EC_ONLINE_BLOB_BYTES);
+    blob[0] = 'E', blob[1] = 'C', blob[2] = 'M', blob[3] = 'C';
+    blob[4] = 1u, blob[5] = 0u;                       /* version 1 */
+    blob[6] = (uint8_t)EC_ONLINE_BLOB_BYTES, blob[7] = 0u; /* length */
+    blob[8] = (uint8_t)c->model;
+    blob[9] = (uint8_t)(c->refined ? 1u : 0u);
+    put_f32(blob + 12, c->hard_iron_ut.x);
+    put_f32(blob + 16, c->hard_iron_ut.y);
+    put_f32(blob + 20, c->hard_iron_ut.z);
+    for (k = 0; k < 9; ++k) put_f32(blob + 24 + 4 * k, c->inv_soft_iron.m[k / 3][k % 3]);
+    put_f32(blob + 60, c->field_ut);
+    put_f32(blob + 64, c->fitted_field_ut);
+    put_f32(blob + 68, c->fit_error_pct);
+    put_u32(blob + 72, crc32(blob, 72));
+    return EC_OK;
+}
+
+ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTES])
+{
+    ec_magcal_result c;
+    int k;
+    if (!e || !blob) return EC_ERR_NULL;
+    if (blob[0] != 'E' || blob[1] != 'C' || blob[2] != 'M' || blob[3] != 'C' || blob[4] != 1u ||
+        blob[5] != 0u || blob[6] != EC_ONLINE_BLOB_BYTES || blob[7] != 0u || blob[10] != 0u ||
+        blob[11] != 0u || get_u32(blob + 72) != crc32(blob, 72) ||
+        !(blob[8] == 4u || blob[8] == 7u || blob[8] == 10u) || blob[9] > 1u)
+        return EC_ERR_DEGENERATE;
+    memset(&c, 0, sizeof c);
+    c.model = blob[8];
+    c.refined = blob[9];
+    c.hard_iron_ut.x = get_f32(blob + 12);
+    c.hard_iron_ut.y = get_f32(blob + 16);
+    c.hard_iron_ut.z = get_f32(blob + 20);
+    for (k = 0; k < 9; ++k) c.inv_soft_iron.m[k / 3][k % 3] = get_f32(blob + 24 + 4 * k);
+    c.field_ut = get_f32(blob + 60);
+    c.fitted_field_ut = get_f32(blob + 64);
+    c.fit_error_pct = get_f32(blob + 68);
+    for (k = 12; k < 72; k += 4)
+        if (!isfinite(get_f32(blob + k))) return EC_ERR_DEGENERATE;
+    if (!(c.field_ut > 0.0f)) return EC_ERR_DEGENERATE;
+    e->cal = c;
+    e->have_cal = 1;
+    e->stale = 0;
+    e->cal_time_s = e->time_s;
+    e->cal_clock = e->clock;
+    e->misfit = 0.0f;
+    return EC_OK;
+}
