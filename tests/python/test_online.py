@@ -123,3 +123,24 @@ def test_bad_config_and_input():
     assert engine.state["n_updates"] == 1  # the NaN sample was refused
     with pytest.raises(InputError):
         engine.update([[1, 2, 3]], t_s=[0.0, 1.0])
+
+
+@pytest.mark.skipif(not __import__("os").environ.get("ECOMPASS_C_BUILD")
+                    or not __import__("shutil").which("valgrind"),
+                    reason="needs the CMake build (make test) and valgrind")
+def test_no_call_exceeds_the_documented_instruction_bound():
+    """callgrind, one dump per call of ec_online_update / ec_online_step on
+    the firmware example's stream (bench/bench_online.py)."""
+    import os
+    import pathlib
+    import subprocess
+    import sys
+    root = pathlib.Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(root / "bench"))
+    from bench_online import STEP_BOUND, UPDATE_BOUND, per_call
+    exe = root / os.environ["ECOMPASS_C_BUILD"] / "bench" / "c" / "bench_online"
+    costs = per_call(exe, 256, 24)
+    assert len(costs["update"]) == len(costs["step"]) == 3000
+    assert max(costs["update"]) <= UPDATE_BOUND
+    assert max(costs["step"]) <= STEP_BOUND
+    assert subprocess.run([str(exe)], capture_output=True).returncode == 0
