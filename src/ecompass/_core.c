@@ -340,6 +340,15 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
                          (unsigned long)why);
 }
 
+/* magcal_model_too_simple(lower_pct, ten_pct) -> bool */
+static PyObject *py_magcal_model_too_simple(PyObject *self, PyObject *args)
+{
+    float lower, ten;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "ff", &lower, &ten)) return NULL;
+    return PyBool_FromLong(ec_magcal_model_too_simple(lower, ten));
+}
+
 /* magcal_reason_str(bit) -> str */
 static PyObject *py_magcal_reason_str(PyObject *self, PyObject *args)
 {
@@ -548,6 +557,7 @@ static PyMethodDef methods[] = {
     {"compass_batch", py_compass_batch, METH_VARARGS, "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
+    {"magcal_model_too_simple", py_magcal_model_too_simple, METH_VARARGS, "magcal_model_too_simple(lower_pct, ten_pct) -> bool"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
     {"online_sizes", py_online_sizes, METH_VARARGS, "online_sizes(capacity) -> (state, storage) bytes"},
     {"online_init", py_online_init, METH_VARARGS, "online_init(state, storage, *config) -> status"},

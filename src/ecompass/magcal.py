@@ -34,13 +34,8 @@ from ecompass.errors import InputError
 _REASON_BITS = [1 << k for k in range(7)]  # EC_MAGCAL_* bits 0-6 (7 is model_too_simple)
 SATURATED_LIMIT = 0.05
 MODELS = (4, 7, 10)
-#: A 4- or 7-element fit is "too simple" when the 10-element fit of the same
-#: samples has a fit error below 1 / MODEL_ERROR_RATIO of its own (less the
-#: allowance MODEL_ERROR_FLOOR_PCT): with noise alone the three agree within
-#: ~15 % at 30 samples, while a soft iron the model cannot express shows as a
-#: several-fold gap (and degrees of heading error, bench/bench_calibrate.py).
-MODEL_ERROR_RATIO = 1.5
-MODEL_ERROR_FLOOR_PCT = 0.3
+# A 4- or 7-element fit is "too simple" when the 10-element fit of the same
+# samples fits much better: ec_magcal_model_too_simple() in the C core.
 
 
 @dataclass(frozen=True)
@@ -210,7 +205,7 @@ def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[flo
         if m < 10 and b_used.shape[0] >= 10:
             if ten is None:
                 ten = _fit_one(10, b_used, ref, False)
-            if ten[0] == 0 and fit[5] > MODEL_ERROR_RATIO * ten[1][5] + MODEL_ERROR_FLOOR_PCT:
+            if ten[0] == 0 and _core.magcal_model_too_simple(fit[5], ten[1][5]):
                 reasons.append("model_too_simple")
         res = _result(fit, figures, reasons, b_used.shape[0], n_dropped)
         if m == 10:
