@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "ecompass/compass.h"
+#include "ecompass/hal.h"
 #include "ecompass/magcal.h"
 #include "ecompass/online.h"
 #include "ecompass/sim.h"
@@ -541,6 +542,136 @@ static PyObject *py_online_restore(PyObject *self, PyObject *args)
     return PyLong_FromLong((long)st);
 }
 
+
+/* ---- HAL mapping: a map is the 6-tuple (c0, c1, c2, s0, s1, s2) ---- */
+
+static int parse_map(PyObject *t, ec_hal_map *m)
+{
+    int v[6], i;
+    if (!PyArg_ParseTuple(t, "iiiiii", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5])) return -1;
+    for (i = 0; i < 3; ++i) {
+        m->channel[i] = (uint8_t)(v[i] < 0 || v[i] > 255 ? 255 : v[i]);
+        m->sign[i] = (int8_t)(v[3 + i] < -1 || v[3 + i] > 1 ? 0 : v[3 + i]);
+    }
+    return 0;
+}
+
+static PyObject *map_tuple(const ec_hal_map *m)
+{
+    return Py_BuildValue("(iiiiii)", m->channel[0], m->channel[1], m->channel[2], m->sign[0],
+                         m->sign[1], m->sign[2]);
+}
+
+/* hal_check(map) -> (status, proper) */
+static PyObject *py_hal_check(PyObject *self, PyObject *args)
+{
+    PyObject *t;
+    ec_hal_map m;
+    int proper = 0;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O", &t) || parse_map(t, &m) != 0) return NULL;
+    st = ec_hal_check(&m, &proper);
+    return Py_BuildValue("ii", (int)st, proper);
+}
+
+/* hal_apply(map, inverse, data, out): int16 ('h') or float32 ('f') triples;
+ * inverse=True applies the inverse mapping (product -> sensor). -> status */
+static PyObject *py_hal_apply(PyObject *self, PyObject *args)
+{
+    PyObject *t, *in_o, *out_o;
+    int inverse;
+    ec_hal_map m, inv;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    ec_status st;
+    char fmt;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OpOO", &t, &inverse, &in_o, &out_o) || parse_map(t, &m) != 0)
+        return NULL;
+    if (inverse) {
+        st = ec_hal_invert(&m, &inv);
+        if (st != EC_OK) return PyLong_FromLong((long)st);
+        m = inv;
+    }
+    if (PyObject_GetBuffer(in_o, &probe, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) return NULL;
+    fmt = probe.format ? probe.format[strlen(probe.format) - 1] : 'B';
+    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
+    PyBuffer_Release(&probe);
+    if (fmt == 'h') {
+        const int16_t *in = acquire(&bs, in_o, 'h', 3 * n, 0, "data");
+        int16_t *out = in ? acquire(&bs, out_o, 'h', 3 * n, 1, "out") : NULL;
+        st = out ? ec_hal_apply_i16(&m, (size_t)n, in, out) : EC_ERR_NULL;
+    } else {
+        const float *in = acquire(&bs, in_o, 'f', 3 * n, 0, "data");
+        float *out = in ? acquire(&bs, out_o, 'f', 3 * n, 1, "out") : NULL;
+        st = out ? ec_hal_apply_f(&m, (size_t)n, in, out) : EC_ERR_NULL;
+    }
+    release_all(&bs);
+    if (PyErr_Occurred()) return NULL;
+    return PyLong_FromLong((long)st);
+}
+
+/* hal_solve(readings (18 floats), expected_sign) ->
+ *   (status, map, proper, ok, bad_pose, problem, (changes), worst_cross_ratio) */
+static PyObject *py_hal_solve(PyObject *self, PyObject *args)
+{
+    PyObject *r_o;
+    float sign;
+    int has_offset;
+    buffer_set bs = {0};
+    const float *r;
+    float readings[6][3];
+    ec_hal_solution sol;
+    ec_status st;
+    int i;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "Ofp", &r_o, &sign, &has_offset)) return NULL;
+    if (!(r = acquire(&bs, r_o, 'f', 18, 0, "readings"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    for (i = 0; i < 18; ++i) readings[i / 3][i % 3] = r[i];
+    release_all(&bs);
+    st = ec_hal_solve((const float(*)[3])readings, sign, has_offset, &sol);
+    if (st != EC_OK) return Py_BuildValue("iOOOOOOO", (int)st, Py_None, Py_None, Py_None,
+                                          Py_None, Py_None, Py_None, Py_None);
+    return Py_BuildValue("iNiiii(ddd)d", (int)st, map_tuple(&sol.map), (int)sol.proper,
+                         (int)sol.ok, (int)sol.bad_pose, (int)sol.problem,
+                         (double)sol.change[0], (double)sol.change[1], (double)sol.change[2],
+                         (double)sol.worst_cross_ratio);
+}
+
+/* hal_detect(accel, mag) -> (status, map, best_deg, second_deg) */
+static PyObject *py_hal_detect(PyObject *self, PyObject *args)
+{
+    PyObject *a_o, *m_o;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *a, *m;
+    ec_hal_map best;
+    float b1 = 0.0f, b2 = 0.0f;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO", &a_o, &m_o)) return NULL;
+    if (PyObject_GetBuffer(a_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
+    PyBuffer_Release(&probe);
+    if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) ||
+        !(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_hal_detect((size_t)n, a, m, &best, &b1, &b2, NULL);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    if (st != EC_OK) return Py_BuildValue("iOOO", (int)st, Py_None, Py_None, Py_None);
+    return Py_BuildValue("iNdd", (int)st, map_tuple(&best), (double)b1, (double)b2);
+}
+
 static PyObject *py_status_str(PyObject *self, PyObject *args)
 {
     int st;
@@ -566,6 +697,10 @@ static PyMethodDef methods[] = {
     {"online_clear", py_online_clear, METH_VARARGS, "online_clear(state)"},
     {"online_save", py_online_save, METH_VARARGS, "online_save(state) -> bytes | None"},
     {"online_restore", py_online_restore, METH_VARARGS, "online_restore(state, blob) -> status"},
+    {"hal_check", py_hal_check, METH_VARARGS, "hal_check(map) -> (status, proper)"},
+    {"hal_apply", py_hal_apply, METH_VARARGS, "hal_apply(map, inverse, data, out) -> status"},
+    {"hal_solve", py_hal_solve, METH_VARARGS, "hal_solve(readings, sign, has_offset) -> tuple"},
+    {"hal_detect", py_hal_detect, METH_VARARGS, "hal_detect(accel, mag) -> tuple"},
     {"status_str", py_status_str, METH_VARARGS, "status_str(code) -> str"},
     {NULL, NULL, 0, NULL}};
 

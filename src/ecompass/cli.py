@@ -23,8 +23,8 @@ from ecompass.simulation import simulate
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
 # Options whose value is a comma-separated list that may start with '-'.
-_LIST_OPTIONS = ("--hard-iron-ut", "--soft-iron")
-_NUMBER_LIST = re.compile(r"^-?[0-9.]")
+_LIST_OPTIONS = ("--hard-iron-ut", "--soft-iron", "--accel-hal", "--mag-hal")
+_NUMBER_LIST = re.compile(r"^-?[0-9.xyzXYZ]")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -119,6 +119,10 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="accelerometer noise sigma, g (default 0)")
     sim.add_argument("--mag-noise-ut", type=float, default=0.0, metavar="S",
                      help="magnetometer noise sigma, uT (default 0)")
+    sim.add_argument("--accel-hal", metavar="MAP",
+                     help="simulate a misaligned accelerometer: the *_counts are its raw "
+                          "channels, product axis i = MAP[i], e.g. +y,-x,+z")
+    sim.add_argument("--mag-hal", metavar="MAP", help="the same for the magnetometer")
     sim.add_argument("-o", "--output", metavar="OUT.csv",
                      help="output file (default: standard output)")
     sim.set_defaults(run=_run_simulate)
@@ -176,6 +180,44 @@ def _build_parser() -> argparse.ArgumentParser:
     cal.add_argument("input", metavar="IN.csv", help="input CSV ('-' = stdin)")
     cal.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
     cal.set_defaults(run=_run_calibrate)
+
+    hal_cmd = sub.add_parser(
+        "hal", help="HAL axis mapping: solve it from six poses, or detect a mismatch",
+        description="Map raw sensor channels onto the product's NED, Android or Windows 8 "
+                    "axes (note section 4). A mapping is three signed channels: entry i "
+                    "names the sensor channel that gives product axis i, e.g. +y,-x,+z.")
+    hal_sub = hal_cmd.add_subparsers(dest="hal_command", metavar="ACTION", parser_class=_Parser)
+    hal_sub.required = True
+    solve = _command(
+        hal_sub, "solve", "mappings of both sensors from the six-pose procedure",
+        "Solve both sensors' mappings from readings in six poses: x_down, x_up, y_down, "
+        "y_up, z_down, z_up (one product axis straight down or up; for the magnetometer a "
+        "pose and its opposite differ by a 180 deg turn about the horizontal north axis, "
+        "note 4.2-4.3). Input columns: pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z in raw "
+        "counts or any consistent unit; rows of one pose are averaged. Exit 0 when both "
+        "mappings are proper, 1 when one is a mirror (flagged), 2 when a pose looks wrong "
+        "(named).",
+        ["ecompass hal solve --frame ned poses.csv",
+         "ecompass hal solve --frame android --hemisphere south --format c poses.csv > hal.h"])
+    solve.add_argument("--hemisphere", choices=["north", "south"], default="north",
+                       help="where the poses were taken (the field points up in the south)")
+    solve.add_argument("--format", choices=["json", "c"], default="json")
+    solve.add_argument("input", metavar="POSES.csv")
+    solve.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    solve.set_defaults(run=_run_hal_solve)
+    detect = _command(
+        hal_sub, "detect", "the magnetometer's mapping relative to the accelerometer",
+        "From a free-motion log, find the proper mapping of the magnetometer onto the "
+        "accelerometer's axes under which the angle between gravity and the calibrated "
+        "field is constant (it is the dip): the check for 'my heading is 180 deg off'. "
+        "Columns accel_x,accel_y,accel_z,mag_x,mag_y,mag_z (raw), or the project's "
+        "accel_*_g/mag_*_ut or *_counts. Exit 0 when determined (runner-up spread at "
+        "least 2x the best), 1 otherwise.",
+        ["ecompass hal detect log.csv"], frame=False)
+    detect.add_argument("--format", choices=["json", "c"], default="json")
+    detect.add_argument("input", metavar="LOG.csv")
+    detect.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    detect.set_defaults(run=_run_hal_detect)
     return parser
 
 
@@ -185,7 +227,8 @@ def _run_simulate(args: argparse.Namespace) -> int:
         hard_iron_ut=_floats(args.hard_iron_ut, 3, "--hard-iron-ut"),
         soft_iron=None if args.soft_iron is None else _floats(args.soft_iron, 9, "--soft-iron"),
         counts_per_g=args.counts_per_g, counts_per_ut=args.counts_per_ut,
-        accel_noise_g=args.accel_noise_g, mag_noise_ut=args.mag_noise_ut)
+        accel_noise_g=args.accel_noise_g, mag_noise_ut=args.mag_noise_ut,
+        accel_hal=args.accel_hal, mag_hal=args.mag_hal)
     progress = Progress("simulate")
     try:
         if args.angles is not None:
@@ -277,6 +320,84 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(out)
     return EXIT_OK if result.accepted else EXIT_FAIL
+
+
+def _emit(args, text: str) -> None:
+    if args.output:
+        from pathlib import Path
+
+        from ecompass.csvio import atomic_write
+        atomic_write(Path(args.output), lambda f: f.write(text))
+    else:
+        sys.stdout.write(text)
+
+
+def _run_hal_solve(args: argparse.Namespace) -> int:
+    import csv
+    import io
+    import json
+
+    import numpy as np
+
+    from ecompass import hal
+
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    header = read_header(source, text)
+    need = ["pose", "accel_x", "accel_y", "accel_z", "mag_x", "mag_y", "mag_z"]
+    missing = [c for c in need if c not in header]
+    if missing:
+        raise InputError(f"{source}: missing column {missing[0]!r}")
+    sums: dict = {}
+    reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
+    for line, row in enumerate(reader, start=2):
+        pose = (row.get("pose") or "").strip()
+        if pose not in hal.POSES:
+            raise InputError(f"{source}: line {line}: unknown pose {pose!r} "
+                             f"(expected {', '.join(hal.POSES)})")
+        try:
+            values = [float(row[c]) for c in need[1:]]
+        except (TypeError, ValueError):
+            raise InputError(f"{source}: line {line}: non-numeric value") from None
+        acc = sums.setdefault(pose, [np.zeros(6), 0])
+        acc[0] += values
+        acc[1] += 1
+    poses = {p: v / k for p, (v, k) in sums.items()}
+    result = hal.solve(args.frame, poses, hemisphere=args.hemisphere)
+    if args.format == "c":
+        out = hal.to_c("EC_ACCEL_HAL", result["accel"]) + hal.to_c("EC_MAG_HAL", result["mag"])
+    else:
+        out = json.dumps(result, indent=2) + "\n"
+    _emit(args, out)
+    return EXIT_OK if all(result["proper"].values()) else EXIT_FAIL
+
+
+def _run_hal_detect(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
+    from ecompass import hal
+
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    header = read_header(source, text)
+    raw = [f"{s}_{a}" for s in ("accel", "mag") for a in "xyz"]
+    if all(c in header for c in raw):
+        cols = read_columns(source, raw, text=text)
+        accel = np.column_stack([cols[c] for c in raw[:3]])
+        mag = np.column_stack([cols[c] for c in raw[3:]])
+    else:
+        acc_cols, _ = _sensor_columns(source, header, "accel", "g")
+        mag_cols, _ = _sensor_columns(source, header, "mag", "ut")
+        cols = read_columns(source, acc_cols + mag_cols, text=text)
+        accel = np.column_stack([cols[c] for c in acc_cols])
+        mag = np.column_stack([cols[c] for c in mag_cols])
+    result = hal.detect(accel, mag)
+    out = (hal.to_c("EC_MAG_TO_ACCEL_HAL", result["mag"]) if args.format == "c"
+           else json.dumps(result, indent=2) + "\n")
+    _emit(args, out)
+    return EXIT_OK if result["determined"] else EXIT_FAIL
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -30,7 +30,7 @@ from typing import Callable, Optional, Sequence, TextIO, Union
 
 import numpy as np
 
-from ecompass import _core
+from ecompass import _core, hal
 from ecompass.csvio import FLOAT32_FMT, SIM_COLUMNS, PathLike, write_csv
 from ecompass.errors import InputError
 from ecompass.frames import frame_code, orientation_code
@@ -183,6 +183,7 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
              hard_iron_ut: Sequence[float] = (0.0, 0.0, 0.0), soft_iron=None,
              counts_per_g: float = 4096, counts_per_ut: float = 10,
              accel_noise_g: float = 0.0, mag_noise_ut: float = 0.0,
+             accel_hal=None, mag_hal=None,
              progress: Optional[Callable[[int, int], None]] = None) -> Simulation:
     """Simulate accelerometer and magnetometer readings in ``frame``.
 
@@ -211,6 +212,10 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
         Sensor scales (defaults 4096 counts/g and 10 counts/uT, as the note).
     accel_noise_g, mag_noise_ut : float
         White Gaussian noise sigmas, added before quantisation (default 0).
+    accel_hal, mag_hal : mapping like ["+y", "-x", "+z"], optional
+        Simulate a misaligned board: the ``*_counts`` become the raw sensor
+        channels of sensors mounted so that product axis i = sign * sensor
+        channel (ecompass.hal); the float readings stay in the product frame.
     progress : callable(done, total), optional
         Called as the simulation advances (the result does not depend on it).
 
@@ -226,6 +231,8 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
         non-finite value, singular W, n with angles, and so on.
     """
     code = frame_code(frame)
+    maps = [None if m is None else hal.parse_map(m, name)
+            for m, name in ((accel_hal, "accel_hal"), (mag_hal, "mag_hal"))]
     params = _params(field_ut, inclination_deg, hard_iron_ut, soft_iron,
                      counts_per_g, counts_per_ut, accel_noise_g, mag_noise_ut)
     _check(_core.check_config(code, params))
@@ -272,6 +279,12 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
             code, mode_code, b - a, state, params, *(o[a:b] for o in outs)))
         mode = orientations.lower()
     roll_o, pitch_o, yaw_o, heading, accel, mag, acc_c, mag_c, sat = outs
+    if maps[0] is not None:  # sensor channels = inverse mapping of the product axes
+        acc_c = hal.apply(accel_hal, acc_c, inverse=True)
+    if maps[1] is not None:
+        mag_c = hal.apply(mag_hal, mag_c, inverse=True)
+    info.update(accel_hal=None if maps[0] is None else hal.format_map(maps[0]),
+                mag_hal=None if maps[1] is None else hal.format_map(maps[1]))
     return Simulation(frame=frame.lower(), roll_deg=roll_o, pitch_deg=pitch_o,
                       yaw_deg=yaw_o, heading_deg=heading, accel_g=accel, mag_ut=mag,
                       accel_counts=acc_c, mag_counts=mag_c, saturated=sat.view(bool),

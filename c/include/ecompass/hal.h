@@ -1,0 +1,103 @@
+/**
+ * @file hal.h
+ * @brief HAL axis mapping (note section 4): signed permutations from sensor
+ * channels to product axes, solving them from the note's six-pose
+ * procedure, and detecting the magnetometer's mapping relative to the
+ * accelerometer from a free-motion log.
+ *
+ * A mapping says, for each product axis i, which sensor channel feeds it and
+ * with which sign: product[i] = sign[i] * sensor[channel[i]]. Written as a
+ * triple such as {"+y", "-x", "+z"}. 24 of the 48 signed permutations are
+ * proper (det +1); the other 24 mirror the board (a left-handed result),
+ * which is almost always an error and is flagged.
+ */
+#ifndef ECOMPASS_HAL_H
+#define ECOMPASS_HAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ecompass/frame.h"
+#include "ecompass/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** product[i] = sign[i] * sensor[channel[i]]; channel 0..2 (x, y, z), sign +-1. */
+typedef struct {
+    uint8_t channel[3];
+    int8_t sign[3];
+} ec_hal_map;
+
+/**
+ * Check a mapping: each channel used once, signs +-1.
+ * @param proper  receives 1 for det +1, 0 for a mirror (may be NULL)
+ * @return EC_OK or EC_ERR_MODE
+ */
+ec_status ec_hal_check(const ec_hal_map *map, int *proper);
+
+/** The inverse mapping: sensor[j] from product axes. */
+ec_status ec_hal_invert(const ec_hal_map *map, ec_hal_map *inverse);
+
+/** Apply to n int16 triples (counts); negating -32768 saturates to 32767. */
+ec_status ec_hal_apply_i16(const ec_hal_map *map, size_t n, const int16_t *in, int16_t *out);
+
+/** Apply to n float triples (in and out must not overlap). */
+ec_status ec_hal_apply_f(const ec_hal_map *map, size_t n, const float *in, float *out);
+
+/** The i-th of the 24 proper mappings (i in 0..23), in a fixed order. */
+ec_status ec_hal_proper(int i, ec_hal_map *map);
+
+/** Poses of the six-pose procedure, in this order in ec_hal_solve's input. */
+enum { EC_HAL_X_DOWN, EC_HAL_X_UP, EC_HAL_Y_DOWN, EC_HAL_Y_UP, EC_HAL_Z_DOWN, EC_HAL_Z_UP };
+
+/** Outcome of the six-pose solve for one sensor. */
+typedef struct {
+    ec_hal_map map;
+    int32_t proper;          /**< 1 if det +1 */
+    int32_t ok;              /**< 1 if every check passed */
+    int32_t bad_pose;        /**< EC_HAL_* of the pose that looks wrong, or -1 */
+    int32_t problem;         /**< 0 ok, 1 a pose pair disagrees, 2 a channel used twice,
+                                  3 a small change, 4 other channels change too much */
+    float change[3];         /**< down - up on the winning channel, per product axis */
+    float worst_cross_ratio; /**< largest change on a non-winning channel / winner */
+} ec_hal_solution;
+
+/**
+ * Solve a sensor's mapping from its readings in the six poses
+ * (readings[pose][channel], any consistent unit; poses in EC_HAL_* order).
+ * For product axis a the channel with the largest |down - up| is the axis,
+ * the sign of the change the sign. The expected sign of down - up is
+ * @p expected_sign: +1 for a gravity-positive accelerometer (NED, Windows 8:
+ * +1 g on an axis pointing down), -1 for Android's acceleration-positive
+ * one, +1 for a magnetometer in the northern hemisphere (its vertical
+ * component points down), -1 in the southern.
+ * Checks: without an offset (@p has_offset 0: an accelerometer), the two
+ * poses of an axis read it on the same, dominant channel; each channel is
+ * used once; the three changes agree within 30 % of their median; no other
+ * channel changes by more than 30 % of the winner; the result is proper.
+ * A magnetometer (has_offset 1) skips the first check: its hard iron, which
+ * cancels only in the differences, may dominate every single reading.
+ */
+ec_status ec_hal_solve(const float readings[6][3], float expected_sign, int has_offset,
+                       ec_hal_solution *out);
+
+/**
+ * Relative mapping of the magnetometer to the accelerometer from a
+ * free-motion log: for each of the 24 proper mappings M, the spread (std,
+ * deg) of the angle between gravity (accel) and M applied to the calibrated
+ * field; the angle is the constant dip when they agree.
+ * @param accel   [n][3], any unit
+ * @param mag     [n][3] calibrated field (hard/soft iron removed)
+ * @param best    receives the mapping with the smallest spread
+ * @param spread_deg  receives [24] spreads, or NULL; best_deg / second_deg the two smallest
+ */
+ec_status ec_hal_detect(size_t n, const float *accel, const float *mag, ec_hal_map *best,
+                        float *best_deg, float *second_deg, float *spread_deg);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ECOMPASS_HAL_H */

@@ -1,0 +1,198 @@
+/* HAL axis mapping; see ecompass/hal.h. */
+#include "ecompass/hal.h"
+
+#include <math.h>
+
+#include "mathf_inline.h"
+
+ec_status ec_hal_check(const ec_hal_map *m, int *proper)
+{
+    int used = 0, i, parity = 0, neg = 0;
+    if (!m) return EC_ERR_NULL;
+    for (i = 0; i < 3; ++i) {
+        if (m->channel[i] > 2u || (m->sign[i] != 1 && m->sign[i] != -1)) return EC_ERR_MODE;
+        used |= 1 << m->channel[i];
+        neg += m->sign[i] < 0;
+    }
+    if (used != 7) return EC_ERR_MODE;
+    /* det = sign(permutation) * product of signs; a permutation is odd when
+     * it has exactly one fixed point (a transposition) */
+    for (i = 0; i < 3; ++i) parity += m->channel[i] == (uint8_t)i;
+    if (proper) *proper = ((parity == 1) ^ (neg % 2 == 1)) ? 0 : 1;
+    return EC_OK;
+}
+
+ec_status ec_hal_invert(const ec_hal_map *m, ec_hal_map *inv)
+{
+    int i;
+    ec_status st = ec_hal_check(m, NULL);
+    if (st != EC_OK) return st;
+    if (!inv) return EC_ERR_NULL;
+    for (i = 0; i < 3; ++i) { /* product[i] = s sensor[c]  =>  sensor[c] = s product[i] */
+        inv->channel[m->channel[i]] = (uint8_t)i;
+        inv->sign[m->channel[i]] = m->sign[i];
+    }
+    return EC_OK;
+}
+
+ec_status ec_hal_apply_i16(const ec_hal_map *m, size_t n, const int16_t *in, int16_t *out)
+{
+    size_t k;
+    int i;
+    ec_status st = ec_hal_check(m, NULL);
+    if (st != EC_OK) return st;
+    if (n && (!in || !out)) return EC_ERR_NULL;
+    for (k = 0; k < n; ++k) {
+        int16_t t[3];
+        for (i = 0; i < 3; ++i) {
+            const int32_t v = (int32_t)m->sign[i] * (int32_t)in[3 * k + m->channel[i]];
+            t[i] = (int16_t)(v > 32767 ? 32767 : v); /* -(-32768) saturates */
+        }
+        for (i = 0; i < 3; ++i) out[3 * k + (size_t)i] = t[i];
+    }
+    return EC_OK;
+}
+
+ec_status ec_hal_apply_f(const ec_hal_map *m, size_t n, const float *in, float *out)
+{
+    size_t k;
+    int i;
+    ec_status st = ec_hal_check(m, NULL);
+    if (st != EC_OK) return st;
+    if (n && (!in || !out)) return EC_ERR_NULL;
+    for (k = 0; k < n; ++k)
+        for (i = 0; i < 3; ++i)
+            out[3 * k + (size_t)i] = (float)m->sign[i] * in[3 * k + m->channel[i]];
+    return EC_OK;
+}
+
+ec_status ec_hal_proper(int index, ec_hal_map *m)
+{
+    /* 6 permutations x 8 sign patterns, keeping the proper ones in order */
+    static const uint8_t perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    int p, s, found = 0, i;
+    if (!m) return EC_ERR_NULL;
+    for (p = 0; p < 6; ++p)
+        for (s = 0; s < 8; ++s) {
+            int proper = 0;
+            for (i = 0; i < 3; ++i) {
+                m->channel[i] = perms[p][i];
+                m->sign[i] = (int8_t)(((s >> i) & 1) ? -1 : 1);
+            }
+            (void)ec_hal_check(m, &proper);
+            if (proper && found++ == index) return EC_OK;
+        }
+    return EC_ERR_MODE;
+}
+
+ec_status ec_hal_solve(const float r[6][3], float expected_sign, int has_offset,
+                       ec_hal_solution *out)
+{
+    int axis, j, used = 0, dup_axis = -1;
+    int chan[6];
+    float med, ch[3];
+    if (!r || !out) return EC_ERR_NULL;
+    if (!(expected_sign == 1.0f || expected_sign == -1.0f)) return EC_ERR_MODE;
+    for (j = 0; j < 18; ++j)
+        if (!isfinite(r[j / 3][j % 3])) return EC_ERR_NONFINITE;
+    out->ok = 0, out->proper = 0, out->bad_pose = -1, out->problem = 0;
+    out->worst_cross_ratio = 0.0f;
+    /* each pose's dominant channel: the vertical axis reads the full vector */
+    for (j = 0; j < 6; ++j) {
+        int c, best = 0;
+        for (c = 1; c < 3; ++c)
+            if (fabsf(r[j][c]) > fabsf(r[j][best])) best = c;
+        chan[j] = best;
+    }
+    for (axis = 0; axis < 3; ++axis) {
+        const float *down = r[2 * axis], *up = r[2 * axis + 1];
+        int best = 0, c;
+        float d[3];
+        for (c = 0; c < 3; ++c) d[c] = down[c] - up[c];
+        for (c = 1; c < 3; ++c)
+            if (fabsf(d[c]) > fabsf(d[best])) best = c;
+        out->map.channel[axis] = (uint8_t)best;
+        out->map.sign[axis] = (int8_t)((d[best] * expected_sign) >= 0.0f ? 1 : -1);
+        out->change[axis] = d[best];
+        ch[axis] = fabsf(d[best]);
+        for (c = 0; c < 3; ++c)
+            if (c != best && fabsf(d[c]) > out->worst_cross_ratio * ch[axis])
+                out->worst_cross_ratio = ch[axis] > 0.0f ? fabsf(d[c]) / ch[axis] : INFINITY;
+        if (used & (1 << best)) dup_axis = axis;
+        used |= 1 << best;
+    }
+    /* A pose pair that disagrees on its dominant channel names the pose. */
+    for (axis = 0; axis < 3 && !has_offset; ++axis) {
+        const int c = out->map.channel[axis];
+        if (chan[2 * axis] != c || chan[2 * axis + 1] != c) {
+            out->problem = 1;
+            out->bad_pose = chan[2 * axis] != c ? 2 * axis : 2 * axis + 1;
+            return EC_OK;
+        }
+    }
+    if (dup_axis >= 0) { /* two axes on one channel: the later pair repeats a pose */
+        out->problem = 2;
+        out->bad_pose = 2 * dup_axis;
+        return EC_OK;
+    }
+    med = ch[0] > ch[1] ? (ch[1] > ch[2] ? ch[1] : (ch[0] > ch[2] ? ch[2] : ch[0]))
+                        : (ch[0] > ch[2] ? ch[0] : (ch[1] > ch[2] ? ch[2] : ch[1]));
+    for (axis = 0; axis < 3; ++axis)
+        if (!(fabsf(ch[axis] - med) <= 0.3f * med)) {
+            out->problem = 3;
+            out->bad_pose = 2 * axis;
+            return EC_OK;
+        }
+    if (out->worst_cross_ratio > 0.3f) {
+        out->problem = 4;
+        return EC_OK;
+    }
+    (void)ec_hal_check(&out->map, &j);
+    out->proper = j;
+    out->ok = 1;
+    return EC_OK;
+}
+
+ec_status ec_hal_detect(size_t n, const float *accel, const float *mag, ec_hal_map *best,
+                        float *best_deg, float *second_deg, float *spread_deg)
+{
+    float lo = INFINITY, lo2 = INFINITY;
+    int k;
+    if (!accel || !mag || !best || !best_deg || !second_deg) return EC_ERR_NULL;
+    if (n < 3) return EC_ERR_TOO_FEW;
+    for (k = 0; k < 24; ++k) {
+        ec_hal_map m;
+        float sum = 0.0f, mean = 0.0f, dev2 = 0.0f, sd;
+        size_t i;
+        int pass;
+        (void)ec_hal_proper(k, &m);
+        for (pass = 0; pass < 2; ++pass) { /* mean, then spread of the angle */
+            for (i = 0; i < n; ++i) {
+                const float *a = accel + 3 * i, *b = mag + 3 * i;
+                float mb[3], dot, cr[3], ang;
+                int c;
+                for (c = 0; c < 3; ++c) mb[c] = (float)m.sign[c] * b[m.channel[c]];
+                dot = a[0] * mb[0] + a[1] * mb[1] + a[2] * mb[2];
+                cr[0] = a[1] * mb[2] - a[2] * mb[1];
+                cr[1] = a[2] * mb[0] - a[0] * mb[2];
+                cr[2] = a[0] * mb[1] - a[1] * mb[0];
+                ang = ec__atan2_deg(sqrtf(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), dot);
+                if (pass == 0) sum += ang;
+                else dev2 += (ang - mean) * (ang - mean);
+            }
+            mean = sum / (float)n;
+        }
+        sd = sqrtf(dev2 / (float)n);
+        if (spread_deg) spread_deg[k] = sd;
+        if (sd < lo) {
+            lo2 = lo;
+            lo = sd;
+            *best = m;
+        } else if (sd < lo2) {
+            lo2 = sd;
+        }
+    }
+    *best_deg = lo;
+    *second_deg = lo2;
+    return EC_OK;
+}

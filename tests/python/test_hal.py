@@ -1,0 +1,183 @@
+"""HAL axis mapping: the six-pose procedure on simulated misaligned boards
+(every proper mapping, every frame, both hemispheres, with noise and a large
+hard iron), mislabelled poses, mirrors, and detection from a free-motion log."""
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import ecompass
+from ecompass import InputError, hal
+from ecompass.cli import main
+
+FRAMES = ["ned", "android", "win8"]
+MAPS = hal.proper_mappings()
+# Earth axes (in each frame's earth coordinates): north and down.
+NORTH = {"ned": [1, 0, 0], "android": [0, 1, 0], "win8": [0, 1, 0]}
+DOWN = {"ned": [0, 0, 1], "android": [0, 0, -1], "win8": [0, 0, -1]}
+
+
+def pose_angles(frame, pose):
+    """Euler angles of a pose: product axis a down (or up) and a second axis
+    north (note 4.2-4.3: a pose and its opposite differ by a 180 deg turn
+    about the north axis), from the device axes in earth coordinates."""
+    a = "xyz".index(pose[0])
+    b = 1 if a == 0 else 0  # x poses keep y north, y and z poses keep x north
+    axes = np.zeros((3, 3))
+    axes[a] = np.array(DOWN[frame]) * (1 if pose.endswith("down") else -1)
+    axes[b] = NORTH[frame]
+    c = 3 - a - b
+    axes[c] = np.cross(axes[(c + 1) % 3], axes[(c + 2) % 3])  # right-handed
+    r = axes  # rows: device axes in earth coordinates -> R earth->device
+    seq, order, signs = {"ned": ("ZYX", (2, 1, 0), (1, 1, 1)),
+                         "android": ("ZYX", (2, 0, 1), (-1, -1, -1)),
+                         "win8": ("ZXY", (2, 1, 0), (1, 1, 1))}[frame]
+    with pytest.warns(UserWarning) if False else _quiet():
+        e = Rotation.from_matrix(r.T).as_euler(seq, degrees=True)
+    yaw, mid, outer = e * signs
+    if frame == "android":
+        return mid, outer, yaw  # roll is the middle (about y), pitch the outer
+    return outer, mid, yaw
+
+
+class _quiet:
+    def __enter__(self):
+        import warnings
+        self._w = warnings.catch_warnings()
+        self._w.__enter__()
+        warnings.simplefilter("ignore")
+
+    def __exit__(self, *exc):
+        self._w.__exit__(*exc)
+
+
+def pose_readings(frame, accel_map, mag_map, incl, seed):
+    angles = np.array([pose_angles(frame, p) for p in hal.POSES])
+    sim = ecompass.simulate(frame, roll_deg=angles[:, 0], pitch_deg=angles[:, 1],
+                            yaw_deg=angles[:, 2], inclination_deg=incl,
+                            hard_iron_ut=(300, -250, 180), accel_noise_g=0.01,
+                            mag_noise_ut=0.5, seed=seed, accel_hal=accel_map, mag_hal=mag_map)
+    return {p: np.r_[sim.accel_counts[i], sim.mag_counts[i]] for i, p in enumerate(hal.POSES)}
+
+
+def test_pose_angles_put_the_axis_vertical():
+    for frame in FRAMES:
+        for pose in hal.POSES:
+            r, p, y = pose_angles(frame, pose)
+            sim = ecompass.simulate(frame, roll_deg=r, pitch_deg=p, yaw_deg=y)
+            a = "xyz".index(pose[0])
+            g = 1.0 if frame != "android" else -1.0  # reading on an axis pointing down
+            assert sim.accel_g[0][a] == pytest.approx(g * (1 if pose.endswith("down") else -1), abs=1e-5)
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("hemisphere", ["north", "south"])
+def test_every_proper_mapping_is_recovered(frame, hemisphere):
+    incl = 60.0 if hemisphere == "north" else -55.0
+    for k, accel_map in enumerate(MAPS):
+        mag_map = MAPS[(7 * k + 3) % 24]  # every mapping for each sensor, mixed
+        poses = pose_readings(frame, accel_map, mag_map, incl, seed=k)
+        result = hal.solve(frame, poses, hemisphere=hemisphere)
+        assert result["accel"] == accel_map, (frame, accel_map)
+        assert result["mag"] == mag_map, (frame, mag_map)
+        assert result["proper"] == {"accel": True, "mag": True}
+
+
+def test_improper_mapping_is_flagged(tmp_path, capsys):
+    mirror = ["+y", "+x", "+z"]
+    assert not hal.is_proper(mirror)
+    poses = pose_readings("ned", mirror, ["+x", "+y", "+z"], 60.0, seed=1)
+    result = hal.solve("ned", poses)
+    assert result["accel"] == mirror and result["proper"]["accel"] is False
+    path = tmp_path / "poses.csv"
+    _write_poses(path, poses)
+    assert main(["hal", "solve", "--frame", "ned", str(path)]) == 1
+    assert json.loads(capsys.readouterr().out)["proper"]["accel"] is False
+
+
+@pytest.mark.parametrize("wrong", ["y_down", "z_up", "x_up"])
+def test_a_mislabelled_pose_is_refused_and_named(wrong):
+    poses = pose_readings("win8", ["-y", "+x", "+z"], ["+z", "+x", "+y"], 60.0, seed=2)
+    others = [p for p in hal.POSES if p[0] != wrong[0]]
+    poses[wrong] = poses[others[0]].copy()  # recorded in another axis's pose
+    with pytest.raises(InputError) as info:
+        hal.solve("win8", poses)
+    assert wrong in str(info.value) or others[0] in str(info.value)
+    assert "looks wrong" in str(info.value) or "read the same" in str(info.value)
+
+
+def test_saturating_negation():
+    out = hal.apply(["-x", "-y", "+z"], np.array([[-32768, 32767, -32768]], np.int16))
+    assert out.tolist() == [[32767, -32767, -32768]]
+    np.testing.assert_array_equal(hal.apply(["+z", "-x", "+y"], np.array([[1.5, 2, 3]], np.float32)),
+                                  [[3, -1.5, 2]])
+
+
+@pytest.mark.parametrize("relative", [["+x", "+y", "+z"], ["-y", "+x", "+z"], ["+z", "-y", "+x"]])
+def test_detect_finds_the_relative_mapping(relative):
+    sim = ecompass.simulate("ned", n=600, seed=3, orientations="uniform",
+                            hard_iron_ut=(80, -40, 120), mag_noise_ut=0.3, accel_noise_g=0.005)
+    mag_raw = hal.apply(relative, sim.mag_ut, inverse=True)  # the magnetometer mounted turned
+    result = hal.detect(sim.accel_g, mag_raw)
+    assert result["mag"] == relative and result["determined"] and result["margin"] > 2
+
+
+def _write_poses(path, poses):
+    lines = ["pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"]
+    for p, v in poses.items():
+        lines.append(p + "," + ",".join(str(float(x)) for x in v))
+        lines.append(p + "," + ",".join(str(float(x) + 1) for x in v))  # repeated rows average
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_cli_solve_and_c_output(tmp_path, capsys):
+    poses = pose_readings("android", ["+y", "-x", "+z"], ["-x", "-y", "+z"], 55.0, seed=4)
+    path = tmp_path / "poses.csv"
+    _write_poses(path, poses)
+    assert main(["hal", "solve", "--frame", "android", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["accel"] == ["+y", "-x", "+z"] and out["mag"] == ["-x", "-y", "+z"]
+    assert main(["hal", "solve", "--frame", "android", "--format", "c", str(path)]) == 0
+    assert "static const ec_hal_map EC_ACCEL_HAL = {{1, 0, 2}, {1, -1, 1}};" in capsys.readouterr().out
+
+
+def test_cli_detect(tmp_path, capsys):
+    sim = ecompass.simulate("ned", n=500, seed=5, orientations="uniform", hard_iron_ut=(50, 0, 0),
+                            mag_hal=["-y", "+x", "+z"], accel_hal=["+x", "+y", "+z"])
+    path = tmp_path / "log.csv"
+    cols = sim.columns()
+    names = ["accel_x_counts", "accel_y_counts", "accel_z_counts", "mag_x_counts",
+             "mag_y_counts", "mag_z_counts"]
+    np.savetxt(path, np.column_stack([cols[n] for n in names]), fmt="%d", delimiter=",",
+               header="accel_x,accel_y,accel_z,mag_x,mag_y,mag_z", comments="")
+    assert main(["hal", "detect", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["mag"] == ["-y", "+x", "+z"]
+
+
+@pytest.mark.parametrize("content, argv, fragment", [
+    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,0,0,1,0,0\n", ["--frame", "ned"], "missing pose 'x_up'"),
+    ("pose,accel_x,accel_y,accel_z,mag_x\nx_down,1,0,0,1\n", ["--frame", "ned"], "missing column 'mag_y'"),
+    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,a,0,1,0,0\n", ["--frame", "ned"], "non-numeric"),
+    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nsideways,1,0,0,1,0,0\n", ["--frame", "ned"], "unknown pose"),
+    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,0,0,1,0,0\n", ["--frame", "enu"], "--frame"),
+])
+def test_cli_bad_input(content, argv, fragment, tmp_path, capsys):
+    path = tmp_path / "p.csv"
+    path.write_text(content)
+    assert main(["hal", "solve"] + argv + [str(path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and fragment in err, err
+
+
+def test_two_poses_that_read_the_same_are_refused():
+    poses = pose_readings("ned", ["+x", "+y", "+z"], ["+x", "+y", "+z"], 60.0, seed=6)
+    poses["y_up"] = poses["x_up"].copy()
+    with pytest.raises(InputError, match="read the same"):
+        hal.solve("ned", poses)
+
+
+def test_simulate_hal_option_in_cli(capsys):
+    assert main(["simulate", "--frame", "ned", "--n", "3", "--accel-hal", "-y,+x,+z"]) == 0
+    assert main(["simulate", "--frame", "ned", "--n", "3", "--accel-hal", "+y,+y,+z"]) == 2
+    assert "twice" in capsys.readouterr().err
