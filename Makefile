@@ -1,5 +1,5 @@
 # The two commands of the README's quick start:
-#   make demo  - set up and run the main job
+#   make demo  - set up and run the main job (ecompass validate, with an HTML report)
 #   make test  - set up and run every test (C host, sanitizers, Cortex-M4F, Python)
 # Everything is installed into .venv and build/; nothing system-wide but the
 # apt packages scripts/bootstrap.sh adds when they are missing.
@@ -13,7 +13,8 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 .PHONY: demo test test-c test-asan test-arm test-python bench clean bootstrap-demo bootstrap-test
 
 demo: bootstrap-demo $(STAMP)
-	$(VENV)/bin/ecompass simulate --frame ned --n 8 --seed 1 --hard-iron-ut 30,-12,45 --mag-noise-ut 0.3
+	$(VENV)/bin/ecompass validate --report validation-report.html
+	@echo "report: validation-report.html"
 
 test: bootstrap-test test-c test-asan test-arm test-python
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install what a fresh Debian machine lacks for `make demo` (a C compiler and
 # Python's venv) or `make test` (also cmake, the Cortex-M4F toolchain and
-# newlib). Idempotent: installs only missing packages; needs root or sudo
+# newlib, valgrind, Debian's chromium). Idempotent: installs only missing packages; needs root or sudo
 # for apt-get when something is missing.
 set -euo pipefail
 need=${1:-test}
@@ -15,6 +15,8 @@ if [ "$need" = test ]; then
   command -v arm-none-eabi-gcc >/dev/null 2>&1 || pkgs+=(gcc-arm-none-eabi)
   [ -e /usr/lib/arm-none-eabi/newlib/thumb/v7e-m+fp/hard/libc_nano.a ] \
     || [ -d /usr/lib/arm-none-eabi/newlib ] || pkgs+=(libnewlib-arm-none-eabi)
+  command -v valgrind >/dev/null 2>&1 || pkgs+=(valgrind)        # the online engine's bound
+  command -v chromium >/dev/null 2>&1 || pkgs+=(chromium)        # the HTML report test
 fi
 [ ${#pkgs[@]} -eq 0 ] && exit 0
 

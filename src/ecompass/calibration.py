@@ -74,12 +74,10 @@ def as_calibration(obj: Union[None, Calibration, Mapping[str, Any], str, Path],
 
 def load_calibration(path: Union[str, Path]) -> Calibration:
     """Read a calibration JSON file (the format ``ecompass calibrate`` writes)."""
+    from ecompass.csvio import read_text
+    text = read_text(path)
     try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read ({exc})") from None
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
     if not isinstance(data, dict):

@@ -218,6 +218,57 @@ def _build_parser() -> argparse.ArgumentParser:
     detect.add_argument("input", metavar="LOG.csv")
     detect.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
     detect.set_defaults(run=_run_hal_detect)
+
+    val = _command(
+        sub, "validate", "run the validation suite and score an eCompass and a calibration",
+        "Run a suite of simulated scenarios (by default the built-in one: every frame, euler "
+        "and uniform orientations, the near-gimbal-lock and upside-down bands, north and "
+        "south, noise-free and noisy, degenerate rows, and calibrations with no, hard and "
+        "hard+soft iron on a full sphere, a 60 deg cap and a flat turn) and score the "
+        "project's algorithms, or yours, against ground truth. Exit 0 when every scenario "
+        "passes, 1 when any fails (named), 2 for bad usage.",
+        ["ecompass validate",
+         "ecompass validate --frame win8 --json > result.json",
+         "ecompass validate --report report.html",
+         "ecompass validate --suite my_suite.toml --max-heading-rms-deg 0.2",
+         "ecompass validate --ecompass-cmd './my_compass' --calibration-cmd 'python3 fit.py'"],
+        frame=False)
+    val.add_argument("--frame", type=str.lower, choices=["ned", "android", "win8"],
+                     help="only the scenarios of this frame (external commands get it in "
+                          "ECOMPASS_FRAME)")
+    val.add_argument("--suite", metavar="SUITE.toml", help="scenarios from a TOML file")
+    val.add_argument("--only", choices=["ecompass", "calibration"],
+                     help="only eCompass or only calibration scenarios")
+    val.add_argument("--ecompass-cmd", metavar="CMD",
+                     help="external eCompass: CSV (accel_*_g, mag_*_ut, *_counts) on stdin, "
+                          "CSV with heading_deg [roll_deg, pitch_deg, status] on stdout")
+    val.add_argument("--calibration-cmd", metavar="CMD",
+                     help="external calibration: mag CSV on stdin, JSON with hard_iron_ut, "
+                          "inv_soft_iron [accepted] on stdout")
+    val.add_argument("--timeout-s", type=float, default=30.0, metavar="S",
+                     help="per run of an external command (default 30)")
+    from ecompass.validate import Thresholds
+    for name, default in vars(Thresholds()).items():
+        val.add_argument("--" + name.replace("_", "-"), type=type(default), default=default,
+                         metavar="X", help=f"threshold (default {default:g})")
+    val.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    val.add_argument("--report", metavar="REPORT.html",
+                     help="write a self-contained HTML report with plots (needs matplotlib)")
+    val.set_defaults(run=_run_validate)
+
+    exp = _command(
+        sub, "export-vectors", "write a scenario as a C header of test vectors",
+        "Write one scenario as a C header of const test vectors: the inputs the algorithm "
+        "sees (accel_g, mag_ut, their counts) and the expected outputs (heading, roll, pitch "
+        "and the per-sample status), so a firmware unit test on target checks the same "
+        "cases.",
+        ["ecompass export-vectors --scenario ned-tilt60-noisy --n 64 -o ned_vectors.h"],
+        frame=False)
+    exp.add_argument("--scenario", required=True, help="scenario name (see --list)")
+    exp.add_argument("--suite", metavar="SUITE.toml", help="scenarios from a TOML file")
+    exp.add_argument("--n", type=int, default=64, help="samples to export (default 64)")
+    exp.add_argument("-o", "--output", metavar="OUT.h", help="output file (default: stdout)")
+    exp.set_defaults(run=_run_export_vectors)
     return parser
 
 
@@ -398,6 +449,59 @@ def _run_hal_detect(args: argparse.Namespace) -> int:
            else json.dumps(result, indent=2) + "\n")
     _emit(args, out)
     return EXIT_OK if result["determined"] else EXIT_FAIL
+
+
+def _run_validate(args: argparse.Namespace) -> int:
+    from ecompass.scenarios import default_suite, load_suite
+    from ecompass.validate import (Thresholds, command_calibration, command_ecompass,
+                                   validate)
+
+    suite = load_suite(args.suite) if args.suite else default_suite()
+    thresholds = Thresholds(**{k: getattr(args, k) for k in vars(Thresholds())})
+    kinds = (args.only,) if args.only else ("ecompass", "calibration")
+    progress = Progress("validate")
+    try:
+        rep = validate(
+            ecompass=command_ecompass(args.ecompass_cmd, args.timeout_s) if args.ecompass_cmd else None,
+            calibration=(command_calibration(args.calibration_cmd, args.timeout_s)
+                         if args.calibration_cmd else None),
+            suite=suite, frame=args.frame, thresholds=thresholds, progress=progress, kinds=kinds)
+    finally:
+        progress.close()
+    if args.report:
+        from pathlib import Path
+
+        from ecompass.csvio import atomic_write
+        try:
+            from ecompass.report import html_report
+            page = html_report(rep)
+        except ImportError:
+            raise InputError("--report needs matplotlib (pip install 'ecompass[report]')") from None
+        atomic_write(Path(args.report), lambda f: f.write(page))
+    if args.json:
+        sys.stdout.write(rep.to_json())
+    else:
+        from ecompass.report import text_table
+        sys.stdout.write(text_table(rep))
+    return EXIT_OK if rep.passed else EXIT_FAIL
+
+
+def _run_export_vectors(args: argparse.Namespace) -> int:
+    from ecompass.scenarios import default_suite, load_suite
+    from ecompass.vectors import export_header
+
+    suite = load_suite(args.suite) if args.suite else default_suite()
+    match = [s for s in suite if s.name == args.scenario]
+    if not match:
+        raise InputError(f"--scenario: no scenario {args.scenario!r} "
+                         f"(have {', '.join(s.name for s in suite if s.kind == 'ecompass')})")
+    if match[0].kind != "ecompass":
+        raise InputError(f"--scenario: {args.scenario!r} is a calibration scenario; "
+                         "export-vectors writes eCompass scenarios")
+    if args.n < 1:
+        raise InputError("--n must be >= 1")
+    _emit(args, export_header(match[0], args.n))
+    return EXIT_OK
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

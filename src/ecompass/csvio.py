@@ -83,6 +83,9 @@ def atomic_write(path: Path, emit: Callable[[TextIO], None]) -> None:
     try:
         with os.fdopen(fd, "w", newline="") as out:
             emit(out)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual permissions
         os.replace(tmp, path)
     except BaseException:
         try:

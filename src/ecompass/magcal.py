@@ -20,7 +20,7 @@ import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import List, Optional, TextIO, Union
+from typing import List, Optional, Union
 
 import numpy as np
 

@@ -8,7 +8,7 @@ import pytest
 
 import ecompass
 from calib_peers import (heading_rms_deg, random_distortion, scenario, scipy_geometric_fit,
-                         soft_iron_error, textbook_ellipsoid_fit)
+                         textbook_ellipsoid_fit)
 from ecompass import InputError
 
 

@@ -1,0 +1,165 @@
+"""Validation scenarios: the default suite and TOML suites.
+
+A suite file (read with the standard library's tomllib) lists scenarios::
+
+    [defaults]            # optional, applied to every scenario
+    n = 2000
+
+    [[scenario]]
+    name = "ned-hard-soft-full"
+    kind = "calibration"  # or "ecompass"
+    frame = "ned"
+    coverage = "full"     # calibration: full, cap90, cap60, cap30, flat
+    hard_iron_ut = [120, -80, 60]
+    soft_iron = [[1.2, 0.05, 0], [0.05, 0.9, 0], [0, 0, 1.05]]
+    mag_noise_ut = 0.3
+    expect = "accept"     # calibration: accept, reject or any
+
+Fields and defaults are those of :class:`Scenario`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import List, Optional, Sequence, Tuple
+
+from ecompass.errors import InputError
+
+ORIENTATIONS = ("euler", "uniform", "gimbal_band", "upside_down", "tilt60")
+COVERAGES = ("full", "cap90", "cap60", "cap30", "flat")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One validation scenario (units in the names)."""
+
+    name: str
+    kind: str = "ecompass"            # "ecompass" or "calibration"
+    frame: str = "ned"
+    orientations: str = "uniform"     # ecompass: one of ORIENTATIONS
+    coverage: str = "full"            # calibration: one of COVERAGES
+    n: int = 2000                     # ecompass samples, or calibration samples
+    seed: int = 1
+    field_ut: float = 50.0
+    inclination_deg: float = 50.0
+    hard_iron_ut: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    soft_iron: Optional[Tuple[Tuple[float, ...], ...]] = None
+    accel_noise_g: float = 0.0
+    mag_noise_ut: float = 0.0
+    counts_per_g: float = 4096.0
+    counts_per_ut: float = 10.0
+    degenerate: int = 0               # ecompass: rows of free fall / no field / NaN appended
+    expect: str = "accept"            # calibration: accept, reject or any
+    tags: Tuple[str, ...] = field(default_factory=tuple)
+
+    def check(self) -> "Scenario":
+        if self.kind not in ("ecompass", "calibration"):
+            raise InputError(f"scenario {self.name!r}: kind must be ecompass or calibration")
+        if self.frame not in ("ned", "android", "win8"):
+            raise InputError(f"scenario {self.name!r}: unknown frame {self.frame!r}")
+        if self.orientations not in ORIENTATIONS:
+            raise InputError(f"scenario {self.name!r}: orientations must be one of {ORIENTATIONS}")
+        if self.coverage not in COVERAGES:
+            raise InputError(f"scenario {self.name!r}: coverage must be one of {COVERAGES}")
+        if self.expect not in ("accept", "reject", "any"):
+            raise InputError(f"scenario {self.name!r}: expect must be accept, reject or any")
+        if not (isinstance(self.n, int) and self.n >= 10):
+            raise InputError(f"scenario {self.name!r}: n must be an integer >= 10")
+        if len(self.hard_iron_ut) != 3:
+            raise InputError(f"scenario {self.name!r}: hard_iron_ut needs 3 numbers")
+        return self
+
+
+def _soft(scale=(1.2, 0.9, 1.05), off=(0.05, -0.03, 0.04)):
+    return ((scale[0], off[0], off[1]), (off[0], scale[1], off[2]), (off[1], off[2], scale[2]))
+
+
+def default_suite() -> List[Scenario]:
+    """Every frame; euler and uniform orientations; the near-gimbal-lock and
+    upside-down bands; north and south; noise-free and noisy; degenerate
+    rows; and calibrations with no distortion, hard iron, hard + soft iron
+    (|V| up to 500 uT) on a full sphere, a 60 deg cap and a flat turn."""
+    s: List[Scenario] = []
+    for f in ("ned", "android", "win8"):
+        s += [
+            Scenario(f"{f}-euler", frame=f, orientations="euler", seed=11),
+            Scenario(f"{f}-uniform", frame=f, orientations="uniform", seed=12),
+            # noisy data in ordinary use (tilt up to 60 deg): near gimbal lock and the
+            # Windows 8 branch cut noise makes the heading itself ill-defined
+            Scenario(f"{f}-tilt60-noisy", frame=f, orientations="tilt60", accel_noise_g=0.002,
+                     mag_noise_ut=0.1, seed=13),
+            Scenario(f"{f}-gimbal-band", frame=f, orientations="gimbal_band", n=500, seed=14),
+            Scenario(f"{f}-upside-down", frame=f, orientations="upside_down", n=500, seed=15),
+            Scenario(f"{f}-south", frame=f, inclination_deg=-65.0, field_ut=58.0, seed=16),
+            Scenario(f"{f}-degenerate", frame=f, n=500, degenerate=30, seed=17),
+        ]
+    s += [
+        Scenario("cal-none-full", kind="calibration", n=300, mag_noise_ut=0.3, seed=21),
+        Scenario("cal-hard-full", kind="calibration", n=300, hard_iron_ut=(120.0, -80.0, 60.0),
+                 mag_noise_ut=0.3, seed=22),
+        Scenario("cal-hard-soft-full", kind="calibration", n=300,
+                 hard_iron_ut=(-310.0, 420.0, 95.0), soft_iron=_soft(), mag_noise_ut=0.3, seed=23),
+        Scenario("cal-hard-soft-full-android", kind="calibration", frame="android", n=300,
+                 hard_iron_ut=(40.0, 55.0, -30.0), soft_iron=_soft((0.85, 1.1, 1.0)),
+                 mag_noise_ut=0.3, seed=24),
+        Scenario("cal-hard-soft-full-win8-south", kind="calibration", frame="win8", n=300,
+                 inclination_deg=-55.0, hard_iron_ut=(200.0, 0.0, -150.0), soft_iron=_soft(),
+                 mag_noise_ut=0.3, seed=25),
+        Scenario("cal-hard-soft-cap60", kind="calibration", coverage="cap60", n=300,
+                 hard_iron_ut=(150.0, -60.0, 20.0), soft_iron=_soft(), mag_noise_ut=0.3,
+                 expect="any", seed=26),
+        Scenario("cal-hard-soft-flat", kind="calibration", coverage="flat", n=300,
+                 hard_iron_ut=(150.0, -60.0, 20.0), soft_iron=_soft(), mag_noise_ut=0.3,
+                 expect="reject", seed=27),
+    ]
+    return [x.check() for x in s]
+
+
+_TUPLES = {"hard_iron_ut", "soft_iron", "tags"}
+
+
+def _from_table(table: dict, defaults: dict, where: str) -> Scenario:
+    names = {f.name for f in fields(Scenario)}
+    data = {**defaults, **table}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise InputError(f"{where}: unknown field {unknown[0]!r}")
+    if "name" not in data:
+        raise InputError(f"{where}: every scenario needs a name")
+    for key in _TUPLES & set(data):
+        value = data[key]
+        data[key] = tuple(tuple(r) if isinstance(r, list) else r for r in value) if value is not None else None
+    try:
+        return Scenario(**data).check()
+    except TypeError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def load_suite(path) -> List[Scenario]:
+    """Scenarios from a TOML suite file (see the module docstring)."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        raise InputError("suite files need Python 3.11 or later (tomllib)") from None
+    from ecompass.csvio import read_text
+    text = read_text(path)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    tables = doc.get("scenario", [])
+    if not isinstance(tables, list) or not tables:
+        raise InputError(f"{path}: no [[scenario]] tables")
+    defaults = doc.get("defaults", {})
+    suite = [_from_table(t, defaults, f"{path}: scenario {i + 1}") for i, t in enumerate(tables)]
+    names = [x.name for x in suite]
+    if len(set(names)) != len(names):
+        raise InputError(f"{path}: scenario names must be unique")
+    return suite
+
+
+def select(suite: Sequence[Scenario], frame: Optional[str] = None) -> List[Scenario]:
+    return [s for s in suite if frame is None or s.frame == frame]
+
+
+def with_seed(s: Scenario, seed: int) -> Scenario:
+    return replace(s, seed=seed)

@@ -1,0 +1,478 @@
+"""The validation harness: run a suite of scenarios against an eCompass and
+a calibration (ours by default, or anyone's: a Python callable or an
+external command), score them against the simulation's ground truth, and
+decide pass or fail against thresholds.
+
+eCompass scenarios feed the algorithm accelerometer readings (g) and
+calibrated magnetometer readings (uT: any hard/soft iron of the scenario
+removed with the truth), plus their int16 counts; the calibration scorecard
+is where hard and soft iron are tested. Calibration scenarios feed raw
+magnetometer readings and score the returned V and W^-1, and the heading RMS
+they leave on 1000 independent orientations (noise-free, exact tilt, our
+eCompass).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import subprocess
+from dataclasses import asdict, dataclass, field
+from typing import Callable, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from ecompass.compass import STATUS_NAMES, attitude
+from ecompass.csvio import FLOAT32_FMT, read_columns, write_csv
+from ecompass.errors import InputError
+from ecompass.magcal import calibrate
+from ecompass.scenarios import Scenario, default_suite
+from ecompass.simulation import simulate
+
+G_SIGN = {"ned": 1.0, "android": 1.0, "win8": -1.0}
+TILT_BINS_DEG = (0, 30, 60, 90, 120, 150, 180)
+HEADING_BINS_DEG = (0, 45, 90, 135, 180, 225, 270, 315, 360)
+
+
+@dataclass
+class Thresholds:
+    """Pass/fail bounds; the defaults suit the default suite."""
+
+    max_heading_rms_deg: float = 0.5
+    max_heading_p99_deg: float = 1.5
+    max_heading_max_deg: float = 5.0
+    max_tilt_rms_deg: float = 0.5          # roll and pitch, when reported
+    max_inclination_rms_deg: float = 0.5   # when reported
+    max_false_flags: int = 0               # valid samples reported degenerate
+    min_degenerate_flagged_pct: float = 100.0
+    max_cal_heading_rms_deg: float = 1.0   # heading RMS an accepted calibration leaves
+    max_hard_iron_error_ut: float = 1.0
+    max_soft_iron_error: float = 0.02
+    false_accept_heading_deg: float = 2.0  # accepted with more than this: a false accept
+
+
+@dataclass
+class ScenarioResult:
+    name: str
+    kind: str
+    frame: str
+    passed: bool
+    failures: List[str]
+    metrics: Dict[str, object]
+    plot: Dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+
+
+@dataclass
+class ValidationReport:
+    results: List[ScenarioResult]
+    thresholds: Thresholds
+    algorithms: Dict[str, str]
+
+    @property
+    def passed(self) -> bool:
+        return all(r.passed for r in self.results)
+
+    @property
+    def failures(self) -> List[str]:
+        return [f"{r.name}: {f}" for r in self.results for f in r.failures]
+
+    def to_dict(self) -> dict:
+        return {"passed": self.passed, "algorithms": self.algorithms,
+                "thresholds": asdict(self.thresholds),
+                "scenarios": [{"name": r.name, "kind": r.kind, "frame": r.frame,
+                               "passed": r.passed, "failures": r.failures,
+                               "metrics": r.metrics} for r in self.results]}
+
+    def to_json(self) -> str:
+        return json.dumps(_jsonable(self.to_dict()), indent=2) + "\n"
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not np.isfinite(x) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    return x
+
+
+class AlgorithmError(Exception):
+    """An algorithm under test crashed, hung or printed malformed output."""
+
+
+# ---- the algorithms: ours, Python callables, external commands -------------------
+
+def ours_ecompass(frame, accel_g, mag_ut):
+    return attitude(frame, accel_g, mag_ut)
+
+
+def ours_calibration(mag_ut):
+    return calibrate(mag_ut)
+
+
+ours_ecompass.__name__ = "ecompass.attitude (ours)"
+ours_calibration.__name__ = "ecompass.calibrate (ours)"
+
+
+def _run_command(cmd: str, text: str, frame: str, timeout_s: float) -> str:
+    env = dict(os.environ, ECOMPASS_FRAME=frame)
+    try:
+        proc = subprocess.run(cmd, shell=True, input=text, capture_output=True, text=True,
+                              env=env, timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        raise AlgorithmError(f"command timed out after {timeout_s:g} s: {cmd}") from None
+    if proc.returncode != 0:
+        tail = (proc.stderr.strip().splitlines() or ["(no stderr)"])[-1]
+        raise AlgorithmError(f"command exited with status {proc.returncode}: {tail}")
+    return proc.stdout
+
+
+def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
+    """An eCompass given as a program: reads the project's CSV on stdin
+    (accel_*_g, mag_*_ut and the *_counts), frame in ECOMPASS_FRAME, writes
+    CSV with heading_deg and optionally roll_deg, pitch_deg and status."""
+    def run(frame, accel_g, mag_ut, counts=None):
+        import io
+        names, cols, fmts = [], [], []
+        for k, a in enumerate("xyz"):
+            names.append(f"accel_{a}_g"), cols.append(accel_g[:, k]), fmts.append(FLOAT32_FMT)
+        for k, a in enumerate("xyz"):
+            names.append(f"mag_{a}_ut"), cols.append(mag_ut[:, k]), fmts.append(FLOAT32_FMT)
+        if counts is not None:
+            for label, c in zip(("accel", "mag"), counts):
+                for k, a in enumerate("xyz"):
+                    names.append(f"{label}_{a}_counts"), cols.append(c[:, k]), fmts.append("%d")
+        buf = io.StringIO()
+        write_csv(buf, names, cols, fmts)
+        out = _run_command(cmd, buf.getvalue(), frame, timeout_s)
+        try:
+            got = read_columns("<output>", ["heading_deg"], ["roll_deg", "pitch_deg"], text=out)
+        except InputError as exc:
+            raise AlgorithmError(f"malformed output: {exc}") from None
+        if len(got["heading_deg"]) != len(accel_g):
+            raise AlgorithmError(f"malformed output: {len(got['heading_deg'])} rows for "
+                                 f"{len(accel_g)} inputs")
+        status = None
+        header = out.split("\n", 1)[0].split(",")
+        if "status" in [h.strip() for h in header]:
+            import csv
+            rows = list(csv.DictReader(io.StringIO(out)))
+            status = np.array([0 if (r.get("status") or "ok").strip() == "ok" else 1 for r in rows])
+        return dict(got, status=status)
+    run.__name__ = f"command: {cmd}"
+    return run
+
+
+def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
+    """A calibration given as a program: reads mag_*_ut (and mag_*_counts)
+    CSV on stdin, writes JSON with hard_iron_ut, inv_soft_iron and
+    optionally accepted and field_ut."""
+    def run(mag_ut, frame="ned", counts=None):
+        import io
+        names = [f"mag_{a}_ut" for a in "xyz"]
+        cols = [mag_ut[:, k] for k in range(3)]
+        fmts = [FLOAT32_FMT] * 3
+        if counts is not None:
+            names += [f"mag_{a}_counts" for a in "xyz"]
+            cols += [counts[:, k] for k in range(3)]
+            fmts += ["%d"] * 3
+        buf = io.StringIO()
+        write_csv(buf, names, cols, fmts)
+        out = _run_command(cmd, buf.getvalue(), frame, timeout_s)
+        try:
+            data = json.loads(out)
+            v = np.asarray(data["hard_iron_ut"], float).reshape(3)
+            w = np.asarray(data["inv_soft_iron"], float).reshape(3, 3)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise AlgorithmError(f"malformed output: {type(exc).__name__}: {exc}") from None
+        return {"hard_iron_ut": v, "inv_soft_iron": w, "accepted": data.get("accepted"),
+                "field_ut": data.get("field_ut")}
+    run.__name__ = f"command: {cmd}"
+    return run
+
+
+# ---- scenario data ------------------------------------------------------------------
+
+def _band_angles(s: Scenario, rng: np.random.Generator):
+    n = s.n
+    if s.orientations == "tilt60":  # Haar orientations with tilt <= 60 deg
+        pool = simulate(s.frame, n=4 * n, seed=s.seed + 2000, orientations="uniform")
+        tilt = np.degrees(np.arccos(np.clip(G_SIGN[s.frame] * pool.accel_g[:, 2], -1, 1)))
+        idx = np.flatnonzero(tilt <= 60.0)[:n]
+        return pool.roll_deg[idx], pool.pitch_deg[idx], pool.yaw_deg[idx]
+    u = rng.uniform
+    sign = np.where(rng.uniform(size=n) < 0.5, -1.0, 1.0)
+    yaw = u(0, 360, n)
+    if s.orientations == "gimbal_band":  # 0.5-3 deg from the middle angle's +-90
+        middle = sign * (90.0 - u(0.5, 3.0, n))
+        if s.frame == "android":
+            return middle, u(-180, 180, n), yaw
+        return (u(-180, 180, n) if s.frame == "ned" else u(-80, 80, n)), middle, yaw
+    # upside down: NED |roll| > 90; Android and Windows 8 |pitch| > 90 (roll kept
+    # away from the Windows 8 branch cut)
+    flip = sign * u(100, 170, n)
+    if s.frame == "ned":
+        return flip, u(-80, 80, n), yaw
+    return u(-80, 80, n), flip, yaw
+
+
+def _simulate(s: Scenario, **angles):
+    kw = dict(field_ut=s.field_ut, inclination_deg=s.inclination_deg, hard_iron_ut=s.hard_iron_ut,
+              soft_iron=None if s.soft_iron is None else np.array(s.soft_iron),
+              counts_per_g=s.counts_per_g, counts_per_ut=s.counts_per_ut,
+              accel_noise_g=s.accel_noise_g, mag_noise_ut=s.mag_noise_ut)
+    if angles:
+        return simulate(s.frame, seed=s.seed, **angles, **kw)
+    return simulate(s.frame, n=s.n, seed=s.seed, orientations=s.orientations, **kw)
+
+
+def _truth_calibration(s: Scenario):
+    w = np.eye(3) if s.soft_iron is None else np.array(s.soft_iron, float)
+    return np.array(s.hard_iron_ut, float), w
+
+
+def _wrap(d):
+    d = np.abs(np.asarray(d, np.float64)) % 360.0
+    return np.minimum(d, 360.0 - d)
+
+
+def _rms(x):
+    x = np.asarray(x, np.float64)
+    return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
+
+
+def _binned_rms(values, err, edges):
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = (values >= lo) & (values < hi)
+        out.append(_rms(err[sel]) if sel.any() else None)
+    return out
+
+
+# ---- scoring ------------------------------------------------------------------------
+
+def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResult:
+    rng = np.random.default_rng(s.seed)
+    if s.orientations in ("gimbal_band", "upside_down", "tilt60"):
+        r, p, y = _band_angles(s, rng)
+        sim = _simulate(s, roll_deg=r, pitch_deg=p, yaw_deg=y)
+    else:
+        sim = _simulate(s)
+    v, w = _truth_calibration(s)
+    accel = sim.accel_g.astype(np.float32)
+    mag = ((sim.mag_ut.astype(np.float64) - v) @ np.linalg.inv(w).T).astype(np.float32)
+    n_bad = s.degenerate
+    if n_bad:  # free fall, no field, NaN, in turn
+        bad_a = np.tile(np.array([[0, 0, 0], [0, 0, 1], [np.nan, 0, 1]], np.float32), (n_bad, 1))[:n_bad]
+        bad_m = np.tile(np.array([[30, 0, 40], [0, 0, 0], [30, 0, 40]], np.float32), (n_bad, 1))[:n_bad]
+        accel, mag = np.vstack([accel, bad_a]), np.vstack([mag, bad_m])
+    counts = (np.clip(np.rint(np.nan_to_num(accel) * s.counts_per_g), -32768, 32767).astype(np.int16),
+              np.clip(np.rint(np.nan_to_num(mag) * s.counts_per_ut), -32768, 32767).astype(np.int16))
+    try:
+        out = algo(s.frame, accel, mag, counts=counts) if _takes_counts(algo) else algo(s.frame, accel, mag)
+    except AlgorithmError as exc:
+        return ScenarioResult(s.name, s.kind, s.frame, False, [str(exc)], {})
+    heading = np.asarray(_get(out, "heading_deg"), np.float64).reshape(-1)
+    if heading.shape[0] != accel.shape[0]:
+        return ScenarioResult(s.name, s.kind, s.frame, False,
+                              [f"malformed output: {heading.shape[0]} headings for {accel.shape[0]} inputs"], {})
+    status = _get(out, "status")
+    flagged = ~np.isfinite(heading)
+    if status is not None:
+        flagged |= np.asarray(status).reshape(-1) != 0
+    n = len(sim)
+    reg, inj = flagged[:n], flagged[n:]
+    ok = ~reg
+    err_h = _wrap(heading[:n] - sim.heading_deg)[ok]
+    m: Dict[str, object] = {
+        "n": n, "heading_rms_deg": _rms(err_h),
+        "heading_p99_deg": float(np.percentile(err_h, 99)) if err_h.size else float("nan"),
+        "heading_max_deg": float(err_h.max()) if err_h.size else float("nan"),
+        "false_flags": int(reg.sum()), "degenerate": int(n_bad),
+        "degenerate_flagged": int(inj.sum()),
+    }
+    if status is not None and n_bad and hasattr(out, "status_names"):
+        names = np.asarray(STATUS_NAMES, dtype=object)[np.asarray(status)[n:]]
+        m["degenerate_reported_as"] = {k: int((names == k).sum()) for k in sorted(set(names))}
+    for name, key in (("roll_deg", "roll_rms_deg"), ("pitch_deg", "pitch_rms_deg")):
+        val = _get(out, name)
+        if val is not None:
+            m[key] = _rms(_wrap(np.asarray(val, np.float64)[:n] - getattr(sim, name))[ok])
+    incl = _get(out, "inclination_deg")
+    if incl is not None:
+        m["inclination_rms_deg"] = _rms((np.asarray(incl, np.float64)[:n] - s.inclination_deg)[ok])
+    tilt = np.degrees(np.arccos(np.clip(G_SIGN[s.frame] * sim.accel_g[:, 2].astype(np.float64), -1, 1)))
+    m["heading_rms_by_tilt_deg"] = {"edges": list(TILT_BINS_DEG),
+                                    "rms": _binned_rms(tilt[ok], err_h, TILT_BINS_DEG)}
+    m["heading_rms_by_heading_deg"] = {"edges": list(HEADING_BINS_DEG),
+                                       "rms": _binned_rms(sim.heading_deg[ok].astype(float), err_h,
+                                                          HEADING_BINS_DEG)}
+    fails = []
+    _bound(fails, m, "heading_rms_deg", th.max_heading_rms_deg)
+    _bound(fails, m, "heading_p99_deg", th.max_heading_p99_deg)
+    _bound(fails, m, "heading_max_deg", th.max_heading_max_deg)
+    _bound(fails, m, "roll_rms_deg", th.max_tilt_rms_deg)
+    _bound(fails, m, "pitch_rms_deg", th.max_tilt_rms_deg)
+    _bound(fails, m, "inclination_rms_deg", th.max_inclination_rms_deg)
+    _bound(fails, m, "false_flags", th.max_false_flags)
+    if n_bad and 100.0 * m["degenerate_flagged"] / n_bad < th.min_degenerate_flagged_pct:
+        fails.append(f"degenerate_flagged = {m['degenerate_flagged']} of {n_bad} "
+                     f"(min {th.min_degenerate_flagged_pct:g} %)")
+    plot = {"true_heading_deg": sim.heading_deg[ok], "tilt_deg": tilt[ok], "heading_error_deg":
+            ((heading[:n] - sim.heading_deg + 180.0) % 360.0 - 180.0)[ok]}
+    return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
+
+
+def _bound(fails, m, key, limit):
+    value = m.get(key)
+    if value is None:
+        return
+    if not (value <= limit):  # NaN fails too
+        fails.append(f"{key} = {value:.4g} (max {limit:g})")
+
+
+def _get(out, name):
+    if out is None:
+        return None
+    if isinstance(out, dict):
+        return out.get(name)
+    return getattr(out, name, None)
+
+
+def _takes_counts(fn) -> bool:
+    import inspect
+    try:
+        return "counts" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def _coverage_angles(s: Scenario, rng: np.random.Generator):
+    n = s.n
+    if s.coverage == "flat":
+        return np.zeros(n), np.zeros(n), rng.uniform(0, 360, n)
+    pool = simulate(s.frame, n=max(40 * n, 4000), seed=s.seed + 1000, orientations="uniform",
+                    field_ut=1.0, inclination_deg=s.inclination_deg)
+    if s.coverage == "full":
+        idx = np.arange(n)
+    else:  # field directions within a cap of this half-angle about the device z axis
+        half = {"cap90": 90.0, "cap60": 60.0, "cap30": 30.0}[s.coverage]
+        u = pool.mag_ut / np.linalg.norm(pool.mag_ut, axis=1, keepdims=True)
+        idx = np.flatnonzero(u[:, 2] >= np.cos(np.radians(half)))[:n]
+    return pool.roll_deg[idx], pool.pitch_deg[idx], pool.yaw_deg[idx]
+
+
+def heading_rms_with(s: Scenario, v_est, winv_est, n: int = 1000) -> float:
+    """Heading RMS (deg) an estimated calibration leaves on n independent Haar
+    orientations of the scenario's board, noise-free, exact tilt; samples
+    the eCompass cannot solve count as 180 deg; 1 deg from gimbal lock excluded."""
+    v, w = _truth_calibration(s)
+    sim = simulate(s.frame, n=n, seed=s.seed + 7, orientations="uniform", field_ut=s.field_ut,
+                   inclination_deg=s.inclination_deg, hard_iron_ut=v, soft_iron=w)
+    v_est = np.asarray(v_est, float).reshape(3)
+    winv_est = np.asarray(winv_est, float).reshape(3, 3)
+    if not (np.all(np.isfinite(v_est)) and np.all(np.isfinite(winv_est))):
+        return 180.0
+    bc = ((sim.mag_ut.astype(np.float64) - v_est) @ winv_est.T).astype(np.float32)
+    with np.errstate(all="ignore"):
+        att = attitude(s.frame, sim.accel_g, bc)
+    err = _wrap(att.heading_deg.astype(np.float64) - sim.heading_deg)
+    err = np.where(att.ok & np.isfinite(err), err, 180.0)
+    middle = np.abs(sim.roll_deg if s.frame == "android" else sim.pitch_deg).astype(float)
+    middle = np.where(middle > 90, 180 - middle, middle)
+    return _rms(err[np.abs(middle - 90) > 1.0])
+
+
+def _score_calibration(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResult:
+    rng = np.random.default_rng(s.seed)
+    r, p, y = _coverage_angles(s, rng)
+    sim = _simulate(s, roll_deg=r, pitch_deg=p, yaw_deg=y)
+    try:
+        if _takes_counts(algo):
+            out = algo(sim.mag_ut, frame=s.frame, counts=sim.mag_counts)
+        else:
+            out = algo(sim.mag_ut)
+    except AlgorithmError as exc:
+        return ScenarioResult(s.name, s.kind, s.frame, False, [str(exc)], {})
+    v_true, w_true = _truth_calibration(s)
+    v_est = np.asarray(_get(out, "hard_iron_ut"), float).reshape(3)
+    wi_est = np.asarray(_get(out, "inv_soft_iron"), float).reshape(3, 3)
+    accepted = _get(out, "accepted")
+    accepted = True if accepted is None else bool(accepted)
+    p_mat = wi_est @ w_true
+    with np.errstate(all="ignore"):
+        det = np.linalg.det(p_mat) if np.all(np.isfinite(p_mat)) else float("nan")
+    soft_err = float(np.linalg.norm(p_mat / np.cbrt(det) - np.eye(3))) if np.isfinite(det) and det > 0 else float("inf")
+    m: Dict[str, object] = {
+        "n": len(sim), "coverage": s.coverage, "expect": s.expect, "accepted": accepted,
+        "hard_iron_error_ut": float(np.linalg.norm(v_est - v_true)) if np.all(np.isfinite(v_est)) else float("inf"),
+        "soft_iron_error": soft_err,
+        "heading_rms_deg": heading_rms_with(s, v_est, wi_est),
+    }
+    b_est = _get(out, "field_ut")
+    if b_est is not None:
+        m["field_error_ut"] = float(b_est) - s.field_ut * float(np.cbrt(np.linalg.det(w_true)))
+    for key in ("fit_error_pct", "coverage_pct", "heading_sigma_deg"):
+        val = _get(out, key)
+        if val is not None:
+            m[key] = float(val)
+    m["false_accept"] = bool(accepted and m["heading_rms_deg"] > th.false_accept_heading_deg)
+    fails = []
+    if m["false_accept"]:
+        fails.append(f"false accept: accepted with heading_rms_deg = {m['heading_rms_deg']:.3g} "
+                     f"(> {th.false_accept_heading_deg:g})")
+    if s.expect == "reject" and accepted:
+        fails.append("accepted a calibration this coverage cannot support")
+    if s.expect == "accept":
+        if not accepted:
+            reasons = _get(out, "reasons")
+            fails.append("rejected" + (f" ({', '.join(reasons)})" if reasons else ""))
+        else:
+            _bound(fails, m, "heading_rms_deg", th.max_cal_heading_rms_deg)
+            _bound(fails, m, "hard_iron_error_ut", th.max_hard_iron_error_ut)
+            _bound(fails, m, "soft_iron_error", th.max_soft_iron_error)
+    bc = (sim.mag_ut.astype(np.float64) - v_est) @ wi_est.T
+    plot = {"raw_ut": sim.mag_ut.astype(np.float64), "calibrated_ut": bc,
+            "hard_iron_ut": v_est, "inv_soft_iron": wi_est,
+            "field_ut": np.array([float(b_est) if b_est is not None else np.median(np.linalg.norm(bc, axis=1))])}
+    return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
+
+
+def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Callable] = None,
+             suite: Optional[Sequence[Scenario]] = None, frame: Optional[str] = None,
+             thresholds: Optional[Thresholds] = None,
+             progress: Optional[Callable[[int, int], None]] = None,
+             kinds: Sequence[str] = ("ecompass", "calibration")) -> ValidationReport:
+    """Run a suite (the default suite unless given) and score it.
+
+    ``ecompass(frame, accel_g, mag_ut) -> object or dict`` with
+    ``heading_deg`` and optionally ``roll_deg``, ``pitch_deg``,
+    ``inclination_deg`` and ``status`` (0 = ok); ``calibration(mag_ut) ->``
+    object or dict with ``hard_iron_ut``, ``inv_soft_iron`` and optionally
+    ``accepted``. Both default to ecompass's own algorithms.
+    """
+    th = thresholds or Thresholds()
+    scen = [s for s in (suite if suite is not None else default_suite())
+            if (frame is None or s.frame == frame) and s.kind in kinds]
+    if not scen:
+        raise InputError("no scenarios to run" + (f" for frame {frame!r}" if frame else ""))
+    ec = ecompass or ours_ecompass
+    cal = calibration or ours_calibration
+    results = []
+    for i, s in enumerate(scen):
+        results.append(_score_ecompass(s, ec, th) if s.kind == "ecompass"
+                       else _score_calibration(s, cal, th))
+        if progress:
+            progress(i + 1, len(scen))
+    names = {"ecompass": getattr(ec, "__name__", str(ec)),
+             "calibration": getattr(cal, "__name__", str(cal))}
+    return ValidationReport(results, th, names)
+
+
+def shell_quote(cmd: str) -> str:
+    return " ".join(shlex.quote(p) for p in shlex.split(cmd))
