@@ -52,7 +52,7 @@ import ecompass  # noqa: E402
 
 NOISES = (0.3, 1.0)
 NS = (10, 20, 50, 100, 300, 1000)
-COVERAGES = ("full", "cap90", "cap60", "flat")
+COVERAGES = ("full", "cap90", "cap60", "flat", "handheld", "vehicle")
 V_MAXES = (50.0, 500.0)
 QUICK = dict(noises=(0.3, 1.0), ns=(20, 300), trials=2)
 BAD_DEG = 2.0
@@ -64,6 +64,7 @@ class Method:
     name: str
     fit: Callable[[np.ndarray], tuple]  # -> (V, W^-1, accepted or None, model or None)
     ours: bool
+    aided: bool = False  # fit(mag, accel): uses the accelerometer readings
 
 
 def our_methods() -> list:
@@ -77,6 +78,11 @@ def our_methods() -> list:
                 r = calibrate(mag, model=model, refine=refine)
                 return r.hard_iron_ut, r.inv_soft_iron, bool(r.accepted), int(r.model)
             out.append(Method(f"ours {model}{'' if refine else ' norefine'}", fit, True))
+    for model in (10, "auto"):
+        def fit_aided(mag, accel, model=model):
+            r = calibrate(mag, accel=accel, model=model)
+            return r.hard_iron_ut, r.inv_soft_iron, bool(r.accepted), int(r.model)
+        out.append(Method(f"ours aided {model}", fit_aided, True, aided=True))
     return out
 
 
@@ -97,13 +103,14 @@ def peer_methods() -> list:
     return out
 
 
-def timed_fit(method: Method, mag: np.ndarray):
+def timed_fit(method: Method, mag: np.ndarray, accel=None):
     """(result, microseconds): one call, then best of 3 when it is fast."""
+    call = (lambda: method.fit(mag, accel)) if method.aided else (lambda: method.fit(mag))
     t0 = time.perf_counter()
-    res = method.fit(mag)
+    res = call()
     dt = time.perf_counter() - t0
     if dt < 2e-3:
-        dt = min(dt, best_of(lambda: method.fit(mag), 3))
+        dt = min(dt, best_of(call, 3))
     return res, dt * 1e6
 
 
@@ -127,7 +134,8 @@ def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, fram
                            fail=False, error="", hard=math.nan, soft=math.nan, heading=math.nan,
                            accepted=None, model=None, us=math.nan)
                 try:
-                    (v, winv, acc, model), us = timed_fit(m, mag32 if m.ours else sc.mag_ut)
+                    (v, winv, acc, model), us = timed_fit(m, mag32 if m.ours else sc.mag_ut,
+                                                          sc.accel_g)
                     v = np.asarray(v, np.float64).reshape(3)
                     winv = np.asarray(winv, np.float64).reshape(3, 3)
                     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(winv))):
@@ -143,6 +151,10 @@ def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, fram
                            heading=cp.heading_rms_deg(frame, sc.hard_iron_ut, sc.soft_iron, v, winv,
                                                       np.random.default_rng(eval_seed), n=eval_n,
                                                       field_ut=FIELD_UT, inclination_deg=INCL_DEG))
+                if m.aided:  # the truth-free figure beside the truth
+                    dip = ecompass.dip_figures(sc.accel_g, sc.mag_ut,
+                                               calibration={"hard_iron_ut": v, "inv_soft_iron": winv})
+                    rec["dip_std_deg"] = dip["dip_std_deg"]
                 records.append(rec)
         if progress and sys.stderr.isatty():
             print(f"\r  cell {ci + 1}/{len(cells)}  {time.perf_counter() - t_start:6.1f} s",

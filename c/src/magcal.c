@@ -1064,3 +1064,32 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
     }
     return j->phase != J_DONE;
 }
+
+/* ---- internal entry points for aided.c (magcal_internal.h) ----------------------- */
+
+#include "magcal_internal.h"
+
+int ec__mc_normalise(ec__magcal_samples *s) { return samples_normalise(s); }
+void ec__mc_sample_p(const ec__magcal_samples *s, size_t i, float p[3]) { sample_p(s, i, p); }
+int ec__mc_n_params(int32_t model) { return n_params(model); }
+void ec__mc_params_to_l(int32_t model, const float *th, float l[9]) { params_to_l(model, th, l); }
+void ec__mc_fit_to_params(const ec_magcal_result *fit, const ec__magcal_samples *s, float *th)
+{
+    fit_to_params(fit, s, th);
+}
+void ec__mc_unscale(int32_t model, const ec__magcal_samples *s, const float c[3],
+                    const float l[9], float field_ut, ec_magcal_result *out)
+{
+    unscale(model, s, c, l, field_ut, out);
+}
+int ec__mc_cholesky_factor(float *m, int np) { return cholesky_factor(m, np); }
+void ec__mc_cholesky_apply(const float *m, int np, const float *y, float *x)
+{
+    cholesky_apply(m, np, y, x);
+}
+void ec__mc_sym3_eigen(const float a[9], float d[3], float v[9]) { sym3_eigen(a, d, v); }
+float ec__mc_fit_error_pct(const ec_magcal_result *fit, const float *mag, size_t n)
+{
+    return fit_error_pct(fit, mag, n);
+}
+float ec__mc_det3(const float m[9]) { return det3(m); }

@@ -9,7 +9,7 @@ from ecompass.csvio import SIM_COLUMNS
 from ecompass.errors import InputError
 from ecompass.exports import export
 from ecompass.frames import EULER_RANGES_DEG, FRAME_CODES
-from ecompass.magcal import CalibrationResult, calibrate
+from ecompass.magcal import CalibrationResult, calibrate, dip_figures
 from ecompass.online import OnlineCalibrator
 from ecompass.scenarios import Scenario, default_suite, load_suite
 from ecompass.validate import Thresholds, ValidationReport, validate
@@ -18,6 +18,6 @@ from ecompass.simulation import Simulation, simulate
 __version__ = "0.1.0"
 
 __all__ = ["Attitude", "Calibration", "CalibrationResult", "calibrate", "export", "EULER_RANGES_DEG", "FRAME_CODES", "InputError", "OnlineCalibrator", "Scenario", "Thresholds", "ValidationReport",
-           "default_suite", "load_suite", "validate",
+           "default_suite", "dip_figures", "load_suite", "validate",
            "SIM_COLUMNS", "STATUS_NAMES", "Simulation", "attitude", "load_calibration",
            "simulate", "tilt", "__version__"]

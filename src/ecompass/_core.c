@@ -10,6 +10,7 @@
 #include <Python.h>
 #include <string.h>
 
+#include "ecompass/aided.h"
 #include "ecompass/compass.h"
 #include "ecompass/hal.h"
 #include "ecompass/magcal.h"
@@ -350,6 +351,41 @@ static PyObject *py_magcal_model_too_simple(PyObject *self, PyObject *args)
     return PyBool_FromLong(ec_magcal_model_too_simple(lower, ten));
 }
 
+static int cal_from_params(buffer_set *bs, PyObject *o, ec_magcal_result *c);
+
+/* magcal_quality(mag, model, V, W^-1 (9), B, fitted B) -> (status, figures, reasons) */
+static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
+{
+    PyObject *m_o, *cal_o;
+    int model;
+    float b, bf;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *m;
+    ec_magcal_result fit;
+    ec_magcal_figures q;
+    uint32_t why = 0u;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OiOff", &m_o, &model, &cal_o, &b, &bf)) return NULL;
+    if (PyObject_GetBuffer(m_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
+    PyBuffer_Release(&probe);
+    if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || cal_from_params(&bs, cal_o, &fit) != 0) {
+        release_all(&bs);
+        return NULL;
+    }
+    fit.model = model, fit.field_ut = b, fit.fitted_field_ut = bf;
+    memset(&q, 0, sizeof q);
+    st = ec_magcal_quality(m, (size_t)n, &fit, &q);
+    if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
+    release_all(&bs);
+    return Py_BuildValue("i(ddddddd)k", (int)st, (double)q.coverage_pct, (double)q.field_spread_pct,
+                         (double)q.wobble_pct, (double)q.fit_error_pct, (double)q.hard_iron_sigma_ut,
+                         (double)q.soft_iron_sigma, (double)q.heading_sigma_deg, (unsigned long)why);
+}
+
 /* magcal_reason_str(bit) -> str */
 static PyObject *py_magcal_reason_str(PyObject *self, PyObject *args)
 {
@@ -672,6 +708,114 @@ static PyObject *py_hal_detect(PyObject *self, PyObject *args)
     return Py_BuildValue("iNdd", (int)st, map_tuple(&best), (double)b1, (double)b2);
 }
 
+
+/* ---- accelerometer-aided calibration ---- */
+
+/* static_detect(accel, out uint8, half_window) -> status */
+static PyObject *py_static_detect(PyObject *self, PyObject *args)
+{
+    PyObject *a_o, *o_o;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *a;
+    uint8_t *o;
+    ec_status st;
+    unsigned int hw;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOI", &a_o, &o_o, &hw)) return NULL;
+    if (PyObject_GetBuffer(o_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.len;
+    PyBuffer_Release(&probe);
+    if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) || !(o = acquire(&bs, o_o, 'B', n, 1, "out"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    st = ec_static_detect(a, (size_t)n, 0.05f, (uint32_t)hw, 0.01f, o);
+    release_all(&bs);
+    return PyLong_FromLong((long)st);
+}
+
+static int cal_from_params(buffer_set *bs, PyObject *o, ec_magcal_result *c)
+{
+    const float *p = acquire(bs, o, 'f', 12, 0, "calibration");
+    int i;
+    if (!p) return -1;
+    memset(c, 0, sizeof *c);
+    c->hard_iron_ut.x = p[0], c->hard_iron_ut.y = p[1], c->hard_iron_ut.z = p[2];
+    for (i = 0; i < 9; ++i) c->inv_soft_iron.m[i / 3][i % 3] = p[3 + i];
+    return 0;
+}
+
+/* dip_figures(accel, mag, static|None, cal(12)|None, q(9)|None) -> (status, dip, std, n) */
+static PyObject *py_dip_figures(PyObject *self, PyObject *args)
+{
+    PyObject *a_o, *m_o, *s_o, *c_o, *q_o;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *a, *m, *q = NULL;
+    const uint8_t *stat = NULL;
+    ec_magcal_result cal, *calp = NULL;
+    ec_dip_figures d;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOO", &a_o, &m_o, &s_o, &c_o, &q_o)) return NULL;
+    if (PyObject_GetBuffer(a_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
+    PyBuffer_Release(&probe);
+    if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) || !(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) ||
+        (s_o != Py_None && !(stat = acquire(&bs, s_o, 'B', n, 0, "static"))) ||
+        (c_o != Py_None && cal_from_params(&bs, c_o, &cal) != 0) ||
+        (q_o != Py_None && !(q = acquire(&bs, q_o, 'f', 9, 0, "rotation")))) {
+        release_all(&bs);
+        return NULL;
+    }
+    if (c_o != Py_None) calp = &cal;
+    st = ec_dip_figures_of(a, m, stat, (size_t)n, calp, q, &d);
+    release_all(&bs);
+    return Py_BuildValue("iddk", (int)st, (double)d.dip_deg, (double)d.dip_std_deg,
+                         (unsigned long)d.n_static);
+}
+
+/* magcal_aided(model, mag, accel, static, field_ut, fit_rotation) ->
+ *   (status, fit, q(9), rotation_deg, (dip, std, n), heading_sigma, aided) */
+static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
+{
+    int model, rot;
+    float field;
+    PyObject *m_o, *a_o, *s_o;
+    buffer_set bs = {0};
+    Py_buffer probe;
+    Py_ssize_t n;
+    const float *m, *a;
+    const uint8_t *stat;
+    ec_aided_result r;
+    ec_status st;
+    const float *q;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "iOOOfp", &model, &m_o, &a_o, &s_o, &field, &rot)) return NULL;
+    if (PyObject_GetBuffer(m_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
+    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
+    PyBuffer_Release(&probe);
+    if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || !(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) ||
+        !(stat = acquire(&bs, s_o, 'B', n, 0, "static"))) {
+        release_all(&bs);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    st = ec_magcal_fit_aided(model, m, a, stat, (size_t)n, field, rot, &r);
+    Py_END_ALLOW_THREADS
+    release_all(&bs);
+    if (st != EC_OK) return Py_BuildValue("iOOOOOO", (int)st, Py_None, Py_None, Py_None, Py_None, Py_None, Py_None);
+    q = r.accel_to_mag_rotation;
+    return Py_BuildValue("iN(ddddddddd)d(ddk)di", (int)st, fit_tuple(&r.fit), (double)q[0],
+                         (double)q[1], (double)q[2], (double)q[3], (double)q[4], (double)q[5],
+                         (double)q[6], (double)q[7], (double)q[8], (double)r.rotation_deg,
+                         (double)r.dip.dip_deg, (double)r.dip.dip_std_deg,
+                         (unsigned long)r.dip.n_static, (double)r.heading_sigma_deg, (int)r.aided);
+}
+
 static PyObject *py_status_str(PyObject *self, PyObject *args)
 {
     int st;
@@ -689,6 +833,7 @@ static PyMethodDef methods[] = {
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
     {"magcal_model_too_simple", py_magcal_model_too_simple, METH_VARARGS, "magcal_model_too_simple(lower_pct, ten_pct) -> bool"},
+    {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
     {"online_sizes", py_online_sizes, METH_VARARGS, "online_sizes(capacity) -> (state, storage) bytes"},
     {"online_init", py_online_init, METH_VARARGS, "online_init(state, storage, *config) -> status"},
@@ -701,6 +846,9 @@ static PyMethodDef methods[] = {
     {"hal_apply", py_hal_apply, METH_VARARGS, "hal_apply(map, inverse, data, out) -> status"},
     {"hal_solve", py_hal_solve, METH_VARARGS, "hal_solve(readings, sign, has_offset) -> tuple"},
     {"hal_detect", py_hal_detect, METH_VARARGS, "hal_detect(accel, mag) -> tuple"},
+    {"static_detect", py_static_detect, METH_VARARGS, "static_detect(accel, out) -> status"},
+    {"dip_figures", py_dip_figures, METH_VARARGS, "dip_figures(accel, mag, static, cal, q) -> tuple"},
+    {"magcal_aided", py_magcal_aided, METH_VARARGS, "magcal_aided(model, mag, accel, static, field, rot) -> tuple"},
     {"status_str", py_status_str, METH_VARARGS, "status_str(code) -> str"},
     {NULL, NULL, 0, NULL}};
 

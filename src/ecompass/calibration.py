@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Union
+from typing import Any, Mapping, Optional, Union
 
 import numpy as np
 
@@ -25,14 +25,24 @@ class Calibration:
 
     hard_iron_ut: np.ndarray
     inv_soft_iron: np.ndarray
+    #: Q: rotation from the magnetometer's to the accelerometer's axes, or None
+    accel_to_mag_rotation: Optional[np.ndarray] = None
 
     def as_params(self) -> np.ndarray:
-        """12 float32 values, V then W^-1 row-major, for the C core."""
-        return np.concatenate([self.hard_iron_ut, self.inv_soft_iron.reshape(9)]).astype(np.float32)
+        """12 float32 values for the C core: V, then W^-1 row-major, or
+        Q W^-1 when a mounting rotation Q was fitted (the calibrated field
+        in accelerometer axes is Q W^-1 (Bp - V))."""
+        w = self.inv_soft_iron
+        if self.accel_to_mag_rotation is not None:
+            w = np.asarray(self.accel_to_mag_rotation) @ w
+        return np.concatenate([self.hard_iron_ut, np.reshape(w, 9)]).astype(np.float32)
 
     def to_dict(self) -> dict:
-        return {"hard_iron_ut": self.hard_iron_ut.tolist(),
-                "inv_soft_iron": self.inv_soft_iron.tolist()}
+        d = {"hard_iron_ut": self.hard_iron_ut.tolist(),
+             "inv_soft_iron": self.inv_soft_iron.tolist()}
+        if self.accel_to_mag_rotation is not None:
+            d["accel_to_mag_rotation"] = np.asarray(self.accel_to_mag_rotation).tolist()
+        return d
 
 
 def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
@@ -53,7 +63,16 @@ def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
     scale = np.prod(np.linalg.norm(w, axis=1))
     if not (scale > 0 and abs(np.linalg.det(w)) >= 1e-9 * scale):
         raise InputError(f"{where}: inv_soft_iron is singular")
-    return Calibration(hard_iron_ut=v, inv_soft_iron=w)
+    q = data.get("accel_to_mag_rotation")
+    if q is not None:
+        try:
+            q = np.asarray(q, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: accel_to_mag_rotation must be numbers") from None
+        if q.shape != (3, 3) or not np.all(np.isfinite(q)) or \
+                not np.allclose(q @ q.T, np.eye(3), atol=1e-4) or np.linalg.det(q) < 0:
+            raise InputError(f"{where}: accel_to_mag_rotation must be a 3x3 rotation")
+    return Calibration(hard_iron_ut=v, inv_soft_iron=w, accel_to_mag_rotation=q)
 
 
 def as_calibration(obj: Union[None, Calibration, Mapping[str, Any], str, Path],
@@ -68,7 +87,9 @@ def as_calibration(obj: Union[None, Calibration, Mapping[str, Any], str, Path],
         return _from_mapping(obj, name)
     if hasattr(obj, "hard_iron_ut") and hasattr(obj, "inv_soft_iron"):
         return _from_mapping({"hard_iron_ut": obj.hard_iron_ut,
-                              "inv_soft_iron": obj.inv_soft_iron}, name)
+                              "inv_soft_iron": obj.inv_soft_iron,
+                              "accel_to_mag_rotation": getattr(obj, "accel_to_mag_rotation", None)},
+                             name)
     raise InputError(f"{name}: expected a Calibration, a mapping or a JSON path, got {type(obj).__name__}")
 
 

@@ -174,6 +174,19 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="skip the geometric (Levenberg-Marquardt) refinement")
     cal.add_argument("--counts-per-ut", type=float, metavar="C",
                      help="scale of mag_*_counts (default 10, used only with counts)")
+    cal.add_argument("--counts-per-g", type=float, metavar="C",
+                     help="scale of accel_*_counts (default 4096, used only with counts)")
+    cal.add_argument("--no-aided", action="store_true",
+                     help="ignore the accelerometer columns (by default, when accel_* columns "
+                          "are present, the fit is aided by the dip angle)")
+    cal.add_argument("--fit-rotation", action="store_true",
+                     help="aided: also fit the rotation between the accelerometer and "
+                          "magnetometer frames (accel_to_mag_rotation)")
+    cal.add_argument("--static-window", type=int, default=0, metavar="K",
+                     help="aided, for a time-ordered log: a sample is static only if the "
+                          "accelerometer is steady over 2K+1 samples (default 0)")
+    cal.add_argument("--frame", type=str.lower, choices=["ned", "android", "win8"], default="ned",
+                     help="aided: only the sign of dip_deg (the inclination in ned and win8)")
     cal.add_argument("--format", default="json", choices=list(FORMATS),
                      help="json (default), a C header, or the conventions of x-io Fusion, "
                           "MATLAB magcal or ArduPilot")
@@ -356,10 +369,23 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     cols = read_columns(source, cols_names, optional=["saturated"], text=text)
     mag = np.column_stack([cols[c] for c in cols_names])
     saturated = cols["saturated"] != 0 if "saturated" in cols else None
-    result = calibrate(mag, model=args.model if args.model == "auto" else int(args.model),
+    accel = None
+    if not args.no_aided:
+        try:
+            acc_names, acc_counts = _sensor_columns(source, header, "accel", "g")
+        except InputError:
+            acc_names = None  # no accelerometer: magnetometer-only
+        if acc_names:
+            acc_cols = read_columns(source, acc_names, text=text)
+            accel = np.column_stack([acc_cols[c] for c in acc_names])
+            if acc_counts:
+                accel = accel / (args.counts_per_g or 4096.0)
+    result = calibrate(mag, accel=accel,
+                       model=args.model if args.model == "auto" else int(args.model),
                        field_ut=args.field_ut, refine=not args.no_refine,
                        counts_per_ut=(args.counts_per_ut or 10.0) if counts else None,
-                       saturated=saturated)
+                       saturated=saturated, fit_rotation=args.fit_rotation,
+                       frame=args.frame, static_window=args.static_window)
     out = export(result, args.format)
     if args.output:
         from pathlib import Path

@@ -62,6 +62,12 @@ class CalibrationResult(Calibration):
     refined: bool = False
     accepted: bool = False
     reasons: List[str] = field(default_factory=list)
+    #: accelerometer-aided figures (None without accelerometer data)
+    aided: bool = False
+    dip_deg: Optional[float] = None
+    dip_std_deg: Optional[float] = None
+    raw_dip_std_deg: Optional[float] = None
+    n_static: Optional[int] = None
 
     def apply(self, mag_ut) -> np.ndarray:
         """Calibrated field W^-1 (b - V) of (3,) or (n, 3) readings, uT."""
@@ -87,7 +93,11 @@ class CalibrationResult(Calibration):
             "refined": bool(self.refined),
             "accepted": bool(self.accepted),
             "reasons": list(self.reasons),
-        }
+        } | ({} if self.dip_std_deg is None else {
+            "aided": bool(self.aided), "dip_deg": float(self.dip_deg),
+            "dip_std_deg": float(self.dip_std_deg), "raw_dip_std_deg": float(self.raw_dip_std_deg),
+            "n_static": int(self.n_static)}) | ({} if self.accel_to_mag_rotation is None else {
+            "accel_to_mag_rotation": np.asarray(self.accel_to_mag_rotation).tolist()})
 
     def to_json(self) -> str:
         """Indented JSON with each vector (and matrix row) on one line."""
@@ -121,9 +131,10 @@ def _fit_one(model: int, b: np.ndarray, field_ut: float, refine: bool):
     return st, fit, figures, why
 
 
-def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[float] = None,
-              refine: bool = True, counts_per_ut: Optional[float] = None,
-              saturated=None) -> CalibrationResult:
+def calibrate(mag_ut, *, accel=None, model: Union[str, int] = "auto",
+              field_ut: Optional[float] = None, refine: bool = True,
+              counts_per_ut: Optional[float] = None, saturated=None, fit_rotation: bool = False,
+              aided: bool = True, frame: str = "ned", static_window: int = 0) -> CalibrationResult:
     """Fit a hard/soft-iron calibration to magnetometer samples.
 
     Parameters
@@ -143,6 +154,23 @@ def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[flo
     saturated : array_like of bool, (n,), optional
         Rows to drop as saturated; more than 5 % of them is a reason to
         reject.
+    accel : array_like, (n, 3), optional
+        Accelerometer readings taken with the magnetometer (any unit). With
+        them (and ``aided``) the fit is accelerometer-aided (ecompass/aided.h):
+        the dip angle between gravity and the field at rest constrains what
+        partial coverage leaves open, and the verdict uses the static dip
+        spread (raw vs calibrated) instead of the coverage.
+    fit_rotation : bool
+        With ``accel``: also fit the rotation Q between the accelerometer and
+        magnetometer frames (``accel_to_mag_rotation``).
+    frame : str
+        Only the sign of ``dip_deg``: the inclination in gravity-positive
+        frames (ned, win8), its negative in android.
+    static_window : int
+        Static samples have |a| within 0.05 g of 1 g; for a time-ordered log
+        give a half-window (e.g. 3) to also require the accelerometer to be
+        steady (std < 0.01 g) over 2 static_window + 1 samples. 0 (the
+        default) suits sets of separate poses.
 
     Returns
     -------
@@ -165,6 +193,18 @@ def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[flo
         keep &= ~sat
     if b.shape[0] and not keep.any():
         raise InputError("mag_ut: no usable rows (all non-finite or saturated)")
+    acc_used = None
+    if accel is not None and aided:
+        try:
+            acc = np.asarray(accel, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError("accel: expected numbers") from None
+        if acc.shape != b.shape:
+            raise InputError(f"accel: expected shape {b.shape}, got {acc.shape}")
+        keep &= np.all(np.isfinite(acc), axis=1)
+        if b.shape[0] and not keep.any():
+            raise InputError("mag_ut: no usable rows (all non-finite or saturated)")
+        acc_used = np.ascontiguousarray(acc[keep], dtype=np.float32)
     b_used = np.ascontiguousarray(b[keep], dtype=np.float32)
     n_dropped = int(b.shape[0] - b_used.shape[0])
     if field_ut is None:
@@ -190,6 +230,10 @@ def calibrate(mag_ut, *, model: Union[str, int] = "auto", field_ut: Optional[flo
         if b_used.shape[0] < m:
             raise InputError(f"mag_ut: {b_used.shape[0]} usable samples; a {m}-element fit needs {m}")
         candidates = [m]
+    if acc_used is not None:
+        return _calibrate_aided(b_used, acc_used, candidates, ref, n_dropped, n_sat, b.shape[0],
+                                bool(fit_rotation), -1.0 if frame == "android" else 1.0,
+                                int(static_window))
     results = []
     ten = None
     for m in candidates:
@@ -232,3 +276,93 @@ def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
     return CalibrationResult(hard_iron_ut=np.full(3, np.nan), inv_soft_iron=np.full((3, 3), np.nan),
                              model=model, n_samples=n, n_dropped=n_dropped, accepted=False,
                              reasons=["fit_failed"])
+
+
+#: The static dip spread a calibration may reach, deg: noise of 0.005 g and
+#: 0.5 uT gives ~0.5 deg; several degrees mean a wrong calibration or data
+#: that are not static.
+MAX_DIP_STD_DEG = 2.0
+_UNUSED_WHEN_AIDED = {"insufficient_coverage", "uncertain"}
+
+
+def _calibrate_aided(b, acc, candidates, ref, n_dropped, n_sat, n_rows, fit_rotation,
+                     dip_sign, static_window) -> CalibrationResult:
+    """The accelerometer-aided path of calibrate(): each candidate model is
+    fitted with the dip constraint and judged by the static dip spread;
+    among the accepted ones the lowest spread wins."""
+    static = np.zeros(b.shape[0], np.uint8)
+    _core.static_detect(acc, static, max(0, static_window))
+    if not static.any():
+        raise InputError("accel: no static samples (|a| near 1 g and steady): cannot aid the fit")
+    st_raw, _, raw_std, n_static = _core.dip_figures(acc, b, static, None, None)
+    results, ten_error = [], None
+    for m in candidates:
+        out = _core.magcal_aided(m, b, acc, static, ref, fit_rotation)
+        if out[0] == 13:
+            results.append(_failed(m, b.shape[0], n_dropped))
+            continue
+        if out[0]:
+            raise InputError(f"mag_ut: {_core.status_str(out[0])}")
+        _, fit, q, rot_deg, (dip, dip_std, n_st), sigma, was_aided = out
+        model_out, v, wi, b_ut, b_fit, fit_err, _ = fit
+        cal = np.concatenate([v, wi]).astype(np.float32)
+        st, figures, why = _core.magcal_quality(b, model_out, cal, b_ut, b_fit)
+        # The dip constraint replaces coverage and the magnetometer-only
+        # uncertainty for the 10-element model; the 4- and 7-element models
+        # keep the coverage bound: the dip cannot show a model error (a
+        # sphere fits a patch of a tilted ellipsoid), the benchmark's
+        # false accepts on 60 deg caps did.
+        reasons = [r for r in (_core.magcal_reason_str(bit) for bit in _REASON_BITS if why & bit)
+                   if not (m == 10 and r in _UNUSED_WHEN_AIDED) and r != "uncertain"]
+        if not (sigma <= 1.0):
+            reasons.append("uncertain")
+        if n_st < {4: 12, 7: 21, 10: 30}[model_out] and "too_few_samples" not in reasons:
+            reasons.append("too_few_samples")
+        if dip_std > raw_std + 0.01:
+            reasons.append("dip_spread_increased")
+        if dip_std > MAX_DIP_STD_DEG:
+            reasons.append("dip_spread_too_high")
+        if n_rows and n_sat > SATURATED_LIMIT * n_rows:
+            reasons.append("saturated_samples")
+        if m == 10:
+            ten_error = fit_err
+        elif ten_error is not None and _core.magcal_model_too_simple(fit_err, ten_error):
+            reasons.append("model_too_simple")
+        coverage, spread, wobble, _, sig_v, sig_w, _ = figures
+        results.append(CalibrationResult(
+            hard_iron_ut=np.array(v), inv_soft_iron=np.array(wi).reshape(3, 3),
+            accel_to_mag_rotation=np.array(q).reshape(3, 3) if fit_rotation else None,
+            model=model_out, field_ut=b_ut, fitted_field_ut=b_fit, fit_error_pct=fit_err,
+            coverage_pct=coverage, field_spread_pct=spread, wobble_pct=wobble,
+            hard_iron_sigma_ut=sig_v, soft_iron_sigma=sig_w, heading_sigma_deg=sigma,
+            n_samples=int(b.shape[0]), n_dropped=n_dropped, refined=bool(was_aided),
+            accepted=not reasons, reasons=reasons, aided=bool(was_aided),
+            dip_deg=dip_sign * dip, dip_std_deg=dip_std, raw_dip_std_deg=raw_std,
+            n_static=int(n_st)))
+    accepted = [r for r in results if r.accepted]
+    if accepted:
+        return min(accepted, key=lambda r: r.dip_std_deg)
+    return results[0]
+
+
+def dip_figures(accel, mag_ut, *, calibration=None, static_window: int = 0) -> dict:
+    """The truth-free quality figure of a log with accelerometer columns:
+    the dip angle between gravity and the (calibrated) field over the static
+    samples, and its spread. A correct calibration makes the spread small;
+    the field magnitude spread alone can fall to zero while the heading gets
+    worse, this cannot. ``dip_deg`` is in the gravity-positive sense."""
+    from ecompass.calibration import as_calibration
+
+    a = np.ascontiguousarray(np.asarray(accel, dtype=np.float64), dtype=np.float32)
+    b = np.ascontiguousarray(np.asarray(mag_ut, dtype=np.float64), dtype=np.float32)
+    if a.ndim != 2 or a.shape[1] != 3 or b.shape != a.shape:
+        raise InputError(f"accel and mag_ut must be (n, 3) of one length, got {a.shape}, {b.shape}")
+    keep = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
+    a, b = np.ascontiguousarray(a[keep]), np.ascontiguousarray(b[keep])
+    static = np.zeros(a.shape[0], np.uint8)
+    _core.static_detect(a, static, max(0, int(static_window)))
+    cal = as_calibration(calibration)
+    st, dip, std, n = _core.dip_figures(a, b, static, None if cal is None else cal.as_params(), None)
+    if st:
+        raise InputError("accel: no static samples (|a| within 0.05 g of 1 g)")
+    return {"dip_deg": float(dip), "dip_std_deg": float(std), "n_static": int(n)}

@@ -29,8 +29,10 @@ def _other(r) -> str:
     if not m:
         return ""
     if r.kind == "calibration":
+        dip = (f", dip std {_f(m['raw_dip_std_deg'])} -> {_f(m['dip_std_deg'])}"
+               if "dip_std_deg" in m else "")
         return (f"dV {_f(m.get('hard_iron_error_ut'))} uT, soft {_f(m.get('soft_iron_error'))}, "
-                f"{'accepted' if m.get('accepted') else 'rejected'} ({m.get('coverage')})")
+                f"{'accepted' if m.get('accepted') else 'rejected'} ({m.get('coverage')}){dip}")
     parts = []
     if "roll_rms_deg" in m:
         parts.append(f"roll {_f(m['roll_rms_deg'])}")

@@ -111,8 +111,8 @@ def ours_ecompass(frame, accel_g, mag_ut):
     return attitude(frame, accel_g, mag_ut)
 
 
-def ours_calibration(mag_ut):
-    return calibrate(mag_ut)
+def ours_calibration(mag_ut, accel=None):
+    return calibrate(mag_ut, accel=accel)
 
 
 ours_ecompass.__name__ = "ecompass.attitude (ours)"
@@ -344,12 +344,16 @@ def _get(out, name):
     return getattr(out, name, None)
 
 
-def _takes_counts(fn) -> bool:
+def _takes(fn, name: str) -> bool:
     import inspect
     try:
-        return "counts" in inspect.signature(fn).parameters
+        return name in inspect.signature(fn).parameters
     except (TypeError, ValueError):
         return False
+
+
+def _takes_counts(fn) -> bool:
+    return _takes(fn, "counts")
 
 
 def _coverage_angles(s: Scenario, rng: np.random.Generator):
@@ -395,6 +399,8 @@ def _score_calibration(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioR
     try:
         if _takes_counts(algo):
             out = algo(sim.mag_ut, frame=s.frame, counts=sim.mag_counts)
+        elif _takes(algo, "accel"):  # accelerometer-aided algorithms get the readings too
+            out = algo(sim.mag_ut, accel=sim.accel_g)
         else:
             out = algo(sim.mag_ut)
     except AlgorithmError as exc:
@@ -422,6 +428,27 @@ def _score_calibration(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioR
         if val is not None:
             m[key] = float(val)
     m["false_accept"] = bool(accepted and m["heading_rms_deg"] > th.false_accept_heading_deg)
+    # the truth-free figure beside the truth: the static dip spread, raw and
+    # calibrated, against the heading RMS uncalibrated and calibrated
+    from ecompass.magcal import dip_figures
+    try:
+        raw = dip_figures(sim.accel_g, sim.mag_ut)
+        cald = (dip_figures(sim.accel_g, sim.mag_ut, calibration={"hard_iron_ut": v_est,
+                                                                   "inv_soft_iron": wi_est})
+                if np.all(np.isfinite(v_est)) and np.all(np.isfinite(wi_est)) else None)
+    except InputError:
+        raw = cald = None
+    if raw is not None and cald is not None:
+        uncal = heading_rms_with(s, np.zeros(3), np.eye(3))
+        m["raw_dip_std_deg"] = raw["dip_std_deg"]
+        m["dip_std_deg"] = cald["dip_std_deg"]
+        m["uncalibrated_heading_rms_deg"] = uncal
+        # Opposite directions beyond the noise (0.05 deg of dip spread, 0.2 deg
+        # of heading) would mean the truth-free figure misleads.
+        d_dip = cald["dip_std_deg"] - raw["dip_std_deg"]
+        d_hdg = m["heading_rms_deg"] - uncal
+        m["dip_agrees_with_truth"] = not ((d_dip < -0.05 and d_hdg > 0.2) or
+                                          (d_dip > 0.05 and d_hdg < -0.2))
     fails = []
     if m["false_accept"]:
         fails.append(f"false accept: accepted with heading_rms_deg = {m['heading_rms_deg']:.3g} "

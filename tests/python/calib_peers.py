@@ -440,21 +440,24 @@ class Scenario:
     inclination_deg: float
     frame: str
     kind: str
+    accel_g: Optional[np.ndarray] = None  # (n, 3) the accelerometer readings taken with them
 
 
 def scenario(kind: str, n: int, rng: np.random.Generator, *, v_max_ut: float,
              noise_ut: float = 0.0, frame: str = "ned", field_ut: float = 50.0,
              inclination_deg: float = 50.0, w_scale: float = 0.3,
-             w_offdiag: float = 0.1) -> Scenario:
+             w_offdiag: float = 0.1, accel_noise_g: float = 0.005) -> Scenario:
     """Draw a distortion, n orientations of ``kind`` and simulate Bp = W R B_r + V
     plus white noise (sigma ``noise_ut`` per axis)."""
     v, w = random_distortion(rng, v_max_ut, w_scale, w_offdiag)
     roll, pitch, yaw = orientations(kind, n, rng, frame, inclination_deg=inclination_deg)
     s = ecompass.simulate(frame, roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw, seed=_seed(rng),
                           field_ut=field_ut, inclination_deg=inclination_deg,
-                          hard_iron_ut=v, soft_iron=w, mag_noise_ut=noise_ut)
+                          hard_iron_ut=v, soft_iron=w, mag_noise_ut=noise_ut,
+                          accel_noise_g=accel_noise_g)
     return Scenario(mag_ut=s.mag_ut.astype(np.float64), hard_iron_ut=v, soft_iron=w,
-                    field_ut=field_ut, inclination_deg=inclination_deg, frame=frame, kind=kind)
+                    field_ut=field_ut, inclination_deg=inclination_deg, frame=frame, kind=kind,
+                    accel_g=s.accel_g.astype(np.float64))
 
 
 # --------------------------------------------------------------------------

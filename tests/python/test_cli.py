@@ -224,7 +224,8 @@ def test_calibrate_writes_json_and_exit_0_when_accepted(tmp_path, capsys):
     assert code == 0 and stdout == ""
     assert "accepted" in err and len(err.strip().splitlines()) == 1
     data = json.loads(out.read_text())
-    assert data["accepted"] and data["model"] == 10 and data["n_samples"] == 300
+    # aided by the accelerometer columns: auto takes the lowest static dip spread
+    assert data["accepted"] and data["aided"] and data["n_samples"] == 300
     np.testing.assert_allclose(data["hard_iron_ut"], [40, -25, 60], atol=0.3)
     # the heading command applies it
     code, stdout, _ = run(["heading", "--frame", "ned", "--calibration", str(out), str(path)], capsys)

@@ -242,3 +242,11 @@ def test_export_vectors_bad_input(capsys):
     assert code == 2 and "no scenario 'nope'" in err
     code, _, err = run(["export-vectors", "--scenario", "cal-hard-full"], capsys)
     assert code == 2 and "calibration scenario" in err
+
+
+def test_dip_figures_agree_with_the_truth_in_direction():
+    rep = ecompass.validate(kinds=("calibration",))
+    for r in rep.results:
+        if r.metrics.get("accepted"):
+            assert r.metrics["dip_agrees_with_truth"], r.name
+            assert r.metrics["dip_std_deg"] < r.metrics["raw_dip_std_deg"]

@@ -1,0 +1,85 @@
+/**
+ * @file aided.h
+ * @brief Accelerometer-aided magnetic calibration: the dip-angle invariant.
+ *
+ * At rest the angle between gravity and the true field is the same in every
+ * orientation (its complement is the inclination). A correct calibration
+ * makes a.Bc / (|a| |Bc|) constant; hard- and soft-iron errors make it vary
+ * with orientation. So the accelerometer samples recorded with the
+ * magnetometer constrain the calibration exactly where partial coverage
+ * leaves the magnetometer-only fits free.
+ *
+ * dip_deg = asin(a.Bc / (|a| |Bc|)): the inclination for a gravity-positive
+ * accelerometer (NED, Windows 8), its negative for Android's.
+ *
+ * The aided fit minimises, over the static samples, the field-magnitude
+ * residual |L (b - V)| / B - 1 (all samples) and the dip residual
+ * a^.(Q Bc^) - sin(dip), each weighted by its own RMS (so the weights follow
+ * the two noise levels), with Levenberg-Marquardt from the magnetometer-only
+ * algebraic fit. With fit_rotation it also fits a small rotation Q between
+ * the accelerometer and magnetometer frames (the mounting misalignment):
+ * the calibrated field in accelerometer axes is Q W^-1 (Bp - V).
+ */
+#ifndef ECOMPASS_AIDED_H
+#define ECOMPASS_AIDED_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ecompass/magcal.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Dip figures of a data set. */
+typedef struct {
+    float dip_deg;      /**< mean dip over the static samples */
+    float dip_std_deg;  /**< its spread (std) */
+    uint32_t n_static;  /**< static samples used */
+} ec_dip_figures;
+
+/**
+ * Mark static samples: |a| within tol_g of 1 g for every sample of a
+ * centred window of 2 half_window + 1, and the accelerometer's std over the
+ * window below max_std_g (defaults: 0.05 g, 3, 0.01 g).
+ */
+ec_status ec_static_detect(const float *accel_g, size_t n, float tol_g, uint32_t half_window,
+                           float max_std_g, uint8_t *is_static);
+
+/**
+ * Dip figures over the static samples (is_static NULL: all) of the field
+ * calibrated by @p cal (NULL: the raw field), rotated by @p q (row-major
+ * 3x3, NULL: identity).
+ */
+ec_status ec_dip_figures_of(const float *accel_g, const float *mag_ut, const uint8_t *is_static,
+                            size_t n, const ec_magcal_result *cal, const float *q,
+                            ec_dip_figures *out);
+
+/** The aided fit's result. */
+typedef struct {
+    ec_magcal_result fit;      /**< V, W^-1, B, fit error; refined = 1 when the aided fit was kept */
+    float accel_to_mag_rotation[9]; /**< Q, row-major (identity unless fitted) */
+    float rotation_deg;        /**< angle of Q */
+    ec_dip_figures dip;        /**< with this calibration (and Q) */
+    float heading_sigma_deg;   /**< predicted from the aided fit's covariance */
+    int32_t aided;             /**< 1 if the aided solution was kept, 0 if it fell back */
+} ec_aided_result;
+
+/**
+ * Fit @p model (4, 7, 10) with the dip constraint. Falls back to the
+ * magnetometer-only algebraic fit (aided = 0) when the joint fit does not
+ * converge to a plausible solution (centre within half a radius, W^-1
+ * eigenvalues within 2x, |Q| under 10 deg).
+ * @return EC_OK or the algebraic fit's error; EC_ERR_TOO_FEW with fewer than
+ *         model static samples
+ */
+ec_status ec_magcal_fit_aided(int32_t model, const float *mag_ut, const float *accel_g,
+                              const uint8_t *is_static, size_t n, float field_ut,
+                              int fit_rotation, ec_aided_result *out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ECOMPASS_AIDED_H */

@@ -1,0 +1,307 @@
+/* Accelerometer-aided calibration; see ecompass/aided.h. */
+#include "ecompass/aided.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "magcal_internal.h"
+#include "mathf_inline.h"
+
+#define AIDED_MAX_PARAMS 13 /* c 3, L 6, k 1, omega 3 */
+
+ec_status ec_static_detect(const float *a, size_t n, float tol_g, uint32_t hw, float max_std,
+                           uint8_t *st)
+{
+    size_t i, j;
+    if (!a || !st) return EC_ERR_NULL;
+    if (!(tol_g > 0.0f)) tol_g = 0.05f;
+    if (!(max_std > 0.0f)) max_std = 0.01f;
+    for (i = 0; i < n; ++i) {
+        const size_t lo = i >= hw ? i - hw : 0, hi = i + hw < n ? i + hw : n - 1;
+        float mean[3] = {0.0f, 0.0f, 0.0f}, var = 0.0f;
+        int ok = 1;
+        for (j = lo; j <= hi; ++j) {
+            const float *v = a + 3 * j;
+            const float m = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            if (!(fabsf(m - 1.0f) <= tol_g)) ok = 0;
+            mean[0] += v[0], mean[1] += v[1], mean[2] += v[2];
+        }
+        for (j = 0; j < 3; ++j) mean[j] /= (float)(hi - lo + 1);
+        for (j = lo; j <= hi && ok; ++j) {
+            const float *v = a + 3 * j;
+            var += (v[0] - mean[0]) * (v[0] - mean[0]) + (v[1] - mean[1]) * (v[1] - mean[1]) +
+                   (v[2] - mean[2]) * (v[2] - mean[2]);
+        }
+        st[i] = (uint8_t)(ok && sqrtf(var / (float)(hi - lo + 1)) <= max_std);
+    }
+    return EC_OK;
+}
+
+/* Rotation matrix of the rotation vector w (Rodrigues). */
+static void rodrigues(const float w[3], float q[9])
+{
+    const float t = sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    float s, c, k[3];
+    int i, j;
+    if (t < 1.0e-12f) {
+        for (i = 0; i < 9; ++i) q[i] = (i % 4 == 0) ? 1.0f : 0.0f;
+        q[1] = -w[2], q[2] = w[1], q[3] = w[2], q[5] = -w[0], q[6] = -w[1], q[7] = w[0];
+        return;
+    }
+    ec__sincos_deg(t * EC__RAD2DEG_F, &s, &c);
+    for (i = 0; i < 3; ++i) k[i] = w[i] / t;
+    for (i = 0; i < 3; ++i)
+        for (j = 0; j < 3; ++j) q[3 * i + j] = (1.0f - c) * k[i] * k[j] + (i == j ? c : 0.0f);
+    q[1] -= s * k[2], q[2] += s * k[1], q[3] += s * k[2];
+    q[5] -= s * k[0], q[6] -= s * k[1], q[7] += s * k[0];
+}
+
+ec_status ec_dip_figures_of(const float *a, const float *b, const uint8_t *st, size_t n,
+                            const ec_magcal_result *cal, const float *q, ec_dip_figures *out)
+{
+    float sum = 0.0f, dev = 0.0f, mean;
+    size_t i;
+    uint32_t m = 0;
+    int pass;
+    if (!a || !b || !out) return EC_ERR_NULL;
+    for (pass = 0; pass < 2; ++pass) {
+        mean = m ? sum / (float)m : 0.0f;
+        for (i = 0; i < n; ++i) {
+            float t[3], u[3], d, na, nb;
+            int k;
+            if (st && !st[i]) continue;
+            for (k = 0; k < 3; ++k) t[k] = b[3 * i + (size_t)k];
+            if (cal) {
+                const float x = t[0] - cal->hard_iron_ut.x, y = t[1] - cal->hard_iron_ut.y,
+                            z = t[2] - cal->hard_iron_ut.z;
+                for (k = 0; k < 3; ++k)
+                    t[k] = cal->inv_soft_iron.m[k][0] * x + cal->inv_soft_iron.m[k][1] * y +
+                           cal->inv_soft_iron.m[k][2] * z;
+            }
+            for (k = 0; k < 3; ++k) u[k] = q ? q[3 * k] * t[0] + q[3 * k + 1] * t[1] + q[3 * k + 2] * t[2] : t[k];
+            na = sqrtf(a[3 * i] * a[3 * i] + a[3 * i + 1] * a[3 * i + 1] + a[3 * i + 2] * a[3 * i + 2]);
+            nb = sqrtf(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+            if (!(na > 0.0f && nb > 0.0f)) continue;
+            d = (a[3 * i] * u[0] + a[3 * i + 1] * u[1] + a[3 * i + 2] * u[2]) / (na * nb);
+            d = ec__asin_deg(d > 1.0f ? 1.0f : d < -1.0f ? -1.0f : d);
+            if (pass == 0) sum += d, ++m;
+            else dev += (d - mean) * (d - mean);
+        }
+    }
+    out->n_static = m;
+    out->dip_deg = m ? sum / (float)m : NAN;
+    out->dip_std_deg = m ? sqrtf(dev / (float)m) : NAN;
+    return m ? EC_OK : EC_ERR_TOO_FEW;
+}
+
+typedef struct {
+    int32_t model, rot;
+    int np, nl;        /* all parameters; L parameters */
+    const float *accel;
+    const uint8_t *st;
+    ec__magcal_samples s;
+    float w1, w2;      /* 1 / sigma of each residual */
+} aided_problem;
+
+/* The two residuals of sample i at parameters th; r2 only for static samples. */
+static int residuals(const aided_problem *P, const float *th, size_t i, float r[2])
+{
+    float p[3], d[3], u[3], l[9], q[9], rho, v[3];
+    const float *a = P->accel + 3 * i;
+    float na;
+    int k;
+    ec__mc_sample_p(&P->s, i, p);
+    ec__mc_params_to_l(P->model, th, l);
+    for (k = 0; k < 3; ++k) d[k] = p[k] - th[k];
+    for (k = 0; k < 3; ++k) u[k] = l[3 * k] * d[0] + l[3 * k + 1] * d[1] + l[3 * k + 2] * d[2];
+    rho = sqrtf(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    r[0] = P->w1 * (rho - 1.0f);
+    if (!P->st[i]) return 1;
+    if (P->rot) rodrigues(th + P->np - 3, q);
+    else for (k = 0; k < 9; ++k) q[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    for (k = 0; k < 3; ++k) v[k] = (q[3 * k] * u[0] + q[3 * k + 1] * u[1] + q[3 * k + 2] * u[2]) / rho;
+    na = sqrtf(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    r[1] = P->w2 * ((a[0] * v[0] + a[1] * v[1] + a[2] * v[2]) / na - th[3 + P->nl]);
+    return 2;
+}
+
+/* Cost, and J^T J / J^T r by central differences, summed over the samples. */
+static float aided_cost(const aided_problem *P, const float *th, float *jtj, float *jtr,
+                        float *rms)
+{
+    float cost = 0.0f, sq[2] = {0.0f, 0.0f};
+    size_t i;
+    int a, b, cnt[2] = {0, 0};
+    if (jtj) {
+        memset(jtj, 0, (size_t)(P->np * P->np) * sizeof(float));
+        memset(jtr, 0, (size_t)P->np * sizeof(float));
+    }
+    for (i = 0; i < P->s.n; ++i) {
+        float r[2], j[2][AIDED_MAX_PARAMS];
+        const int m = residuals(P, th, i, r);
+        for (a = 0; a < m; ++a) {
+            cost += r[a] * r[a];
+            sq[a] += r[a] * r[a];
+            cnt[a]++;
+        }
+        if (!jtj) continue;
+        for (a = 0; a < P->np; ++a) {
+            float tp[AIDED_MAX_PARAMS], rp[2], rm[2];
+            const float h = 1.0e-3f;
+            memcpy(tp, th, (size_t)P->np * sizeof(float));
+            tp[a] = th[a] + h;
+            residuals(P, tp, i, rp);
+            tp[a] = th[a] - h;
+            residuals(P, tp, i, rm);
+            for (b = 0; b < m; ++b) j[b][a] = (rp[b] - rm[b]) / (2.0f * h);
+        }
+        for (b = 0; b < m; ++b)
+            for (a = 0; a < P->np; ++a) {
+                int c;
+                jtr[a] += j[b][a] * r[b];
+                for (c = 0; c <= a; ++c) jtj[a * P->np + c] += j[b][a] * j[b][c];
+            }
+    }
+    if (jtj)
+        for (a = 0; a < P->np; ++a)
+            for (b = a + 1; b < P->np; ++b) jtj[a * P->np + b] = jtj[b * P->np + a];
+    if (rms) {
+        rms[0] = cnt[0] ? sqrtf(sq[0] / (float)cnt[0]) : 0.0f;
+        rms[1] = cnt[1] ? sqrtf(sq[1] / (float)cnt[1]) : 0.0f;
+    }
+    return cost;
+}
+
+static void lm(const aided_problem *P, float *th)
+{
+    float jtj[AIDED_MAX_PARAMS * AIDED_MAX_PARAMS], a[AIDED_MAX_PARAMS * AIDED_MAX_PARAMS];
+    float jtr[AIDED_MAX_PARAMS], step[AIDED_MAX_PARAMS], trial[AIDED_MAX_PARAMS];
+    float cost = aided_cost(P, th, jtj, jtr, NULL), mu = 1.0e-3f;
+    int it, i;
+    for (it = 0; it < 60; ++it) {
+        float c1;
+        memcpy(a, jtj, sizeof a);
+        for (i = 0; i < P->np; ++i) a[i * P->np + i] = a[i * P->np + i] * (1.0f + mu) + 1e-12f;
+        if (!ec__mc_cholesky_factor(a, P->np)) {
+            mu *= 10.0f;
+            if (mu > 1.0e8f) break;
+            continue;
+        }
+        for (i = 0; i < P->np; ++i) step[i] = -jtr[i];
+        ec__mc_cholesky_apply(a, P->np, step, step);
+        for (i = 0; i < P->np; ++i) trial[i] = th[i] + step[i];
+        c1 = aided_cost(P, trial, NULL, NULL, NULL);
+        if (c1 < cost && isfinite(c1)) {
+            const float gain = cost - c1;
+            memcpy(th, trial, (size_t)P->np * sizeof(float));
+            cost = aided_cost(P, th, jtj, jtr, NULL);
+            mu = mu * 0.3f > 1.0e-9f ? mu * 0.3f : 1.0e-9f;
+            if (gain <= 1.0e-8f * cost + 1.0e-14f) break;
+        } else {
+            mu *= 10.0f;
+            if (mu > 1.0e8f) break;
+        }
+    }
+}
+
+ec_status ec_magcal_fit_aided(int32_t model, const float *mag, const float *accel,
+                              const uint8_t *st, size_t n, float field_ut, int fit_rotation,
+                              ec_aided_result *out)
+{
+    aided_problem P;
+    float th[AIDED_MAX_PARAMS], th0[AIDED_MAX_PARAMS], rms[2], l[9], l0[9], d0[3], d1[3], v[9];
+    float jtj[AIDED_MAX_PARAMS * AIDED_MAX_PARAMS], jtr[AIDED_MAX_PARAMS];
+    size_t i, n_st = 0;
+    int k, round;
+    ec_status s;
+    if (!out || !mag || !accel || !st) return EC_ERR_NULL;
+    memset(out, 0, sizeof *out);
+    for (k = 0; k < 9; ++k) out->accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    s = ec_magcal_fit_algebraic(model, mag, n, field_ut, &out->fit);
+    if (s == EC_ERR_DEGENERATE) { /* start from the sphere when no ellipsoid fits */
+        s = ec_magcal_fit_algebraic(4, mag, n, field_ut, &out->fit);
+        out->fit.model = model;
+    }
+    if (s != EC_OK) return s;
+    for (i = 0; i < n; ++i) n_st += st[i] != 0;
+    if (n_st < (size_t)model) return EC_ERR_TOO_FEW;
+    memset(&P, 0, sizeof P);
+    P.model = model, P.rot = fit_rotation != 0;
+    P.nl = ec__mc_n_params(model) - 3;
+    P.np = 3 + P.nl + 1 + (P.rot ? 3 : 0);
+    P.accel = accel, P.st = st;
+    P.s.b = mag, P.s.n = n;
+    P.w1 = P.w2 = 1.0f;
+    if (!ec__mc_normalise(&P.s)) return EC_OK;
+    ec__mc_fit_to_params(&out->fit, &P.s, th);
+    {
+        ec_dip_figures dip;
+        float sk, ck;
+        ec_dip_figures_of(accel, mag, st, n, &out->fit, NULL, &dip);
+        ec__sincos_deg(dip.dip_deg, &sk, &ck);
+        th[3 + P.nl] = sk; /* k, the constant a^.Bc^ */
+    }
+    for (k = 3 + P.nl + 1; k < P.np; ++k) th[k] = 0.0f;
+    memcpy(th0, th, sizeof th);
+    for (round = 0; round < 3; ++round) { /* re-weight by each residual's RMS */
+        aided_cost(&P, th, NULL, NULL, rms);
+        P.w1 *= 1.0f / (rms[0] > 1.0e-6f ? rms[0] : 1.0e-6f);
+        P.w2 *= 1.0f / (rms[1] > 1.0e-6f ? rms[1] : 1.0e-6f);
+        lm(&P, th);
+    }
+    /* plausibility against the algebraic start */
+    ec__mc_params_to_l(model, th0, l0);
+    ec__mc_params_to_l(model, th, l);
+    ec__mc_sym3_eigen(l0, d0, v);
+    ec__mc_sym3_eigen(l, d1, v);
+    {
+        const float dc = sqrtf((th[0] - th0[0]) * (th[0] - th0[0]) + (th[1] - th0[1]) * (th[1] - th0[1]) +
+                               (th[2] - th0[2]) * (th[2] - th0[2]));
+        float lo0 = d0[0], hi0 = d0[0], lo1 = d1[0], hi1 = d1[0], wrot = 0.0f;
+        for (k = 1; k < 3; ++k) {
+            lo0 = d0[k] < lo0 ? d0[k] : lo0, hi0 = d0[k] > hi0 ? d0[k] : hi0;
+            lo1 = d1[k] < lo1 ? d1[k] : lo1, hi1 = d1[k] > hi1 ? d1[k] : hi1;
+        }
+        if (P.rot)
+            wrot = sqrtf(th[P.np - 3] * th[P.np - 3] + th[P.np - 2] * th[P.np - 2] + th[P.np - 1] * th[P.np - 1]);
+        if (!(dc <= 0.5f && lo1 > 0.5f * lo0 && hi1 < 2.0f * hi0 && lo1 > 0.0f &&
+              wrot <= 10.0f * EC__DEG2RAD_F && ec__mc_det3(l) > 0.0f)) {
+            ec_dip_figures_of(accel, mag, st, n, &out->fit, NULL, &out->dip);
+            out->heading_sigma_deg = INFINITY;
+            return EC_OK; /* fall back: aided = 0 */
+        }
+        out->rotation_deg = wrot * EC__RAD2DEG_F;
+    }
+    ec__mc_unscale(model, &P.s, th, l, field_ut, &out->fit);
+    out->fit.refined = 1;
+    out->fit.fit_error_pct = ec__mc_fit_error_pct(&out->fit, mag, n);
+    if (P.rot) rodrigues(th + P.np - 3, out->accel_to_mag_rotation);
+    out->aided = 1;
+    ec_dip_figures_of(accel, mag, st, n, &out->fit, out->accel_to_mag_rotation, &out->dip);
+    /* predicted heading uncertainty: centre, soft iron and rotation terms */
+    {
+        float cost = aided_cost(&P, th, jtj, jtr, NULL), var_c = 0.0f, var_l = 0.0f, var_w = 0.0f;
+        const int m_res = (int)(n + n_st);
+        float s2 = cost / (float)(m_res > P.np ? m_res - P.np : 1);
+        if (n > 300u) s2 *= (float)n / 300.0f; /* the same independence cap as ec_magcal */
+        if (!ec__mc_cholesky_factor(jtj, P.np)) {
+            out->heading_sigma_deg = INFINITY;
+            return EC_OK;
+        }
+        for (k = 0; k < P.np; ++k) {
+            float e[AIDED_MAX_PARAMS], x[AIDED_MAX_PARAMS];
+            int j;
+            for (j = 0; j < P.np; ++j) e[j] = j == k ? 1.0f : 0.0f;
+            ec__mc_cholesky_apply(jtj, P.np, e, x);
+            if (k < 3) var_c += s2 * x[k];
+            else if (k < 3 + P.nl) var_l += s2 * x[k];
+            else if (k >= 3 + P.nl + 1) var_w += s2 * x[k];
+        }
+        if (model == 4) var_l /= th[3] * th[3];
+        {
+            const float dv = P.s.scale * sqrtf(var_c) / out->fit.fitted_field_ut;
+            out->heading_sigma_deg = EC__RAD2DEG_F * sqrtf(dv * dv + var_l + var_w);
+        }
+    }
+    return EC_OK;
+}
