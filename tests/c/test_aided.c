@@ -1,0 +1,70 @@
+/* The aided fit in C: on field directions within a 60 deg cap it recovers
+ * the truth the simulation was given far better than the magnetometer-only
+ * fit; static detection and dip figures on constructed data. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "ecompass/aided.h"
+#include "ecompass/sim.h"
+
+#define POOL 20000
+#define N 300
+
+static float pool_a[3 * POOL], pool_m[3 * POOL], ang[4 * POOL];
+static int16_t cnt[6 * POOL];
+static uint8_t sat[POOL];
+
+int main(void)
+{
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT, unit = EC_SIM_CONFIG_DEFAULT;
+    ec_sim_rng rng;
+    ec_sim_out o = {ang, ang + POOL, ang + 2 * POOL, ang + 3 * POOL, pool_a, pool_m, cnt,
+                    cnt + 3 * POOL, sat};
+    float roll[N], pitch[N], yaw[N], acc[3 * N], mag[3 * N];
+    uint8_t st[N];
+    ec_aided_result aided;
+    ec_magcal_result alg;
+    ec_dip_figures dip;
+    size_t i, k = 0;
+    double e_aided, e_alg;
+    /* Haar orientations whose body-frame field lies within 60 deg of +z */
+    unit.field_ut = 1.0f;
+    ec_sim_rng_seed(&rng, 5u);
+    CHECK(ec_sim_batch_random(EC_FRAME_NED, &unit, EC_ORIENT_UNIFORM, POOL, &rng, &o) == EC_OK);
+    for (i = 0; i < POOL && k < N; ++i)
+        if (pool_m[3 * i + 2] >= 0.5f) roll[k] = ang[i], pitch[k] = ang[POOL + i], yaw[k] = ang[2 * POOL + i], ++k;
+    CHECK(k == N);
+    cfg.hard_iron_ut.x = 150.0f, cfg.hard_iron_ut.y = -60.0f, cfg.hard_iron_ut.z = 20.0f;
+    cfg.soft_iron.m[0][0] = 1.2f, cfg.soft_iron.m[1][1] = 0.9f, cfg.soft_iron.m[2][2] = 1.05f;
+    cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.05f;
+    cfg.mag_noise_ut = 0.3f, cfg.accel_noise_g = 0.005f;
+    {
+        ec_sim_out o2 = {ang, ang + POOL, ang + 2 * POOL, ang + 3 * POOL, acc, mag, cnt,
+                         cnt + 3 * POOL, sat};
+        ec_sim_rng_seed(&rng, 6u);
+        CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, N, roll, pitch, yaw, &rng, &o2) == EC_OK);
+    }
+    CHECK(ec_static_detect(acc, N, 0.05f, 0u, 0.01f, st) == EC_OK);
+    for (i = 0; i < N; ++i) CHECK(st[i] == 1);
+    CHECK(ec_magcal_fit_algebraic(10, mag, N, 0.0f, &alg) == EC_OK);
+    CHECK(ec_magcal_fit_aided(10, mag, acc, st, N, 0.0f, 0, &aided) == EC_OK);
+    CHECK(aided.aided == 1);
+    e_alg = sqrt(pow(alg.hard_iron_ut.x - 150.0, 2) + pow(alg.hard_iron_ut.y + 60.0, 2) +
+                 pow(alg.hard_iron_ut.z - 20.0, 2));
+    e_aided = sqrt(pow(aided.fit.hard_iron_ut.x - 150.0, 2) + pow(aided.fit.hard_iron_ut.y + 60.0, 2) +
+                   pow(aided.fit.hard_iron_ut.z - 20.0, 2));
+    printf("60 deg cap: hard-iron error algebraic %.2f uT, aided %.2f uT; dip %.2f +- %.2f deg\n",
+           e_alg, e_aided, (double)aided.dip.dip_deg, (double)aided.dip.dip_std_deg);
+    CHECK(e_aided < 0.5 * e_alg && e_aided < 0.5);
+    CHECK_NEAR(aided.dip.dip_deg, 50.0, 0.3); /* NED is gravity-positive: the inclination */
+    CHECK(aided.dip.dip_std_deg < 1.0f);
+    CHECK(ec_dip_figures_of(acc, mag, st, N, NULL, NULL, &dip) == EC_OK);
+    CHECK(dip.dip_std_deg > 5.0f * aided.dip.dip_std_deg); /* raw: the hard iron shows */
+    /* a time-ordered log: a 0.3 g burst is not static, nor its window */
+    for (i = 0; i < 40; ++i) acc[3 * i] = 0.0f, acc[3 * i + 1] = 0.0f, acc[3 * i + 2] = 1.0f;
+    acc[3 * 20] = 0.3f;
+    CHECK(ec_static_detect(acc, 40, 0.05f, 3u, 0.01f, st) == EC_OK);
+    CHECK(st[10] == 1 && st[17] == 0 && st[20] == 0 && st[23] == 0 && st[30] == 1);
+    return CHECK_REPORT("test_aided");
+}
