@@ -50,6 +50,18 @@ static void *acquire(buffer_set *bs, PyObject *obj, char fmt, Py_ssize_t count,
     return v->buf;
 }
 
+/* Number of items (of `per` elements each) in obj's buffer, or -1 with an
+ * exception set. */
+static Py_ssize_t items_of(PyObject *obj, Py_ssize_t per)
+{
+    Py_buffer v;
+    Py_ssize_t n;
+    if (PyObject_GetBuffer(obj, &v, PyBUF_C_CONTIGUOUS) != 0) return -1;
+    n = v.itemsize ? v.len / v.itemsize / per : 0;
+    PyBuffer_Release(&v);
+    return n;
+}
+
 static int unpack_config(buffer_set *bs, PyObject *params, ec_sim_config *c)
 {
     const float *p = acquire(bs, params, 'f', N_PARAMS, 0, "params");
@@ -174,7 +186,6 @@ static PyObject *py_sim_angles(PyObject *self, PyObject *args)
     ec_sim_out o;
     ec_sim_rng *rng;
     const float *roll, *pitch, *yaw;
-    Py_buffer probe;
     Py_ssize_t n;
     ec_status st;
     (void)self;
@@ -182,9 +193,7 @@ static PyObject *py_sim_angles(PyObject *self, PyObject *args)
                           &in[1], &in[2], &outs[0], &outs[1], &outs[2], &outs[3],
                           &outs[4], &outs[5], &outs[6], &outs[7], &outs[8]))
         return NULL;
-    if (PyObject_GetBuffer(in[0], &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(in[0], 1)) < 0) return NULL;
     if (unpack_config(&bs, params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
         !(roll = acquire(&bs, in[0], 'f', n, 0, "roll_deg")) ||
         !(pitch = acquire(&bs, in[1], 'f', n, 0, "pitch_deg")) ||
@@ -209,7 +218,6 @@ static PyObject *py_compass_batch(PyObject *self, PyObject *args)
     int frame;
     PyObject *acc_o, *mag_o, *cal_o, *outs[9];
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *acc, *mag;
     ec_calibration cal, *calp = NULL;
@@ -221,9 +229,7 @@ static PyObject *py_compass_batch(PyObject *self, PyObject *args)
                           &outs[1], &outs[2], &outs[3], &outs[4], &outs[5], &outs[6],
                           &outs[7], &outs[8]))
         return NULL;
-    if (PyObject_GetBuffer(outs[0], &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(outs[0], 1)) < 0) return NULL;
     if (!(acc = acquire(&bs, acc_o, 'f', 3 * n, 0, "accel")) ||
         !(mag = acquire(&bs, mag_o, 'f', 3 * n, 0, "mag")) ||
         !(o.roll_deg = acquire(&bs, outs[0], 'f', n, 1, "roll_deg")) ||
@@ -264,7 +270,6 @@ static PyObject *py_compass_tilt(PyObject *self, PyObject *args)
     int frame;
     PyObject *acc_o, *roll_o, *pitch_o, *st_o;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *acc;
     float *roll, *pitch;
@@ -272,9 +277,7 @@ static PyObject *py_compass_tilt(PyObject *self, PyObject *args)
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "iOOOO", &frame, &acc_o, &roll_o, &pitch_o, &st_o)) return NULL;
-    if (PyObject_GetBuffer(roll_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(roll_o, 1)) < 0) return NULL;
     if (!(acc = acquire(&bs, acc_o, 'f', 3 * n, 0, "accel")) ||
         !(roll = acquire(&bs, roll_o, 'f', n, 1, "roll_deg")) ||
         !(pitch = acquire(&bs, pitch_o, 'f', n, 1, "pitch_deg")) ||
@@ -309,7 +312,6 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
     float field_ut;
     PyObject *mag_o, *res;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *mag;
     ec_magcal_result fit;
@@ -318,9 +320,7 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "iOfp", &model, &mag_o, &field_ut, &refine)) return NULL;
-    if (PyObject_GetBuffer(mag_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(mag_o, 3)) < 0) return NULL;
     if (!(mag = acquire(&bs, mag_o, 'f', 3 * n, 0, "mag"))) {
         release_all(&bs);
         return NULL;
@@ -360,7 +360,6 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     int model;
     float b, bf;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *m;
     ec_magcal_result fit;
@@ -369,9 +368,7 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "OiOff", &m_o, &model, &cal_o, &b, &bf)) return NULL;
-    if (PyObject_GetBuffer(m_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(m_o, 3)) < 0) return NULL;
     if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || cal_from_params(&bs, cal_o, &fit) != 0) {
         release_all(&bs);
         return NULL;
@@ -461,7 +458,6 @@ static PyObject *py_online_feed(PyObject *self, PyObject *args)
 {
     PyObject *st_o, *mag_o, *t_o, *ev_o;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n, i, n_ok = 0;
     ec_online *e;
     const float *mag, *t = NULL;
@@ -469,9 +465,7 @@ static PyObject *py_online_feed(PyObject *self, PyObject *args)
     ec_status st = EC_OK;
     (void)self;
     if (!PyArg_ParseTuple(args, "OOOO", &st_o, &mag_o, &t_o, &ev_o)) return NULL;
-    if (PyObject_GetBuffer(ev_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.len;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(ev_o, 1)) < 0) return NULL;
     if (!(e = online_state(&bs, st_o)) || !(mag = acquire(&bs, mag_o, 'f', 3 * n, 0, "mag")) ||
         (t_o != Py_None && !(t = acquire(&bs, t_o, 'f', n, 0, "t_s"))) ||
         !(ev = acquire(&bs, ev_o, 'B', n, 1, "events"))) {
@@ -684,7 +678,6 @@ static PyObject *py_hal_detect(PyObject *self, PyObject *args)
 {
     PyObject *a_o, *m_o;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *a, *m;
     ec_hal_map best;
@@ -692,9 +685,7 @@ static PyObject *py_hal_detect(PyObject *self, PyObject *args)
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "OO", &a_o, &m_o)) return NULL;
-    if (PyObject_GetBuffer(a_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(a_o, 3)) < 0) return NULL;
     if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) ||
         !(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag"))) {
         release_all(&bs);
@@ -716,7 +707,6 @@ static PyObject *py_static_detect(PyObject *self, PyObject *args)
 {
     PyObject *a_o, *o_o;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *a;
     uint8_t *o;
@@ -724,9 +714,7 @@ static PyObject *py_static_detect(PyObject *self, PyObject *args)
     unsigned int hw;
     (void)self;
     if (!PyArg_ParseTuple(args, "OOI", &a_o, &o_o, &hw)) return NULL;
-    if (PyObject_GetBuffer(o_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.len;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(o_o, 1)) < 0) return NULL;
     if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) || !(o = acquire(&bs, o_o, 'B', n, 1, "out"))) {
         release_all(&bs);
         return NULL;
@@ -752,7 +740,6 @@ static PyObject *py_dip_figures(PyObject *self, PyObject *args)
 {
     PyObject *a_o, *m_o, *s_o, *c_o, *q_o;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *a, *m, *q = NULL;
     const uint8_t *stat = NULL;
@@ -761,9 +748,7 @@ static PyObject *py_dip_figures(PyObject *self, PyObject *args)
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "OOOOO", &a_o, &m_o, &s_o, &c_o, &q_o)) return NULL;
-    if (PyObject_GetBuffer(a_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(a_o, 3)) < 0) return NULL;
     if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) || !(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) ||
         (s_o != Py_None && !(stat = acquire(&bs, s_o, 'B', n, 0, "static"))) ||
         (c_o != Py_None && cal_from_params(&bs, c_o, &cal) != 0) ||
@@ -786,7 +771,6 @@ static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
     float field;
     PyObject *m_o, *a_o, *s_o;
     buffer_set bs = {0};
-    Py_buffer probe;
     Py_ssize_t n;
     const float *m, *a;
     const uint8_t *stat;
@@ -795,9 +779,7 @@ static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
     const float *q;
     (void)self;
     if (!PyArg_ParseTuple(args, "iOOOfp", &model, &m_o, &a_o, &s_o, &field, &rot)) return NULL;
-    if (PyObject_GetBuffer(m_o, &probe, PyBUF_C_CONTIGUOUS) != 0) return NULL;
-    n = probe.itemsize ? probe.len / probe.itemsize / 3 : 0;
-    PyBuffer_Release(&probe);
+    if ((n = items_of(m_o, 3)) < 0) return NULL;
     if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || !(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) ||
         !(stat = acquire(&bs, s_o, 'B', n, 0, "static"))) {
         release_all(&bs);
