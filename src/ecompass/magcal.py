@@ -282,6 +282,10 @@ def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
 #: 0.5 uT gives ~0.5 deg; several degrees mean a wrong calibration or data
 #: that are not static.
 MAX_DIP_STD_DEG = 2.0
+#: The aided fit uses at most this many samples, evenly spaced through the
+#: log: its cost grows with n (a numerical Jacobian), while the information
+#: it counts is capped at 300 independent samples anyway.
+AIDED_MAX_SAMPLES = 3000
 _UNUSED_WHEN_AIDED = {"insufficient_coverage", "uncertain"}
 
 
@@ -292,6 +296,9 @@ def _calibrate_aided(b, acc, candidates, ref, n_dropped, n_sat, n_rows, fit_rota
     among the accepted ones the lowest spread wins."""
     static = np.zeros(b.shape[0], np.uint8)
     _core.static_detect(acc, static, max(0, static_window))
+    if b.shape[0] > AIDED_MAX_SAMPLES:
+        pick = np.linspace(0, b.shape[0] - 1, AIDED_MAX_SAMPLES).round().astype(int)
+        b, acc, static = (np.ascontiguousarray(x[pick]) for x in (b, acc, static))
     if not static.any():
         raise InputError("accel: no static samples (|a| near 1 g and steady): cannot aid the fit")
     st_raw, _, raw_std, n_static = _core.dip_figures(acc, b, static, None, None)
