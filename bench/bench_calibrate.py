@@ -21,7 +21,7 @@ orientations:
 
 Also printed when the C pieces exist: x86 instructions of one 10-element
 fit at N = 300 (valgrind --tool=callgrind on build/host/bench/c/bench_magcal)
-and the Cortex-M4F .text of magcal.c (arm-none-eabi-size build/arm/libecompass.a).
+and the Cortex-M4F .text of magcal_*.c (arm-none-eabi-size build/arm/libecompass.a).
 
 usage: python bench/bench_calibrate.py [--trials 10] [--quick] [--csv OUT.csv]
 """
@@ -349,10 +349,11 @@ def arm_size(build: Path) -> str:
         return "n/a (no build/arm/libecompass.a or arm-none-eabi-size)"
     out = subprocess.run(["arm-none-eabi-size", str(lib)], check=True, capture_output=True,
                          text=True).stdout
-    for line in out.splitlines():
-        if re.search(r"\bmagcal\.c", line):
-            return f"{line.split()[0]} B .text (magcal.c, -Os)"
-    return "n/a (no magcal.c object in the library yet)"
+    text = [int(line.split()[0]) for line in out.splitlines()
+            if re.search(r"\bmagcal_\w+\.c", line)]
+    if not text:
+        return "n/a (no magcal_*.c objects in the library yet)"
+    return f"{sum(text)} B .text (magcal_*.c, {len(text)} files, -Os)"
 
 
 def main() -> int:
