@@ -303,6 +303,29 @@ static PyObject *fit_tuple(const ec_magcal_result *f)
                          (double)f->fitted_field_ut, (double)f->fit_error_pct, (int)f->refined);
 }
 
+/* (coverage %, field spread %, wobble %, fit error %, sigma V, sigma W^-1, sigma heading) */
+static PyObject *figures_tuple(const ec_magcal_figures *q)
+{
+    return Py_BuildValue("(ddddddd)", (double)q->coverage_pct, (double)q->field_spread_pct,
+                         (double)q->wobble_pct, (double)q->fit_error_pct,
+                         (double)q->hard_iron_sigma_ut, (double)q->soft_iron_sigma,
+                         (double)q->heading_sigma_deg);
+}
+
+/* magcal_default_limits() -> (min B, max B, max fit error %, coverage % (4, 7, 10),
+ * min samples (4, 7, 10), max soft-iron ratio, max heading sigma deg) */
+static PyObject *py_magcal_default_limits(PyObject *self, PyObject *args)
+{
+    const ec_magcal_limits *l = &EC_MAGCAL_LIMITS_DEFAULT;
+    (void)self, (void)args;
+    return Py_BuildValue("ddd(ddd)(kkk)dd", (double)l->min_field_ut, (double)l->max_field_ut,
+                         (double)l->max_fit_error_pct, (double)l->min_coverage_pct[0],
+                         (double)l->min_coverage_pct[1], (double)l->min_coverage_pct[2],
+                         (unsigned long)l->min_samples[0], (unsigned long)l->min_samples[1],
+                         (unsigned long)l->min_samples[2], (double)l->max_soft_iron_ratio,
+                         (double)l->max_heading_sigma_deg);
+}
+
 /* magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)
  * fit = (model, V, W^-1, B, fitted B, fit error %, refined), figures =
  * (coverage %, field spread %, wobble %, fit error %). */
@@ -310,7 +333,7 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
 {
     int model, refine;
     float field_ut;
-    PyObject *mag_o, *res;
+    PyObject *mag_o;
     buffer_set bs = {0};
     Py_ssize_t n;
     const float *mag;
@@ -334,12 +357,7 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
     Py_END_ALLOW_THREADS
     release_all(&bs);
     if (st != EC_OK) return Py_BuildValue("iOOk", (int)st, Py_None, Py_None, 0ul);
-    res = fit_tuple(&fit);
-    return Py_BuildValue("iN(ddddddd)k", (int)st, res, (double)q.coverage_pct,
-                         (double)q.field_spread_pct, (double)q.wobble_pct,
-                         (double)q.fit_error_pct, (double)q.hard_iron_sigma_ut,
-                         (double)q.soft_iron_sigma, (double)q.heading_sigma_deg,
-                         (unsigned long)why);
+    return Py_BuildValue("iNNk", (int)st, fit_tuple(&fit), figures_tuple(&q), (unsigned long)why);
 }
 
 /* magcal_model_too_simple(lower_pct, ten_pct) -> bool */
@@ -378,9 +396,7 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     st = ec_magcal_quality(m, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
     release_all(&bs);
-    return Py_BuildValue("i(ddddddd)k", (int)st, (double)q.coverage_pct, (double)q.field_spread_pct,
-                         (double)q.wobble_pct, (double)q.fit_error_pct, (double)q.hard_iron_sigma_ut,
-                         (double)q.soft_iron_sigma, (double)q.heading_sigma_deg, (unsigned long)why);
+    return Py_BuildValue("iNk", (int)st, figures_tuple(&q), (unsigned long)why);
 }
 
 /* magcal_reason_str(bit) -> str */
@@ -501,16 +517,12 @@ static PyObject *py_online_info(PyObject *self, PyObject *args)
     }
     fit = fit_tuple(&e->cal);
     {
-        const ec_magcal_figures *q = &e->cal_figures;
         PyObject *r = Py_BuildValue(
-            "iiikkikkkkdN(ddddddd)", (int)e->have_cal, (int)e->stale, (int)e->fitting,
+            "iiikkikkkkdNN", (int)e->have_cal, (int)e->stale, (int)e->fitting,
             (unsigned long)e->count, (unsigned long)e->clock, (int)e->last_model,
             (unsigned long)e->last_reasons, (unsigned long)e->n_accepted,
             (unsigned long)e->n_rejected, (unsigned long)e->n_resets,
-            (double)ec_online_aged_error_pct(e), fit, (double)q->coverage_pct,
-            (double)q->field_spread_pct, (double)q->wobble_pct, (double)q->fit_error_pct,
-            (double)q->hard_iron_sigma_ut, (double)q->soft_iron_sigma,
-            (double)q->heading_sigma_deg);
+            (double)ec_online_aged_error_pct(e), fit, figures_tuple(&e->cal_figures));
         release_all(&bs);
         return r;
     }
@@ -814,6 +826,7 @@ static PyMethodDef methods[] = {
     {"compass_batch", py_compass_batch, METH_VARARGS, "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
+    {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
     {"magcal_model_too_simple", py_magcal_model_too_simple, METH_VARARGS, "magcal_model_too_simple(lower_pct, ten_pct) -> bool"},
     {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},

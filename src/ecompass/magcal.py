@@ -34,6 +34,12 @@ from ecompass.errors import InputError
 _REASON_BITS = [1 << k for k in range(7)]  # EC_MAGCAL_* bits 0-6 (7 is model_too_simple)
 SATURATED_LIMIT = 0.05
 MODELS = (4, 7, 10)
+# The C core's EC_MAGCAL_LIMITS_DEFAULT; the aided path applies its sample
+# and heading-sigma bounds to the static samples and the aided sigma.
+_LIMITS = _core.magcal_default_limits()
+_MIN_SAMPLES = dict(zip(MODELS, _LIMITS[4]))
+_MAX_HEADING_SIGMA_DEG = _LIMITS[6]
+_DEGENERATE = 13  # EC_ERR_DEGENERATE: no ellipsoid fits the samples
 # A 4- or 7-element fit is "too simple" when the 10-element fit of the same
 # samples fits much better: ec_magcal_model_too_simple() in the C core.
 
@@ -126,9 +132,8 @@ def _mag_array(mag_ut, counts_per_ut) -> np.ndarray:
     return b
 
 
-def _fit_one(model: int, b: np.ndarray, field_ut: float, refine: bool):
-    st, fit, figures, why = _core.magcal_calibrate(model, b, field_ut, refine)
-    return st, fit, figures, why
+def _reason_names(why: int) -> List[str]:
+    return [_core.magcal_reason_str(bit) for bit in _REASON_BITS if why & bit]
 
 
 def calibrate(mag_ut, *, accel=None, model: Union[str, int] = "auto",
@@ -230,46 +235,50 @@ def calibrate(mag_ut, *, accel=None, model: Union[str, int] = "auto",
         if b_used.shape[0] < m:
             raise InputError(f"mag_ut: {b_used.shape[0]} usable samples; a {m}-element fit needs {m}")
         candidates = [m]
+    saturated_reason = ["saturated_samples"] if n_sat > SATURATED_LIMIT * b.shape[0] else []
     if acc_used is not None:
-        return _calibrate_aided(b_used, acc_used, candidates, ref, n_dropped, n_sat, b.shape[0],
+        return _calibrate_aided(b_used, acc_used, candidates, ref, n_dropped, saturated_reason,
                                 bool(fit_rotation), -1.0 if frame == "android" else 1.0,
                                 int(static_window))
     results = []
-    ten = None
+    ten_error = None  # fit error of the 10-element fit, for model_too_simple
     for m in candidates:
-        st, fit, figures, why = _fit_one(m, b_used, ref, bool(refine))
-        if st == 13:  # EC_ERR_DEGENERATE: no ellipsoid
+        st, fit, figures, why = _core.magcal_calibrate(m, b_used, ref, bool(refine))
+        if st == _DEGENERATE:
             results.append(_failed(m, b_used.shape[0], n_dropped))
             continue
         if st:
             raise InputError(f"mag_ut: {_core.status_str(st)}")
-        reasons = [_core.magcal_reason_str(bit) for bit in _REASON_BITS if why & bit]
-        if b.shape[0] and n_sat > SATURATED_LIMIT * b.shape[0]:
-            reasons.append("saturated_samples")
-        if m < 10 and b_used.shape[0] >= 10:
-            if ten is None:
-                ten = _fit_one(10, b_used, ref, False)
-            if ten[0] == 0 and _core.magcal_model_too_simple(fit[5], ten[1][5]):
+        reasons = _reason_names(why) + saturated_reason
+        if m == 10:
+            ten_error = fit[5]
+        elif b_used.shape[0] >= 10:
+            if ten_error is None:
+                st10, fit10, _, _ = _core.magcal_calibrate(10, b_used, ref, False)
+                ten_error = fit10[5] if st10 == 0 else float("nan")  # nan: never too simple
+            if _core.magcal_model_too_simple(fit[5], ten_error):
                 reasons.append("model_too_simple")
         res = _result(fit, figures, reasons, b_used.shape[0], n_dropped)
-        if m == 10:
-            ten = (st, fit)
         if res.accepted:
             return res
         results.append(res)
     return results[0]
 
 
-def _result(fit, figures, reasons, n_samples, n_dropped) -> CalibrationResult:
+def _result(fit, figures, reasons, n_samples, n_dropped, **aided) -> CalibrationResult:
+    """A result from the core's fit and figures tuples; ``aided`` adds or
+    overrides fields (the aided path's sigma, dip figures, rotation)."""
     model_out, v, wi, b_ut, b_fit, fit_err, refined = fit
     coverage, spread, wobble, _, sig_v, sig_w, sig_h = figures
-    return CalibrationResult(
+    fields = dict(
         hard_iron_ut=np.array(v), inv_soft_iron=np.array(wi).reshape(3, 3),
         model=model_out, field_ut=b_ut, fitted_field_ut=b_fit, fit_error_pct=fit_err,
         coverage_pct=coverage, field_spread_pct=spread, wobble_pct=wobble,
         hard_iron_sigma_ut=sig_v, soft_iron_sigma=sig_w, heading_sigma_deg=sig_h,
         n_samples=int(n_samples), n_dropped=n_dropped, refined=bool(refined),
         accepted=not reasons, reasons=reasons)
+    fields.update(aided)
+    return CalibrationResult(**fields)
 
 
 def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
@@ -286,10 +295,9 @@ MAX_DIP_STD_DEG = 2.0
 #: log: its cost grows with n (a numerical Jacobian), while the information
 #: it counts is capped at 300 independent samples anyway.
 AIDED_MAX_SAMPLES = 3000
-_UNUSED_WHEN_AIDED = {"insufficient_coverage", "uncertain"}
 
 
-def _calibrate_aided(b, acc, candidates, ref, n_dropped, n_sat, n_rows, fit_rotation,
+def _calibrate_aided(b, acc, candidates, ref, n_dropped, saturated_reason, fit_rotation,
                      dip_sign, static_window) -> CalibrationResult:
     """The accelerometer-aided path of calibrate(): each candidate model is
     fitted with the dip constraint and judged by the static dip spread;
@@ -305,7 +313,7 @@ def _calibrate_aided(b, acc, candidates, ref, n_dropped, n_sat, n_rows, fit_rota
     results, ten_error = [], None
     for m in candidates:
         out = _core.magcal_aided(m, b, acc, static, ref, fit_rotation)
-        if out[0] == 13:
+        if out[0] == _DEGENERATE:
             results.append(_failed(m, b.shape[0], n_dropped))
             continue
         if out[0]:
@@ -314,38 +322,32 @@ def _calibrate_aided(b, acc, candidates, ref, n_dropped, n_sat, n_rows, fit_rota
         model_out, v, wi, b_ut, b_fit, fit_err, _ = fit
         cal = np.concatenate([v, wi]).astype(np.float32)
         st, figures, why = _core.magcal_quality(b, model_out, cal, b_ut, b_fit)
-        # The dip constraint replaces coverage and the magnetometer-only
-        # uncertainty for the 10-element model; the 4- and 7-element models
-        # keep the coverage bound: the dip cannot show a model error (a
-        # sphere fits a patch of a tilted ellipsoid), the benchmark's
-        # false accepts on 60 deg caps did.
-        reasons = [r for r in (_core.magcal_reason_str(bit) for bit in _REASON_BITS if why & bit)
-                   if not (m == 10 and r in _UNUSED_WHEN_AIDED) and r != "uncertain"]
-        if not (sigma <= 1.0):
+        # The aided sigma replaces the magnetometer-only one, and for the
+        # 10-element model the dip constraint replaces the coverage bound;
+        # the 4- and 7-element models keep it: the dip cannot show a model
+        # error (a sphere fits a patch of a tilted ellipsoid), the
+        # benchmark's false accepts on 60 deg caps did.
+        dropped = {"uncertain", "insufficient_coverage"} if m == 10 else {"uncertain"}
+        reasons = [r for r in _reason_names(why) if r not in dropped]
+        if not (sigma <= _MAX_HEADING_SIGMA_DEG):
             reasons.append("uncertain")
-        if n_st < {4: 12, 7: 21, 10: 30}[model_out] and "too_few_samples" not in reasons:
+        if n_st < _MIN_SAMPLES[model_out] and "too_few_samples" not in reasons:
             reasons.append("too_few_samples")
         if dip_std > raw_std + 0.01:
             reasons.append("dip_spread_increased")
         if dip_std > MAX_DIP_STD_DEG:
             reasons.append("dip_spread_too_high")
-        if n_rows and n_sat > SATURATED_LIMIT * n_rows:
-            reasons.append("saturated_samples")
+        reasons += saturated_reason
         if m == 10:
             ten_error = fit_err
         elif ten_error is not None and _core.magcal_model_too_simple(fit_err, ten_error):
             reasons.append("model_too_simple")
-        coverage, spread, wobble, _, sig_v, sig_w, _ = figures
-        results.append(CalibrationResult(
-            hard_iron_ut=np.array(v), inv_soft_iron=np.array(wi).reshape(3, 3),
+        fit = (model_out, v, wi, b_ut, b_fit, fit_err, was_aided)
+        results.append(_result(
+            fit, figures, reasons, b.shape[0], n_dropped, heading_sigma_deg=sigma,
             accel_to_mag_rotation=np.array(q).reshape(3, 3) if fit_rotation else None,
-            model=model_out, field_ut=b_ut, fitted_field_ut=b_fit, fit_error_pct=fit_err,
-            coverage_pct=coverage, field_spread_pct=spread, wobble_pct=wobble,
-            hard_iron_sigma_ut=sig_v, soft_iron_sigma=sig_w, heading_sigma_deg=sigma,
-            n_samples=int(b.shape[0]), n_dropped=n_dropped, refined=bool(was_aided),
-            accepted=not reasons, reasons=reasons, aided=bool(was_aided),
-            dip_deg=dip_sign * dip, dip_std_deg=dip_std, raw_dip_std_deg=raw_std,
-            n_static=int(n_st)))
+            aided=bool(was_aided), dip_deg=dip_sign * dip, dip_std_deg=dip_std,
+            raw_dip_std_deg=raw_std, n_static=int(n_st)))
     accepted = [r for r in results if r.accepted]
     if accepted:
         return min(accepted, key=lambda r: r.dip_std_deg)
