@@ -21,6 +21,8 @@ from ecompass.progress import Progress
 from ecompass.simulation import simulate
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
+# Scales of the *_counts columns (the simulator's defaults).
+COUNTS_PER_G, COUNTS_PER_UT = 4096.0, 10.0
 
 # Options whose value is a comma-separated list that may start with '-'.
 _LIST_OPTIONS = ("--hard-iron-ut", "--soft-iron", "--accel-hal", "--mag-hal")
@@ -59,6 +61,32 @@ def _join_negative_lists(argv: Sequence[str]) -> List[str]:
         out.append(arg)
         i += 1
     return out
+
+
+def _positive(text: str) -> float:
+    """argparse type: a finite number > 0 (a scale or a sigma of 0 is no default)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def _counts_options(cmd, note: str = "") -> None:
+    cmd.add_argument("--counts-per-g", type=_positive, default=COUNTS_PER_G, metavar="C",
+                     help=f"accelerometer counts per g (default {COUNTS_PER_G:g}{note})")
+    cmd.add_argument("--counts-per-ut", type=_positive, default=COUNTS_PER_UT, metavar="C",
+                     help=f"magnetometer counts per uT (default {COUNTS_PER_UT:g}{note})")
+
+
+def _io_options(cmd, input_metavar: Optional[str], output_metavar: str = "OUT") -> None:
+    """The positional input ('-' = stdin) and -o/--output of a command."""
+    if input_metavar:
+        cmd.add_argument("input", metavar=input_metavar, help="input CSV ('-' = stdin)")
+    cmd.add_argument("-o", "--output", metavar=output_metavar,
+                     help="output file (default: standard output)")
 
 
 def _command(sub, name: str, help: str, description: str, examples: Sequence[str],
@@ -111,10 +139,7 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="hard iron V, uT (default 0,0,0)")
     sim.add_argument("--soft-iron", default=None, metavar="W00,W01,...,W22",
                      help="soft iron W, 9 numbers row by row (default identity)")
-    sim.add_argument("--counts-per-g", type=float, default=4096.0, metavar="C",
-                     help="accelerometer counts per g (default 4096)")
-    sim.add_argument("--counts-per-ut", type=float, default=10.0, metavar="C",
-                     help="magnetometer counts per uT (default 10)")
+    _counts_options(sim)
     sim.add_argument("--accel-noise-g", type=float, default=0.0, metavar="S",
                      help="accelerometer noise sigma, g (default 0)")
     sim.add_argument("--mag-noise-ut", type=float, default=0.0, metavar="S",
@@ -123,8 +148,7 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="simulate a misaligned accelerometer: the *_counts are its raw "
                           "channels, product axis i = MAP[i], e.g. +y,-x,+z")
     sim.add_argument("--mag-hal", metavar="MAP", help="the same for the magnetometer")
-    sim.add_argument("-o", "--output", metavar="OUT.csv",
-                     help="output file (default: standard output)")
+    _io_options(sim, None, "OUT.csv")
     sim.set_defaults(run=_run_simulate)
 
     hd = _command(
@@ -142,13 +166,8 @@ def _build_parser() -> argparse.ArgumentParser:
                     help="hard_iron_ut and inv_soft_iron to apply first")
     hd.add_argument("--declination-deg", type=float, metavar="D",
                     help="magnetic declination, east positive: adds true_heading_deg")
-    hd.add_argument("--counts-per-g", type=float, metavar="C",
-                    help="scale of accel_*_counts (default 4096, used only with counts)")
-    hd.add_argument("--counts-per-ut", type=float, metavar="C",
-                    help="scale of mag_*_counts (default 10, used only with counts)")
-    hd.add_argument("input", metavar="IN.csv", help="input CSV ('-' = stdin)")
-    hd.add_argument("-o", "--output", metavar="OUT.csv",
-                    help="output file (default: standard output)")
+    _counts_options(hd, "; used only for *_counts columns")
+    _io_options(hd, "IN.csv", "OUT.csv")
     hd.set_defaults(run=_run_heading)
 
     cal = _command(
@@ -172,10 +191,7 @@ def _build_parser() -> argparse.ArgumentParser:
                           "(default: det W^-1 = 1)")
     cal.add_argument("--no-refine", action="store_true",
                      help="skip the geometric (Levenberg-Marquardt) refinement")
-    cal.add_argument("--counts-per-ut", type=float, metavar="C",
-                     help="scale of mag_*_counts (default 10, used only with counts)")
-    cal.add_argument("--counts-per-g", type=float, metavar="C",
-                     help="scale of accel_*_counts (default 4096, used only with counts)")
+    _counts_options(cal, "; used only for *_counts columns")
     cal.add_argument("--no-aided", action="store_true",
                      help="ignore the accelerometer columns (by default, when accel_* columns "
                           "are present, the fit is aided by the dip angle)")
@@ -190,8 +206,7 @@ def _build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--format", default="json", choices=list(FORMATS),
                      help="json (default), a C header, or the conventions of x-io Fusion, "
                           "MATLAB magcal or ArduPilot")
-    cal.add_argument("input", metavar="IN.csv", help="input CSV ('-' = stdin)")
-    cal.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    _io_options(cal, "IN.csv")
     cal.set_defaults(run=_run_calibrate)
 
     hal_cmd = sub.add_parser(
@@ -215,8 +230,7 @@ def _build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--hemisphere", choices=["north", "south"], default="north",
                        help="where the poses were taken (the field points up in the south)")
     solve.add_argument("--format", choices=["json", "c"], default="json")
-    solve.add_argument("input", metavar="POSES.csv")
-    solve.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    _io_options(solve, "POSES.csv")
     solve.set_defaults(run=_run_hal_solve)
     detect = _command(
         hal_sub, "detect", "the magnetometer's mapping relative to the accelerometer",
@@ -228,8 +242,7 @@ def _build_parser() -> argparse.ArgumentParser:
         "least 2x the best), 1 otherwise.",
         ["ecompass hal detect log.csv"], frame=False)
     detect.add_argument("--format", choices=["json", "c"], default="json")
-    detect.add_argument("input", metavar="LOG.csv")
-    detect.add_argument("-o", "--output", metavar="OUT", help="output file (default: stdout)")
+    _io_options(detect, "LOG.csv")
     detect.set_defaults(run=_run_hal_detect)
 
     val = _command(
@@ -280,7 +293,7 @@ def _build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--scenario", required=True, help="scenario name (see --list)")
     exp.add_argument("--suite", metavar="SUITE.toml", help="scenarios from a TOML file")
     exp.add_argument("--n", type=int, default=64, help="samples to export (default 64)")
-    exp.add_argument("-o", "--output", metavar="OUT.h", help="output file (default: stdout)")
+    _io_options(exp, None, "OUT.h")
     exp.set_defaults(run=_run_export_vectors)
     return parser
 
@@ -317,6 +330,13 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _read_input(path: str):
+    """(name for messages, text, header) of the input file or stdin."""
+    source = "<stdin>" if path == "-" else path
+    text = read_text(path)
+    return source, text, read_header(source, text)
+
+
 def _sensor_columns(path, header, sensor: str, unit: str):
     """The float columns of a sensor if all present, else its counts."""
     floats = [f"{sensor}_{a}_{unit}" for a in "xyz"]
@@ -328,21 +348,28 @@ def _sensor_columns(path, header, sensor: str, unit: str):
     raise InputError(f"{path}: missing columns {','.join(floats)} (or {','.join(counts)})")
 
 
+def _read_sensors(source, text, header, sensors, optional=()):
+    """For each (sensor, unit): its (n, 3) array and whether it is counts,
+    from one parse of the text; plus the optional columns present."""
+    import numpy as np
+
+    picked = [_sensor_columns(source, header, sensor, unit) for sensor, unit in sensors]
+    cols = read_columns(source, [c for names, _ in picked for c in names], optional=optional,
+                        text=text)
+    arrays = [(np.column_stack([cols[c] for c in names]), counts) for names, counts in picked]
+    return arrays, cols
+
+
 def _run_heading(args: argparse.Namespace) -> int:
     import numpy as np
 
-    source = "<stdin>" if args.input == "-" else args.input
-    text = read_text(args.input)
-    header = read_header(source, text)
-    acc_cols, acc_counts = _sensor_columns(source, header, "accel", "g")
-    mag_cols, mag_counts = _sensor_columns(source, header, "mag", "ut")
-    cols = read_columns(source, acc_cols + mag_cols, text=text)
-    accel = np.column_stack([cols[c] for c in acc_cols])
-    mag = np.column_stack([cols[c] for c in mag_cols])
+    source, text, header = _read_input(args.input)
+    ((accel, acc_counts), (mag, mag_counts)), _ = _read_sensors(
+        source, text, header, [("accel", "g"), ("mag", "ut")])
     att = attitude(args.frame, accel, mag, calibration=args.calibration,
                    declination_deg=args.declination_deg,
-                   counts_per_g=(args.counts_per_g or 4096.0) if acc_counts else None,
-                   counts_per_ut=(args.counts_per_ut or 10.0) if mag_counts else None)
+                   counts_per_g=args.counts_per_g if acc_counts else None,
+                   counts_per_ut=args.counts_per_ut if mag_counts else None)
     names = ["roll_deg", "pitch_deg", "yaw_deg", "heading_deg", "inclination_deg", "field_ut"]
     columns = [getattr(att, n) for n in names]
     formats = [FLOAT32_FMT] * len(names)
@@ -358,44 +385,34 @@ def _run_heading(args: argparse.Namespace) -> int:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from ecompass.csvio import atomic_write
-
-    source = "<stdin>" if args.input == "-" else args.input
-    text = read_text(args.input)
-    header = read_header(source, text)
-    cols_names, counts = _sensor_columns(source, header, "mag", "ut")
-    cols = read_columns(source, cols_names, optional=["saturated"], text=text)
-    mag = np.column_stack([cols[c] for c in cols_names])
-    saturated = cols["saturated"] != 0 if "saturated" in cols else None
-    accel = None
+    source, text, header = _read_input(args.input)
+    sensors = [("mag", "ut")]
     if not args.no_aided:
         try:
-            acc_names, acc_counts = _sensor_columns(source, header, "accel", "g")
+            _sensor_columns(source, header, "accel", "g")
+            sensors.append(("accel", "g"))
         except InputError:
-            acc_names = None  # no accelerometer: magnetometer-only
-        if acc_names:
-            acc_cols = read_columns(source, acc_names, text=text)
-            accel = np.column_stack([acc_cols[c] for c in acc_names])
-            if acc_counts:
-                accel = accel / (args.counts_per_g or 4096.0)
+            pass  # no accelerometer: magnetometer-only
+    arrays, cols = _read_sensors(source, text, header, sensors, optional=["saturated"])
+    mag, counts = arrays[0]
+    saturated = cols["saturated"] != 0 if "saturated" in cols else None
+    accel = None
+    if len(arrays) > 1:
+        accel, acc_counts = arrays[1]
+        if acc_counts:
+            accel = accel / args.counts_per_g
     result = calibrate(mag, accel=accel,
                        model=args.model if args.model == "auto" else int(args.model),
                        field_ut=args.field_ut, refine=not args.no_refine,
-                       counts_per_ut=(args.counts_per_ut or 10.0) if counts else None,
+                       counts_per_ut=args.counts_per_ut if counts else None,
                        saturated=saturated, fit_rotation=args.fit_rotation,
                        frame=args.frame, static_window=args.static_window)
-    out = export(result, args.format)
+    _emit(args, export(result, args.format))
     if args.output:
-        from pathlib import Path
-        atomic_write(Path(args.output), lambda f: f.write(out))
         verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
         print(f"ecompass: model {result.model}, {verdict}; fit error {result.fit_error_pct:.2f} %, "
               f"coverage {result.coverage_pct:.0f} %, heading sigma {result.heading_sigma_deg:.2f} deg",
               file=sys.stderr)
-    else:
-        sys.stdout.write(out)
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
@@ -418,9 +435,7 @@ def _run_hal_solve(args: argparse.Namespace) -> int:
 
     from ecompass import hal
 
-    source = "<stdin>" if args.input == "-" else args.input
-    text = read_text(args.input)
-    header = read_header(source, text)
+    source, text, header = _read_input(args.input)
     need = ["pose", "accel_x", "accel_y", "accel_z", "mag_x", "mag_y", "mag_z"]
     missing = [c for c in need if c not in header]
     if missing:
@@ -456,20 +471,15 @@ def _run_hal_detect(args: argparse.Namespace) -> int:
 
     from ecompass import hal
 
-    source = "<stdin>" if args.input == "-" else args.input
-    text = read_text(args.input)
-    header = read_header(source, text)
+    source, text, header = _read_input(args.input)
     raw = [f"{s}_{a}" for s in ("accel", "mag") for a in "xyz"]
     if all(c in header for c in raw):
         cols = read_columns(source, raw, text=text)
         accel = np.column_stack([cols[c] for c in raw[:3]])
         mag = np.column_stack([cols[c] for c in raw[3:]])
-    else:
-        acc_cols, _ = _sensor_columns(source, header, "accel", "g")
-        mag_cols, _ = _sensor_columns(source, header, "mag", "ut")
-        cols = read_columns(source, acc_cols + mag_cols, text=text)
-        accel = np.column_stack([cols[c] for c in acc_cols])
-        mag = np.column_stack([cols[c] for c in mag_cols])
+    else:  # the project's schema; units do not matter to the detection
+        ((accel, _), (mag, _)), _ = _read_sensors(source, text, header,
+                                                  [("accel", "g"), ("mag", "ut")])
     result = hal.detect(accel, mag)
     out = (hal.to_c("EC_MAG_TO_ACCEL_HAL", result["mag"]) if args.format == "c"
            else json.dumps(result, indent=2) + "\n")

@@ -87,6 +87,25 @@ def test_bad_input_one_line_exit_2_no_file(argv, fragment, tmp_path, capsys):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("command, scale", [
+    ("heading", ["--counts-per-g", "0"]), ("heading", ["--counts-per-ut", "-10"]),
+    ("calibrate", ["--counts-per-ut", "0"]), ("calibrate", ["--counts-per-g", "nan"])])
+def test_bad_counts_scale_is_refused_not_defaulted(command, scale, tmp_path, capsys):
+    # A counts-only log: the scale is what turns it into g and uT, so 0 must
+    # not silently become the default (it did, through `or 4096.0`).
+    sim = ecompass.simulate("ned", n=40, seed=2, orientations="uniform")
+    log = tmp_path / "counts.csv"
+    names = [f"{s}_{a}_counts" for s in ("accel", "mag") for a in "xyz"]
+    data = np.column_stack([sim.accel_counts, sim.mag_counts])
+    log.write_text(",".join(names) + "\n" + "\n".join(",".join(map(str, r)) for r in data) + "\n")
+    out = tmp_path / "out"
+    argv = [command] + (["--frame", "ned"] if command == "heading" else []) + scale
+    code, stdout, err = run(argv + [str(log), "-o", str(out)], capsys)
+    assert code == 2 and stdout == ""
+    assert len(err.strip().splitlines()) == 1 and scale[0] in err
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("content, fragment", [
     ("", "empty file"),
     ("roll_deg,pitch_deg\n1,2\n", "missing column 'yaw_deg'"),
