@@ -70,14 +70,8 @@ ec_status ec_dip_figures_of(const float *a, const float *b, const uint8_t *st, s
             float t[3], u[3], d, na, nb;
             int k;
             if (st && !st[i]) continue;
-            for (k = 0; k < 3; ++k) t[k] = b[3 * i + (size_t)k];
-            if (cal) {
-                const float x = t[0] - cal->hard_iron_ut.x, y = t[1] - cal->hard_iron_ut.y,
-                            z = t[2] - cal->hard_iron_ut.z;
-                for (k = 0; k < 3; ++k)
-                    t[k] = cal->inv_soft_iron.m[k][0] * x + cal->inv_soft_iron.m[k][1] * y +
-                           cal->inv_soft_iron.m[k][2] * z;
-            }
+            if (cal) ec__mc_calibrate_one(cal, b + 3 * i, t);
+            else for (k = 0; k < 3; ++k) t[k] = b[3 * i + (size_t)k];
             for (k = 0; k < 3; ++k) u[k] = q ? q[3 * k] * t[0] + q[3 * k + 1] * t[1] + q[3 * k + 2] * t[2] : t[k];
             na = sqrtf(a[3 * i] * a[3 * i] + a[3 * i + 1] * a[3 * i + 1] + a[3 * i + 2] * a[3 * i + 2]);
             nb = sqrtf(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
@@ -103,24 +97,34 @@ typedef struct {
     float w1, w2;      /* 1 / sigma of each residual */
 } aided_problem;
 
-/* The two residuals of sample i at parameters th; r2 only for static samples. */
-static int residuals(const aided_problem *P, const float *th, size_t i, float r[2])
+/* A parameter vector with what depends on it alone: L and the rotation Q. */
+typedef struct {
+    float th[AIDED_MAX_PARAMS], l[9], q[9];
+} aided_point;
+
+static void point_at(const aided_problem *P, const float *th, aided_point *x)
 {
-    float p[3], d[3], u[3], l[9], q[9], rho, v[3];
-    const float *a = P->accel + 3 * i;
-    float na;
     int k;
-    ec__mc_sample_p(&P->s, i, p);
-    ec__mc_params_to_l(P->model, th, l);
+    memcpy(x->th, th, (size_t)P->np * sizeof(float));
+    ec__mc_params_to_l(P->model, th, x->l);
+    if (P->rot) rodrigues(th + P->np - 3, x->q);
+    else for (k = 0; k < 9; ++k) x->q[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+}
+
+/* The two residuals of a sample (scaled p, accelerometer a, |a|) at x; r2
+ * only for static samples. */
+static int residuals(const aided_problem *P, const aided_point *x, const float p[3],
+                     const float *a, float na, int is_static, float r[2])
+{
+    const float *th = x->th, *l = x->l, *q = x->q;
+    float d[3], u[3], rho, v[3];
+    int k;
     for (k = 0; k < 3; ++k) d[k] = p[k] - th[k];
     for (k = 0; k < 3; ++k) u[k] = l[3 * k] * d[0] + l[3 * k + 1] * d[1] + l[3 * k + 2] * d[2];
     rho = sqrtf(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     r[0] = P->w1 * (rho - 1.0f);
-    if (!P->st[i]) return 1;
-    if (P->rot) rodrigues(th + P->np - 3, q);
-    else for (k = 0; k < 9; ++k) q[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    if (!is_static) return 1;
     for (k = 0; k < 3; ++k) v[k] = (q[3 * k] * u[0] + q[3 * k + 1] * u[1] + q[3 * k + 2] * u[2]) / rho;
-    na = sqrtf(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
     r[1] = P->w2 * ((a[0] * v[0] + a[1] * v[1] + a[2] * v[2]) / na - th[3 + P->nl]);
     return 2;
 }
@@ -129,16 +133,32 @@ static int residuals(const aided_problem *P, const float *th, size_t i, float r[
 static float aided_cost(const aided_problem *P, const float *th, float *jtj, float *jtr,
                         float *rms)
 {
+    const float h = 1.0e-3f;
     float cost = 0.0f, sq[2] = {0.0f, 0.0f};
+    aided_point x0, xp[AIDED_MAX_PARAMS], xm[AIDED_MAX_PARAMS];
     size_t i;
     int a, b, cnt[2] = {0, 0};
+    point_at(P, th, &x0);
     if (jtj) {
         memset(jtj, 0, (size_t)(P->np * P->np) * sizeof(float));
         memset(jtr, 0, (size_t)P->np * sizeof(float));
+        for (a = 0; a < P->np; ++a) { /* the central-difference points */
+            float tp[AIDED_MAX_PARAMS];
+            memcpy(tp, th, (size_t)P->np * sizeof(float));
+            tp[a] = th[a] + h;
+            point_at(P, tp, &xp[a]);
+            tp[a] = th[a] - h;
+            point_at(P, tp, &xm[a]);
+        }
     }
     for (i = 0; i < P->s.n; ++i) {
-        float r[2], j[2][AIDED_MAX_PARAMS];
-        const int m = residuals(P, th, i, r);
+        float r[2], j[2][AIDED_MAX_PARAMS], p[3], na = 0.0f;
+        const float *acc = P->accel + 3 * i;
+        const int is_static = P->st[i] != 0;
+        int m;
+        ec__mc_sample_p(&P->s, i, p);
+        if (is_static) na = sqrtf(acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]);
+        m = residuals(P, &x0, p, acc, na, is_static, r);
         for (a = 0; a < m; ++a) {
             cost += r[a] * r[a];
             sq[a] += r[a] * r[a];
@@ -146,13 +166,9 @@ static float aided_cost(const aided_problem *P, const float *th, float *jtj, flo
         }
         if (!jtj) continue;
         for (a = 0; a < P->np; ++a) {
-            float tp[AIDED_MAX_PARAMS], rp[2], rm[2];
-            const float h = 1.0e-3f;
-            memcpy(tp, th, (size_t)P->np * sizeof(float));
-            tp[a] = th[a] + h;
-            residuals(P, tp, i, rp);
-            tp[a] = th[a] - h;
-            residuals(P, tp, i, rm);
+            float rp[2], rm[2];
+            residuals(P, &xp[a], p, acc, na, is_static, rp);
+            residuals(P, &xm[a], p, acc, na, is_static, rm);
             for (b = 0; b < m; ++b) j[b][a] = (rp[b] - rm[b]) / (2.0f * h);
         }
         for (b = 0; b < m; ++b)
@@ -162,9 +178,7 @@ static float aided_cost(const aided_problem *P, const float *th, float *jtj, flo
                 for (c = 0; c <= a; ++c) jtj[a * P->np + c] += j[b][a] * j[b][c];
             }
     }
-    if (jtj)
-        for (a = 0; a < P->np; ++a)
-            for (b = a + 1; b < P->np; ++b) jtj[a * P->np + b] = jtj[b * P->np + a];
+    if (jtj) ec__mc_lm_symmetrise(jtj, P->np);
     if (rms) {
         rms[0] = cnt[0] ? sqrtf(sq[0] / (float)cnt[0]) : 0.0f;
         rms[1] = cnt[1] ? sqrtf(sq[1] / (float)cnt[1]) : 0.0f;
@@ -209,7 +223,7 @@ ec_status ec_magcal_fit_aided(int32_t model, const float *mag, const float *acce
                               ec_aided_result *out)
 {
     aided_problem P;
-    float th[AIDED_MAX_PARAMS], th0[AIDED_MAX_PARAMS], rms[2], l[9], l0[9], d0[3], d1[3], v[9];
+    float th[AIDED_MAX_PARAMS], th0[AIDED_MAX_PARAMS], rms[2], l[9];
     float jtj[AIDED_MAX_PARAMS * AIDED_MAX_PARAMS], jtr[AIDED_MAX_PARAMS];
     size_t i, n_st = 0;
     int k, round;
@@ -249,23 +263,15 @@ ec_status ec_magcal_fit_aided(int32_t model, const float *mag, const float *acce
         P.w2 *= 1.0f / (rms[1] > 1.0e-6f ? rms[1] : 1.0e-6f);
         lm(&P, th);
     }
-    /* plausibility against the algebraic start */
-    ec__mc_params_to_l(model, th0, l0);
+    /* plausibility against the algebraic start, as for the magnetometer-only
+     * refinement, and a mounting rotation of at most 10 deg */
     ec__mc_params_to_l(model, th, l);
-    ec__mc_sym3_eigen(l0, d0, v);
-    ec__mc_sym3_eigen(l, d1, v);
     {
-        const float dc = sqrtf((th[0] - th0[0]) * (th[0] - th0[0]) + (th[1] - th0[1]) * (th[1] - th0[1]) +
-                               (th[2] - th0[2]) * (th[2] - th0[2]));
-        float lo0 = d0[0], hi0 = d0[0], lo1 = d1[0], hi1 = d1[0], wrot = 0.0f;
-        for (k = 1; k < 3; ++k) {
-            lo0 = d0[k] < lo0 ? d0[k] : lo0, hi0 = d0[k] > hi0 ? d0[k] : hi0;
-            lo1 = d1[k] < lo1 ? d1[k] : lo1, hi1 = d1[k] > hi1 ? d1[k] : hi1;
-        }
+        float wrot = 0.0f;
         if (P.rot)
             wrot = sqrtf(th[P.np - 3] * th[P.np - 3] + th[P.np - 2] * th[P.np - 2] + th[P.np - 1] * th[P.np - 1]);
-        if (!(dc <= 0.5f && lo1 > 0.5f * lo0 && hi1 < 2.0f * hi0 && lo1 > 0.0f &&
-              wrot <= 10.0f * EC__DEG2RAD_F && ec__mc_det3(l) > 0.0f)) {
+        if (!(ec__mc_lm_plausible(model, th0, th) && wrot <= 10.0f * EC__DEG2RAD_F &&
+              ec__mc_det3(l) > 0.0f)) {
             ec_dip_figures_of(accel, mag, st, n, &out->fit, NULL, &out->dip);
             out->heading_sigma_deg = INFINITY;
             return EC_OK; /* fall back: aided = 0 */
@@ -283,7 +289,8 @@ ec_status ec_magcal_fit_aided(int32_t model, const float *mag, const float *acce
         float cost = aided_cost(&P, th, jtj, jtr, NULL), var_c = 0.0f, var_l = 0.0f, var_w = 0.0f;
         const int m_res = (int)(n + n_st);
         float s2 = cost / (float)(m_res > P.np ? m_res - P.np : 1);
-        if (n > 300u) s2 *= (float)n / 300.0f; /* the same independence cap as ec_magcal */
+        if (n > EC_MAGCAL_MAX_INDEPENDENT) /* the same independence cap as ec_magcal */
+            s2 *= (float)n / (float)EC_MAGCAL_MAX_INDEPENDENT;
         if (!ec__mc_cholesky_factor(jtj, P.np)) {
             out->heading_sigma_deg = INFINITY;
             return EC_OK;

@@ -73,7 +73,6 @@ static inline float ec__heading_deg(ec_frame frame, float yaw_deg)
     return ec__wrap360(frame == EC_FRAME_WIN8 ? 360.0f - yaw_deg : yaw_deg);
 }
 
-#endif /* ECOMPASS_FRAME_INLINE_H */
 
 /* ---- Reading Euler angles back from R (eq. 1-3 inverted) ---------------- */
 
@@ -157,3 +156,5 @@ static inline void ec__quat_from_r(const float r[9], float q[4])
         q[3] = sgn * z;
     }
 }
+
+#endif /* ECOMPASS_FRAME_INLINE_H */

@@ -13,6 +13,10 @@
 #include "mathf_inline.h"
 
 #define QR_MAX 11 /* 10 monomials + 1 right-hand side */
+/* The uncertainty figures count at most this many samples as independent:
+ * the noise-induced bias of a fit on partial coverage does not shrink with
+ * more samples, while (J^T J)^-1 would. */
+#define EC_MAGCAL_MAX_INDEPENDENT 300u
 
 /* ---- sample access (inline: it sits in every per-sample loop) ------------- */
 
@@ -39,6 +43,18 @@ static inline void ec__mc_sample_p(const ec__magcal_samples *s, size_t i, float 
     p[0] = (t[0] - s->centre[0]) * k;
     p[1] = (t[1] - s->centre[1]) * k;
     p[2] = (t[2] - s->centre[2]) * k;
+}
+
+/* out = W^-1 (b - V) of a calibration, for one sample. */
+static inline void ec__mc_calibrate_one(const ec_magcal_result *c, const float b[3],
+                                        float out[3])
+{
+    const float x = b[0] - c->hard_iron_ut.x, y = b[1] - c->hard_iron_ut.y,
+                z = b[2] - c->hard_iron_ut.z;
+    int k;
+    for (k = 0; k < 3; ++k)
+        out[k] = c->inv_soft_iron.m[k][0] * x + c->inv_soft_iron.m[k][1] * y +
+                 c->inv_soft_iron.m[k][2] * z;
 }
 
 /* Columns of the algebraic fit's design matrix, right-hand side included. */
@@ -86,6 +102,7 @@ void ec__mc_params_to_l(int32_t model, const float *th, float l[9]);
 void ec__mc_lm_acc(int32_t model, const ec__magcal_samples *s, const float *th, size_t i0,
                    size_t i1, float *jtj, float *jtr, float *cost);
 void ec__mc_lm_symmetrise(float *jtj, int np);
+int ec__mc_lm_plausible(int32_t model, const float *th0, const float *th);
 void ec__mc_fit_to_params(const ec_magcal_result *fit, const ec__magcal_samples *s, float *th);
 int ec__mc_uncertainty_finish(const ec_magcal_result *fit, float scale, size_t n,
                               const float *jtj, float cost, ec_magcal_figures *q);

@@ -7,8 +7,6 @@
 #include <math.h>
 #include <string.h>
 
-#define EC_MAGCAL_MAX_INDEPENDENT 300u
-
 /* Parameters in scaled units: c (3), then L: 4 -> radius r (L = I / r);
  * 7 -> diagonal (3); 10 -> symmetric (6: 00 11 22 01 02 12). */
 void ec__mc_params_to_l(int32_t model, const float *th, float l[9])
@@ -91,7 +89,7 @@ static float lm_cost(int32_t model, const ec__magcal_samples *s, const float *th
 
 /* Plausible next to the algebraic start: centre within half a radius, every
  * eigenvalue of L within 2x of the start's spectrum, L positive definite. */
-static int lm_plausible(int32_t model, const float *th0, const float *th)
+int ec__mc_lm_plausible(int32_t model, const float *th0, const float *th)
 {
     float l0[9], l1[9], d0[3], d1[3], v[9], dc;
     int k;
@@ -139,10 +137,8 @@ int ec__mc_uncertainty_finish(const ec_magcal_result *fit, float scale, size_t n
     int i, k;
     if ((int)n <= np) return 0;
     /* Residual variance, and the information counted as if at most
-     * EC_MAGCAL_MAX_INDEPENDENT samples were independent: the noise-induced
-     * bias of a fit on partial coverage does not shrink with more samples,
-     * while (J^T J)^-1 would (measured: hemispheres at N = 1000 otherwise pass
-     * with 2-10 deg of heading error). */
+     * EC_MAGCAL_MAX_INDEPENDENT samples were independent (measured:
+     * hemispheres at N = 1000 otherwise pass with 2-10 deg of heading error). */
     s2 = cost / (float)((int)n - np);
     if (n > EC_MAGCAL_MAX_INDEPENDENT) s2 *= (float)n / (float)EC_MAGCAL_MAX_INDEPENDENT;
     {
@@ -237,7 +233,7 @@ ec_status ec_magcal_refine(const float *mag_ut, size_t n, float field_ut, ec_mag
             if (mu > 1.0e6f) break;
         }
     }
-    if (memcmp(th, th0, sizeof th) == 0 || !lm_plausible(fit->model, th0, th)) return EC_OK;
+    if (memcmp(th, th0, sizeof th) == 0 || !ec__mc_lm_plausible(fit->model, th0, th)) return EC_OK;
     ec__mc_params_to_l(fit->model, th, l_scaled);
     {
         const float det = ec__mc_det3(l_scaled);

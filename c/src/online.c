@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "magcal_internal.h"
 #include "mathf_inline.h"
 
 const ec_online_config EC_ONLINE_CONFIG_DEFAULT = {
@@ -42,16 +43,6 @@ static uint16_t region_of(const ec_online *e, const float d[3])
     return (uint16_t)(ns * band + sector);
 }
 
-static void calibrated(const ec_magcal_result *c, const float b[3], float out[3])
-{
-    const float x = b[0] - c->hard_iron_ut.x, y = b[1] - c->hard_iron_ut.y,
-                z = b[2] - c->hard_iron_ut.z;
-    int k;
-    for (k = 0; k < 3; ++k)
-        out[k] = c->inv_soft_iron.m[k][0] * x + c->inv_soft_iron.m[k][1] * y +
-                 c->inv_soft_iron.m[k][2] * z;
-}
-
 ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storage,
                          size_t storage_bytes)
 {
@@ -71,7 +62,6 @@ ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storag
     e->snap = (float *)(void *)(p + 12u * c->capacity);
     e->stamp = (uint32_t *)(void *)(p + 24u * c->capacity);
     e->region = (uint16_t *)(void *)(p + 28u * c->capacity);
-    e->last_model = 0;
     /* about twice as many sectors as bands keeps the regions square-ish */
     e->bands = 1u;
     while ((e->bands + 1u) * (e->bands + 1u) * 2u <= c->capacity) e->bands++;
@@ -122,7 +112,7 @@ ec_status ec_online_update(ec_online *e, const float b[3], float t_s)
     e->clock++;
     e->time_s = t_s >= 0.0f ? t_s : e->time_s + 1.0f / e->cfg.update_rate_hz;
     if (e->have_cal && !e->stale) { /* does the calibration still fit? */
-        calibrated(&e->cal, b, d);
+        ec__mc_calibrate_one(&e->cal, b, d);
         {
             const float m = fabsf(sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) /
                                   e->cal.field_ut - 1.0f);
@@ -138,11 +128,9 @@ ec_status ec_online_update(ec_online *e, const float b[3], float t_s)
             e->last_round = e->clock;
         }
     }
-    if (e->have_cal && !e->stale) {
-        calibrated(&e->cal, b, d);
-    } else { /* direction from the buffer's mean: the hard iron dominates raw directions */
+    if (!e->have_cal || e->stale) /* else d is the calibrated b from above */
+        /* direction from the buffer's mean: the hard iron dominates raw directions */
         for (k = 0; k < 3; ++k) d[k] = e->count ? b[k] - e->sum[k] / (float)e->count : 0.0f;
-    }
     r = region_of(e, d);
     slot = e->count;
     oldest = 0u;

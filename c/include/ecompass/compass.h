@@ -10,9 +10,10 @@
  * units work; field_ut is in the magnetometer's unit.
  *
  * Method (TRIAD with gravity exact): the accelerometer gives the earth's z
- * axis in device coordinates (z = gsign * a / |a|, eq. 4-15); the horizontal
- * part of the field gives magnetic north, n = m - (m.z) z, normalised; the
- * third axis completes a right-handed triad. These three unit vectors are
+ * axis in device coordinates (z = gsign * a / |a|, eq. 4-15); east is the
+ * normalised z x m (the horizontal part of the field, taken by a cross product
+ * because m - (m.z) z cancels near gimbal lock) and north completes the
+ * right-handed triad. These three unit vectors are
  * the columns of R: (north, east, down) in NED, (east, north, up) in
  * Android and Windows 8. The Euler angles are read from R with the frame's
  * restricted angle (Table 1):
