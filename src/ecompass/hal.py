@@ -21,6 +21,7 @@ import numpy as np
 
 from ecompass import _core
 from ecompass.errors import InputError
+from ecompass.frames import frame_code
 
 AXES = "xyz"
 POSES = ("x_down", "x_up", "y_down", "y_up", "z_down", "z_up")
@@ -87,9 +88,8 @@ def proper_mappings() -> List[List[str]]:
 
 
 def _expected_signs(frame: str, hemisphere: str):
+    frame_code(frame)  # refuses an unknown frame
     frame = frame.lower()
-    if frame not in ("ned", "android", "win8"):
-        raise InputError(f"frame: unknown frame {frame!r} (expected ned, android or win8)")
     if hemisphere not in ("north", "south"):
         raise InputError(f"hemisphere: expected north or south, got {hemisphere!r}")
     # An axis pointing down reads +1 g in gravity-positive frames (NED, Win8),
@@ -143,6 +143,7 @@ def detect(accel, mag_ut, calibration=None) -> Dict:
     magnetometer first (``ecompass.calibrate``) unless given one. Entry i of
     "mag" names the magnetometer channel that lines up with accelerometer
     axis i. "determined" is False when the runner-up is within 2x."""
+    from ecompass.calibration import as_calibration
     from ecompass.magcal import calibrate
 
     a = np.asarray(accel, dtype=np.float64)
@@ -151,7 +152,7 @@ def detect(accel, mag_ut, calibration=None) -> Dict:
         raise InputError(f"accel and mag must be (n, 3) arrays of one length, got {a.shape}, {b.shape}")
     keep = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
     a, b = a[keep], b[keep]
-    cal = calibration if calibration is not None else calibrate(b)
+    cal = as_calibration(calibration) if calibration is not None else calibrate(b)
     bc = (b - np.asarray(cal.hard_iron_ut)) @ np.asarray(cal.inv_soft_iron).T
     st, t, best, second = _core.hal_detect(np.ascontiguousarray(a, dtype=np.float32),
                                           np.ascontiguousarray(bc, dtype=np.float32))

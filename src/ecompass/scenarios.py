@@ -19,8 +19,8 @@ Fields and defaults are those of :class:`Scenario`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, replace
-from typing import List, Optional, Sequence, Tuple
+from dataclasses import dataclass, field, fields
+from typing import List, Optional, Tuple
 
 from ecompass.errors import InputError
 
@@ -155,11 +155,3 @@ def load_suite(path) -> List[Scenario]:
     if len(set(names)) != len(names):
         raise InputError(f"{path}: scenario names must be unique")
     return suite
-
-
-def select(suite: Sequence[Scenario], frame: Optional[str] = None) -> List[Scenario]:
-    return [s for s in suite if frame is None or s.frame == frame]
-
-
-def with_seed(s: Scenario, seed: int) -> Scenario:
-    return replace(s, seed=seed)

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import json
 import os
-import shlex
 import subprocess
 from dataclasses import asdict, dataclass, field
 from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from ecompass.compass import STATUS_NAMES, attitude
+from ecompass.compass import attitude
 from ecompass.csvio import FLOAT32_FMT, read_columns, write_csv
 from ecompass.errors import InputError
 from ecompass.magcal import calibrate
@@ -297,7 +296,7 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
         "degenerate_flagged": int(inj.sum()),
     }
     if status is not None and n_bad and hasattr(out, "status_names"):
-        names = np.asarray(STATUS_NAMES, dtype=object)[np.asarray(status)[n:]]
+        names = out.status_names[n:]
         m["degenerate_reported_as"] = {k: int((names == k).sum()) for k in sorted(set(names))}
     for name, key in (("roll_deg", "roll_rms_deg"), ("pitch_deg", "pitch_rms_deg")):
         val = _get(out, name)
@@ -499,7 +498,3 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     names = {"ecompass": getattr(ec, "__name__", str(ec)),
              "calibration": getattr(cal, "__name__", str(cal))}
     return ValidationReport(results, th, names)
-
-
-def shell_quote(cmd: str) -> str:
-    return " ".join(shlex.quote(p) for p in shlex.split(cmd))

@@ -7,16 +7,12 @@ import numpy as np
 
 from ecompass.compass import attitude
 from ecompass.scenarios import Scenario
+from ecompass.exports import _cf
 from ecompass.validate import _band_angles, _simulate, _truth_calibration
 
 
 def _rows(a, fmt):
     return ",\n".join("    {" + ", ".join(fmt(x) for x in row) + "}" for row in np.atleast_2d(a))
-
-
-def _cf(x) -> str:
-    t = f"{float(x):.9g}"
-    return (t if any(c in t for c in ".en") else t + ".0") + "f"
 
 
 def export_header(s: Scenario, n: int) -> str:
