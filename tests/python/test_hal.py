@@ -123,6 +123,21 @@ def test_detect_finds_the_relative_mapping(relative):
     assert result["mag"] == relative and result["determined"] and result["margin"] > 2
 
 
+def test_detect_takes_a_calibration_in_any_form(tmp_path):
+    # The truth (V, W = I) as a mapping and as a JSON file, like attitude().
+    sim = ecompass.simulate("ned", n=400, seed=5, orientations="uniform",
+                            hard_iron_ut=(30, -20, 50), mag_noise_ut=0.2)
+    relative = ["-y", "+x", "+z"]
+    mag_raw = hal.apply(relative, sim.mag_ut, inverse=True)
+    v_raw = hal.apply(relative, np.array([[30.0, -20.0, 50.0]]), inverse=True)[0]
+    truth = {"hard_iron_ut": v_raw.tolist(), "inv_soft_iron": np.eye(3).tolist()}
+    path = tmp_path / "cal.json"
+    path.write_text(json.dumps(truth))
+    for cal in (truth, str(path)):
+        result = hal.detect(sim.accel_g, mag_raw, calibration=cal)
+        assert result["mag"] == relative and result["determined"]
+
+
 def _write_poses(path, poses):
     lines = ["pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"]
     for p, v in poses.items():
