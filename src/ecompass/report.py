@@ -45,13 +45,16 @@ def _other(r) -> str:
     return ", ".join(parts)
 
 
+def _cells(r) -> tuple:
+    """One scenario's row, as text, for the table and the HTML report."""
+    m = r.metrics
+    return (r.name, r.kind, r.frame, _f(m.get("heading_rms_deg")), _f(m.get("heading_p99_deg")),
+            _f(m.get("heading_max_deg")), _other(r), "PASS" if r.passed else "FAIL")
+
+
 def text_table(rep: ValidationReport) -> str:
     rows = [("scenario", "kind", "frame", "hdg RMS", "hdg p99", "hdg max", "details", "result")]
-    for r in rep.results:
-        m = r.metrics
-        rows.append((r.name, r.kind, r.frame, _f(m.get("heading_rms_deg")),
-                     _f(m.get("heading_p99_deg")), _f(m.get("heading_max_deg")), _other(r),
-                     "PASS" if r.passed else "FAIL"))
+    rows += [_cells(r) for r in rep.results]
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
     lines = [f"ecompass validate: {len(rep.results)} scenarios (eCompass: "
              f"{rep.algorithms['ecompass']}; calibration: {rep.algorithms['calibration']}); "
@@ -63,8 +66,7 @@ def text_table(rep: ValidationReport) -> str:
         lines.append("")
         lines.append("failures:")
         lines += [f"  {f}" for f in fails]
-    n_fail = sum(not r.passed for r in rep.results)
-    lines.append(f"{len(rep.results) - n_fail} passed, {n_fail} failed")
+    lines.append(f"{len(rep.results) - rep.n_failed} passed, {rep.n_failed} failed")
     return "\n".join(lines) + "\n"
 
 
@@ -133,19 +135,13 @@ def _figures(rep: ValidationReport) -> List[tuple]:
 
 
 def html_report(rep: ValidationReport) -> str:
-    rows = []
-    for r in rep.results:
-        m = r.metrics
-        cls = "pass" if r.passed else "fail"
-        rows.append(
-            f"<tr class='{cls}'><td>{html.escape(r.name)}</td><td>{r.kind}</td><td>{r.frame}</td>"
-            f"<td>{_f(m.get('heading_rms_deg'))}</td><td>{_f(m.get('heading_p99_deg'))}</td>"
-            f"<td>{_f(m.get('heading_max_deg'))}</td><td>{html.escape(_other(r))}</td>"
-            f"<td>{'PASS' if r.passed else 'FAIL'}</td></tr>")
+    rows = [f"<tr class='{'pass' if r.passed else 'fail'}'>"
+            + "".join(f"<td>{html.escape(c)}</td>" for c in _cells(r)) + "</tr>"
+            for r in rep.results]
     fails = "".join(f"<li>{html.escape(f)}</li>" for f in rep.failures) or "<li>none</li>"
     figs = "".join(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' src='{src}'>"
                    for title, src in _figures(rep))
-    n_fail = sum(not r.passed for r in rep.results)
+    n_fail = rep.n_failed
     verdict = "PASS" if rep.passed else "FAIL"
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ecompass validation: {verdict}</title>

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
@@ -70,6 +70,10 @@ class ValidationReport:
     @property
     def passed(self) -> bool:
         return all(r.passed for r in self.results)
+
+    @property
+    def n_failed(self) -> int:
+        return sum(not r.passed for r in self.results)
 
     @property
     def failures(self) -> List[str]:
@@ -255,23 +259,36 @@ def _binned_rms(values, err, edges):
 
 # ---- scoring ------------------------------------------------------------------------
 
-def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResult:
-    rng = np.random.default_rng(s.seed)
+def ecompass_inputs(s: Scenario, n: Optional[int] = None):
+    """An eCompass scenario's simulation and what the algorithm sees: the
+    accelerometer (g) and the magnetometer with the true calibration removed
+    (uT), float32; with n, only the first n samples (the simulation itself is
+    not cut)."""
     if s.orientations in ("gimbal_band", "upside_down", "tilt60"):
-        r, p, y = _band_angles(s, rng)
-        sim = _simulate(s, roll_deg=r, pitch_deg=p, yaw_deg=y)
+        r, p, y = _band_angles(s, np.random.default_rng(s.seed))
+        sim = _simulate(s, roll_deg=r[:n], pitch_deg=p[:n], yaw_deg=y[:n])
     else:
-        sim = _simulate(s)
+        sim = _simulate(s if n is None else replace(s, n=max(n, 10)))
+    m = len(sim) if n is None else min(n, len(sim))
     v, w = _truth_calibration(s)
-    accel = sim.accel_g.astype(np.float32)
-    mag = ((sim.mag_ut.astype(np.float64) - v) @ np.linalg.inv(w).T).astype(np.float32)
+    accel = sim.accel_g[:m].astype(np.float32)
+    mag = ((sim.mag_ut[:m].astype(np.float64) - v) @ np.linalg.inv(w).T).astype(np.float32)
+    return sim, accel, mag
+
+
+def to_counts(x: np.ndarray, counts_per_unit: float) -> np.ndarray:
+    """int16 counts of a reading, saturating; NaN reads 0."""
+    return np.clip(np.rint(np.nan_to_num(x) * counts_per_unit), -32768, 32767).astype(np.int16)
+
+
+def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResult:
+    sim, accel, mag = ecompass_inputs(s)
     n_bad = s.degenerate
     if n_bad:  # free fall, no field, NaN, in turn
         bad_a = np.tile(np.array([[0, 0, 0], [0, 0, 1], [np.nan, 0, 1]], np.float32), (n_bad, 1))[:n_bad]
         bad_m = np.tile(np.array([[30, 0, 40], [0, 0, 0], [30, 0, 40]], np.float32), (n_bad, 1))[:n_bad]
         accel, mag = np.vstack([accel, bad_a]), np.vstack([mag, bad_m])
-    counts = (np.clip(np.rint(np.nan_to_num(accel) * s.counts_per_g), -32768, 32767).astype(np.int16),
-              np.clip(np.rint(np.nan_to_num(mag) * s.counts_per_ut), -32768, 32767).astype(np.int16))
+    counts = (to_counts(accel, s.counts_per_g), to_counts(mag, s.counts_per_ut))
     try:
         out = algo(s.frame, accel, mag, counts=counts) if _takes_counts(algo) else algo(s.frame, accel, mag)
     except AlgorithmError as exc:

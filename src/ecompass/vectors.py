@@ -6,9 +6,9 @@ import re
 import numpy as np
 
 from ecompass.compass import attitude
-from ecompass.scenarios import Scenario
 from ecompass.exports import _cf
-from ecompass.validate import _band_angles, _simulate, _truth_calibration
+from ecompass.scenarios import Scenario
+from ecompass.validate import ecompass_inputs, to_counts
 
 
 def _rows(a, fmt):
@@ -19,17 +19,8 @@ def export_header(s: Scenario, n: int) -> str:
     """The first n samples of scenario ``s``: inputs (accel_g, calibrated
     mag_ut, counts) and the expected outputs of the truth (heading, roll,
     pitch) and of ecompass's eCompass (status), as C arrays."""
-    rng = np.random.default_rng(s.seed)
-    if s.orientations in ("gimbal_band", "upside_down", "tilt60"):
-        r, p, y = _band_angles(s, rng)
-        sim = _simulate(s, roll_deg=r[:n], pitch_deg=p[:n], yaw_deg=y[:n])
-    else:
-        from dataclasses import replace
-        sim = _simulate(replace(s, n=max(n, 10)))
-    n = min(n, len(sim))
-    v, w = _truth_calibration(s)
-    mag = ((sim.mag_ut[:n].astype(np.float64) - v) @ np.linalg.inv(w).T).astype(np.float32)
-    accel = sim.accel_g[:n]
+    sim, accel, mag = ecompass_inputs(s, n)
+    n = len(accel)
     att = attitude(s.frame, accel, mag)
     ident = re.sub(r"[^A-Za-z0-9]", "_", s.name).upper()
     frame = {"ned": "EC_FRAME_NED", "android": "EC_FRAME_ANDROID", "win8": "EC_FRAME_WIN8"}[s.frame]
@@ -56,10 +47,10 @@ static const float {ident}_MAG_UT[{n}][3] = {{
 {_rows(mag, _cf)}
 }};
 static const int16_t {ident}_ACCEL_COUNTS[{n}][3] = {{
-{_rows(np.clip(np.rint(accel * s.counts_per_g), -32768, 32767).astype(int), str)}
+{_rows(to_counts(accel, s.counts_per_g), str)}
 }};
 static const int16_t {ident}_MAG_COUNTS[{n}][3] = {{
-{_rows(np.clip(np.rint(mag * s.counts_per_ut), -32768, 32767).astype(int), str)}
+{_rows(to_counts(mag, s.counts_per_ut), str)}
 }};
 static const float {ident}_HEADING_DEG[{n}] = {{{", ".join(_cf(x) for x in sim.heading_deg[:n])}}};
 static const float {ident}_ROLL_DEG[{n}] = {{{", ".join(_cf(x) for x in sim.roll_deg[:n])}}};
