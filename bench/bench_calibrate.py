@@ -30,9 +30,6 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import re
-import shutil
-import subprocess
 import sys
 import time
 from collections import defaultdict
@@ -45,10 +42,11 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests" / "python"))
-from common import best_of, machine  # noqa: E402
+from common import arm_text_bytes, best_of, callgrind_inclusive, machine  # noqa: E402
 import calib_peers as cp  # noqa: E402
 
 import ecompass  # noqa: E402
+from ecompass.progress import Progress  # noqa: E402
 
 NOISES = (0.3, 1.0)
 NS = (10, 20, 50, 100, 300, 1000)
@@ -114,11 +112,11 @@ def timed_fit(method: Method, mag: np.ndarray, accel=None):
     return res, dt * 1e6
 
 
-def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, frame, progress=True):
+def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, frame):
     """One record per (cell, trial, method)."""
     records = []
     cells = [(nz, n, cov, vm) for nz in noises for n in ns for cov in coverages for vm in v_maxes]
-    t_start = time.perf_counter()
+    progress = Progress("cells")
     for ci, (noise, n, cov, vmax) in enumerate(cells):
         for trial in range(trials):
             # the seed names the cell and the trial, not the position in the grid
@@ -156,11 +154,8 @@ def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, fram
                                                calibration={"hard_iron_ut": v, "inv_soft_iron": winv})
                     rec["dip_std_deg"] = dip["dip_std_deg"]
                 records.append(rec)
-        if progress and sys.stderr.isatty():
-            print(f"\r  cell {ci + 1}/{len(cells)}  {time.perf_counter() - t_start:6.1f} s",
-                  end="", file=sys.stderr, flush=True)
-    if progress and sys.stderr.isatty():
-        print(file=sys.stderr)
+        progress(ci + 1, len(cells))
+    progress.close()
     return records
 
 
@@ -246,36 +241,29 @@ def print_tables(records, methods, ns):
         print()
 
     by_cov_m_n = group(records, ("coverage", "method", "n"))
-    print("Table 2. Median heading RMS (deg) by N, pooled over noise and |V| max "
-          "('fail' = every fit failed; '*' = some failed)")
-    print(f"{'coverage':<9}{'method':<{wname}}" + "".join(f"{'N=' + str(n):>10}" for n in ns))
-    for cov in covs:
-        for name in names:
-            row = ""
-            for n in ns:
-                recs = by_cov_m_n.get((cov, name, n))
-                if not recs:
-                    row += f"{'-':>10}"
-                    continue
-                s = stats(recs)
-                if s["fail"] == 1.0:
-                    row += f"{'fail':>10}"
-                else:
-                    row += fnum(s["heading"], 9) + ("*" if s["fail"] > 0 else " ")
-            print(f"{cov:<9}{name:<{wname}}{row}")
-        print()
 
-    print("Table 3. False accepts by N: ours = accepted with heading RMS > 2 deg; "
-          "(peers) = would-be, heading RMS > 2 deg; share of all trials")
-    print(f"{'coverage':<9}{'method':<{wname}}" + "".join(f"{'N=' + str(n):>10}" for n in ns))
-    for cov in covs:
-        for name in names:
-            row = ""
-            for n in ns:
-                recs = by_cov_m_n.get((cov, name, n))
-                row += fa_cell(stats(recs), 10) if recs else f"{'-':>10}"
-            print(f"{cov:<9}{name:<{wname}}{row}")
-        print()
+    def by_n_table(title, cell):
+        """Coverage x method rows, one 10-wide column per N; cell(records) -> str."""
+        print(title)
+        print(f"{'coverage':<9}{'method':<{wname}}" + "".join(f"{'N=' + str(n):>10}" for n in ns))
+        for cov in covs:
+            for name in names:
+                row = "".join(cell(recs) if recs else f"{'-':>10}"
+                              for recs in (by_cov_m_n.get((cov, name, n)) for n in ns))
+                print(f"{cov:<9}{name:<{wname}}{row}")
+            print()
+
+    def heading_cell(recs):
+        s = stats(recs)
+        if s["fail"] == 1.0:
+            return f"{'fail':>10}"
+        return fnum(s["heading"], 9) + ("*" if s["fail"] > 0 else " ")
+
+    by_n_table("Table 2. Median heading RMS (deg) by N, pooled over noise and |V| max "
+               "('fail' = every fit failed; '*' = some failed)", heading_cell)
+    by_n_table("Table 3. False accepts by N: ours = accepted with heading RMS > 2 deg; "
+               "(peers) = would-be, heading RMS > 2 deg; share of all trials",
+               lambda recs: fa_cell(stats(recs), 10))
 
     # |V| near B is where "right-hand side = 1" algebraic fits break
     print("Table 4. Full-sphere and cap90 coverage, N >= 50, by |V| max "
@@ -324,35 +312,16 @@ def write_csv(records, path):
 
 def callgrind_fit(exe: Path, n: int, symbol: str = "ec_magcal_fit", mode: str = "callgrind") -> str:
     """Inclusive instructions of ``symbol`` in ``exe mode n`` (one fit)."""
-    if not exe.exists():
-        return f"n/a ({exe} not built)"
-    if not shutil.which("valgrind") or not shutil.which("callgrind_annotate"):
-        return "n/a (valgrind not installed)"
-    out_file = Path("/tmp") / f"ecompass_cg_magcal_{n}.out"
-    try:
-        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}",
-                        str(exe), mode, str(n)], check=True, capture_output=True, timeout=300)
-        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out_file)], check=True,
-                             capture_output=True, text=True).stdout
-    except (subprocess.SubprocessError, OSError) as exc:
-        return f"n/a ({type(exc).__name__})"
-    for line in ann.splitlines():
-        if re.search(rf"\b{symbol}\b", line):
-            ins = int(line.split()[0].replace(",", ""))
-            return f"{ins} instructions per 10-element fit at N = {n} ({symbol}, inclusive)"
-    return f"n/a (symbol {symbol} not found)"
+    ins = callgrind_inclusive([exe, mode, n], symbol, f"magcal_{n}")
+    if ins is None:
+        return f"n/a (no {exe}, no valgrind, or no symbol {symbol})"
+    return f"{ins} instructions per 10-element fit at N = {n} ({symbol}, inclusive)"
 
 
 def arm_size(build: Path) -> str:
-    lib = build / "libecompass.a"
-    if not lib.exists() or not shutil.which("arm-none-eabi-size"):
-        return "n/a (no build/arm/libecompass.a or arm-none-eabi-size)"
-    out = subprocess.run(["arm-none-eabi-size", str(lib)], check=True, capture_output=True,
-                         text=True).stdout
-    text = [int(line.split()[0]) for line in out.splitlines()
-            if re.search(r"\bmagcal_\w+\.c", line)]
+    text = arm_text_bytes(build, r"\bmagcal_\w+\.c")
     if not text:
-        return "n/a (no magcal_*.c objects in the library yet)"
+        return "n/a (no magcal_*.c objects in build/arm/libecompass.a or no arm-none-eabi-size)"
     return f"{sum(text)} B .text (magcal_*.c, {len(text)} files, -Os)"
 
 

@@ -16,8 +16,6 @@ usage: python bench/bench_compass.py [--n 1000000] [--repeats 5]
 from __future__ import annotations
 
 import argparse
-import re
-import shutil
 import subprocess
 import sys
 import time
@@ -29,7 +27,7 @@ from scipy.spatial.transform import Rotation
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests" / "python"))
-from common import best_of, machine  # noqa: E402
+from common import arm_text_bytes, best_of, callgrind_inclusive, machine  # noqa: E402
 from reference import rotation  # noqa: E402  (float64 Table 1 compositions)
 
 import ecompass  # noqa: E402
@@ -63,28 +61,13 @@ def c_speed(exe: Path, n: int, repeats: int) -> dict:
 
 def callgrind_per_call(exe: Path, mode: str, n: int, symbol: str) -> float:
     """Inclusive instructions of ``symbol`` per sample, from callgrind."""
-    if not shutil.which("valgrind"):
-        return float("nan")
-    out_file = Path("/tmp") / f"ecompass_cg_{mode}.out"
-    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}", str(exe),
-                    mode, str(n)], check=True, capture_output=True)
-    ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out_file)], check=True,
-                         capture_output=True, text=True).stdout
-    for line in ann.splitlines():
-        if re.search(rf"\b{symbol}\b", line):
-            return int(line.split()[0].replace(",", "")) / n
-    return float("nan")
+    ins = callgrind_inclusive([exe, mode, n], symbol, mode)
+    return float("nan") if ins is None else ins / n
 
 
 def arm_size(build: Path) -> str:
-    lib = build / "libecompass.a"
-    if not lib.exists() or not shutil.which("arm-none-eabi-size"):
-        return "n/a (run scripts/arm_check.sh)"
-    out = subprocess.run(["arm-none-eabi-size", str(lib)], check=True, capture_output=True, text=True).stdout
-    for line in out.splitlines():
-        if "compass.c" in line:
-            return f"{line.split()[0]} B .text (compass.c, -Os, all outputs)"
-    return "n/a"
+    text = arm_text_bytes(build, r"\bcompass\.c")
+    return f"{text[0]} B .text (compass.c, -Os, all outputs)" if text else "n/a (run scripts/arm_check.sh)"
 
 
 def main() -> int:
@@ -109,7 +92,9 @@ def main() -> int:
     for frame in ("ned", "android", "win8"):
         sim = ecompass.simulate(frame, n=n, seed=1, orientations="uniform")
         truth_r = rotation(frame, sim.roll_deg, sim.pitch_deg, sim.yaw_deg)
+        t0 = time.perf_counter()
         att = ecompass.attitude(frame, sim.accel_g, sim.mag_ut)
+        first = (time.perf_counter() - t0) * 1e9 / n  # output pages not yet touched
         middle = np.abs(att.roll_deg if frame == "android" else att.pitch_deg)
         keep = np.abs(np.where(middle > 90, 180 - middle, middle) - 90) > 1.0
 
@@ -117,9 +102,6 @@ def main() -> int:
             e = err[keep]
             print(f"{frame:<8} {name:<34} {ns:>10.1f} {e.max():>11.2e}° {np.sqrt(np.mean(e**2)):>11.2e}°")
 
-        t0 = time.perf_counter()
-        ecompass.attitude(frame, sim.accel_g, sim.mag_ut)
-        first = (time.perf_counter() - t0) * 1e9 / n
         py_ns = best_of(lambda: ecompass.attitude(frame, sim.accel_g, sim.mag_ut), args.repeats) * 1e9 / n
         err = wrap_err(att.heading_deg, sim.heading_deg)
         report("ecompass C batch loop", c_ns[frame], err)
@@ -128,27 +110,21 @@ def main() -> int:
         worst_c, worst_py = max(worst_c, c_ns[frame]), max(worst_py, py_ns)
 
         conv, a_sign = fusion_conv[frame]
-        m_peer = n  # per-call Python loop over every sample
-        acc64 = (a_sign * sim.accel_g[:m_peer]).astype(np.float64)
-        mag64 = sim.mag_ut[:m_peer].astype(np.float64)
+        acc64 = (a_sign * sim.accel_g).astype(np.float64)  # a per-call Python loop over all
+        mag64 = sim.mag_ut.astype(np.float64)
         t0 = time.perf_counter()
-        fusion = np.array([imufusion.compass(acc64[i], mag64[i], conv) for i in range(m_peer)])
-        f_ns = (time.perf_counter() - t0) * 1e9 / m_peer
-        f_truth = zyx_yaw_deg(truth_r[:m_peer])
-        f_err = np.full(n, np.nan)
-        f_err[:m_peer] = wrap_err(fusion, f_truth)
-        keep_all = keep
-        keep = keep_all.copy()
-        keep[m_peer:] = False
-        report(f"x-io Fusion compass ({m_peer} calls)", f_ns, f_err)
-        keep = keep_all
+        fusion = np.array([imufusion.compass(acc64[i], mag64[i], conv) for i in range(n)])
+        f_ns = (time.perf_counter() - t0) * 1e9 / n
+        report(f"x-io Fusion compass ({n} calls)", f_ns, wrap_err(fusion, zyx_yaw_deg(truth_r)))
 
         p, s = AHRS_MAP[frame]
         acc_p = (s * sim.accel_g.astype(np.float64)) @ p.T
         mag_p = sim.mag_ut.astype(np.float64) @ p.T
-        t_ahrs = best_of(lambda: ahrs.filters.Tilt(acc=acc_p, mag=mag_p, representation="angles"),
-                         max(1, args.repeats // 2))
-        yaw = np.degrees(ahrs.filters.Tilt(acc=acc_p, mag=mag_p, representation="angles").Q[:, 2])
+        tilt = {}
+        t_ahrs = best_of(lambda: tilt.update(
+            out=ahrs.filters.Tilt(acc=acc_p, mag=mag_p, representation="angles")),
+            max(1, args.repeats // 2))
+        yaw = np.degrees(tilt["out"].Q[:, 2])
         earth = np.eye(3) if frame == "ned" else E_ENU_TO_NED
         r_mapped = p @ truth_r @ earth.T  # NED earth -> mapped device
         report("ahrs.filters.Tilt (vectorised)", t_ahrs * 1e9 / n, wrap_err(yaw, zyx_yaw_deg(r_mapped)))

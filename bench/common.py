@@ -1,10 +1,15 @@
-"""Shared helpers of the benchmarks: machine description and best-of timing."""
+"""Shared helpers of the benchmarks: machine description, best-of timing,
+callgrind instruction counts and Cortex-M4F code size."""
 from __future__ import annotations
 
 import os
 import platform
+import re
+import shutil
+import subprocess
 import time
-from typing import Callable
+from pathlib import Path
+from typing import Callable, List, Optional, Sequence
 
 
 def machine() -> str:
@@ -31,3 +36,35 @@ def best_of(fn: Callable[[], object], repeats: int) -> float:
         fn()
         best = min(best, time.perf_counter() - t0)
     return best
+
+
+def callgrind_inclusive(argv: Sequence[str], symbol: str, tag: str) -> Optional[int]:
+    """Inclusive x86 instructions of ``symbol`` in one run of ``argv`` under
+    valgrind --tool=callgrind; None without valgrind, on a failed run or when
+    the symbol is absent."""
+    if not Path(argv[0]).exists() or not (shutil.which("valgrind")
+                                          and shutil.which("callgrind_annotate")):
+        return None
+    out_file = Path("/tmp") / f"ecompass_cg_{tag}.out"
+    try:
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}",
+                        *map(str, argv)], check=True, capture_output=True, timeout=300)
+        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out_file)],
+                             check=True, capture_output=True, text=True).stdout
+    except (subprocess.SubprocessError, OSError):
+        return None
+    for line in ann.splitlines():
+        if re.search(rf"\b{symbol}\b", line):
+            return int(line.split()[0].replace(",", ""))
+    return None
+
+
+def arm_text_bytes(build: Path, object_pattern: str) -> List[int]:
+    """Cortex-M4F .text of the objects of build/libecompass.a whose name
+    matches ``object_pattern`` (arm-none-eabi-size); [] when not built."""
+    lib = build / "libecompass.a"
+    if not lib.exists() or not shutil.which("arm-none-eabi-size"):
+        return []
+    out = subprocess.run(["arm-none-eabi-size", str(lib)], check=True, capture_output=True,
+                         text=True).stdout
+    return [int(line.split()[0]) for line in out.splitlines() if re.search(object_pattern, line)]
