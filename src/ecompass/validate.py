@@ -22,7 +22,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 import numpy as np
 
 from ecompass.compass import attitude
-from ecompass.csvio import FLOAT32_FMT, read_columns, write_csv
+from ecompass.csvio import FLOAT32_FMT, read_columns, read_header, write_csv
 from ecompass.errors import InputError
 from ecompass.magcal import calibrate
 from ecompass.scenarios import Scenario, default_suite
@@ -135,24 +135,30 @@ def _run_command(cmd: str, text: str, frame: str, timeout_s: float) -> str:
     return proc.stdout
 
 
+def _xyz_csv(blocks) -> str:
+    """CSV text of (sensor, unit, (n, 3) array, format) blocks as the
+    project's columns sensor_x_unit, sensor_y_unit, sensor_z_unit."""
+    import io
+    names, cols, fmts = [], [], []
+    for sensor, unit, data, fmt in blocks:
+        names += [f"{sensor}_{a}_{unit}" for a in "xyz"]
+        cols += [data[:, k] for k in range(3)]
+        fmts += [fmt] * 3
+    buf = io.StringIO()
+    write_csv(buf, names, cols, fmts)
+    return buf.getvalue()
+
+
 def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
     """An eCompass given as a program: reads the project's CSV on stdin
     (accel_*_g, mag_*_ut and the *_counts), frame in ECOMPASS_FRAME, writes
     CSV with heading_deg and optionally roll_deg, pitch_deg and status."""
     def run(frame, accel_g, mag_ut, counts=None):
         import io
-        names, cols, fmts = [], [], []
-        for k, a in enumerate("xyz"):
-            names.append(f"accel_{a}_g"), cols.append(accel_g[:, k]), fmts.append(FLOAT32_FMT)
-        for k, a in enumerate("xyz"):
-            names.append(f"mag_{a}_ut"), cols.append(mag_ut[:, k]), fmts.append(FLOAT32_FMT)
+        blocks = [("accel", "g", accel_g, FLOAT32_FMT), ("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
-            for label, c in zip(("accel", "mag"), counts):
-                for k, a in enumerate("xyz"):
-                    names.append(f"{label}_{a}_counts"), cols.append(c[:, k]), fmts.append("%d")
-        buf = io.StringIO()
-        write_csv(buf, names, cols, fmts)
-        out = _run_command(cmd, buf.getvalue(), frame, timeout_s)
+            blocks += [("accel", "counts", counts[0], "%d"), ("mag", "counts", counts[1], "%d")]
+        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s)
         try:
             got = read_columns("<output>", ["heading_deg"], ["roll_deg", "pitch_deg"], text=out)
         except InputError as exc:
@@ -161,10 +167,9 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
             raise AlgorithmError(f"malformed output: {len(got['heading_deg'])} rows for "
                                  f"{len(accel_g)} inputs")
         status = None
-        header = out.split("\n", 1)[0].split(",")
-        if "status" in [h.strip() for h in header]:
+        if "status" in read_header("<output>", out):
             import csv
-            rows = list(csv.DictReader(io.StringIO(out)))
+            rows = list(csv.DictReader(io.StringIO(out.lstrip("\ufeff"))))
             status = np.array([0 if (r.get("status") or "ok").strip() == "ok" else 1 for r in rows])
         return dict(got, status=status)
     run.__name__ = f"command: {cmd}"
@@ -176,17 +181,10 @@ def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
     CSV on stdin, writes JSON with hard_iron_ut, inv_soft_iron and
     optionally accepted and field_ut."""
     def run(mag_ut, frame="ned", counts=None):
-        import io
-        names = [f"mag_{a}_ut" for a in "xyz"]
-        cols = [mag_ut[:, k] for k in range(3)]
-        fmts = [FLOAT32_FMT] * 3
+        blocks = [("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
-            names += [f"mag_{a}_counts" for a in "xyz"]
-            cols += [counts[:, k] for k in range(3)]
-            fmts += ["%d"] * 3
-        buf = io.StringIO()
-        write_csv(buf, names, cols, fmts)
-        out = _run_command(cmd, buf.getvalue(), frame, timeout_s)
+            blocks.append(("mag", "counts", counts, "%d"))
+        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s)
         try:
             data = json.loads(out)
             v = np.asarray(data["hard_iron_ut"], float).reshape(3)

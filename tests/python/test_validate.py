@@ -97,6 +97,19 @@ def test_external_frame_mixup_fails(tmp_path, capsys):
     assert "win8-uniform: heading" in out and "ned-uniform: " not in out
 
 
+def test_external_status_is_read_after_a_byte_order_mark(tmp_path):
+    # Some tools write UTF-8 with a BOM; the status column must still count.
+    cmd = script(tmp_path, "bom.py", """
+        import sys
+        n = len(sys.stdin.read().strip().splitlines()) - 1
+        sys.stdout.write("\\ufeffstatus,heading_deg\\n" + "free_fall,0\\n" * n)
+    """)
+    from ecompass.validate import command_ecompass
+    sim = ecompass.simulate("ned", n=5, seed=1)
+    out = command_ecompass(cmd)("ned", sim.accel_g, sim.mag_ut)
+    assert out["status"] is not None and list(out["status"]) == [1] * 5
+
+
 CAL_SCRIPT = """
     import json, sys
     import numpy as np
