@@ -29,18 +29,6 @@ const ec_magcal_limits EC_MAGCAL_LIMITS_DEFAULT = {
                             * heading RMS within about 2x on simulated data */
 };
 
-/* Region of a unit vector among 100 equal-area regions: 10 bands of equal
- * height in z (equal area, Archimedes) times 10 equal sectors in azimuth. */
-static int region(const float u[3])
-{
-    int band = (int)((u[2] + 1.0f) * 5.0f);
-    const float az = ec__atan2_deg(u[1], u[0]) + 180.0f; /* [0, 360] */
-    int sector = (int)(az * (10.0f / 360.0f));
-    band = band < 0 ? 0 : band > 9 ? 9 : band;
-    sector = sector < 0 ? 0 : sector > 9 ? 9 : sector;
-    return 10 * band + sector;
-}
-
 /* Mark the regions of the directions of T(b_i), i in [i0, i1); add |T(b_i)|
  * into *sum. Returns 0 on a zero or non-finite sample. */
 int ec__mc_acc_cover(const ec__magcal_samples *s, size_t i0, size_t i1, uint32_t occupied[4], float *sum)
@@ -53,7 +41,7 @@ int ec__mc_acc_cover(const ec__magcal_samples *s, size_t i0, size_t i1, uint32_t
         if (!(m > 0.0f) || !isfinite(m)) return 0;
         {
             const float u[3] = {t[0] / m, t[1] / m, t[2] / m};
-            const int r = region(u);
+            const int r = ec__mc_region(u[2], u[1], u[0], 10, 10); /* 100 regions */
             occupied[r / 32] |= 1u << (r % 32);
         }
         *sum += m;

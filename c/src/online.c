@@ -27,20 +27,14 @@ const ec_online_config EC_ONLINE_CONFIG_DEFAULT = {
     {10.0f, 90.0f, 3.0f, {70.0f, 70.0f, 40.0f}, {12u, 21u, 30u}, 3.0f, 0.5f}
 };
 
-/* Equal-area regions: bands of equal height in z (equal area, Archimedes)
- * times equal sectors; bands x sectors <= capacity, so a full buffer holds
- * one sample per region and never has to retire coverage it has. */
+/* Equal-area regions (ec__mc_region); bands x sectors <= capacity, so a
+ * full buffer holds one sample per region and never has to retire coverage
+ * it has. */
 static uint16_t region_of(const ec_online *e, const float d[3])
 {
     const float m = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    const int nb = (int)e->bands, ns = (int)e->sectors;
-    int band, sector;
     if (!(m > 0.0f)) return 0u;
-    band = (int)((d[2] / m + 1.0f) * 0.5f * (float)nb);
-    sector = (int)((ec__atan2_deg(d[1], d[0]) + 180.0f) * ((float)ns / 360.0f));
-    band = band < 0 ? 0 : band > nb - 1 ? nb - 1 : band;
-    sector = sector < 0 ? 0 : sector > ns - 1 ? ns - 1 : sector;
-    return (uint16_t)(ns * band + sector);
+    return (uint16_t)ec__mc_region(d[2] / m, d[1], d[0], (int)e->bands, (int)e->sectors);
 }
 
 ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storage,
