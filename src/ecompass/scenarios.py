@@ -23,6 +23,7 @@ from dataclasses import dataclass, field, fields
 from typing import List, Optional, Tuple
 
 from ecompass.errors import InputError
+from ecompass.frames import FRAME_CODES
 
 ORIENTATIONS = ("euler", "uniform", "gimbal_band", "upside_down", "tilt60")
 COVERAGES = ("full", "cap90", "cap60", "cap30", "flat")
@@ -54,7 +55,7 @@ class Scenario:
     def check(self) -> "Scenario":
         if self.kind not in ("ecompass", "calibration"):
             raise InputError(f"scenario {self.name!r}: kind must be ecompass or calibration")
-        if self.frame not in ("ned", "android", "win8"):
+        if self.frame not in FRAME_CODES:
             raise InputError(f"scenario {self.name!r}: unknown frame {self.frame!r}")
         if self.orientations not in ORIENTATIONS:
             raise InputError(f"scenario {self.name!r}: orientations must be one of {ORIENTATIONS}")
