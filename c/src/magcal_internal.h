@@ -102,6 +102,16 @@ static inline int ec_mc_n_params(int32_t model) { return model == 4 ? 4 : model 
 /* The index of a model (4, 7, 10) in the limits' per-model arrays: 0, 1, 2. */
 static inline int ec_mc_model_index(int32_t model) { return model == 4 ? 0 : model == 7 ? 1 : 2; }
 
+/* ---- magcal_job.c --------------------------------------------------------------- */
+
+/* The job's stages (ec_magcal_job.phase), in order: mean, radius, fold,
+ * the two quadric solves, the pick between them, fit error, coverage,
+ * then the uncertainty, and the reported-only field spread and wobble. */
+enum {
+    J_MEAN, J_R2, J_FOLD, J_SOLVE, J_SOLVE_ALT, J_PICK, J_ERR, J_COVER, J_DEV,
+    J_WMEAN, J_WR2, J_WFOLD, J_WSOLVE, J_UNC, J_UNCFIN, J_DONE
+};
+
 /* ---- magcal_linalg.c ---------------------------------------------------------- */
 
 void ec_mc_sym3_eigen(const float a_in[9], float d[3], float v[9]);

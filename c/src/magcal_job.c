@@ -8,11 +8,6 @@
 #include <math.h>
 #include <string.h>
 
-enum {
-    J_MEAN, J_R2, J_FOLD, J_SOLVE, J_PICK, J_ERR, J_COVER, J_DEV,
-    J_WMEAN, J_WR2, J_WFOLD, J_WSOLVE, J_UNC, J_UNCFIN, J_DONE
-};
-
 static void job_finish(ec_magcal_job *j, ec_status st)
 {
     j->status = st;
@@ -57,31 +52,23 @@ static int job_pass(ec_magcal_job *j, size_t budget, size_t *i0, size_t *i1)
     return 1;
 }
 
-/* Sample visits per step are max_samples on the costliest pass (the
- * 10-element fold, ~760 x86 instructions per sample) and a multiple of it
- * on the cheaper ones, by their measured cost per sample
- * (callgrind, x86): sums and squares ~10-25 (x16), fit error, deviations
- * and the wobble's centre ~40-50 (x8), coverage and the two quadrics'
- * geometric costs ~130 (x4), the wobble's
- * sphere fold ~370 (x2), the uncertainty's Jacobian ~510 (x1.5). So a step
- * costs at most about max_samples x 760. */
-int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
+/* One stage's work: a pass over at most `visits` more samples, or a stage
+ * without samples. */
+static void stage(ec_magcal_job *j, size_t visits)
 {
-    const size_t n = j ? j->raw.n : 0;
-    const size_t budget = max_samples ? max_samples : 1;
+    const size_t n = j->raw.n;
     size_t a, b;
     float c[3], l[9];
-    if (!j || j->phase == J_DONE) return 0;
     switch (j->phase) {
     case J_MEAN:
-        if (job_pass(j, budget * 16u, &a, &b), ec_mc_acc_sum(&j->raw, a, b, j->sum), j->next == 0) {
+        if (job_pass(j, visits, &a, &b), ec_mc_acc_sum(&j->raw, a, b, j->sum), j->next == 0) {
             ec_mc_set_centre(&j->raw, j->sum);
             j->acc = 0.0f;
             j->phase = J_R2;
         }
         break;
     case J_R2:
-        if (job_pass(j, budget * 16u, &a, &b), ec_mc_acc_r2(&j->raw, a, b, &j->acc), j->next == 0) {
+        if (job_pass(j, visits, &a, &b), ec_mc_acc_r2(&j->raw, a, b, &j->acc), j->next == 0) {
             if (!ec_mc_set_scale(&j->raw, j->acc)) {
                 job_finish(j, EC_ERR_DEGENERATE);
                 break;
@@ -91,7 +78,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         break;
     case J_FOLD:
-        if (job_pass(j, budget, &a, &b), ec_mc_fold_range(j->model, &j->raw, &j->q, a, b), j->next == 0)
+        if (job_pass(j, visits, &a, &b), ec_mc_fold_range(j->model, &j->raw, &j->q, a, b), j->next == 0)
             j->phase = J_SOLVE;
         break;
     case J_SOLVE:
@@ -101,11 +88,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
              * in sum */
             float *cand = j->jtj;
             j->th[0] = (float)ec_mc_solve_scaled(j->model, &j->q, cand, cand + 3);
-            ec_mc_qr_rescale(j->model, &j->q, EC_MC_QUADRIC_SCALE_ALT / EC_MC_QUADRIC_SCALE);
-            j->th[1] = (float)ec_mc_solve_scaled_at(j->model, &j->q, EC_MC_QUADRIC_SCALE_ALT,
-                                                    cand + 12, cand + 15);
-            j->sum[0] = j->sum[1] = 0.0f;
-            j->phase = J_PICK;
+            j->phase = J_SOLVE_ALT; /* a solve is ~10 000 instructions: one a stage */
             break;
         }
         if (!ec_mc_solve_scaled(j->model, &j->q, c, l)) {
@@ -114,8 +97,15 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         job_solved(j, c, l);
         break;
+    case J_SOLVE_ALT: /* the 10-element fit's second quadric scale */
+        ec_mc_qr_rescale(j->model, &j->q, EC_MC_QUADRIC_SCALE_ALT / EC_MC_QUADRIC_SCALE);
+        j->th[1] = (float)ec_mc_solve_scaled_at(j->model, &j->q, EC_MC_QUADRIC_SCALE_ALT,
+                                                j->jtj + 12, j->jtj + 15);
+        j->sum[0] = j->sum[1] = 0.0f;
+        j->phase = J_PICK;
+        break;
     case J_PICK:
-        job_pass(j, budget * 4u, &a, &b);
+        job_pass(j, visits, &a, &b);
         if (j->th[0] != 0.0f) ec_mc_acc_geo_cost(&j->raw, j->jtj, j->jtj + 3, a, b, &j->sum[0]);
         if (j->th[1] != 0.0f) ec_mc_acc_geo_cost(&j->raw, j->jtj + 12, j->jtj + 15, a, b, &j->sum[1]);
         if (j->next == 0) {
@@ -129,7 +119,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         break;
     case J_ERR:
-        if (job_pass(j, budget * 8u, &a, &b), ec_mc_acc_fit_error(&j->fit, j->raw.b, a, b, &j->acc),
+        if (job_pass(j, visits, &a, &b), ec_mc_acc_fit_error(&j->fit, j->raw.b, a, b, &j->acc),
             j->next == 0) {
             j->fit.fit_error_pct = 50.0f * sqrtf(j->acc / (float)n);
             j->figures.fit_error_pct = j->fit.fit_error_pct;
@@ -138,7 +128,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         break;
     case J_COVER:
-        job_pass(j, budget * 4u, &a, &b);
+        job_pass(j, visits, &a, &b);
         if (!ec_mc_acc_cover(&j->cal, a, b, j->occupied, &j->acc)) {
             job_finish(j, EC_ERR_NONFINITE);
             break;
@@ -163,7 +153,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         break;
     case J_DEV:
-        if (job_pass(j, budget * 8u, &a, &b), ec_mc_acc_dev2(&j->cal, a, b, j->sum[0], &j->acc),
+        if (job_pass(j, visits, &a, &b), ec_mc_acc_dev2(&j->cal, a, b, j->sum[0], &j->acc),
             j->next == 0) {
             j->figures.field_spread_pct = 100.0f * sqrtf(j->acc / (float)n) / j->sum[0];
             j->sum[0] = j->sum[1] = j->sum[2] = 0.0f;
@@ -171,14 +161,14 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         break;
     case J_WMEAN:
-        if (job_pass(j, budget * 8u, &a, &b), ec_mc_acc_sum(&j->cal, a, b, j->sum), j->next == 0) {
+        if (job_pass(j, visits, &a, &b), ec_mc_acc_sum(&j->cal, a, b, j->sum), j->next == 0) {
             ec_mc_set_centre(&j->cal, j->sum);
             j->acc = 0.0f;
             j->phase = J_WR2;
         }
         break;
     case J_WR2:
-        if (job_pass(j, budget * 8u, &a, &b), ec_mc_acc_r2(&j->cal, a, b, &j->acc), j->next == 0) {
+        if (job_pass(j, visits, &a, &b), ec_mc_acc_r2(&j->cal, a, b, &j->acc), j->next == 0) {
             j->figures.wobble_pct = NAN;
             if (n >= 4 && ec_mc_set_scale(&j->cal, j->acc)) {
                 ec_mc_qr_init(&j->q, ec_mc_qr_width(4));
@@ -190,7 +180,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         }
         break;
     case J_WFOLD:
-        if (job_pass(j, budget * 2u, &a, &b), ec_mc_fold_range(4, &j->cal, &j->q, a, b), j->next == 0)
+        if (job_pass(j, visits, &a, &b), ec_mc_fold_range(4, &j->cal, &j->q, a, b), j->next == 0)
             j->phase = J_WSOLVE;
         break;
     case J_WSOLVE:
@@ -199,7 +189,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         job_finish(j, EC_OK);
         break;
     case J_UNC:
-        if (job_pass(j, budget + budget / 2u, &a, &b),
+        if (job_pass(j, visits, &a, &b),
             ec_mc_lm_acc(j->model, &j->raw, j->th, a, b, j->jtj, j->jtr, &j->acc), j->next == 0)
             j->phase = J_UNCFIN;
         break;
@@ -214,6 +204,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
             job_finish(j, EC_OK);
             break;
         }
+        j->figures.field_spread_pct = j->figures.wobble_pct = NAN; /* not yet measured */
         j->acc = 0.0f;
         j->phase = J_DEV;
         break;
@@ -221,5 +212,66 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
         job_finish(j, EC_ERR_STATE);
         break;
     }
+}
+
+/* What a stage costs, in 1/64 of a 10-element fold visit: per sample
+ * visited, and once (a solve, or what ends a pass). The larger of the x86
+ * (gcc -O3, callgrind) and the Cortex-M4F (-Os, bench/m4f_count.py) counts,
+ * where a fold visit is ~760 and ~830 instructions: sums and squares
+ * 10-25 on x86 but 35-60 on M4F (its loops are not vectorised), fit
+ * error, deviations and the wobble's centre 40-80, coverage and the two
+ * quadrics' geometric costs 110-150, the wobble's sphere fold 330-370,
+ * the uncertainty's Jacobian 510-590; a quadric solve 10 700-12 700 and
+ * the uncertainty's 9x9 inversion 9 900-10 800. */
+static const struct {
+    uint16_t per_sample, once;
+} COST[J_DONE] = {
+    [J_MEAN] = {3, 8},   [J_R2] = {5, 24},      [J_FOLD] = {64, 8},   [J_SOLVE] = {0, 1010},
+    [J_SOLVE_ALT] = {0, 1080},                  [J_PICK] = {11, 160}, [J_ERR] = {5, 8},
+    [J_COVER] = {12, 120}, [J_DEV] = {5, 8},    [J_WMEAN] = {5, 8},   [J_WR2] = {7, 24},
+    [J_WFOLD] = {31, 8}, [J_WSOLVE] = {0, 40},  [J_UNC] = {45, 8},    [J_UNCFIN] = {0, 910},
+};
+
+/* As many stages as the budget of max_samples fold visits pays for, and
+ * at least one visit or stage: a step costs about max_samples fold visits
+ * at most, and the cheap stages share steps (one stage per step left most
+ * steps a fraction full, and a firmware waits on rounds). A step ends
+ * where the job becomes decidable. */
+int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
+{
+    size_t left = (max_samples ? max_samples : 1u) * 64u; /* budget */
+    int first = 1;
+    if (!j || j->phase == J_DONE) return 0;
+    while (j->phase != J_DONE && j->phase >= 0 && j->phase < J_DONE) {
+        const size_t per = COST[j->phase].per_sample, once = COST[j->phase].once;
+        const size_t todo = per ? j->raw.n - j->next : 0; /* samples left in the pass */
+        size_t visits = per ? (left < todo * per ? left / per : todo) : 0, cost = visits * per;
+        if (visits == todo) cost += once;   /* the pass (or stage) ends here */
+        if (cost > left && visits == todo && visits > 0) cost = --visits * per; /* end next step */
+        if ((per && visits == 0) || cost > left) {
+            if (!first) break;
+            visits = per ? 1u : 0u;         /* progress, over budget */
+            cost = left;
+        }
+        stage(j, visits);
+        left -= cost;
+        first = 0;
+        if (j->phase == J_DEV) break; /* decidable: the caller may decide now */
+    }
+    if (j->phase < 0 || j->phase > J_DONE) job_finish(j, EC_ERR_STATE);
     return j->phase != J_DONE;
+}
+
+int ec_magcal_job_decidable(const ec_magcal_job *j)
+{
+    /* the phases after the uncertainty's (J_UNCFIN moves on to J_DEV) */
+    return j && (j->phase == J_DONE || (j->phase >= J_DEV && j->phase <= J_WSOLVE));
+}
+
+int ec_magcal_job_extend(ec_magcal_job *j, size_t n)
+{
+    if (!j || n < j->raw.n || !(j->phase == J_MEAN || j->phase == J_R2 || j->phase == J_FOLD))
+        return 0;
+    j->raw.n = n;
+    return 1;
 }

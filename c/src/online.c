@@ -159,6 +159,8 @@ ec_status ec_online_clear(ec_online *e)
     memset(e->occ, 0, (size_t)e->cfg.capacity * sizeof *e->occ);
     e->fitting = 0; /* a round on the old samples is abandoned */
     e->aided_running = 0;
+    e->figures_pending = 0; /* NaN figures stay: not measured */
+    e->job_ready = 0;
     return EC_OK;
 }
 
@@ -303,6 +305,19 @@ ec_status ec_online_update_accel(ec_online *e, const float b[3], const float *ac
         slot = !full ? e->count : here < e->count ? here : shared;
     }
     store(e, slot, b, q, r);
+    /* appended while the round's first fit is still folding: into its
+     * snapshot too, so the round does not decide on samples a fold-length
+     * old (the buffer only appends until full, so the snapshot is its
+     * prefix) */
+    if (e->fitting && slot == e->round_count && e->round_next == 1 && !e->aided_running &&
+        !e->figures_pending) {
+        memcpy(e->snap + 3u * slot, b, 3u * sizeof *b);
+        memcpy(e->snapq + 3u * slot, q, 3u * sizeof *q);
+        if (ec_magcal_job_extend(&e->job, slot + 1u)) {
+            e->round_count++;
+            e->round_static += (q[0] | q[1] | q[2]) != 0;
+        }
+    }
     e->recent[e->recent_head] = (uint16_t)slot;
     e->recent_head = (e->recent_head + 1u) % EC_ONLINE_RECENT;
     return EC_OK;
@@ -453,12 +468,14 @@ static int decide_aided(ec_online *e)
     return settle(e, why, &a->fit, &fig, 10, 1);
 }
 
-/* The end of a candidate: accepted ends the round, else the next model. */
-static ec_online_event round_on(ec_online *e, int accepted)
+/* The end of a candidate: accepted ends the round (but for the figures
+ * still pending in the magnetometer-only job), else the next model. */
+static ec_online_event round_on(ec_online *e, int accepted, int pending)
 {
     if (accepted) {
         e->n_accepted++;
-        e->fitting = 0;
+        e->figures_pending = pending;
+        e->fitting = pending;
         return EC_ONLINE_ACCEPTED;
     }
     if (next_job(e)) return EC_ONLINE_NONE;
@@ -485,14 +502,34 @@ ec_status ec_online_step(ec_online *e, ec_online_event *event)
                                    : 1u;
         if (e->count >= e->cfg.min_samples[0] && e->clock - e->last_round >= every)
             (void)start_round(e);
+    } else if (e->figures_pending) {
+        if (!ec_magcal_job_step(&e->job, e->cfg.slice_samples)) {
+            /* the calibration is this round's: any other ends the round */
+            e->cal_figures.field_spread_pct = e->job.figures.field_spread_pct;
+            e->cal_figures.wobble_pct = e->job.figures.wobble_pct;
+            e->figures_pending = 0;
+            e->fitting = 0;
+        }
     } else if (e->aided_running) {
         if (!ec_aided_i_job_step(&e->ajob, e->cfg.slice_samples)) {
             e->aided_running = 0;
-            ev = round_on(e, decide_aided(e));
+            /* its spread and wobble are the paused algebraic job's */
+            ev = round_on(e, decide_aided(e), 1);
         }
-    } else if (!ec_magcal_job_step(&e->job, e->cfg.slice_samples)) {
-        const int accepted = decide(e);
-        if (accepted || !start_aided(e)) ev = round_on(e, accepted);
+    } else {
+        /* decided once the acceptance's figures are known: the spread and
+         * wobble passes, reported only, come after an acceptance (they were
+         * a third of an accepted round) */
+        if (!e->job_ready) {
+            const int more = ec_magcal_job_step(&e->job, e->cfg.slice_samples);
+            e->job_ready = !more ? 2 : ec_magcal_job_decidable(&e->job);
+        } else {
+            /* a step of its own: a decision and the next job's start cost
+             * ~5 000 instructions, too many beside a full slice */
+            const int accepted = decide(e), more = e->job_ready == 1;
+            e->job_ready = 0;
+            if (accepted || !start_aided(e)) ev = round_on(e, accepted, more);
+        }
     }
     if (event) *event = ev;
     return EC_OK;

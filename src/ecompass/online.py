@@ -152,7 +152,9 @@ class OnlineCalibrator(_core.OnlineEngine):
         restored calibration: ``coverage_pct``, ``field_spread_pct``,
         ``wobble_pct``, ``hard_iron_sigma_ut``, ``soft_iron_sigma`` and
         ``heading_sigma_deg`` are then None (unknown), never 0, and any new
-        calibration that passes acceptance replaces it."""
+        calibration that passes acceptance replaces it. For the few updates
+        after an acceptance ``field_spread_pct`` and ``wobble_pct``, which
+        acceptance does not read, are None while the engine measures them."""
         info = self._info()
         if not info.calibrated:
             return None

@@ -205,6 +205,87 @@ static void test_sliced_job_equals_one_shot(buf *b)
     }
 }
 
+/* ec_magcal_job_decidable turns 1 once the figures acceptance reads are
+ * final: at that step they equal the one-shot figures bit for bit, while
+ * the field spread and wobble still read NaN; at the end all are equal. */
+static void test_job_is_decidable_before_it_is_done(buf *b)
+{
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+    ec_magcal_result fit;
+    ec_magcal_figures q;
+    ec_magcal_job job;
+    int steps_after = -1, more = 1;
+    cfg.hard_iron_ut.y = -45.0f, cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.1f;
+    cfg.mag_noise_ut = 0.3f;
+    simulate(b, &cfg, EC_ORIENT_UNIFORM, 78u, N);
+    CHECK(ec_magcal_fit_algebraic(10, b->mag, N, 0.0f, &fit) == EC_OK);
+    CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+    CHECK(ec_magcal_job_decidable(NULL) == 0);
+    CHECK(ec_magcal_job_start(&job, 10, b->mag, N, 0.0f) == EC_OK);
+    while (more) {
+        const int before = ec_magcal_job_decidable(&job);
+        more = ec_magcal_job_step(&job, 24);
+        if (!before && ec_magcal_job_decidable(&job)) {
+            CHECK(more); /* decidable before done: what the online engine uses */
+            CHECK(memcmp(&job.fit, &fit, sizeof fit) == 0);
+            CHECK(job.figures.fit_error_pct == q.fit_error_pct &&
+                  job.figures.coverage_pct == q.coverage_pct &&
+                  job.figures.heading_sigma_deg == q.heading_sigma_deg &&
+                  job.figures.hard_iron_sigma_ut == q.hard_iron_sigma_ut &&
+                  job.figures.soft_iron_sigma == q.soft_iron_sigma);
+            CHECK(isnan(job.figures.field_spread_pct) && isnan(job.figures.wobble_pct));
+            steps_after = 0;
+        } else if (steps_after >= 0) {
+            steps_after++;
+        }
+    }
+    CHECK(steps_after > 0 && ec_magcal_job_decidable(&job));
+    CHECK(memcmp(&job.figures, &q, sizeof q) == 0);
+}
+
+/* ec_magcal_job_extend: samples appended before the fit is solved join it.
+ * Extended during the first pass the job is the one-shot fit of all the
+ * samples, bit for bit; during the fold it normalises by the first
+ * samples' centre and scale and lands within float rounding of it (V to
+ * 1e-3 uT, W^-1 to 1e-4, against a noise-driven spread of ~0.05 uT). After
+ * the fold, or to fewer samples, it is refused. */
+static void test_job_takes_appended_samples(buf *b)
+{
+    ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+    ec_magcal_result fit;
+    ec_magcal_figures q;
+    ec_magcal_job job;
+    int when, k;
+    cfg.hard_iron_ut.x = 60.0f, cfg.hard_iron_ut.z = 25.0f, cfg.soft_iron.m[2][2] = 0.85f;
+    cfg.mag_noise_ut = 0.3f;
+    simulate(b, &cfg, EC_ORIENT_UNIFORM, 79u, N);
+    CHECK(ec_magcal_fit_algebraic(10, b->mag, N, 0.0f, &fit) == EC_OK);
+    CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+    CHECK(ec_magcal_job_extend(NULL, N) == 0);
+    for (when = 0; when < 2; ++when) { /* 0: at the start, 1: mid-fold */
+        size_t n = 150;
+        CHECK(ec_magcal_job_start(&job, 10, b->mag, n, 0.0f) == EC_OK);
+        if (when == 1)
+            while (job.phase != J_FOLD || job.next < 100) ec_magcal_job_step(&job, 24);
+        CHECK(ec_magcal_job_extend(&job, n - 1) == 0 && job.raw.n == n);
+        for (; n < N; n += 10) CHECK(ec_magcal_job_extend(&job, n + 10) == 1);
+        while (ec_magcal_job_step(&job, 24))
+            if (ec_magcal_job_decidable(&job)) CHECK(ec_magcal_job_extend(&job, N + 1) == 0);
+        CHECK(job.status == EC_OK && job.raw.n == N);
+        if (when == 0) {
+            CHECK(memcmp(&job.fit, &fit, sizeof fit) == 0);
+            CHECK(memcmp(&job.figures, &q, sizeof q) == 0);
+        } else {
+            CHECK(fabsf(job.fit.hard_iron_ut.x - fit.hard_iron_ut.x) < 1e-3f &&
+                  fabsf(job.fit.hard_iron_ut.y - fit.hard_iron_ut.y) < 1e-3f &&
+                  fabsf(job.fit.hard_iron_ut.z - fit.hard_iron_ut.z) < 1e-3f);
+            for (k = 0; k < 9; ++k)
+                CHECK(fabsf(job.fit.inv_soft_iron.m[k / 3][k % 3] - fit.inv_soft_iron.m[k / 3][k % 3]) <
+                      1e-4f);
+        }
+    }
+}
+
 /* The 10-element fit's second scale: the factor folded at
  * EC_MC_QUADRIC_SCALE with its columns rescaled solves as a fold made at
  * EC_MC_QUADRIC_SCALE_ALT would, and the fit keeps the candidate with the
@@ -306,6 +387,8 @@ int main(void)
     test_refinement_reduces_noise_bias(b);
     test_flat_turn_and_small_cap_are_refused(b);
     test_sliced_job_equals_one_shot(b);
+    test_job_is_decidable_before_it_is_done(b);
+    test_job_takes_appended_samples(b);
     test_two_quadric_scales(b);
     test_bad_input(b);
     free(b);

@@ -256,6 +256,49 @@ static void test_copy_is_independent(const sim_buf *b)
     free(sc);
 }
 
+/* A round's first fit takes the samples stored while it folds (its
+ * snapshot ends up larger than the buffer was when it began), and it is
+ * accepted once its acceptance figures are known: the field spread and
+ * wobble, reported only, read NaN at the acceptance and follow a few steps
+ * later, equal to the one-shot figures of the fit on its snapshot. */
+static void test_rounds_take_new_samples_and_decide_early(sim_buf *b)
+{
+    static ec_online e;
+    static float storage[EC_ONLINE_STORAGE_BYTES(256) / sizeof(float)];
+    uint32_t began_with = 0u;
+    int i, fitting = 0, accepted_at = -1, pending_steps = 0;
+    simulate(b, -35.0f, 60.0f, 12.0f);
+    CHECK(ec_online_init(&e, NULL, storage, sizeof storage) == EC_OK);
+    for (i = 0; i < NS && accepted_at < 0; ++i) {
+        ec_online_event ev;
+        CHECK(ec_online_update(&e, b->mag + 3 * i, -1.0f) == EC_OK);
+        CHECK(ec_online_step(&e, &ev) == EC_OK);
+        if (e.fitting && !fitting) began_with = e.count;
+        fitting = e.fitting;
+        if (ev == EC_ONLINE_ACCEPTED) accepted_at = i;
+    }
+    CHECK(accepted_at > 0 && e.cal.model == 10);
+    CHECK(e.round_count > began_with);
+    CHECK(e.figures_pending && isnan(e.cal_figures.field_spread_pct) &&
+          isnan(e.cal_figures.wobble_pct) && isfinite(e.cal_figures.heading_sigma_deg));
+    for (; i < NS && e.figures_pending; ++i, ++pending_steps) {
+        ec_online_event ev;
+        CHECK(ec_online_update(&e, b->mag + 3 * i, -1.0f) == EC_OK);
+        CHECK(ec_online_step(&e, &ev) == EC_OK && ev == EC_ONLINE_NONE);
+    }
+    CHECK(!e.figures_pending && !e.fitting && pending_steps > 0);
+    {
+        ec_magcal_figures q;
+        CHECK(ec_magcal_quality(e.snap, e.round_count, &e.cal, &q) == EC_OK);
+        CHECK(e.cal_figures.field_spread_pct == q.field_spread_pct &&
+              e.cal_figures.wobble_pct == q.wobble_pct &&
+              e.cal_figures.coverage_pct == q.coverage_pct);
+        /* computed in the fit's scaled units, whose centre and scale are
+         * those of the samples the round began with: 0.05 % here */
+        CHECK(fabsf(e.cal_figures.heading_sigma_deg / q.heading_sigma_deg - 1.0f) < 2e-3f);
+    }
+}
+
 static float frac_of(float x) { return x - floorf(x); }
 
 /* A hand-held device (roll, pitch within +-50 deg) with the accelerometer:
@@ -308,6 +351,7 @@ int main(void)
     test_blob_plausibility();
     test_restored_is_replaceable(&b);
     test_copy_is_independent(&b);
+    test_rounds_take_new_samples_and_decide_early(&b);
     test_handheld_is_calibrated_through_the_aided_fit();
     return CHECK_REPORT("test_online");
 }

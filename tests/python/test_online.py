@@ -480,10 +480,13 @@ def test_a_moving_accelerometer_is_not_static():
 def test_the_first_calibration_under_full_random_motion_comes_sooner():
     """Median updates to the first accepted calibration over 40 seeded
     streams (good motion, as above). It was 662 before the buffer appended
-    every new sample until full (and 346 with rounds every 50 updates
-    before the first calibration rather than back to back); the issue's
-    target is 300, and a zero-latency oracle of the same fit and bounds
-    accepts after a median of 265. Measured 332 over 40 seeds."""
+    every new sample until full, 346 with rounds every 50 updates before
+    the first calibration rather than back to back, and 332 before a round
+    took the samples stored during its fold, decided before its reported-
+    only figures and packed its cheap stages into shared steps. The issue's
+    target is 300; the same fit and bounds run on the buffer after every
+    update (zero latency) accept after a median of 287 on these streams.
+    Measured 313 over 40 seeds (317.5 over 200, docs/online.md)."""
     firsts = []
     for seed in range(40):
         rng = np.random.default_rng(seed)
@@ -493,5 +496,5 @@ def test_the_first_calibration_under_full_random_motion_comes_sooner():
         accepted = np.flatnonzero(engine.events == ecompass._core.ONLINE_ACCEPTED)
         assert accepted.size
         firsts.append(accepted[0])
-    assert np.median(firsts) <= 340
-    assert max(firsts) <= 700
+    assert np.median(firsts) <= 320
+    assert max(firsts) <= 600

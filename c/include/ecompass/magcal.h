@@ -158,12 +158,39 @@ ec_status ec_magcal_job_start(ec_magcal_job *job, ec_magcal_model model,
                               const float *mag_ut, size_t n, float field_ut);
 
 /**
- * Advance the job by at most @p max_samples sample visits (at least one
- * stage without samples). @return 1 while running, 0 when done: then
- * job->status, job->fit and job->figures hold the result.
+ * Advance the job by at most the work of @p max_samples visits of its
+ * costliest pass (the 10-element fold, ~760 x86 and ~830 Cortex-M4F
+ * instructions a visit), running the cheaper passes and stages that fit in
+ * it, and at least one visit or stage; a step ends where the job becomes
+ * decidable. @return 1 while running, 0 when done: then job->status,
+ * job->fit and job->figures hold the result.
  */
 /* Stack: <= 640 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 int ec_magcal_job_step(ec_magcal_job *job, size_t max_samples);
+
+/**
+ * Let the job fit the first @p n samples of its array, n at least the
+ * current count, when the samples after the current count were appended
+ * since the start (a buffer that only grows): possible until the fit is
+ * solved, as the passes before it take samples in order, so a fit
+ * running in slices need not leave out what arrived meanwhile. The centre
+ * and scale the fit normalises by may then be those of the first samples
+ * (any close ones serve; the one-shot fit of the n samples can differ in
+ * its last bits). The new samples must be finite and stay unchanged.
+ * @return 1 when the job now fits n samples, 0 (nothing changed) when it
+ * is past its fold, done, or n is smaller than its count
+ */
+/* Stack: <= 0 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+int ec_magcal_job_extend(ec_magcal_job *job, size_t n);
+
+/**
+ * 1 once every figure that ec_magcal_reasons() reads is final (the fit, its
+ * fit error, coverage and the sigmas; so a caller may decide on acceptance
+ * then), 0 before; 1 when done. The field spread and wobble, reported
+ * only, follow in later steps and read NaN until they are measured.
+ */
+/* Stack: <= 0 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+int ec_magcal_job_decidable(const ec_magcal_job *job);
 
 /** Reasons a calibration is not accepted (bit flags). */
 enum {

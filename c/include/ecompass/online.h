@@ -33,9 +33,14 @@
  * Fits. Every fit_interval updates (back to back while there is no
  * current calibration; once min_samples[0] samples are stored) a round
  * tries the 10-, 7- and 4-element models whose minimum sample count is met,
- * highest first, each as an ec_magcal_job run slice_samples visits of its
- * costliest pass per step, on a snapshot of the buffer taken when the
- * round starts (the buffer keeps collecting meanwhile). A lower model whose
+ * highest first, each as an ec_magcal_job run the cost of slice_samples
+ * visits of its costliest pass per step, on a snapshot of the buffer taken
+ * when the round starts (the buffer keeps collecting meanwhile; samples
+ * appended while the round's first fit is still folding join its snapshot).
+ * A candidate is decided in the step after its acceptance figures are known
+ * (ec_magcal_job_decidable); an accepted one's field spread and wobble,
+ * reported only, are measured in the steps after (NaN until then,
+ * figures_pending set). A lower model whose
  * coverage bound the round's 10-element fit missed is skipped, and a fit
  * refused on coverage or on its heading sigma ends there (its remaining
  * figures unmeasured) unless the aided fit may follow it. When the
@@ -179,6 +184,12 @@ typedef struct {
     ec_magcal_job job;
     ec_aided_job ajob;  /* the aided fit after a refused 10-element one */
     int32_t aided_running, cal_aided, last_aided;
+    /* the accepted calibration's field spread and wobble, reported only,
+     * are still being measured by job (decided on before, to accept sooner) */
+    int32_t figures_pending;
+    /* the job reached its decision in the last step: 1 with figures to
+     * come, 2 done; decided on in the next step, which has room for it */
+    int32_t job_ready;
     int32_t last_event, last_model;
     uint32_t last_reasons, n_accepted, n_rejected, n_resets;
 } ec_online;
