@@ -478,12 +478,11 @@ def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=F
 
     source = "<stdin>" if args.input == "-" else args.input
     text = read_text(args.input)
+    options = logs.command_options(args)
+    hal = options.pop("accel_hal"), options.pop("mag_hal")
     log = logs.read_log(source, text, need=need, optional=optional,
-                        columns=logs.parse_columns(args.columns), accel_unit=args.accel_unit,
-                        mag_unit=args.mag_unit, counts_per_g=args.counts_per_g,
-                        counts_per_ut=args.counts_per_ut,
-                        allow_unknown_units=allow_unknown_units)
-    logs.apply_hal(log, *logs.resolve_hal(args.accel_hal, args.mag_hal, args.hal))
+                        allow_unknown_units=allow_unknown_units, **options)
+    logs.apply_hal(log, *hal)
     if not log.plain_schema and args.command != "inspect":
         print(_one_line(f"ecompass: {log.summary()}"), file=sys.stderr)
     return log

@@ -28,12 +28,8 @@ _DIRECTIONS = {(0, 1): "+x", (0, -1): "-x", (1, 1): "+y", (1, -1): "-y", (2, 1):
 
 
 def _parser(args, source_name, need, optional=(), on_line=None) -> LineParser:
-    accel_hal, mag_hal = logs.resolve_hal(args.accel_hal, args.mag_hal, args.hal)
-    return LineParser(source_name, need=need, optional=optional,
-                      columns=logs.parse_columns(args.columns), accel_unit=args.accel_unit,
-                      mag_unit=args.mag_unit, counts_per_g=args.counts_per_g,
-                      counts_per_ut=args.counts_per_ut, accel_hal=accel_hal, mag_hal=mag_hal,
-                      on_line=on_line)
+    return LineParser(source_name, need=need, optional=optional, on_line=on_line,
+                      **logs.command_options(args))
 
 
 def stream_heading(args, declination_deg=None) -> int:

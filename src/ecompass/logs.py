@@ -546,6 +546,17 @@ def resolve_hal(accel_hal, mag_hal, hal_path: Optional[str]):
     return load_hal(hal_path, read_text(hal_path))
 
 
+def command_options(args) -> Dict[str, object]:
+    """The reader's keywords (``read_log``'s and ``sources.LineParser``'s)
+    from a command's log options: --columns, --accel-unit, --mag-unit,
+    --counts-per-g, --counts-per-ut and the mappings of --accel-hal,
+    --mag-hal or --hal (``accel_hal``, ``mag_hal``)."""
+    accel_hal, mag_hal = resolve_hal(args.accel_hal, args.mag_hal, args.hal)
+    return dict(columns=parse_columns(args.columns), accel_unit=args.accel_unit,
+                mag_unit=args.mag_unit, counts_per_g=args.counts_per_g,
+                counts_per_ut=args.counts_per_ut, accel_hal=accel_hal, mag_hal=mag_hal)
+
+
 def load_hal(path: str, text: str) -> Tuple[List[str], List[str]]:
     """(accel, mag) mappings from ``hal solve``'s JSON output."""
     try:

@@ -380,6 +380,33 @@ def test_hal_json_from_hal_solve_is_taken_directly(tmp_path, capsys):
     refused(code, err, "--hal")
 
 
+@pytest.mark.parametrize("hal_args", ["options", "file"])
+def test_every_log_option_reaches_the_streamed_heading_as_the_file_one(tmp_path, capsys,
+                                                                      hal_args):
+    """--columns, both units and the HAL mappings (given, or from --hal's
+    file) are read alike by heading of a file and heading --follow (the
+    live reader): a dropped option gives other angles or a refusal."""
+    sim = sim_ned(40)
+    accel_map, mag_map = ["+y", "-x", "+z"], ["-x", "-y", "+z"]
+    acc = hal.apply(accel_map, sim.accel_g, inverse=True) * 1000.0   # mg
+    mag = hal.apply(mag_map, sim.mag_ut, inverse=True) * 10.0        # mGauss
+    path = write(tmp_path / "board.txt", None, np.column_stack([mag, acc]))
+    argv = ["heading", "--frame", "ned", "--columns",
+            "mag_x=1,mag_y=2,mag_z=3,accel_x=4,accel_y=5,accel_z=6",
+            "--accel-unit", "mg", "--mag-unit", "mgauss"]
+    if hal_args == "options":
+        argv += ["--accel-hal", ",".join(accel_map), "--mag-hal", ",".join(mag_map)]
+    else:
+        (tmp_path / "hal.json").write_text(json.dumps({"accel": accel_map, "mag": mag_map}))
+        argv += ["--hal", tmp_path / "hal.json"]
+    code, whole, err = run(argv + [path], capsys)
+    assert code == 0, err
+    heading = np.array([float(r.split(",")[3]) for r in whole.splitlines()[1:]])
+    assert len(heading) == 40 and np.all(circ(heading, sim.heading_deg) < 1e-3)
+    code, streamed, err = run(argv + ["--follow", path], capsys)
+    assert code == 0 and streamed == whole, err
+
+
 # ---- hal detect: never misleading ---------------------------------------------------
 
 def detect_log(tmp_path, relative, coverage="uniform", seed=7):
