@@ -17,13 +17,17 @@ def _is_complex(x) -> bool:
     return isinstance(x, (complex, np.complexfloating))
 
 
-def real_array(value, name: str, dtype=np.float64) -> np.ndarray:
+def real_array(value, name: str, dtype=np.float64, kinds: str = "") -> np.ndarray:
     """``value`` as an array of ``dtype``; InputError naming ``name`` for
-    complex values, ragged nesting or anything that is not a number."""
+    complex values, ragged nesting or anything that is not a number.
+    ``kinds`` (e.g. "iuf"): only input of these dtype kinds is taken, so that
+    strings, bools or objects are refused rather than converted."""
     try:
         arr = np.asarray(value)
         if arr.dtype.kind == "c" or (arr.dtype.kind == "O" and any(map(_is_complex, arr.flat))):
             raise InputError(f"{name}: complex values are not accepted")
+        if kinds and arr.dtype.kind not in kinds:
+            raise InputError(f"{name}: expected real numbers, got dtype {arr.dtype}")
         return np.asarray(arr, dtype=dtype)
     except (TypeError, ValueError, OverflowError) as exc:
         if isinstance(exc, InputError):

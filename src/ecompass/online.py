@@ -20,6 +20,7 @@ from typing import Optional
 import numpy as np
 
 from ecompass import _core
+from ecompass._arrays import as_float32, real_array
 from ecompass.errors import InputError
 from ecompass.magcal import _REASON_BITS, CalibrationResult
 
@@ -41,18 +42,15 @@ def _real(name, v):
 
 def _samples(name, value, width):
     """value as a C-contiguous float32 array of shape (n, width), refusing
-    other shapes, complex and non-numeric input by name."""
-    a = np.asarray(value)
-    if a.dtype.kind == "c":
-        raise InputError(f"{name}: complex values are not accepted")
-    if a.dtype.kind not in "iuf":
-        raise InputError(f"{name}: expected real numbers, got dtype {a.dtype}")
+    other shapes, complex and non-numeric input (strings, bools, objects)
+    by name."""
+    a = real_array(value, name, dtype=None, kinds="iuf")
     shapes = f"({width},) or (n, {width})" if width > 1 else "() or (n,)"
     if width > 1 and not (a.shape == (width,) or (a.ndim == 2 and a.shape[1] == width)):
         raise InputError(f"{name}: expected shape {shapes}, got {a.shape}")
     if width == 1 and a.ndim > 1:
         raise InputError(f"{name}: expected shape {shapes}, got {a.shape}")
-    return np.ascontiguousarray(a, dtype=np.float32).reshape(-1, width)
+    return as_float32(a).reshape(-1, width)
 
 
 class OnlineCalibrator(_core.OnlineEngine):

@@ -1,6 +1,8 @@
 """The online calibration engine (C) through ecompass.OnlineCalibrator,
 against the issue's requirements, with heading errors measured by the
 independent helpers of calib_peers.py."""
+import warnings
+
 import numpy as np
 import pytest
 
@@ -296,6 +298,34 @@ def test_update_refuses_other_shapes_and_types_by_name(mag, what):
     with pytest.raises(InputError, match=f"mag_ut.*{what}"):
         engine.update(mag)
     assert engine.state["n_updates"] == 0
+
+
+@pytest.mark.parametrize("arg", ["mag_ut", "accel_g", "t_s"])
+@pytest.mark.parametrize("bad, message", [
+    ([[30, 0, 40], [1, 2]], "expected numbers"),           # ragged: numpy's ValueError
+    ([[True, False, True]], "expected real numbers, got dtype bool"),
+    ([["30", "0", "40"]], "expected real numbers, got dtype <U2"),
+    ([[None, 0, 40]], "expected real numbers, got dtype object"),
+    ([[30 + 1j, 0, 40]], "complex values are not accepted"),
+])
+def test_every_sample_argument_names_itself_in_its_refusal(arg, bad, message):
+    engine = ecompass.OnlineCalibrator()
+    good = {"mag_ut": [[30, 0, 40]], "accel_g": [[0, 0, 1]], "t_s": [0.0]}
+    if arg == "t_s" and message != "expected numbers":
+        bad = bad[0]  # refused for its dtype before its length is compared
+    good[arg] = bad
+    with pytest.raises(InputError) as exc:
+        engine.update(good["mag_ut"], t_s=good["t_s"], accel_g=good["accel_g"])
+    assert str(exc.value) == f"{arg}: {message}"
+    assert engine.state["n_updates"] == 0
+
+
+def test_samples_beyond_float32_are_skipped_without_a_warning():
+    engine = ecompass.OnlineCalibrator()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the float32 cast gives inf, quietly, as everywhere
+        engine.update([[0, 0, 1e39], [30, 0, 40]], accel_g=[[0, 0, 1e39], [0, 0, 1]])
+    assert engine.state["n_updates"] == 1
 
 
 def test_update_takes_one_sample_and_integer_arrays():
