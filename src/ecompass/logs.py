@@ -23,7 +23,6 @@ Recognised:
 """
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
@@ -542,8 +541,7 @@ def resolve_hal(accel_hal, mag_hal, hal_path: Optional[str]):
         return accel_hal, mag_hal
     if accel_hal is not None or mag_hal is not None:
         raise InputError("--hal: give it, or --accel-hal/--mag-hal, not both")
-    from ecompass.csvio import read_text
-    return load_hal(hal_path, read_text(hal_path))
+    return load_hal(hal_path)
 
 
 def command_options(args) -> Dict[str, object]:
@@ -557,15 +555,18 @@ def command_options(args) -> Dict[str, object]:
                 counts_per_ut=args.counts_per_ut, accel_hal=accel_hal, mag_hal=mag_hal)
 
 
-def load_hal(path: str, text: str) -> Tuple[List[str], List[str]]:
-    """(accel, mag) mappings from ``hal solve``'s JSON output."""
-    try:
-        doc = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise InputError(f"{path}: not JSON ({str(exc).splitlines()[0]})") from None
-    if not isinstance(doc, dict) or not all(isinstance(doc.get(k), list) for k in SENSORS):
+def load_hal(path: str) -> Tuple[List[str], List[str]]:
+    """(accel, mag) mappings from ``hal solve``'s JSON output; a bad file is
+    one InputError naming it (and the mapping at fault)."""
+    from ecompass import hal
+    from ecompass.calibration import read_json_object
+
+    doc = read_json_object(path)
+    if not all(isinstance(doc.get(k), list) for k in SENSORS):
         raise InputError(f"{path}: expected the JSON of 'ecompass hal solve' (with \"accel\" "
                          "and \"mag\" mappings)")
+    for k in SENSORS:  # here, or apply_hal would name --accel-hal/--mag-hal
+        hal.parse_map(doc[k], f"{path}: {k!r}")
     return doc["accel"], doc["mag"]
 
 

@@ -380,6 +380,35 @@ def test_hal_json_from_hal_solve_is_taken_directly(tmp_path, capsys):
     refused(code, err, "--hal")
 
 
+@pytest.mark.parametrize("text, words", [
+    ("{not json", ["not valid JSON", "at line 1"]),
+    ("[" * 100000, ["nested too deeply"]),
+    ("[1, 2]", ["expected a JSON object"]),
+    ('{"accel": "+y,-x,+z", "mag": ["+x", "+y", "+z"]}', ["'ecompass hal solve'"]),
+    ('{"accel": ["+q", "-x", "+z"], "mag": ["+x", "+y", "+z"]}',
+     ["'accel': '+q' is not a signed channel"]),
+    ('{"accel": ["+x", "+y", "+z"], "mag": ["+x", "-x", "+z"]}', ["'mag':", "channel twice"]),
+    (b"\xff\xfe\x00garbage", []),
+])
+@pytest.mark.parametrize("command", [["heading", "--frame", "ned"],
+                                     ["heading", "--frame", "ned", "--follow"],
+                                     ["calibrate"]])
+def test_a_bad_hal_file_is_one_line_naming_it(tmp_path, capsys, text, words, command):
+    bad = tmp_path / "hal.json"
+    if isinstance(text, bytes):
+        bad.write_bytes(text)
+    else:
+        bad.write_text(text)
+    sim = sim_ned(20)
+    path = write(tmp_path / "l.csv", ["accel_x_g", "accel_y_g", "accel_z_g", "mag_x_ut",
+                                      "mag_y_ut", "mag_z_ut"],
+                 np.column_stack([sim.accel_g, sim.mag_ut]))
+    code, out, err = run(command + ["--hal", bad, path], capsys)
+    refused(code, err, str(bad), *words)
+    assert "Traceback" not in err and "--accel-hal" not in err and "--mag-hal" not in err
+    assert out == ""
+
+
 @pytest.mark.parametrize("hal_args", ["options", "file"])
 def test_every_log_option_reaches_the_streamed_heading_as_the_file_one(tmp_path, capsys,
                                                                       hal_args):
