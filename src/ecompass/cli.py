@@ -568,9 +568,7 @@ _ACCEL_MODELS = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
 
 
 def _run_calibrate_accel(args) -> int:
-    import numpy as np
-
-    from ecompass.accelcal import POSES, calibrate_accel
+    from ecompass.accelcal import calibrate_accel
     from ecompass.exports import check_accel_format
 
     check_accel_format(args.format)  # before reading anything
@@ -582,18 +580,7 @@ def _run_calibrate_accel(args) -> int:
         if args.model != "auto":
             raise InputError(f"--model {args.model}: six poses give offset and per-axis scale "
                              "(model 6) only")
-        names = ["accel_x", "accel_y", "accel_z"]
-        values = read_columns(source, names, text=text)
-        rows = np.column_stack([values[c] for c in names])
-        import csv
-        import io
-        labels = np.array([(row.get("pose") or "").strip() for row in
-                           csv.DictReader(io.StringIO(text.lstrip("\ufeff")))])
-        poses = {}
-        for pose in POSES:
-            if not (labels == pose).any():
-                raise InputError(f"{source}: no rows of pose {pose!r}")
-            poses[pose] = rows[labels == pose].mean(axis=0)
+        poses = _read_poses(source, text, header, ["accel_x", "accel_y", "accel_z"])
         result = calibrate_accel(poses=poses, counts_per_g=(args.counts_per_g if args.counts_per_g
                                                             is not None else COUNTS_PER_G))
     else:
@@ -659,13 +646,6 @@ def _emit(args, text: str) -> None:
 
 
 def _run_hal_solve(args: argparse.Namespace) -> int:
-    import csv
-    import io
-
-    import numpy as np
-
-    from ecompass import hal
-
     if args.live:
         from ecompass.live import guided_poses
         if args.input is None and args.serial is None:
@@ -674,26 +654,46 @@ def _run_hal_solve(args: argparse.Namespace) -> int:
     if args.input is None:
         raise InputError("give an input file ('-' = stdin)")
     source, text, header = _read_input(args.input)
-    need = ["pose", "accel_x", "accel_y", "accel_z", "mag_x", "mag_y", "mag_z"]
-    missing = [c for c in need if c not in header]
+    return _solve_hal(args, _read_poses(source, text, header, [
+        "accel_x", "accel_y", "accel_z", "mag_x", "mag_y", "mag_z"]))
+
+
+def _read_poses(source: str, text: str, header, channels: Sequence[str]) -> dict:
+    """{pose: mean of its rows' ``channels``} of a six-pose file (a pose
+    column, as 'hal solve' reads it); blank lines and '#' comments are
+    skipped as in any log, an unknown pose or a non-numeric value is refused
+    naming its line, a pose without rows naming the pose."""
+    import csv
+    import io
+
+    import numpy as np
+
+    from ecompass.hal import POSES
+
+    missing = [c for c in ["pose", *channels] if c not in header]
     if missing:
         raise InputError(f"{source}: missing column {missing[0]!r}")
     check_rows(source, text, len(header))
+    # comments cut and blank lines emptied (the reader skips those), every
+    # line kept: the reader's line numbers stay the file's
+    cut = [line.split("#", 1)[0] for line in text.lstrip("\ufeff").split("\n")]
     rows: dict = {}
-    reader = csv.DictReader(io.StringIO(text.lstrip("\ufeff")))
+    reader = csv.DictReader(io.StringIO("\n".join(c if c.strip() else "" for c in cut)))
     for row in reader:
         line = reader.line_num
         pose = (row.get("pose") or "").strip()
-        if pose not in hal.POSES:
+        if pose not in POSES:
             raise InputError(f"{source}: line {line}: unknown pose {pose!r} "
-                             f"(expected {', '.join(hal.POSES)})")
+                             f"(expected {', '.join(POSES)})")
         try:
-            rows.setdefault(pose, []).append([float(row[c]) for c in need[1:]])
+            rows.setdefault(pose, []).append([float(row[c]) for c in channels])
         except (TypeError, ValueError):
             raise InputError(f"{source}: line {line}: non-numeric value") from None
-    with np.errstate(over="ignore", invalid="ignore"):  # inf: refused by hal.solve, naming the pose
-        poses = {p: np.mean(np.array(v), axis=0) for p, v in rows.items()}
-    return _solve_hal(args, poses)
+    absent = [p for p in POSES if p not in rows]
+    if absent:
+        raise InputError(f"{source}: missing pose {absent[0]!r} (need {', '.join(POSES)})")
+    with np.errstate(over="ignore", invalid="ignore"):  # inf: refused by the solvers, naming the pose
+        return {p: np.mean(np.array(rows[p]), axis=0) for p in POSES}
 
 
 def _solve_hal(args, poses) -> int:

@@ -185,6 +185,64 @@ def test_cli_bad_input(content, argv, fragment, tmp_path, capsys):
     assert len(err.strip().splitlines()) == 1 and fragment in err, err
 
 
+def _pose_lines():
+    """A six-pose file's lines, two rows a pose: the accelerometer with
+    offset b and scale a (counts, 4096 per g, +1 g on the axis pointing
+    down as in NED), the magnetometer as simulated; both mappings identity."""
+    a, b = np.diag([1.03, 0.97, 1.02]), np.array([0.03, -0.03, 0.03])
+    mag = pose_readings("ned", ["+x", "+y", "+z"], ["+x", "+y", "+z"], 60.0, seed=2)
+    lines = ["pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"]
+    for k, pose in enumerate(hal.POSES):
+        e = np.zeros(3)
+        e["xyz".index(pose[0])] = 1.0 if pose.endswith("down") else -1.0
+        row = np.r_[(a @ e + b) * 4096.0, mag[pose][3:]]
+        lines += [pose + "," + ",".join(f"{v:.3f}" for v in row)] * 2
+    return lines, a, b
+
+
+@pytest.mark.parametrize("command", ["hal", "accel"])
+def test_six_pose_file_skips_comments_and_blank_lines(tmp_path, capsys, command):
+    """As every log: '#' comments and blank lines are skipped (hal solve
+    refused them as unknown poses, calibrate --sensor accel crashed)."""
+    lines, a, b = _pose_lines()
+    lines.insert(1, "# six poses, two rows each")
+    lines.insert(4, "")
+    lines[6] += "  # a note"
+    path = tmp_path / "poses.csv"
+    path.write_text("\n".join(lines) + "\n")
+    argv = (["hal", "solve", "--frame", "ned"] if command == "hal"
+            else ["calibrate", "--sensor", "accel"])
+    assert main(argv + [str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    if command == "hal":
+        assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
+    else:
+        np.testing.assert_allclose(out["offset_g"], b, atol=1e-5)
+        np.testing.assert_allclose(np.diag(out["gain"]), 1 / np.diag(a), rtol=1e-5)
+
+
+@pytest.mark.parametrize("command", ["hal", "accel"])
+@pytest.mark.parametrize("change, fragment", [
+    (lambda L: L.insert(3, "sideways,1,2,3,4,5,6"), "line 4: unknown pose 'sideways'"),
+    (lambda L: L.__setitem__(5, L[5].replace(",", ",x", 1)), "line 6: non-numeric value"),
+    (lambda L: L.__delitem__(slice(11, 13)), "missing pose 'z_up'"),
+    (lambda L: L.__setitem__(0, L[0].replace("accel_y", "acc_y")), "missing column 'accel_y'"),
+], ids=["unknown_pose", "non_numeric", "missing_pose", "missing_column"])
+def test_six_pose_file_refusals_are_the_same_for_both_readers(tmp_path, capsys, command, change,
+                                                             fragment):
+    lines, _, _ = _pose_lines()
+    change(lines)
+    path = tmp_path / "poses.csv"
+    path.write_text("\n".join(lines) + "\n")
+    argv = (["hal", "solve", "--frame", "ned"] if command == "hal"
+            else ["calibrate", "--sensor", "accel"])
+    assert main(argv + [str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err == f"ecompass: error: {path}: {fragment}" + (
+        f" (need {', '.join(hal.POSES)})\n" if "missing pose" in fragment else
+        f" (expected {', '.join(hal.POSES)})\n" if "unknown" in fragment else "\n")
+
+
 def test_two_poses_that_read_the_same_are_refused():
     poses = pose_readings("ned", ["+x", "+y", "+z"], ["+x", "+y", "+z"], 60.0, seed=6)
     poses["y_up"] = poses["x_up"].copy()
