@@ -478,12 +478,9 @@ AIDED_MAX_SAMPLES = 3000
 def _static(acc: np.ndarray, static_window: Optional[int]):
     """Static flags (uint8) and the C core's StaticInfo of float32 (n, 3)
     accelerometer rows; static_window None decides from the data."""
-    if static_window is None:
+    hw = _static_window(static_window)
+    if hw is None:
         hw = _core.EC_AIDED_STATIC_WINDOW_AUTO
-    else:
-        hw = int(static_window)
-        if hw < 0 or hw >= _core.EC_AIDED_STATIC_WINDOW_AUTO:
-            raise InputError(f"static_window must be >= 0 (or None), got {static_window}")
     static = np.zeros(acc.shape[0], np.uint8)
     info = _core.static_adapt(acc, static, hw)
     return static, info

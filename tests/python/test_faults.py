@@ -495,9 +495,16 @@ def test_tiny_counts_scale_overflows_quietly(command, scale, tmp_path, capsys):
 
 
 def test_static_window_range_in_the_api():
-    for bad in (-1, 2**32 + 3, 1.0, True):
+    from ecompass.magcal import MAX_STATIC_WINDOW
+    for bad in (-1, 2**32 + 3, 1.0, 2.5, True, MAX_STATIC_WINDOW + 1):
         with pytest.raises(InputError, match="static_window"):
             ecompass.calibrate(M, accel=A, static_window=bad)
+        # the same check for every function taking the window (these two
+        # truncated 2.5, took True as 1 and any size below 2**32)
+        with pytest.raises(InputError, match="static_window"):
+            ecompass.dip_figures(A, M, static_window=bad)
+        with pytest.raises(InputError, match="static_window"):
+            ecompass.calibrate_accel(A, static_window=bad)
 
 
 # ---- defect 5: hal detect never claims success on garbage ---------------------------
