@@ -166,6 +166,7 @@ class LineParser:
         self.time_name: Optional[str] = None
         self._raw_checked = False  # the options, checked once by the log reader
         self._partial = b""
+        self._cr_end = False  # the data so far ended with CR: a LF next is its CRLF's
         self._pending: Optional[List[tuple]] = None  # CSV rows of the chunk being fed
         self.line_no = 0
         self.n_rows = self.n_skipped = self.n_malformed = 0
@@ -174,10 +175,13 @@ class LineParser:
     def feed(self, data: bytes) -> List[Sample]:
         """Samples of the complete lines in ``data`` (with what was kept)."""
         self._raise_deferred()
-        parts = _LINE_END.split(self._partial + data)
+        buf = self._partial + data
+        if self._cr_end and buf.startswith(b"\n"):
+            buf = buf[1:]  # the second half of a CRLF cut between two chunks: no line
+        if buf:
+            self._cr_end = buf.endswith(b"\r")
+        parts = _LINE_END.split(buf)
         self._partial = parts.pop()
-        # a CR at the end may be the first half of CRLF: the empty line it
-        # would give next is skipped as blank, so splitting here is safe
         out: List[Sample] = []
         self._pending: List[tuple] = []
         for raw in parts:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import ecompass
+from ecompass.errors import InputError
 
 pytest.importorskip("serial")
 HERE = Path(__file__).resolve().parent
@@ -418,6 +419,60 @@ def test_line_parser_keeps_a_partial_line_and_skips_a_bad_row_alone():
     assert p.n_malformed == 1
     got = p.finish()                                   # end of input completes the last
     assert len(got) == 1 and got[0].mag.tolist() == [0.0, 20.0, 40.0] and got[0].line == 4
+
+
+def test_a_crlf_cut_between_chunks_is_one_line_end():
+    """A pipe may deliver CR and LF in two reads: the LF made a line of its
+    own, so every later line number (in samples and in errors) was one too high."""
+    from ecompass.sources import LineParser
+    text = (b"accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\r\n0,0,1,20,0,40\r\n"
+            b"0,0,1,20,0,41\r\n0,0,1,20,0,4,2\r\n")  # a decimal comma on line 4
+    p = LineParser("<test>", need=("accel", "mag"), strict=True)
+    cut = text.index(b"\n", text.index(b"41"))   # after line 3's CR
+    got = p.feed(text[:cut]) + p.feed(b"") + p.feed(text[cut:])
+    assert [s.line for s in got] == [2, 3]
+    with pytest.raises(InputError, match="<test>: line 4: 7 fields"):
+        p.finish()
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 64, None])  # None: the whole stream at once
+def test_raw_lines_read_alike_in_any_chunking(chunk):
+    """The Raw: lines of a chunk are read together: each sample, line number
+    and counter must be what a line-by-line reading gives, here worked out
+    by hand (MotionCal's 8192 counts/g and 10 counts/uT, the HAL by its
+    definition, an int16 limit marking the row saturated), whatever the
+    chunks' boundaries."""
+    from ecompass.sources import LineParser
+    rng = np.random.default_rng(5)
+    counts = rng.integers(-9000, 9000, (40, 9))
+    counts[7, 8] = 32767                                     # saturated: mag NaN
+    lines, want = ["sketch v1"], []
+    for k, c in enumerate(counts):
+        lines.append("Raw:" + ",".join(map(str, c)))
+        want.append((len(lines), c))
+        if k % 9 == 3:
+            lines.append("Raw:" + ",".join(map(str, c[:5])))  # cut by the port
+        if k % 13 == 5:
+            lines.append("Uni:0.1,0.2,0.3")                    # other output
+        if k % 17 == 2:
+            lines.append("Raw:1,2,3,4,x,6,7,8,9")              # garbled
+    data = ("\r\n".join(lines) + "\r\n").encode()
+    p = LineParser("<test>", need=("accel", "mag"), accel_hal="+y,-x,+z", mag_hal="-z,+x,-y")
+    got = []
+    step = chunk or len(data)
+    for i in range(0, len(data), step):
+        got += p.feed(data[i:i + step])
+    got += p.finish()
+    assert [s.line for s in got] == [line for line, _ in want]
+    for s, (_, c) in zip(got, want):
+        # the HAL is applied by the C core, in float32 (a permutation and signs: exact)
+        a, m = (c[0:3] / 8192.0).astype(np.float32), (c[6:9] / 10.0).astype(np.float32)
+        assert s.accel.tolist() == [a[1], -a[0], a[2]]
+        if c[8] == 32767:
+            assert np.all(np.isnan(s.mag))
+        else:
+            assert s.mag.tolist() == [-m[2], m[0], -m[1]]
+    assert (p.n_rows, p.n_skipped, p.n_malformed) == (40, 1 + 3, 5 + 3)  # the banner and Uni: lines; cut and garbled Raw:
 
 
 @pytest.mark.parametrize("extra", [[], ["--location", "52.2,0.12", "--date", "2026-06-01"]])
