@@ -119,6 +119,7 @@ bench: $(STAMP) test-c
 	$(VPY) bench/bench_calibrate.py
 	$(VPY) bench/bench_online.py --build build/host
 	$(VPY) bench/bench_m4f.py
+	$(VPY) bench/bench_stream.py
 
 clean:
 	rm -rf build $(VENV) src/*.egg-info

@@ -200,9 +200,11 @@ class LineParser:
             raise exc
 
     def _parse_many(self, pending) -> List[Sample]:
-        """CSV rows of one chunk read together (one Log, not one a line: a
-        pipe delivers thousands at once); any error: line by line, so a bad
-        line is skipped and counted alone."""
+        """The rows of one chunk read together (one Log, not one a line: a
+        pipe delivers thousands at once); for CSV, any error: line by line,
+        so a bad line is skipped and counted alone."""
+        if self.mode == "raw":
+            return self._parse_raw(pending)
         text = "\n".join(([self.header] if self.header is not None else [])
                          + [body for _, body in pending])
         try:
@@ -223,12 +225,7 @@ class LineParser:
                     out.append(s)
             self.line_no = saved
             return out
-        out = []
-        for i, (number, _) in enumerate(pending):
-            s = self._sample(log, i, hal=i == 0)
-            s.line = number
-            out.append(s)
-        return out
+        return self._samples(log, [number for number, _ in pending])
 
     def finish(self) -> List[Sample]:
         """At end of input: the partial last line, if it completes a row."""
@@ -256,11 +253,9 @@ class LineParser:
             return None
         if self.mode is None:
             return self._decide(body)
-        if self.mode == "raw":
-            if not body.strip().startswith("Raw:"):
-                self.n_skipped += 1
-                return None
-            return self._parse(body)
+        if self.mode == "raw" and not body.strip().startswith("Raw:"):
+            self.n_skipped += 1
+            return None
         if self._pending is not None:
             self._pending.append((self.line_no, body))  # read with the chunk's other rows
             return None
@@ -314,7 +309,8 @@ class LineParser:
 
     def _parse(self, body: str) -> Optional[Sample]:
         if self.mode == "raw":
-            return self._parse_raw(body.strip())
+            got = self._parse_raw([(self.line_no, body)])
+            return got[0] if got else None
         text = body if self.header is None else self.header + "\n" + body
         try:
             log = logs.read_log(self.source, text, **self.options)
@@ -332,21 +328,37 @@ class LineParser:
             return None
         return self._sample(log, 0)
 
-    def _parse_raw(self, line: str) -> Optional[Sample]:
-        # the log reader's own line parser and scales, without building a
-        # Log per line: a board sends 100 lines a second
-        vals = logs.parse_raw_line(line)
-        if vals is None:
-            self.n_malformed += 1
-            return None
-        if not self._raw_checked:
-            logs.read_log(self.source, line, **self.options)  # checks the options once
-            self._raw_checked = True
+    def _parse_raw(self, pending) -> List[Sample]:
+        """Raw: lines (line number, text), each parsed by the log reader's
+        own line parser (a cut or garbled one skipped and counted), their
+        counts scaled in one block: one Log for them all, not one a line."""
+        rows, numbers = [], []
+        for number, body in pending:
+            vals = logs.parse_raw_line(body.strip())
+            if vals is None:
+                self.n_malformed += 1
+                continue
+            if not self._raw_checked:
+                logs.read_log(self.source, body, **self.options)  # checks the options once
+                self._raw_checked = True
+            rows.append(vals)
+            numbers.append(number)
+        if not rows:
+            return []
         g, u = logs.raw_scales(self.options["counts_per_g"], self.options["counts_per_ut"])
-        accel, mag, saturated = logs.raw_counts(np.array([vals], dtype=np.float64), g, u)
-        log = logs.Log(source=self.source, n_rows=1, accel=accel, mag=mag, saturated=saturated,
-                       raw_lines=True)
-        return self._sample(log, 0)
+        accel, mag, saturated = logs.raw_counts(np.array(rows, dtype=np.float64), g, u)
+        log = logs.Log(source=self.source, n_rows=len(rows), accel=accel, mag=mag,
+                       saturated=saturated, raw_lines=True)
+        return self._samples(log, numbers)
+
+    def _samples(self, log, numbers: Sequence[int]) -> List[Sample]:
+        """The samples of a Log of several lines, with their line numbers."""
+        out = []
+        for i, number in enumerate(numbers):
+            s = self._sample(log, i, hal=i == 0)
+            s.line = number
+            out.append(s)
+        return out
 
     def _sample(self, log, i: int, hal: bool = True) -> Sample:
         if hal:  # once per Log: it maps every row
