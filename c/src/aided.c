@@ -62,7 +62,7 @@ static void rodrigues(const float w[3], float q[9])
     float s, c, k[3];
     int i, j;
     if (t < 1.0e-12f) {
-        for (i = 0; i < 9; ++i) q[i] = (i % 4 == 0) ? 1.0f : 0.0f;
+        ec_i_eye3(q);
         q[1] = -w[2], q[2] = w[1], q[3] = w[2], q[5] = -w[0], q[6] = -w[1], q[7] = w[0];
         return;
     }
@@ -146,11 +146,10 @@ typedef struct {
 
 static void point_at(const aided_problem *P, const float *th, aided_point *x)
 {
-    int k;
     memcpy(x->th, th, (size_t)P->np * sizeof(float));
     ec_mc_params_to_l(P->model, th, x->l);
     if (P->rot) rodrigues(th + P->np - 3, x->q);
-    else for (k = 0; k < 9; ++k) x->q[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    else ec_i_eye3(x->q);
 }
 
 /* What a sample's residuals and Jacobian rows share: d = p - c, u = L d,
@@ -246,7 +245,8 @@ static void jacobian_rows(const aided_problem *P, const aided_point *x, const ai
         for (r = 0; r < 3; ++r)
             for (c = 0; c < 3; ++c)
                 wx2[3 * r + c] = wx[3 * r] * wx[c] + wx[3 * r + 1] * wx[3 + c] + wx[3 * r + 2] * wx[6 + c];
-        for (k = 0; k < 9; ++k) jl[k] = (k % 4 == 0 ? 1.0f : 0.0f) + c1 * wx[k] + c2 * wx2[k];
+        ec_i_eye3(jl);
+        for (k = 0; k < 9; ++k) jl[k] = jl[k] + c1 * wx[k] + c2 * wx2[k];
         for (c = 0; c < 3; ++c) /* J_l^T e */
             j[1][P->np - 3 + c] = P->w2 * (jl[c] * e[0] + jl[3 + c] * e[1] + jl[6 + c] * e[2]);
     }
@@ -405,10 +405,9 @@ static void job_done(ec_aided_job *j, ec_status st)
  * back says what it is. */
 static void job_fall_back(ec_aided_job *j)
 {
-    int k;
     j->out.fit = j->alg, j->out.dip = j->alg_dip;
     j->out.rotation_deg = 0.0f, j->out.aided = 0, j->out.heading_sigma_deg = INFINITY;
-    for (k = 0; k < 9; ++k) j->out.accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(j->out.accel_to_mag_rotation);
     if (j->sphere_start) j->out.fit.model = EC_MAGCAL_MODEL_4;
     job_done(j, EC_OK);
 }
@@ -446,7 +445,6 @@ ec_status ec_aided_i_job_start(ec_aided_job *j, const ec_magcal_result *start, i
                                const float *mag, const float *accel, const uint8_t *st,
                                const int16_t *accel_q, size_t n, float field_ut, int fit_rotation)
 {
-    int k;
     if (!j || !start || !mag || (!accel && !accel_q)) return EC_ERR_NULL;
     memset(j, 0, sizeof *j);
     problem_init(&j->p, start->model, mag, accel, st, accel_q, n, fit_rotation);
@@ -455,7 +453,7 @@ ec_status ec_aided_i_job_start(ec_aided_job *j, const ec_magcal_result *start, i
     j->sphere_start = sphere_start;
     j->out.fit = *start;
     j->out.heading_sigma_deg = INFINITY; /* until the aided fit is kept */
-    for (k = 0; k < 9; ++k) j->out.accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(j->out.accel_to_mag_rotation);
     j->phase = A_DIP0;
     return EC_OK;
 }
@@ -735,11 +733,11 @@ ec_status ec_aided_fit(ec_magcal_model model, const float *mag, const float *acc
 {
     ec_aided_job j;
     ec_magcal_result start;
-    int sphere_start = 0, k;
+    int sphere_start = 0;
     ec_status s;
     if (!out || !mag || !accel || !st) return EC_ERR_NULL;
     memset(out, 0, sizeof *out);
-    for (k = 0; k < 9; ++k) out->accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(out->accel_to_mag_rotation);
     s = ec_magcal_fit_algebraic(model, mag, n, field_ut, &start);
     if (s == EC_ERR_DEGENERATE) { /* start from the sphere when no ellipsoid fits */
         s = ec_magcal_fit_algebraic(4, mag, n, field_ut, &start);

@@ -8,6 +8,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "mathf_inline.h"
+
 /* ---- 3x3 symmetric helpers -------------------------------------------------- */
 
 /* Eigen-decomposition a = V diag(d) V^T of a symmetric 3x3 (cyclic Jacobi). */
@@ -16,7 +18,7 @@ void ec_mc_sym3_eigen(const float a_in[9], float d[3], float v[9])
     float a[9];
     int sweep, p, q, k;
     memcpy(a, a_in, sizeof a);
-    for (k = 0; k < 9; ++k) v[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(v);
     for (sweep = 0; sweep < 12; ++sweep) {
         const float off = a[1] * a[1] + a[2] * a[2] + a[5] * a[5];
         if (off <= 1.0e-24f * (a[0] * a[0] + a[4] * a[4] + a[8] * a[8]) || off == 0.0f) break;

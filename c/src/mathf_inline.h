@@ -243,4 +243,11 @@ static inline float ec_i_wrap360(float x_deg)
     return r >= 360.0f ? 0.0f : r; /* r + 360 may round up to 360 */
 }
 
+/* m = the 3x3 identity, row-major. */
+static inline void ec_i_eye3(float m[9])
+{
+    int k;
+    for (k = 0; k < 9; ++k) m[k] = k % 4 == 0 ? 1.0f : 0.0f;
+}
+
 #endif /* ECOMPASS_MATHF_INLINE_H */

@@ -15,6 +15,15 @@ static float pool_a[3 * POOL], pool_m[3 * POOL], ang[4 * POOL];
 static int16_t cnt[6 * POOL];
 static uint8_t sat[POOL];
 
+/* Q is exactly the identity where no rotation was fitted. */
+static int is_identity(const float q[9])
+{
+    int k;
+    for (k = 0; k < 9; ++k)
+        if (q[k] != (k == 0 || k == 4 || k == 8 ? 1.0f : 0.0f)) return 0;
+    return 1;
+}
+
 /* Defect 6 of issue 11: non-finite accelerometer rows flagged static
  * reached the dip (its NaN an int cast in the sine) and counted as static. */
 static void test_nonfinite_static(const float *acc, const float *mag)
@@ -48,6 +57,10 @@ static void test_nonfinite_static(const float *acc, const float *mag)
     for (i = 0; i < 3 * N; ++i) bad[i] = nan;
     CHECK(ec_aided_fit(10, mag, bad, st1, N, 0.0f, 0, &r_flag) == EC_ERR_TOO_FEW);
     CHECK(r_flag.aided == 0 && r_flag.dip.n_static == 0 && isnan(r_flag.dip.dip_deg));
+    CHECK(is_identity(r_flag.accel_to_mag_rotation) && r_flag.rotation_deg == 0.0f);
+    memset(&r_flag, 0x5a, sizeof r_flag);
+    CHECK(ec_aided_fit(10, mag, bad, st1, 0, 0.0f, 1, &r_flag) != EC_OK); /* no samples */
+    CHECK(is_identity(r_flag.accel_to_mag_rotation));
     CHECK(ec_aided_dip_figures(bad, mag, st1, N, NULL, NULL, &dip) == EC_ERR_TOO_FEW);
     /* static detection never flags such a row, whatever the tolerance */
     for (i = 0; i < 6; ++i) bad[i] = i % 3 == 2 ? 1.0f : 0.0f;
@@ -91,6 +104,7 @@ int main(void)
     CHECK(ec_magcal_fit_algebraic(10, mag, N, 0.0f, &alg) == EC_OK);
     CHECK(ec_aided_fit(10, mag, acc, st, N, 0.0f, 0, &aided) == EC_OK);
     CHECK(aided.aided == 1);
+    CHECK(is_identity(aided.accel_to_mag_rotation) && aided.rotation_deg == 0.0f);
     e_alg = sqrt(pow(alg.hard_iron_ut.x - 150.0, 2) + pow(alg.hard_iron_ut.y + 60.0, 2) +
                  pow(alg.hard_iron_ut.z - 20.0, 2));
     e_aided = sqrt(pow(aided.fit.hard_iron_ut.x - 150.0, 2) + pow(aided.fit.hard_iron_ut.y + 60.0, 2) +
