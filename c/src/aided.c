@@ -434,6 +434,28 @@ static void cost_begin(ec_aided_job *j, float *jtj, float *jtr)
     }
 }
 
+/* A_DIP0 and A_DIP1: the dip figures of cal (rotated by q, NULL: none)
+ * into j->out.dip, in two passes of `visits` samples a step: the mean,
+ * then the spread about it (j->sum[0..1], j->dip_m and j->pass start at 0).
+ * n_usable (may be NULL) counts the usable static samples on the first
+ * pass. 1 when both passes are done, dip_finish's status in *st. */
+static int job_dip(ec_aided_job *j, const ec_magcal_result *cal, const float *q, size_t visits,
+                   size_t *n_usable, ec_status *st)
+{
+    size_t a, b;
+    const int end = job_pass(j, visits, &a, &b);
+    if (j->pass == 0) {
+        dip_range(&j->p, cal, q, a, b, 0, 0.0f, &j->sum[0], &j->dip_m, n_usable);
+        if (end) j->pass = 1, j->sum[1] = 0.0f, j->sum[2] = j->dip_m ? j->sum[0] / (float)j->dip_m : 0.0f;
+        return 0;
+    }
+    dip_range(&j->p, cal, q, a, b, 1, j->sum[2], &j->sum[1], &j->dip_m, NULL);
+    if (!end) return 0;
+    j->pass = 0;
+    *st = dip_finish(j->sum[0], j->sum[1], j->dip_m, &j->out.dip);
+    return 1;
+}
+
 /* The RMS of each residual kind over the pass that just ended. */
 static void job_rms(const ec_aided_job *j, float r[2])
 {
@@ -580,24 +602,17 @@ int ec_aided_i_job_step(ec_aided_job *j, size_t max_samples)
     aided_point x;
     size_t a, b;
     int end;
+    ec_status st;
     if (!j || j->phase == A_DONE) return 0;
     P = &j->p;
     switch (j->phase) {
     case A_DIP0: /* the start's dip: k's start, and the fallback's figures */
-        end = job_pass(j, budget * 2u, &a, &b);
-        if (j->pass == 0) {
-            dip_range(P, &j->alg, NULL, a, b, 0, 0.0f, &j->sum[0], &j->dip_m, &j->n_static);
-            if (end) j->pass = 1, j->sum[1] = 0.0f, j->sum[2] = j->dip_m ? j->sum[0] / (float)j->dip_m : 0.0f;
-        } else {
-            dip_range(P, &j->alg, NULL, a, b, 1, j->sum[2], &j->sum[1], &j->dip_m, NULL);
-            if (end) {
-                const ec_status s = dip_finish(j->sum[0], j->sum[1], j->dip_m, &j->out.dip);
-                j->alg_dip = j->out.dip, j->pass = 0;
-                /* no usable static sample under the start means no dip term
-                 * to fit (its NaN must not reach the start value k) */
-                if (j->n_static < (size_t)P->model || s != EC_OK) job_done(j, EC_ERR_TOO_FEW);
-                else j->sum[0] = j->sum[1] = j->sum[2] = 0.0f, j->phase = A_MEAN;
-            }
+        if (job_dip(j, &j->alg, NULL, budget * 2u, &j->n_static, &st)) {
+            j->alg_dip = j->out.dip;
+            /* no usable static sample under the start means no dip term
+             * to fit (its NaN must not reach the start value k) */
+            if (j->n_static < (size_t)P->model || st != EC_OK) job_done(j, EC_ERR_TOO_FEW);
+            else j->sum[0] = j->sum[1] = j->sum[2] = 0.0f, j->phase = A_MEAN;
         }
         break;
     case A_MEAN:
@@ -698,22 +713,13 @@ int ec_aided_i_job_step(ec_aided_job *j, size_t max_samples)
         }
         break;
     case A_DIP1: /* the aided fit's own dip figures: none usable means implausible */
-        end = job_pass(j, budget * 3u, &a, &b);
-        if (j->pass == 0) {
-            dip_range(P, &j->out.fit, j->out.accel_to_mag_rotation, a, b, 0, 0.0f, &j->sum[0], &j->dip_m,
-                      NULL);
-            if (end) j->pass = 1, j->sum[2] = j->dip_m ? j->sum[0] / (float)j->dip_m : 0.0f;
-        } else {
-            dip_range(P, &j->out.fit, j->out.accel_to_mag_rotation, a, b, 1, j->sum[2], &j->sum[1],
-                      &j->dip_m, NULL);
-            if (end) {
-                if (dip_finish(j->sum[0], j->sum[1], j->dip_m, &j->out.dip) != EC_OK) {
-                    job_fall_back(j);
-                    break;
-                }
-                j->out.aided = 1;
-                j->phase = A_COV;
+        if (job_dip(j, &j->out.fit, j->out.accel_to_mag_rotation, budget * 3u, NULL, &st)) {
+            if (st != EC_OK) {
+                job_fall_back(j);
+                break;
             }
+            j->out.aided = 1;
+            j->phase = A_COV;
         }
         break;
     case A_COV:
