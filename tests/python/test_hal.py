@@ -200,6 +200,15 @@ def _pose_lines():
     return lines, a, b
 
 
+def _run_pose_file(tmp_path, lines, command):
+    """(exit status, path) of hal solve or calibrate --sensor accel on the lines."""
+    path = tmp_path / "poses.csv"
+    path.write_text("\n".join(lines) + "\n")
+    argv = (["hal", "solve", "--frame", "ned"] if command == "hal"
+            else ["calibrate", "--sensor", "accel"])
+    return main(argv + [str(path)]), path
+
+
 @pytest.mark.parametrize("command", ["hal", "accel"])
 def test_six_pose_file_skips_comments_and_blank_lines(tmp_path, capsys, command):
     """As every log: '#' comments and blank lines are skipped (hal solve
@@ -208,11 +217,7 @@ def test_six_pose_file_skips_comments_and_blank_lines(tmp_path, capsys, command)
     lines.insert(1, "# six poses, two rows each")
     lines.insert(4, "")
     lines[6] += "  # a note"
-    path = tmp_path / "poses.csv"
-    path.write_text("\n".join(lines) + "\n")
-    argv = (["hal", "solve", "--frame", "ned"] if command == "hal"
-            else ["calibrate", "--sensor", "accel"])
-    assert main(argv + [str(path)]) == 0
+    assert _run_pose_file(tmp_path, lines, command)[0] == 0
     out = json.loads(capsys.readouterr().out)
     if command == "hal":
         assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
@@ -232,11 +237,8 @@ def test_six_pose_file_refusals_are_the_same_for_both_readers(tmp_path, capsys, 
                                                              fragment):
     lines, _, _ = _pose_lines()
     change(lines)
-    path = tmp_path / "poses.csv"
-    path.write_text("\n".join(lines) + "\n")
-    argv = (["hal", "solve", "--frame", "ned"] if command == "hal"
-            else ["calibrate", "--sensor", "accel"])
-    assert main(argv + [str(path)]) == 2
+    code, path = _run_pose_file(tmp_path, lines, command)
+    assert code == 2
     out, err = capsys.readouterr()
     assert out == "" and err == f"ecompass: error: {path}: {fragment}" + (
         f" (need {', '.join(hal.POSES)})\n" if "missing pose" in fragment else
