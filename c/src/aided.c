@@ -62,7 +62,7 @@ static void rodrigues(const float w[3], float q[9])
     float s, c, k[3];
     int i, j;
     if (t < 1.0e-12f) {
-        for (i = 0; i < 9; ++i) q[i] = (i % 4 == 0) ? 1.0f : 0.0f;
+        ec_i_eye3(q);
         q[1] = -w[2], q[2] = w[1], q[3] = w[2], q[5] = -w[0], q[6] = -w[1], q[7] = w[0];
         return;
     }
@@ -146,11 +146,10 @@ typedef struct {
 
 static void point_at(const aided_problem *P, const float *th, aided_point *x)
 {
-    int k;
     memcpy(x->th, th, (size_t)P->np * sizeof(float));
     ec_mc_params_to_l(P->model, th, x->l);
     if (P->rot) rodrigues(th + P->np - 3, x->q);
-    else for (k = 0; k < 9; ++k) x->q[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    else ec_i_eye3(x->q);
 }
 
 /* What a sample's residuals and Jacobian rows share: d = p - c, u = L d,
@@ -246,7 +245,8 @@ static void jacobian_rows(const aided_problem *P, const aided_point *x, const ai
         for (r = 0; r < 3; ++r)
             for (c = 0; c < 3; ++c)
                 wx2[3 * r + c] = wx[3 * r] * wx[c] + wx[3 * r + 1] * wx[3 + c] + wx[3 * r + 2] * wx[6 + c];
-        for (k = 0; k < 9; ++k) jl[k] = (k % 4 == 0 ? 1.0f : 0.0f) + c1 * wx[k] + c2 * wx2[k];
+        ec_i_eye3(jl);
+        for (k = 0; k < 9; ++k) jl[k] = jl[k] + c1 * wx[k] + c2 * wx2[k];
         for (c = 0; c < 3; ++c) /* J_l^T e */
             j[1][P->np - 3 + c] = P->w2 * (jl[c] * e[0] + jl[3 + c] * e[1] + jl[6 + c] * e[2]);
     }
@@ -405,10 +405,9 @@ static void job_done(ec_aided_job *j, ec_status st)
  * back says what it is. */
 static void job_fall_back(ec_aided_job *j)
 {
-    int k;
     j->out.fit = j->alg, j->out.dip = j->alg_dip;
     j->out.rotation_deg = 0.0f, j->out.aided = 0, j->out.heading_sigma_deg = INFINITY;
-    for (k = 0; k < 9; ++k) j->out.accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(j->out.accel_to_mag_rotation);
     if (j->sphere_start) j->out.fit.model = EC_MAGCAL_MODEL_4;
     job_done(j, EC_OK);
 }
@@ -435,6 +434,28 @@ static void cost_begin(ec_aided_job *j, float *jtj, float *jtr)
     }
 }
 
+/* A_DIP0 and A_DIP1: the dip figures of cal (rotated by q, NULL: none)
+ * into j->out.dip, in two passes of `visits` samples a step: the mean,
+ * then the spread about it (j->sum[0..1], j->dip_m and j->pass start at 0).
+ * n_usable (may be NULL) counts the usable static samples on the first
+ * pass. 1 when both passes are done, dip_finish's status in *st. */
+static int job_dip(ec_aided_job *j, const ec_magcal_result *cal, const float *q, size_t visits,
+                   size_t *n_usable, ec_status *st)
+{
+    size_t a, b;
+    const int end = job_pass(j, visits, &a, &b);
+    if (j->pass == 0) {
+        dip_range(&j->p, cal, q, a, b, 0, 0.0f, &j->sum[0], &j->dip_m, n_usable);
+        if (end) j->pass = 1, j->sum[1] = 0.0f, j->sum[2] = j->dip_m ? j->sum[0] / (float)j->dip_m : 0.0f;
+        return 0;
+    }
+    dip_range(&j->p, cal, q, a, b, 1, j->sum[2], &j->sum[1], &j->dip_m, NULL);
+    if (!end) return 0;
+    j->pass = 0;
+    *st = dip_finish(j->sum[0], j->sum[1], j->dip_m, &j->out.dip);
+    return 1;
+}
+
 /* The RMS of each residual kind over the pass that just ended. */
 static void job_rms(const ec_aided_job *j, float r[2])
 {
@@ -446,7 +467,6 @@ ec_status ec_aided_i_job_start(ec_aided_job *j, const ec_magcal_result *start, i
                                const float *mag, const float *accel, const uint8_t *st,
                                const int16_t *accel_q, size_t n, float field_ut, int fit_rotation)
 {
-    int k;
     if (!j || !start || !mag || (!accel && !accel_q)) return EC_ERR_NULL;
     memset(j, 0, sizeof *j);
     problem_init(&j->p, start->model, mag, accel, st, accel_q, n, fit_rotation);
@@ -455,7 +475,7 @@ ec_status ec_aided_i_job_start(ec_aided_job *j, const ec_magcal_result *start, i
     j->sphere_start = sphere_start;
     j->out.fit = *start;
     j->out.heading_sigma_deg = INFINITY; /* until the aided fit is kept */
-    for (k = 0; k < 9; ++k) j->out.accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(j->out.accel_to_mag_rotation);
     j->phase = A_DIP0;
     return EC_OK;
 }
@@ -582,24 +602,17 @@ int ec_aided_i_job_step(ec_aided_job *j, size_t max_samples)
     aided_point x;
     size_t a, b;
     int end;
+    ec_status st;
     if (!j || j->phase == A_DONE) return 0;
     P = &j->p;
     switch (j->phase) {
     case A_DIP0: /* the start's dip: k's start, and the fallback's figures */
-        end = job_pass(j, budget * 2u, &a, &b);
-        if (j->pass == 0) {
-            dip_range(P, &j->alg, NULL, a, b, 0, 0.0f, &j->sum[0], &j->dip_m, &j->n_static);
-            if (end) j->pass = 1, j->sum[1] = 0.0f, j->sum[2] = j->dip_m ? j->sum[0] / (float)j->dip_m : 0.0f;
-        } else {
-            dip_range(P, &j->alg, NULL, a, b, 1, j->sum[2], &j->sum[1], &j->dip_m, NULL);
-            if (end) {
-                const ec_status s = dip_finish(j->sum[0], j->sum[1], j->dip_m, &j->out.dip);
-                j->alg_dip = j->out.dip, j->pass = 0;
-                /* no usable static sample under the start means no dip term
-                 * to fit (its NaN must not reach the start value k) */
-                if (j->n_static < (size_t)P->model || s != EC_OK) job_done(j, EC_ERR_TOO_FEW);
-                else j->sum[0] = j->sum[1] = j->sum[2] = 0.0f, j->phase = A_MEAN;
-            }
+        if (job_dip(j, &j->alg, NULL, budget * 2u, &j->n_static, &st)) {
+            j->alg_dip = j->out.dip;
+            /* no usable static sample under the start means no dip term
+             * to fit (its NaN must not reach the start value k) */
+            if (j->n_static < (size_t)P->model || st != EC_OK) job_done(j, EC_ERR_TOO_FEW);
+            else j->sum[0] = j->sum[1] = j->sum[2] = 0.0f, j->phase = A_MEAN;
         }
         break;
     case A_MEAN:
@@ -700,22 +713,13 @@ int ec_aided_i_job_step(ec_aided_job *j, size_t max_samples)
         }
         break;
     case A_DIP1: /* the aided fit's own dip figures: none usable means implausible */
-        end = job_pass(j, budget * 3u, &a, &b);
-        if (j->pass == 0) {
-            dip_range(P, &j->out.fit, j->out.accel_to_mag_rotation, a, b, 0, 0.0f, &j->sum[0], &j->dip_m,
-                      NULL);
-            if (end) j->pass = 1, j->sum[2] = j->dip_m ? j->sum[0] / (float)j->dip_m : 0.0f;
-        } else {
-            dip_range(P, &j->out.fit, j->out.accel_to_mag_rotation, a, b, 1, j->sum[2], &j->sum[1],
-                      &j->dip_m, NULL);
-            if (end) {
-                if (dip_finish(j->sum[0], j->sum[1], j->dip_m, &j->out.dip) != EC_OK) {
-                    job_fall_back(j);
-                    break;
-                }
-                j->out.aided = 1;
-                j->phase = A_COV;
+        if (job_dip(j, &j->out.fit, j->out.accel_to_mag_rotation, budget * 3u, NULL, &st)) {
+            if (st != EC_OK) {
+                job_fall_back(j);
+                break;
             }
+            j->out.aided = 1;
+            j->phase = A_COV;
         }
         break;
     case A_COV:
@@ -735,11 +739,11 @@ ec_status ec_aided_fit(ec_magcal_model model, const float *mag, const float *acc
 {
     ec_aided_job j;
     ec_magcal_result start;
-    int sphere_start = 0, k;
+    int sphere_start = 0;
     ec_status s;
     if (!out || !mag || !accel || !st) return EC_ERR_NULL;
     memset(out, 0, sizeof *out);
-    for (k = 0; k < 9; ++k) out->accel_to_mag_rotation[k] = (k % 4 == 0) ? 1.0f : 0.0f;
+    ec_i_eye3(out->accel_to_mag_rotation);
     s = ec_magcal_fit_algebraic(model, mag, n, field_ut, &start);
     if (s == EC_ERR_DEGENERATE) { /* start from the sphere when no ellipsoid fits */
         s = ec_magcal_fit_algebraic(4, mag, n, field_ut, &start);
