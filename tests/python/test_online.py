@@ -9,37 +9,7 @@ import pytest
 import ecompass
 from calib_peers import heading_rms_deg, random_distortion
 from ecompass import InputError
-
-
-def _turned(n, rng, rate_hz, sigma_dps, tau_s):
-    """Angles turned (n, 3), deg: each rate an Ornstein-Uhlenbeck process."""
-    dt = 1.0 / rate_hz
-    a = np.exp(-dt / tau_s)
-    rates = np.zeros((n, 3))
-    w = rng.normal(0, sigma_dps, 3)
-    for k in range(n):
-        w = a * w + np.sqrt(1 - a * a) * rng.normal(0, sigma_dps, 3)
-        rates[k] = w
-    return np.cumsum(rates * dt, axis=0)
-
-
-def random_walk(n, rng, rate_hz=50.0, sigma_dps=150.0, tau_s=0.5):
-    """Smooth random motion at rate_hz: each Euler angle's rate is an
-    Ornstein-Uhlenbeck process (RMS sigma_dps, correlation time tau_s), the
-    sweeps of a user turning a device over by hand. NED ranges: roll wraps,
-    pitch reflects at +-90."""
-    ang = _turned(n, rng, rate_hz, sigma_dps, tau_s) + [rng.uniform(-180, 180),
-                                                        rng.uniform(-60, 60), rng.uniform(0, 360)]
-    roll, pitch, yaw = ang.T
-    pitch = np.abs((pitch + 90) % 360 - 180) - 90  # reflect into [-90, 90]
-    return (roll + 180) % 360 - 180, np.clip(pitch, -89.9, 89.9), yaw % 360
-
-
-def stream(rng, n, v, w, noise=0.5):
-    roll, pitch, yaw = random_walk(n, rng)
-    return ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw,
-                             hard_iron_ut=v, soft_iron=w, mag_noise_ut=noise,
-                             seed=int(rng.integers(1 << 31))).mag_ut
+from online_streams import _turned, random_walk, stream
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -130,6 +100,31 @@ def test_bad_config_and_input():
     assert engine.state["n_updates"] == 1  # the NaN sample was refused
     with pytest.raises(InputError):
         engine.update([[1, 2, 3]], t_s=[0.0, 1.0])
+
+
+@pytest.mark.skipif(not __import__("os").environ.get("ECOMPASS_C_BUILD"),
+                    reason="needs the CMake build (make test)")
+def test_the_latency_benchmark_measures_what_the_python_engine_does():
+    """bench/bench_online_latency.py's engine column is the update at which
+    OnlineCalibrator first accepts on the same stream, and its zero-latency
+    column (the same fit on the buffer the engine's snapshots come from,
+    after every update) is no later: so in all 200 of the benchmark's
+    streams."""
+    import os
+    import pathlib
+    import sys
+    root = pathlib.Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(root / "bench"))
+    from bench_online_latency import firsts, streams
+    mag = streams(4)
+    got = firsts(root / os.environ["ECOMPASS_C_BUILD"] / "bench" / "c" / "bench_online_latency",
+                 mag)
+    for k in range(4):
+        engine = ecompass.OnlineCalibrator(capacity=256)
+        engine.update(mag[k])
+        first = np.flatnonzero(engine.events == ecompass._core.ONLINE_ACCEPTED)[0] + 1
+        assert got[k, 0] == first
+        assert 0 < got[k, 1] <= first and got[k, 2] > 0
 
 
 @pytest.mark.skipif(not __import__("os").environ.get("ECOMPASS_C_BUILD")
@@ -516,7 +511,8 @@ def test_the_first_calibration_under_full_random_motion_comes_sooner():
     only figures and packed its cheap stages into shared steps. The issue's
     target is 300; the same fit and bounds run on the buffer after every
     update (zero latency) accept after a median of 287 on these streams.
-    Measured 313 over 40 seeds (317.5 over 200, docs/online.md)."""
+    Measured 313 over 40 seeds (an index: the 314th update, as
+    bench/bench_online_latency.py counts; 318.5 over 200 there)."""
     firsts = []
     for seed in range(40):
         rng = np.random.default_rng(seed)
