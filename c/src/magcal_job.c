@@ -270,8 +270,11 @@ int ec_magcal_job_decidable(const ec_magcal_job *j)
 
 int ec_magcal_job_extend(ec_magcal_job *j, size_t n)
 {
+    size_t i;
     if (!j || n < j->raw.n || !(j->phase == J_MEAN || j->phase == J_R2 || j->phase == J_FOLD))
         return 0;
+    for (i = 3u * j->raw.n; i < 3u * n; ++i) /* as ec_magcal_job_start checks its samples */
+        if (!isfinite(j->raw.b[i])) return 0;
     j->raw.n = n;
     return 1;
 }

@@ -248,7 +248,7 @@ static void test_job_is_decidable_before_it_is_done(buf *b)
  * samples, bit for bit; during the fold it normalises by the first
  * samples' centre and scale and lands within float rounding of it (V to
  * 1e-3 uT, W^-1 to 1e-4, against a noise-driven spread of ~0.05 uT). After
- * the fold, or to fewer samples, it is refused. */
+ * the fold, to fewer samples or with a NaN, it is refused. */
 static void test_job_takes_appended_samples(buf *b)
 {
     ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
@@ -268,6 +268,12 @@ static void test_job_takes_appended_samples(buf *b)
         if (when == 1)
             while (job.phase != J_FOLD || job.next < 100) ec_magcal_job_step(&job, 24);
         CHECK(ec_magcal_job_extend(&job, n - 1) == 0 && job.raw.n == n);
+        {
+            const float keep = b->mag[3 * n + 1];
+            b->mag[3 * n + 1] = NAN; /* refused, as ec_magcal_job_start would */
+            CHECK(ec_magcal_job_extend(&job, n + 1) == 0 && job.raw.n == n);
+            b->mag[3 * n + 1] = keep;
+        }
         for (; n < N; n += 10) CHECK(ec_magcal_job_extend(&job, n + 10) == 1);
         while (ec_magcal_job_step(&job, 24))
             if (ec_magcal_job_decidable(&job)) CHECK(ec_magcal_job_extend(&job, N + 1) == 0);

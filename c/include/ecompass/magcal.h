@@ -175,12 +175,15 @@ int ec_magcal_job_step(ec_magcal_job *job, size_t max_samples);
  * solved, as the passes before it take samples in order, so a fit
  * running in slices need not leave out what arrived meanwhile. The centre
  * and scale the fit normalises by may then be those of the first samples
- * (any close ones serve; the one-shot fit of the n samples can differ in
- * its last bits). The new samples must be finite and stay unchanged.
+ * (any close ones serve), so the result is the one-shot fit of the n
+ * samples within float rounding, not bit for bit (V within 1e-3 uT, a
+ * heading sigma within 0.05 % in the tests). The new samples must stay
+ * unchanged until the job is done.
  * @return 1 when the job now fits n samples, 0 (nothing changed) when it
- * is past its fold, done, or n is smaller than its count
+ * is past its fold, done, n is smaller than its count, or a new sample is
+ * not finite
  */
-/* Stack: <= 0 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 16 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 int ec_magcal_job_extend(ec_magcal_job *job, size_t n);
 
 /**
