@@ -98,9 +98,31 @@ uint32_t ec_magcal_reasons(const ec_magcal_result *fit, const ec_magcal_figures 
     return why;
 }
 
+/* The fit errors of noise and of a soft iron the model cannot express add
+ * in quadrature, so sqrt(lower^2 - ten^2) is the |B| error the lower model
+ * leaves. The ratio test alone let it reach 1.5-2 % beside 1-2 % of noise
+ * (1.5 x 1.5 + 0.3 = 2.55): 0.05 off-diagonals on hand-held sets, 2-5 deg
+ * of heading error accepted. 1 % of it went with 1.2-1.7 deg. */
+#define EC_MC_MAX_MODEL_ERROR_PCT 1.0f
+
 int ec_magcal_model_too_simple(float lower_pct, float ten_pct)
 {
-    return lower_pct > 1.5f * ten_pct + 0.3f;
+    return lower_pct > 1.5f * ten_pct + 0.3f ||
+           lower_pct * lower_pct - ten_pct * ten_pct >
+               EC_MC_MAX_MODEL_ERROR_PCT * EC_MC_MAX_MODEL_ERROR_PCT;
+}
+
+ec_status ec_magcal_check_model(const float *mag_ut, size_t n, int32_t model,
+                                float fit_error_pct, uint32_t *why)
+{
+    ec_magcal_result ten;
+    if (!why || (n > 0 && !mag_ut)) return EC_ERR_NULL;
+    if (model == EC_MAGCAL_MODEL_10 || n < (size_t)EC_MAGCAL_MODEL_10) return EC_OK;
+    /* no 10-element ellipsoid: nothing to compare with, the model stands */
+    if (ec_magcal_fit_algebraic(EC_MAGCAL_MODEL_10, mag_ut, n, 0.0f, &ten) != EC_OK) return EC_OK;
+    if (ec_magcal_model_too_simple(fit_error_pct, ten.fit_error_pct))
+        *why |= EC_MAGCAL_MODEL_TOO_SIMPLE;
+    return EC_OK;
 }
 
 const char *ec_magcal_reason_str(uint32_t bit)

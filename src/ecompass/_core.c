@@ -647,6 +647,7 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
     st = ec_magcal_fit((ec_magcal_model)model, mag, (size_t)n, field_ut, refine, &fit);
     if (st == EC_OK) st = ec_magcal_quality(mag, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
+    if (st == EC_OK) st = ec_magcal_check_model(mag, (size_t)n, fit.model, q.fit_error_pct, &why);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     if (st != EC_OK) return record(R_CALIBRATE, "(iOOk)", (int)st, Py_None, Py_None, 0ul);
@@ -714,6 +715,7 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     memset(&q, 0, sizeof q);
     st = ec_magcal_quality(m, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
+    if (st == EC_OK) st = ec_magcal_check_model(m, (size_t)n, model, q.fit_error_pct, &why);
     release_all(&bs);
     return record(R_QUALITY, "(iNk)", (int)st, figures_tuple(&q), (unsigned long)why);
 }

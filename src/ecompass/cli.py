@@ -632,8 +632,12 @@ def _emit_calibration(args, result) -> int:
             print(f"ecompass: {line}", file=sys.stderr)
         if result.candidates:
             best = result.candidates[0]
-            print(f"ecompass: closest to acceptance: model {best['model']} "
-                  f"({'; '.join(best['advice'])})", file=sys.stderr)
+            if best["reasons"]:
+                print(f"ecompass: closest to acceptance: model {best['model']} "
+                      f"({'; '.join(best['advice'])})", file=sys.stderr)
+            else:  # a forced model refused, beside one that passes
+                print(f"ecompass: closest to acceptance: model {best['model']}, accepted on "
+                      f"these samples (--model {best['model']})", file=sys.stderr)
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 

@@ -33,12 +33,13 @@ from ecompass.errors import InputError
 
 #: Reason words, one per EC_MAGCAL_* bit of the C core, plus the Python-side
 #: "saturated_samples" (more than SATURATED_LIMIT of the rows were clamped).
-#: EC_MAGCAL_MODEL_TOO_SIMPLE is left out: calibrate() decides it itself,
-#: comparing with the 10-element fit.
+#: The core adds EC_MAGCAL_MODEL_TOO_SIMPLE to every 4- or 7-element fit,
+#: forced or chosen, from the 10-element fit of the same samples
+#: (ec_magcal_check_model).
 _REASON_BITS = [_core.EC_MAGCAL_TOO_FEW_SAMPLES, _core.EC_MAGCAL_LOW_COVERAGE,
                 _core.EC_MAGCAL_FIELD_RANGE, _core.EC_MAGCAL_FIT_ERROR,
                 _core.EC_MAGCAL_SOFT_IRON, _core.EC_MAGCAL_FIT_FAILED,
-                _core.EC_MAGCAL_UNCERTAIN]
+                _core.EC_MAGCAL_UNCERTAIN, _core.EC_MAGCAL_MODEL_TOO_SIMPLE]
 SATURATED_LIMIT = 0.05
 MODELS = (_core.EC_MAGCAL_MODEL_4, _core.EC_MAGCAL_MODEL_7, _core.EC_MAGCAL_MODEL_10)
 #: MATLAB magcal's fitkind names for the models.
@@ -51,8 +52,6 @@ MAX_STATIC_WINDOW = 10_000
 _LIMITS = _core.magcal_default_limits()
 _MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples))
 _MAX_HEADING_SIGMA_DEG = _LIMITS.max_heading_sigma_deg
-# A 4- or 7-element fit is "too simple" when the 10-element fit of the same
-# samples fits much better: ec_magcal_model_too_simple() in the C core.
 
 
 @dataclass(frozen=True)
@@ -378,24 +377,31 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
             raise InputError(f"mag_ut: {b_used.shape[0]} usable samples; a {m}-element fit needs {m}")
         candidates = [m]
     saturated_reason = ["saturated_samples"] if n_sat > SATURATED_LIMIT * b.shape[0] else []
+    fit = lambda models: _calibrate_mag(  # noqa: E731
+        b_used, models, ref, refine, n_dropped, saturated_reason)
     if acc_used is not None:
         static, info = _static(acc_used, static_window)
         if info.n_static >= MIN_STATIC:
-            return _calibrate_aided(b_used, acc_used, static, info, candidates, ref, n_dropped,
-                                    saturated_reason, bool(fit_rotation),
-                                    -1.0 if frame == "android" else 1.0)
-        # Too few static samples for a dip figure to mean anything: judge by
-        # the magnetometer-only rules, and say so.
-        res = _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason)
-        return replace(res, fallback_reason="too_few_static_samples", n_static=int(info.n_static))
-    return _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason)
+            fit = lambda models: _calibrate_aided(  # noqa: E731
+                b_used, acc_used, static, info, models, ref, n_dropped, saturated_reason,
+                bool(fit_rotation), -1.0 if frame == "android" else 1.0)
+        else:
+            # Too few static samples for a dip figure to mean anything: judge
+            # by the magnetometer-only rules, and say so.
+            fit = lambda models, mag=fit: replace(  # noqa: E731
+                mag(models), fallback_reason="too_few_static_samples",
+                n_static=int(info.n_static))
+    res = fit(candidates)
+    if m != "auto" and "model_too_simple" in res.reasons:
+        # A forced model the data show too simple: the forced numbers stay
+        # the result, and the 10-element fit is shown beside them.
+        res = replace(res, candidates=_closest([res, fit([_core.EC_MAGCAL_MODEL_10])]))
+    return res
 
 
 def _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason):
     """The magnetometer-only path of calibrate()."""
     results = []
-    ten_error = None  # fit error of the 10-element fit, for model_too_simple
-    ten = _core.EC_MAGCAL_MODEL_10
     for m in candidates:
         out = _core.magcal_calibrate(m, b_used, ref, bool(refine))
         if out.status == _core.EC_ERR_DEGENERATE:  # no ellipsoid fits the samples
@@ -404,15 +410,6 @@ def _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason)
         if out.status:
             raise InputError(f"mag_ut: {_core.status_str(out.status)}")
         reasons = _reason_names(out.reasons) + saturated_reason
-        if m == ten:
-            ten_error = out.fit.fit_error_pct
-        elif b_used.shape[0] >= ten:
-            if ten_error is None:
-                out10 = _core.magcal_calibrate(ten, b_used, ref, False)
-                # nan: never too simple
-                ten_error = out10.fit.fit_error_pct if out10.status == _core.EC_OK else float("nan")
-            if _core.magcal_model_too_simple(out.fit.fit_error_pct, ten_error):
-                reasons.append("model_too_simple")
         res = _result(out.fit, out.figures, reasons, b_used.shape[0], n_dropped)
         if res.accepted:
             return res
@@ -498,7 +495,7 @@ def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated
     # The dip noise: the accelerometer's noise per axis over the 1 g level
     # (0 for unordered pose sets, where no noise floor is measured).
     bound = max(MAX_DIP_STD_DEG, DIP_NOISE_FACTOR * float(np.degrees(info.noise / info.gravity)))
-    results, ten_error = [], None
+    results = []
     for m in candidates:
         out = _core.magcal_aided(m, b, acc, static, ref, fit_rotation)
         if out.status == _core.EC_ERR_DEGENERATE:
@@ -527,10 +524,6 @@ def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated
         reasons += saturated_reason
         if fit.model != m:  # no m-element ellipsoid fitted: the sphere it fell back to
             reasons.append("fit_failed")
-        if m == _core.EC_MAGCAL_MODEL_10 and fit.model == m:
-            ten_error = fit.fit_error_pct
-        elif ten_error is not None and _core.magcal_model_too_simple(fit.fit_error_pct, ten_error):
-            reasons.append("model_too_simple")
         results.append(_result(
             fit, quality.figures, reasons, b.shape[0], n_dropped, heading_sigma_deg=sigma,
             refined=bool(out.aided),  # the aided fit reports whether it was kept

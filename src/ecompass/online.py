@@ -183,8 +183,7 @@ class OnlineCalibrator(_core.OnlineEngine):
             "aged_error_pct": float(info.aged_error_pct),
             "last_model": int(info.last_model),
             "last_reasons": [_core.magcal_reason_str(bit)
-                             for bit in _REASON_BITS + [_core.MAGCAL_MODEL_TOO_SIMPLE]
-                             if why & bit]
+                             for bit in _REASON_BITS if why & bit]
             + (["not_better_than_current"] if why & _core.ONLINE_NOT_BETTER else [])
             + (["dip_spread_too_high"] if why & _core.ONLINE_DIP_SPREAD else []),
             "last_aided": bool(info.last_aided), "n_static": int(info.n_static),

@@ -360,6 +360,53 @@ static void test_two_quadric_scales(buf *b)
     CHECK(picked_alt > 0 && picked_alt < 8); /* both happen */
 }
 
+/* A 4- or 7-element fit is checked against the 10-element fit of the same
+ * samples, forced or not. Full sphere, 1 uT of noise: off-diagonals of
+ * 0.03 leave 1.8 deg of heading error that a diagonal W^-1 cannot remove
+ * (tests/python/calib_peers.heading_rms_deg with the exact V), and fit
+ * errors of 2.7-3.4 % beside the 10-element fit's ~2 %: inside the ratio
+ * test (1.5 x 2 + 0.3), caught by the model error beside the noise. The
+ * right model (diagonal W for 7, W = I for 4) is never too simple. */
+static void test_lower_model_checked_against_ten(buf *b)
+{
+    int t, model, caught[2] = {0, 0};
+    const int trials = 10;
+    for (t = 0; t < trials; ++t)
+        for (model = 4; model <= 7; model += 3) {
+            ec_sim_config cfg = EC_SIM_CONFIG_DEFAULT;
+            ec_magcal_result fit;
+            ec_magcal_figures q;
+            uint32_t why = 0u;
+            cfg.mag_noise_ut = 1.0f;
+            cfg.hard_iron_ut.x = 150.0f, cfg.hard_iron_ut.y = -40.0f;
+            if (model == 7) cfg.soft_iron.m[0][0] = 1.1f, cfg.soft_iron.m[1][1] = 0.92f;
+            simulate(b, &cfg, EC_ORIENT_UNIFORM, (uint64_t)(500 + t), N);
+            CHECK(ec_magcal_fit(model, b->mag, N, 0.0f, 1, &fit) == EC_OK);
+            CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+            CHECK(ec_magcal_check_model(b->mag, N, model, q.fit_error_pct, &why) == EC_OK);
+            CHECK(why == 0u); /* the model the data were made with */
+            cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.03f;
+            cfg.soft_iron.m[1][2] = cfg.soft_iron.m[2][1] = -0.03f;
+            simulate(b, &cfg, EC_ORIENT_UNIFORM, (uint64_t)(500 + t), N);
+            CHECK(ec_magcal_fit(model, b->mag, N, 0.0f, 1, &fit) == EC_OK);
+            CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
+            why = EC_MAGCAL_LOW_COVERAGE; /* ORed into, not replaced */
+            CHECK(ec_magcal_check_model(b->mag, N, model, q.fit_error_pct, &why) == EC_OK);
+            CHECK(why & EC_MAGCAL_LOW_COVERAGE);
+            caught[model == 7] += (why & EC_MAGCAL_MODEL_TOO_SIMPLE) != 0u;
+        }
+    printf("0.03 off-diagonals: too simple for 4 in %d, for 7 in %d of %d sets\n", caught[0],
+           caught[1], trials);
+    CHECK(caught[0] == trials && caught[1] == trials);
+    {
+        uint32_t why = 0u;
+        CHECK(ec_magcal_check_model(b->mag, N, 10, 50.0f, &why) == EC_OK && why == 0u);
+        CHECK(ec_magcal_check_model(b->mag, 9, 7, 50.0f, &why) == EC_OK && why == 0u);
+        CHECK(ec_magcal_check_model(NULL, N, 7, 1.0f, &why) == EC_ERR_NULL);
+        CHECK(ec_magcal_check_model(b->mag, N, 7, 1.0f, NULL) == EC_ERR_NULL);
+    }
+}
+
 static void test_bad_input(buf *b)
 {
     ec_magcal_result fit;
@@ -390,6 +437,7 @@ int main(void)
     test_job_is_decidable_before_it_is_done(b);
     test_job_takes_appended_samples(b);
     test_two_quadric_scales(b);
+    test_lower_model_checked_against_ten(b);
     test_bad_input(b);
     free(b);
     return CHECK_REPORT("test_magcal");

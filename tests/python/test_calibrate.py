@@ -266,3 +266,59 @@ def test_ten_element_fit_as_good_as_the_best_normalisation(kind, n, noise):
         peers.append(row)
     best = np.nanmin(np.nanmedian(np.array(peers), axis=0))
     assert np.median(ours) <= 1.05 * best, (np.median(ours), np.nanmedian(np.array(peers), axis=0))
+
+
+# ---- a forced lower model is checked against the 10-element fit ----
+
+def _forced_trials(kind, trials, seed0, **w):
+    """Seeded sets of N = 1000, noise U(0.3, 1) uT, |V| <= 500 uT, W from
+    random_distortion(**w), with the seed of the independent heading check."""
+    for trial in range(trials):
+        rng = np.random.default_rng([seed0, trial])
+        sc = scenario(kind, 1000, rng, v_max_ut=500.0, noise_ut=float(rng.uniform(0.3, 1.0)), **w)
+        yield trial, sc, int(rng.integers(0, 2 ** 63))
+
+
+def _heading(sc, cal, seed):
+    return heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, cal.hard_iron_ut,
+                           cal.inv_soft_iron, np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("aided", [False, True])
+@pytest.mark.parametrize("model", [4, 7])
+def test_forced_lower_model_never_a_false_accept_on_handheld(model, aided):
+    """Hand-held sets (tilt <= 75 deg: 70-76 % coverage, which the 4- and
+    7-element coverage bound admits) with off-diagonals up to 0.05: before,
+    the aided path skipped the 10-element comparison when the model was
+    forced, and the ratio test alone (1.5 x + 0.3) let 1.5-2 % of model
+    error through beside 1-2 % of noise. On these 40 seeds 4 / 7 had 1 / 7
+    (magnetometer only) and 6 / 23 (aided) accepts with a heading RMS above
+    2 deg on independent orientations; now none."""
+    false_accepts = []
+    for trial, sc, seed in _forced_trials("handheld", 40, 1313, w_scale=0.1, w_offdiag=0.05):
+        cal = ecompass.calibrate(sc.mag_ut.astype(np.float32), model=model,
+                                 accel=sc.accel_g if aided else None)
+        assert cal.model == model  # the forced model's numbers, accepted or not
+        if cal.accepted and _heading(sc, cal, seed) > 2.0:
+            false_accepts.append(trial)
+        if "model_too_simple" in cal.reasons:  # the model the data ask for, shown beside
+            assert sorted(c["model"] for c in cal.candidates) == [model, 10]
+    assert false_accepts == []
+
+
+@pytest.mark.parametrize("aided", [False, True])
+@pytest.mark.parametrize("kind", ["handheld", "full"])
+@pytest.mark.parametrize("model", [4, 7])
+def test_forced_right_lower_model_is_not_too_simple(model, kind, aided):
+    """The counter-check: W = I for 4, a diagonal W (+-30 %) for 7. The
+    10-element comparison never refuses the model the data were made with,
+    and every such fit that is good (heading RMS <= 1 deg) and covers the
+    model's 70 % is accepted (400 seeds per cell measured: at most 3 of 400
+    hand-held ones refused, all for coverage under 70 %, before and after)."""
+    for trial, sc, seed in _forced_trials(kind, 25, 1414, w_scale=0.0 if model == 4 else 0.3,
+                                          w_offdiag=0.0):
+        cal = ecompass.calibrate(sc.mag_ut.astype(np.float32), model=model,
+                                 accel=sc.accel_g if aided else None)
+        assert "model_too_simple" not in cal.reasons, (trial, cal.fit_error_pct)
+        if _heading(sc, cal, seed) <= 1.0 and cal.coverage_pct >= 70.0:
+            assert cal.accepted, (trial, cal.reasons)

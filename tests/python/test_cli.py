@@ -313,3 +313,38 @@ def test_calibrate_bad_input(content, extra, fragment, tmp_path, capsys):
     assert code == 2 and stdout == ""
     assert len(err.strip().splitlines()) == 1 and fragment in err, err
     assert not out.exists()
+
+
+def test_calibrate_refuses_a_forced_model_the_data_show_too_simple(tmp_path, capsys):
+    """--model 7 on a hand-held log (tilt <= 75 deg, 0.5 uT) with
+    off-diagonal soft iron: the diagonal fit passes every other bound, but
+    leaves 3.2 deg of heading RMS on independent orientations. The default
+    (aided) run used to accept it (exit 0); now both paths refuse it like
+    any refused fit: exit 1,
+    the reason named, the forced numbers in the JSON with model 10 beside
+    them, and no firmware export without --force."""
+    from calib_peers import heading_rms_deg, scenario
+    sc = scenario("handheld", 1000, np.random.default_rng([77, 2]), v_max_ut=300.0,
+                  noise_ut=0.5, w_scale=0.1, w_offdiag=0.05)
+    log = tmp_path / "handheld.csv"
+    rows = np.column_stack([sc.accel_g, sc.mag_ut])
+    log.write_text("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n" +
+                   "".join(",".join(f"{x:.9g}" for x in r) + "\n" for r in rows))
+    for extra in ([], ["--no-aided"]):
+        code, out, err = run(["calibrate", "--model", "7", *extra, str(log)], capsys)
+        data = json.loads(out)
+        assert code == 1 and data["model"] == 7 and not data["accepted"]
+        assert "model_too_simple" in data["reasons"]
+        assert [c["model"] for c in data["candidates"]][0] == 10
+        assert heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, data["hard_iron_ut"],
+                               data["inv_soft_iron"], np.random.default_rng(1)) > 2.0
+        assert any("model_too_simple" in line for line in err.splitlines())
+        assert "closest to acceptance: model 10" in err
+    header = tmp_path / "ec_cal.h"
+    code, out, err = run(["calibrate", "--model", "7", "--format", "c", "-o", str(header),
+                          str(log)], capsys)
+    assert code == 1 and not header.exists() and out == ""
+    assert len(err.splitlines()) == 1 and "model_too_simple" in err
+    code, _, err = run(["calibrate", "--model", "7", "--format", "c", "--force", "-o",
+                        str(header), str(log)], capsys)
+    assert code == 1 and "NOT ACCEPTED (model_too_simple)" in header.read_text()

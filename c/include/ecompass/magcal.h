@@ -206,12 +206,27 @@ enum {
 
 /**
  * 1 when a 4- or 7-element fit with fit error @p lower_pct is too simple
- * for data whose 10-element fit error is @p ten_pct: lower > 1.5 ten + 0.3 %.
- * With noise alone the three fit errors agree within ~15 % at 30 samples;
- * a soft iron the lower model cannot express shows as a several-fold gap and
- * degrees of heading error (bench/bench_calibrate.py).
+ * for data whose 10-element fit error is @p ten_pct: lower > 1.5 ten + 0.3 %,
+ * or sqrt(lower^2 - ten^2) > 1 %. With noise alone the three fit errors
+ * agree within ~15 % at 30 samples; a soft iron the lower model cannot
+ * express shows as a gap: the second test measures it beside the noise
+ * (the two add in quadrature), 1 % of it with 1.2-1.7 deg of heading error.
  */
 int ec_magcal_model_too_simple(float lower_pct, float ten_pct);
+
+/**
+ * The check a 4- or 7-element fit gets whether chosen or forced: ORs
+ * EC_MAGCAL_MODEL_TOO_SIMPLE into @p why when ec_magcal_model_too_simple()
+ * holds against the 10-element algebraic fit of the same samples. Adds
+ * nothing for @p model 10, fewer than 10 samples, or samples no 10-element
+ * ellipsoid fits.
+ * @param mag_ut         [n][3] raw magnetometer, uT, finite (as fitted)
+ * @param fit_error_pct  the lower fit's fit error on these samples, %
+ * @return EC_OK, or EC_ERR_NULL (why, or mag_ut with n > 0)
+ */
+/* Stack: <= 1200 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+ec_status ec_magcal_check_model(const float *mag_ut, size_t n, int32_t model,
+                                float fit_error_pct, uint32_t *why);
 
 /**
  * Algebraic fit of @p model (4, 7 or 10) to n samples.
