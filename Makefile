@@ -117,6 +117,7 @@ bench: $(STAMP) test-c
 	$(VPY) bench/bench_simulate.py --c-bench build/host/bench/c/bench_sim
 	$(VPY) bench/bench_compass.py --build build/host --arm-build build/arm
 	$(VPY) bench/bench_calibrate.py
+	$(VPY) bench/bench_forced_model.py
 	$(VPY) bench/bench_online.py --build build/host
 	$(VPY) bench/bench_online_latency.py --build build/host
 	$(VPY) bench/bench_m4f.py
