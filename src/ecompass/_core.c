@@ -655,15 +655,6 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
                   (unsigned long)why);
 }
 
-/* magcal_model_too_simple(lower_pct, ten_pct) -> bool */
-static PyObject *py_magcal_model_too_simple(PyObject *self, PyObject *args)
-{
-    float lower, ten;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "ff", &lower, &ten)) return NULL;
-    return PyBool_FromLong(ec_magcal_model_too_simple(lower, ten));
-}
-
 /* static_adapt(accel, out uint8, half_window) -> StaticInfo */
 static PyObject *py_static_adapt(PyObject *self, PyObject *args)
 {
@@ -1019,7 +1010,6 @@ static PyMethodDef methods[] = {
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
     {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
-    {"magcal_model_too_simple", py_magcal_model_too_simple, METH_VARARGS, "magcal_model_too_simple(lower_pct, ten_pct) -> bool"},
     {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
     {"accelcal_fit", py_accelcal_fit, METH_VARARGS, "accelcal_fit(model, accel) -> AccelCal"},
