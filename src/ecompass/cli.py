@@ -236,7 +236,8 @@ def _build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--model", default="auto",
                      choices=["auto", "4", "7", "10", "eye", "diag", "sym"],
                      help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
-                          "plus symmetric W^-1; auto: the highest that passes acceptance (default)")
+                          "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
+                          "A forced 4 or 7 passes the same checks, model_too_simple included")
     cal.add_argument("--field-ut", type=_positive, metavar="B",
                      help="reference field strength: scale W^-1 so that |Bc| = B "
                           "(default: det W^-1 = 1)")
