@@ -647,20 +647,12 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
     st = ec_magcal_fit((ec_magcal_model)model, mag, (size_t)n, field_ut, refine, &fit);
     if (st == EC_OK) st = ec_magcal_quality(mag, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
+    if (st == EC_OK) st = ec_magcal_check_model(mag, (size_t)n, fit.model, q.fit_error_pct, &why);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     if (st != EC_OK) return record(R_CALIBRATE, "(iOOk)", (int)st, Py_None, Py_None, 0ul);
     return record(R_CALIBRATE, "(iNNk)", (int)st, fit_tuple(&fit), figures_tuple(&q),
                   (unsigned long)why);
-}
-
-/* magcal_model_too_simple(lower_pct, ten_pct) -> bool */
-static PyObject *py_magcal_model_too_simple(PyObject *self, PyObject *args)
-{
-    float lower, ten;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "ff", &lower, &ten)) return NULL;
-    return PyBool_FromLong(ec_magcal_model_too_simple(lower, ten));
 }
 
 /* static_adapt(accel, out uint8, half_window) -> StaticInfo */
@@ -714,6 +706,7 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     memset(&q, 0, sizeof q);
     st = ec_magcal_quality(m, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
+    if (st == EC_OK) st = ec_magcal_check_model(m, (size_t)n, model, q.fit_error_pct, &why);
     release_all(&bs);
     return record(R_QUALITY, "(iNk)", (int)st, figures_tuple(&q), (unsigned long)why);
 }
@@ -1017,7 +1010,6 @@ static PyMethodDef methods[] = {
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
     {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
-    {"magcal_model_too_simple", py_magcal_model_too_simple, METH_VARARGS, "magcal_model_too_simple(lower_pct, ten_pct) -> bool"},
     {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
     {"accelcal_fit", py_accelcal_fit, METH_VARARGS, "accelcal_fit(model, accel) -> AccelCal"},

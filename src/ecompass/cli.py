@@ -236,7 +236,8 @@ def _build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--model", default="auto",
                      choices=["auto", "4", "7", "10", "eye", "diag", "sym"],
                      help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
-                          "plus symmetric W^-1; auto: the highest that passes acceptance (default)")
+                          "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
+                          "A forced 4 or 7 passes the same checks, model_too_simple included")
     cal.add_argument("--field-ut", type=_positive, metavar="B",
                      help="reference field strength: scale W^-1 so that |Bc| = B "
                           "(default: det W^-1 = 1)")
@@ -632,8 +633,12 @@ def _emit_calibration(args, result) -> int:
             print(f"ecompass: {line}", file=sys.stderr)
         if result.candidates:
             best = result.candidates[0]
-            print(f"ecompass: closest to acceptance: model {best['model']} "
-                  f"({'; '.join(best['advice'])})", file=sys.stderr)
+            if best["reasons"]:
+                print(f"ecompass: closest to acceptance: model {best['model']} "
+                      f"({'; '.join(best['advice'])})", file=sys.stderr)
+            else:  # a forced model refused, beside one that passes
+                print(f"ecompass: closest to acceptance: model {best['model']}, accepted on "
+                      f"these samples (--model {best['model']})", file=sys.stderr)
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
