@@ -494,9 +494,8 @@ ec_status ec_online_step(ec_online *e, ec_online_event *event)
     } else if (!e->fitting) {
         /* without a current calibration rounds run back to back: the first
          * calibration is what the user waits for (a round every 50 updates
-         * took a median of 346 updates to it, back to back 328; 320 with the
-         * uncertainty pass visiting 1.5x the slice; 332 with the two-scale
-         * 10-element fit's extra pass) */
+         * took a median of 346 updates to it, back to back 328; now 314,
+         * bench/bench_online_latency.py) */
         const uint32_t every = e->have_cal && !e->stale
                                    ? e->cfg.fit_interval
                                    : 1u;
