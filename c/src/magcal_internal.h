@@ -104,12 +104,13 @@ static inline int ec_mc_model_index(int32_t model) { return model == 4 ? 0 : mod
 
 /* ---- magcal_job.c --------------------------------------------------------------- */
 
-/* The job's stages (ec_magcal_job.phase), in order: mean, radius, fold,
- * the two quadric solves, the pick between them, fit error, coverage,
- * then the uncertainty, and the reported-only field spread and wobble. */
+/* The job's stages (ec_magcal_job.phase), in the order they run: mean,
+ * radius, fold, the two quadric solves, the pick between them, fit error,
+ * coverage, the uncertainty, then the reported-only field spread and
+ * wobble (from J_DEV on the job is decidable). */
 enum {
-    J_MEAN, J_R2, J_FOLD, J_SOLVE, J_SOLVE_ALT, J_PICK, J_ERR, J_COVER, J_DEV,
-    J_WMEAN, J_WR2, J_WFOLD, J_WSOLVE, J_UNC, J_UNCFIN, J_DONE
+    J_MEAN, J_R2, J_FOLD, J_SOLVE, J_SOLVE_ALT, J_PICK, J_ERR, J_COVER, J_UNC, J_UNCFIN,
+    J_DEV, J_WMEAN, J_WR2, J_WFOLD, J_WSOLVE, J_DONE
 };
 
 /* ---- magcal_linalg.c ---------------------------------------------------------- */

@@ -208,8 +208,7 @@ static void stage(ec_magcal_job *j, size_t visits)
         j->acc = 0.0f;
         j->phase = J_DEV;
         break;
-    default:
-        job_finish(j, EC_ERR_STATE);
+    default: /* unreachable: ec_magcal_job_step calls valid stages only */
         break;
     }
 }
@@ -242,7 +241,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
     size_t left = (max_samples ? max_samples : 1u) * 64u; /* budget */
     int first = 1;
     if (!j || j->phase == J_DONE) return 0;
-    while (j->phase != J_DONE && j->phase >= 0 && j->phase < J_DONE) {
+    while (j->phase >= 0 && j->phase < J_DONE) {
         const size_t per = COST[j->phase].per_sample, once = COST[j->phase].once;
         const size_t todo = per ? j->raw.n - j->next : 0; /* samples left in the pass */
         size_t visits = per ? (left < todo * per ? left / per : todo) : 0, cost = visits * per;
@@ -264,8 +263,7 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
 
 int ec_magcal_job_decidable(const ec_magcal_job *j)
 {
-    /* the phases after the uncertainty's (J_UNCFIN moves on to J_DEV) */
-    return j && (j->phase == J_DONE || (j->phase >= J_DEV && j->phase <= J_WSOLVE));
+    return j && j->phase >= J_DEV && j->phase <= J_DONE; /* the stages after the uncertainty */
 }
 
 int ec_magcal_job_extend(ec_magcal_job *j, size_t n)
