@@ -305,13 +305,13 @@ ec_status ec_online_update_accel(ec_online *e, const float b[3], const float *ac
         slot = !full ? e->count : here < e->count ? here : shared;
     }
     store(e, slot, b, q, r);
-    /* appended while the round's first fit is still folding: into its
-     * snapshot too, so the round does not decide on samples a fold-length
-     * old (the buffer only appends until full, so the snapshot is its
-     * prefix) */
-    if (e->fitting && slot == e->round_count && e->round_next == 1 && !e->aided_running &&
-        !e->figures_pending) {
-        memcpy(e->snap + 3u * slot, b, 3u * sizeof *b);
+    /* appended while the round's first fit is still folding (the job
+     * refuses once past its fold, and reads no slot beyond its count):
+     * into its snapshot too, so the round does not decide on samples a
+     * fold-length old (the buffer only appends until full, so the
+     * snapshot is its prefix) */
+    if (e->fitting && slot == e->round_count && e->round_next == 1) {
+        memcpy(e->snap + 3u * slot, b, 3u * sizeof *b); /* what extend checks */
         memcpy(e->snapq + 3u * slot, q, 3u * sizeof *q);
         if (ec_magcal_job_extend(&e->job, slot + 1u)) {
             e->round_count++;
