@@ -27,7 +27,6 @@ int main(void)
     cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.04f;
     cfg.mag_noise_ut = 0.3f, cfg.accel_noise_g = 0.005f;
     ec_sim_rng_seed(&rng, 21u);
-    /* a 60 deg cap: where the dip term matters */
     CHECK(ec_sim_batch_random(EC_FRAME_NED, &cfg, EC_ORIENT_UNIFORM, N, &rng, &o) == EC_OK);
     for (i = 0; i < N; ++i) {
         const float *a = acc + 3 * i;
