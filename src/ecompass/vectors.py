@@ -12,6 +12,26 @@ from ecompass.scenarios import Scenario
 from ecompass.validate import ecompass_inputs, to_counts
 
 
+def c_identifier(name: str) -> str:
+    """The C prefix of a scenario's names: its ASCII letters and digits
+    upper-cased, each run of anything else one underscore, none at the ends;
+    V_ before a leading digit or when nothing is left. So always a valid
+    identifier and never one C reserves by its underscores (_X, __x);
+    "ned-euler" gives NED_EULER. Distinct names can share a prefix ("a-b",
+    "A_B"): one header per test file, or names that differ in letters."""
+    ident = re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_").upper()
+    return ident if ident[:1].isalpha() else "V_" + ident if ident else "V"
+
+
+def c_comment_text(text: str) -> str:
+    """``text`` safe inside a C block comment: printable ASCII kept, any
+    other character as \\uXXXX, and '*/' and '/*' broken by a backslash, so
+    the comment can neither end early nor nest (-Wcomment)."""
+    out = "".join(c if " " <= c <= "~" else
+                  f"\\u{ord(c):04x}" if ord(c) < 0x10000 else f"\\U{ord(c):08x}" for c in text)
+    return out.replace("*/", "*\\/").replace("/*", "/\\*")
+
+
 def _rows(a, fmt):
     return ",\n".join("    {" + ", ".join(fmt(x) for x in row) + "}" for row in np.atleast_2d(a))
 
@@ -31,7 +51,7 @@ def export_header(s: Scenario, n: int) -> str:
     sim, accel, mag = ecompass_inputs(s, n)
     n = len(accel)
     att = attitude(s.frame, accel, mag)
-    ident = re.sub(r"[^A-Za-z0-9]", "_", s.name).upper()
+    ident = c_identifier(s.name)
     frame = {"ned": "EC_FRAME_NED", "android": "EC_FRAME_ANDROID", "win8": "EC_FRAME_WIN8"}[s.frame]
     where = (f"orientations {s.orientations}" if s.motion is None else
              f"motion {s.motion} at {s.odr_hz:g} Hz")
@@ -39,7 +59,7 @@ def export_header(s: Scenario, n: int) -> str:
     if parts:  # the datasheet noise, LSB and range act on top of the sigmas below
         where += f", preset {'+'.join(parts)}"
     return f"""/* Test vectors exported by `ecompass export-vectors` from scenario
- * "{s.name}" ({s.frame}, {where}, seed {s.seed}, B {s.field_ut:g} uT,
+ * "{c_comment_text(s.name)}" ({s.frame}, {where}, seed {s.seed}, B {s.field_ut:g} uT,
  * inclination {s.inclination_deg:g} deg, accel noise {s.accel_noise_g:g} g, mag noise
  * {s.mag_noise_ut:g} uT). Inputs: accelerometer (g) and calibrated magnetometer (uT) in
  * the frame's convention, and their counts ({s.counts_per_g:g}/g, {s.counts_per_ut:g}/uT).

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import c_header
 from ecompass.scenarios import load_suite
 from test_faults import TOML_VALUES, _check_generated, _toml, assert_refused, run
 
@@ -242,9 +243,13 @@ def test_the_band_fails_an_ecompass_without_tilt_compensation():
     assert all(not r.passed and "heading_rms_ratio" in " ".join(r.failures) for r in rep.results)
 
 
-def test_exported_vectors_name_the_motion_and_presets(capsys):
+def test_exported_vectors_name_the_motion_and_presets(tmp_path, capsys):
     code, out, _ = run(["export-vectors", "--scenario", "real-vehicle-fxos8700cq-capetown-disturbed",
                         "--n", "4"], capsys)
     # it used to say "orientations uniform" for a trajectory with datasheet noise
     assert code == 0 and "motion vehicle at 20 Hz, preset fxos8700cq" in out
     assert "orientations uniform" not in out.split("*/")[0]
+    if c_header.HAVE_CC:  # and the header compiles
+        (tmp_path / "v.h").write_text(out)
+        names, _ = c_header.names_defined(tmp_path / "v.h", tmp_path)
+        assert "REAL_VEHICLE_FXOS8700CQ_CAPETOWN_DISTURBED_HEADING_DEG" in names

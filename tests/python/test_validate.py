@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+import c_header
 import ecompass
 from ecompass.cli import main
 
@@ -256,6 +257,34 @@ def test_export_vectors_bad_input(capsys):
     assert code == 2 and "no scenario 'nope'" in err
     code, _, err = run(["export-vectors", "--scenario", "cal-hard-full"], capsys)
     assert code == 2 and "calibration scenario" in err
+
+
+SUFFIXES = ("_VECTORS_H", "_N", "_FRAME", "_ACCEL_G", "_MAG_UT", "_ACCEL_COUNTS", "_MAG_COUNTS",
+            "_HEADING_DEG", "_ROLL_DEG", "_PITCH_DEG", "_STATUS")
+
+
+@pytest.mark.skipif(not c_header.HAVE_CC, reason="needs a C compiler")
+@pytest.mark.parametrize("name, ident", [
+    ("ned-euler", "NED_EULER"),
+    ("x */ int injected(void) { return 42; } /*", "X_INT_INJECTED_VOID_RETURN_42"),
+    ("1st-board", "V_1ST_BOARD"),
+    ("\u00fcn\u00efcode", "N_CODE"),
+    ("/*/", "V"),
+    ("ok\u001b[2J\u001b]0;pwned\u0007\nnext line", "OK_2J_0_PWNED_NEXT_LINE"),
+])
+def test_exported_header_compiles_and_defines_only_its_own_names_whatever_the_name(
+        name, ident, tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_text(f"[[scenario]]\nname = {json.dumps(name)}\nn = 10\n")
+    header = tmp_path / "v.h"
+    code, _, err = run(["export-vectors", "--suite", str(suite), "--scenario", name, "--n", "3",
+                        "-o", str(header)], capsys)
+    assert code == 0, err
+    text = header.read_text(encoding="ascii")  # escapes, not raw bytes
+    assert "\x1b" not in text
+    names, body = c_header.names_defined(header, tmp_path)
+    assert names == {ident + s for s in SUFFIXES}
+    assert "injected" not in body and "return" not in body  # nothing of the name is code
 
 
 def test_dip_figures_agree_with_the_truth_in_direction():
