@@ -179,11 +179,20 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
         if len(got["heading_deg"]) != len(accel_g):
             raise AlgorithmError(f"malformed output: {len(got['heading_deg'])} rows for "
                                  f"{len(accel_g)} inputs")
+        header = read_header("<output>", out)
         status = None
-        if "status" in read_header("<output>", out):
-            import csv
-            rows = list(csv.DictReader(io.StringIO(out.lstrip("\ufeff"))))
-            status = np.array([0 if (r.get("status") or "ok").strip() == "ok" else 1 for r in rows])
+        if "status" in header:
+            # the rows the numbers were read from: np.loadtxt's rules for both
+            # (blank and '#' comment lines skipped, a '#' ends a row)
+            import warnings
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # "input contained no data", "line N"
+                    words = np.loadtxt(io.StringIO(out), dtype=str, delimiter=",", skiprows=1,
+                                       usecols=[header.index("status")], ndmin=1)
+            except ValueError as exc:
+                raise AlgorithmError(f"malformed output: status: {exc}") from None
+            status = np.array([0 if w.strip() in ("ok", "") else 1 for w in words], np.int64)
         return dict(got, status=status)
     run.__name__ = f"command: {cmd}"
     return run
@@ -327,8 +336,14 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     if heading.shape[0] != accel.shape[0]:
         return ScenarioResult(s.name, s.kind, s.frame, False,
                               [f"malformed output: {heading.shape[0]} headings for {accel.shape[0]} inputs"], {})
-    status = _get(out, "status")
     flagged = ~np.isfinite(heading)
+    for name in ("status", "roll_deg", "pitch_deg", "inclination_deg"):
+        val = _get(out, name)
+        if val is not None and np.size(val) != accel.shape[0]:
+            return ScenarioResult(s.name, s.kind, s.frame, False,
+                                  [f"malformed output: {np.size(val)} {name} for "
+                                   f"{accel.shape[0]} inputs"], {})
+    status = _get(out, "status")
     if status is not None:
         flagged |= np.asarray(status).reshape(-1) != 0
     n = len(sim)

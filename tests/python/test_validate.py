@@ -112,6 +112,28 @@ def test_external_status_is_read_after_a_byte_order_mark(tmp_path):
     assert out["status"] is not None and list(out["status"]) == [1] * 5
 
 
+def test_external_output_with_comment_lines_reads_status_on_the_rows_of_its_headings(
+        tmp_path, capsys):
+    # '#' lines are skipped for heading_deg, so they must be for status too
+    cmd = (f"{PY} -m ecompass heading --frame $ECOMPASS_FRAME - | "
+           "sed -e '1a # produced by ext' -e '$a # end' -e 's/,ok$/,ok # fine/'")
+    code, out, err = run(["validate", "--only", "ecompass", "--frame", "ned",
+                          "--ecompass-cmd", cmd], capsys)
+    n = sum(s.kind == "ecompass" and s.frame == "ned" for s in ecompass.default_suite())
+    assert out.strip().splitlines()[-1] == f"{n} passed, 0 failed", out + err
+    assert code == 0
+
+
+def test_python_ecompass_status_of_another_length_fails_that_scenario_only():
+    def short_status(frame, accel, mag):  # a Python eCompass, status one short
+        att = ecompass.attitude(frame, accel, mag)
+        return {"heading_deg": att.heading_deg, "status": att.status[:-1]}
+    suite = [ecompass.Scenario("a", n=10), ecompass.Scenario("b", n=10, frame="win8")]
+    rep = ecompass.validate(ecompass=short_status, suite=suite)
+    assert [r.passed for r in rep.results] == [False, False]
+    assert all("malformed output" in r.failures[0] for r in rep.results)
+
+
 CAL_SCRIPT = """
     import json, sys
     import numpy as np
