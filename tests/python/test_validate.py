@@ -167,6 +167,55 @@ def test_crashing_hanging_and_malformed_commands_fail_without_stalling(tmp_path,
     assert code == 1 and "exited with status 3" in out
 
 
+def _gone(pid: int) -> bool:
+    """The process has exited (absent, or a zombie waiting for its reaper)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] in ("Z", "X")
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("body, timeout_s, fragment", [
+    # a grandchild (double fork) and the shell's own child, both still running at the timeout
+    ("(sleep 300 & echo $! > {pids}); sleep 299 & echo $! >> {pids}; wait", 1.0, "timed out"),
+    # a background child with its own stdio, still running when the command exits 0
+    ("sleep 298 < /dev/null > /dev/null 2>&1 & echo $! > {pids}", 60.0, None),
+])
+def test_a_command_leaves_no_process_behind(tmp_path, body, timeout_s, fragment):
+    from ecompass.errors import AlgorithmError
+    from ecompass.shell import run_checked
+    pids = tmp_path / "pids"
+    cmd = body.format(pids=pids)
+    if fragment:
+        with pytest.raises(AlgorithmError, match=fragment):
+            run_checked(cmd, "command", timeout_s)
+    else:
+        assert run_checked(cmd, "command", timeout_s) == b""
+    started = [int(x) for x in pids.read_text().split()]
+    assert started
+    import time
+    t_end = time.monotonic() + 20  # SIGKILL is prompt; the bound holds under load
+    while not all(map(_gone, started)) and time.monotonic() < t_end:
+        time.sleep(0.05)
+    assert all(map(_gone, started)), started
+
+
+def test_a_flood_of_output_fails_that_scenario_in_bounded_memory(tmp_path):
+    import resource
+    suite = tmp_path / "s.toml"
+    suite.write_text('[[scenario]]\nname = "a"\nn = 20\n[[scenario]]\nname = "b"\nn = 20\n')
+
+    def one_gib():  # the run and the command under 1 GiB of address space
+        resource.setrlimit(resource.RLIMIT_AS, (2**30, 2**30))
+    proc = subprocess.run([PY, "-m", "ecompass", "validate", "--suite", str(suite),
+                           "--ecompass-cmd", "cat > /dev/null; yes 1", "--timeout-s", "600"],
+                          capture_output=True, text=True, preexec_fn=one_gib, timeout=900)
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stdout.count("malformed output: command printed more than 64 MiB") == 2
+
+
 def test_json_matches_the_table(capsys):
     code, table, _ = run(["validate", "--frame", "ned"], capsys)
     code_j, out, _ = run(["validate", "--frame", "ned", "--json"], capsys)
