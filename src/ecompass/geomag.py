@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import math
+import numbers
 import warnings
 from dataclasses import dataclass
 from typing import Optional, Tuple, Union
@@ -56,8 +57,16 @@ def _model():
     return _MODEL_CACHE[0]
 
 
+#: Years accepted, 1900 to 2100 whole (decimal years below MAX_YEAR + 1): the
+#: model extrapolates its secular variation outside its 5 years (with a
+#: warning); beyond these it would be centuries.
+MIN_YEAR, MAX_YEAR = 1900, 2100
+
+
 def decimal_year(date: DateLike) -> float:
-    """YYYY-MM-DD, a datetime.date or a decimal year; None is today (UTC)."""
+    """YYYY-MM-DD, a datetime.date or a decimal year, in the years MIN_YEAR
+    to MAX_YEAR; None is today (UTC)."""
+    where = f"date: expected YYYY-MM-DD or a decimal year, in the years {MIN_YEAR}-{MAX_YEAR}"
     if date is None:
         date = _dt.datetime.now(_dt.timezone.utc).date()
     if isinstance(date, str):
@@ -68,20 +77,34 @@ def decimal_year(date: DateLike) -> float:
     if isinstance(date, _dt.datetime):
         date = date.date()
     if isinstance(date, _dt.date):
+        if not MIN_YEAR <= date.year <= MAX_YEAR:  # and year + 1 stays a date
+            raise InputError(f"{where}, got {date.isoformat()}")
         start = _dt.date(date.year, 1, 1)
         days = (_dt.date(date.year + 1, 1, 1) - start).days
-        return date.year + (date - start).days / days
-    if isinstance(date, bool) or not isinstance(date, (int, float)) or not math.isfinite(date) \
-            or not 1900.0 <= date <= 2100.0:
-        raise InputError(f"date: expected YYYY-MM-DD or a decimal year in [1900, 2100], got {date!r}")
-    return float(date)
+        year = date.year + (date - start).days / days
+    elif isinstance(date, bool) or not isinstance(date, numbers.Real):
+        raise InputError(f"{where}, got {date!r}")
+    else:
+        try:
+            year = float(date)
+        except OverflowError:  # an int beyond float
+            raise InputError(f"{where}, got an integer beyond a float") from None
+    if not (math.isfinite(year) and MIN_YEAR <= year < MAX_YEAR + 1):
+        raise InputError(f"{where}, got "
+                         f"{date.isoformat() if isinstance(date, _dt.date) else repr(date)}")
+    return year
 
 
 def _coord(value, lo, hi, name, unit):
+    if isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real):
+        raise InputError(f"{name}: expected a real number, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
         raise InputError(f"{name}: expected a number, got {value!r}") from None
+    except OverflowError:  # an int beyond float
+        raise InputError(f"{name}: must lie in [{lo:g}, {hi:g}] {unit}, got an integer "
+                         "beyond a float") from None
     if not (math.isfinite(x) and lo <= x <= hi):
         raise InputError(f"{name}: must lie in [{lo:g}, {hi:g}] {unit}, got {value!r}")
     return x

@@ -434,8 +434,12 @@ def load_suite(path) -> List[Scenario]:
     text = read_text(path)
     try:
         doc = tomllib.loads(text)
+    except RecursionError:  # arrays or tables nested about 1000 deep
+        raise InputError(f"{path}: TOML nested too deeply") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
+    except ValueError:  # Python's bound on int(): more than 4300 digits
+        raise InputError(f"{path}: not valid TOML (an integer of more than 4300 digits)") from None
     tables = doc.get("scenario", [])
     if not isinstance(tables, list) or not tables:
         raise InputError(f"{path}: no [[scenario]] tables")

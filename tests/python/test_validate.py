@@ -367,3 +367,50 @@ def test_dip_figures_agree_with_the_truth_in_direction():
     for r in accepted:
         assert r.metrics["dip_agrees_with_truth"], r.name
         assert r.metrics["dip_std_deg"] < r.metrics["raw_dip_std_deg"]
+
+
+def one_line_refusal(result, *fragments):
+    code, _, err = result
+    assert code == 2 and err.count("\n") == 1 and err.startswith("ecompass: error: "), err
+    for fragment in fragments:
+        assert fragment in err, err
+
+
+@pytest.mark.parametrize("date", ["9999-12-31", "0001-01-01", "1899-12-31", "2101-01-01"])
+def test_a_date_outside_the_years_1900_to_2100_is_refused_in_one_line(date, tmp_path, capsys):
+    import datetime
+    one_line_refusal(run(["simulate", "--frame", "ned", "--n", "5", "--location", "52,0",
+                          "--date", date], capsys), "date")
+    for value in (date, f'"{date}"'):  # a TOML date and a string
+        suite = tmp_path / "s.toml"
+        suite.write_text(f'[[scenario]]\nname = "a"\nn = 10\nlocation = [52, 0]\ndate = {value}\n')
+        one_line_refusal(run(["validate", "--suite", str(suite)], capsys), "date")
+        one_line_refusal(run(["export-vectors", "--suite", str(suite), "--scenario", "a"], capsys),
+                         "date")
+    with pytest.raises(ecompass.InputError, match="date"):
+        ecompass.geomag(52, 0, date=datetime.date.fromisoformat(date))
+    with pytest.raises(ecompass.InputError, match="date"):
+        ecompass.geomag(52, 0, date=date)
+
+
+def test_geomag_refuses_out_of_range_numbers_as_input_errors():
+    for kw in (dict(date=10**400), dict(alt_km=10**400), dict(date=complex(2026, 1))):
+        with pytest.raises(ecompass.InputError):
+            ecompass.geomag(52, 0, **kw)
+    with pytest.raises(ecompass.InputError, match="latitude"):
+        ecompass.geomag(10**400, 0)
+
+
+@pytest.mark.parametrize("body, fragment", [
+    ("x = " + "[" * 1200 + "]" * 1200, "nested too deeply"),
+    ("x = " + "{a = " * 1200 + "1" + "}" * 1200, "nested too deeply"),
+    ("[defaults]\nthresholds = " + "{a = " * 1200 + "1" + "}" * 1200, "nested too deeply"),
+    ('[[scenario]]\nname = "a"\nn = ' + "9" * 5000, "not valid TOML"),
+])
+def test_a_suite_nested_too_deeply_or_with_a_huge_integer_is_refused_in_one_line(
+        body, fragment, tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_text(body + "\n")
+    one_line_refusal(run(["validate", "--suite", str(suite)], capsys), str(suite), fragment)
+    one_line_refusal(run(["export-vectors", "--suite", str(suite), "--scenario", "a"], capsys),
+                     fragment)
