@@ -396,6 +396,9 @@ def _build_parser() -> argparse.ArgumentParser:
                           "(a board through a debug probe with semihosting, another emulator)")
     val.add_argument("--target-image", metavar="ELF",
                      help="your image (cmake/m4f/validate_main.c protocol) instead of ours")
+    val.add_argument("--source", metavar="DIR",
+                     help="with --target: build the image and run it with the ecompass source "
+                          "tree DIR (default: the installed package's own copy)")
     from ecompass.validate import MAX_TIMEOUT_S, Thresholds
     val.add_argument("--timeout-s", type=_number(0.0, MAX_TIMEOUT_S, lo_open=True), default=30.0,
                      metavar="S", help=f"per run of an external command, at most "
@@ -777,6 +780,8 @@ def _run_validate(args: argparse.Namespace) -> int:
     thresholds = Thresholds(**{k: getattr(args, k) for k in vars(Thresholds())})
     kinds = (args.only,) if args.only else ("ecompass", "calibration")
     on_target = args.target or args.target_cmd or args.target_image
+    if args.source is not None and not on_target:
+        raise InputError("--source names the tree of --target's image: give --target m4f")
     if on_target:
         from ecompass.target import target_ecompass
         if args.ecompass_cmd or args.only == "calibration":
@@ -784,7 +789,7 @@ def _run_validate(args: argparse.Namespace) -> int:
                              "or --only calibration")
         kinds = ("ecompass",)
         target_algo = target_ecompass(args.target or "m4f", args.target_cmd, args.target_image,
-                                      args.timeout_s)
+                                      args.timeout_s, source=args.source)
     progress = Progress("validate")
     try:
         rep = validate(

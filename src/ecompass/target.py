@@ -34,43 +34,94 @@ M4F_CFLAGS = ("-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mf
 BLOCK = 256  # samples per output block, as validate_main.c
 
 
-def source_root() -> Path:
-    """The ecompass source tree (ECOMPASS_SOURCE_DIR, else the first of the
-    current directory and this package's parents holding cmake/m4f)."""
-    env = os.environ.get("ECOMPASS_SOURCE_DIR")
-    cands = [Path(env)] if env else [Path.cwd(), *Path.cwd().parents,
-                                     *Path(__file__).resolve().parents]
-    for c in cands:
-        if (c / "cmake" / "m4f" / "m4f.ld").is_file() and (c / "c" / "src").is_dir():
-            return c
-    raise InputError("--target m4f needs the ecompass source tree (cmake/m4f, c/src): "
-                     "run from it or set ECOMPASS_SOURCE_DIR")
+def _is_tree(root: Path) -> bool:
+    return (root / "cmake" / "m4f" / "m4f.ld").is_file() and (root / "c" / "src").is_dir()
+
+
+def _own_trees():
+    """This package's own sources: the copy installed with it (setup.py puts
+    the core and cmake/m4f in ecompass/_target), or the checkout this very
+    module runs from (src/ecompass/target.py in it)."""
+    here = Path(__file__).resolve()
+    yield here.parent / "_target"
+    if here.parent.name == "ecompass" and here.parent.parent.name == "src":
+        yield here.parents[2]
+
+
+def source_root(source: Optional[str] = None) -> Path:
+    """The tree the image is built from and whose run.sh runs it: ``source``
+    (--source DIR) or ECOMPASS_SOURCE_DIR when given, else this package's
+    own (_own_trees). Never a tree found from the working directory: a
+    directory the user merely stands in must not choose the code that runs."""
+    given, what = ((source, "--source") if source is not None else
+                   (os.environ.get("ECOMPASS_SOURCE_DIR"), "ECOMPASS_SOURCE_DIR"))
+    if given:
+        root = Path(given)
+        if not _is_tree(root):
+            raise InputError(f"{what}: {given} is not an ecompass source tree "
+                             "(no cmake/m4f/m4f.ld and c/src)")
+        return root.resolve()
+    for root in _own_trees():
+        if _is_tree(root):
+            return root
+    raise InputError("--target m4f: this installation holds no target sources "
+                     "(ecompass/_target): give --source DIR, an ecompass checkout")
+
+
+def _sources(root: Path):
+    m4f = root / "cmake" / "m4f"
+    sources = sorted((root / "c" / "src").glob("*.c")) + [m4f / "startup.c", m4f / "validate_main.c"]
+    deps = sources + sorted((root / "c" / "include" / "ecompass").glob("*.h")) + \
+        sorted((root / "c" / "src").glob("*.h")) + [m4f / "m4f.ld"]
+    return sources, deps
+
+
+def _cache_dir(root: Path, gcc: str) -> Path:
+    """Where the image of these sources is kept between runs: the user's
+    cache (XDG_CACHE_HOME or ~/.cache), keyed by the compiler, the flags and
+    every source's bytes; a temporary directory when there is none."""
+    import hashlib
+    h = hashlib.sha256("\0".join([os.path.realpath(gcc), *M4F_CFLAGS]).encode())
+    for path in _sources(root)[1]:
+        h.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        out = base / "ecompass" / f"m4f-validate-{h.hexdigest()[:20]}"
+        out.mkdir(parents=True, exist_ok=True)
+        return out
+    except (OSError, RuntimeError):  # no home, or not writable
+        import atexit
+        out = Path(tempfile.mkdtemp(prefix="ecompass-m4f-"))
+        atexit.register(shutil.rmtree, out, True)
+        return out
 
 
 def build_image(root: Path, out_dir: Optional[Path] = None) -> Path:
-    """Build (when out of date) the validation image for Cortex-M4F."""
+    """The validation image for Cortex-M4F built from ``root``: into
+    ``out_dir``, or once per content into the user's cache (_cache_dir).
+    Nothing is written into ``root``."""
     gcc = shutil.which("arm-none-eabi-gcc")
     if gcc is None:
         raise InputError("--target m4f: arm-none-eabi-gcc not found (apt-get install "
                          "gcc-arm-none-eabi libnewlib-arm-none-eabi)")
     m4f = root / "cmake" / "m4f"
-    sources = sorted((root / "c" / "src").glob("*.c")) + [m4f / "startup.c", m4f / "validate_main.c"]
-    deps = sources + sorted((root / "c" / "include" / "ecompass").glob("*.h")) + \
-        sorted((root / "c" / "src").glob("*.h")) + [m4f / "m4f.ld"]
-    out_dir = out_dir or root / "build" / "m4f-validate"
+    sources, _ = _sources(root)
+    cached = out_dir is None
+    out_dir = _cache_dir(root, gcc) if cached else out_dir
     elf = out_dir / "validate.elf"
-    if elf.is_file() and elf.stat().st_mtime >= max(p.stat().st_mtime for p in deps):
+    if cached and elf.is_file():
         return elf
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir / "validate.elf.tmp"
+    tmp = out_dir / f"validate.elf.{os.getpid()}.tmp"
     cmd = [gcc, *M4F_CFLAGS, f"-I{root / 'c' / 'include'}", *map(str, sources), "-nostartfiles",
            "--specs=nano.specs", "--specs=rdimon.specs", "-T", str(m4f / "m4f.ld"),
            "-Wl,--gc-sections", "-lm", "-o", str(tmp)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
+        tmp.unlink(missing_ok=True)
         tail = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
         raise InputError(f"--target m4f: building the image failed: {tail}")
-    tmp.replace(elf)
+    tmp.replace(elf)  # whole or absent, for a concurrent run
     return elf
 
 
@@ -93,15 +144,17 @@ def _read_results(data: bytes, n: int):
 
 
 def target_ecompass(target: Optional[str] = "m4f", target_cmd: Optional[str] = None,
-                    image: Optional[str] = None, timeout_s: float = 30.0) -> Callable:
+                    image: Optional[str] = None, timeout_s: float = 30.0,
+                    source: Optional[str] = None) -> Callable:
     """An eCompass for validate() that runs on the target: ``run(frame,
     accel_g, mag_ut)`` writes the samples, runs the image and reads back
-    heading, roll, pitch, inclination and status."""
+    heading, roll, pitch, inclination and status. The image and run.sh come
+    from ``source`` (source_root)."""
     if target not in (None, *TARGETS):
         raise InputError(f"--target: unknown target {target!r} (have {', '.join(TARGETS)})")
     root = None
     if image is None:
-        root = source_root()
+        root = source_root(source)
         elf = build_image(root)
     else:
         elf = Path(image)
@@ -111,8 +164,8 @@ def target_ecompass(target: Optional[str] = "m4f", target_cmd: Optional[str] = N
         if shutil.which("qemu-system-arm") is None:
             raise InputError("--target m4f: qemu-system-arm not found (apt-get install "
                              "qemu-system-arm), or name your runner with --target-cmd")
-        root = root or source_root()
-        runner = shlex.quote(str(root / "cmake" / "m4f" / "run.sh"))
+        root = root or source_root(source)
+        runner = "bash " + shlex.quote(str(root / "cmake" / "m4f" / "run.sh"))
     else:
         runner = target_cmd
 

@@ -19,9 +19,15 @@ pytestmark = pytest.mark.skipif(
     reason="needs qemu-system-arm and arm-none-eabi-gcc")
 
 
+@pytest.fixture(scope="module")
+def _image_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("cache")
+
+
 @pytest.fixture(autouse=True)
-def _source_tree(monkeypatch):
+def _source_tree(monkeypatch, _image_cache):
     monkeypatch.setenv("ECOMPASS_SOURCE_DIR", str(ROOT))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(_image_cache))  # the image built once, not in ~
 
 
 def _n(frame):
@@ -144,3 +150,17 @@ def test_unknown_frame_argument_is_refused_by_the_image(tmp_path):
     proc = subprocess.run([str(ROOT / "cmake/m4f/run.sh"), str(elf), "north", "a", "b"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "unknown frame north" in proc.stdout + proc.stderr
+
+
+def test_the_installed_package_builds_its_own_sources_from_any_directory(tmp_path, monkeypatch,
+                                                                          capsys):
+    monkeypatch.delenv("ECOMPASS_SOURCE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.chdir(tmp_path)
+    suite = [s for s in default_suite() if s.name == "ned-euler"]
+    (tmp_path / "s.toml").write_text('[[scenario]]\nname = "ned-euler"\norientations = "euler"\n'
+                                     'seed = 11\n')
+    code = main(["validate", "--target", "m4f", "--suite", "s.toml"])
+    out = capsys.readouterr()[0]
+    assert suite and code == 0 and out.strip().endswith("1 passed, 0 failed"), out
+    assert [p.name for p in (tmp_path / "cache" / "ecompass").iterdir()][0].startswith("m4f-")

@@ -414,3 +414,44 @@ def test_a_suite_nested_too_deeply_or_with_a_huge_integer_is_refused_in_one_line
     one_line_refusal(run(["validate", "--suite", str(suite)], capsys), str(suite), fragment)
     one_line_refusal(run(["export-vectors", "--suite", str(suite), "--scenario", "a"], capsys),
                      fragment)
+
+
+def _executable(path, body):
+    path.write_text("#!/bin/sh\n" + body)
+    path.chmod(0o755)
+    return path
+
+
+def test_target_builds_and_runs_only_the_packages_own_tree_or_the_one_named(
+        tmp_path, monkeypatch, capsys):
+    # a tree planted above the working directory, its run.sh leaving a marker
+    planted, marker = tmp_path / "t", tmp_path / "planted-ran"
+    (planted / "c" / "src").mkdir(parents=True)
+    (planted / "cmake" / "m4f").mkdir(parents=True)
+    for name in ("m4f.ld", "startup.c", "validate_main.c"):
+        (planted / "cmake" / "m4f" / name).write_text("\n")
+    _executable(planted / "cmake" / "m4f" / "run.sh", f"echo ran > {marker}\nexit 1\n")
+    # a toolchain that needs no ARM: gcc writes its -o file, QEMU fails
+    stubs = tmp_path / "bin"
+    stubs.mkdir()
+    _executable(stubs / "arm-none-eabi-gcc",
+                'while [ $# -gt 0 ]; do [ "$1" = -o ] && : > "$2"; shift; done\n')
+    _executable(stubs / "qemu-system-arm", "exit 1\n")
+    monkeypatch.setenv("PATH", f"{stubs}{os.pathsep}{os.environ['PATH']}")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.delenv("ECOMPASS_SOURCE_DIR", raising=False)
+    suite = tmp_path / "s.toml"
+    suite.write_text('[[scenario]]\nname = "a"\nn = 10\n')
+    (planted / "sub" / "dir").mkdir(parents=True)
+    monkeypatch.chdir(planted / "sub" / "dir")
+    code, out, err = run(["validate", "--target", "m4f", "--suite", str(suite)], capsys)
+    assert code == 1 and "a: target run exited with status 1" in out, out + err
+    assert not marker.exists()
+    assert sorted(p.name for p in planted.iterdir()) == ["c", "cmake", "sub"]  # nothing written
+    # named with --source, the tree is the user's choice
+    code, out, _ = run(["validate", "--target", "m4f", "--suite", str(suite),
+                        "--source", str(planted)], capsys)
+    assert code == 1 and marker.read_text() == "ran\n"
+    one_line_refusal(run(["validate", "--target", "m4f", "--source", str(tmp_path / "bin")],
+                         capsys), "--source", "not an ecompass source tree")
+    one_line_refusal(run(["validate", "--source", str(planted)], capsys), "--target")
