@@ -833,8 +833,10 @@ def _run_export_vectors(args: argparse.Namespace) -> int:
 
 
 def _one_line(text: str) -> str:
-    """A message as one line (a file name may hold a newline)."""
-    return text.replace("\r", "\\r").replace("\n", "\\n")
+    """A message as one line, safe on a terminal (a file or scenario name may
+    hold a newline or an escape sequence): ecompass.text.printable."""
+    from ecompass.text import printable
+    return printable(text)
 
 
 def _quiet_stdout() -> None:

@@ -17,6 +17,7 @@ import numpy as np
 from ecompass import logs, motioncal
 from ecompass.errors import InputError
 from ecompass.sources import LineParser, open_source
+from ecompass.text import printable
 
 #: Equal-area regions of the coverage map: bands of equal height in z
 #: (equal area on a sphere, Archimedes) times equal longitude sectors.
@@ -55,7 +56,7 @@ def stream_heading(args, declination_deg=None) -> int:
         source.close()
     parser.check_decided(source.name)
     if parser.n_malformed or parser.n_skipped:
-        print(f"ecompass: {source.name}: {parser.counts()}", file=sys.stderr)
+        print(printable(f"ecompass: {source.name}: {parser.counts()}"), file=sys.stderr)
     return 0
 
 
@@ -324,9 +325,9 @@ def calibrate_live(args) -> int:
     counts = parser.counts()
     best = session.best
     if best is None:
-        print(f"ecompass: {source.name}: {ended}; {counts}; no calibration accepted "
-              f"({', '.join(session.engine.state['last_reasons']) or 'too few samples'}); "
-              "nothing written", file=sys.stderr)
+        print(printable(f"ecompass: {source.name}: {ended}; {counts}; no calibration accepted "
+                        f"({', '.join(session.engine.state['last_reasons']) or 'too few samples'}); "
+                        "nothing written"), file=sys.stderr)
         return 1
     text = export(best, args.format)
     if args.output is not None and args.output != "-":
@@ -335,9 +336,9 @@ def calibrate_live(args) -> int:
     elif tty or args.output == "-":
         sys.stdout.write(text)
     sigma = best.heading_sigma_deg
-    print(f"ecompass: {source.name}: {ended}; {counts}; model {best.model} accepted, fit error "
-          f"{best.fit_error_pct:.2f} %, heading sigma "
-          f"{'unknown' if sigma is None else f'{sigma:.2f} deg'}", file=sys.stderr)
+    print(printable(f"ecompass: {source.name}: {ended}; {counts}; model {best.model} accepted, "
+                    f"fit error {best.fit_error_pct:.2f} %, heading sigma "
+                    f"{'unknown' if sigma is None else f'{sigma:.2f} deg'}"), file=sys.stderr)
     if args.send is not None:
         if session.echo_ok is False:
             print(f"ecompass: the board's echo differs from what was sent: "

@@ -9,6 +9,7 @@ from typing import List
 
 import numpy as np
 
+from ecompass.text import printable
 from ecompass.validate import ValidationReport
 
 
@@ -58,24 +59,31 @@ def _cells(r) -> tuple:
 
 
 def text_table(rep: ValidationReport) -> str:
+    # names and commands are the user's text: escaped before the widths count
     rows = [("scenario", "kind", "frame", "hdg RMS", "hdg p99", "hdg max", "details", "result")]
-    rows += [_cells(r) for r in rep.results]
+    rows += [tuple(map(printable, _cells(r))) for r in rep.results]
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    lines = [f"ecompass validate: {len(rep.results)} scenarios (eCompass: "
-             f"{rep.algorithms['ecompass']}; calibration: {rep.algorithms['calibration']}); "
-             "heading errors in deg"]
+    lines = [printable(f"ecompass validate: {len(rep.results)} scenarios (eCompass: "
+                       f"{rep.algorithms['ecompass']}; calibration: "
+                       f"{rep.algorithms['calibration']}); heading errors in deg")]
     for row in rows:
         lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
     fails = rep.failures
     if fails:
         lines.append("")
         lines.append("failures:")
-        lines += [f"  {f}" for f in fails]
+        lines += [f"  {printable(f)}" for f in fails]
     lines.append(f"{len(rep.results) - rep.n_failed} passed, {rep.n_failed} failed")
     return "\n".join(lines) + "\n"
 
 
 # ---- HTML ---------------------------------------------------------------------------
+
+def _plot_text(name: str) -> str:
+    """A name as matplotlib draws it literally: '$' would start mathtext (and
+    a name like 'a$^{$' fail to parse)."""
+    return printable(name).replace("$", r"\$")
+
 
 def _png(fig) -> str:
     buf = io.BytesIO()
@@ -98,7 +106,8 @@ def _figures(rep: ValidationReport) -> List[tuple]:
         fig, ax = plt.subplots(1, 2, figsize=(10, 3.2))
         for r in res:
             p = r.plot
-            ax[0].plot(p["true_heading_deg"], p["heading_error_deg"], ".", ms=2, label=r.name)
+            ax[0].plot(p["true_heading_deg"], p["heading_error_deg"], ".", ms=2,
+                       label=_plot_text(r.name))
             ax[1].plot(p["tilt_deg"], p["heading_error_deg"], ".", ms=2)
         ax[0].set_xlabel("true heading (deg)")
         ax[1].set_xlabel("tilt (deg)")
@@ -133,7 +142,7 @@ def _figures(rep: ValidationReport) -> List[tuple]:
         ax[3].hist(res[np.isfinite(res)], bins=40)
         ax[3].set_xlabel("|Bc| - B (uT)")
         ax[3].set_title("residuals", fontsize=9)
-        fig.suptitle(f"{r.name}: {'accepted' if r.metrics.get('accepted') else 'rejected'}, "
+        fig.suptitle(f"{_plot_text(r.name)}: {'accepted' if r.metrics.get('accepted') else 'rejected'}, "
                      f"heading RMS {_f(r.metrics.get('heading_rms_deg'))} deg")
         figs.append((f"Magnetometer clouds and residuals: {r.name}", _png(fig)))
     return figs

@@ -455,3 +455,45 @@ def test_target_builds_and_runs_only_the_packages_own_tree_or_the_one_named(
     one_line_refusal(run(["validate", "--target", "m4f", "--source", str(tmp_path / "bin")],
                          capsys), "--source", "not an ecompass source tree")
     one_line_refusal(run(["validate", "--source", str(planted)], capsys), "--target")
+
+
+ESCAPES_NAME = "ok\u001b[2J\u001b]0;pwned\u0007"
+RAW_CONTROLS = "\x1b\x07\u202e\r"
+
+
+def test_control_characters_in_names_are_escaped_in_tables_and_messages(tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_text(f"[[scenario]]\nname = {json.dumps(ESCAPES_NAME)}\nn = 20\n"
+                     "[[scenario]]\nname = \"b\\u202ec\"\nn = 20\n")
+    code, out, err = run(["validate", "--suite", str(suite), "--max-heading-rms-deg", "0"], capsys)
+    assert code == 1 and not any(c in out + err for c in RAW_CONTROLS)
+    # in the table and again in the failures
+    assert out.count("ok\\x1b[2J\\x1b]0;pwned\\x07") == 2 and out.count("b\\u202ec") == 2
+    code, out, err = run(["validate", "--suite", str(suite), "--ecompass-cmd",
+                          "echo '\x1b[2J' >&2; exit 3"], capsys)  # the command and its stderr
+    assert code == 1 and not any(c in out + err for c in RAW_CONTROLS)
+    assert "echo '\\x1b[2J' >&2; exit 3" in out and "status 3: \\x1b[2J" in out
+    # messages: a scenario list, a file name
+    one_line_refusal(run(["export-vectors", "--suite", str(suite), "--scenario", "nope"], capsys),
+                     "ok\\x1b[2J")
+    code, _, err = run(["heading", "--frame", "ned", str(tmp_path / "a\x1b[2Jb\rc.csv")], capsys)
+    one_line_refusal((code, "", err), "a\\x1b[2Jb\\rc.csv")
+    assert not any(c in err for c in RAW_CONTROLS)
+    # a live session's closing line names its source
+    log = tmp_path / "x\x1b]0;t\x07.csv"
+    ecompass.simulate("ned", n=300, seed=2, orientations="uniform", mag_noise_ut=0.3).to_csv(log)
+    code, _, err = run(["calibrate", "--live", str(log), "-o", str(tmp_path / "cal.json")], capsys)
+    assert code == 0 and "x\\x1b]0;t\\x07.csv: end of input" in err, err
+    assert not any(c in err for c in RAW_CONTROLS)
+
+
+def test_report_draws_a_name_with_dollar_signs_literally(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    suite = tmp_path / "s.toml"
+    suite.write_text('[[scenario]]\nname = "bad$^{$name"\nn = 20\n'
+                     '[[scenario]]\nname = "cal$_{$"\nkind = "calibration"\nn = 100\n'
+                     'expect = "any"\n')
+    report = tmp_path / "r.html"
+    code, out, err = run(["validate", "--suite", str(suite), "--report", str(report)], capsys)
+    assert code == 0, err
+    assert "bad$^{$name" in report.read_text()
