@@ -2,6 +2,7 @@
 go stale: the external eCompass passes every eCompass scenario of its frame,
 answers the rows of its table, and the first example suite passes."""
 import csv
+import json
 import io
 import math
 import os
@@ -82,3 +83,17 @@ def test_documented_rows_give_the_documented_heading(triad):
             # the pose, rounded to 4 decimals (0.01 deg of heading at most)
             err = (float(got["heading_deg"]) - float(expected) + 180.0) % 360.0 - 180.0
             assert abs(err) < 0.01 and got["status"] == "ok", (frame, pose, got)
+
+
+def test_first_example_suite_passes_with_its_own_thresholds(tmp_path, capsys):
+    suite = tmp_path / "first.toml"
+    suite.write_text(fenced_blocks("toml")[0])
+    code = main(["validate", "--suite", str(suite)])
+    out = capsys.readouterr().out
+    assert out.strip().splitlines()[-1] == "2 passed, 0 failed", out
+    assert code == 0
+    # the bounds are the scenario's: the run's defaults alone fail its noise
+    code = main(["validate", "--suite", str(suite), "--json"])
+    rep = json.loads(capsys.readouterr().out)
+    north = next(s for s in rep["scenarios"] if s["name"] == "our-board-north")
+    assert north["metrics"]["heading_rms_deg"] > ecompass.Thresholds().max_heading_rms_deg
