@@ -52,19 +52,25 @@ class Trajectory:
         return self.t_s.size
 
 
-def samples(kind: str, duration_s: float, odr_hz: float, hold_s: float = 3.0) -> int:
+def samples(kind: str, duration_s: float, odr_hz: float, hold_s: float = 3.0,
+            max_samples: int = MAX_SAMPLES) -> int:
     """The number of samples of a trajectory (checked numbers), or InputError
-    when it is too short for its kind (six-pose: 6 (hold_s + 1) s) or too long."""
+    when it is too short for its kind (six-pose: 6 (hold_s + 1) s) or longer
+    than ``max_samples`` (the caller's limit)."""
     if not (odr_hz <= _core.EC_MOTION_MAX_RATE_HZ and hold_s <= _core.EC_MOTION_MAX_HOLD_S):
         raise InputError(f"motion: odr_hz must be at most {_core.EC_MOTION_MAX_RATE_HZ:g} Hz and "
                          f"hold_s at most {_core.EC_MOTION_MAX_HOLD_S:g} s")
+    if not math.isfinite(duration_s * odr_hz):  # the product overflows
+        raise InputError(f"motion: {duration_s:g} s at {odr_hz:g} Hz is too many samples, at "
+                         f"most {max_samples}")
     n = int(math.floor(duration_s * odr_hz)) + 1
     need = 2 if kind != "six-pose" else int(math.ceil(6 * (hold_s + 1) * odr_hz))
     if n < need:
         raise InputError(f"motion: {duration_s:g} s at {odr_hz:g} Hz is {n} samples, too short for "
                          f"{kind} (needs {need})")
-    if n > MAX_SAMPLES:
-        raise InputError(f"motion: {n} samples, at most {MAX_SAMPLES}")
+    if n > max_samples:
+        raise InputError(f"motion: {duration_s:g} s at {odr_hz:g} Hz is {n} samples, at most "
+                         f"{max_samples}")
     return n
 
 

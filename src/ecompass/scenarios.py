@@ -88,9 +88,9 @@ class Scenario:
 
         from ecompass import motion, presets
         out = {}
+        odr_hz = _positive(self.odr_hz, "odr_hz", where)  # names the scenario itself
         try:
-            kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset,
-                                         _positive(self.odr_hz, "odr_hz", where),
+            kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset, odr_hz,
                                          names=("preset", "accel_preset", "mag_preset"))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
@@ -102,12 +102,13 @@ class Scenario:
         if self.motion is not None:
             if self.motion not in motion.KINDS:
                 raise InputError(f"{where}: motion must be one of {motion.KINDS}, got {self.motion!r}")
+            duration_s = _positive(self.duration_s, "duration_s", where)
+            hold_s = _positive(self.hold_s, "hold_s", where)
             try:
-                n = motion.samples(self.motion, _positive(self.duration_s, "duration_s", where),
-                                   self.odr_hz, _positive(self.hold_s, "hold_s", where))
+                n = motion.samples(self.motion, duration_s, odr_hz, hold_s, max_samples=MAX_N)
             except InputError as exc:
                 raise InputError(f"{where}: {exc}") from None
-            if not 10 <= n <= MAX_N:
+            if n < 10:
                 raise InputError(f"{where}: motion of {n} samples: duration_s x odr_hz must give "
                                  f"10 to {MAX_N}")
         for k, d in enumerate(self.disturbances):
@@ -431,7 +432,7 @@ def load_suite(path) -> List[Scenario]:
     except ImportError:  # Python < 3.11
         raise InputError("suite files need Python 3.11 or later (tomllib)") from None
     from ecompass.csvio import read_text
-    text = read_text(path)
+    text = read_text(path).removeprefix("\ufeff")  # a BOM, as the CSV reader allows
     try:
         doc = tomllib.loads(text)
     except RecursionError:  # arrays or tables nested about 1000 deep

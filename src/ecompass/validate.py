@@ -599,8 +599,10 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     ``accepted``. Both default to ecompass's own algorithms.
     """
     th = thresholds or Thresholds()
-    scen = [s.check() for s in (suite if suite is not None else default_suite())
-            if (frame is None or s.frame == frame) and s.kind in kinds]
+    # every scenario checked before the filters: a bad kind or frame is named,
+    # not dropped into "no scenarios to run"
+    scen = [s.check() for s in (suite if suite is not None else default_suite())]
+    scen = [s for s in scen if (frame is None or s.frame == frame) and s.kind in kinds]
     if not scen:
         raise InputError("no scenarios to run" + (f" for frame {frame!r}" if frame else ""))
     ec = ecompass or ours_ecompass

@@ -497,3 +497,39 @@ def test_report_draws_a_name_with_dollar_signs_literally(tmp_path, capsys):
     code, out, err = run(["validate", "--suite", str(suite), "--report", str(report)], capsys)
     assert code == 0, err
     assert "bad$^{$name" in report.read_text()
+
+
+def test_a_suite_with_a_byte_order_mark_is_read_as_csv_files_are(tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_bytes(b'\xef\xbb\xbf[[scenario]]\nname = "a"\nn = 10\n')
+    code, out, err = run(["validate", "--suite", str(suite)], capsys)
+    assert code == 0 and out.strip().endswith("1 passed, 0 failed"), err
+
+
+@pytest.mark.parametrize("duration_s, fragment", [
+    ("2000", "is 200001 samples, at most 100000"),
+    ("1e308", "too many samples, at most 100000"),
+])
+def test_a_suite_motion_too_long_quotes_the_suites_limit(duration_s, fragment, tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_text(f'[[scenario]]\nname = "a"\nmotion = "handheld"\nduration_s = {duration_s}\n')
+    one_line_refusal(run(["validate", "--suite", str(suite)], capsys), "scenario 'a'", fragment)
+
+
+def test_simulate_motion_of_an_infinite_length_is_refused(capsys):
+    one_line_refusal(run(["simulate", "--frame", "ned", "--motion", "handheld",
+                          "--duration-s", "1e308"], capsys), "too many samples, at most 10000000")
+
+
+@pytest.mark.parametrize("field, value", [("odr_hz", "-1"), ("duration_s", "0"), ("hold_s", "-2")])
+def test_a_scenario_message_names_the_scenario_once(field, value, tmp_path, capsys):
+    suite = tmp_path / "s.toml"
+    suite.write_text(f'[[scenario]]\nname = "a"\nmotion = "six-pose"\n{field} = {value}\n')
+    code, _, err = run(["validate", "--suite", str(suite)], capsys)
+    one_line_refusal((code, "", err), field)
+    assert err.count("scenario 'a'") == 1, err
+
+
+def test_a_scenario_of_an_unknown_kind_is_named_not_dropped():
+    with pytest.raises(ecompass.InputError, match="scenario 'a': kind must be"):
+        ecompass.validate(suite=[ecompass.Scenario("a", kind="compass")])
