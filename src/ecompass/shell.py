@@ -28,6 +28,16 @@ STDERR_TAIL_BYTES = 64 * 2**10
 #: left the group) before the run is given up on, s.
 _GRACE_S = 5.0
 _CHUNK = 1 << 16
+#: The shell's statuses for a command it could not run: not executable, not found.
+CANNOT_RUN = (126, 127)
+
+
+class CommandFailed(AlgorithmError):
+    """The command exited with a nonzero ``status``."""
+
+    def __init__(self, message: str, status: int):
+        super().__init__(message)
+        self.status = status
 
 
 def _kill_group(proc: subprocess.Popen) -> None:
@@ -124,5 +134,5 @@ def run_checked(cmd: str, what: str, timeout_s: float, env: Optional[Mapping[str
         lines = [bytes(b).decode("utf-8", errors="replace") for b in (err.data, out.data)]
         tail = (lines[0].strip().splitlines() or lines[1].strip().splitlines()
                 or ["(no output)"])[-1]
-        raise AlgorithmError(f"{what} exited with status {proc.returncode}: {tail}")
+        raise CommandFailed(f"{what} exited with status {proc.returncode}: {tail}", proc.returncode)
     return bytes(out.data)

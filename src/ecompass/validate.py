@@ -25,7 +25,7 @@ from ecompass.csvio import FLOAT32_FMT, read_columns, read_header, write_csv
 from ecompass.errors import AlgorithmError, InputError
 from ecompass.magcal import CalibrationResult, calibrate
 from ecompass.scenarios import Scenario, default_suite
-from ecompass.shell import run_checked
+from ecompass.shell import CANNOT_RUN, CommandFailed, run_checked
 from ecompass.simulation import Simulation, simulate
 
 G_SIGN = {"ned": 1.0, "android": 1.0, "win8": -1.0}
@@ -137,9 +137,20 @@ def check_timeout(timeout_s) -> float:
     return t
 
 
-def _run_command(cmd: str, text: str, frame: str, timeout_s: float) -> str:
-    out = run_checked(cmd, "command", timeout_s, env={"ECOMPASS_FRAME": frame},
-                      stdin=text.encode())
+def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: dict) -> str:
+    """The command's stdout for one scenario. ``state`` is the command's own:
+    until one run has worked, the shell's 'not found' or 'not executable'
+    (126, 127) is a misconfigured command line (InputError, exit 2), not an
+    algorithm failing every scenario."""
+    try:
+        out = run_checked(cmd, "command", timeout_s, env={"ECOMPASS_FRAME": frame},
+                          stdin=text.encode())
+    except CommandFailed as exc:
+        if exc.status in CANNOT_RUN and not state.get("ran"):
+            raise InputError(f"{state['option']}: {exc} (the command could not run at its "
+                             "first scenario)") from None
+        raise
+    state["ran"] = True
     try:
         return out.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -165,13 +176,14 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
     (accel_*_g, mag_*_ut and the *_counts), frame in ECOMPASS_FRAME, writes
     CSV with heading_deg and optionally roll_deg, pitch_deg and status."""
     timeout_s = check_timeout(timeout_s)
+    state = {"option": "--ecompass-cmd"}
 
     def run(frame, accel_g, mag_ut, counts=None):
         import io
         blocks = [("accel", "g", accel_g, FLOAT32_FMT), ("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
             blocks += [("accel", "counts", counts[0], "%d"), ("mag", "counts", counts[1], "%d")]
-        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s)
+        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s, state)
         try:
             got = read_columns("<output>", ["heading_deg"], ["roll_deg", "pitch_deg"], text=out)
         except InputError as exc:
@@ -203,12 +215,13 @@ def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
     CSV on stdin, writes JSON with hard_iron_ut, inv_soft_iron and
     optionally accepted and field_ut."""
     timeout_s = check_timeout(timeout_s)
+    state = {"option": "--calibration-cmd"}
 
     def run(mag_ut, frame="ned", counts=None):
         blocks = [("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
             blocks.append(("mag", "counts", counts, "%d"))
-        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s)
+        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s, state)
         try:
             data = json.loads(out)
             v = np.asarray(data["hard_iron_ut"], float).reshape(3)

@@ -533,3 +533,25 @@ def test_a_scenario_message_names_the_scenario_once(field, value, tmp_path, caps
 def test_a_scenario_of_an_unknown_kind_is_named_not_dropped():
     with pytest.raises(ecompass.InputError, match="scenario 'a': kind must be"):
         ecompass.validate(suite=[ecompass.Scenario("a", kind="compass")])
+
+
+def test_a_command_that_cannot_run_at_its_first_scenario_is_a_usage_error(tmp_path, capsys):
+    missing = str(tmp_path / "my_compass")
+    one_line_refusal(run(["validate", "--ecompass-cmd", missing], capsys),
+                     "--ecompass-cmd", "status 127", "not found")
+    (tmp_path / "plain.txt").write_text("not a program\n")
+    one_line_refusal(run(["validate", "--only", "calibration", "--calibration-cmd",
+                          str(tmp_path / "plain.txt")], capsys), "--calibration-cmd", "status 126")
+
+
+def test_a_command_that_ran_once_and_then_exits_127_fails_its_scenarios(tmp_path, capsys):
+    # the first run works; later ones exit 127 (the algorithm's own failure)
+    marker = tmp_path / "ran-once"
+    good = script(tmp_path, "good.py", ECOMPASS_SCRIPT.format(
+        frame="os.environ['ECOMPASS_FRAME']", offset=0.0))
+    cmd = f"if [ -e {marker} ]; then exit 127; fi; touch {marker}; {good}"
+    code, out, _ = run(["validate", "--only", "ecompass", "--frame", "ned", "--ecompass-cmd", cmd],
+                       capsys)
+    n = sum(s.kind == "ecompass" and s.frame == "ned" for s in ecompass.default_suite())
+    assert code == 1 and out.strip().endswith(f"1 passed, {n - 1} failed"), out
+    assert out.count("command exited with status 127") == n - 1
