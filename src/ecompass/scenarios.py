@@ -121,6 +121,8 @@ class Scenario:
         if self.disturbances and self.motion is None:
             raise InputError(f"{where}: disturbances need a motion (a time base)")
         if self.location is not None:
+            if _length(self.location) not in (2, 3):
+                raise InputError(f"{where}: location must be [lat, lon] or [lat, lon, alt_km]")
             loc = tuple(self.location)
             if len(loc) not in (2, 3):
                 raise InputError(f"{where}: location must be [lat, lon] or [lat, lon, alt_km]")
@@ -153,15 +155,15 @@ class Scenario:
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
                 raise InputError(f"{where}: {key} must be an integer in [{lo}, {hi}], got {value!r}")
-        if len(self.hard_iron_ut) != 3:
+        if _length(self.hard_iron_ut) != 3:
             raise InputError(f"{where}: hard_iron_ut needs 3 numbers")
         # The simulation's own rules for the field, the irons, scales and noise.
         from ecompass.simulation import _check, _params
-        params = _params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
-                         hard_iron_ut=self.hard_iron_ut, soft_iron=self.soft_iron,
-                         counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
-                         accel_noise_g=self.accel_noise_g, mag_noise_ut=self.mag_noise_ut)
         try:
+            params = _params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
+                             hard_iron_ut=self.hard_iron_ut, soft_iron=self.soft_iron,
+                             counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
+                             accel_noise_g=self.accel_noise_g, mag_noise_ut=self.mag_noise_ut)
             _check(_core.check_config(FRAME_CODES[self.frame], params))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
@@ -181,6 +183,16 @@ def _field_at(loc: tuple, date):
     return geomag(*loc[:2], alt_km=loc[2] if len(loc) == 3 else 0.0, date=date)
 
 
+def _length(value) -> Optional[int]:
+    """len() of a sequence (a tuple, list or array), None for anything else."""
+    if isinstance(value, (str, bytes, dict)):
+        return None
+    try:
+        return len(value)
+    except TypeError:
+        return None
+
+
 def _positive(value, key: str, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
             math.isfinite(value) and value > 0):
@@ -193,6 +205,10 @@ def _check_thresholds(pairs, where: str) -> None:
     (inf = no bound; *_pct within [0, 100]; counts integers)."""
     from ecompass.validate import Thresholds
     known = vars(Thresholds())
+    if isinstance(pairs, dict):
+        pairs = tuple(pairs.items())
+    if _length(pairs) is None or any(_length(kv) != 2 for kv in pairs):
+        raise InputError(f"{where}: thresholds must be (name, value) pairs, got {pairs!r}")
     for key, value in pairs:
         if key not in known:
             raise InputError(f"{where}: unknown threshold {key!r} (known: {', '.join(known)})")

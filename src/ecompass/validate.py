@@ -611,7 +611,11 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     object or dict with ``hard_iron_ut``, ``inv_soft_iron`` and optionally
     ``accepted``. Both default to ecompass's own algorithms.
     """
-    th = thresholds or Thresholds()
+    th = Thresholds() if thresholds is None else thresholds
+    if not isinstance(th, Thresholds):
+        raise InputError(f"thresholds: expected an ecompass.Thresholds, got {th!r}")
+    from ecompass.scenarios import _check_thresholds
+    _check_thresholds(tuple(asdict(th).items()), "validate")  # as a suite's, one line
     # every scenario checked before the filters: a bad kind or frame is named,
     # not dropped into "no scenarios to run"
     scen = [s.check() for s in (suite if suite is not None else default_suite())]

@@ -555,3 +555,29 @@ def test_a_command_that_ran_once_and_then_exits_127_fails_its_scenarios(tmp_path
     n = sum(s.kind == "ecompass" and s.frame == "ned" for s in ecompass.default_suite())
     assert code == 1 and out.strip().endswith(f"1 passed, {n - 1} failed"), out
     assert out.count("command exited with status 127") == n - 1
+
+
+@pytest.mark.parametrize("thresholds, fragment", [
+    (dict(max_heading_rms_deg="1"), "thresholds.max_heading_rms_deg"),
+    (dict(max_heading_rms_deg=float("nan")), "thresholds.max_heading_rms_deg"),
+    (dict(max_heading_p99_deg=None), "thresholds.max_heading_p99_deg"),
+    (dict(max_false_flags=1.5), "thresholds.max_false_flags must be an integer"),
+    (dict(min_degenerate_flagged_pct=101), "thresholds.min_degenerate_flagged_pct"),
+])
+def test_python_validate_refuses_bad_thresholds_as_input_errors(thresholds, fragment):
+    with pytest.raises(ecompass.InputError, match=fragment):
+        ecompass.validate(suite=[ecompass.Scenario("a", n=10)],
+                          thresholds=ecompass.Thresholds(**thresholds))
+    with pytest.raises(ecompass.InputError, match="expected an ecompass.Thresholds"):
+        ecompass.validate(suite=[ecompass.Scenario("a", n=10)], thresholds=thresholds)
+
+
+@pytest.mark.parametrize("field, fragment", [
+    (dict(hard_iron_ut=None), "scenario 'a': hard_iron_ut needs 3 numbers"),
+    (dict(location=5), "scenario 'a': location must be"),
+    (dict(thresholds=5), "scenario 'a': thresholds must be"),
+    (dict(accel_noise_g="x"), "scenario 'a': accel_noise_g"),
+])
+def test_python_scenario_fields_of_a_wrong_type_are_input_errors_naming_it(field, fragment):
+    with pytest.raises(ecompass.InputError, match=fragment):
+        ecompass.validate(suite=[ecompass.Scenario("a", n=10, **field)])
