@@ -121,6 +121,9 @@ def run_checked(cmd: str, what: str, timeout_s: float, env: Optional[Mapping[str
         _kill_group(proc)  # whatever it started and left running
         for t in (out, err, feeder):
             t.join(_GRACE_S)
+        for t, pipe in ((out, proc.stdout), (err, proc.stderr), (feeder, proc.stdin)):
+            if not t.is_alive():  # else still held by a process that left the group
+                pipe.close()
         try:
             proc.wait(_GRACE_S)
         except subprocess.TimeoutExpired:  # unkillable (uninterruptible I/O): leave it
