@@ -774,6 +774,8 @@ def _run_validate(args: argparse.Namespace) -> int:
     from ecompass.validate import (Thresholds, command_calibration, command_ecompass,
                                    validate)
 
+    if args.report == "":  # refused before the run, as every empty -o
+        raise InputError("--report: empty file name")
     from ecompass.geomag import warnings_to
     with warnings_to(sys.stderr):  # a suite's location dated outside WMM2025's years
         suite = load_suite(args.suite) if args.suite else default_suite()
@@ -800,7 +802,7 @@ def _run_validate(args: argparse.Namespace) -> int:
             suite=suite, frame=args.frame, thresholds=thresholds, progress=progress, kinds=kinds)
     finally:
         progress.close()
-    if args.report:
+    if args.report is not None:
         from ecompass.csvio import write_output
         try:
             from ecompass.report import html_report

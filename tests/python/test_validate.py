@@ -581,3 +581,8 @@ def test_python_validate_refuses_bad_thresholds_as_input_errors(thresholds, frag
 def test_python_scenario_fields_of_a_wrong_type_are_input_errors_naming_it(field, fragment):
     with pytest.raises(ecompass.InputError, match=fragment):
         ecompass.validate(suite=[ecompass.Scenario("a", n=10, **field)])
+
+
+def test_an_empty_report_name_is_refused_before_the_run(capsys):
+    one_line_refusal(run(["validate", "--frame", "ned", "--report", ""], capsys),
+                     "--report: empty file name")
