@@ -384,7 +384,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="only eCompass or only calibration scenarios")
     val.add_argument("--ecompass-cmd", metavar="CMD",
                      help="external eCompass: CSV (accel_*_g, mag_*_ut, *_counts) on stdin, "
-                          "CSV with heading_deg [roll_deg, pitch_deg, status] on stdout")
+                          "CSV with heading_deg [roll_deg, pitch_deg, status] on stdout; "
+                          "heading_deg is the azimuth of x (ned), of x minus 90 deg (android), "
+                          "of y face up and -y face down (win8): docs/validation.md")
     val.add_argument("--calibration-cmd", metavar="CMD",
                      help="external calibration: mag CSV on stdin, JSON with hard_iron_ut, "
                           "inv_soft_iron [accepted] on stdout")
