@@ -765,8 +765,9 @@ def _run_inspect(args: argparse.Namespace) -> int:
     if args.json:
         import json
         out = json.dumps(report, indent=2, allow_nan=False) + "\n"
-    else:
-        out = to_text(report)
+    else:  # the report quotes the file and column names
+        from ecompass.text import printable_lines
+        out = printable_lines(to_text(report))
     _emit(args, out)
     return EXIT_OK if report["usable"] else EXIT_FAIL
 

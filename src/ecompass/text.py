@@ -36,3 +36,9 @@ def printable(text: str) -> str:
         return text
     return "".join(_escape(c) if unicodedata.category(c) in _ESCAPED_CATEGORIES else c
                    for c in text)
+
+
+def printable_lines(text: str) -> str:
+    """:func:`printable` of each line, the line ends kept (a report of
+    several lines that quotes names)."""
+    return "\n".join(printable(line) for line in str(text).split("\n"))

@@ -586,3 +586,11 @@ def test_python_scenario_fields_of_a_wrong_type_are_input_errors_naming_it(field
 def test_an_empty_report_name_is_refused_before_the_run(capsys):
     one_line_refusal(run(["validate", "--frame", "ned", "--report", ""], capsys),
                      "--report: empty file name")
+
+
+def test_inspect_report_escapes_the_names_it_quotes(tmp_path, capsys):
+    log = tmp_path / "p\x1b[2Jq.csv"
+    ecompass.simulate("ned", n=300, seed=1, orientations="uniform").to_csv(log)
+    code, out, err = run(["inspect", str(log)], capsys)
+    assert code in (0, 1) and "p\\x1b[2Jq.csv" in out
+    assert not any(c in out + err for c in RAW_CONTROLS)
