@@ -179,7 +179,8 @@ def _gone(pid: int) -> bool:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 @pytest.mark.parametrize("body, timeout_s, fragment", [
     # a grandchild (double fork) and the shell's own child, both still running at the timeout
-    ("(sleep 300 & echo $! > {pids}); sleep 299 & echo $! >> {pids}; wait", 1.0, "timed out"),
+    # (5 s: time to start both at load 6)
+    ("(sleep 300 & echo $! > {pids}); sleep 299 & echo $! >> {pids}; wait", 5.0, "timed out"),
     # a background child with its own stdio, still running when the command exits 0
     ("sleep 298 < /dev/null > /dev/null 2>&1 & echo $! > {pids}", 60.0, None),
 ])
