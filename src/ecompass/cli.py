@@ -652,10 +652,10 @@ def _emit(args, text: str) -> None:
 
 def _run_hal_solve(args: argparse.Namespace) -> int:
     if args.live:
-        from ecompass.live import guided_poses
+        from ecompass.live import solve_live
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
-        return _solve_hal(args, guided_poses(args))
+        return _emit_hal(args, solve_live(args))
     if args.input is None:
         raise InputError("give an input file ('-' = stdin)")
     source, text, header = _read_input(args.input)
@@ -702,11 +702,16 @@ def _read_poses(source: str, text: str, header, channels: Sequence[str]) -> dict
 
 
 def _solve_hal(args, poses) -> int:
+    from ecompass import hal
+
+    return _emit_hal(args, hal.solve(args.frame, poses, hemisphere=args.hemisphere))
+
+
+def _emit_hal(args, result) -> int:
     import json
 
     from ecompass import hal
 
-    result = hal.solve(args.frame, poses, hemisphere=args.hemisphere)
     if args.format == "c":
         out = hal.to_c("EC_ACCEL_HAL", result["accel"]) + hal.to_c("EC_MAG_HAL", result["mag"])
     else:

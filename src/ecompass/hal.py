@@ -111,6 +111,12 @@ def _expected_signs(frame: str, hemisphere: str):
     return (-1.0 if frame == "android" else 1.0), (1.0 if hemisphere == "north" else -1.0)
 
 
+def down_sign(frame: str) -> float:
+    """The accelerometer's reading on an axis pointing down, in g: +1 in the
+    gravity-positive frames (NED, Windows 8), -1 in Android's."""
+    return _expected_signs(frame, "north")[0]
+
+
 def solve(frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
           ) -> Dict[str, Any]:
     """Mappings of both sensors from the six poses.
@@ -166,36 +172,90 @@ def _flip(mapping: Sequence[str], i: int) -> List[str]:
     return out
 
 
-def _trace(mapping: Sequence[str]) -> int:
-    """Trace of the mapping's matrix: 3 for the identity, less the more it turns."""
-    return sum((1 if m[0] == "+" else -1) for i, m in enumerate(mapping) if m[1] == AXES[i])
+class SwappedLabels(InputError):
+    """Mirrors that swapped down and up labels of one axis's poses explain:
+    relabelling any one pair makes the mappings proper, and the six poses
+    cannot tell which. ``candidates`` has one entry per pair, {"axis": "x",
+    "accel": [...], "mag": [...]} (the mappings that relabelling gives);
+    ``sensors`` names the sensors the relabelling changes; ``result`` is
+    the solve as read."""
+
+    def __init__(self, message: str, candidates: List[Dict[str, Any]], sensors: Sequence[str],
+                 result: Dict[str, Any]):
+        super().__init__(message)
+        self.candidates, self.sensors, self.result = candidates, tuple(sensors), result
+
+
+def swap_candidates(result: Dict[str, Any], sensors: Sequence[str]) -> List[Dict[str, Any]]:
+    """For each axis, the mappings that relabelling its down and up poses
+    gives: that axis's entry negated in each of ``sensors``."""
+    out = []
+    for i in range(3):
+        c = {"axis": AXES[i]}
+        for sensor in ("accel", "mag"):
+            c[sensor] = _flip(result[sensor], i) if sensor in sensors else list(result[sensor])
+        out.append(c)
+    return out
+
+
+def relabelled(result: Dict[str, Any], candidate: Mapping[str, Any],
+               sensors: Sequence[str]) -> Dict[str, Any]:
+    """The solve with one axis's down and up poses relabelled (``candidate``
+    from swap_candidates): its mappings, and that axis's change negated."""
+    i = AXES.index(candidate["axis"])
+    out = {"accel": list(candidate["accel"]), "mag": list(candidate["mag"]),
+           "proper": {}, "checks": {}}
+    for sensor in ("accel", "mag"):
+        out["proper"][sensor] = is_proper(out[sensor])
+        checks = dict(result["checks"][sensor])
+        if sensor in sensors:
+            change = list(checks["change_down_minus_up"])
+            change[i] = -change[i]
+            checks["change_down_minus_up"] = change
+        out["checks"][sensor] = checks
+    out["relabelled"] = [f"{candidate['axis']}_down", f"{candidate['axis']}_up"]
+    return out
+
+
+def _candidate_text(candidates: List[Dict[str, Any]], sensors: Sequence[str]) -> str:
+    return "; ".join(
+        f"relabelling {c['axis']}_down and {c['axis']}_up gives "
+        + ", ".join(f"{s} {','.join(c[s])}" for s in sensors) for c in candidates)
 
 
 def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
     """Swapping the down and up labels of one axis's poses negates that
     axis's entry in the mapping of each sensor it affects: a mirror. Real
-    sensors are right-handed, so a mirror points at the labels (InputError,
-    naming the pair) when (a) one sensor is a mirror and differs from the
-    other only in one entry's sign, or (b) both are: flipping one axis makes
-    both proper, and the axis whose flip leaves the least turned mappings
-    (boards are mounted nearly aligned) is named; a tie names each candidate."""
+    sensors are right-handed, so a mirror points at the labels when (a) one
+    sensor is a mirror and differs from the other only in one entry's sign,
+    or (b) both are. Relabelling any one axis's pair then makes the
+    mappings proper, and the three results differ by 180 deg turns: the six
+    poses cannot tell them apart, so SwappedLabels names every candidate."""
     proper = result["proper"]
-    acc, mag = result["accel"], result["mag"]
     if proper["accel"] and proper["mag"]:
         return
+    def ending(sensors):
+        live = (", or use hal solve --live, which asks for one more pose that tells them apart"
+                if "accel" in sensors else "")
+        return f"; the three differ by 180 deg turns: check which pair was swapped and solve again{live}"
+
     if proper["accel"] != proper["mag"]:
         bad, good = ("accel", "mag") if not proper["accel"] else ("mag", "accel")
         for i in range(3):
             if _flip(result[bad], i) == result[good]:
-                raise InputError(f"{bad}: poses {AXES[i]}_down and {AXES[i]}_up look swapped: "
-                                 f"its mapping {','.join(result[bad])} is a mirror that differs "
-                                 f"from the {good}'s only in the sign of {AXES[i]}")
-        return  # a mirror on its own: flagged (exit 1), as before
-    scores = [_trace(_flip(acc, i)) + _trace(_flip(mag, i)) for i in range(3)]
-    best = [i for i in range(3) if scores[i] == max(scores)]
-    pairs = " or ".join(f"{AXES[i]}_down and {AXES[i]}_up" for i in best)
-    raise InputError(f"both mappings are mirrors ({','.join(acc)} and {','.join(mag)}): poses "
-                     f"{pairs} look swapped (relabel them and solve again)")
+                candidates = swap_candidates(result, [bad])
+                raise SwappedLabels(
+                    f"{bad}: its mapping {','.join(result[bad])} is a mirror that differs from "
+                    f"the {good}'s only in the sign of {AXES[i]}: one axis's down and up poses "
+                    f"look swapped in its readings, and the six poses cannot tell which: "
+                    f"{_candidate_text(candidates, [bad])}{ending([bad])}", candidates, [bad], result)
+        return  # a mirror on its own: flagged (exit 1)
+    candidates = swap_candidates(result, ["accel", "mag"])
+    raise SwappedLabels(
+        f"both mappings are mirrors (accel {','.join(result['accel'])}, mag "
+        f"{','.join(result['mag'])}): one axis's down and up poses look swapped, and the six "
+        f"poses cannot tell which: {_candidate_text(candidates, ['accel', 'mag'])}{ending(['accel'])}",
+        candidates, ["accel", "mag"], result)
 
 
 def _negate(mapping: Sequence[str]) -> List[str]:

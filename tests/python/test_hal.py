@@ -29,6 +29,21 @@ def pose_angles(frame, pose):
     axes[b] = NORTH[frame]
     c = 3 - a - b
     axes[c] = np.cross(axes[(c + 1) % 3], axes[(c + 2) % 3])  # right-handed
+    return axes_angles(frame, axes)
+
+
+def tilt_angles(frame):
+    """Euler angles of the tilted pose: product x and z both 45 deg below
+    horizontal, y pointing south (right-handed: x = (E + D)/sqrt 2, z = (D - E)/sqrt 2)."""
+    down, north = np.array(DOWN[frame], float), np.array(NORTH[frame], float)
+    east = np.cross(down, north)
+    axes = np.array([(east + down) / np.sqrt(2), -north, (down - east) / np.sqrt(2)])
+    return axes_angles(frame, axes)
+
+
+def axes_angles(frame, axes):
+    """The frame's (roll, pitch, yaw) of a device whose axes (rows) are
+    given in earth coordinates."""
     r = axes  # rows: device axes in earth coordinates -> R earth->device
     seq, order, signs = {"ned": ("ZYX", (2, 1, 0), (1, 1, 1)),
                          "android": ("ZYX", (2, 0, 1), (-1, -1, -1)),
@@ -52,13 +67,17 @@ class _quiet:
         self._w.__exit__(*exc)
 
 
-def pose_readings(frame, accel_map, mag_map, incl, seed):
-    angles = np.array([pose_angles(frame, p) for p in hal.POSES])
+def pose_readings(frame, accel_map, mag_map, incl, seed, tilt=False):
+    """{pose: raw counts (accel, mag)} of the six poses (and "tilt": the
+    tilted pose, when ``tilt``) of a board with these mappings."""
+    names = list(hal.POSES) + (["tilt"] if tilt else [])
+    angles = np.array([tilt_angles(frame) if p == "tilt" else pose_angles(frame, p)
+                       for p in names])
     sim = ecompass.simulate(frame, roll_deg=angles[:, 0], pitch_deg=angles[:, 1],
                             yaw_deg=angles[:, 2], inclination_deg=incl,
                             hard_iron_ut=(300, -250, 180), accel_noise_g=0.01,
                             mag_noise_ut=0.5, seed=seed, accel_hal=accel_map, mag_hal=mag_map)
-    return {p: np.r_[sim.accel_counts[i], sim.mag_counts[i]] for i, p in enumerate(hal.POSES)}
+    return {p: np.r_[sim.accel_counts[i], sim.mag_counts[i]] for i, p in enumerate(names)}
 
 
 def test_pose_angles_put_the_axis_vertical():
@@ -256,3 +275,60 @@ def test_simulate_hal_option_in_cli(capsys):
     assert main(["simulate", "--frame", "ned", "--n", "3", "--accel-hal", "-y,+x,+z"]) == 0
     assert main(["simulate", "--frame", "ned", "--n", "3", "--accel-hal", "+y,+y,+z"]) == 2
     assert "twice" in capsys.readouterr().err
+
+
+def _negated(mapping, axes):
+    """The mapping with the entries of product ``axes`` negated (written
+    here from the definition: entry i gives product axis i)."""
+    return [("-" if m[0] == "+" else "+") + m[1] if "xyz"[i] in axes else m
+            for i, m in enumerate(mapping)]
+
+
+def _swap_labels(poses, axis, cols=slice(0, 6)):
+    down, up = poses[f"{axis}_down"].copy(), poses[f"{axis}_up"].copy()
+    poses[f"{axis}_down"][cols], poses[f"{axis}_up"][cols] = up[cols], down[cols]
+
+
+@pytest.mark.parametrize("swapped", "xyz")
+def test_one_swapped_pair_names_every_candidate_pair_and_its_mappings(swapped, tmp_path, capsys):
+    """Relabelling any one pair makes both mirrors proper: the refusal names
+    all three pairs with the mappings each gives (the truth among them),
+    says the six poses cannot tell them apart, exit 2, one line."""
+    accel_map, mag_map = ["-y", "+x", "+z"], ["+z", "-y", "+x"]
+    poses = pose_readings("ned", accel_map, mag_map, 60.0, seed=11)
+    _swap_labels(poses, swapped)
+    path = tmp_path / "poses.csv"
+    _write_poses(path, poses)
+    assert main(["hal", "solve", "--frame", "ned", str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "cannot tell" in err, err
+    for axis in "xyz":
+        # relabelling `axis` undoes the swap of `swapped` in both sensors: the
+        # truth with both entries negated (none when they are the same axis)
+        flipped = {axis, swapped} if axis != swapped else set()
+        want = (f"relabelling {axis}_down and {axis}_up gives accel "
+                f"{','.join(_negated(accel_map, flipped))}, mag {','.join(_negated(mag_map, flipped))}")
+        assert want in err, (want, err)
+    with pytest.raises(hal.SwappedLabels) as info:
+        hal.solve("ned", poses)
+    truth = [c for c in info.value.candidates if c["accel"] == accel_map and c["mag"] == mag_map]
+    assert [c["axis"] for c in truth] == [swapped]
+
+
+@pytest.mark.parametrize("sensor", ["accel", "mag"])
+def test_one_sensor_swapped_pair_names_every_candidate_for_that_sensor(sensor, tmp_path, capsys):
+    """One sensor a mirror one sign away from the other: every pair of that
+    sensor is a candidate, its mapping each named."""
+    same = ["+y", "-x", "+z"]
+    poses = pose_readings("ned", same, same, 60.0, seed=12)
+    _swap_labels(poses, "z", slice(0, 3) if sensor == "accel" else slice(3, 6))
+    path = tmp_path / "poses.csv"
+    _write_poses(path, poses)
+    assert main(["hal", "solve", "--frame", "ned", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ecompass: error: {sensor}:") and "cannot tell" in err, err
+    for axis in "xyz":
+        flipped = {axis, "z"} if axis != "z" else set()
+        assert (f"relabelling {axis}_down and {axis}_up gives {sensor} "
+                f"{','.join(_negated(same, flipped))}") in err, err

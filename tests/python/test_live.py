@@ -325,7 +325,8 @@ def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
     lines = []
     for k, pose in enumerate(order):
         for i in range(hold):
-            r = test_hal.pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i)[pose]
+            r = test_hal.pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i,
+                                       tilt=True)[pose]
             lines.append("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % tuple(int(v) for v in r))
         sim = ecompass.simulate("ned", n=move, seed=seed + k, orientations="uniform",
                                 accel_hal=accel_map, mag_hal=mag_map)
@@ -350,6 +351,44 @@ def test_hal_solve_live_recovers_the_mapping_and_refuses_a_repeated_pose(tmp_pat
     assert result["accel"] == ACCEL_MAP and result["mag"] == MAG_MAP
     # the file-based hal solve gives the same result: the file --hal accepts
     assert set(result) >= {"accel", "mag", "proper", "checks"}
+
+
+@pytest.mark.parametrize("swapped", "xyz")
+def test_hal_solve_live_asks_for_a_tilted_pose_when_one_pair_was_swapped(tmp_path, swapped):
+    """The board held up when asked for down (and down for up) on one axis:
+    both mappings mirrors, which the six poses cannot resolve; the session
+    asks for x and z tilted down and recovers the true mappings."""
+    board = tmp_path / "board.txt"
+    order = []
+    for axis in "xyz":
+        pair = [f"{axis}_down", f"{axis}_up"]
+        order += pair[::-1] if axis == swapped else pair
+    _hal_script(board, order + ["tilt"], ACCEL_MAP, MAG_MAP)
+    out = tmp_path / "hal.json"
+    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
+                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "cannot tell which" in done.stderr and "tilt the product" in done.stderr
+    assert f"poses {swapped}_down and {swapped}_up were swapped" in done.stderr, done.stderr
+    result = json.loads(out.read_text())
+    assert result["accel"] == ACCEL_MAP and result["mag"] == MAG_MAP
+    assert result["proper"] == {"accel": True, "mag": True}
+    assert result["relabelled"] == [f"{swapped}_down", f"{swapped}_up"]
+
+
+def test_hal_solve_live_with_a_swapped_pair_and_no_tilt_names_the_candidates(tmp_path):
+    """Input that ends before the tilted pose: exit 2, the candidates named,
+    no file."""
+    board = tmp_path / "board.txt"
+    _hal_script(board, ["x_up", "x_down", "y_down", "y_up", "z_down", "z_up"], ACCEL_MAP, MAG_MAP)
+    out = tmp_path / "hal.json"
+    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
+                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
+    errors = [ln for ln in done.stderr.splitlines() if ln.startswith("ecompass: error:")]
+    assert done.returncode == 2 and len(errors) == 1, done.stderr
+    assert "input ended before the tilted pose" in errors[0]
+    assert all(f"relabelling {a}_down and {a}_up gives" in errors[0] for a in "xyz")
+    assert not out.exists()
 
 
 def test_hal_solve_live_ends_early_naming_the_missing_poses(tmp_path):

@@ -518,6 +518,7 @@ def test_hal_solve_names_swapped_labels(axis, which, tmp_path, capsys):
     d, u = poses[down].copy(), poses[up].copy()
     poses[down][cols], poses[up][cols] = u[cols], d[cols]
     code, out, err = run(["hal", "solve", "--frame", "ned", solve_csv(tmp_path, poses)], capsys)
-    refused(code, err, f"{down} and {up} look swapped")
+    refused(code, err, "look swapped", "cannot tell which",
+            *(f"relabelling {a}_down and {a}_up gives" for a in "xyz"))
     if which != "both":
         assert err.startswith(f"ecompass: error: {which}:")
