@@ -182,8 +182,9 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--mag-noise-ut", type=_sigma, default=0.0, metavar="S",
                      help="magnetometer noise sigma, uT (default 0)")
     sim.add_argument("--accel-hal", metavar="MAP",
-                     help="simulate a misaligned accelerometer: the *_counts are its raw "
-                          "channels, product axis i = MAP[i], e.g. +y,-x,+z")
+                     help="simulate a misaligned accelerometer: its columns (accel_*_g and "
+                          "counts) are its own channels, product axis i = MAP[i], e.g. "
+                          "+y,-x,+z; the angles stay the device's")
     sim.add_argument("--mag-hal", metavar="MAP", help="the same for the magnetometer")
     cli_sensors.add_options(sim)
     cli_sensors.add_disturbance_options(sim)

@@ -224,9 +224,11 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
     accel_noise_g, mag_noise_ut : float
         White Gaussian noise sigmas, added before quantisation (default 0).
     accel_hal, mag_hal : mapping like ["+y", "-x", "+z"], optional
-        Simulate a misaligned board: the ``*_counts`` become the raw sensor
-        channels of sensors mounted so that product axis i = sign * sensor
-        channel (ecompass.hal); the float readings stay in the product frame.
+        Simulate a misaligned board: the sensor's readings (``accel_g`` or
+        ``mag_ut`` and their counts) become its own channels, of a sensor
+        mounted so that product axis i = sign * sensor channel (ecompass.hal);
+        the angles and heading stay the device's. ``--accel-hal``/``--mag-hal``
+        with the same mapping on the reading commands undo it.
     accel_sensor, mag_sensor : ecompass.sensors.SensorModel, optional
         Sensor error models (bias, scale, misalignment, noise, quantisation,
         range) applied to the readings after the above, in the product frame,
@@ -315,10 +317,12 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
         mag_c[:], mag_sat = sensors.counts(mag, named["counts_per_ut"][0])
         sat[:] = (clipped != 0) | acc_sat | mag_sat
         info.update(accel_sensor=repr(accel_sensor), mag_sensor=repr(mag_sensor))
-    if maps[0] is not None:  # sensor channels = inverse mapping of the product axes
-        acc_c = hal.apply(accel_hal, acc_c, inverse=True)
+    # a misaligned board: every column of a sensor is its own channels, the
+    # inverse mapping of the product axes (the angles stay the device's)
+    if maps[0] is not None:
+        accel, acc_c = (hal.apply(accel_hal, x, inverse=True) for x in (accel, acc_c))
     if maps[1] is not None:
-        mag_c = hal.apply(mag_hal, mag_c, inverse=True)
+        mag, mag_c = (hal.apply(mag_hal, x, inverse=True) for x in (mag, mag_c))
     info.update(accel_hal=None if maps[0] is None else hal.format_map(maps[0]),
                 mag_hal=None if maps[1] is None else hal.format_map(maps[1]))
     return Simulation(frame=frame.lower(), roll_deg=roll_o, pitch_deg=pitch_o,

@@ -332,3 +332,45 @@ def test_one_sensor_swapped_pair_names_every_candidate_for_that_sensor(sensor, t
         flipped = {axis, "z"} if axis != "z" else set()
         assert (f"relabelling {axis}_down and {axis}_up gives {sensor} "
                 f"{','.join(_negated(same, flipped))}") in err, err
+
+
+def _to_sensor(mapping, product):
+    """Sensor channels of product-axis readings: product i = sign_i *
+    sensor[channel_i], so sensor[channel_i] = sign_i * product i."""
+    out = np.empty_like(product)
+    for i, m in enumerate(mapping):
+        out[:, "xyz".index(m[1])] = product[:, i] * (1 if m[0] == "+" else -1)
+    return out
+
+
+def test_simulated_misaligned_board_reads_in_the_sensor_axes_in_every_column():
+    kw = dict(n=300, seed=5, orientations="uniform", hard_iron_ut=(30, -20, 10),
+              mag_noise_ut=0.3, accel_noise_g=0.003)
+    aligned = ecompass.simulate("ned", **kw)
+    acc_map, mag_map = ["+z", "+x", "+y"], ["-y", "+x", "+z"]
+    sim = ecompass.simulate("ned", accel_hal=acc_map, mag_hal=mag_map, **kw)
+    np.testing.assert_array_equal(sim.accel_g, _to_sensor(acc_map, aligned.accel_g))
+    np.testing.assert_array_equal(sim.mag_ut, _to_sensor(mag_map, aligned.mag_ut))
+    np.testing.assert_array_equal(sim.accel_counts, _to_sensor(acc_map, aligned.accel_counts))
+    np.testing.assert_array_equal(sim.mag_counts, _to_sensor(mag_map, aligned.mag_counts))
+    for name in ("roll_deg", "pitch_deg", "yaw_deg", "heading_deg"):  # the device's
+        np.testing.assert_array_equal(getattr(sim, name), getattr(aligned, name))
+
+
+def test_simulate_mag_hal_csv_is_detected_and_undone_by_the_readers(tmp_path, capsys):
+    """A simulated misaligned magnetometer: hal detect on the CSV as written
+    names the mapping, and heading with the same --mag-hal gives the truth."""
+    path = tmp_path / "mis.csv"
+    assert main(["simulate", "--frame", "ned", "--n", "500", "--orientations", "uniform",
+                 "--seed", "3", "--mag-hal", "-y,+x,+z", "--mag-noise-ut", "0.3",
+                 "--accel-noise-g", "0.003", "-o", str(path)]) == 0
+    capsys.readouterr()
+    assert main(["hal", "detect", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["mag"] == ["-y", "+x", "+z"]
+    truth = np.genfromtxt(path, delimiter=",", names=True)["heading_deg"]
+    for hal_args, close in (([], False), (["--mag-hal", "-y,+x,+z"], True)):
+        out = tmp_path / "h.csv"
+        assert main(["heading", "--frame", "ned", *hal_args, str(path), "-o", str(out)]) == 0
+        got = np.genfromtxt(out, delimiter=",", names=True)["heading_deg"]
+        err = np.abs((got - truth + 180) % 360 - 180)
+        assert bool(np.percentile(err, 90) < 3.0) is close, np.percentile(err, 90)
