@@ -26,11 +26,15 @@ typedef struct {
     wave w[N_WAVES];
     ec_rng rng;     /* vehicle: the turn signs, drawn as segments start */
     int32_t segment, quarter, sign;
+    int enu;        /* six-pose: the reference is east, north, up (else NED) */
 } motion_state;
 
-/* The six poses' (roll, pitch), deg: x, -x, y, -y, z, -z down. */
+/* The six poses' (roll, pitch), deg, in a NED reference: x, y, z down then
+ * up, as the note's procedure (4.2-4.3): y north for the x poses, x north
+ * for the others, so that a pose and its opposite differ by a 180 deg turn
+ * about north. */
 static const float SIX_POSES[6][2] = {
-    {90.0f, -90.0f}, {90.0f, 90.0f}, {90.0f, 0.0f}, {-90.0f, 0.0f}, {0.0f, 0.0f}, {180.0f, 0.0f}};
+    {-90.0f, -90.0f}, {90.0f, 90.0f}, {90.0f, 0.0f}, {-90.0f, 0.0f}, {0.0f, 0.0f}, {180.0f, 0.0f}};
 
 static void draw_wave(motion_state *s, int i, float lo, float hi)
 {
@@ -140,6 +144,21 @@ static float rotvec(const ec_mat3 *m, float axis[3])
     return deg;
 }
 
+/* Pose j's R in the trajectory's reference: the NED one, or R C for east,
+ * north, up (C maps ENU to NED coordinates: N = y, E = x, D = -z). */
+static void six_pose_at(const motion_state *s, int j, ec_mat3 *out)
+{
+    ec_mat3 e;
+    int i;
+    euler(SIX_POSES[j][0], SIX_POSES[j][1], 0.0f, &e);
+    if (!s->enu) {
+        *out = e;
+        return;
+    }
+    for (i = 0; i < 3; ++i)
+        out->m[i][0] = e.m[i][1], out->m[i][1] = e.m[i][0], out->m[i][2] = -e.m[i][2];
+}
+
 static void six_pose(const motion_state *s, float t, ec_mat3 *out)
 {
     const float period = s->hold_s + 1.0f;
@@ -148,14 +167,14 @@ static void six_pose(const motion_state *s, float t, ec_mat3 *out)
     ec_mat3 a, b, rel, turn;
     float axis[3], deg, sn, cs;
     if (j > 5) j = 5;
-    euler(SIX_POSES[j][0], SIX_POSES[j][1], 0.0f, &a);
+    six_pose_at(s, j, &a);
     frac = t - (float)j * period - s->hold_s;
     if (j == 5 || !(frac > 0.0f)) {
         *out = a;
         return;
     }
     if (frac > 1.0f) frac = 1.0f;
-    euler(SIX_POSES[j + 1][0], SIX_POSES[j + 1][1], 0.0f, &b);
+    six_pose_at(s, j + 1, &b);
     mat_mul_t(&b, &a, &rel);
     deg = rotvec(&rel, axis);
     ec_i_sincos_deg(frac * deg, &sn, &cs);
@@ -294,6 +313,7 @@ ec_status ec_motion_trajectory(ec_motion_kind kind, ec_frame frame, uint32_t n, 
         !(hold_s > 0.0f && hold_s <= EC_MOTION_MAX_HOLD_S))
         return EC_ERR_CONFIG;
     init(&s, kind, n, odr_hz, hold_s, seed);
+    s.enu = frame != EC_FRAME_NED;
     rotation_at(&s, 0u, &cur);
     for (k = 0; k < n; ++k) {
         ec_status st = angles(frame, &cur, &out->roll_deg[k], &out->pitch_deg[k],

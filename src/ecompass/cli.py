@@ -22,7 +22,7 @@ from ecompass.cli_types import integer as _integer
 from ecompass.cli_types import nonneg, positive
 from ecompass.cli_types import number as _number
 from ecompass.compass import STATUS_NAMES, attitude
-from ecompass.csvio import (FLOAT32_FMT, check_rows, read_columns, read_header, read_text,
+from ecompass.csvio import (FLOAT32_FMT, check_unique_names, read_columns, read_text,
                             write_csv)
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
@@ -466,13 +466,6 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _read_input(path: str):
-    """(name for messages, text, header) of the input file or stdin."""
-    source = "<stdin>" if path == "-" else path
-    text = read_text(path)
-    return source, text, read_header(source, text)
-
-
 def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=False):
     """The input log read as docs/logs.md says, its HAL mappings applied;
     what was recognised is one stderr line unless it is the project's schema."""
@@ -577,14 +570,20 @@ def _run_calibrate_accel(args) -> int:
     if args.model not in _ACCEL_MODELS:
         raise InputError(f"--model {args.model}: the accelerometer fits models 7 and 10 "
                          "(auto: 10 when accepted, else 7)")
-    source, text, header = _read_input(args.input)
-    if "pose" in header:  # the six-pose file of 'hal solve'
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    if "pose" in _pose_header(source, text)[1]:  # the six-pose file of 'hal solve'
         if args.model != "auto":
             raise InputError(f"--model {args.model}: six poses give offset and per-axis scale "
                              "(model 6) only")
-        poses = _read_poses(source, text, header, ["accel_x", "accel_y", "accel_z"])
-        result = calibrate_accel(poses=poses, counts_per_g=(args.counts_per_g if args.counts_per_g
-                                                            is not None else COUNTS_PER_G))
+        poses, styles = _read_poses(source, text, ("accel",))
+        if styles["accel"] == "float":  # accel_*_g: already in g
+            if args.counts_per_g is not None:
+                raise InputError(f"--counts-per-g: {source} holds accel_*_g columns (already g)")
+            scale = 1.0
+        else:
+            scale = args.counts_per_g if args.counts_per_g is not None else COUNTS_PER_G
+        result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = _read_log(args, ("accel",))
         result = calibrate_accel(log.accel, static_window=args.static_window,
@@ -659,47 +658,91 @@ def _run_hal_solve(args: argparse.Namespace) -> int:
         return _emit_hal(args, solve_live(args))
     if args.input is None:
         raise InputError("give an input file ('-' = stdin)")
-    source, text, header = _read_input(args.input)
-    return _solve_hal(args, _read_poses(source, text, header, [
-        "accel_x", "accel_y", "accel_z", "mag_x", "mag_y", "mag_z"]))
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    return _solve_hal(args, _read_poses(source, text, ("accel", "mag"))[0])
 
 
-def _read_poses(source: str, text: str, header, channels: Sequence[str]) -> dict:
-    """{pose: mean of its rows' ``channels``} of a six-pose file (a pose
-    column, as 'hal solve' reads it); blank lines and '#' comments are
-    skipped as in any log, an unknown pose or a non-numeric value is refused
-    naming its line, a pose without rows naming the pose."""
-    import csv
-    import io
+#: A six-pose file's columns per sensor, in the order looked for: raw
+#: channels (any consistent unit), the project's floats, its counts.
+_POSE_COLUMNS = {"accel": ("accel_{}", "accel_{}_g", "accel_{}_counts"),
+                 "mag": ("mag_{}", "mag_{}_ut", "mag_{}_counts")}
 
+
+def _pose_header(source: str, text: str):
+    """(line index, names) of a six-pose file's header: its first line that
+    is neither blank nor a '#' comment (skipped as in any log)."""
+    lines = text.lstrip("\ufeff").split("\n")
+    for i, line in enumerate(lines):
+        body = line.split("#", 1)[0].strip()
+        if body:
+            names = [name.strip() for name in body.split(",")]
+            check_unique_names(source, names)
+            return i, names
+    raise InputError(f"{source}: empty file (expected a CSV header line)")
+
+
+def _cell(value: str) -> str:
+    """A cell without surrounding whitespace and one pair of double quotes."""
+    value = value.strip()
+    return value[1:-1].strip() if len(value) >= 2 and value[0] == value[-1] == '"' else value
+
+
+def _read_poses(source: str, text: str, sensors: Sequence[str]):
+    """({pose: mean of its rows' channels of ``sensors``}, {sensor: the
+    column style used, "raw" | "float" | "counts"}) of a six-pose file: a
+    pose column and each sensor's x, y, z as raw channels (accel_x, mag_x),
+    the project's floats (accel_x_g, mag_x_ut) or its counts, looked for in
+    that order. Blank lines and '#' comments are skipped as in any log; a
+    row with an empty pose (moving between poses, as simulate --motion
+    six-pose writes) is skipped; an unknown pose or a non-numeric value is
+    refused naming its line, a pose without rows naming the pose."""
     import numpy as np
 
     from ecompass.hal import POSES
 
-    missing = [c for c in ["pose", *channels] if c not in header]
-    if missing:
-        raise InputError(f"{source}: missing column {missing[0]!r}")
-    check_rows(source, text, len(header))
-    # comments cut and blank lines emptied (the reader skips those), every
-    # line kept: the reader's line numbers stay the file's
-    cut = [line.split("#", 1)[0] for line in text.lstrip("\ufeff").split("\n")]
+    head, header = _pose_header(source, text)
+    if "pose" not in header:
+        raise InputError(f"{source}: missing column 'pose'")
+    columns, styles = [], {}
+    for sensor in sensors:
+        for style, pattern in zip(("raw", "float", "counts"), _POSE_COLUMNS[sensor]):
+            names = [pattern.format(a) for a in "xyz"]
+            if all(n in header for n in names):
+                columns += names
+                styles[sensor] = style
+                break
+        else:
+            raw = [_POSE_COLUMNS[sensor][0].format(a) for a in "xyz"]
+            raise InputError(f"{source}: missing column {next(n for n in raw if n not in header)!r}")
+    index = {name: i for i, name in enumerate(header)}
+    width, want = len(header), [index[c] for c in columns]
     rows: dict = {}
-    reader = csv.DictReader(io.StringIO("\n".join(c if c.strip() else "" for c in cut)))
-    for row in reader:
-        line = reader.line_num
-        pose = (row.get("pose") or "").strip()
+    for i, line in enumerate(text.lstrip("\ufeff").split("\n")[head + 1:], start=head + 2):
+        body = line.split("#", 1)[0]
+        if not body.strip():
+            continue
+        fields = body.split(",")
+        if len(fields) != width:
+            hint = " (a decimal comma?)" if len(fields) > width else ""
+            raise InputError(f"{source}: line {i}: {len(fields)} fields, the header has "
+                             f"{width}{hint}")
+        pose = _cell(fields[index["pose"]])
+        if not pose:
+            continue
         if pose not in POSES:
-            raise InputError(f"{source}: line {line}: unknown pose {pose!r} "
+            shown = pose if len(pose) <= 40 else pose[:37] + "..."
+            raise InputError(f"{source}: line {i}: unknown pose {shown!r} "
                              f"(expected {', '.join(POSES)})")
         try:
-            rows.setdefault(pose, []).append([float(row[c]) for c in channels])
-        except (TypeError, ValueError):
-            raise InputError(f"{source}: line {line}: non-numeric value") from None
+            rows.setdefault(pose, []).append([float(_cell(fields[k])) for k in want])
+        except ValueError:
+            raise InputError(f"{source}: line {i}: non-numeric value") from None
     absent = [p for p in POSES if p not in rows]
     if absent:
         raise InputError(f"{source}: missing pose {absent[0]!r} (need {', '.join(POSES)})")
     with np.errstate(over="ignore", invalid="ignore"):  # inf: refused by the solvers, naming the pose
-        return {p: np.mean(np.array(rows[p]), axis=0) for p in POSES}
+        return {p: np.mean(np.array(rows[p]), axis=0) for p in POSES}, styles
 
 
 def _solve_hal(args, poses) -> int:

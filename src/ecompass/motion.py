@@ -13,7 +13,8 @@ constant rate that turns R_k into R_{k+1}: R_{k+1} = exp(-[w_k dt]x) R_k
 (the last sample repeats the one before).
 
 Kinds: ``static`` (one seeded pose), ``six-pose`` (the note's HAL procedure:
-+-x, +-y, +-z down, each held ``hold_s`` with 1 s turns), ``calibration-dance``
+x, y, z down then up, each turned 180 deg about north to its opposite, held
+``hold_s`` with 1 s turns; simulated, its samples carry a ``pose`` label), ``calibration-dance``
 (the gravity direction sweeps an equal-area spiral over the whole sphere
 while the device spins about it), ``handheld`` (roll and pitch within 58 deg
 so tilt stays below 74 deg, slow yaw, hand tremor of 0.2 deg at 8-12 Hz),
@@ -168,14 +169,36 @@ def _disturbances(tr: Trajectory, items):
     return apply
 
 
+def pose_labels(tr: Trajectory) -> np.ndarray:
+    """The six-pose procedure's label of each sample ("x_down" ... "z_up",
+    as ``hal solve`` reads them): the product axis that points down or up
+    while the device is held (its rotation the same as a neighbour's), ""
+    while it turns between poses."""
+    rot = tr.rotation
+    held = np.zeros(len(tr), bool)
+    same = np.all(rot[1:] == rot[:-1], axis=(1, 2))
+    held[1:] |= same
+    held[:-1] |= same
+    # the body direction of down: the reference's +z in NED, -z in east-north-up
+    down = rot[:, :, 2] * (1.0 if tr.frame == "ned" else -1.0)
+    axis = np.argmax(np.abs(down), axis=1)
+    value = down[np.arange(len(tr)), axis]
+    vertical = held & (np.abs(value) > 1.0 - 1e-6)
+    names = np.array(["x_down", "y_down", "z_down", "x_up", "y_up", "z_up"])
+    out = np.full(len(tr), "", dtype=object)
+    out[vertical] = names[axis[vertical] + 3 * (value[vertical] < 0)]
+    return out
+
+
 def simulate(tr: Trajectory, disturbances=(), **kwargs):
     """ecompass.simulate at the trajectory's orientations, with its ``t_s``
     (the CSV then starts with a t_s column) and optional disturbances (a
     ``disturbed`` column of LINEAR_ACCEL | MAG_TRANSIENT | HARD_IRON_STEP
-    bits); kwargs as simulate()'s. Disturbances act before the sensor errors."""
+    bits); kwargs as simulate()'s. Disturbances act before the sensor errors.
+    A six-pose trajectory labels its samples (a ``pose`` column, pose_labels)."""
     from ecompass.simulation import simulate as _simulate
 
     hook = _disturbances(tr, disturbances) if disturbances else None
     sim = _simulate(tr.frame, roll_deg=tr.roll_deg, pitch_deg=tr.pitch_deg, yaw_deg=tr.yaw_deg,
                     _disturb=hook, **kwargs)
-    return replace(sim, t_s=tr.t_s)
+    return replace(sim, t_s=tr.t_s, pose=pose_labels(tr) if tr.kind == "six-pose" else None)

@@ -80,6 +80,7 @@ class Simulation:
     params: dict = field(default_factory=dict)
     t_s: Optional[NDArray[np.float64]] = None  # time, s, when the orientations are a trajectory
     disturbed: Optional[NDArray[np.uint8]] = None  # ecompass.motion disturbance bits per sample
+    pose: Optional[NDArray[np.object_]] = None  # six-pose motion: "x_down" ... or "" (turning)
 
     def __len__(self) -> int:
         return int(self.roll_deg.shape[0])
@@ -105,6 +106,8 @@ class Simulation:
         cols["saturated"] = self.saturated.astype(np.uint8)
         if self.disturbed is not None:
             cols["disturbed"] = self.disturbed
+        if self.pose is not None:
+            cols["pose"] = self.pose
         return cols
 
     def to_csv(self, dest: Union[PathLike, TextIO, None] = None,
@@ -114,8 +117,10 @@ class Simulation:
         cols = self.columns()
         timed = ("t_s",) if self.t_s is not None else ()
         flags = ("disturbed",) if self.disturbed is not None else ()
-        names = timed + SIM_COLUMNS + flags
-        formats = ["%.9g"] * len(timed) + [FLOAT32_FMT] * 10 + ["%d"] * (7 + len(flags))
+        labels = ("pose",) if self.pose is not None else ()
+        names = timed + SIM_COLUMNS + flags + labels
+        formats = (["%.9g"] * len(timed) + [FLOAT32_FMT] * 10 + ["%d"] * (7 + len(flags))
+                   + ["%s"] * len(labels))
         write_csv(dest, names, [cols[name] for name in names], formats, progress)
 
 

@@ -1,13 +1,16 @@
 """A simulated board for the live tests: prints MotionCal's ``Raw:`` lines
 from ecompass.simulate (hard and soft iron, noise; Haar-uniform
-orientations one after another, or ``--motion dance``: a calibration dance
-at 100 Hz) on a pty's master side, paced at ``--rate`` lines a second, and
-stores the 68-byte calibration packet it receives, decoding it with its own
-decoder (written from the layout in docs/references.md section 8, not from
+orientations one after another, ``--motion dance``: a calibration dance
+at 100 Hz, or ``--motion six-pose``: the note's HAL procedure at 50 Hz in
+``--frame`` on a board mounted by ``--accel-hal``/``--mag-hal``) on a pty's
+master side, paced at ``--rate`` lines a second, and stores the 68-byte
+calibration packet it receives, decoding it with its own decoder (written
+from the layout in docs/references.md section 8, not from
 ecompass.motioncal), then echoes Cal1:/Cal2: as MotionCal's sketches do.
 ``--script FILE`` sends a file's lines instead (a scripted board).
 
-    python live_board.py FD N [--rate HZ] [--seed S] [--motion uniform|dance]
+    python live_board.py FD N [--rate HZ] [--seed S] [--motion uniform|dance|six-pose]
+        [--frame F] [--accel-hal MAP] [--mag-hal MAP]
         [--split] [--packet-out P] [--log-out J] [--corrupt K] [--bad-echo]
         [--linger S] [--script FILE]
 """
@@ -34,12 +37,22 @@ SOFT_IRON = ((1.05, 0.03, -0.02), (0.03, 0.97, 0.04), (-0.02, 0.04, 1.0))
 DANCE_S, DANCE_HZ = 4.0, 100.0
 
 
-def board_samples(n, seed, motion="uniform"):
+#: The six-pose board: seconds per pose and its rate, Hz (the session's
+#: STILL_WINDOW of 20 samples fits each hold many times over).
+SIX_POSE_HOLD_S, SIX_POSE_HZ = 2.0, 50.0
+
+
+def board_samples(n, seed, motion="uniform", frame="ned", accel_hal=None, mag_hal=None):
     noise = dict(hard_iron_ut=HARD_IRON, soft_iron=SOFT_IRON, mag_noise_ut=0.3,
                  accel_noise_g=0.002)
     if motion == "uniform":
         return ecompass.simulate("ned", n=n, seed=seed, orientations="uniform", **noise)
     from ecompass import motion as trajectories
+    if motion == "six-pose":  # the note's procedure on a board mounted with these mappings
+        tr = trajectories.trajectory("six-pose", frame=frame, hold_s=SIX_POSE_HOLD_S,
+                                     odr_hz=SIX_POSE_HZ, duration_s=n / SIX_POSE_HZ, seed=seed)
+        return trajectories.simulate(tr, seed=seed, accel_hal=accel_hal, mag_hal=mag_hal,
+                                     **noise)
     tr = trajectories.trajectory("calibration-dance", duration_s=DANCE_S, odr_hz=DANCE_HZ,
                                  seed=seed)
     there_and_back = [np.r_[x, x[::-1]][:n] for x in (tr.roll_deg, tr.pitch_deg, tr.yaw_deg)]
@@ -91,7 +104,10 @@ def main():
     p.add_argument("--garbage", action="store_true", help="a wrong baud rate: random bytes")
     p.add_argument("--wait-go", action="store_true",
                    help="start when stdin says go (the host has opened the port)")
-    p.add_argument("--motion", choices=["uniform", "dance"], default="uniform")
+    p.add_argument("--motion", choices=["uniform", "dance", "six-pose"], default="uniform")
+    p.add_argument("--frame", default="ned", help="six-pose: the frame of the procedure")
+    p.add_argument("--accel-hal", help="six-pose: the accelerometer's mounting (a mapping)")
+    p.add_argument("--mag-hal", help="six-pose: the magnetometer's mounting")
     p.add_argument("--split", action="store_true",
                    help="each line in two writes 2 ms apart, as a UART delivers it")
     p.add_argument("--log-out", help="JSON: each line's send time (time.monotonic, s) and "
@@ -106,7 +122,8 @@ def main():
             script = f.read().splitlines(keepends=True)
         lines = script[:args.n] if args.n else script
     else:
-        sim = board_samples(args.n, args.seed, args.motion)
+        sim = board_samples(args.n, args.seed, args.motion, args.frame, args.accel_hal,
+                            args.mag_hal)
         lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut)]
     sent_s = []
     packet_after = None

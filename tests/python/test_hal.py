@@ -374,3 +374,68 @@ def test_simulate_mag_hal_csv_is_detected_and_undone_by_the_readers(tmp_path, ca
         got = np.genfromtxt(out, delimiter=",", names=True)["heading_deg"]
         err = np.abs((got - truth + 180) % 360 - 180)
         assert bool(np.percentile(err, 90) < 3.0) is close, np.percentile(err, 90)
+
+
+SIX_POSE_MAPS = {"ned": (["+y", "-x", "+z"], ["-x", "-y", "+z"]),
+                 "android": (["-z", "+x", "-y"], ["+y", "+z", "+x"]),
+                 "win8": (["+x", "-z", "+y"], ["-z", "-y", "-x"])}
+
+
+def _simulate_six_pose(path, frame, accel_map=None, mag_map=None, extra=()):
+    argv = ["simulate", "--frame", frame, "--motion", "six-pose", "--hold-s", "2",
+            "--duration-s", "20", "--odr-hz", "50", "--seed", "4", "--hard-iron-ut", "30,-20,40",
+            "--mag-noise-ut", "0.3", "--accel-noise-g", "0.003", *extra, "-o", str(path)]
+    if accel_map:
+        argv += ["--accel-hal", ",".join(accel_map), "--mag-hal", ",".join(mag_map)]
+    assert main(argv) == 0
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("live", [False, True], ids=["file", "live"])
+def test_simulated_six_pose_board_gives_back_its_mappings(frame, live, tmp_path, capsys):
+    """simulate --motion six-pose, then hal solve (or hal solve --live on the
+    same CSV, a board streaming the procedure): the mappings it was given."""
+    accel_map, mag_map = SIX_POSE_MAPS[frame]
+    assert hal.is_proper(accel_map) and hal.is_proper(mag_map)
+    path = tmp_path / "six.csv"
+    _simulate_six_pose(path, frame, accel_map, mag_map)
+    header = path.read_text().split("\n", 1)[0].split(",")
+    assert header[-1] == "pose"
+    capsys.readouterr()
+    assert main(["hal", "solve", "--frame", frame, *(["--live"] if live else []), str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["accel"] == accel_map and out["mag"] == mag_map
+
+
+def test_six_pose_labels_name_the_axis_that_points_down():
+    """The pose column, checked against the gravity the simulated
+    accelerometer reads: +1 g (gravity-positive) on the axis pointing down."""
+    from ecompass import motion
+    for frame in FRAMES:
+        tr = motion.trajectory("six-pose", frame=frame, duration_s=14, odr_hz=25, hold_s=1.0)
+        sim = motion.simulate(tr, seed=1)
+        held = sim.pose != ""
+        assert set(sim.pose[held]) == set(hal.POSES)
+        assert list(dict.fromkeys(sim.pose[held])) == list(hal.POSES)  # in the note's order
+        down = 1.0 if frame != "android" else -1.0
+        for pose in hal.POSES:
+            a = "xyz".index(pose[0])
+            want = down * (1 if pose.endswith("down") else -1)
+            np.testing.assert_allclose(sim.accel_g[sim.pose == pose, a], want, atol=1e-5)
+        # moving between poses: not labelled
+        turning = np.flatnonzero(~held)
+        assert turning.size >= 5 * 25 - 5
+
+
+def test_calibrate_accel_reads_a_simulated_six_pose_csv(tmp_path, capsys):
+    """The accelerometer's offset and scale from the simulated six poses:
+    the bias and scale error it was given (gain = 1 / (1 + s))."""
+    bias, scale = np.array([0.03, -0.02, 0.01]), np.array([0.02, -0.01, 0.015])
+    path = tmp_path / "six.csv"
+    _simulate_six_pose(path, "ned", extra=["--accel-bias-g", ",".join(map(str, bias)),
+                                           "--accel-scale-error", ",".join(map(str, scale))])
+    capsys.readouterr()
+    assert main(["calibrate", "--sensor", "accel", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(out["offset_g"], bias, atol=1e-3)
+    np.testing.assert_allclose(np.diag(out["gain"]), 1 / (1 + scale), atol=1e-3)

@@ -416,6 +416,23 @@ def test_hal_solve_live_on_a_serial_port(tmp_path):
     assert result["accel"] == ACCEL_MAP and result["mag"] == MAG_MAP
 
 
+@pytest.mark.parametrize("frame", ["ned", "android", "win8"])
+def test_hal_solve_live_on_a_simulated_six_pose_board(tmp_path, frame):
+    """The simulated board runs the note's procedure (simulate's six-pose
+    motion, misaligned, hard and soft iron, noise) on a pty at 500 lines/s:
+    the guided session records each pose and gives back its mappings."""
+    accel_map, mag_map = ["-z", "+x", "-y"], ["+y", "+z", "+x"]
+    out = tmp_path / "hal.json"
+    done, _ = run_live(tmp_path, 1000, ["--frame", frame, "-o", str(out)],
+                       ["--motion", "six-pose", "--frame", frame,
+                        "--accel-hal=" + ",".join(accel_map), "--mag-hal=" + ",".join(mag_map)],
+                       rate=500, command=("hal", "solve", "--live"))
+    assert done.returncode == 0, done.stderr
+    assert "pose z_up recorded (6 of 6)" in done.stderr and "refused" not in done.stderr
+    result = json.loads(out.read_text())
+    assert result["accel"] == accel_map and result["mag"] == mag_map
+
+
 def _tilted_script(path, n=400):
     """A board held still 45 deg from every axis' vertical: no pose."""
     sim = ecompass.simulate("ned", roll_deg=np.full(n, 45.0), pitch_deg=np.full(n, 30.0),

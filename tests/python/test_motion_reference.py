@@ -19,7 +19,7 @@ def test_core_trajectory_matches_the_reference(kind, seed):
     odr, duration, hold = 25.0, 40.0, 2.5
     tr = motion.trajectory(kind, duration_s=duration, odr_hz=odr, seed=seed, frame="android",
                            hold_s=hold)
-    ref = Motion(kind, len(tr), odr, hold, seed).rotations()
+    ref = Motion(kind, len(tr), odr, hold, seed, frame="android").rotations()
     # float32 evaluation of the same definition: entries within 2e-5
     assert np.max(np.abs(tr.rotation - np.array(ref))) < 2e-5
     # rates (deg/s) from float32 steps: within 0.01 deg/s

@@ -90,8 +90,9 @@ def rotvec(m):
 class Motion:
     """The trajectory of one kind, seed and rate, as motion.h specifies it."""
 
-    def __init__(self, kind, n, odr_hz, hold_s, seed):
+    def __init__(self, kind, n, odr_hz, hold_s, seed, frame="ned"):
         self.kind, self.n, self.odr, self.hold = kind, n, f32(odr_hz), f32(hold_s)
+        self.frame = frame
         sm = SplitMix64(seed)
         for _ in range(6):  # o1..o4: the simulation's, o5, o6: the sensor stream's
             sm.next()
@@ -159,15 +160,29 @@ class Motion:
             tilt = axis_angle([-math.sin(math.radians(az)), math.cos(math.radians(az)), 0.0],
                               math.degrees(math.acos(z)))
             return matmul(tilt, rz(self.wave_deg(0, k)))
-        poses = [(90, -90), (90, 90), (90, 0), (-90, 0), (0, 0), (180, 0)]
         period = f32(self.hold + 1)
         j = min(int(f32(t / period)), 5)
-        a = euler(*poses[j], 0)
+        a = self.six_pose(j)
         frac = t - j * period - self.hold
         if j == 5 or frac <= 0:
             return a
-        axis, deg = rotvec(matmul(euler(*poses[j + 1], 0), transpose(a)))
+        axis, deg = rotvec(matmul(self.six_pose(j + 1), transpose(a)))
         return matmul(axis_angle(axis, min(frac, 1.0) * deg), a)
+
+    #: The note's six poses (4.2-4.3) as the body axes x, y, z in north,
+    #: east, down: x down then up with y north, y and z down then up with x
+    #: north (a pose and its opposite: a 180 deg turn about north).
+    SIX = [((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (1, 0, 0), (0, -1, 0)),
+           ((1, 0, 0), (0, 0, 1), (0, -1, 0)), ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+           ((1, 0, 0), (0, 1, 0), (0, 0, 1)), ((1, 0, 0), (0, -1, 0), (0, 0, -1))]
+
+    def six_pose(self, j):
+        """R of pose j: rows are the body axes in the reference's coordinates
+        (NED, or east, north, up for Android and Windows 8)."""
+        rows = self.SIX[j]
+        if self.frame != "ned":
+            rows = [(e, n, -d) for n, e, d in rows]
+        return [[float(v) for v in row] for row in rows]
 
     def rotations(self):
         """R_k for every k, in order (the vehicle's segments are sequential)."""

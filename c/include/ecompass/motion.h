@@ -37,12 +37,15 @@
  *   vertical's body direction d = (s cos az, s sin az, z) (an equal-area
  *   spiral of 8 loops pole to pole); R = T Rz(spin) with T the smallest
  *   rotation taking e_z to d (axis (-sin az, cos az, 0), cos = z, sin = s).
- * - SIX_POSE: x, -x, y, -y, z, -z down in turn (reference vertical along
- *   that body axis: E(90, -90, 0), E(90, 90, 0), E(90, 0, 0), E(-90, 0, 0),
- *   E(0, 0, 0), E(180, 0, 0)), each held hold_s, joined by 1 s turns at a
- *   constant rate about the axis of P_{j+1} P_j^T (a 180 deg turn, x to -x,
- *   about the axis whose largest component is positive); no draws; pose
- *   j = (int)(t / (hold_s + 1)) in float32.
+ * - SIX_POSE: the note's HAL procedure (4.2-4.3): x down, x up, y down,
+ *   y up, z down, z up, y north in the x poses and x north in the others,
+ *   so that a pose and its opposite differ by a 180 deg turn about north:
+ *   in NED P_j = E(-90, -90, 0), E(90, 90, 0), E(90, 0, 0), E(-90, 0, 0),
+ *   E(0, 0, 0), E(180, 0, 0); in Android and Windows 8 (east, north, up)
+ *   P_j C, C = [[0, 1, 0], [1, 0, 0], [0, 0, -1]] (N = y, E = x, D = -z).
+ *   Each held hold_s, joined by 1 s turns at a constant rate about the axis
+ *   of P_{j+1} P_j^T (a 180 deg turn about the axis whose largest component
+ *   is positive); no draws; pose j = (int)(t / (hold_s + 1)) in float32.
  *
  * The body rate of step k is the constant rate turning R_k into R_{k+1}:
  * R_{k+1} R_k^T = exp(-[w_k dt]x), w_k in deg/s; the last sample repeats the
