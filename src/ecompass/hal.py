@@ -149,10 +149,10 @@ def solve(frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "n
         if sol.status:
             raise InputError(f"{sensor}: {_core.status_str(sol.status)}")
         if not sol.ok and sol.problem != _core.EC_HAL_PROBLEM_NONE:
-            pose = f"pose {POSES[sol.bad_pose]!r}" if 0 <= sol.bad_pose < len(POSES) \
-                else "the poses"
+            pose = f"pose {POSES[sol.bad_pose]!r} looks" if 0 <= sol.bad_pose < len(POSES) \
+                else "the poses look"
             why = _PROBLEMS.get(sol.problem, f"problem {sol.problem}")
-            raise InputError(f"{sensor}: {pose} looks wrong: {why}")
+            raise InputError(f"{sensor}: {pose} wrong: {why}")
         if not _valid_map(sol.map):
             raise InputError(f"{sensor}: no mapping could be solved from these readings")
         result[sensor] = format_map(sol.map)

@@ -439,3 +439,45 @@ def test_calibrate_accel_reads_a_simulated_six_pose_csv(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     np.testing.assert_allclose(out["offset_g"], bias, atol=1e-3)
     np.testing.assert_allclose(np.diag(out["gain"]), 1 / (1 + scale), atol=1e-3)
+
+
+def test_cross_talk_without_a_pose_to_blame_reads_as_a_sentence():
+    poses = pose_readings("ned", ["+x", "+y", "+z"], ["+x", "+y", "+z"], 60.0, seed=2)
+    poses["x_up"][4] += 300.0  # the magnetometer's y changes with x's turn: cross-talk
+    with pytest.raises(InputError) as info:
+        hal.solve("ned", poses)
+    assert str(info.value) == ("mag: the poses look wrong: other channels change too much "
+                               "between opposite poses")
+
+
+@pytest.mark.parametrize("command", ["hal", "accel"])
+def test_six_pose_file_with_comments_before_the_header(tmp_path, capsys, command):
+    lines, a, b = _pose_lines()
+    lines[:0] = ["# six poses, recorded 2026-12-22", "", "# counts, 4096 per g"]
+    assert _run_pose_file(tmp_path, lines, command)[0] == 0
+    out = json.loads(capsys.readouterr().out)
+    if command == "hal":
+        assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
+    else:
+        np.testing.assert_allclose(out["offset_g"], b, atol=1e-5)
+
+
+@pytest.mark.parametrize("command", ["hal", "accel"])
+def test_six_pose_file_with_an_unbalanced_quote_names_the_line_only(tmp_path, capsys, command):
+    lines, _, _ = _pose_lines()
+    lines[3] = '"' + lines[3]
+    code, path = _run_pose_file(tmp_path, lines, command)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert err.startswith(f"ecompass: error: {path}: line 4: unknown pose"), err
+    assert "z_up," not in err  # no later line's text
+
+
+def test_six_pose_file_quoted_cells_are_read():
+    from ecompass.cli import _read_poses
+    lines, _, _ = _pose_lines()
+    quoted = [lines[0]] + ['"{}",{}'.format(*ln.split(",", 1)) for ln in lines[1:]]
+    plain = _read_poses("<p>", "\n".join(lines), ("accel", "mag"))[0]
+    got = _read_poses("<q>", "\n".join(quoted), ("accel", "mag"))[0]
+    for pose in hal.POSES:
+        np.testing.assert_array_equal(got[pose], plain[pose])
