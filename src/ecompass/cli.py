@@ -302,10 +302,14 @@ def _build_parser() -> argparse.ArgumentParser:
         "y_up, z_down, z_up (one product axis straight down or up; for the magnetometer a "
         "pose and its opposite differ by a 180 deg turn about the horizontal north axis, "
         "note 4.2-4.3). Input columns: pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z in raw "
-        "counts or any consistent unit; rows of one pose are averaged. Exit 0 when both "
-        "mappings are proper, 1 when one is a mirror (flagged), 2 when a pose looks wrong "
-        "(named).",
+        "counts or any consistent unit (or the accel_*_g/mag_*_ut or *_counts of 'simulate "
+        "--motion six-pose'); rows of one pose are averaged, rows with an empty pose skipped. "
+        "Exit 0 when both mappings are proper, 1 when one is a mirror (flagged), 2 when a "
+        "pose looks wrong (named) or one axis's poses look swapped (every candidate pair "
+        "named: the six poses cannot tell which; --live asks for one more pose).",
         ["ecompass hal solve --frame ned poses.csv",
+         "ecompass simulate --frame ned --motion six-pose --accel-hal +y,-x,+z -o six.csv && "
+         "ecompass hal solve --frame ned six.csv",
          "ecompass hal solve --frame android --hemisphere south --format c poses.csv > hal.h"])
     solve.add_argument("--hemisphere", choices=["north", "south"], default="north",
                        help="where the poses were taken (the field points up in the south)")

@@ -367,6 +367,8 @@ def test_simulate_mag_hal_csv_is_detected_and_undone_by_the_readers(tmp_path, ca
     capsys.readouterr()
     assert main(["hal", "detect", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["mag"] == ["-y", "+x", "+z"]
+    main(["inspect", "--json", str(path)])  # its exit says whether the log is usable: not here
+    assert json.loads(capsys.readouterr().out)["axes"]["mag"] == ["-y", "+x", "+z"]
     truth = np.genfromtxt(path, delimiter=",", names=True)["heading_deg"]
     for hal_args, close in (([], False), (["--mag-hal", "-y,+x,+z"], True)):
         out = tmp_path / "h.csv"
