@@ -223,6 +223,15 @@ def _candidate_text(candidates: List[Dict[str, Any]], sensors: Sequence[str]) ->
         + ", ".join(f"{s} {','.join(c[s])}" for s in sensors) for c in candidates)
 
 
+def _swap_advice(sensors: Sequence[str]) -> str:
+    """What to do: check the labels, or (when the accelerometer's mapping is
+    among those in doubt) let the live session's tilted pose tell."""
+    live = (", or use hal solve --live, which asks for one more pose that tells them apart"
+            if "accel" in sensors else "")
+    return ("; the three differ by 180 deg turns: check which pair was swapped and solve "
+            f"again{live}")
+
+
 def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
     """Swapping the down and up labels of one axis's poses negates that
     axis's entry in the mapping of each sensor it affects: a mirror. Real
@@ -234,11 +243,6 @@ def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
     proper = result["proper"]
     if proper["accel"] and proper["mag"]:
         return
-    def ending(sensors):
-        live = (", or use hal solve --live, which asks for one more pose that tells them apart"
-                if "accel" in sensors else "")
-        return f"; the three differ by 180 deg turns: check which pair was swapped and solve again{live}"
-
     if proper["accel"] != proper["mag"]:
         bad, good = ("accel", "mag") if not proper["accel"] else ("mag", "accel")
         for i in range(3):
@@ -248,14 +252,15 @@ def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
                     f"{bad}: its mapping {','.join(result[bad])} is a mirror that differs from "
                     f"the {good}'s only in the sign of {AXES[i]}: one axis's down and up poses "
                     f"look swapped in its readings, and the six poses cannot tell which: "
-                    f"{_candidate_text(candidates, [bad])}{ending([bad])}", candidates, [bad], result)
+                    f"{_candidate_text(candidates, [bad])}{_swap_advice([bad])}", candidates,
+                    [bad], result)
         return  # a mirror on its own: flagged (exit 1)
     candidates = swap_candidates(result, ["accel", "mag"])
     raise SwappedLabels(
         f"both mappings are mirrors (accel {','.join(result['accel'])}, mag "
         f"{','.join(result['mag'])}): one axis's down and up poses look swapped, and the six "
-        f"poses cannot tell which: {_candidate_text(candidates, ['accel', 'mag'])}{ending(['accel'])}",
-        candidates, ["accel", "mag"], result)
+        f"poses cannot tell which: {_candidate_text(candidates, ['accel', 'mag'])}"
+        f"{_swap_advice(['accel', 'mag'])}", candidates, ["accel", "mag"], result)
 
 
 def _negate(mapping: Sequence[str]) -> List[str]:

@@ -374,7 +374,8 @@ class _PoseState:
     """What the guided session waits for, for its timeout message."""
 
     def __init__(self, name: str):
-        self.name, self.why_not, self.prompted, self.seen = name, _NEVER_STILL, time.monotonic(), False
+        self.name, self.why_not, self.seen = name, _NEVER_STILL, False
+        self.prompted = time.monotonic()
 
     def next(self, name: str) -> None:
         self.name, self.why_not, self.prompted = name, _NEVER_STILL, time.monotonic()
@@ -426,27 +427,23 @@ _TILT_PROMPT = ("one more pose tells which pair was swapped: tilt the product so
                 "z axes both point about 45 deg below horizontal (y horizontal), then hold still")
 
 
-def guided_poses(args) -> dict:
+def solve_live(args) -> dict:
     """hal solve --live: the six poses recorded one at a time, each when the
     accelerometer has been steady over STILL_WINDOW samples and reads
-    roughly like the requested pose; a pose that reads like one already
-    recorded is refused, naming it. Returns {pose: 6 mean raw readings}."""
-    return _GuidedSession(args).run(solve=False)
-
-
-def solve_live(args) -> dict:
-    """hal solve --live: the six guided poses solved; when they look like one
+    roughly like the requested pose (a pose that reads like one already
+    recorded is refused, naming it), then solved. When they look like one
     axis's down and up poses were swapped (hal.SwappedLabels, which the six
     cannot tell), one more pose is asked for, x and z tilted down, and the
     candidate whose accelerometer mapping reads it as asked is the answer."""
-    return _GuidedSession(args).run(solve=True)
+    return _GuidedSession(args).run()
 
 
 class _GuidedSession:
     def __init__(self, args):
         self.args = args
+        self.recorded: dict = {}  # pose -> 6 mean raw readings
 
-    def run(self, solve: bool) -> dict:
+    def run(self) -> dict:
         from ecompass import hal
 
         args = self.args
@@ -457,11 +454,9 @@ class _GuidedSession:
         try:
             windows = _steady_windows(source, parser, args, state)
             recorded = self._six(windows, state)
-            if recorded is None or not solve:
+            if recorded is None:
                 parser.check_decided(source.name)
-                if recorded is None:
-                    raise self._ended(source.name)
-                return recorded
+                raise self._ended(source.name)
             try:
                 return hal.solve(args.frame, recorded, hemisphere=args.hemisphere)
             except hal.SwappedLabels as swap:
@@ -478,7 +473,6 @@ class _GuidedSession:
     def _six(self, windows, state: _PoseState) -> Optional[dict]:
         from ecompass.hal import POSES
 
-        self.recorded: dict = {}
         signature: dict = {}  # pose -> (channel, sign) of its dominant accelerometer channel
         k = 0
         _prompt(_pose_prompt(POSES[0]))
