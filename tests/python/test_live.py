@@ -376,6 +376,22 @@ def test_hal_solve_live_asks_for_a_tilted_pose_when_one_pair_was_swapped(tmp_pat
     assert result["relabelled"] == [f"{swapped}_down", f"{swapped}_up"]
 
 
+def test_hal_solve_live_refuses_a_tilt_no_candidate_reads_and_asks_again(tmp_path):
+    """Flat (z down, x level) in place of the tilted pose: no candidate reads
+    x and z both down, so it is refused and asked for again."""
+    board = tmp_path / "board.txt"
+    order = ["x_down", "x_up", "y_up", "y_down", "z_down", "z_up", "z_down", "tilt"]
+    _hal_script(board, order, ACCEL_MAP, MAG_MAP)
+    out = tmp_path / "hal.json"
+    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
+                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "tilted pose refused: it does not read like x and z both tilted down" in done.stderr
+    assert "poses y_down and y_up were swapped" in done.stderr
+    result = json.loads(out.read_text())
+    assert result["accel"] == ACCEL_MAP and result["mag"] == MAG_MAP
+
+
 def test_hal_solve_live_with_a_swapped_pair_and_no_tilt_names_the_candidates(tmp_path):
     """Input that ends before the tilted pose: exit 2, the candidates named,
     no file."""
