@@ -234,7 +234,8 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
             figures[key] = _f(dip["dip_std_deg"])
         figures["dip_deg"] = _f(dip["dip_deg"])  # calibrated, gravity-positive sense
     report["figures"] = figures
-    report["already_calibrated"] = _already_calibrated(figures)
+    report["already_calibrated"], report["already_calibrated_reason"] = \
+        _already_calibrated(figures, cal)
     if a is not None:
         report["convention"] = _convention(a, b, cal, frame, hemisphere, log, command_input,
                                            read_options + "".join(" " + o for o in suggested_opts))
@@ -285,15 +286,27 @@ def _time_figures(log: Log) -> Optional[Dict[str, Any]]:
     return out
 
 
-def _already_calibrated(f: Dict[str, Any]) -> Optional[bool]:
-    raw, cal = f.get("raw_field_spread_pct"), f.get("field_spread_pct")
-    if raw is None or cal is None:
-        return None
-    ok = raw <= CALIBRATED_FACTOR * cal + CALIBRATED_MARGIN_PCT
+def _already_calibrated(f: Dict[str, Any], cal) -> tuple:
+    """(True, False or None, the reason). The raw figures mean something only
+    beside an accepted fit's: a refused or failed fit's |B| and dip spreads
+    can be anything (a rest or a flat turn fits a wrong ellipsoid as well
+    as a right one), so without an accepted fit the answer is None."""
+    if cal is None:
+        return None, "cannot tell: no calibration could be fitted to compare with"
+    if not cal.accepted:
+        return None, ("cannot tell: the calibration was not accepted ("
+                      + ", ".join(cal.reasons) + "), so no fit shows what calibrated reads like")
+    raw, fitted = f.get("raw_field_spread_pct"), f.get("field_spread_pct")
+    if raw is None or fitted is None:
+        return None, "cannot tell: no |B| spread could be measured"
+    ok = raw <= CALIBRATED_FACTOR * fitted + CALIBRATED_MARGIN_PCT
+    why = f"|B| spread raw {raw:.2f} %, calibrated {fitted:.2f} %"
     rd, cd = f.get("raw_dip_spread_deg"), f.get("dip_spread_deg")
     if rd is not None and cd is not None:
         ok = ok and rd <= cd + CALIBRATED_DIP_MARGIN_DEG
-    return bool(ok)
+        why += f"; static dip spread raw {rd:.2f} deg, calibrated {cd:.2f} deg"
+    return bool(ok), ("the accepted fit improves on neither: " if ok else
+                      "the accepted fit improves on the raw figures: ") + why
 
 
 def _static_rows(a) -> np.ndarray:
@@ -431,8 +444,10 @@ def to_text(r: Dict[str, Any]) -> str:
         lines.append(f"  calibration: model {cal['model']}{' aided' if cal['aided'] else ''}, "
                      + ("accepted" if cal["accepted"] else "not accepted: " + ", ".join(cal["reasons"]))
                      + f", field {fmt('field_ut', 'uT', '.1f')}")
-    if r.get("already_calibrated") is not None:
-        lines.append(f"  magnetometer already calibrated: {'yes' if r['already_calibrated'] else 'no'}")
+    if r.get("already_calibrated_reason"):
+        said = {True: "yes", False: "no", None: "cannot tell"}[r["already_calibrated"]]
+        lines.append(f"  magnetometer already calibrated: {said} "
+                     f"({r['already_calibrated_reason'].replace('cannot tell: ', '')})")
     conv = r.get("convention")
     if conv:
         lines.append(f"  convention: {conv['detail']}")

@@ -114,3 +114,45 @@ def test_real_log_is_usable_with_the_aided_calibration(capsys):
     assert rep["calibration"]["reasons"] == []
     assert 1.0 < rep["figures"]["static_pct"] < 20.0
     assert "--no-aided" not in rep["next_step"]
+
+
+def _ck_rows():
+    from test_logs import CK
+    d = np.loadtxt(CK, delimiter=",", skiprows=1)
+    return d[:, :3], d[:, 3:] * 100.0  # g, gauss to uT
+
+
+def _ck_segment(tmp_path, rows, name):
+    acc, mag = _ck_rows()
+    path = tmp_path / name
+    path.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
+        ",".join(f"{v:.9g}" for v in r) for r in np.column_stack([acc[rows], mag[rows]])) + "\n")
+    return path
+
+
+#: Two stretches of the ck-explorer log: its first 1750 rows turn the board
+#: flat about the vertical (|a_z| > 0.93 |a| throughout); rows 1300-1399 hold
+#: it almost still (accelerometer std 0.03 g). The whole log, a full sphere,
+#: has an accepted calibration that shows neither stretch is calibrated.
+CK_FLAT_PAN, CK_REST = slice(0, 1750), slice(1300, 1400)
+
+
+@pytest.mark.parametrize("rows", [CK_FLAT_PAN, CK_REST], ids=["flat-pan", "rest"])
+def test_already_calibrated_needs_an_accepted_fit(tmp_path, capsys, rows):
+    acc, mag = _ck_rows()
+    full = ecompass.calibrate(mag, aided=False)
+    assert full.accepted
+    raw_hdg = ecompass.attitude("win8", acc[rows], mag[rows]).heading_deg
+    cal_hdg = ecompass.attitude("win8", acc[rows], mag[rows], calibration=full).heading_deg
+    moved = (np.asarray(cal_hdg) - np.asarray(raw_hdg) + 180.0) % 360.0 - 180.0
+    assert np.sqrt(np.mean(moved ** 2)) > 10.0  # the stretch is not calibrated
+    path = _ck_segment(tmp_path, rows, "seg.csv")
+    units = ["--accel-unit", "g", "--mag-unit", "gauss"]
+    assert main(["inspect", "--json", *units, str(path)]) == 1
+    rep = json.loads(capsys.readouterr().out)
+    assert not rep["calibration"]["accepted"]
+    assert rep["already_calibrated"] is None
+    assert "not accepted" in rep["already_calibrated_reason"]
+    main(["inspect", *units, str(path)])
+    out = capsys.readouterr().out
+    assert "magnetometer already calibrated: cannot tell (the calibration was not accepted" in out
