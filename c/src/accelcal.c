@@ -104,12 +104,20 @@ ec_status ec_accelcal_fit(ec_magcal_model model, const float *a, size_t n, ec_ac
     if (s != EC_OK) return s;
     out->offset = fit.hard_iron_ut;
     out->gain = fit.inv_soft_iron;
-    { /* the coverage of calibrated directions, as the magnetometer's */
-        ec_magcal_sample_set cal;
+    { /* The coverage of the gravity directions as measured, not as
+       * calibrated: a fit to a board that hardly turned stretches its few
+       * directions (or its noise, about a centre among the samples) over
+       * the sphere. An offset of a few hundredths of a g hardly turns a
+       * direction, while the regions are ~20 deg across. */
+        ec_magcal_sample_set raw;
         uint32_t occupied[4] = {0u, 0u, 0u, 0u};
         float sum = 0.0f;
-        ec_mc_fit_to_samples(&fit, a, n, &cal);
-        if (!ec_mc_acc_cover(&cal, 0, n, occupied, &sum)) return EC_ERR_NONFINITE;
+        memset(&raw, 0, sizeof raw);
+        raw.b = a;
+        raw.n = n;
+        raw.has_cal = 0;
+        raw.scale = 1.0f;
+        if (!ec_mc_acc_cover(&raw, 0, n, occupied, &sum)) return EC_ERR_NONFINITE;
         out->coverage_pct = ec_mc_count_regions(occupied);
     }
     /* the RMS error of |a| in %, which the magnetometer's fit error

@@ -355,3 +355,55 @@ def test_calibrate_accel_refuses_bad_arguments_by_name(kwargs, words):
     accel = args.pop("accel")
     with pytest.raises(InputError, match=words):
         ecompass.calibrate_accel(accel, **args)
+
+
+def _regions(v):
+    """The regions of 100 equal-area ones (10 bands of equal height in z, 10
+    sectors of 36 deg) that the directions of the rows of v reach."""
+    u = np.asarray(v, np.float64) / np.linalg.norm(v, axis=1, keepdims=True)
+    band = np.clip(np.floor((u[:, 2] + 1.0) * 5.0), 0, 9).astype(int)
+    sector = np.clip(np.floor((np.degrees(np.arctan2(u[:, 1], u[:, 0])) + 180.0) / 36.0),
+                     0, 9).astype(int)
+    return len(set((10 * band + sector).tolist()))
+
+
+def test_coverage_counts_the_gravity_directions_as_measured():
+    # A board that never moves, every row static: its readings reach one or
+    # two regions, whatever a fit to its noise makes of them.
+    n = 400
+    sim = ecompass.simulate("ned", roll_deg=np.full(n, 20.0), pitch_deg=np.full(n, 10.0),
+                            yaw_deg=np.zeros(n), accel_noise_g=0.002, seed=4)
+    cal = ecompass.calibrate_accel(sim.accel_g, static_window=0)
+    assert cal.n_samples == n and not cal.accepted
+    assert cal.coverage_pct == _regions(sim.accel_g) <= 2
+    assert "insufficient_coverage" in cal.reasons
+
+
+def test_coverage_of_a_flat_turn_is_its_few_gravity_directions():
+    from test_inspect import CK_FLAT_PAN, _ck_rows
+    acc, _ = _ck_rows()
+    pan = acc[CK_FLAT_PAN]
+    cal = ecompass.calibrate_accel(pan)
+    assert _regions(pan) <= 10  # every row of the turn: flat, a_z < -0.93 |a|
+    assert cal.coverage_pct <= _regions(pan) and "insufficient_coverage" in cal.reasons
+
+
+def test_magnetometer_coverage_counts_the_field_directions_about_the_hard_iron():
+    # A flat turn: the field's directions form one cone, 20 regions. A
+    # diagonal soft-iron fit to them stretches the corrected directions
+    # over much of the sphere; the coverage is of what was measured.
+    rng = np.random.default_rng(1)
+    n = 400
+    hard = np.array([40.0, -25.0, 60.0])
+    sim = ecompass.simulate("ned", roll_deg=rng.normal(0, 3, n), pitch_deg=rng.normal(0, 3, n),
+                            yaw_deg=np.linspace(0, 720, n), hard_iron_ut=tuple(hard),
+                            soft_iron=(1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1), mag_noise_ut=0.3,
+                            seed=3)
+    truth = _regions(sim.mag_ut - hard)
+    assert truth <= 25
+    for model in (4, 7, 10):
+        cal = ecompass.calibrate(sim.mag_ut, model=model)
+        assert not cal.accepted
+        assert cal.coverage_pct == _regions(sim.mag_ut - cal.hard_iron_ut)
+        # below every model's coverage bound (40 % for the 10-element one)
+        assert cal.coverage_pct < 40, (model, cal.coverage_pct, truth)

@@ -42,7 +42,7 @@ typedef struct {
     ec_vec3 offset;       /**< b, input units */
     ec_mat3 gain;         /**< K, symmetric: g per input unit */
     float fit_error_pct;  /**< RMS of |K (r - b)| - 1 over the samples, % */
-    float coverage_pct;   /**< of the 100 equal-area regions of calibrated gravity directions */
+    float coverage_pct;   /**< of 100 equal-area regions the measured (uncalibrated) gravity directions reach */
     uint32_t n_samples;   /**< samples (or poses) used */
     uint32_t reasons;     /**< EC_ACCELCAL_* bits; 0 = accepted */
 } ec_accelcal_result;

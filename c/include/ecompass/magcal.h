@@ -87,7 +87,7 @@ typedef struct {
 
 /** Quality of a calibration on a set of samples. */
 typedef struct {
-    float coverage_pct;     /**< share of 100 equal-area sphere regions of Bc directions holding a sample */
+    float coverage_pct;     /**< share of 100 equal-area sphere regions the measured directions b - V reach */
     float field_spread_pct; /**< 100 std(|Bc|) / mean(|Bc|) */
     float wobble_pct;       /**< centre of the best-fit sphere of Bc from the origin, % of B */
     float fit_error_pct;    /**< as in ec_magcal_result */
