@@ -27,7 +27,7 @@ import numpy as np
 from ecompass._arrays import as_float32
 from ecompass.errors import InputError
 from ecompass.hal import _negate
-from ecompass.logs import Log, suggest_unit
+from ecompass.logs import Log
 
 #: calibrate()'s saturation limit (magcal.SATURATED_LIMIT), in percent.
 MAX_SATURATED_PCT = 5.0
@@ -127,26 +127,26 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
         if rec is None:
             continue
         if rec.get("unit") is None:
-            guess = suggest_unit(sensor, log.raw[sensor])
+            options = _suggest_units(sensor, log.raw[sensor])
             units[sensor] = {"columns": rec["columns"], "unit": None,
-                             "suggested": _SHOWN.get(guess, guess)}
-            if guess is not None:
-                from ecompass.logs import _ACCEL_UNITS, _MAG_UNITS
-                factor = (_ACCEL_UNITS if sensor == "accel" else _MAG_UNITS)[guess]
-                arrays[sensor] = log.raw[sensor] * factor
-                suggested_opts.append(f"{_UNIT_OPTION[sensor]} {_SHOWN.get(guess, guess)}")
+                             "suggested": options[0]["unit"] if options else None,
+                             "suggestions": [o["text"] for o in options]}
+            if options:  # the figures below use the first; the check fails anyway
+                arrays[sensor] = log.raw[sensor] * options[0]["factor"]
+                suggested_opts.append(options[0]["option"])
         else:
             units[sensor] = {"columns": rec["columns"], "unit": rec["label"], "from": rec["from"]}
     missing_units = [s for s, u in units.items() if u["unit"] is None]
     if missing_units:
         detail = "; ".join(
-            f"{s} ({','.join(units[s]['columns'])}): not stated"
-            + (f", the magnitudes suggest {units[s]['suggested']} "
-               f"({_UNIT_OPTION[s]} {units[s]['suggested']})" if units[s]["suggested"]
-               else f", give {_UNIT_OPTION[s]}") for s in missing_units)
+            f"{s} ({','.join(units[s]['columns'])}): not stated, "
+            + (("the magnitudes suggest " + ", or ".join(units[s]["suggestions"]))
+               if units[s]["suggestions"] else
+               f"no unit puts the magnitudes in {_RANGE_TEXT[s]}: give {_UNIT_OPTION[s]}")
+            for s in missing_units)
         checks.append({"name": "units", "ok": False, "detail": detail})
-        advice.append((0, "state the units: " + (" ".join(suggested_opts) or
-                                                 " ".join(_UNIT_OPTION[s] for s in missing_units))))
+        advice.append((0, "state the units: " + "; ".join(
+            ", or ".join(units[s]["suggestions"]) or _UNIT_OPTION[s] for s in missing_units)))
     else:
         checks.append({"name": "units", "ok": True, "detail": "stated"})
     acc, mag = arrays["accel"], arrays["mag"]
@@ -234,6 +234,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
             figures[key] = _f(dip["dip_std_deg"])
         figures["dip_deg"] = _f(dip["dip_deg"])  # calibrated, gravity-positive sense
     report["figures"] = figures
+    _check_counts_scales(log, checks, advice, acc, cal)
     report["already_calibrated"], report["already_calibrated_reason"] = \
         _already_calibrated(figures, cal)
     if a is not None:
@@ -264,6 +265,104 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
 def _f(x) -> Optional[float]:
     x = None if x is None else float(x)
     return x if x is not None and np.isfinite(x) else None
+
+
+#: What a sensor reads on Earth, at rest: |a| within 30 % of 1 g (a log
+#: that moves strays from it), and the field's |B| 20-70 uT (WMM2025's
+#: range at the surface is about 22-67 uT).
+ACCEL_RANGE_G, FIELD_RANGE_UT = (0.7, 1.4), (20.0, 70.0)
+_RANGE_TEXT = {"accel": "0.7-1.4 g", "mag": "20-70 uT"}
+
+
+def _magnitude(sensor: str, raw: np.ndarray) -> Optional[float]:
+    """The median |a|, or for the magnetometer the median |B - mean| (hard
+    iron moves the centre: the spread about the mean stands for |B|)."""
+    finite = raw[np.all(np.isfinite(raw), axis=1)] if raw is not None else np.zeros((0, 3))
+    if not finite.size:
+        return None
+    if sensor == "mag":
+        finite = finite - finite.mean(axis=0)
+    m = float(np.median(np.linalg.norm(finite, axis=1)))
+    return m if np.isfinite(m) and m > 0 else None
+
+
+def _counts_range(m: float, sensor: str) -> tuple:
+    lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
+    return m / hi, m / lo
+
+
+def _suggest_units(sensor: str, raw: np.ndarray) -> List[Dict[str, Any]]:
+    """Every unit that puts the log's magnitude where an Earth-bound sensor
+    reads (ACCEL_RANGE_G, FIELD_RANGE_UT), and counts when the readings are
+    int16 integers, with the scales that would: the data cannot tell these
+    apart, so all are listed. Each: unit, option, factor (to g or uT, the
+    figures use the first) and text."""
+    from ecompass.logs import _ACCEL_UNITS, _MAG_UNITS, INT16_MAX, INT16_MIN
+    m = _magnitude(sensor, raw)
+    if m is None:
+        return []
+    option = _UNIT_OPTION[sensor]
+    table = _ACCEL_UNITS if sensor == "accel" else _MAG_UNITS
+    lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
+    out, seen = [], set()
+    for unit, factor in table.items():
+        if unit == "counts" or factor in seen or not lo <= m * factor <= hi:
+            continue
+        seen.add(factor)
+        shown = _SHOWN.get(unit, unit)
+        out.append({"unit": shown, "option": f"{option} {shown}", "factor": factor,
+                    "text": f"{option} {shown}"})
+    finite = raw[np.all(np.isfinite(raw), axis=1)]
+    integral = bool(finite.size) and bool(np.all(finite == np.round(finite))) and \
+        bool(np.all((finite >= INT16_MIN) & (finite <= INT16_MAX)))
+    if integral:
+        a, b = _counts_range(m, sensor)
+        per = "g" if sensor == "accel" else "ut"
+        mid = float(np.sqrt(a * b))  # the middle of the range, in ratio
+        out.append({"unit": "counts", "factor": 1.0 / mid,
+                    "option": f"{option} counts --counts-per-{per} {mid:.3g}",
+                    "text": f"{option} counts with --counts-per-{per} from {a:.3g} to {b:.3g} "
+                            f"(the sensor's datasheet gives it)"})
+    return out
+
+
+def _check_counts_scales(log: Log, checks, advice, acc, cal) -> None:
+    """Counts read at a default scale that puts |a| or |B| where no Earth
+    sensor reads fail the units check: the scale is the likely cause, not
+    the recording (|B| from the fit when there is one)."""
+    field = _f(cal.fitted_field_ut) if cal is not None else None
+    found = [m for m in (
+        _counts_scale_check(log, "accel", _magnitude("accel", acc) if acc is not None else None),
+        _counts_scale_check(log, "mag", field if field is not None else
+                            _magnitude("mag", log.mag))) if m]
+    if not found:
+        return
+    units = next(c for c in checks if c["name"] == "units")
+    units["detail"] = "; ".join(([] if units["ok"] else [units["detail"]]) + found)
+    units["ok"] = False
+    advice.append((0, "state the scale: " + "; ".join(found)))
+
+
+def _counts_scale_check(log: Log, sensor: str, magnitude: Optional[float]) -> Optional[str]:
+    """When a sensor's counts were read at the default scale and put its
+    magnitude (g or uT) outside where an Earth-bound sensor reads: what
+    to say, naming the option and the scales that would fit."""
+    rec = log.recognised.get(sensor) or {}
+    if rec.get("unit") != "counts" or "default" not in str(rec.get("from", "")) \
+            or magnitude is None:
+        return None
+    lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
+    if lo <= magnitude <= hi:
+        return None
+    per, unit = ("g", "g") if sensor == "accel" else ("ut", "uT")
+    from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT, RAW_COUNTS_PER_G, RAW_COUNTS_PER_UT
+    default = ((RAW_COUNTS_PER_G if sensor == "accel" else RAW_COUNTS_PER_UT) if log.raw_lines
+               else (COUNTS_PER_G if sensor == "accel" else COUNTS_PER_UT))
+    a, b = _counts_range(magnitude * default, sensor)
+    what = "|a|" if sensor == "accel" else "|B|"
+    return (f"{sensor} counts at the default {default:g} per {unit} give {what} "
+            f"{magnitude:.3g} {unit}, outside {_RANGE_TEXT[sensor]}: give --counts-per-{per} "
+            f"(from {a:.3g} to {b:.3g} puts it inside; the sensor's datasheet gives it)")
 
 
 def _spread_pct(norms: np.ndarray) -> Optional[float]:
@@ -420,7 +519,8 @@ def to_text(r: Dict[str, Any]) -> str:
                  f"non-finite, {d['saturated']} saturated; skipped lines: {s['comments']} "
                  f"comments, {s['other_output']} other output, {s['malformed_raw']} malformed Raw:")
     for sensor, u in r["columns"].items():
-        unit = u["unit"] or f"unit not stated (suggested: {u.get('suggested')})"
+        unit = u["unit"] or ("unit not stated (suggested: " + (
+            ", or ".join(u.get("suggestions") or []) or "none in " + _RANGE_TEXT[sensor]) + ")")
         lines.append(f"  {sensor}: {','.join(u['columns'])} in {unit}"
                      + (f" ({u['from']})" if u.get("from") else ""))
     t = r.get("time")

@@ -156,3 +156,66 @@ def test_already_calibrated_needs_an_accepted_fit(tmp_path, capsys, rows):
     main(["inspect", *units, str(path)])
     out = capsys.readouterr().out
     assert "magnetometer already calibrated: cannot tell (the calibration was not accepted" in out
+
+
+def _headerless_counts(tmp_path, counts):
+    path = tmp_path / "counts.txt"
+    path.write_text("\n".join(" ".join(str(int(v)) for v in r) for r in counts) + "\n")
+    return ["--columns", "mag_x=1,mag_y=2,mag_z=3", str(path)]
+
+
+def _median_spread(values):
+    v = np.asarray(values, np.float64)
+    return float(np.median(np.linalg.norm(v - v.mean(axis=0), axis=1)))
+
+
+def test_headerless_counts_are_suggested_with_the_scales_that_fit(capsys):
+    from test_logs import BAZHIN
+    raw = np.loadtxt(BAZHIN)
+    m = _median_spread(raw)
+    assert m * 0.1 < 20.0  # read as mGauss the field would be under any Earth field
+    code = main(["inspect", "--json", "--columns", "mag_x=1,mag_y=2,mag_z=3", str(BAZHIN)])
+    rep = json.loads(capsys.readouterr().out)
+    u = rep["columns"]["mag"]
+    assert code == 1 and u["suggested"] == "counts"
+    assert not any("mGauss" in s for s in u["suggestions"])
+    assert len(u["suggestions"]) == 1 and "--counts-per-ut from" in u["suggestions"][0]
+    lo, hi = (float(x) for x in u["suggestions"][0].split("from ")[1].split(" (")[0].split(" to "))
+    assert m / hi == pytest.approx(20.0, rel=1e-2) and m / lo == pytest.approx(70.0, rel=1e-2)
+    assert "--counts-per-ut" in rep["next_step"]
+
+
+def test_counts_no_unit_fits_are_still_named_as_counts(tmp_path, capsys):
+    # 25 counts per uT: |B| 50 uT is ~1250 counts, no physical unit's 20-70 uT
+    sim = sphere(hard_iron_ut=(20, -10, 5))
+    args = _headerless_counts(tmp_path, np.round(sim.mag_ut * 25.0))
+    assert main(["inspect", "--json", *args]) == 1
+    u = json.loads(capsys.readouterr().out)["columns"]["mag"]
+    assert u["suggested"] == "counts" and "--counts-per-ut" in u["suggestions"][0]
+    assert main(["inspect", *args]) == 1
+    out = capsys.readouterr().out
+    assert "suggested: None" not in out and "--mag-unit counts with --counts-per-ut" in out
+
+
+def test_non_integer_readings_no_unit_fits_say_so(tmp_path, capsys):
+    sim = sphere()
+    path = tmp_path / "odd.txt"
+    path.write_text("\n".join(" ".join(f"{v * 300.0:.3f}" for v in r) for r in sim.mag_ut) + "\n")
+    args = ["--columns", "mag_x=1,mag_y=2,mag_z=3", str(path)]
+    assert main(["inspect", *args]) == 1
+    out = capsys.readouterr().out
+    assert "suggested: None" not in out and "suggested: none in 20-70 uT" in out
+    assert "give --mag-unit" in out
+
+
+def test_counts_at_the_default_scale_name_the_scale_not_the_recording(capsys):
+    from test_logs import BAZHIN
+    base = ["inspect", "--json", "--columns", "mag_x=1,mag_y=2,mag_z=3", "--mag-unit", "counts"]
+    assert main([*base, str(BAZHIN)]) == 1  # 10 counts/uT by default: |B| 17 uT
+    rep = json.loads(capsys.readouterr().out)
+    units = [c for c in rep["checks"] if c["name"] == "units"][0]
+    assert not units["ok"] and "--counts-per-ut" in units["detail"]
+    assert "--counts-per-ut" in rep["next_step"] and "iron" not in rep["next_step"]
+    assert main([*base, "--counts-per-ut", "4", str(BAZHIN)]) == 0  # 43 uT
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["usable"] and rep["next_step"].startswith("ready")
