@@ -277,10 +277,7 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
         cal, kind = _calibrate_for_detect(a, b)
     v, w = np.asarray(cal.hard_iron_ut, np.float64), np.asarray(cal.inv_soft_iron, np.float64)
     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(w))):  # no answer, not bad input
-        return {"mag": None, "spread_deg": None, "runner_up_deg": None, "margin": None,
-                "determined": False, "calibration_accepted": False, "calibration": kind,
-                "reason": "no calibration fits these readings (a constant or degenerate "
-                          "magnetometer?)", "n_used": 0, "n_dropped": int(n_in - a.shape[0])}
+        return _without_calibration(a, b, cal, kind, frame, hemisphere, int(n_in - a.shape[0]))
     # Only directions matter to the angle: unit rows keep the core's float32
     # products from overflowing; rows of zero length have no direction.
     au, bu = _unit_rows(a.astype(np.float64)), _unit_rows((b.astype(np.float64) - v) @ w.T)
@@ -334,6 +331,38 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
         out["candidate"] = mapping
     if reason:
         out["reason"] = reason
+    return out
+
+
+def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> Dict[str, Any]:
+    """No fit gave a calibration (too few field directions for any
+    ellipsoid, or a constant magnetometer): not determined. The mapping the
+    readings favour with none applied is given as the candidate: it is the
+    answer when the magnetometer is calibrated already, which this log
+    cannot show."""
+    from ecompass.calibration import Calibration
+
+    why = ", ".join(getattr(cal, "reasons", []) or ["no fit"])
+    out = {"mag": None, "spread_deg": None, "runner_up_deg": None, "margin": None,
+           "determined": False, "calibration_accepted": False, "calibration": kind,
+           "n_used": 0, "n_dropped": n_dropped}
+    try:
+        raw = detect(a, b, Calibration(hard_iron_ut=np.zeros(3), inv_soft_iron=np.eye(3)),
+                     frame=frame, hemisphere=hemisphere)
+    except InputError:
+        raw = {"determined": False}
+    if raw.get("determined"):
+        m = ",".join(raw["mag"])
+        out.update(candidate=raw["mag"], uncalibrated={
+            k: raw.get(k) for k in ("mag", "proper", "spread_deg", "runner_up_deg", "margin")})
+        out["reason"] = (f"no calibration fits these readings ({why}: too few field directions, "
+                         f"or a constant magnetometer); with none applied {m} fits best "
+                         + (f"(margin {raw['margin']:.1f}x)" if raw.get("margin") else "")
+                         + ", which holds if the magnetometer is calibrated already")
+    else:
+        out["reason"] = (f"no calibration fits these readings ({why}: too few field directions, "
+                         "or a constant magnetometer), and with none applied no mapping stands "
+                         "out")
     return out
 
 

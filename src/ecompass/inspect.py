@@ -28,6 +28,7 @@ from ecompass._arrays import as_float32
 from ecompass.errors import InputError
 from ecompass.hal import _negate
 from ecompass.logs import Log
+from ecompass.magcal import MAX_DIP_STD_DEG
 
 #: calibrate()'s saturation limit (magcal.SATURATED_LIMIT), in percent.
 MAX_SATURATED_PCT = 5.0
@@ -182,7 +183,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
     if a is not None:
         static = _static_rows(a)
         figures["static_pct"] = 100.0 * float(static.mean()) if a.shape[0] else 0.0
-    cal = None
+    cal, refused_advice = None, None
     try:
         cal = calibrate(b, accel=a) if a is not None else calibrate(b)
     except InputError:
@@ -219,11 +220,11 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
                     "admit moving samples; calibrate --no-aided, or --static-window K on a "
                     "time-ordered log"))
             elif cov is not None and cov < 75:
-                advice.append((4, f"coverage {cov:.0f} %: turn the board through more "
-                                  "orientations, including upside down"))
+                refused_advice = (f"coverage {cov:.0f} %: turn the board through more "
+                                  "orientations, including upside down")
             else:
-                advice.append((4, "calibration not accepted (" + ", ".join(cal.reasons) +
-                                  "): record again away from iron, turning the board slowly"))
+                refused_advice = ("calibration not accepted (" + ", ".join(cal.reasons) +
+                                  "): record again away from iron, turning the board slowly")
     if a is not None:
         for key, c in (("raw_dip_spread_deg", None), ("dip_spread_deg", cal)):
             try:
@@ -233,6 +234,19 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
                 dip = {"dip_std_deg": None, "dip_deg": None}
             figures[key] = _f(dip["dip_std_deg"])
         figures["dip_deg"] = _f(dip["dip_deg"])  # calibrated, gravity-positive sense
+    if refused_advice is not None:
+        raw_dip = figures.get("raw_dip_spread_deg")
+        if raw_dip is not None and raw_dip <= MAX_DIP_STD_DEG:
+            # No fit, but the raw dip is as steady as a calibrated
+            # magnetometer's: the log cannot tell which, so both are named.
+            refused_advice = (
+                "no calibration from this log is accepted, and it cannot show whether the "
+                f"magnetometer is calibrated already (raw static dip spread {raw_dip:.2f} deg, "
+                f"within the {MAX_DIP_STD_DEG:g} deg a calibrated one shows; |B| spread "
+                f"{figures['raw_field_spread_pct']:.2f} %). If it is, use it as it is: "
+                + _heading_command(frame, None, read_options, command_input)
+                + "; if not, " + refused_advice)
+        advice.append((4, refused_advice))
     report["figures"] = figures
     _check_counts_scales(log, checks, advice, acc, cal)
     report["already_calibrated"], report["already_calibrated_reason"] = \
@@ -258,8 +272,17 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
     # the first step that fixes the others: units, frame, axes, then the recording
     report["next_step"] = min(advice)[1] if advice else (
         f"ready: ecompass calibrate{read_options} {command_input} -o cal.json, then "
-        f"ecompass heading --frame FRAME --calibration cal.json{read_options} {command_input}")
+        + _heading_command(frame, "cal.json", read_options, command_input))
     return report
+
+
+def _heading_command(frame: Optional[str], calibration: Optional[str], read_options: str,
+                     command_input: str) -> str:
+    """The heading command for this log: the frame given, else FRAME to
+    fill in."""
+    return (f"ecompass heading --frame {frame or 'FRAME'}"
+            + (f" --calibration {calibration}" if calibration else "")
+            + f"{read_options} {command_input}")
 
 
 def _f(x) -> Optional[float]:

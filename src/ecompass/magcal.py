@@ -510,9 +510,11 @@ def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated
         # 10-element model the dip constraint replaces the coverage bound;
         # the 4- and 7-element models keep it: the dip cannot show a model
         # error (a sphere fits a patch of a tilted ellipsoid), the
-        # benchmark's false accepts on 60 deg caps did.
-        dropped = {"uncertain", "insufficient_coverage"} if m == _core.EC_MAGCAL_MODEL_10 \
-            else {"uncertain"}
+        # benchmark's false accepts on 60 deg caps did. The model is the one
+        # fitted: a 10-element fit that fell back to a sphere keeps the
+        # sphere's bound.
+        dropped = {"uncertain", "insufficient_coverage"} \
+            if fit.model == _core.EC_MAGCAL_MODEL_10 else {"uncertain"}
         reasons = [r for r in _reason_names(quality.reasons) if r not in dropped]
         if not (sigma <= (_MAX_HEADING_SIGMA_DEG if quality.figures.coverage_pct >=
                           AIDED_LOW_COVERAGE_PCT else AIDED_LOW_COVERAGE_SIGMA_DEG)):

@@ -219,3 +219,40 @@ def test_counts_at_the_default_scale_name_the_scale_not_the_recording(capsys):
     assert main([*base, "--counts-per-ut", "4", str(BAZHIN)]) == 0  # 43 uT
     rep = json.loads(capsys.readouterr().out)
     assert rep["usable"] and rep["next_step"].startswith("ready")
+
+
+def _xio():
+    from test_logs import REAL
+    return REAL / "xio-fusion_sensor_data.csv"
+
+
+def test_a_refused_sphere_fit_names_its_coverage(capsys):
+    # The documented coverage bound of the 4- and 7-element models is 70 %
+    # (docs/calibration.md); a 10-element fit that fell back to a sphere is
+    # judged as the sphere it is.
+    code = main(["calibrate", str(_xio())])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 1 and not rep["accepted"]
+    assert rep["model"] == 4 and "fit_failed" in rep["reasons"] and rep["coverage_pct"] < 70
+    assert "insufficient_coverage" in rep["reasons"]
+    assert all("insufficient_coverage" in r["reasons"] for r in rep["candidates"]
+               if r["model"] in (4, 7))
+
+
+def test_hal_detect_without_a_fit_gives_the_uncalibrated_candidate(capsys):
+    # x-io's log comes from one IMU whose sensors share axes, calibrated by
+    # its authors: the identity relative mapping.
+    code = main(["hal", "detect", str(_xio())])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 1 and not rep["determined"] and rep["mag"] is None
+    assert "degenerate" not in rep["reason"] and "calibrated already" in rep["reason"]
+    assert rep["candidate"] == ["+x", "+y", "+z"] and rep["uncalibrated"]["margin"] > 2.0
+
+
+def test_an_already_calibrated_log_without_an_accepted_fit_is_given_both_ways(capsys):
+    code = main(["inspect", "--json", "--frame", "android", str(_xio())])
+    rep = json.loads(capsys.readouterr().out)
+    assert code == 1 and rep["already_calibrated"] is None
+    step = rep["next_step"]
+    assert "calibrated already" in step and "turn the board" in step
+    assert f"ecompass heading --frame android {_xio()}" in step
