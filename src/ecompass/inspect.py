@@ -248,7 +248,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
                 + "; if not, " + refused_advice)
         advice.append((4, refused_advice))
     report["figures"] = figures
-    _check_counts_scales(log, checks, advice, acc, cal)
+    _check_counts_scales(log, checks, advice, a, b, cal)
     report["already_calibrated"], report["already_calibrated_reason"] = \
         _already_calibrated(figures, cal)
     if a is not None:
@@ -257,8 +257,12 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
         conv = report["convention"]
         if conv.get("checked"):
             checks.append({"name": "convention", "ok": conv["agrees"], "detail": conv["detail"]})
-            if not conv["agrees"]:
+            if not conv["agrees"] and "command" in conv:
                 advice.append((1, "run: " + conv["command"]))
+            elif not conv["agrees"]:  # nothing to measure the sign on: the recording
+                advice.append((4, "the convention cannot be checked (" + conv["detail"] +
+                                  "): record a log in which both sensors read, at rest "
+                                  "in several orientations"))
         report["axes"] = _axes(a, b, frame if conv.get("checked") else None,
                                hemisphere if conv.get("checked") else None)
         ax = report["axes"]
@@ -349,15 +353,16 @@ def _suggest_units(sensor: str, raw: np.ndarray) -> List[Dict[str, Any]]:
     return out
 
 
-def _check_counts_scales(log: Log, checks, advice, acc, cal) -> None:
-    """Counts read at a default scale that puts |a| or |B| where no Earth
-    sensor reads fail the units check: the scale is the likely cause, not
-    the recording (|B| from the fit when there is one)."""
-    field = _f(cal.fitted_field_ut) if cal is not None else None
+def _check_counts_scales(log: Log, checks, advice, a, b, cal) -> None:
+    """Counts read at a default scale that puts |a| or |B| of the usable
+    rows (a, b) where no Earth sensor reads fail the units check: the scale
+    is the likely cause, not the recording (|B| from the fit when one is
+    accepted)."""
+    field = _f(cal.fitted_field_ut) if cal is not None and cal.accepted else None
     found = [m for m in (
-        _counts_scale_check(log, "accel", _magnitude("accel", acc) if acc is not None else None),
+        _counts_scale_check(log, "accel", _magnitude("accel", a) if a is not None else None),
         _counts_scale_check(log, "mag", field if field is not None else
-                            _magnitude("mag", log.mag))) if m]
+                            _magnitude("mag", b))) if m]
     if not found:
         return
     units = next(c for c in checks if c["name"] == "units")

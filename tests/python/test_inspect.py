@@ -256,3 +256,51 @@ def test_an_already_calibrated_log_without_an_accepted_fit_is_given_both_ways(ca
     step = rep["next_step"]
     assert "calibrated already" in step and "turn the board" in step
     assert f"ecompass heading --frame android {_xio()}" in step
+
+
+def _few_usable_rows(tmp_path):
+    """Logs with too few usable rows for any figure (path, extra options)."""
+    sim = ecompass.simulate("ned", n=1, seed=1)
+    one = tmp_path / "one.csv"
+    sim.to_csv(one)
+    header = tmp_path / "header.csv"
+    header.write_text("ax,ay,az,mx,my,mz\n")
+    rows = np.column_stack([sphere().accel_g[:20], np.full((20, 3), np.nan)])
+    nan_mag = tmp_path / "nan_mag.csv"
+    nan_mag.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(",".join(f"{v:.6g}" for v in r)
+                                                         for r in rows) + "\n")
+    s = sphere()
+    zero = tmp_path / "zero_acc.csv"
+    zero.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
+        ",".join(f"{v:.6g}" for v in (0.0, 0.0, 0.0, *m)) for m in s.mag_ut[:50]) + "\n")
+    limits = tmp_path / "limits.csv"
+    limits.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
+        ",".join(str(v) for v in ((32767, -32768, 32767) * 2)) for _ in range(30)) + "\n")
+    raw = tmp_path / "raw.txt"
+    raw.write_text("".join(f"Raw:{10**30},{-10**30},{10**30},0,0,0,{10**30},1,2\r\n"
+                           for _ in range(30)))
+    counts = ["--accel-unit", "counts", "--mag-unit", "counts"]
+    return [(one, []), (header, UNITS), (nan_mag, UNITS), (zero, UNITS), (limits, counts),
+            (raw, [])]
+
+
+@pytest.mark.parametrize("where", [["--hemisphere", "north"], ["--inclination-deg", "60"],
+                                   ["--location", "52,0", "--date", "2026-06-01"]],
+                         ids=["hemisphere", "inclination", "location"])
+def test_a_frame_check_on_too_few_usable_rows_is_a_verdict_not_a_crash(tmp_path, capsys, where):
+    from test_faults import assert_contract, run
+    for path, extra in _few_usable_rows(tmp_path):
+        code, out, err = run(["inspect", "--frame", "ned", *where, *extra, path], capsys)
+        assert_contract(code, err)
+        assert code in (1, 2), (path, code, out, err)
+        if code == 1:
+            assert "not usable as it is" in out and "next step: " in out, (path, out)
+
+
+def test_the_next_step_uses_the_frame_given(tmp_path, capsys):
+    path = log_file(tmp_path, sphere(hard_iron_ut=(40, -25, 60)))
+    code, rep = inspect(path, capsys, ["--frame", "ned", "--hemisphere", "north"])
+    assert code == 0 and "heading --frame ned " in rep["next_step"]
+    assert "FRAME" not in rep["next_step"]
+    code, rep = inspect(path, capsys)
+    assert code == 0 and "heading --frame FRAME " in rep["next_step"]
