@@ -4,8 +4,10 @@ Everything here is a report on figures the rest of the package computes
 (calibrate, dip_figures, hal.detect, the core's static test); the only new
 judgements are the checks below, each with its reason in docs/logs.md:
 
-- units: stated (header or option); else the magnitudes suggest one, which
-  is used for the figures and named, and the check fails;
+- units: stated (header or option); else the magnitudes suggest every
+  unit (and counts scale) that puts them where an Earth-bound sensor reads,
+  the first used for the figures, and the check fails; counts read at a
+  default scale that puts them elsewhere fail it too, naming the option;
 - saturation: at most 5 % of the rows (calibrate's own limit);
 - calibration: the fit is accepted (coverage, fit error, dip spread...);
 - convention (with a frame and a hemisphere): the sign of a.B over the
