@@ -103,6 +103,18 @@ int main(void)
         CHECK(ec_accelcal_fit(EC_MAGCAL_MODEL_10, acc, 20, &r) == EC_OK);
         CHECK((r.reasons & EC_ACCELCAL_TOO_FEW_SAMPLES) != 0u);
     }
+    /* a board that never moved: its noise about one reading reaches one or
+     * two of the 100 regions, whatever an ellipsoid fitted to the noise
+     * makes of it */
+    for (i = 0; i < N; ++i) {
+        const float t = (float)i;
+        acc[3 * i] = 0.30f + 0.003f * sinf(1.7f * t);
+        acc[3 * i + 1] = -0.20f + 0.003f * cosf(2.3f * t);
+        acc[3 * i + 2] = 0.93f + 0.003f * sinf(0.9f * t + 0.4f);
+    }
+    CHECK(ec_accelcal_fit(EC_MAGCAL_MODEL_10, acc, N, &r) == EC_OK);
+    CHECK(r.reasons & EC_ACCELCAL_LOW_COVERAGE);
+    CHECK(r.coverage_pct >= 1.0f && r.coverage_pct <= 2.0f);
     /* all in one plane: no ellipsoid */
     for (i = 0; i < N; ++i) acc[3 * i + 2] = 0.0f;
     CHECK(ec_accelcal_fit(EC_MAGCAL_MODEL_10, acc, N, &r) == EC_OK);
