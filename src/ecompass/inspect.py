@@ -564,8 +564,14 @@ def to_text(r: Dict[str, Any]) -> str:
         v = f.get(key)
         return "n/a" if v is None else f"{v:{spec}} {unit}"
     if f:
+        # The field's directions are counted about the fit's hard iron: a
+        # refused fit's centre may be anywhere, and so may its coverage.
+        refused = r.get("calibration") and not r["calibration"]["accepted"] \
+            and f.get("coverage_pct") is not None
         lines.append(f"  static samples: {fmt('static_pct', '%', '.1f')}; coverage "
-                     f"{fmt('coverage_pct', '%', '.0f')}; |B| spread raw "
+                     f"{fmt('coverage_pct', '%', '.0f')}"
+                     + (" (about a refused fit's hard iron)" if refused else "")
+                     + "; |B| spread raw "
                      f"{fmt('raw_field_spread_pct', '%')}, calibrated {fmt('field_spread_pct', '%')}"
                      f"; static dip spread raw {fmt('raw_dip_spread_deg', 'deg')}, calibrated "
                      f"{fmt('dip_spread_deg', 'deg')}")

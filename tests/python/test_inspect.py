@@ -156,6 +156,7 @@ def test_already_calibrated_needs_an_accepted_fit(tmp_path, capsys, rows):
     main(["inspect", *units, str(path)])
     out = capsys.readouterr().out
     assert "magnetometer already calibrated: cannot tell (the calibration was not accepted" in out
+    assert "(about a refused fit's hard iron)" in out  # its coverage is counted about that
 
 
 def _headerless_counts(tmp_path, counts):
