@@ -29,6 +29,9 @@ class Calibration:
     inv_soft_iron: NDArray[np.float64]
     #: Q: rotation from the magnetometer's to the accelerometer's axes, or None
     accel_to_mag_rotation: Optional[NDArray[np.float64]] = None
+    #: the fit's verdict when its source carried one ("accepted" in the
+    #: JSON), else None; ``ecompass heading`` refuses False without --force
+    accepted: Optional[bool] = None
 
     def as_params(self) -> NDArray[np.float32]:
         """12 float32 values for the C core: V, then W^-1 row-major, or
@@ -70,7 +73,11 @@ def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
                 not np.allclose(q @ q.T, np.eye(3), atol=1e-4) or np.linalg.det(q) < 0
         if bad:
             raise InputError(f"{where}: accel_to_mag_rotation must be a 3x3 rotation")
-    return Calibration(hard_iron_ut=v, inv_soft_iron=w, accel_to_mag_rotation=q)
+    accepted = data.get("accepted")
+    if accepted is not None and not isinstance(accepted, (bool, np.bool_)):
+        raise InputError(f"{where}: accepted must be true or false, got {accepted!r:.40}")
+    return Calibration(hard_iron_ut=v, inv_soft_iron=w, accel_to_mag_rotation=q,
+                       accepted=None if accepted is None else bool(accepted))
 
 
 #: What the calibration= arguments accept.
@@ -89,7 +96,8 @@ def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Optional[
     if hasattr(obj, "hard_iron_ut") and hasattr(obj, "inv_soft_iron"):
         return _from_mapping({"hard_iron_ut": obj.hard_iron_ut,
                               "inv_soft_iron": obj.inv_soft_iron,
-                              "accel_to_mag_rotation": getattr(obj, "accel_to_mag_rotation", None)},
+                              "accel_to_mag_rotation": getattr(obj, "accel_to_mag_rotation", None),
+                              "accepted": getattr(obj, "accepted", None)},
                              name)
     raise InputError(f"{name}: expected a Calibration, a mapping or a JSON path, got {type(obj).__name__}")
 

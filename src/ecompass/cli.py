@@ -209,6 +209,9 @@ def _build_parser() -> argparse.ArgumentParser:
                          "true_heading_deg")
     hd.add_argument("--accel-calibration", metavar="ACC.json",
                     help="accelerometer offset and gain to apply first (calibrate --sensor accel)")
+    hd.add_argument("--force", action="store_true",
+                    help="apply a calibration whose JSON says \"accepted\": false; the rows it "
+                         "solves say unaccepted_calibration instead of ok")
     cli_sensors.add_location_options(hd, "the declination (true_heading_deg)")
     _counts_options(hd, "; used only for counts", log=True)
     _log_options(hd)
@@ -501,15 +504,44 @@ def _streaming(args) -> bool:
     return args.input == "-" and stat.S_ISFIFO(os.fstat(0).st_mode)
 
 
+#: heading's status for a row solved with a calibration that was not accepted
+UNACCEPTED_STATUS = "unaccepted_calibration"
+
+
+def _heading_status_names(args: argparse.Namespace) -> Optional[List[str]]:
+    """Load heading's calibrations into args and check their verdicts: the
+    status names to write, or None (one line said why) when a calibration
+    that was not accepted is given without --force."""
+    from ecompass.accelcal import as_accel_calibration
+    from ecompass.calibration import as_calibration
+    args.calibration = as_calibration(args.calibration, "--calibration")
+    args.accel_calibration = as_accel_calibration(args.accel_calibration,
+                                                  "--accel-calibration")
+    refused = [(opt, cal) for opt, cal in (("--calibration", args.calibration),
+                                           ("--accel-calibration", args.accel_calibration))
+               if cal is not None and cal.accepted is False]
+    if not refused:
+        return list(STATUS_NAMES)
+    if not args.force:
+        print(f"ecompass: {refused[0][0]}: the calibration was not accepted (its JSON says "
+              "why); --force applies it, its rows marked unaccepted_calibration",
+              file=sys.stderr)
+        return None
+    return [UNACCEPTED_STATUS if n == "ok" else n for n in STATUS_NAMES]
+
+
 def _run_heading(args: argparse.Namespace) -> int:
     import numpy as np
 
     declination_deg = cli_sensors.declination(args)  # typed, or from --location/--date
+    status_names = _heading_status_names(args)
+    if status_names is None:
+        return EXIT_FAIL
     if _streaming(args):
         if args.output not in (None, "-"):
             raise InputError("-o: a streamed heading goes to standard output (or a pipe)")
         from ecompass.live import stream_heading
-        return stream_heading(args, declination_deg)
+        return stream_heading(args, declination_deg, status_names)
     log = _read_log(args, ("accel", "mag"))
     att = attitude(args.frame, log.accel, log.mag, calibration=args.calibration,
                    declination_deg=declination_deg, accel_calibration=args.accel_calibration)
@@ -521,7 +553,7 @@ def _run_heading(args: argparse.Namespace) -> int:
         columns.append(att.true_heading_deg)
         formats.append(FLOAT32_FMT)
     names.append("status")
-    columns.append(np.asarray(STATUS_NAMES, dtype=object)[att.status])
+    columns.append(np.asarray(status_names, dtype=object)[att.status])
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
         names.insert(0, log.time_name)

@@ -32,8 +32,9 @@ def _parser(args, source_name, need, optional=(), on_line=None) -> LineParser:
                       **logs.command_options(args))
 
 
-def stream_heading(args, declination_deg=None) -> int:
-    """heading, one output row per input row, flushed as it arrives."""
+def stream_heading(args, declination_deg=None, status_names=None) -> int:
+    """heading, one output row per input row, flushed as it arrives;
+    status_names labels the solver's statuses (default STATUS_NAMES)."""
     from ecompass.accelcal import as_accel_calibration
     from ecompass.calibration import as_calibration
 
@@ -48,9 +49,9 @@ def stream_heading(args, declination_deg=None) -> int:
     try:
         for chunk in source.chunks():
             started = _heading_rows(out, parser.feed(chunk), parser, names, started, cal, acal,
-                                    args.frame, declination_deg)
+                                    args.frame, declination_deg, status_names)
         started = _heading_rows(out, parser.finish(), parser, names, started, cal, acal,
-                                args.frame, declination_deg)
+                                args.frame, declination_deg, status_names)
     finally:
         source.close()
     parser.check_decided(source.name)
@@ -60,13 +61,14 @@ def stream_heading(args, declination_deg=None) -> int:
 
 
 def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
-                  declination_deg) -> bool:
+                  declination_deg, status_names=None) -> bool:
     """The rows of the samples that arrived together, solved in one call."""
     from ecompass.compass import STATUS_NAMES, attitude
     from ecompass.csvio import FLOAT32_FMT
 
     if not samples:
         return started
+    status_names = status_names or STATUS_NAMES
     att = attitude(frame, np.array([s.accel for s in samples]),
                    np.array([s.mag for s in samples]), calibration=cal,
                    declination_deg=declination_deg, accel_calibration=acal)
@@ -79,7 +81,7 @@ def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
     lines = []
     for i, s in enumerate(samples):
         row = ([s.time_text] if parser.time_name else []) + [FLOAT32_FMT % v[i] for v in values]
-        lines.append(",".join(row + [STATUS_NAMES[int(status[i])]]) + "\n")
+        lines.append(",".join(row + [status_names[int(status[i])]]) + "\n")
     out.write("".join(lines))
     out.flush()
     return True

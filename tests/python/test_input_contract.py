@@ -1,0 +1,97 @@
+"""The input contract at the edges: calibrations that were not accepted,
+malformed calibration JSON, bad scalars given to the public API, masked
+arrays, and the online engine's copies. Bad input is one InputError naming
+the argument (CLI: one line, exit 2); a refused verdict is never applied
+silently."""
+import json
+
+import numpy as np
+import pytest
+
+import ecompass
+from ecompass.cli import main
+from ecompass.errors import InputError
+
+V = [40.0, -25.0, 60.0]
+W_INV = [[0.91, -0.05, 0.0], [-0.05, 1.11, 0.0], [0.0, 0.0, 1.0]]
+
+
+def run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def sim_csv(tmp_path):
+    sim = ecompass.simulate("ned", n=40, seed=4, orientations="uniform", hard_iron_ut=V)
+    path = tmp_path / "sim.csv"
+    sim.to_csv(path)
+    return path
+
+
+def _write_json(path, obj):
+    path.write_text(json.dumps(obj))
+    return path
+
+
+def _statuses(text):
+    lines = text.splitlines()
+    col = lines[0].split(",").index("status")
+    return [line.split(",")[col] for line in lines[1:]]
+
+
+@pytest.mark.parametrize("option,payload", [
+    ("--calibration", {"hard_iron_ut": V, "inv_soft_iron": W_INV, "reasons": ["uncertain"]}),
+    ("--accel-calibration", {"sensor": "accel", "model": 7, "offset_g": [0.0, 0.0, 0.0],
+                             "gain": [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]],
+                             "reasons": ["insufficient_coverage"]}),
+])
+def test_heading_refuses_a_calibration_that_was_not_accepted(tmp_path, sim_csv, capsys,
+                                                             option, payload):
+    refused = _write_json(tmp_path / "refused.json", dict(payload, accepted=False))
+    good = _write_json(tmp_path / "good.json", dict(payload, accepted=True))
+    out = tmp_path / "out.csv"
+    out.write_text("OLD")
+    code, stdout, err = run(["heading", "--frame", "ned", option, str(refused), str(sim_csv),
+                             "-o", str(out)], capsys)
+    assert code == 1 and stdout == ""
+    assert len(err.splitlines()) == 1 and "not accepted" in err and option in err
+    assert out.read_text() == "OLD"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good.json", "out.csv", "refused.json",
+                                                          "sim.csv"]
+    # --force applies it; the rows say so, with the numbers an accepted copy gives
+    code, forced, err = run(["heading", "--frame", "ned", "--force", option, str(refused),
+                             str(sim_csv)], capsys)
+    assert code == 0 and err == ""
+    code, plain, _ = run(["heading", "--frame", "ned", option, str(good), str(sim_csv)], capsys)
+    assert code == 0
+    assert "ok" in _statuses(plain)
+    assert _statuses(forced) == ["unaccepted_calibration" if s == "ok" else s
+                                 for s in _statuses(plain)]
+    strip = [line.rsplit(",", 1)[0] for line in forced.splitlines()[1:]]
+    assert strip == [line.rsplit(",", 1)[0] for line in plain.splitlines()[1:]]
+    # the streamed path labels its rows the same way
+    code, followed, _ = run(["heading", "--frame", "ned", "--force", "--follow", option,
+                             str(refused), str(sim_csv)], capsys)
+    assert code == 0 and _statuses(followed) == _statuses(forced)
+    code, _, err = run(["heading", "--frame", "ned", "--follow", option, str(refused),
+                        str(sim_csv)], capsys)
+    assert code == 1 and "not accepted" in err
+
+
+@pytest.mark.parametrize("value", ["no", 0, 1, "true", [False]])
+def test_heading_refuses_an_accepted_field_that_is_not_a_boolean(tmp_path, sim_csv, capsys, value):
+    cal = _write_json(tmp_path / "c.json", {"hard_iron_ut": V, "inv_soft_iron": W_INV,
+                                            "accepted": value})
+    code, out, err = run(["heading", "--frame", "ned", "--calibration", str(cal), str(sim_csv)],
+                         capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1 and "accepted" in err
+
+
+def test_a_calibration_json_without_a_verdict_is_applied(tmp_path, sim_csv, capsys):
+    cal = _write_json(tmp_path / "c.json", {"hard_iron_ut": V, "inv_soft_iron": W_INV})
+    code, out, _ = run(["heading", "--frame", "ned", "--calibration", str(cal), str(sim_csv)],
+                       capsys)
+    assert code == 0 and "ok" in _statuses(out)
+    assert ecompass.load_calibration(cal).accepted is None
