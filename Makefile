@@ -69,7 +69,7 @@ test-python: $(STAMP) test-c
 # the sanitizers and linked into each target. New inputs go to
 # build/fuzz/corpus/<target>; fuzz/corpus/<target> holds the committed seeds.
 FUZZ_CC ?= clang
-FUZZ_TARGETS := compass hal sim compat magcal aided online_restore online_update
+FUZZ_TARGETS := compass hal sim compat magcal aided online_restore online_update accelcal
 FUZZ_SAN := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
 FUZZ_CFLAGS := -std=c99 -Wall -Wextra -g -O1 -fno-omit-frame-pointer $(FUZZ_SAN) \
                -fno-math-errno -fno-trapping-math -ffp-contract=off -Ic/include -Ic/src

@@ -128,6 +128,19 @@ def seeds():
         + f32(0, 0, 3e38, 1.0, 0, 0, 3.3e38, 2.0, 0, 0, 1, 3.0),
         "float_settings": u8(1, 0, 4, 4, 8) + f32(5.0, 1.0, 100.0, 10.0) + stream[:360],
     }
+    six = []
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            six += [1.02 * sign + 0.03 if c == axis else 0.01 * c - 0.02 for c in range(3)]
+    still = b"".join(f32(*body(rotation(i), G)) for i in range(40))
+    s["accelcal"] = {
+        "six_poses": u8(1) + f32(*six),
+        "six_poses_counts": u8(1) + f32(*[4096.0 * v + 100.0 for v in six]),
+        "six_poses_huge": u8(1) + f32(*([3.39615136e38] * 6 + [-25443.248, -25443.387, -25443.387,
+                                                              1.78e-4, 0.0268, 7.25e-41] + [0.0] * 6)),
+        "fit_ten_sphere": u8(0) + still,
+        "fit_seven_sphere": u8(2) + still,
+    }
     return s
 
 

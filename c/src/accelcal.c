@@ -37,7 +37,9 @@ static uint32_t gain_reasons(const ec_mat3 *k, const ec_accelcal_limits *lim)
     return why;
 }
 
-/* 100 x the RMS of |cal(a)| - 1 over n rows (NaN for none). */
+/* 100 x the RMS of |cal(a)| - 1 over n rows (NaN for none); infinity when
+ * a calibrated row overflows float32 (r - b of readings near 3e38 does, and
+ * a zero gain times that is NaN): a figure that fails every bound. */
 static float magnitude_error_pct(const ec_accelcal_result *cal, const float *a, size_t n)
 {
     float e2 = 0.0f;
@@ -48,7 +50,9 @@ static float magnitude_error_pct(const ec_accelcal_result *cal, const float *a, 
         m = sqrtf(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) - 1.0f;
         e2 += m * m;
     }
-    return n ? 100.0f * sqrtf(e2 / (float)n) : NAN;
+    if (!n) return NAN;
+    e2 = 100.0f * sqrtf(e2 / (float)n);
+    return isnan(e2) ? INFINITY : e2;
 }
 
 ec_status ec_accelcal_six_pose(const float p[18], ec_accelcal_result *out)
@@ -62,10 +66,12 @@ ec_status ec_accelcal_six_pose(const float p[18], ec_accelcal_result *out)
     out->n_samples = 6u;
     for (c = 0; c < 3; ++c) {
         float mean = 0.0f, s2 = 0.0f, *off = c == 0 ? &out->offset.x : c == 1 ? &out->offset.y : &out->offset.z;
-        for (k = 0; k < 6; ++k) mean += p[3 * k + c];
-        *off = mean / 6.0f;
+        /* sixths summed: the sum of six finite floats may overflow, their
+         * mean may not */
+        for (k = 0; k < 6; ++k) mean += p[3 * k + c] / 6.0f;
+        *off = mean;
         for (k = 0; k < 3; ++k) { /* pose pair k: axis k down and up */
-            const float h = 0.5f * (p[3 * (2 * k) + c] - p[3 * (2 * k + 1) + c]);
+            const float h = 0.5f * p[3 * (2 * k) + c] - 0.5f * p[3 * (2 * k + 1) + c];
             s2 += h * h;
         }
         if (!(s2 > 0.0f) || !isfinite(s2)) return EC_ERR_DEGENERATE;
@@ -75,8 +81,8 @@ ec_status ec_accelcal_six_pose(const float p[18], ec_accelcal_result *out)
     out->fit_error_pct = magnitude_error_pct(out, p, 6);
     out->coverage_pct = 6.0f; /* six directions, at most six regions */
     out->reasons = gain_reasons(&out->gain, &EC_ACCELCAL_LIMITS_DEFAULT);
-    if (out->fit_error_pct > EC_ACCELCAL_LIMITS_DEFAULT.max_fit_error_pct)
-        out->reasons |= EC_ACCELCAL_FIT_ERROR;
+    if (!(out->fit_error_pct <= EC_ACCELCAL_LIMITS_DEFAULT.max_fit_error_pct))
+        out->reasons |= EC_ACCELCAL_FIT_ERROR; /* NaN fails */
     return EC_OK;
 }
 

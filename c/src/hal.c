@@ -160,7 +160,7 @@ ec_status ec_hal_solve(const float r[6][3], float expected_sign, int has_offset,
             out->bad_pose = 2 * axis;
             return EC_OK;
         }
-    if (out->worst_cross_ratio > 0.3f) {
+    if (!(out->worst_cross_ratio <= 0.3f)) { /* NaN fails */
         out->problem = EC_HAL_PROBLEM_CROSS_TALK;
         return EC_OK;
     }

@@ -107,9 +107,10 @@ uint32_t ec_magcal_reasons(const ec_magcal_result *fit, const ec_magcal_figures 
 
 int ec_magcal_model_too_simple(float lower_pct, float ten_pct)
 {
-    return lower_pct > 1.5f * ten_pct + 0.3f ||
-           lower_pct * lower_pct - ten_pct * ten_pct >
-               EC_MC_MAX_MODEL_ERROR_PCT * EC_MC_MAX_MODEL_ERROR_PCT;
+    /* written as "not within both bounds", so a NaN figure is too simple */
+    return !(lower_pct <= 1.5f * ten_pct + 0.3f &&
+             lower_pct * lower_pct - ten_pct * ten_pct <=
+                 EC_MC_MAX_MODEL_ERROR_PCT * EC_MC_MAX_MODEL_ERROR_PCT);
 }
 
 ec_status ec_magcal_check_model(const float *mag_ut, size_t n, int32_t model,

@@ -116,5 +116,31 @@ int main(void)
     for (k = 0; k < 18; ++k) poses[k] = 1.0f;
     CHECK(ec_accelcal_six_pose(poses, &r) == EC_ERR_DEGENERATE);
     CHECK(strcmp(ec_accelcal_reason_str(EC_ACCELCAL_CROSS_AXIS), "implausible_cross_axis") == 0);
+    /* finite poses near the float32 limit: the offset is their mean, finite
+     * (about 1.1e38 on each axis: two of six poses at 3.4e38), and a fit
+     * error that cannot be computed fails its bound */
+    {
+        const float big[18] = {3.39615136e38f, 3.39615136e38f, 3.39615136e38f,
+                               3.39615136e38f, 3.39615136e38f, 3.39615136e38f,
+                               -25443.248f, -25443.387f, -25443.387f,
+                               1.78e-4f, 0.0268f, 7.25e-41f,
+                               0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+        const ec_status s = ec_accelcal_six_pose(big, &r);
+        CHECK(s == EC_OK || s == EC_ERR_DEGENERATE);
+        if (s == EC_OK) {
+            CHECK(isfinite(r.offset.x) && isfinite(r.offset.y) && isfinite(r.offset.z));
+            CHECK_NEAR(r.offset.x, 3.39615136e38 / 3.0, 1e33);
+            CHECK(isfinite(r.gain.m[0][0]) && isfinite(r.gain.m[1][1]) && isfinite(r.gain.m[2][2]));
+            CHECK(r.reasons != 0u);
+            CHECK(isfinite(r.fit_error_pct) || (r.reasons & EC_ACCELCAL_FIT_ERROR) != 0u);
+        }
+    }
+    /* a NaN figure never passes its bound */
+    {
+        float bad[3 * 40];
+        for (k = 0; k < 3 * 40; ++k) bad[k] = (k % 3 == 0) ? 3.0e38f * ((k / 3) % 2 ? 1.0f : -1.0f) : 1.0f;
+        if (ec_accelcal_fit(EC_MAGCAL_MODEL_10, bad, 40, &r) == EC_OK && r.reasons == 0u)
+            CHECK(isfinite(r.fit_error_pct) && isfinite(r.coverage_pct) && isfinite(r.offset.x));
+    }
     return CHECK_REPORT("test_accelcal");
 }

@@ -446,5 +446,11 @@ int main(void)
     test_lower_model_checked_against_ten(b);
     test_bad_input(b);
     free(b);
+    /* the lower model's bound: a NaN figure never passes it */
+    CHECK(ec_magcal_model_too_simple(0.5f, 0.5f) == 0);
+    CHECK(ec_magcal_model_too_simple(3.0f, 0.5f) == 1);
+    CHECK(ec_magcal_model_too_simple(NAN, 0.5f) == 1);
+    CHECK(ec_magcal_model_too_simple(0.5f, NAN) == 1);
+    CHECK(ec_magcal_model_too_simple(INFINITY, INFINITY) == 1);
     return CHECK_REPORT("test_magcal");
 }

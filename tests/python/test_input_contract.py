@@ -95,3 +95,14 @@ def test_a_calibration_json_without_a_verdict_is_applied(tmp_path, sim_csv, caps
                        capsys)
     assert code == 0 and "ok" in _statuses(out)
     assert ecompass.load_calibration(cal).accepted is None
+
+
+def test_six_poses_whose_sum_overflows_float32_are_never_accepted():
+    poses = {"x_down": [3.39615136e38] * 3, "x_up": [3.39615136e38] * 3,
+             "y_down": [-25443.248, -25443.387, -25443.387], "y_up": [1.78e-4, 0.0268, 7.25e-41],
+             "z_down": [0.0, 0.0, 0.0], "z_up": [0.0, 0.0, 0.0]}
+    cal = ecompass.calibrate_accel(poses=poses, counts_per_g=1.0)
+    assert cal.usable and np.all(np.isfinite(cal.offset_g))
+    # the mean of the six poses, computed in float64
+    np.testing.assert_allclose(cal.offset_g, np.mean(list(poses.values()), axis=0), rtol=1e-6)
+    assert not cal.accepted and "fit_error_too_high" in cal.reasons
