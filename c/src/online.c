@@ -583,9 +583,17 @@ static int plausible(const ec_magcal_result *c, const ec_magcal_limits *l)
           fabsf(c->hard_iron_ut.z) <= EC_ONLINE_MAX_ABS_UT))
         return 0;
     if (!(c->field_ut >= l->min_field_ut && c->field_ut <= l->max_field_ut)) return 0;
-    if (!(c->fitted_field_ut > 0.0f)) return 0;
+    /* the acceptance's own field bound (ec_magcal_reasons: field_range) */
+    if (!(c->fitted_field_ut >= l->min_field_ut && c->fitted_field_ut <= l->max_field_ut))
+        return 0;
     if (!(c->fit_error_pct >= 0.0f && c->fit_error_pct <= l->max_fit_error_pct)) return 0;
     for (k = 0; k < 9; ++k) w[k] = c->inv_soft_iron.m[k / 3][k % 3];
+    /* the model's shape, exact in every fit (ec_mc_params_to_l): 4 is a
+     * sphere, W^-1 = s I; 7 a diagonal W^-1 */
+    if (c->model != 10 && !(w[1] == 0.0f && w[2] == 0.0f && w[3] == 0.0f && w[5] == 0.0f &&
+                            w[6] == 0.0f && w[7] == 0.0f))
+        return 0;
+    if (c->model == 4 && !(w[0] == w[4] && w[4] == w[8])) return 0;
     /* entries of a det-1 matrix within the ratio bound are O(1): the symmetry
      * tolerance is absolute */
     if (!(fabsf(w[1] - w[3]) <= 1e-5f && fabsf(w[2] - w[6]) <= 1e-5f &&

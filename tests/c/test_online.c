@@ -126,6 +126,16 @@ static void make_blob(uint8_t blob[EC_ONLINE_BLOB_BYTES], const float v[3], cons
     for (k = 0; k < 4; ++k) blob[72 + k] = (uint8_t)(crc >> (8 * k));
 }
 
+/* The blob's model byte set to m, its CRC recomputed. */
+static void set_model(uint8_t blob[EC_ONLINE_BLOB_BYTES], uint8_t m)
+{
+    uint32_t crc;
+    int k;
+    blob[8] = m;
+    crc = crc32_table(blob, 72);
+    for (k = 0; k < 4; ++k) blob[72 + k] = (uint8_t)(crc >> (8 * k));
+}
+
 /* Blobs with a valid CRC but contents no accepted calibration can have. */
 static void test_blob_plausibility(void)
 {
@@ -161,6 +171,36 @@ static void test_blob_plausibility(void)
     CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
     make_blob(blob, big_v, good, 45.0f, 45.0f, 0.5f); /* V beyond EC_ONLINE_MAX_ABS_UT */
     CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
+    {   /* a fitted B the acceptance's field bound refuses, B itself plausible */
+        const float fitted[5] = {3e38f, 1e6f, 95.0f, 1e-38f, 1e-44f};
+        for (i = 0; i < 5; ++i) {
+            make_blob(blob, v, good, 50.0f, fitted[i], 0.5f);
+            CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
+        }
+    }
+    {   /* W^-1 of a shape the model cannot fit: 4 is s I, 7 diagonal */
+        const float full[9] = {1.1f, 0.05f, 0.0f, 0.05f, 0.9114f, 0.0f, 0.0f, 0.0f, 1.0f};
+        const float diag[9] = {1.0f, 0.2f, 0.0f, 0.2f, 1.04f, 0.0f, 0.0f, 0.0f, 1.0f};
+        const float sphere[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
+        make_blob(blob, v, full, 45.0f, 45.0f, 0.5f);
+        set_model(blob, 4u);
+        CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
+        set_model(blob, 7u);
+        CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
+        make_blob(blob, v, diag, 45.0f, 45.0f, 0.5f);
+        set_model(blob, 7u);
+        CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
+        make_blob(blob, v, good, 45.0f, 45.0f, 0.5f); /* diagonal, not a sphere */
+        set_model(blob, 4u);
+        CHECK(ec_online_restore(&e, blob) == EC_ERR_BLOB);
+        CHECK(e.have_cal == 0);
+        set_model(blob, 7u);
+        CHECK(ec_online_restore(&e, blob) == EC_OK && e.cal.model == 7);
+        make_blob(blob, v, sphere, 45.0f, 45.0f, 0.5f);
+        set_model(blob, 4u);
+        CHECK(ec_online_restore(&e, blob) == EC_OK && e.cal.model == 4);
+        e.have_cal = 0;
+    }
     CHECK(e.have_cal == 0); /* nothing changed */
     make_blob(blob, v, good, 45.0f, 45.0f, 0.5f);
     CHECK(ec_online_restore(&e, blob) == EC_OK);

@@ -276,8 +276,9 @@ ec_status ec_online_save(const ec_online *e, uint8_t blob[EC_ONLINE_BLOB_BYTES])
  * is one whose contents the engine could not have accepted: a component of
  * V beyond EC_ONLINE_MAX_ABS_UT, W^-1 not symmetric positive definite, with
  * |det W^-1 - 1| > EC_ONLINE_DET_TOLERANCE or an eigenvalue ratio above
- * limits.max_soft_iron_ratio, B outside [limits.min_field_ut,
- * limits.max_field_ut], fitted B <= 0, or a fit error outside
+ * limits.max_soft_iron_ratio, a W^-1 its model cannot have (4: not s I;
+ * 7: an off-diagonal entry), B or fitted B outside [limits.min_field_ut,
+ * limits.max_field_ut], or a fit error outside
  * [0, limits.max_fit_error_pct]. Refused, nothing changes. The restored
  * calibration is current and not stale; its figures are unknown
  * (cal_figures_known = 0): the sigmas are +inf (unbounded, so any candidate
