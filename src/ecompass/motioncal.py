@@ -58,7 +58,10 @@ def parse_echo(line: str) -> Optional[tuple]:
 
 
 def echo_mismatch(tag: str, got: List[float], want: List[float]) -> Optional[str]:
-    """None when the echo matches, else which entries differ."""
+    """None when the echo matches, else which entries differ (a NaN or an
+    infinity never matches: the test is "within", which NaN fails)."""
+    if len(got) != len(want):
+        return f"{tag}: {len(got)} values, expected {len(want)}"
     bad = [f"{tag}[{i}] {g:g} != {w:g}" for i, (g, w) in enumerate(zip(got, want))
-           if abs(g - w) > ECHO_TOLERANCE * max(1.0, abs(w))]
+           if not abs(g - w) <= ECHO_TOLERANCE * max(1.0, abs(w))]
     return ", ".join(bad) if bad else None

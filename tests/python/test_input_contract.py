@@ -106,3 +106,16 @@ def test_six_poses_whose_sum_overflows_float32_are_never_accepted():
     # the mean of the six poses, computed in float64
     np.testing.assert_allclose(cal.offset_g, np.mean(list(poses.values()), axis=0), rtol=1e-6)
     assert not cal.accepted and "fit_error_too_high" in cal.reasons
+
+
+def test_a_nan_echo_never_matches_the_calibration_sent():
+    from ecompass import motioncal
+    cal1, cal2 = motioncal.expected_echo([40.0, -25.0, 60.0], 50.0, W_INV)
+    assert motioncal.echo_mismatch("Cal1", cal1, cal1) is None
+    assert motioncal.echo_mismatch("Cal2", cal2, cal2) is None
+    tag, nan1 = motioncal.parse_echo("Cal1:0,0,0,0,0,0,nan,nan,nan,nan")
+    assert "Cal1[6]" in motioncal.echo_mismatch(tag, nan1, cal1)
+    tag, nan2 = motioncal.parse_echo("Cal2:" + ",".join(["nan"] * 9))
+    assert motioncal.echo_mismatch(tag, nan2, cal2).count("!=") == 9
+    inf2 = [float("inf")] + cal2[1:]
+    assert motioncal.echo_mismatch("Cal2", inf2, cal2) is not None
