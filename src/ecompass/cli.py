@@ -28,7 +28,7 @@ from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
 from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT
-from ecompass.magcal import MAX_STATIC_WINDOW, calibrate
+from ecompass.magcal import MAX_STATIC_WINDOW, REFERENCE_FIELD_RANGE_UT, calibrate
 from ecompass.progress import Progress
 from ecompass.simulation import MAX_N as MAX_SIMULATE_N
 from ecompass.simulation import simulate
@@ -241,9 +241,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
                           "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
                           "A forced 4 or 7 passes the same checks, model_too_simple included")
-    cal.add_argument("--field-ut", type=_positive, metavar="B",
-                     help="reference field strength: scale W^-1 so that |Bc| = B "
-                          "(default: det W^-1 = 1)")
+    cal.add_argument("--field-ut", type=_number(*REFERENCE_FIELD_RANGE_UT), metavar="B",
+                     help="reference field strength in [%g, %g] uT: scale W^-1 so that "
+                          "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT)
     cli_sensors.add_location_options(cal, "the reference field B (replacing --field-ut); "
                                           "the expected inclination is printed beside the "
                                           "measured dip")

@@ -50,6 +50,8 @@ MAX_STATIC_WINDOW = 10_000
 # The C core's EC_MAGCAL_LIMITS_DEFAULT; the aided path applies its sample
 # and heading-sigma bounds to the static samples and the aided sigma.
 _LIMITS = _core.magcal_default_limits()
+#: A reference field_ut is taken within the acceptance's field bounds, uT.
+REFERENCE_FIELD_RANGE_UT = (float(_LIMITS.min_field_ut), float(_LIMITS.max_field_ut))
 _MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples))
 _MAX_HEADING_SIGMA_DEG = _LIMITS.max_heading_sigma_deg
 
@@ -365,8 +367,12 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
         ref = 0.0
     else:
         ref = real_scalar(field_ut, "field_ut")
-        if not (np.isfinite(ref) and ref > 0):
-            raise InputError(f"field_ut must be finite and > 0, got {field_ut}")
+        # the field an accepted fit may have (field_out_of_range): below it
+        # |Bc| approaches the eCompass's no_field bound, and 1e-320 is 0
+        # (no reference) in float32
+        lo, hi = REFERENCE_FIELD_RANGE_UT
+        if not (lo <= ref <= hi):
+            raise InputError(f"field_ut must be in [{lo:g}, {hi:g}] uT, got {field_ut}")
     m = parse_model(model)
     if m == "auto":
         candidates = [m for m in reversed(MODELS) if b_used.shape[0] >= m]

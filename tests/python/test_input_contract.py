@@ -119,3 +119,20 @@ def test_a_nan_echo_never_matches_the_calibration_sent():
     assert motioncal.echo_mismatch(tag, nan2, cal2).count("!=") == 9
     inf2 = [float("inf")] + cal2[1:]
     assert motioncal.echo_mismatch("Cal2", inf2, cal2) is not None
+
+
+@pytest.mark.parametrize("field", ["1e-320", "1e-20", "1e-40", "5", "1e30", "nan"])
+def test_calibrate_refuses_a_reference_field_no_accepted_fit_can_have(tmp_path, capsys, field):
+    sim = ecompass.simulate("ned", n=300, seed=2, orientations="uniform", hard_iron_ut=V,
+                            mag_noise_ut=0.3)
+    path = tmp_path / "sim.csv"
+    sim.to_csv(path)
+    code, out, err = run(["calibrate", str(path), "--field-ut", field, "-o",
+                          str(tmp_path / "c.json")], capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1 and "--field-ut" in err
+    assert not (tmp_path / "c.json").exists()
+    with pytest.raises(InputError, match="field_ut"):
+        ecompass.calibrate(sim.mag_ut, field_ut=float(field))
+    # inside the bounds the reference sets |Bc|
+    cal = ecompass.calibrate(sim.mag_ut, field_ut=50.0)
+    assert cal.accepted and cal.field_ut == 50.0
