@@ -3,8 +3,9 @@
 NumPy converts complex input to float by dropping the imaginary part (with
 a ComplexWarning at most), and float64 values beyond float32's range to inf
 (with a RuntimeWarning). Here complex input is refused naming the argument,
-and the float32 cast is silent: the caller checks finiteness *after* it, so
-1e39 counts as non-finite exactly like inf.
+a masked array's masked entries become NaN (missing), and the float32 cast
+is silent: the caller checks finiteness *after* it, so 1e39 counts as
+non-finite exactly like inf.
 """
 from __future__ import annotations
 
@@ -17,11 +18,30 @@ def _is_complex(x) -> bool:
     return isinstance(x, (complex, np.complexfloating))
 
 
+def _unmasked(value, name: str):
+    """A NumPy masked array as a plain one whose masked entries are NaN:
+    missing, as NaN is everywhere (a row the eCompass marks nonfinite, a
+    sample the fits drop). Without the mask np.asarray would use the hidden
+    values as readings."""
+    if not np.ma.is_masked(value):
+        return np.ma.getdata(value)
+    kind = value.dtype.kind
+    if kind == "c":
+        raise InputError(f"{name}: complex values are not accepted")
+    if kind not in "iuf":
+        raise InputError(f"{name}: a masked array of dtype {value.dtype} cannot mark "
+                         "entries missing (NaN); give numbers")
+    dtype = value.dtype if kind == "f" else np.float64
+    return np.ma.filled(value.astype(dtype), np.nan)
+
+
 def real_array(value, name: str, dtype=np.float64, kinds: str = "") -> np.ndarray:
     """``value`` as an array of ``dtype``; InputError naming ``name`` for
     complex values, ragged nesting or anything that is not a number.
     ``kinds`` (e.g. "iuf"): only input of these dtype kinds is taken, so that
     strings, bools or objects are refused rather than converted."""
+    if isinstance(value, np.ma.MaskedArray):
+        value = _unmasked(value, name)
     try:
         arr = np.asarray(value)
         if arr.dtype.kind == "c" or (arr.dtype.kind == "O" and any(map(_is_complex, arr.flat))):

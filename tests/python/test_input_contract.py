@@ -136,3 +136,33 @@ def test_calibrate_refuses_a_reference_field_no_accepted_fit_can_have(tmp_path, 
     # inside the bounds the reference sets |Bc|
     cal = ecompass.calibrate(sim.mag_ut, field_ut=50.0)
     assert cal.accepted and cal.field_ut == 50.0
+
+
+def test_masked_readings_are_missing_rows_never_their_hidden_values():
+    sim = ecompass.simulate("ned", n=400, seed=9, orientations="uniform", hard_iron_ut=V,
+                            mag_noise_ut=0.3)
+    hidden = sim.mag_ut.astype(np.float64).copy()
+    mask = np.zeros(hidden.shape, dtype=bool)
+    mask[:100] = True
+    hidden[:100] = 5000.0  # what a dropped mask would read
+    masked = np.ma.masked_array(hidden, mask)
+    # the fit sees the 300 unmasked rows, as if the others were absent
+    cal = ecompass.calibrate(masked)
+    alone = ecompass.calibrate(sim.mag_ut[100:])
+    assert cal.accepted and cal.n_samples == alone.n_samples == 300
+    np.testing.assert_array_equal(cal.hard_iron_ut, alone.hard_iron_ut)
+    # the eCompass marks the masked rows, the others solve as unmasked
+    att = ecompass.attitude("ned", sim.accel_g, masked)
+    names = att.status_names
+    assert list(names[:100]) == ["nonfinite"] * 100
+    plain = ecompass.attitude("ned", sim.accel_g[100:], sim.mag_ut[100:])
+    np.testing.assert_array_equal(att.status[100:], plain.status)
+    np.testing.assert_array_equal(att.heading_deg[100:], plain.heading_deg)
+    # a masked accelerometer entry likewise
+    acc = np.ma.masked_array(sim.accel_g, np.zeros(sim.accel_g.shape, dtype=bool))
+    acc[5, 1] = np.ma.masked
+    assert ecompass.attitude("ned", acc, sim.mag_ut).status_names[5] == "nonfinite"
+    # a mask on strings cannot mean missing
+    with pytest.raises(InputError, match="mag"):
+        ecompass.attitude("ned", sim.accel_g[:1], np.ma.masked_array([["a", "b", "c"]],
+                                                                   [[True, False, False]]))
