@@ -163,17 +163,27 @@ def as_accel_calibration(obj, name: str = "accel_calibration") -> Optional[Accel
         return as_accel_calibration(read_json_object(obj), str(obj))
     if not isinstance(obj, Mapping):
         raise InputError(f"{name}: expected an AccelCalibration, a mapping or a JSON path")
-    try:
-        b = np.asarray(obj["offset_g"], dtype=np.float64)
-        k = np.asarray(obj["gain"], dtype=np.float64)
-    except KeyError as exc:
-        raise InputError(f"{name}: missing key {exc.args[0]!r}") from None
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: offset_g and gain must be numbers") from None
-    if b.shape != (3,) or k.shape != (3, 3) or not (np.all(np.isfinite(b)) and np.all(np.isfinite(k))):
-        raise InputError(f"{name}: expected finite offset_g (3) and gain (3x3)")
+    from ecompass._arrays import as_float32, real_array
+    for key in ("offset_g", "gain"):
+        if key not in obj:
+            raise InputError(f"{name}: missing key {key!r}")
+    b = real_array(obj["offset_g"], f"{name}: offset_g", kinds="iuf")
+    k = real_array(obj["gain"], f"{name}: gain", kinds="iuf")
+    # the core applies them in float32: beyond its range is as bad as inf
+    if b.shape != (3,) or k.shape != (3, 3) or not (
+            np.all(np.isfinite(as_float32(b))) and np.all(np.isfinite(as_float32(k)))):
+        raise InputError(f"{name}: expected finite offset_g (3) and gain (3x3) within "
+                         "float32 range")
     if not abs(np.linalg.det(k)) > 1e-6:
         raise InputError(f"{name}: gain is singular")
-    return AccelCalibration(offset_g=b, gain=k, model=int(obj.get("model", 10)),
-                            accepted=bool(obj.get("accepted", True)),
-                            reasons=list(obj.get("reasons", [])))
+    model = obj.get("model", 10)
+    if isinstance(model, bool) or not isinstance(model, (int, float)) or model not in (6, 7, 10):
+        raise InputError(f"{name}: model must be 6, 7 or 10, got {model!r:.40}")
+    accepted = obj.get("accepted", True)
+    if not isinstance(accepted, (bool, np.bool_)):
+        raise InputError(f"{name}: accepted must be true or false, got {accepted!r:.40}")
+    reasons = obj.get("reasons", [])
+    if not isinstance(reasons, (list, tuple)) or not all(isinstance(r, str) for r in reasons):
+        raise InputError(f"{name}: reasons must be a list of names, got {reasons!r:.40}")
+    return AccelCalibration(offset_g=b, gain=k, model=int(model), accepted=bool(accepted),
+                            reasons=list(reasons))

@@ -118,6 +118,8 @@ def read_json_object(path: Union[str, Path]) -> dict:
         raise InputError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
     except RecursionError:
         raise InputError(f"{path}: JSON nested too deeply") from None
+    except ValueError as exc:  # an integer beyond Python's digit limit
+        raise InputError(f"{path}: not usable JSON ({str(exc).split(';')[0]})") from None
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a JSON object")
     return data

@@ -156,7 +156,9 @@ def _disturbances(tr: Trajectory, items):
             else:
                 inside = (t >= d.start_s) & (t <= d.start_s + d.duration_s)
                 if d.kind == "transient":
-                    ph = (t - d.start_s) / max(d.duration_s, 1e-12)
+                    # the phase only inside: outside, t - start_s may be ~1e308,
+                    # whose 2 pi multiple overflows
+                    ph = np.where(inside, t - d.start_s, 0.0) / max(d.duration_s, 1e-12)
                     w = np.where(inside, 0.5 - 0.5 * np.cos(2 * np.pi * ph), 0.0)
                 else:
                     w = inside.astype(float)

@@ -166,3 +166,45 @@ def test_masked_readings_are_missing_rows_never_their_hidden_values():
     with pytest.raises(InputError, match="mag"):
         ecompass.attitude("ned", sim.accel_g[:1], np.ma.masked_array([["a", "b", "c"]],
                                                                    [[True, False, False]]))
+
+
+ACCEL_OK = {"sensor": "accel", "model": 10, "offset_g": [0.01, -0.02, 0.0],
+            "gain": [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]], "accepted": True, "reasons": []}
+
+
+@pytest.mark.parametrize("command", ["heading", "calibrate"])
+@pytest.mark.parametrize("text", [
+    '"model": "abc"', '"model": Infinity', '"model": 1e400', '"model": [1]', '"model": true',
+    '"reasons": 5', '"reasons": "abc"', '"reasons": [1]', '"accepted": "yes"',
+    '"gain": [[1e39, 0, 0], [0, 1, 0], [0, 0, 1]]', '"offset_g": [1e39, 0, 0]',
+    '"offset_g": ["a", 0, 0]', '"offset_g": [[1, 0], 0, 0]',
+])
+def test_accel_calibration_json_of_the_wrong_kind_is_one_line_exit_2(tmp_path, sim_csv, capsys,
+                                                                      command, text):
+    key = text.split(":")[0].strip('"')
+    body = json.dumps({k: v for k, v in ACCEL_OK.items() if k != key})
+    path = tmp_path / "acc.json"
+    path.write_text(body[:-1] + ", " + text + "}")
+    code, out, err = run([command] + (["--frame", "ned"] if command == "heading" else [])
+                         + ["--accel-calibration", str(path), str(sim_csv)], capsys)
+    assert code == 2 and out == ""
+    assert len(err.splitlines()) == 1 and err.startswith("ecompass: error:") and key in err
+
+
+@pytest.mark.parametrize("option", ["--calibration", "--accel-calibration", "--hal"])
+def test_a_json_integer_beyond_the_digit_limit_is_one_line_exit_2(tmp_path, sim_csv, capsys,
+                                                                  option):
+    path = tmp_path / "big.json"
+    path.write_text('{"hard_iron_ut": [' + "9" * 5000 + ', 0, 0]}')
+    code, out, err = run(["heading", "--frame", "ned", option, str(path), str(sim_csv)], capsys)
+    assert code == 2 and out == ""
+    assert len(err.splitlines()) == 1 and err.startswith("ecompass: error:") and "big.json" in err
+
+
+def test_no_numpy_warning_for_a_transient_far_beyond_the_run(capsys):
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code, out, err = run(["simulate", "--frame", "ned", "--motion", "handheld",
+                              "--mag-transient", "1e308,1,0,0,0"], capsys)
+    assert code == 0 and err == "" and len(out.splitlines()) > 1
