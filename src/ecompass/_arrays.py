@@ -56,9 +56,10 @@ def real_array(value, name: str, dtype=np.float64, kinds: str = "") -> np.ndarra
 
 
 def real_scalar(value, name: str) -> float:
-    """``value`` as a Python float: a real number, not a bool or an array."""
-    if isinstance(value, (bool, np.bool_)):
-        raise InputError(f"{name}: expected a number, got {value!r}")
+    """``value`` as a Python float: a real number, not None, a bool, a
+    string or an array (an integer beyond float range is refused, not an OverflowError)."""
+    if value is None or isinstance(value, (bool, np.bool_, str, bytes)):
+        raise InputError(f"{name}: expected a number, got {value!r:.40}")
     arr = real_array(value, name)
     if arr.ndim != 0:
         raise InputError(f"{name}: expected a number, got shape {arr.shape}")

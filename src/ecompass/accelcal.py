@@ -156,7 +156,10 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
 def as_accel_calibration(obj, name: str = "accel_calibration") -> Optional[AccelCalibration]:
     """An AccelCalibration from itself, a mapping with the JSON keys or a
     JSON path; None stays None."""
-    if obj is None or isinstance(obj, AccelCalibration):
+    if obj is None:
+        return obj
+    if isinstance(obj, AccelCalibration):  # built by hand: offset and gain checked as a JSON's
+        as_accel_calibration({"offset_g": obj.offset_g, "gain": obj.gain}, name)
         return obj
     if isinstance(obj, (str, Path)):
         from ecompass.calibration import read_json_object

@@ -87,8 +87,10 @@ CalibrationLike = Union[None, Calibration, Mapping[str, Any], str, Path]
 def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Optional[Calibration]:
     """A Calibration from a Calibration, a mapping with the JSON keys, an
     object with those attributes, or a path to a JSON file; None stays None."""
-    if obj is None or isinstance(obj, Calibration):
+    if obj is None:
         return obj
+    if isinstance(obj, Calibration):  # built by hand: its fields checked as a JSON's are
+        return _from_mapping(vars(obj), name)
     if isinstance(obj, (str, Path)):
         return load_calibration(obj)
     if isinstance(obj, Mapping):

@@ -263,6 +263,8 @@ def check_rows(path: PathLike, text: str, width: int) -> None:
 
 def read_text(path: PathLike) -> str:
     """The whole text of a file, or of standard input for '-'."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"path: expected a file name, got {type(path).__name__}")
     try:
         return sys.stdin.read() if str(path) == "-" else Path(path).read_text()
     except FileNotFoundError:

@@ -208,8 +208,13 @@ def export(cal, fmt: str) -> str:
     in the file's first line; one with no numbers (a failed fit), or an
     accelerometer calibration in a format without a place for it, raises
     InputError."""
-    if fmt not in FORMATS:
-        raise InputError(f"format: unknown {fmt!r} (expected {', '.join(FORMATS)})")
+    if not isinstance(fmt, str) or fmt not in FORMATS:
+        raise InputError(f"format: unknown {fmt!r:.40} (expected {', '.join(FORMATS)})")
+    from ecompass.accelcal import AccelCalibration
+    from ecompass.magcal import CalibrationResult
+    if not isinstance(cal, (AccelCalibration, CalibrationResult)):
+        raise InputError(f"cal: expected a CalibrationResult or an AccelCalibration, "
+                         f"got {type(cal).__name__}")
     accel = hasattr(cal, "offset_g")
     numbers = (cal.offset_g, cal.gain) if accel else (cal.hard_iron_ut, cal.inv_soft_iron)
     if not all(np.all(np.isfinite(x)) for x in numbers):

@@ -71,17 +71,20 @@ def decimal_year(date: DateLike) -> float:
         start = _dt.date(date.year, 1, 1)
         days = (_dt.date(date.year + 1, 1, 1) - start).days
         return date.year + (date - start).days / days
-    if isinstance(date, bool) or not isinstance(date, (int, float)) or not math.isfinite(date) \
-            or not 1900.0 <= date <= 2100.0:
-        raise InputError(f"date: expected YYYY-MM-DD or a decimal year in [1900, 2100], got {date!r}")
-    return float(date)
+    try:  # an int beyond float range is out of range, not an OverflowError
+        year = math.nan if isinstance(date, bool) or not isinstance(date, (int, float)) \
+            else float(date)
+    except OverflowError:
+        year = math.inf
+    if not (math.isfinite(year) and 1900.0 <= year <= 2100.0):
+        raise InputError(f"date: expected YYYY-MM-DD or a decimal year in [1900, 2100], "
+                         f"got {date!r:.40}")
+    return year
 
 
 def _coord(value, lo, hi, name, unit):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
+    from ecompass._arrays import real_scalar
+    x = real_scalar(value, name)  # strings, complex, bools and 10**400 refused by name
     if not (math.isfinite(x) and lo <= x <= hi):
         raise InputError(f"{name}: must lie in [{lo:g}, {hi:g}] {unit}, got {value!r}")
     return x
@@ -117,9 +120,17 @@ def parse_location(text: str) -> Tuple[float, float, float]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) not in (2, 3):
         raise InputError(f"--location: expected LAT,LON[,ALT_KM], got {text!r}")
-    lat = _coord(parts[0], -90.0, 90.0, "--location latitude", "deg")
-    lon = _coord(parts[1], -180.0, 360.0, "--location longitude", "deg")
-    alt = _coord(parts[2], MIN_ALT_KM, MAX_ALT_KM, "--location altitude", "km") if len(parts) == 3 else 0.0
+    def text_coord(part, lo, hi, name, unit):
+        try:
+            value = float(part)
+        except ValueError:
+            raise InputError(f"{name}: expected a number, got {part!r:.40}") from None
+        return _coord(value, lo, hi, name, unit)
+
+    lat = text_coord(parts[0], -90.0, 90.0, "--location latitude", "deg")
+    lon = text_coord(parts[1], -180.0, 360.0, "--location longitude", "deg")
+    alt = text_coord(parts[2], MIN_ALT_KM, MAX_ALT_KM, "--location altitude", "km") \
+        if len(parts) == 3 else 0.0
     return lat, lon, alt
 
 

@@ -287,7 +287,7 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
     use = np.all(np.isfinite(au), axis=1) & np.all(np.isfinite(bu), axis=1)
     det = _core.hal_detect(as_float32(au[use]), as_float32(bu[use]))
     t, best, second = det.map, det.best_deg, det.second_deg
-    accepted = bool(getattr(cal, "accepted", True))
+    accepted = getattr(cal, "accepted", None) is not False  # None: no verdict given
     counts = {"calibration_accepted": accepted, "calibration": kind,
               "n_used": int(use.sum()), "n_dropped": int(n_in - use.sum())}
     if det.status == _core.EC_ERR_UNDETERMINED:  # a log that hardly turns: no answer, not an error

@@ -17,6 +17,7 @@ Example
 from __future__ import annotations
 
 import json
+import numbers
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -261,8 +262,9 @@ def parse_model(model: Union[str, int]) -> Union[str, int]:
             return "auto"
         if name in MODEL_ALIASES:
             return MODEL_ALIASES[name]
-    try:
-        m = int(model)
+    try:  # a number names a model only when it is a whole one: never 7.5 or 7+0j
+        m = int(model) if isinstance(model, (str, numbers.Integral)) or (
+            isinstance(model, float) and model.is_integer()) else -1
     except (TypeError, ValueError, OverflowError):
         m = -1
     if m not in MODELS or isinstance(model, bool):

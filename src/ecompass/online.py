@@ -37,7 +37,10 @@ def _integer(name, v):
 def _real(name, v):
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise InputError(f"{name}: expected a real number, got {type(v).__name__}")
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError:  # an int beyond float range
+        raise InputError(f"{name}: out of range, got {v!r:.40}") from None
 
 
 def _samples(name, value, width):

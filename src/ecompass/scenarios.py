@@ -25,6 +25,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import List, Optional, Tuple
 
+import numpy as np
+
 from ecompass import _core
 from ecompass.errors import InputError
 from ecompass.frames import FRAME_CODES
@@ -78,7 +80,11 @@ class Scenario:
         """The scenario checked, its location and presets resolved: the
         returned copy holds WMM2025's field_ut and inclination_deg, and the
         presets' counts_per_g / counts_per_ut; InputError names the field."""
+        if not isinstance(self.name, str):
+            raise InputError(f"scenario name: expected a string, got {self.name!r:.40}")
         where = f"scenario {self.name!r}"
+        for key in ("duration_s", "hold_s"):  # checked with or without a motion
+            _positive(getattr(self, key), key, where)
         resolved = self._resolve(where)
         resolved._check_plain(where)
         return resolved
@@ -140,7 +146,7 @@ class Scenario:
     def _check_plain(self, where: str) -> None:
         if self.kind not in ("ecompass", "calibration"):
             raise InputError(f"scenario {self.name!r}: kind must be ecompass or calibration")
-        if self.frame not in FRAME_CODES:
+        if not isinstance(self.frame, str) or self.frame not in FRAME_CODES:
             raise InputError(f"scenario {self.name!r}: unknown frame {self.frame!r}")
         if self.orientations not in ORIENTATIONS:
             raise InputError(f"scenario {self.name!r}: orientations must be one of {ORIENTATIONS}")
@@ -152,7 +158,8 @@ class Scenario:
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
                 raise InputError(f"{where}: {key} must be an integer in [{lo}, {hi}], got {value!r}")
-        if len(self.hard_iron_ut) != 3:
+        if not isinstance(self.hard_iron_ut, (tuple, list, np.ndarray)) or \
+                len(self.hard_iron_ut) != 3:
             raise InputError(f"{where}: hard_iron_ut needs 3 numbers")
         # The simulation's own rules for the field, the irons, scales and noise.
         from ecompass.simulation import _check, _params
@@ -181,8 +188,7 @@ def _field_at(loc: tuple, date):
 
 
 def _positive(value, key: str, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-            math.isfinite(value) and value > 0):
+    if not _number(value) or not (math.isfinite(value) and value > 0):
         raise InputError(f"{where}: {key} must be a finite number > 0, got {value!r}")
     return float(value)
 
@@ -191,7 +197,7 @@ def _check_thresholds(pairs, where: str) -> None:
     """Per-scenario thresholds: names of validate.Thresholds, values >= 0
     (inf = no bound; *_pct within [0, 100]; counts integers)."""
     from ecompass.validate import Thresholds
-    known = vars(Thresholds())
+    known = {f.name: f.default for f in fields(Thresholds)}
     for key, value in pairs:
         if key not in known:
             raise InputError(f"{where}: unknown threshold {key!r} (known: {', '.join(known)})")

@@ -57,6 +57,22 @@ class SensorModel:
     range: float = 0.0
     odr_hz: Optional[float] = None
 
+    def __post_init__(self):
+        """Each field a real number (or numbers) of the right kind, refused
+        by name here rather than failing later inside a computation; values
+        are range-checked where they are used (params())."""
+        from ecompass._arrays import real_array, real_scalar
+        for what in ("noise_rms", "bias_walk", "lsb", "range", "noise_density", "odr_hz"):
+            v = getattr(self, what)
+            if v is not None or what in ("noise_rms", "bias_walk", "lsb", "range"):
+                real_scalar(v, f"SensorModel.{what}")
+        for what in ("bias", "scale_error", "misalignment"):
+            v = getattr(self, what)
+            if v is not None or what != "misalignment":
+                real_array(v, f"SensorModel.{what}", kinds="iuf")
+        if self.odr_hz is not None:
+            self._odr("odr_hz")  # given but unused is still checked: never a silent NaN
+
     def rms(self) -> float:
         """The white-noise RMS per axis, from the RMS or the density."""
         if self.noise_density is None:
@@ -77,8 +93,8 @@ class SensorModel:
         def num(v, what):
             try:
                 x = float(v)
-            except (TypeError, ValueError):
-                raise InputError(f"{label(what)}: expected a number, got {v!r}") from None
+            except (TypeError, ValueError, OverflowError):
+                raise InputError(f"{label(what)}: expected a number, got {v!r:.40}") from None
             if not math.isfinite(x):
                 raise InputError(f"{label(what)}: must be finite, got {v!r}")
             return x

@@ -50,6 +50,12 @@ class Thresholds:
     false_accept_heading_deg: float = 2.0  # accepted with more than this: a false accept
     max_heading_rms_ratio: float = float("inf")  # heading RMS / the noise-implied figure
 
+    def __post_init__(self):
+        # the suite's rule for each bound (a count an integer, *_pct in
+        # [0, 100], inf no bound): refused here, by name, not in a comparison
+        from ecompass.scenarios import _check_thresholds
+        _check_thresholds(vars(self).items(), "Thresholds")
+
 
 @dataclass
 class ScenarioResult:
@@ -570,6 +576,26 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
     return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
 
 
+def _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds) -> None:
+    """validate()'s arguments of the wrong kind, each refused by name."""
+    for name, fn in (("ecompass", ecompass), ("calibration", calibration),
+                     ("progress", progress)):
+        if fn is not None and not callable(fn):
+            raise InputError(f"{name}: expected a callable, got {type(fn).__name__}")
+    if thresholds is not None and not isinstance(thresholds, Thresholds):
+        raise InputError(f"thresholds: expected a Thresholds, got {type(thresholds).__name__}")
+    from ecompass.frames import FRAME_CODES
+    if frame is not None and (not isinstance(frame, str) or frame not in FRAME_CODES):
+        raise InputError(f"frame: expected one of {', '.join(FRAME_CODES)}, got {frame!r:.40}")
+    if isinstance(kinds, str) or not isinstance(kinds, (list, tuple)) or \
+            not all(k in ("ecompass", "calibration") for k in kinds):
+        raise InputError(f"kinds: expected a list of 'ecompass' and 'calibration', "
+                         f"got {kinds!r:.40}")
+    if suite is not None and (isinstance(suite, (str, bytes)) or not isinstance(suite, Sequence)
+                              or not all(isinstance(s, Scenario) for s in suite)):
+        raise InputError("suite: expected a list of Scenario (load_suite reads a file)")
+
+
 def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Callable] = None,
              suite: Optional[Sequence[Scenario]] = None, frame: Optional[str] = None,
              thresholds: Optional[Thresholds] = None,
@@ -583,6 +609,7 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     object or dict with ``hard_iron_ut``, ``inv_soft_iron`` and optionally
     ``accepted``. Both default to ecompass's own algorithms.
     """
+    _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds)
     th = thresholds or Thresholds()
     scen = [s.check() for s in (suite if suite is not None else default_suite())
             if (frame is None or s.frame == frame) and s.kind in kinds]

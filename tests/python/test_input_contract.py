@@ -208,3 +208,113 @@ def test_no_numpy_warning_for_a_transient_far_beyond_the_run(capsys):
         code, out, err = run(["simulate", "--frame", "ned", "--motion", "handheld",
                               "--mag-transient", "1e308,1,0,0,0"], capsys)
     assert code == 0 and err == "" and len(out.splitlines()) > 1
+
+
+# --- every public callable, every numeric parameter, every bad scalar kind ---
+
+BAD_KINDS = {"None": None, "str": "1", "complex": 1 + 1j, "np.complex64": np.complex64(1),
+             "10**400": 10 ** 400, "nan": float("nan"), "inf": float("inf"), "list": [1.0]}
+_EYE = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+
+
+def _walk_table():
+    """(public name, parameter, call taking the value, kinds the parameter
+    legitimately takes): None where it is the default, inf where it means
+    no bound. Every other kind must raise InputError."""
+    sim = ecompass.simulate("ned", n=12, seed=1, orientations="uniform")
+    a, m = sim.accel_g, sim.mag_ut
+    fit = ecompass.calibrate(ecompass.simulate("ned", n=300, seed=2, orientations="uniform",
+                                               mag_noise_ut=0.3).mag_ut)
+    suite = [ecompass.Scenario("walk", n=10)]
+    rows = []
+
+    def add(name, params, call, ok=("None",)):
+        for p in params:
+            rows.append((name, p, (lambda p: lambda v: call(**{p: v}))(p), set(ok)))
+
+    add("attitude", ["declination_deg", "counts_per_g", "counts_per_ut"],
+        lambda **k: ecompass.attitude("ned", a, m, **k))
+    add("attitude", ["calibration"], lambda **k: ecompass.attitude(
+        "ned", a, m, calibration=ecompass.Calibration(hard_iron_ut=k["calibration"],
+                                                      inv_soft_iron=np.eye(3))), ok=())
+    add("attitude", ["accel_calibration"], lambda **k: ecompass.attitude(
+        "ned", a, m, accel_calibration=ecompass.AccelCalibration(
+            offset_g=k["accel_calibration"], gain=np.eye(3))), ok=())
+    add("tilt", ["counts_per_g"], lambda **k: ecompass.tilt("ned", a, **k))
+    add("heading", ["counts_per_g", "counts_per_ut"], lambda **k: ecompass.heading("ned", a, m, **k))
+    add("calibrate", ["field_ut", "counts_per_ut", "static_window", "model"],
+        lambda **k: ecompass.calibrate(m, **k), ok=("None",))
+    add("calibrate_accel", ["static_window", "counts_per_g", "model"],
+        lambda **k: ecompass.calibrate_accel(a, **k))
+    add("dip_figures", ["static_window"], lambda **k: ecompass.dip_figures(a, m, **k))
+    add("simulate", ["n", "field_ut", "inclination_deg", "counts_per_g", "counts_per_ut",
+                     "accel_noise_g", "mag_noise_ut", "hard_iron_ut"],
+        lambda **k: ecompass.simulate("ned", **{"n": 5, **k}), ok=())
+    add("simulate", ["seed"], lambda **k: ecompass.simulate("ned", n=5, **k))
+    add("geomag", ["lat_deg", "lon_deg", "alt_km"],
+        lambda **k: ecompass.geomag(**{"lat_deg": 52.0, "lon_deg": 0.0, **k}), ok=())
+    add("geomag", ["date"], lambda **k: ecompass.geomag(52.0, 0.0, **k))
+    for p in ["noise_rms", "bias_walk", "lsb", "range", "bias", "scale_error"]:
+        add("SensorModel", [p], lambda **k: ecompass.simulate(
+            "ned", n=5, seed=1, accel_sensor=ecompass.SensorModel(**k)), ok=())
+    for p in ["noise_density", "odr_hz", "misalignment"]:
+        add("SensorModel", [p], lambda **k: ecompass.simulate(
+            "ned", n=5, seed=1, accel_sensor=ecompass.SensorModel(
+                **({"odr_hz": 100.0} if "odr_hz" not in k else {}), **k)))
+    add("OnlineCalibrator", ["capacity", "slice_samples", "fit_interval", "min_distance_ut",
+                             "age_pct_per_day", "update_rate_hz", "change_window",
+                             "change_misfit_pct", "static_tol_g", "static_max_std_g",
+                             "max_dip_std_deg", "min_samples"],
+        lambda **k: ecompass.OnlineCalibrator(**k), ok=())
+    add("OnlineCalibrator.update", ["t_s"], lambda **k: ecompass.OnlineCalibrator().update(m, **k))
+    add("OnlineCalibrator.restore", ["blob"],
+        lambda **k: ecompass.OnlineCalibrator().restore(**k), ok=())
+    for f in ecompass.Thresholds.__dataclass_fields__:
+        bounded = f == "max_false_flags" or f.endswith("_pct")
+        add("Thresholds", [f], lambda **k: ecompass.Thresholds(**k),
+            ok=() if bounded else ("inf",))
+    add("validate", ["thresholds", "frame", "suite", "kinds", "ecompass", "calibration",
+                     "progress"],
+        lambda **k: ecompass.validate(**{"suite": suite, "kinds": ("ecompass",), **k}))
+    for p in ["n", "seed", "field_ut", "inclination_deg", "accel_noise_g", "mag_noise_ut",
+              "counts_per_g", "counts_per_ut", "degenerate", "odr_hz", "duration_s", "hold_s",
+              "hard_iron_ut", "frame", "name"]:
+        add("Scenario", [p], lambda **k: ecompass.validate(
+            suite=[ecompass.Scenario(**{"name": "walk", "n": 10, **k})], kinds=("ecompass",)),
+            ok=("str",) if p == "name" else ())
+    add("export", ["cal", "fmt"], lambda **k: ecompass.export(**{"cal": fit, "fmt": "json", **k}),
+        ok=())
+    add("load_calibration", ["path"], lambda **k: ecompass.load_calibration(**k), ok=())
+    add("load_suite", ["path"], lambda **k: ecompass.load_suite(**k), ok=())
+    return rows
+
+
+#: Public names that are results the library returns (their fields are
+#: checked where they come back in: attitude(calibration=...)), or take no
+#: numbers.
+RESULT_TYPES = {"AccelCalibration", "Attitude", "Calibration", "CalibrationResult", "GeoField",
+                "InputError", "Simulation", "ValidationReport", "default_suite"}
+
+
+def test_every_public_callable_refuses_bad_scalar_kinds_with_input_error():
+    import warnings
+    rows = _walk_table()
+    walked = {name.split(".")[0] for name, *_ in rows}
+    public = {n for n in ecompass.__all__ if callable(getattr(ecompass, n))}
+    assert public - walked - RESULT_TYPES == set(), "a public callable the walk does not cover"
+    escaped = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a ComplexWarning is an acceptance, not a refusal
+        for name, param, call, ok in rows:
+            for kind, value in BAD_KINDS.items():
+                if kind in ok:
+                    continue
+                try:
+                    call(value)
+                except InputError:
+                    continue
+                except Exception as exc:  # noqa: BLE001 - collected, then asserted
+                    escaped.append(f"{name}({param}={kind}): {type(exc).__name__}: {exc}"[:160])
+                    continue
+                escaped.append(f"{name}({param}={kind}): accepted")
+    assert escaped == []
