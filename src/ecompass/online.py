@@ -108,13 +108,17 @@ class OnlineCalibrator(_core.OnlineEngine):
         self.events = np.zeros(0, np.uint8)
 
     def __copy__(self):
-        new = super().__copy__()
+        new = super().__copy__()  # the engine's state and storage, in C
+        new.__dict__.update(self.__dict__)  # a subclass's attributes, shared as copy.copy does
         new.events = self.events.copy()
         return new
 
     def __deepcopy__(self, memo):
+        import copy
         new = super().__deepcopy__(memo)
-        new.events = self.events.copy()
+        memo[id(self)] = new
+        for key, value in self.__dict__.items():  # a subclass's attributes too
+            setattr(new, key, copy.deepcopy(value, memo))
         return new
 
     def update(self, mag_ut, t_s=None, accel_g=None) -> bool:

@@ -318,3 +318,26 @@ def test_every_public_callable_refuses_bad_scalar_kinds_with_input_error():
                     continue
                 escaped.append(f"{name}({param}={kind}): accepted")
     assert escaped == []
+
+
+def test_copies_of_an_online_calibrator_subclass_keep_its_attributes():
+    import copy
+
+    class Tagged(ecompass.OnlineCalibrator):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.tags = ["bench", {"run": 3}]
+
+    sim = ecompass.simulate("ned", n=200, seed=5, orientations="uniform", hard_iron_ut=V)
+    engine = Tagged(capacity=128)
+    engine.update(sim.mag_ut)
+    deep, shallow = copy.deepcopy(engine), copy.copy(engine)
+    for c in (deep, shallow):
+        assert type(c) is Tagged and c.tags == ["bench", {"run": 3}]
+        np.testing.assert_array_equal(c.events, engine.events)
+        assert repr(c.state) == repr(engine.state)
+    assert deep.tags is not engine.tags and deep.tags[1] is not engine.tags[1]
+    assert shallow.tags is engine.tags  # copy.copy shares attributes, as for any object
+    deep.events[:] = 0  # the events array is each copy's own
+    shallow.update(sim.mag_ut[:10])
+    assert repr(engine.state) == repr(deep.state) != repr(shallow.state)
