@@ -790,6 +790,12 @@ static PyObject *py_accelcal_reason_str(PyObject *self, PyObject *args)
 static int parse_map(PyObject *t, ec_hal_map *m)
 {
     int v[6], i;
+    /* PyArg_ParseTuple on anything but a tuple is a SystemError */
+    if (!PyTuple_Check(t)) {
+        PyErr_Format(PyExc_TypeError, "map: expected a tuple of 6 ints, got %.80s",
+                     Py_TYPE(t)->tp_name);
+        return -1;
+    }
     if (!PyArg_ParseTuple(t, "iiiiii", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5])) return -1;
     for (i = 0; i < 3; ++i) {
         m->channel[i] = (uint8_t)(v[i] < 0 || v[i] > 255 ? 255 : v[i]);

@@ -341,3 +341,15 @@ def test_copies_of_an_online_calibrator_subclass_keep_its_attributes():
     deep.events[:] = 0  # the events array is each copy's own
     shallow.update(sim.mag_ut[:10])
     assert repr(engine.state) == repr(deep.state) != repr(shallow.state)
+
+
+@pytest.mark.parametrize("bad_map", [[0, 1, 2, 1, 1, 1], None, "012", 5, {"a": 1}])
+def test_the_private_hal_calls_refuse_a_map_that_is_not_a_tuple_with_type_error(bad_map):
+    from ecompass import _core
+    with pytest.raises(TypeError, match="map"):
+        _core.hal_check(bad_map)
+    data = np.zeros((2, 3), np.float32)
+    with pytest.raises(TypeError, match="map"):
+        _core.hal_apply(bad_map, False, data, np.empty_like(data))
+    # a tuple still works
+    assert _core.hal_check((0, 1, 2, 1, 1, 1)).status == _core.EC_OK
