@@ -118,10 +118,11 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
         missing = [p for p in POSES if p not in poses]
         if missing:
             raise InputError(f"poses: missing {', '.join(missing)}")
-        try:
-            p = np.array([np.asarray(poses[k], dtype=np.float64).reshape(3) for k in POSES])
-        except (TypeError, ValueError):
-            raise InputError("poses: expected three numbers per pose") from None
+        from ecompass._arrays import real_array
+        rows = [real_array(poses[k], f"poses: {k}") for k in POSES]  # masks honoured
+        if any(v.shape != (3,) for v in rows):
+            raise InputError("poses: expected three numbers per pose")
+        p = np.array(rows, dtype=np.float64)
         p = sensor_array(p, "poses", counts_per_g, "counts_per_g")
         rec = _core.accelcal_six_pose(np.ascontiguousarray(p.reshape(18), dtype=np.float32))
         if rec.status:

@@ -353,3 +353,13 @@ def test_the_private_hal_calls_refuse_a_map_that_is_not_a_tuple_with_type_error(
         _core.hal_apply(bad_map, False, data, np.empty_like(data))
     # a tuple still works
     assert _core.hal_check((0, 1, 2, 1, 1, 1)).status == _core.EC_OK
+
+
+def test_a_masked_pose_entry_is_missing_not_its_hidden_value():
+    poses = {"x_down": [1.03, 0.01, 0.0], "x_up": [-0.97, 0.01, 0.0],
+             "y_down": [0.03, 1.0, 0.01], "y_up": [0.03, -1.0, 0.01],
+             "z_down": [0.03, 0.0, 1.02], "z_up": [0.03, 0.0, -0.98]}
+    assert ecompass.calibrate_accel(poses=poses).usable
+    masked = dict(poses, z_up=np.ma.masked_array([0.03, 0.0, 9.0], [False, False, True]))
+    with pytest.raises(InputError, match="poses: non-finite"):
+        ecompass.calibrate_accel(poses=masked)
