@@ -363,3 +363,37 @@ def test_a_masked_pose_entry_is_missing_not_its_hidden_value():
     masked = dict(poses, z_up=np.ma.masked_array([0.03, 0.0, 9.0], [False, False, True]))
     with pytest.raises(InputError, match="poses: non-finite"):
         ecompass.calibrate_accel(poses=masked)
+
+
+def _patched_blob(blob, model=None, w_inv=None, fitted_ut=None):
+    """The blob with fields replaced and its CRC-32 recomputed (online.h's layout)."""
+    import struct
+    import zlib
+    b = bytearray(blob)
+    if model is not None:
+        b[8] = model
+    if w_inv is not None:
+        b[24:60] = struct.pack("<9f", *np.reshape(w_inv, 9))
+    if fitted_ut is not None:
+        b[64:68] = struct.pack("<f", fitted_ut)
+    b[72:76] = struct.pack("<I", zlib.crc32(bytes(b[:72])))
+    return bytes(b)
+
+
+def test_restore_refuses_crc_valid_blobs_the_engine_cannot_write():
+    sim = ecompass.simulate("ned", n=3000, seed=11, orientations="uniform", hard_iron_ut=V,
+                            mag_noise_ut=0.3)
+    engine = ecompass.OnlineCalibrator()
+    engine.update(sim.mag_ut)
+    blob = engine.to_bytes()
+    fresh = ecompass.OnlineCalibrator()
+    fresh.restore(_patched_blob(blob))  # the CRC recomputed on unchanged bytes: taken
+    full = [[1.1, 0.05, 0.0], [0.05, 0.9114, 0.0], [0.0, 0.0, 1.0]]
+    for bad in (dict(model=4, w_inv=full), dict(model=7, w_inv=[[1.0, 0.2, 0], [0.2, 1.04, 0],
+                                                                 [0, 0, 1.0]]),
+                dict(fitted_ut=3e38), dict(fitted_ut=1e-38), dict(fitted_ut=1e-44),
+                dict(fitted_ut=1e6)):
+        other = ecompass.OnlineCalibrator()
+        with pytest.raises(InputError, match="blob"):
+            other.restore(_patched_blob(blob, **bad))
+        assert other.result is None
