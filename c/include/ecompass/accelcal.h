@@ -74,8 +74,11 @@ extern const ec_accelcal_limits EC_ACCELCAL_LIMITS_DEFAULT;
  * y_up, z_down, z_up), channel c. Channel c's offset is its mean over the
  * six poses; its scale the norm of its half-differences over the three
  * pairs (a channel mounted slightly off its axis still sees all of g).
+ * Under EC_OK the offset and gain are finite for any finite poses; a fit
+ * error the poses overflow is +inf, with EC_ACCELCAL_FIT_ERROR (every bound
+ * is written so that a NaN or inf figure fails it).
  * @return EC_OK; EC_ERR_NULL; EC_ERR_NONFINITE; EC_ERR_DEGENERATE when a
- *         channel sees no gravity difference
+ *         channel sees no gravity difference (or its squared changes overflow)
  */
 ec_status ec_accelcal_six_pose(const float poses[18], ec_accelcal_result *out);
 
@@ -90,7 +93,9 @@ ec_status ec_accelcal_six_pose(const float poses[18], ec_accelcal_result *out);
 ec_status ec_accelcal_fit(ec_magcal_model model, const float *accel, size_t n,
                           ec_accelcal_result *out);
 
-/** Apply: out = K (r - b) for n samples, g (may alias). */
+/** Apply: out = K (r - b) for n samples, g (may alias). A sample that is
+ * not finite, or whose K (r - b) overflows float32 (readings near 3e38),
+ * gives a non-finite output, which ec_compass_* marks nonfinite. */
 ec_status ec_accelcal_apply(const ec_accelcal_result *cal, const float *accel, size_t n,
                             float *out_g);
 
