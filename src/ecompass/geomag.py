@@ -120,6 +120,7 @@ def parse_location(text: str) -> Tuple[float, float, float]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) not in (2, 3):
         raise InputError(f"--location: expected LAT,LON[,ALT_KM], got {text!r}")
+
     def text_coord(part, lo, hi, name, unit):
         try:
             value = float(part)
