@@ -70,8 +70,10 @@ class SensorModel:
             v = getattr(self, what)
             if v is not None or what != "misalignment":
                 real_array(v, f"SensorModel.{what}", kinds="iuf")
-        if self.odr_hz is not None:
-            self._odr("odr_hz")  # given but unused is still checked: never a silent NaN
+        # given but unused is still checked: never a silent NaN
+        if self.odr_hz is not None and not (math.isfinite(self.odr_hz) and self.odr_hz > 0):
+            raise InputError(f"SensorModel.odr_hz: must be a finite rate > 0 Hz, "
+                             f"got {self.odr_hz!r}")
 
     def rms(self) -> float:
         """The white-noise RMS per axis, from the RMS or the density."""
