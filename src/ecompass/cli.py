@@ -28,7 +28,7 @@ from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
 from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT
-from ecompass.magcal import MAX_STATIC_WINDOW, calibrate
+from ecompass.magcal import MAX_STATIC_WINDOW, REFERENCE_FIELD_RANGE_UT, calibrate
 from ecompass.progress import Progress
 from ecompass.simulation import MAX_N as MAX_SIMULATE_N
 from ecompass.simulation import simulate
@@ -210,6 +210,9 @@ def _build_parser() -> argparse.ArgumentParser:
                          "true_heading_deg")
     hd.add_argument("--accel-calibration", metavar="ACC.json",
                     help="accelerometer offset and gain to apply first (calibrate --sensor accel)")
+    hd.add_argument("--force", action="store_true",
+                    help="apply a calibration whose JSON says \"accepted\": false; the rows it "
+                         "solves say unaccepted_calibration instead of ok")
     cli_sensors.add_location_options(hd, "the declination (true_heading_deg)")
     _counts_options(hd, "; used only for counts", log=True)
     _log_options(hd)
@@ -239,9 +242,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
                           "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
                           "A forced 4 or 7 passes the same checks, model_too_simple included")
-    cal.add_argument("--field-ut", type=_positive, metavar="B",
-                     help="reference field strength: scale W^-1 so that |Bc| = B "
-                          "(default: det W^-1 = 1)")
+    cal.add_argument("--field-ut", type=_number(*REFERENCE_FIELD_RANGE_UT), metavar="B",
+                     help="reference field strength in [%g, %g] uT: scale W^-1 so that "
+                          "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT)
     cli_sensors.add_location_options(cal, "the reference field B (replacing --field-ut); "
                                           "the expected inclination is printed beside the "
                                           "measured dip")
@@ -499,15 +502,44 @@ def _streaming(args) -> bool:
     return args.input == "-" and stat.S_ISFIFO(os.fstat(0).st_mode)
 
 
+#: heading's status for a row solved with a calibration that was not accepted
+UNACCEPTED_STATUS = "unaccepted_calibration"
+
+
+def _heading_status_names(args: argparse.Namespace) -> Optional[List[str]]:
+    """Load heading's calibrations into args and check their verdicts: the
+    status names to write, or None (one line said why) when a calibration
+    that was not accepted is given without --force."""
+    from ecompass.accelcal import as_accel_calibration
+    from ecompass.calibration import as_calibration
+    args.calibration = as_calibration(args.calibration, "--calibration")
+    args.accel_calibration = as_accel_calibration(args.accel_calibration,
+                                                  "--accel-calibration")
+    refused = [(opt, cal) for opt, cal in (("--calibration", args.calibration),
+                                           ("--accel-calibration", args.accel_calibration))
+               if cal is not None and cal.accepted is False]
+    if not refused:
+        return list(STATUS_NAMES)
+    if not args.force:
+        print(f"ecompass: {refused[0][0]}: the calibration was not accepted (its JSON says "
+              "why); --force applies it, its rows marked unaccepted_calibration",
+              file=sys.stderr)
+        return None
+    return [UNACCEPTED_STATUS if n == "ok" else n for n in STATUS_NAMES]
+
+
 def _run_heading(args: argparse.Namespace) -> int:
     import numpy as np
 
     declination_deg = cli_sensors.declination(args)  # typed, or from --location/--date
+    status_names = _heading_status_names(args)
+    if status_names is None:
+        return EXIT_FAIL
     if _streaming(args):
         if args.output not in (None, "-"):
             raise InputError("-o: a streamed heading goes to standard output (or a pipe)")
         from ecompass.live import stream_heading
-        return stream_heading(args, declination_deg)
+        return stream_heading(args, declination_deg, status_names)
     log = _read_log(args, ("accel", "mag"))
     att = attitude(args.frame, log.accel, log.mag, calibration=args.calibration,
                    declination_deg=declination_deg, accel_calibration=args.accel_calibration)
@@ -519,7 +551,7 @@ def _run_heading(args: argparse.Namespace) -> int:
         columns.append(att.true_heading_deg)
         formats.append(FLOAT32_FMT)
     names.append("status")
-    columns.append(np.asarray(STATUS_NAMES, dtype=object)[att.status])
+    columns.append(np.asarray(status_names, dtype=object)[att.status])
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
         names.insert(0, log.time_name)
