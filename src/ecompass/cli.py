@@ -22,13 +22,13 @@ from ecompass.cli_types import integer as _integer
 from ecompass.cli_types import nonneg, positive
 from ecompass.cli_types import number as _number
 from ecompass.compass import STATUS_NAMES, attitude
-from ecompass.csvio import (FLOAT32_FMT, check_rows, read_columns, read_header, read_text,
+from ecompass.csvio import (FLOAT32_FMT, check_unique_names, read_columns, read_text,
                             write_csv)
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
 from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT
-from ecompass.magcal import MAX_STATIC_WINDOW, calibrate
+from ecompass.magcal import MAX_STATIC_WINDOW, REFERENCE_FIELD_RANGE_UT, calibrate
 from ecompass.progress import Progress
 from ecompass.simulation import MAX_N as MAX_SIMULATE_N
 from ecompass.simulation import simulate
@@ -182,8 +182,9 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--mag-noise-ut", type=_sigma, default=0.0, metavar="S",
                      help="magnetometer noise sigma, uT (default 0)")
     sim.add_argument("--accel-hal", metavar="MAP",
-                     help="simulate a misaligned accelerometer: the *_counts are its raw "
-                          "channels, product axis i = MAP[i], e.g. +y,-x,+z")
+                     help="simulate a misaligned accelerometer: its columns (accel_*_g and "
+                          "counts) are its own channels, product axis i = MAP[i], e.g. "
+                          "+y,-x,+z; the angles stay the device's")
     sim.add_argument("--mag-hal", metavar="MAP", help="the same for the magnetometer")
     cli_sensors.add_options(sim)
     cli_sensors.add_disturbance_options(sim)
@@ -209,6 +210,9 @@ def _build_parser() -> argparse.ArgumentParser:
                          "true_heading_deg")
     hd.add_argument("--accel-calibration", metavar="ACC.json",
                     help="accelerometer offset and gain to apply first (calibrate --sensor accel)")
+    hd.add_argument("--force", action="store_true",
+                    help="apply a calibration whose JSON says \"accepted\": false; the rows it "
+                         "solves say unaccepted_calibration instead of ok")
     cli_sensors.add_location_options(hd, "the declination (true_heading_deg)")
     _counts_options(hd, "; used only for counts", log=True)
     _log_options(hd)
@@ -238,9 +242,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
                           "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
                           "A forced 4 or 7 passes the same checks, model_too_simple included")
-    cal.add_argument("--field-ut", type=_positive, metavar="B",
-                     help="reference field strength: scale W^-1 so that |Bc| = B "
-                          "(default: det W^-1 = 1)")
+    cal.add_argument("--field-ut", type=_number(*REFERENCE_FIELD_RANGE_UT), metavar="B",
+                     help="reference field strength in [%g, %g] uT: scale W^-1 so that "
+                          "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT)
     cli_sensors.add_location_options(cal, "the reference field B (replacing --field-ut); "
                                           "the expected inclination is printed beside the "
                                           "measured dip")
@@ -301,10 +305,14 @@ def _build_parser() -> argparse.ArgumentParser:
         "y_up, z_down, z_up (one product axis straight down or up; for the magnetometer a "
         "pose and its opposite differ by a 180 deg turn about the horizontal north axis, "
         "note 4.2-4.3). Input columns: pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z in raw "
-        "counts or any consistent unit; rows of one pose are averaged. Exit 0 when both "
-        "mappings are proper, 1 when one is a mirror (flagged), 2 when a pose looks wrong "
-        "(named).",
+        "counts or any consistent unit (or the accel_*_g/mag_*_ut or *_counts of 'simulate "
+        "--motion six-pose'); rows of one pose are averaged, rows with an empty pose skipped. "
+        "Exit 0 when both mappings are proper, 1 when one is a mirror (flagged), 2 when a "
+        "pose looks wrong (named) or one axis's poses look swapped (every candidate pair "
+        "named: the six poses cannot tell which; --live asks for one more pose).",
         ["ecompass hal solve --frame ned poses.csv",
+         "ecompass simulate --frame ned --motion six-pose --accel-hal +y,-x,+z -o six.csv && "
+         "ecompass hal solve --frame ned six.csv",
          "ecompass hal solve --frame android --hemisphere south --format c poses.csv > hal.h"])
     solve.add_argument("--hemisphere", choices=["north", "south"], default="north",
                        help="where the poses were taken (the field points up in the south)")
@@ -470,13 +478,6 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _read_input(path: str):
-    """(name for messages, text, header) of the input file or stdin."""
-    source = "<stdin>" if path == "-" else path
-    text = read_text(path)
-    return source, text, read_header(source, text)
-
-
 def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=False):
     """The input log read as docs/logs.md says, its HAL mappings applied;
     what was recognised is one stderr line unless it is the project's schema."""
@@ -506,15 +507,44 @@ def _streaming(args) -> bool:
     return args.input == "-" and stat.S_ISFIFO(os.fstat(0).st_mode)
 
 
+#: heading's status for a row solved with a calibration that was not accepted
+UNACCEPTED_STATUS = "unaccepted_calibration"
+
+
+def _heading_status_names(args: argparse.Namespace) -> Optional[List[str]]:
+    """Load heading's calibrations into args and check their verdicts: the
+    status names to write, or None (one line said why) when a calibration
+    that was not accepted is given without --force."""
+    from ecompass.accelcal import as_accel_calibration
+    from ecompass.calibration import as_calibration
+    args.calibration = as_calibration(args.calibration, "--calibration")
+    args.accel_calibration = as_accel_calibration(args.accel_calibration,
+                                                  "--accel-calibration")
+    refused = [(opt, cal) for opt, cal in (("--calibration", args.calibration),
+                                           ("--accel-calibration", args.accel_calibration))
+               if cal is not None and cal.accepted is False]
+    if not refused:
+        return list(STATUS_NAMES)
+    if not args.force:
+        print(f"ecompass: {refused[0][0]}: the calibration was not accepted (its JSON says "
+              "why); --force applies it, its rows marked unaccepted_calibration",
+              file=sys.stderr)
+        return None
+    return [UNACCEPTED_STATUS if n == "ok" else n for n in STATUS_NAMES]
+
+
 def _run_heading(args: argparse.Namespace) -> int:
     import numpy as np
 
     declination_deg = cli_sensors.declination(args)  # typed, or from --location/--date
+    status_names = _heading_status_names(args)
+    if status_names is None:
+        return EXIT_FAIL
     if _streaming(args):
         if args.output not in (None, "-"):
             raise InputError("-o: a streamed heading goes to standard output (or a pipe)")
         from ecompass.live import stream_heading
-        return stream_heading(args, declination_deg)
+        return stream_heading(args, declination_deg, status_names)
     log = _read_log(args, ("accel", "mag"))
     att = attitude(args.frame, log.accel, log.mag, calibration=args.calibration,
                    declination_deg=declination_deg, accel_calibration=args.accel_calibration)
@@ -526,7 +556,7 @@ def _run_heading(args: argparse.Namespace) -> int:
         columns.append(att.true_heading_deg)
         formats.append(FLOAT32_FMT)
     names.append("status")
-    columns.append(np.asarray(STATUS_NAMES, dtype=object)[att.status])
+    columns.append(np.asarray(status_names, dtype=object)[att.status])
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
         names.insert(0, log.time_name)
@@ -581,14 +611,20 @@ def _run_calibrate_accel(args) -> int:
     if args.model not in _ACCEL_MODELS:
         raise InputError(f"--model {args.model}: the accelerometer fits models 7 and 10 "
                          "(auto: 10 when accepted, else 7)")
-    source, text, header = _read_input(args.input)
-    if "pose" in header:  # the six-pose file of 'hal solve'
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    if "pose" in _pose_header(source, text)[1]:  # the six-pose file of 'hal solve'
         if args.model != "auto":
             raise InputError(f"--model {args.model}: six poses give offset and per-axis scale "
                              "(model 6) only")
-        poses = _read_poses(source, text, header, ["accel_x", "accel_y", "accel_z"])
-        result = calibrate_accel(poses=poses, counts_per_g=(args.counts_per_g if args.counts_per_g
-                                                            is not None else COUNTS_PER_G))
+        poses, styles = _read_poses(source, text, ("accel",))
+        if styles["accel"] == "float":  # accel_*_g: already in g
+            if args.counts_per_g is not None:
+                raise InputError(f"--counts-per-g: {source} holds accel_*_g columns (already g)")
+            scale = 1.0
+        else:
+            scale = args.counts_per_g if args.counts_per_g is not None else COUNTS_PER_G
+        result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = _read_log(args, ("accel",))
         result = calibrate_accel(log.accel, static_window=args.static_window,
@@ -657,61 +693,110 @@ def _emit(args, text: str) -> None:
 
 def _run_hal_solve(args: argparse.Namespace) -> int:
     if args.live:
-        from ecompass.live import guided_poses
+        from ecompass.live import solve_live
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
-        return _solve_hal(args, guided_poses(args))
+        return _emit_hal(args, solve_live(args))
     if args.input is None:
         raise InputError("give an input file ('-' = stdin)")
-    source, text, header = _read_input(args.input)
-    return _solve_hal(args, _read_poses(source, text, header, [
-        "accel_x", "accel_y", "accel_z", "mag_x", "mag_y", "mag_z"]))
+    source = "<stdin>" if args.input == "-" else args.input
+    text = read_text(args.input)
+    return _solve_hal(args, _read_poses(source, text, ("accel", "mag"))[0])
 
 
-def _read_poses(source: str, text: str, header, channels: Sequence[str]) -> dict:
-    """{pose: mean of its rows' ``channels``} of a six-pose file (a pose
-    column, as 'hal solve' reads it); blank lines and '#' comments are
-    skipped as in any log, an unknown pose or a non-numeric value is refused
-    naming its line, a pose without rows naming the pose."""
-    import csv
-    import io
+#: A six-pose file's columns per sensor, in the order looked for: raw
+#: channels (any consistent unit), the project's floats, its counts.
+_POSE_COLUMNS = {"accel": ("accel_{}", "accel_{}_g", "accel_{}_counts"),
+                 "mag": ("mag_{}", "mag_{}_ut", "mag_{}_counts")}
 
+
+def _pose_header(source: str, text: str):
+    """(line index, names) of a six-pose file's header: its first line that
+    is neither blank nor a '#' comment (skipped as in any log)."""
+    lines = text.lstrip("\ufeff").split("\n")
+    for i, line in enumerate(lines):
+        body = line.split("#", 1)[0].strip()
+        if body:
+            names = [name.strip() for name in body.split(",")]
+            check_unique_names(source, names)
+            return i, names
+    raise InputError(f"{source}: empty file (expected a CSV header line)")
+
+
+def _cell(value: str) -> str:
+    """A cell without surrounding whitespace and one pair of double quotes."""
+    value = value.strip()
+    return value[1:-1].strip() if len(value) >= 2 and value[0] == value[-1] == '"' else value
+
+
+def _read_poses(source: str, text: str, sensors: Sequence[str]):
+    """({pose: mean of its rows' channels of ``sensors``}, {sensor: the
+    column style used, "raw" | "float" | "counts"}) of a six-pose file: a
+    pose column and each sensor's x, y, z as raw channels (accel_x, mag_x),
+    the project's floats (accel_x_g, mag_x_ut) or its counts, looked for in
+    that order. Blank lines and '#' comments are skipped as in any log; a
+    row with an empty pose (moving between poses, as simulate --motion
+    six-pose writes) is skipped; an unknown pose or a non-numeric value is
+    refused naming its line, a pose without rows naming the pose."""
     import numpy as np
 
     from ecompass.hal import POSES
 
-    missing = [c for c in ["pose", *channels] if c not in header]
-    if missing:
-        raise InputError(f"{source}: missing column {missing[0]!r}")
-    check_rows(source, text, len(header))
-    # comments cut and blank lines emptied (the reader skips those), every
-    # line kept: the reader's line numbers stay the file's
-    cut = [line.split("#", 1)[0] for line in text.lstrip("\ufeff").split("\n")]
+    head, header = _pose_header(source, text)
+    if "pose" not in header:
+        raise InputError(f"{source}: missing column 'pose'")
+    columns, styles = [], {}
+    for sensor in sensors:
+        for style, pattern in zip(("raw", "float", "counts"), _POSE_COLUMNS[sensor]):
+            names = [pattern.format(a) for a in "xyz"]
+            if all(n in header for n in names):
+                columns += names
+                styles[sensor] = style
+                break
+        else:
+            raw = [_POSE_COLUMNS[sensor][0].format(a) for a in "xyz"]
+            raise InputError(f"{source}: missing column {next(n for n in raw if n not in header)!r}")
+    index = {name: i for i, name in enumerate(header)}
+    width, want = len(header), [index[c] for c in columns]
     rows: dict = {}
-    reader = csv.DictReader(io.StringIO("\n".join(c if c.strip() else "" for c in cut)))
-    for row in reader:
-        line = reader.line_num
-        pose = (row.get("pose") or "").strip()
+    for i, line in enumerate(text.lstrip("\ufeff").split("\n")[head + 1:], start=head + 2):
+        body = line.split("#", 1)[0]
+        if not body.strip():
+            continue
+        fields = body.split(",")
+        if len(fields) != width:
+            hint = " (a decimal comma?)" if len(fields) > width else ""
+            raise InputError(f"{source}: line {i}: {len(fields)} fields, the header has "
+                             f"{width}{hint}")
+        pose = _cell(fields[index["pose"]])
+        if not pose:
+            continue
         if pose not in POSES:
-            raise InputError(f"{source}: line {line}: unknown pose {pose!r} "
+            shown = pose if len(pose) <= 40 else pose[:37] + "..."
+            raise InputError(f"{source}: line {i}: unknown pose {shown!r} "
                              f"(expected {', '.join(POSES)})")
         try:
-            rows.setdefault(pose, []).append([float(row[c]) for c in channels])
-        except (TypeError, ValueError):
-            raise InputError(f"{source}: line {line}: non-numeric value") from None
+            rows.setdefault(pose, []).append([float(_cell(fields[k])) for k in want])
+        except ValueError:
+            raise InputError(f"{source}: line {i}: non-numeric value") from None
     absent = [p for p in POSES if p not in rows]
     if absent:
         raise InputError(f"{source}: missing pose {absent[0]!r} (need {', '.join(POSES)})")
     with np.errstate(over="ignore", invalid="ignore"):  # inf: refused by the solvers, naming the pose
-        return {p: np.mean(np.array(rows[p]), axis=0) for p in POSES}
+        return {p: np.mean(np.array(rows[p]), axis=0) for p in POSES}, styles
 
 
 def _solve_hal(args, poses) -> int:
+    from ecompass import hal
+
+    return _emit_hal(args, hal.solve(args.frame, poses, hemisphere=args.hemisphere))
+
+
+def _emit_hal(args, result) -> int:
     import json
 
     from ecompass import hal
 
-    result = hal.solve(args.frame, poses, hemisphere=args.hemisphere)
     if args.format == "c":
         out = hal.to_c("EC_ACCEL_HAL", result["accel"]) + hal.to_c("EC_MAG_HAL", result["mag"])
     else:

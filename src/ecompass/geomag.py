@@ -83,7 +83,7 @@ def decimal_year(date: DateLike) -> float:
         days = (_dt.date(date.year + 1, 1, 1) - start).days
         year = date.year + (date - start).days / days
     elif isinstance(date, bool) or not isinstance(date, numbers.Real):
-        raise InputError(f"{where}, got {date!r}")
+        raise InputError(f"{where}, got {date!r:.40}")
     else:
         try:
             year = float(date)
@@ -91,20 +91,13 @@ def decimal_year(date: DateLike) -> float:
             raise InputError(f"{where}, got an integer beyond a float") from None
     if not (math.isfinite(year) and MIN_YEAR <= year < MAX_YEAR + 1):
         raise InputError(f"{where}, got "
-                         f"{date.isoformat() if isinstance(date, _dt.date) else repr(date)}")
+                         f"{date.isoformat() if isinstance(date, _dt.date) else repr(date):.40}")
     return year
 
 
 def _coord(value, lo, hi, name, unit):
-    if isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real):
-        raise InputError(f"{name}: expected a real number, got {value!r}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
-    except OverflowError:  # an int beyond float
-        raise InputError(f"{name}: must lie in [{lo:g}, {hi:g}] {unit}, got an integer "
-                         "beyond a float") from None
+    from ecompass._arrays import real_scalar
+    x = real_scalar(value, name)  # strings, complex, bools and 10**400 refused by name
     if not (math.isfinite(x) and lo <= x <= hi):
         raise InputError(f"{name}: must lie in [{lo:g}, {hi:g}] {unit}, got {value!r}")
     return x
@@ -140,9 +133,18 @@ def parse_location(text: str) -> Tuple[float, float, float]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) not in (2, 3):
         raise InputError(f"--location: expected LAT,LON[,ALT_KM], got {text!r}")
-    lat = _coord(parts[0], -90.0, 90.0, "--location latitude", "deg")
-    lon = _coord(parts[1], -180.0, 360.0, "--location longitude", "deg")
-    alt = _coord(parts[2], MIN_ALT_KM, MAX_ALT_KM, "--location altitude", "km") if len(parts) == 3 else 0.0
+
+    def text_coord(part, lo, hi, name, unit):
+        try:
+            value = float(part)
+        except ValueError:
+            raise InputError(f"{name}: expected a number, got {part!r:.40}") from None
+        return _coord(value, lo, hi, name, unit)
+
+    lat = text_coord(parts[0], -90.0, 90.0, "--location latitude", "deg")
+    lon = text_coord(parts[1], -180.0, 360.0, "--location longitude", "deg")
+    alt = text_coord(parts[2], MIN_ALT_KM, MAX_ALT_KM, "--location altitude", "km") \
+        if len(parts) == 3 else 0.0
     return lat, lon, alt
 
 

@@ -569,7 +569,7 @@ def test_python_validate_refuses_bad_thresholds_as_input_errors(thresholds, frag
     with pytest.raises(ecompass.InputError, match=fragment):
         ecompass.validate(suite=[ecompass.Scenario("a", n=10)],
                           thresholds=ecompass.Thresholds(**thresholds))
-    with pytest.raises(ecompass.InputError, match="expected an ecompass.Thresholds"):
+    with pytest.raises(ecompass.InputError, match="expected a Thresholds"):
         ecompass.validate(suite=[ecompass.Scenario("a", n=10)], thresholds=thresholds)
 
 
