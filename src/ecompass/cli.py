@@ -392,7 +392,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="only eCompass or only calibration scenarios")
     val.add_argument("--ecompass-cmd", metavar="CMD",
                      help="external eCompass: CSV (accel_*_g, mag_*_ut, *_counts) on stdin, "
-                          "CSV with heading_deg [roll_deg, pitch_deg, status] on stdout")
+                          "CSV with heading_deg [roll_deg, pitch_deg, status] on stdout; "
+                          "heading_deg is the azimuth of x (ned), of x minus 90 deg (android), "
+                          "of y face up and -y face down (win8): docs/validation.md")
     val.add_argument("--calibration-cmd", metavar="CMD",
                      help="external calibration: mag CSV on stdin, JSON with hard_iron_ut, "
                           "inv_soft_iron [accepted] on stdout")
@@ -404,6 +406,9 @@ def _build_parser() -> argparse.ArgumentParser:
                           "(a board through a debug probe with semihosting, another emulator)")
     val.add_argument("--target-image", metavar="ELF",
                      help="your image (cmake/m4f/validate_main.c protocol) instead of ours")
+    val.add_argument("--source", metavar="DIR",
+                     help="with --target: build the image and run it with the ecompass source "
+                          "tree DIR (default: the installed package's own copy)")
     from ecompass.validate import MAX_TIMEOUT_S, Thresholds
     val.add_argument("--timeout-s", type=_number(0.0, MAX_TIMEOUT_S, lo_open=True), default=30.0,
                      metavar="S", help=f"per run of an external command, at most "
@@ -845,8 +850,9 @@ def _run_inspect(args: argparse.Namespace) -> int:
     if args.json:
         import json
         out = json.dumps(report, indent=2, allow_nan=False) + "\n"
-    else:
-        out = to_text(report)
+    else:  # the report quotes the file and column names
+        from ecompass.text import printable_lines
+        out = printable_lines(to_text(report))
     _emit(args, out)
     return EXIT_OK if report["usable"] else EXIT_FAIL
 
@@ -856,12 +862,16 @@ def _run_validate(args: argparse.Namespace) -> int:
     from ecompass.validate import (Thresholds, command_calibration, command_ecompass,
                                    validate)
 
+    if args.report == "":  # refused before the run, as every empty -o
+        raise InputError("--report: empty file name")
     from ecompass.geomag import warnings_to
     with warnings_to(sys.stderr):  # a suite's location dated outside WMM2025's years
         suite = load_suite(args.suite) if args.suite else default_suite()
     thresholds = Thresholds(**{k: getattr(args, k) for k in vars(Thresholds())})
     kinds = (args.only,) if args.only else ("ecompass", "calibration")
     on_target = args.target or args.target_cmd or args.target_image
+    if args.source is not None and not on_target:
+        raise InputError("--source names the tree of --target's image: give --target m4f")
     if on_target:
         from ecompass.target import target_ecompass
         if args.ecompass_cmd or args.only == "calibration":
@@ -869,7 +879,7 @@ def _run_validate(args: argparse.Namespace) -> int:
                              "or --only calibration")
         kinds = ("ecompass",)
         target_algo = target_ecompass(args.target or "m4f", args.target_cmd, args.target_image,
-                                      args.timeout_s)
+                                      args.timeout_s, source=args.source)
     progress = Progress("validate")
     try:
         rep = validate(
@@ -880,7 +890,7 @@ def _run_validate(args: argparse.Namespace) -> int:
             suite=suite, frame=args.frame, thresholds=thresholds, progress=progress, kinds=kinds)
     finally:
         progress.close()
-    if args.report:
+    if args.report is not None:
         from ecompass.csvio import write_output
         try:
             from ecompass.report import html_report
@@ -913,8 +923,10 @@ def _run_export_vectors(args: argparse.Namespace) -> int:
 
 
 def _one_line(text: str) -> str:
-    """A message as one line (a file name may hold a newline)."""
-    return text.replace("\r", "\\r").replace("\n", "\\n")
+    """A message as one line, safe on a terminal (a file or scenario name may
+    hold a newline or an escape sequence): ecompass.text.printable."""
+    from ecompass.text import printable
+    return printable(text)
 
 
 def _quiet_stdout() -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import math
+import numbers
 import warnings
 from dataclasses import dataclass
 from typing import Optional, Tuple, Union
@@ -56,8 +57,16 @@ def _model():
     return _MODEL_CACHE[0]
 
 
+#: Years accepted, 1900 to 2100 whole (decimal years below MAX_YEAR + 1): the
+#: model extrapolates its secular variation outside its 5 years (with a
+#: warning); beyond these it would be centuries.
+MIN_YEAR, MAX_YEAR = 1900, 2100
+
+
 def decimal_year(date: DateLike) -> float:
-    """YYYY-MM-DD, a datetime.date or a decimal year; None is today (UTC)."""
+    """YYYY-MM-DD, a datetime.date or a decimal year, in the years MIN_YEAR
+    to MAX_YEAR; None is today (UTC)."""
+    where = f"date: expected YYYY-MM-DD or a decimal year, in the years {MIN_YEAR}-{MAX_YEAR}"
     if date is None:
         date = _dt.datetime.now(_dt.timezone.utc).date()
     if isinstance(date, str):
@@ -68,17 +77,21 @@ def decimal_year(date: DateLike) -> float:
     if isinstance(date, _dt.datetime):
         date = date.date()
     if isinstance(date, _dt.date):
+        if not MIN_YEAR <= date.year <= MAX_YEAR:  # and year + 1 stays a date
+            raise InputError(f"{where}, got {date.isoformat()}")
         start = _dt.date(date.year, 1, 1)
         days = (_dt.date(date.year + 1, 1, 1) - start).days
-        return date.year + (date - start).days / days
-    try:  # an int beyond float range is out of range, not an OverflowError
-        year = math.nan if isinstance(date, bool) or not isinstance(date, (int, float)) \
-            else float(date)
-    except OverflowError:
-        year = math.inf
-    if not (math.isfinite(year) and 1900.0 <= year <= 2100.0):
-        raise InputError(f"date: expected YYYY-MM-DD or a decimal year in [1900, 2100], "
-                         f"got {date!r:.40}")
+        year = date.year + (date - start).days / days
+    elif isinstance(date, bool) or not isinstance(date, numbers.Real):
+        raise InputError(f"{where}, got {date!r:.40}")
+    else:
+        try:
+            year = float(date)
+        except OverflowError:  # an int beyond float
+            raise InputError(f"{where}, got an integer beyond a float") from None
+    if not (math.isfinite(year) and MIN_YEAR <= year < MAX_YEAR + 1):
+        raise InputError(f"{where}, got "
+                         f"{date.isoformat() if isinstance(date, _dt.date) else repr(date):.40}")
     return year
 
 

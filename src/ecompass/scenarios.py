@@ -94,9 +94,9 @@ class Scenario:
 
         from ecompass import motion, presets
         out = {}
+        odr_hz = _positive(self.odr_hz, "odr_hz", where)  # names the scenario itself
         try:
-            kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset,
-                                         _positive(self.odr_hz, "odr_hz", where),
+            kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset, odr_hz,
                                          names=("preset", "accel_preset", "mag_preset"))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
@@ -108,12 +108,13 @@ class Scenario:
         if self.motion is not None:
             if self.motion not in motion.KINDS:
                 raise InputError(f"{where}: motion must be one of {motion.KINDS}, got {self.motion!r}")
+            duration_s = _positive(self.duration_s, "duration_s", where)
+            hold_s = _positive(self.hold_s, "hold_s", where)
             try:
-                n = motion.samples(self.motion, _positive(self.duration_s, "duration_s", where),
-                                   self.odr_hz, _positive(self.hold_s, "hold_s", where))
+                n = motion.samples(self.motion, duration_s, odr_hz, hold_s, max_samples=MAX_N)
             except InputError as exc:
                 raise InputError(f"{where}: {exc}") from None
-            if not 10 <= n <= MAX_N:
+            if n < 10:
                 raise InputError(f"{where}: motion of {n} samples: duration_s x odr_hz must give "
                                  f"10 to {MAX_N}")
         for k, d in enumerate(self.disturbances):
@@ -126,6 +127,8 @@ class Scenario:
         if self.disturbances and self.motion is None:
             raise InputError(f"{where}: disturbances need a motion (a time base)")
         if self.location is not None:
+            if _length(self.location) not in (2, 3):
+                raise InputError(f"{where}: location must be [lat, lon] or [lat, lon, alt_km]")
             loc = tuple(self.location)
             if len(loc) not in (2, 3):
                 raise InputError(f"{where}: location must be [lat, lon] or [lat, lon, alt_km]")
@@ -163,11 +166,11 @@ class Scenario:
             raise InputError(f"{where}: hard_iron_ut needs 3 numbers")
         # The simulation's own rules for the field, the irons, scales and noise.
         from ecompass.simulation import _check, _params
-        params = _params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
-                         hard_iron_ut=self.hard_iron_ut, soft_iron=self.soft_iron,
-                         counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
-                         accel_noise_g=self.accel_noise_g, mag_noise_ut=self.mag_noise_ut)
         try:
+            params = _params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
+                             hard_iron_ut=self.hard_iron_ut, soft_iron=self.soft_iron,
+                             counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
+                             accel_noise_g=self.accel_noise_g, mag_noise_ut=self.mag_noise_ut)
             _check(_core.check_config(FRAME_CODES[self.frame], params))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
@@ -187,6 +190,16 @@ def _field_at(loc: tuple, date):
     return geomag(*loc[:2], alt_km=loc[2] if len(loc) == 3 else 0.0, date=date)
 
 
+def _length(value) -> Optional[int]:
+    """len() of a sequence (a tuple, list or array), None for anything else."""
+    if isinstance(value, (str, bytes, dict)):
+        return None
+    try:
+        return len(value)
+    except TypeError:
+        return None
+
+
 def _positive(value, key: str, where: str) -> float:
     if not _number(value) or not (math.isfinite(value) and value > 0):
         raise InputError(f"{where}: {key} must be a finite number > 0, got {value!r}")
@@ -198,6 +211,10 @@ def _check_thresholds(pairs, where: str) -> None:
     (inf = no bound; *_pct within [0, 100]; counts integers)."""
     from ecompass.validate import Thresholds
     known = {f.name: f.default for f in fields(Thresholds)}
+    if isinstance(pairs, dict):
+        pairs = tuple(pairs.items())
+    if _length(pairs) is None or any(_length(kv) != 2 for kv in pairs):
+        raise InputError(f"{where}: thresholds must be (name, value) pairs, got {pairs!r:.80}")
     for key, value in pairs:
         if key not in known:
             raise InputError(f"{where}: unknown threshold {key!r} (known: {', '.join(known)})")
@@ -437,11 +454,15 @@ def load_suite(path) -> List[Scenario]:
     except ImportError:  # Python < 3.11
         raise InputError("suite files need Python 3.11 or later (tomllib)") from None
     from ecompass.csvio import read_text
-    text = read_text(path)
+    text = read_text(path).removeprefix("\ufeff")  # a BOM, as the CSV reader allows
     try:
         doc = tomllib.loads(text)
+    except RecursionError:  # arrays or tables nested about 1000 deep
+        raise InputError(f"{path}: TOML nested too deeply") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
+    except ValueError:  # Python's bound on int(): more than 4300 digits
+        raise InputError(f"{path}: not valid TOML (an integer of more than 4300 digits)") from None
     tables = doc.get("scenario", [])
     if not isinstance(tables, list) or not tables:
         raise InputError(f"{path}: no [[scenario]] tables")

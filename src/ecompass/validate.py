@@ -25,7 +25,7 @@ from ecompass.csvio import FLOAT32_FMT, read_columns, read_header, write_csv
 from ecompass.errors import AlgorithmError, InputError
 from ecompass.magcal import CalibrationResult, calibrate
 from ecompass.scenarios import Scenario, default_suite
-from ecompass.shell import run_checked
+from ecompass.shell import CANNOT_RUN, CommandFailed, run_checked
 from ecompass.simulation import Simulation, simulate
 
 G_SIGN = {"ned": 1.0, "android": 1.0, "win8": -1.0}
@@ -143,9 +143,20 @@ def check_timeout(timeout_s) -> float:
     return t
 
 
-def _run_command(cmd: str, text: str, frame: str, timeout_s: float) -> str:
-    out = run_checked(cmd, "command", timeout_s, env={"ECOMPASS_FRAME": frame},
-                      stdin=text.encode())
+def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: dict) -> str:
+    """The command's stdout for one scenario. ``state`` is the command's own:
+    until one run has worked, the shell's 'not found' or 'not executable'
+    (126, 127) is a misconfigured command line (InputError, exit 2), not an
+    algorithm failing every scenario."""
+    try:
+        out = run_checked(cmd, "command", timeout_s, env={"ECOMPASS_FRAME": frame},
+                          stdin=text.encode())
+    except CommandFailed as exc:
+        if exc.status in CANNOT_RUN and not state.get("ran"):
+            raise InputError(f"{state['option']}: {exc} (the command could not run at its "
+                             "first scenario)") from None
+        raise
+    state["ran"] = True
     try:
         return out.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -171,13 +182,14 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
     (accel_*_g, mag_*_ut and the *_counts), frame in ECOMPASS_FRAME, writes
     CSV with heading_deg and optionally roll_deg, pitch_deg and status."""
     timeout_s = check_timeout(timeout_s)
+    state = {"option": "--ecompass-cmd"}
 
     def run(frame, accel_g, mag_ut, counts=None):
         import io
         blocks = [("accel", "g", accel_g, FLOAT32_FMT), ("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
             blocks += [("accel", "counts", counts[0], "%d"), ("mag", "counts", counts[1], "%d")]
-        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s)
+        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s, state)
         try:
             got = read_columns("<output>", ["heading_deg"], ["roll_deg", "pitch_deg"], text=out)
         except InputError as exc:
@@ -185,11 +197,20 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
         if len(got["heading_deg"]) != len(accel_g):
             raise AlgorithmError(f"malformed output: {len(got['heading_deg'])} rows for "
                                  f"{len(accel_g)} inputs")
+        header = read_header("<output>", out)
         status = None
-        if "status" in read_header("<output>", out):
-            import csv
-            rows = list(csv.DictReader(io.StringIO(out.lstrip("\ufeff"))))
-            status = np.array([0 if (r.get("status") or "ok").strip() == "ok" else 1 for r in rows])
+        if "status" in header:
+            # the rows the numbers were read from: np.loadtxt's rules for both
+            # (blank and '#' comment lines skipped, a '#' ends a row)
+            import warnings
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # "input contained no data", "line N"
+                    words = np.loadtxt(io.StringIO(out), dtype=str, delimiter=",", skiprows=1,
+                                       usecols=[header.index("status")], ndmin=1)
+            except ValueError as exc:
+                raise AlgorithmError(f"malformed output: status: {exc}") from None
+            status = np.array([0 if w.strip() in ("ok", "") else 1 for w in words], np.int64)
         return dict(got, status=status)
     run.__name__ = f"command: {cmd}"
     return run
@@ -200,12 +221,13 @@ def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
     CSV on stdin, writes JSON with hard_iron_ut, inv_soft_iron and
     optionally accepted and field_ut."""
     timeout_s = check_timeout(timeout_s)
+    state = {"option": "--calibration-cmd"}
 
     def run(mag_ut, frame="ned", counts=None):
         blocks = [("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
             blocks.append(("mag", "counts", counts, "%d"))
-        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s)
+        out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s, state)
         try:
             data = json.loads(out)
             v = np.asarray(data["hard_iron_ut"], float).reshape(3)
@@ -333,8 +355,14 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     if heading.shape[0] != accel.shape[0]:
         return ScenarioResult(s.name, s.kind, s.frame, False,
                               [f"malformed output: {heading.shape[0]} headings for {accel.shape[0]} inputs"], {})
-    status = _get(out, "status")
     flagged = ~np.isfinite(heading)
+    for name in ("status", "roll_deg", "pitch_deg", "inclination_deg"):
+        val = _get(out, name)
+        if val is not None and np.size(val) != accel.shape[0]:
+            return ScenarioResult(s.name, s.kind, s.frame, False,
+                                  [f"malformed output: {np.size(val)} {name} for "
+                                   f"{accel.shape[0]} inputs"], {})
+    status = _get(out, "status")
     if status is not None:
         flagged |= np.asarray(status).reshape(-1) != 0
     n = len(sim)
@@ -611,8 +639,10 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     """
     _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds)
     th = thresholds or Thresholds()
-    scen = [s.check() for s in (suite if suite is not None else default_suite())
-            if (frame is None or s.frame == frame) and s.kind in kinds]
+    # every scenario checked before the filters: a bad kind or frame is named,
+    # not dropped into "no scenarios to run"
+    scen = [s.check() for s in (suite if suite is not None else default_suite())]
+    scen = [s for s in scen if (frame is None or s.frame == frame) and s.kind in kinds]
     if not scen:
         raise InputError("no scenarios to run" + (f" for frame {frame!r}" if frame else ""))
     ec = ecompass or ours_ecompass
