@@ -472,13 +472,16 @@ def _read_input(path: str):
     return source, text, read_header(source, text)
 
 
-def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=False):
+def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=False,
+              text: Optional[str] = None):
     """The input log read as docs/logs.md says, its HAL mappings applied;
-    what was recognised is one stderr line unless it is the project's schema."""
+    what was recognised is one stderr line unless it is the project's schema.
+    ``text``: the input already read (standard input can be read only once)."""
     from ecompass import logs
 
     source = "<stdin>" if args.input == "-" else args.input
-    text = read_text(args.input)
+    if text is None:
+        text = read_text(args.input)
     options = logs.command_options(args)
     hal = options.pop("accel_hal"), options.pop("mag_hal")
     log = logs.read_log(source, text, need=need, optional=optional,
@@ -585,7 +588,7 @@ def _run_calibrate_accel(args) -> int:
         result = calibrate_accel(poses=poses, counts_per_g=(args.counts_per_g if args.counts_per_g
                                                             is not None else COUNTS_PER_G))
     else:
-        log = _read_log(args, ("accel",))
+        log = _read_log(args, ("accel",), text=text)
         result = calibrate_accel(log.accel, static_window=args.static_window,
                                  model=_ACCEL_MODELS[args.model])
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
