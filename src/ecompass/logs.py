@@ -16,6 +16,8 @@ Recognised:
   a unit in ``()``, ``[]`` or after ``_``; a time column ``time``, ``t``,
   ``timestamp`` with an optional unit;
 - delimiters comma, semicolon, tab or runs of blanks (from the first line),
+  RFC 4180 quoting (``"Time (s)","Acceleration x (m/s^2)"``: a quoted field
+  may hold the delimiter, ``#`` or a doubled quote, not a line end),
   ``#`` comments, blank lines, empty fields (NaN: the row is counted);
 - header-less files, with ``columns`` naming the columns by position;
 - MotionCal's serial lines ``Raw:ax,ay,az,gx,gy,gz,mx,my,mz`` (int16
@@ -192,13 +194,66 @@ def parse_columns(text: Optional[str]) -> Dict[str, str]:
     return out
 
 
-def _split(line: str, delimiter: Optional[str]) -> List[str]:
+#: A quoted field (RFC 4180: a quote inside it is doubled).
+_QUOTED = r'"((?:[^"]|"")*)"'
+#: One field and what ends it, per delimiter: blanks around a field are
+#: trimmed (as unquoted fields are), so the blanks exclude the delimiter.
+_FIELD = {d: re.compile(r"[%s]*(?:%s[%s]*|([^\"%s]*))(%s|$)"
+                        % (blanks, _QUOTED, blanks, re.escape(d), re.escape(d)))
+          for d, blanks in ((",", " \t"), (";", " \t"), ("\t", " "))}
+_FIELD[None] = re.compile(r'(?:%s|([^\s"]+))(\s+|$)' % _QUOTED)
+
+
+def _split(line: str, delimiter: Optional[str], source: str = "", number: int = 0) -> List[str]:
+    """The fields of a line, trimmed; RFC 4180 quoting is read (a quoted
+    field may hold the delimiter, '#' and doubled quotes). ``source`` and
+    ``number`` name the line in the message of a malformed quote."""
+    if '"' in line:
+        return _split_quoted(line, delimiter, f"{source}: line {number}")
     if delimiter is None:
         return line.split()
     return [f.strip() for f in line.split(delimiter)]
 
 
+def _split_quoted(line: str, delimiter: Optional[str], where: str) -> List[str]:
+    pattern = _FIELD[delimiter]
+    text = line.strip() if delimiter is None else line
+    out: List[str] = []
+    pos = 0
+    while True:
+        m = pattern.match(text, pos)
+        if m is None:
+            what = ("a quote is not closed (a quoted field spanning lines is not read)"
+                    if text.count('"') % 2 else
+                    "a quote inside an unquoted field, or text after a closing quote")
+            raise InputError(f"{where}: {what}")
+        quoted, plain, end = m.group(1), m.group(2), m.group(3)
+        out.append(quoted.replace('""', '"') if quoted is not None else plain.strip())
+        if not end:
+            return out
+        pos = m.end()
+
+
+def _unquoted(line: str) -> str:
+    """The line without its quoted fields (where a delimiter or '#' counts)."""
+    return re.sub(_QUOTED, "", line) if '"' in line else line
+
+
+def strip_comment(line: str) -> str:
+    """The line up to its first '#' outside quotes (the rest is a comment)."""
+    cut = line.find("#")
+    if cut < 0:
+        return line
+    if '"' in line:
+        for m in re.finditer("#", line):
+            if line.count('"', 0, m.start()) % 2 == 0:
+                return line[:m.start()]
+        return line
+    return line[:cut]
+
+
 def _detect_delimiter(line: str) -> Optional[str]:
+    line = _unquoted(line)
     for d in (";", "\t", ","):
         if d in line:
             return d
@@ -211,7 +266,7 @@ def _data_lines(text: str):
     out, comments = [], 0
     # CR alone ends lines too: MotionCal's sketches print CR
     for number, line in enumerate(_LINE_END.split(text.lstrip("\ufeff")), start=1):
-        body = line.split("#", 1)[0]
+        body = strip_comment(line)
         if not body.strip():
             comments += line.lstrip().startswith("#")
             continue
@@ -245,7 +300,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         raise InputError(f"{source}: no data (empty, or only comments)")
     first_no, first = lines[0]
     delimiter = _detect_delimiter(first)
-    names = _split(first, delimiter)
+    names = _split(first, delimiter, source, first_no)
     has_header = any(f and not _NUMBER.match(f) for f in names)
     width = len(names)
     if has_header:
@@ -264,7 +319,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     numbers = np.empty(len(body), dtype=np.int64)
     empty = np.zeros(len(body), dtype=bool)
     for r, (number, line) in enumerate(body):
-        fields = _split(line, delimiter)
+        fields = _split(line, delimiter, source, number)
         numbers[r] = number
         if len(fields) != width:
             hint = " (a decimal comma?)" if len(fields) > width and delimiter == "," else ""
@@ -287,7 +342,8 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     log.n_empty = int(empty.sum())
     if has_header and "saturated" in names:  # the project schema's flag column
         k = names.index("saturated")
-        flags = [_split(line, delimiter)[k] for _, line in body]
+        flags = [_split(line, delimiter, source, number)[k]
+                 for number, line in body]
         try:
             log.saturated = np.array([float(f or 0) != 0 for f in flags], dtype=bool)
         except ValueError:

@@ -248,7 +248,7 @@ class LineParser:
             return None
         if self.on_line is not None and self.on_line(text.strip()):
             return None  # taken by the caller
-        body = text.lstrip("\ufeff").split("#", 1)[0]
+        body = logs.strip_comment(text.lstrip("\ufeff"))
         if not body.strip():
             return None
         if self.mode is None:

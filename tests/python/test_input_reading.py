@@ -55,3 +55,66 @@ def test_accel_calibration_reads_stdin_like_the_file(tmp_path, capsys, monkeypat
     with_stdin(monkeypatch, path.read_bytes())
     piped = run(["calibrate", "--sensor", "accel", "-"], capsys)
     assert piped == by_name
+
+
+# -- RFC 4180 quoting in headers and cells ----------------------------------
+
+PHYPHOX_HEADER = ('"Time (s)","Acceleration x (m/s^2)","Acceleration y (m/s^2)",'
+                  '"Acceleration z (m/s^2)","Magnetic field x (\u00b5T)",'
+                  '"Magnetic field y (\u00b5T)","Magnetic field z (\u00b5T)"')
+
+
+def _phyphox_rows(n=50):
+    sim = ecompass.simulate("ned", n=n, seed=5, orientations="uniform")
+    accel = sim.accel_g.astype(float) * 9.80665
+    mag = sim.mag_ut.astype(float)
+    return [[f"{0.01 * i:.2f}", *(f"{v:.6f}" for v in accel[i]), *(f"{v:.4f}" for v in mag[i])]
+            for i in range(n)]
+
+
+def test_quoted_phyphox_header_reads_as_the_same_names_unquoted(tmp_path, capsys):
+    rows = _phyphox_rows()
+    plain = tmp_path / "plain.csv"
+    plain.write_text(PHYPHOX_HEADER.replace('"', "") + "\n"
+                     + "".join(",".join(r) + "\n" for r in rows), encoding="utf-8")
+    quoted = tmp_path / "quoted.csv"
+    quoted.write_text(PHYPHOX_HEADER + "\n" + "".join(",".join(r) + "\n" for r in rows),
+                      encoding="utf-8")
+    want = run(["heading", "--frame", "ned", plain], capsys)
+    assert want[0] == 0, want[2]
+    assert "m/s2" in want[2] and "uT" in want[2]
+    got = run(["heading", "--frame", "ned", quoted], capsys)
+    assert got[0] == 0, got[2]
+    assert got[1] == want[1]
+    assert got[1].splitlines()[0].startswith("Time (s),roll_deg,")
+    assert got[2].replace("quoted.csv", "plain.csv") == want[2]
+
+
+def test_quoted_cells_may_hold_the_delimiter_a_hash_and_a_doubled_quote(tmp_path, capsys):
+    rows = _phyphox_rows(20)
+    plain = tmp_path / "plain.csv"
+    plain.write_text("note," + PHYPHOX_HEADER.replace('"', "") + "\n"
+                     + "".join("x," + ",".join(r) + "\n" for r in rows), encoding="utf-8")
+    quoted = tmp_path / "quoted.csv"
+    cells = ['"a, b # not a comment"', '"say ""hi"""', '""']
+    quoted.write_text(
+        '"note, free text",' + PHYPHOX_HEADER + "\n"
+        + "".join(cells[i % 3] + "," + ",".join(f'"{c}"' if i % 2 else c for c in r)
+                  + ("  # a comment\n" if i == 4 else "\n")
+                  for i, r in enumerate(rows)), encoding="utf-8")
+    want = run(["heading", "--frame", "ned", plain], capsys)
+    got = run(["heading", "--frame", "ned", quoted], capsys)
+    assert want[0] == 0 and got[0] == 0, got[2]
+    assert got[1] == want[1]
+
+
+@pytest.mark.parametrize("line, fragment", [
+    ('"0.5,1,2,3,4,5,6', "a quote is not closed"),
+    ('0.5,"1"x,2,3,4,5,6', "text after a closing quote"),
+])
+def test_malformed_quotes_are_refused_naming_the_line(line, fragment, tmp_path, capsys):
+    rows = _phyphox_rows(3)
+    path = tmp_path / "bad.csv"
+    path.write_text(PHYPHOX_HEADER + "\n" + ",".join(rows[0]) + "\n" + line + "\n",
+                    encoding="utf-8")
+    refused(run(["heading", "--frame", "ned", path], capsys), "bad.csv: line 3", fragment)
