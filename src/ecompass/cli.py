@@ -196,7 +196,8 @@ def _build_parser() -> argparse.ArgumentParser:
         "Solve the tilt-compensated eCompass for every row of a CSV in the "
         "project's schema: roll, pitch, yaw and heading in the frame's ranges, "
         "inclination and field strength, with a status per row (ok, free_fall, "
-        "no_field, field_parallel, nonfinite; NaN outputs when not ok). Reads "
+        "no_field, field_parallel, nonfinite, saturated: flagged by the log; NaN "
+        "outputs when not ok). Reads "
         "accel_*_g and mag_*_ut, or the *_counts columns when the float ones "
         "are absent.",
         ["ecompass simulate --frame ned --n 100 | ecompass heading --frame ned -",
@@ -513,8 +514,11 @@ def _run_heading(args: argparse.Namespace) -> int:
             raise InputError("-o: a streamed heading goes to standard output (or a pipe)")
         from ecompass.live import stream_heading
         return stream_heading(args, declination_deg)
+    from ecompass import logs
+
     log = _read_log(args, ("accel", "mag"))
-    att = attitude(args.frame, log.accel, log.mag, calibration=args.calibration,
+    att = attitude(args.frame, log.accel, logs.unsaturated_mag(log.mag, log.saturated),
+                   calibration=args.calibration,
                    declination_deg=declination_deg, accel_calibration=args.accel_calibration)
     names = ["roll_deg", "pitch_deg", "yaw_deg", "heading_deg", "inclination_deg", "field_ut"]
     columns = [getattr(att, n) for n in names]
@@ -524,7 +528,8 @@ def _run_heading(args: argparse.Namespace) -> int:
         columns.append(att.true_heading_deg)
         formats.append(FLOAT32_FMT)
     names.append("status")
-    columns.append(np.asarray(STATUS_NAMES, dtype=object)[att.status])
+    columns.append(logs.heading_status(np.asarray(STATUS_NAMES, dtype=object)[att.status],
+                                       log.saturated))
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
         names.insert(0, log.time_name)

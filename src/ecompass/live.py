@@ -75,11 +75,12 @@ def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
         head = ([parser.time_name] if parser.time_name else []) + cols + ["status"]
         out.write(",".join(head) + "\n")
     values = [np.asarray(getattr(att, n)).reshape(-1).tolist() for n in cols]
-    status = np.asarray(att.status).reshape(-1).tolist()
+    names_ = np.asarray(STATUS_NAMES, dtype=object)[np.asarray(att.status).reshape(-1)]
+    status = logs.heading_status(names_, np.array([s.saturated for s in samples])).tolist()
     lines = []
     for i, s in enumerate(samples):
         row = ([s.time_text] if parser.time_name else []) + [FLOAT32_FMT % v[i] for v in values]
-        lines.append(",".join(row + [STATUS_NAMES[int(status[i])]]) + "\n")
+        lines.append(",".join(row + [status[i]]) + "\n")
     out.write("".join(lines))
     out.flush()
     return True

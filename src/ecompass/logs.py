@@ -509,6 +509,30 @@ def _convert(log, source, sensor, values, col_names, header_units, option_unit,
     setattr(log, sensor, out)
 
 
+#: ``heading``'s status of a row the log flags saturated (the schema's
+#: ``saturated`` column, counts at the int16 limits): a clipped reading gives
+#: a wrong heading, so the row gets NaN outputs, as every row not ``ok``.
+SATURATED = "saturated"
+
+
+def unsaturated_mag(mag: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndarray:
+    """The magnetometer rows to solve: NaN where the row is saturated (the
+    eCompass then gives NaN outputs there)."""
+    if saturated is None or not saturated.any():
+        return mag
+    out = np.array(mag, dtype=np.float64)
+    out[saturated] = np.nan
+    return out
+
+
+def heading_status(names: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndarray:
+    """The status words of ``heading``'s rows: the eCompass's (``names``),
+    ``saturated`` where the log flags the row."""
+    if saturated is None or not saturated.any():
+        return names
+    return np.where(saturated, SATURATED, names).astype(object)
+
+
 def parse_raw_line(line: str) -> Optional[List[int]]:
     """The nine int16 counts of one ``Raw:`` line, or None when it is cut
     or garbled (streaming sources call this per line)."""

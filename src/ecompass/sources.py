@@ -47,6 +47,8 @@ class Sample:
     mag: Optional[np.ndarray]
     time_text: Optional[str]
     line: int
+    #: flagged by the log (NaN mag then: the engines drop it)
+    saturated: bool = False
 
 
 class Source:
@@ -364,13 +366,14 @@ class LineParser:
         if hal:  # once per Log: it maps every row
             logs.apply_hal(log, *self.hal)
         self.n_rows += 1
-        if log.saturated is not None and bool(log.saturated[i]):
+        saturated = log.saturated is not None and bool(log.saturated[i])
+        if saturated:
             mag = np.full(3, np.nan)  # dropped by the engines as non-finite
         else:
             mag = None if log.mag is None else log.mag[i]
         return Sample(accel=None if log.accel is None else log.accel[i], mag=mag,
                       time_text=None if log.time_text is None else log.time_text[i],
-                      line=self.line_no)
+                      line=self.line_no, saturated=saturated)
 
     def counts(self) -> str:
         parts = [f"{self.n_rows} rows"]

@@ -118,3 +118,51 @@ def test_malformed_quotes_are_refused_naming_the_line(line, fragment, tmp_path, 
     path.write_text(PHYPHOX_HEADER + "\n" + ",".join(rows[0]) + "\n" + line + "\n",
                     encoding="utf-8")
     refused(run(["heading", "--frame", "ned", path], capsys), "bad.csv: line 3", fragment)
+
+
+# -- the schema's saturated column: one status, file and pipe alike --------
+
+ECOMPASS = [sys.executable, "-W", "error", "-m", "ecompass"]
+
+
+def _saturated_log(tmp_path):
+    path = tmp_path / "sat.csv"
+    assert main(["simulate", "--frame", "ned", "--n", "400", "--seed", "9", "--orientations",
+                 "uniform", "--accel-range-g", "0.6", "-o", str(path)]) == 0
+    return path
+
+
+def _cells(text):
+    lines = text.splitlines()
+    head = lines[0].split(",")
+    return head, [dict(zip(head, line.split(","))) for line in lines[1:]]
+
+
+def test_saturated_rows_get_their_own_status_from_a_file_and_a_pipe(tmp_path):
+    path = _saturated_log(tmp_path)
+    _, rows_in = _cells(path.read_text())
+    flagged = [r["saturated"] != "0" for r in rows_in]
+    assert 0 < sum(flagged) < len(flagged)
+    by_name = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", str(path)],
+                             capture_output=True, check=True).stdout
+    with open(path, "rb") as f:
+        piped = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", "-"], stdin=f,
+                               capture_output=True, check=True).stdout
+    assert piped == by_name
+    # the rows not flagged: as the same log with its flags cleared
+    cleared = tmp_path / "cleared.csv"
+    head, _ = _cells(path.read_text())
+    k = head.index("saturated")
+    cleared.write_text("".join(
+        ",".join(c if i != k or n == 0 else "0" for i, c in enumerate(line.split(","))) + "\n"
+        for n, line in enumerate(path.read_text().splitlines())))
+    plain = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", str(cleared)],
+                           capture_output=True, check=True, text=True).stdout
+    _, got = _cells(by_name.decode())
+    _, want = _cells(plain)
+    for flag, g, w in zip(flagged, got, want):
+        if flag:
+            assert g["status"] == "saturated"
+            assert all(g[c] == "nan" for c in g if c != "status"), g
+        else:
+            assert g == w
