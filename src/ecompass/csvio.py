@@ -261,14 +261,92 @@ def check_rows(path: PathLike, text: str, width: int) -> None:
         raise InputError(f"{path}: line {i + 1}: {got} fields, the header has {width}{hint}")
 
 
+#: The most a whole-file read takes (a log, a calibration, a suite): about
+#: 7 million rows of the schema, some 5 GB in memory once parsed. Streams
+#: (``heading --follow``, a pipe, ``calibrate --live``) have no such bound.
+MAX_INPUT_BYTES = 1 << 30
+_READ_CHUNK = 1 << 20
+
+
+def size_text(n_bytes: int) -> str:
+    """A byte count for a message: '1 GiB', '1 MiB', '1000 bytes'."""
+    for unit, shift in (("GiB", 30), ("MiB", 20), ("KiB", 10)):
+        if n_bytes >= 1 << shift and n_bytes % (1 << shift) == 0:
+            return f"{n_bytes >> shift} {unit}"
+    return f"{n_bytes} bytes"
+
+
+def line_of(text: str, pos: int) -> int:
+    """The 1-based line of character ``pos`` (LF, CR LF or CR end a line)."""
+    head = text[:pos]
+    return 1 + head.count("\n") + head.count("\r") - head.count("\r\n")
+
+
+def not_text_message(name: str, line: int, nul: bool) -> str:
+    """The one message for input that is not UTF-8 text, naming its line
+    (the whole-file reader and the streaming one say the same)."""
+    what = "a NUL byte (binary data, not text)" if nul else "not UTF-8 text"
+    return f"{name}: line {line}: {what}"
+
+
 def read_text(path: PathLike) -> str:
-    """The whole text of a file, or of standard input for '-'."""
+    """The whole text of a file, or of standard input for '-': UTF-8,
+    line ends as written read as LF. Refused in one line: a file larger than
+    MAX_INPUT_BYTES, bytes that are not UTF-8, a NUL byte (naming the line;
+    /dev/zero and /dev/urandom are refused in their first chunk)."""
+    import codecs
+
+    name = "<stdin>" if str(path) == "-" else str(path)
     try:
-        return sys.stdin.read() if str(path) == "-" else Path(path).read_text()
+        if str(path) == "-":
+            if sys.stdin is None:
+                raise InputError("<stdin>: standard input is closed")
+            stream = getattr(sys.stdin, "buffer", None)
+            if stream is None:  # a text stream standing in for stdin
+                return _checked_text(name, sys.stdin.read())
+            return _read_stream(name, stream, codecs.getincrementaldecoder("utf-8")())
+        with open(path, "rb") as stream:
+            return _read_stream(name, stream, codecs.getincrementaldecoder("utf-8")())
     except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read ({exc})") from None
+        raise InputError(f"{name}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read ({exc.strerror or exc})") from None
+
+
+def _read_stream(name: str, stream, decoder) -> str:
+    parts: list = []
+    total = 0
+    while True:
+        data = stream.read(_READ_CHUNK)
+        total += len(data or b"")
+        if total > MAX_INPUT_BYTES:
+            raise InputError(f"{name}: larger than {size_text(MAX_INPUT_BYTES)}, the bound of a "
+                             "whole-file read (heading --follow streams a longer log)")
+        carried = decoder.getstate()[0]  # a multibyte character cut by the chunk
+        try:
+            piece = decoder.decode(data or b"", final=not data)
+        except UnicodeDecodeError as exc:
+            done = "".join(parts) + (carried + data)[:exc.start].decode("utf-8", "replace")
+            raise InputError(not_text_message(name, line_of(done, len(done)), False)) from None
+        if "\x00" in piece:
+            done = "".join(parts) + piece
+            raise InputError(not_text_message(name, line_of(done, done.index("\x00")), True))
+        parts.append(piece)
+        if not data:
+            return _universal_newlines("".join(parts))
+
+
+def _checked_text(name: str, text: str) -> str:
+    if "\x00" in text:
+        raise InputError(not_text_message(name, line_of(text, text.index("\x00")), True))
+    return _universal_newlines(text)
+
+
+def _universal_newlines(text: str) -> str:
+    # as text-mode files read: CR LF and CR alone become LF
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    return text
 
 
 def read_columns(path: PathLike, required: Iterable[str],

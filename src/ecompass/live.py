@@ -54,9 +54,19 @@ def stream_heading(args, declination_deg=None) -> int:
     finally:
         source.close()
     parser.check_decided(source.name)
+    if not started:  # no row: the header alone, as from the whole file
+        out.write(",".join(_heading_header(parser, names, declination_deg)) + "\n")
+        out.flush()
     if parser.n_malformed or parser.n_skipped:
         print(f"ecompass: {source.name}: {parser.counts()}", file=sys.stderr)
     return 0
+
+
+def _heading_header(parser, names, declination_deg) -> List[str]:
+    """heading's output columns: the time as named, the angles, the true
+    heading with a declination, the status."""
+    return (([parser.time_name] if parser.time_name else []) + names
+            + (["true_heading_deg"] if declination_deg is not None else []) + ["status"])
 
 
 def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
@@ -72,8 +82,7 @@ def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
                    declination_deg=declination_deg, accel_calibration=acal)
     cols = names + (["true_heading_deg"] if att.true_heading_deg is not None else [])
     if not started:
-        head = ([parser.time_name] if parser.time_name else []) + cols + ["status"]
-        out.write(",".join(head) + "\n")
+        out.write(",".join(_heading_header(parser, names, declination_deg)) + "\n")
     values = [np.asarray(getattr(att, n)).reshape(-1).tolist() for n in cols]
     names_ = np.asarray(STATUS_NAMES, dtype=object)[np.asarray(att.status).reshape(-1)]
     status = logs.heading_status(names_, np.array([s.saturated for s in samples])).tolist()

@@ -5,8 +5,10 @@ lines arrive and parsed with the log reader's rules (docs/logs.md).
 as they come; ``LineParser.feed`` turns them into samples, keeping a partial
 last line until it completes. The first lines decide the format: a ``Raw:``
 line means MotionCal's serial lines (other output skipped and counted), a
-line whose names ``logs`` recognises is a CSV header. Lines that do not
-parse are skipped and counted, never a crash: a serial port cuts lines.
+line whose names ``logs`` recognises is a CSV header. From a serial port
+lines that do not parse are skipped and counted, never a crash (a port cuts
+lines); ``strict`` (a file or a pipe) refuses what the whole-file reader
+refuses, with its message. A line is at most MAX_LINE_BYTES.
 """
 from __future__ import annotations
 
@@ -20,11 +22,16 @@ from typing import Iterator, List, Mapping, Optional, Sequence
 import numpy as np
 
 from ecompass import logs
+from ecompass.csvio import not_text_message, size_text
 from ecompass.errors import InputError
 
 _LINE_END = re.compile(rb"\r\n|\r|\n")
 #: Lines read without recognising a format before giving up (wrong baud).
 MAX_UNDECIDED_LINES = 200
+#: The longest line a stream may send (a log's line is far shorter): data
+#: without line ends (binary, a wrong --baud) is refused here instead of
+#: being kept without bound.
+MAX_LINE_BYTES = 1 << 20
 LIVE_EXTRA = "pip install 'ecompass[live]'"
 
 
@@ -167,7 +174,9 @@ class LineParser:
         self._deferred: Optional[InputError] = None  # a strict error after a chunk's good rows
         self.time_name: Optional[str] = None
         self._raw_checked = False  # the options, checked once by the log reader
-        self._partial = b""
+        self._partial: List[bytes] = []  # the pieces of an unfinished last line
+        self._partial_len = 0
+        self._first_error: Optional[InputError] = None  # strict: why the first line failed
         self._cr_end = False  # the data so far ended with CR: a LF next is its CRLF's
         self._pending: Optional[List[tuple]] = None  # CSV rows of the chunk being fed
         self.line_no = 0
@@ -177,24 +186,45 @@ class LineParser:
     def feed(self, data: bytes) -> List[Sample]:
         """Samples of the complete lines in ``data`` (with what was kept)."""
         self._raise_deferred()
-        buf = self._partial + data
-        if self._cr_end and buf.startswith(b"\n"):
-            buf = buf[1:]  # the second half of a CRLF cut between two chunks: no line
-        if buf:
-            self._cr_end = buf.endswith(b"\r")
-        parts = _LINE_END.split(buf)
-        self._partial = parts.pop()
+        if not data:
+            return []
+        if self._cr_end and data.startswith(b"\n"):
+            data = data[1:]  # the second half of a CRLF cut between two chunks: no line
+        self._cr_end = data.endswith(b"\r")
+        # only the new bytes are searched for line ends: a long line arriving
+        # in many chunks costs its length once
+        parts = _LINE_END.split(data)
+        tail = parts.pop()
+        if parts and self._partial:
+            parts[0] = b"".join(self._partial) + parts[0]
+            self._partial, self._partial_len = [], 0
+        if tail:
+            self._partial.append(tail)
+            self._partial_len += len(tail)
         out: List[Sample] = []
         self._pending: List[tuple] = []
         for raw in parts:
             self.line_no += 1
-            s = self._line(raw)
+            try:
+                if len(raw) > MAX_LINE_BYTES:
+                    raise InputError(self._too_long(self.line_no))
+                s = self._line(raw)
+            except InputError as exc:  # the rows before it still go out
+                self._deferred = exc
+                break
             if s is not None:
                 out.append(s)
+        else:
+            if self._partial_len > MAX_LINE_BYTES:
+                self._deferred = InputError(self._too_long(self.line_no + 1))
         pending, self._pending = self._pending, None
         if pending:
-            out.extend(self._parse_many(pending))
+            out.extend(self._parse_many(pending))  # a bad row there is earlier: its error wins
         return out
+
+    def _too_long(self, line: int) -> str:
+        return (f"{self.source}: line {line}: longer than {size_text(MAX_LINE_BYTES)}: not a "
+                "log line (binary data, or a wrong --baud)")
 
     def _raise_deferred(self) -> None:
         if self._deferred is not None:
@@ -234,7 +264,7 @@ class LineParser:
         self._raise_deferred()
         if not self._partial:
             return []
-        rest, self._partial = self._partial, b""
+        rest, self._partial, self._partial_len = b"".join(self._partial), [], 0
         self._pending = None
         self.line_no += 1
         s = self._line(rest)
@@ -246,6 +276,8 @@ class LineParser:
         except UnicodeDecodeError:
             text = None
         if text is None or "\x00" in text:
+            if self.strict:  # as a whole file is refused
+                raise InputError(not_text_message(self.source, self.line_no, text is not None))
             self._bad("not text")
             return None
         if self.on_line is not None and self.on_line(text.strip()):
@@ -272,7 +304,7 @@ class LineParser:
 
     def _check_undecided(self) -> None:
         if self._undecided >= MAX_UNDECIDED_LINES:
-            raise InputError(self.unknown_format_message())
+            raise self._first_error or InputError(self.unknown_format_message())
 
     def unknown_format_message(self) -> str:
         return (f"{self.source}: unknown line format: no Raw: line and no recognised header in "
@@ -287,16 +319,26 @@ class LineParser:
         """At the end of input: InputError when no line was ever understood
         (no data at all, or an unknown line format)."""
         if not self.decided:
+            if self._first_error is not None:
+                raise self._first_error
             raise InputError(f"{source_name}: no data (empty, or only comments)"
                              if not self.line_no else self.unknown_format_message())
 
     def _decide(self, body: str) -> Optional[Sample]:
         if body.strip().startswith("Raw:"):
-            self.mode = "raw"
+            self.mode = "raw"  # as in a file: a Raw: line anywhere makes it Raw: lines
+            self._first_error = None
             return self._parse(body)
+        if self._first_error is not None:  # strict: only a Raw: line can still decide
+            self._undecided += 1
+            self.n_skipped += 1
+            self._check_undecided()
+            return None
         try:
             log = logs.read_log(self.source, body, **self.options)
-        except InputError:
+        except InputError as exc:
+            if self.strict:  # a file's first line is its header: this is the file's error
+                self._first_error = self._with_line_numbers(body, exc)
             # a --columns stream without header can still fail on this line
             self._undecided += 1
             self.n_skipped += 1
@@ -308,6 +350,14 @@ class LineParser:
             self.time_name = log.time_name
             return None
         return self._sample(log, 0)
+
+    def _with_line_numbers(self, body: str, exc: InputError) -> InputError:
+        """The log reader's error for ``body`` with the stream's own line number."""
+        try:
+            logs.read_log(self.source, "\n" * (self.line_no - 1) + body, **self.options)
+        except InputError as numbered:
+            return numbered
+        return exc
 
     def _parse(self, body: str) -> Optional[Sample]:
         if self.mode == "raw":

@@ -166,3 +166,112 @@ def test_saturated_rows_get_their_own_status_from_a_file_and_a_pipe(tmp_path):
             assert all(g[c] == "nan" for c in g if c != "status"), g
         else:
             assert g == w
+
+
+# -- a pipe refuses what the file refuses, and says why ---------------------
+
+SCHEMA6 = "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut"
+ROW6 = "0,0,1,20,0,40"
+
+NOT_READ_ALIKE = {
+    "invalid-utf8": (f"{SCHEMA6}\n{ROW6}\n0,0,1,20,\xff,40\n{ROW6}\n".encode("latin-1"),
+                     "line 3: not UTF-8 text"),
+    "nul-in-unused-column": (f"{SCHEMA6},note\n{ROW6},a\n{ROW6},\0\n{ROW6},b\n".encode(),
+                             "line 3: a NUL byte"),
+    "duplicated-column": (f"{SCHEMA6},mag_z_ut\n{ROW6},40\n".encode(),
+                          "column 'mag_z_ut' appears twice"),
+    "no-units": (b"# a comment\nax,ay,az,mx,my,mz\n" + ROW6.encode() + b"\n",
+                 "the header does not state the unit of ax,ay,az"),
+    "unclosed-quote-in-the-header": (b"# a comment\n\n\"accel_x_g," + SCHEMA6[10:].encode()
+                                     + b"\n" + ROW6.encode() + b"\n",
+                                     "line 3: a quote is not closed"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NOT_READ_ALIKE))
+def test_a_stream_refuses_what_the_file_refuses_with_the_same_message(case, tmp_path, capsys):
+    data, fragment = NOT_READ_ALIKE[case]
+    path = tmp_path / "in.csv"
+    path.write_bytes(data)
+    whole = run(["heading", "--frame", "ned", path], capsys)
+    refused(whole, fragment)
+    streamed = run(["heading", "--frame", "ned", "--follow", path], capsys)
+    refused(streamed, fragment)
+    assert streamed[2] == whole[2]
+
+
+def test_a_real_pipe_refuses_a_row_that_is_not_text(tmp_path):
+    data, fragment = NOT_READ_ALIKE["invalid-utf8"]
+    done = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", "-"], input=data,
+                          capture_output=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.decode() == f"ecompass: error: <stdin>: {fragment}\n"
+    assert done.stdout.decode().splitlines()[1:] == \
+        subprocess.run(ECOMPASS + ["heading", "--frame", "ned", "-"], capture_output=True,
+                       input=f"{SCHEMA6}\n{ROW6}\n".encode(), check=True,
+                       timeout=120).stdout.decode().splitlines()[1:]
+
+
+@pytest.mark.parametrize("extra", [[], ["--declination-deg", "3"]])
+@pytest.mark.parametrize("header", [SCHEMA6, "time," + SCHEMA6, "Raw:"])
+def test_a_header_only_stream_writes_the_header_as_the_file_does(header, extra, tmp_path,
+                                                                 capsys):
+    path = tmp_path / "head.csv"
+    path.write_text(header + "\n" if header != "Raw:" else "Raw:1,2\n")
+    whole = run(["heading", "--frame", "ned", *extra, path], capsys)
+    streamed = run(["heading", "--frame", "ned", *extra, "--follow", path], capsys)
+    assert whole[0] == 0 and whole[1].count("\n") == 1, whole
+    assert streamed[:2] == whole[:2]
+
+
+# -- bounds: a streamed line, a whole file ----------------------------------
+
+def test_a_streamed_line_beyond_the_bound_is_refused_naming_it(tmp_path, capsys):
+    path = tmp_path / "long.csv"
+    path.write_bytes(SCHEMA6.encode() + b"\n" + ROW6.encode() + b"\n" + b"7" * 3_000_000 + b"\n")
+    code, out, err = run(["heading", "--frame", "ned", "--follow", path], capsys)
+    refused((code, out, err), "line 3: longer than 1 MiB")
+    assert len(out.splitlines()) == 2  # the header and the row before it
+
+
+def test_a_stream_without_line_ends_is_refused_at_the_bound(tmp_path, capsys):
+    path = tmp_path / "blob.bin"
+    path.write_bytes(b"x" * 3_000_000)
+    refused(run(["heading", "--frame", "ned", "--follow", path], capsys),
+            "line 1: longer than 1 MiB")
+
+
+def test_whole_file_reads_are_bounded(tmp_path, capsys, monkeypatch):
+    from ecompass import csvio
+    path = sim_csv(tmp_path / "s.csv", n=100)
+    size = path.stat().st_size
+    monkeypatch.setattr(csvio, "MAX_INPUT_BYTES", 4096)
+    assert size > 4096
+    for argv in (["heading", "--frame", "ned", path], ["calibrate", path],
+                 ["heading", "--frame", "ned", "--calibration", path, path]):
+        refused(run(argv, capsys), f"{path}: larger than 4 KiB")
+    with_stdin(monkeypatch, path.read_bytes())
+    refused(run(["calibrate", "-"], capsys), "<stdin>: larger than 4 KiB")
+    monkeypatch.setattr(csvio, "MAX_INPUT_BYTES", size)
+    assert run(["calibrate", path], capsys)[0] in (0, 1)
+
+
+@pytest.mark.parametrize("device, fragment", [("/dev/zero", "line 1: a NUL byte"),
+                                              ("/dev/urandom", "not UTF-8 text")])
+@pytest.mark.parametrize("argv", [["heading", "--frame", "ned", "{}"], ["calibrate", "{}"],
+                                  ["calibrate", "--calibration", "{}", "x.csv"]])
+def test_endless_devices_are_refused_in_their_first_chunk(device, fragment, argv, tmp_path):
+    import resource
+
+    def cap():  # the machine's memory is not the bound
+        resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
+    if argv[1] == "--calibration":
+        argv = ["heading", "--frame", "ned", "--calibration", device,
+                sim_csv(tmp_path / "s.csv", n=20)]
+    else:
+        argv = [a.format(device) for a in argv]
+    done = subprocess.run(ECOMPASS + argv, capture_output=True, text=True, timeout=120,
+                          preexec_fn=cap)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.startswith(f"ecompass: error: {device}: ") and fragment in done.stderr
+    assert len(done.stderr.splitlines()) == 1
