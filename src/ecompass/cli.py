@@ -489,8 +489,26 @@ def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=F
                         allow_unknown_units=allow_unknown_units, **options)
     logs.apply_hal(log, *hal)
     if not log.plain_schema and args.command != "inspect":
-        print(_one_line(f"ecompass: {log.summary()}"), file=sys.stderr)
+        _note(args, _one_line(f"ecompass: {log.summary()}"))
     return log
+
+
+def _note(args: argparse.Namespace, line: str) -> None:
+    """A stderr line printed when the command goes on (before its next
+    line, or at its end): a run refused later prints its error line alone."""
+    args.notes = getattr(args, "notes", []) + [line]
+
+
+def _flush_notes(args: argparse.Namespace) -> None:
+    for line in getattr(args, "notes", ()):
+        print(line, file=sys.stderr)
+    args.notes = []
+
+
+def _say(args: argparse.Namespace, line: str) -> None:
+    """One stderr line, after the notes before it."""
+    _flush_notes(args)
+    print(line, file=sys.stderr)
 
 
 def _streaming(args) -> bool:
@@ -568,7 +586,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     if reference is not None:
         measured = (f"; measured dip {result.dip_deg:.2f} deg" if result.aided and
                     result.dip_deg is not None and math.isfinite(result.dip_deg) else "")
-        print(f"ecompass: {cli_sensors.describe(reference)}{measured}", file=sys.stderr)
+        _say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
     return _emit_calibration(args, result)
 
 
@@ -598,15 +616,14 @@ def _run_calibrate_accel(args) -> int:
                                  model=_ACCEL_MODELS[args.model])
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
-        print(f"ecompass: no accelerometer calibration written: {verdict}", file=sys.stderr)
+        _say(args, f"ecompass: no accelerometer calibration written: {verdict}")
         return EXIT_FAIL
     if _refuse_unaccepted(args, result.model, verdict, result.accepted):
         return EXIT_FAIL
     _emit(args, export(result, args.format))
     if (args.output is not None and args.output != "-") or not result.accepted:
-        print(f"ecompass: accelerometer model {result.model}, {verdict}; fit error "
-              f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %",
-              file=sys.stderr)
+        _say(args, f"ecompass: accelerometer model {result.model}, {verdict}; fit error "
+                   f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %")
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
@@ -615,8 +632,8 @@ def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
     without --force: JSON carries its verdict, a header would not be read."""
     if accepted or args.format == "json" or args.force:
         return False
-    print(f"ecompass: no {args.format} export written: model {model} {verdict} "
-          "(--force writes it marked NOT ACCEPTED)", file=sys.stderr)
+    _say(args, f"ecompass: no {args.format} export written: model {model} {verdict} "
+               "(--force writes it marked NOT ACCEPTED)")
     return True
 
 
@@ -625,8 +642,7 @@ def _emit_calibration(args, result) -> int:
     written) or is a firmware export of a refused fit without --force."""
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
-        print(f"ecompass: no calibration written: {verdict}; " + "; ".join(result.advice),
-              file=sys.stderr)
+        _say(args, f"ecompass: no calibration written: {verdict}; " + "; ".join(result.advice))
         return EXIT_FAIL
     if _refuse_unaccepted(args, result.model, verdict, result.accepted):
         return EXIT_FAIL
@@ -634,19 +650,19 @@ def _emit_calibration(args, result) -> int:
     if (args.output is not None and args.output != "-") or not result.accepted:
         dropped = (f"; {result.n_dropped} row{'' if result.n_dropped == 1 else 's'} dropped "
                    "(non-finite in float32, or saturated)" if result.n_dropped else "")
-        print(f"ecompass: model {result.model}, {verdict}; fit error {result.fit_error_pct:.2f} %, "
-              f"coverage {result.coverage_pct:.0f} %, heading sigma {result.heading_sigma_deg:.2f} deg"
-              f"{dropped}", file=sys.stderr)
+        _say(args, f"ecompass: model {result.model}, {verdict}; fit error "
+                   f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %, heading "
+                   f"sigma {result.heading_sigma_deg:.2f} deg{dropped}")
         for line in result.advice:
-            print(f"ecompass: {line}", file=sys.stderr)
+            _say(args, f"ecompass: {line}")
         if result.candidates:
             best = result.candidates[0]
             if best["reasons"]:
-                print(f"ecompass: closest to acceptance: model {best['model']} "
-                      f"({'; '.join(best['advice'])})", file=sys.stderr)
+                _say(args, f"ecompass: closest to acceptance: model {best['model']} "
+                           f"({'; '.join(best['advice'])})")
             else:  # a forced model refused, beside one that passes
-                print(f"ecompass: closest to acceptance: model {best['model']}, accepted on "
-                      f"these samples (--model {best['model']})", file=sys.stderr)
+                _say(args, f"ecompass: closest to acceptance: model {best['model']}, "
+                           f"accepted on these samples (--model {best['model']})")
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
@@ -736,7 +752,7 @@ def _run_hal_detect(args: argparse.Namespace) -> int:
         raise InputError("--frame and --hemisphere go together (they give the sign of the dip)")
     result = hal.detect(accel, mag, frame=args.frame, hemisphere=args.hemisphere)
     if result["mag"] is None and args.format == "c":  # nothing to write: no mapping was found
-        print(f"ecompass: hal detect: undetermined: {result['reason']}", file=sys.stderr)
+        _say(args, f"ecompass: hal detect: undetermined: {result['reason']}")
         return EXIT_FAIL
     out = (hal.to_c("EC_MAG_TO_ACCEL_HAL", result["mag"]) if args.format == "c"
            else json.dumps(result, indent=2, allow_nan=False) + "\n")
@@ -840,6 +856,17 @@ def _one_line(text: str) -> str:
     return text.replace("\r", "\\r").replace("\n", "\\n")
 
 
+#: The longest error line: a message quoting input (a header of 10^6
+#: names) stays readable; its start says what is wrong.
+MAX_MESSAGE_CHARS = 2000
+
+
+def _cap(line: str) -> str:
+    if len(line) <= MAX_MESSAGE_CHARS:
+        return line
+    return f"{line[:MAX_MESSAGE_CHARS]}... ({len(line) - MAX_MESSAGE_CHARS} more characters)"
+
+
 def _quiet_stdout() -> None:
     """After a closed pipe: point standard output at /dev/null, so that the
     final flush at exit cannot fail again (and print an 'Exception ignored')."""
@@ -857,9 +884,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         args = _build_parser().parse_args(_join_negative_lists(argv))
-        return args.run(args)
+        code = args.run(args)
+        _flush_notes(args)
+        return code
     except InputError as exc:
-        print(_one_line(f"ecompass: error: {exc}"), file=sys.stderr)
+        print(_cap(_one_line(f"ecompass: error: {exc}")), file=sys.stderr)
         return EXIT_USAGE
     except MemoryError:
         print("ecompass: error: not enough memory for this request", file=sys.stderr)

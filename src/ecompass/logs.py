@@ -410,7 +410,7 @@ def _pick_columns(source, names, width, columns, need, optional):
             if names is None:
                 raise InputError(f"{source}: no header line: name the columns by position, "
                                  f"e.g. --columns {sensor}_x=1,{sensor}_y=2,{sensor}_z=3")
-            have = ", ".join(repr(n) for n in names)
+            have = _listed(names)
             unit = "g" if sensor == "accel" else "ut"
             raise InputError(f"{source}: missing columns {sensor}_x_{unit},{sensor}_y_{unit},"
                              f"{sensor}_z_{unit}: no {sensor} x, y, z recognised among {have} "
@@ -435,6 +435,16 @@ def _pick_columns(source, names, width, columns, need, optional):
     return picked
 
 
+#: Column names a message lists before it says how many more there are.
+LISTED_NAMES = 20
+
+
+def _listed(names: Sequence[str]) -> str:
+    shown = ", ".join(repr(n) for n in names[:LISTED_NAMES])
+    more = len(names) - LISTED_NAMES
+    return shown + (f" and {more} more" if more > 0 else "")
+
+
 def _column_index(source, names, width, key, value) -> int:
     if names is not None:
         folded = [n.strip().lower() for n in names]
@@ -449,7 +459,7 @@ def _column_index(source, names, width, key, value) -> int:
         raise InputError(f"--columns: {key}={value}: {source} has no header line: name its "
                          "columns by position (1, 2, ...)")
     raise InputError(f"--columns: {key}={value}: {source} has no column {value!r} (columns: "
-                     f"{', '.join(repr(n) for n in names)})")
+                     f"{_listed(names)})")
 
 
 def _label(sensor: str, unit: str, scale: Optional[float]) -> str:

@@ -275,3 +275,55 @@ def test_endless_devices_are_refused_in_their_first_chunk(device, fragment, argv
     assert done.returncode == 2, done.stderr
     assert done.stderr.startswith(f"ecompass: error: {device}: ") and fragment in done.stderr
     assert len(done.stderr.splitlines()) == 1
+
+
+# -- one stderr line on error, and a bounded one ----------------------------
+
+def _other_style_log(tmp_path, n=300):
+    """The simulation in another tool's column names (the reader prints
+    what it recognised on stderr)."""
+    sim = ecompass.simulate("ned", n=n, seed=4, orientations="uniform")
+    path = tmp_path / "other.csv"
+    rows = np.hstack([sim.accel_g, sim.mag_ut]).astype(float)
+    path.write_text("ax (g),ay (g),az (g),mx (uT),my (uT),mz (uT)\n"
+                    + "".join(",".join(f"{v:.6f}" for v in r) + "\n" for r in rows))
+    return path
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["heading", "--frame", "ned", "--calibration", "missing.json"], "missing.json"),
+    (["calibrate", "--accel-calibration", "missing.json"], "missing.json"),
+    (["hal", "detect", "--frame", "ned"], "--hemisphere"),  # checked after the log is read
+])
+def test_a_refused_run_on_another_style_of_log_prints_its_error_alone(argv, fragment, tmp_path,
+                                                                      capsys):
+    refused(run([*argv, _other_style_log(tmp_path)], capsys), fragment)
+
+
+def test_the_reader_summary_still_comes_first_when_the_run_goes_on(tmp_path, capsys):
+    path = _other_style_log(tmp_path)
+    code, out, err = run(["heading", "--frame", "ned", path], capsys)
+    assert code == 0 and err.splitlines() == [
+        f"ecompass: {path}: 300 rows, comma-delimited, header; accel ax (g),ay (g),az (g) in g "
+        "(header); mag mx (uT),my (uT),mz (uT) in uT (header)"]
+    code, out, err = run(["calibrate", "-o", tmp_path / "cal.json", path], capsys)
+    lines = err.splitlines()
+    assert code in (0, 1) and len(lines) >= 2
+    assert lines[0].startswith(f"ecompass: {path}: 300 rows") and lines[1].startswith(
+        "ecompass: model ")
+
+
+def test_an_error_naming_a_hundred_thousand_columns_lists_twenty(tmp_path, capsys):
+    path = tmp_path / "wide.csv"
+    n = 100_000
+    path.write_text(",".join(f"c{i}" for i in range(n)) + "\n" + ",".join(["1"] * n) + "\n")
+    code, out, err = run(["heading", "--frame", "ned", path], capsys)
+    refused((code, out, err), "'c0', 'c1'", f"and {n - 20} more")
+    assert len(err) < 1000
+
+
+def test_every_error_line_is_capped(tmp_path, capsys):
+    code, out, err = run(["heading", "--frame", "ned", "--columns", "x" * 100_000 + "=1",
+                          _other_style_log(tmp_path, n=5)], capsys)
+    refused((code, out, err), "--columns", "more characters)")
+    assert len(err) < 2100
