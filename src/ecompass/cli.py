@@ -22,8 +22,8 @@ from ecompass.cli_types import integer as _integer
 from ecompass.cli_types import nonneg, positive
 from ecompass.cli_types import number as _number
 from ecompass.compass import STATUS_NAMES, attitude
-from ecompass.csvio import (FLOAT32_FMT, check_rows, read_columns, read_header, read_text,
-                            write_csv)
+from ecompass.csvio import (FLOAT32_FMT, ascii_number, check_rows, read_columns, read_header,
+                            read_text, write_csv)
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
@@ -715,7 +715,8 @@ def _read_poses(source: str, text: str, header, channels: Sequence[str]) -> dict
             raise InputError(f"{source}: line {line}: unknown pose {pose!r} "
                              f"(expected {', '.join(POSES)})")
         try:
-            rows.setdefault(pose, []).append([float(row[c]) for c in channels])
+            rows.setdefault(pose, []).append([float(row[c]) if ascii_number(row[c]) else
+                                              float("") for c in channels])
         except (TypeError, ValueError):
             raise InputError(f"{source}: line {line}: non-numeric value") from None
     absent = [p for p in POSES if p not in rows]

@@ -7,6 +7,7 @@ import math
 import sys
 from typing import List
 
+from ecompass.csvio import ascii_number
 from ecompass.errors import InputError
 
 
@@ -14,7 +15,7 @@ def floats(text: str, count: int, option: str) -> List[float]:
     """``count`` comma-separated finite numbers of an option's text."""
     parts = [p for p in text.replace(" ", "").split(",")]
     try:
-        values = [float(p) for p in parts]
+        values = [float(p) if ascii_number(p) else float("") for p in parts]
     except ValueError:
         raise InputError(f"{option}: expected {count} comma-separated numbers, got {text!r}") from None
     if len(values) != count:
@@ -41,7 +42,7 @@ def integer(lo: int, hi: int):
     integers: out of range would wrap)."""
     def parse(text: str) -> int:
         try:
-            value = int(text.strip(), 10)
+            value = int(text.strip(), 10) if ascii_number(text) else None
         except ValueError:
             value = None
         if value is None or not lo <= value <= hi:
@@ -57,7 +58,7 @@ def number(lo: float, hi: float, lo_open: bool = False, what: str = ""):
     the message."""
     def parse(text: str) -> float:
         try:
-            value = float(text)
+            value = float(text) if ascii_number(text) else math.nan
         except ValueError:
             value = math.nan
         above = value > lo if lo_open else value >= lo

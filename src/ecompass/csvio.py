@@ -224,6 +224,13 @@ def _restore_handlers(previous: dict) -> None:
         signal.signal(sig, handler)
 
 
+def ascii_number(text: str) -> bool:
+    """False for text that float() and int() would read but is no ASCII
+    decimal number: Python also takes '1_0' and other scripts' digits
+    ('\u0661', '\uff14\uff10'); a file or an option means none of them."""
+    return text.isascii() and "_" not in text
+
+
 def read_header(path: PathLike, text: str) -> list:
     first = text.split("\n", 1)[0].lstrip("\ufeff").strip()
     if not first:

@@ -31,7 +31,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ecompass.csvio import check_unique_names
+from ecompass.csvio import ascii_number, check_unique_names
 from ecompass.errors import InputError
 
 SENSORS = ("accel", "mag")
@@ -321,6 +321,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     for r, (number, line) in enumerate(body):
         fields = _split(line, delimiter, source, number)
         numbers[r] = number
+        plain = ascii_number(line)  # else each used cell is checked
         if len(fields) != width:
             hint = " (a decimal comma?)" if len(fields) > width and delimiter == "," else ""
             raise InputError(f"{source}: line {number}: {len(fields)} fields, the "
@@ -333,7 +334,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
                 empty[r] = True
                 continue
             try:
-                values[r, i] = float(f)
+                values[r, i] = float(f) if plain or ascii_number(f) else float("")
             except ValueError:
                 label = f" ({names[i]!r})" if has_header else ""
                 raise InputError(f"{source}: line {number}, column {i + 1}{label}: not a "
@@ -345,7 +346,8 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         flags = [_split(line, delimiter, source, number)[k]
                  for number, line in body]
         try:
-            log.saturated = np.array([float(f or 0) != 0 for f in flags], dtype=bool)
+            log.saturated = np.array([float((f or "0") if ascii_number(f) else "") != 0
+                                      for f in flags], dtype=bool)
         except ValueError:
             raise InputError(f"{source}: column {k + 1} ('saturated'): not a number") from None
     if time_index is not None:
@@ -450,7 +452,7 @@ def _column_index(source, names, width, key, value) -> int:
         folded = [n.strip().lower() for n in names]
         if value.strip().lower() in folded:
             return folded.index(value.strip().lower())
-    if value.isdigit():
+    if value.isascii() and value.isdigit():
         i = int(value)
         if 1 <= i <= width:
             return i - 1
@@ -546,6 +548,8 @@ def heading_status(names: np.ndarray, saturated: Optional[np.ndarray]) -> np.nda
 def parse_raw_line(line: str) -> Optional[List[int]]:
     """The nine int16 counts of one ``Raw:`` line, or None when it is cut
     or garbled (streaming sources call this per line)."""
+    if not ascii_number(line):
+        return None
     try:
         vals = [int(f) for f in line[4:].split(",")]
     except ValueError:

@@ -327,3 +327,59 @@ def test_every_error_line_is_capped(tmp_path, capsys):
                           _other_style_log(tmp_path, n=5)], capsys)
     refused((code, out, err), "--columns", "more characters)")
     assert len(err) < 2100
+
+
+# -- numbers are ASCII decimal numbers --------------------------------------
+
+NOT_ASCII_NUMBERS = ["1_0", "\u0661", "\uff14\uff10", "1\u0660"]  # '1_0', Arabic-Indic, fullwidth
+
+
+@pytest.mark.parametrize("value", NOT_ASCII_NUMBERS)
+@pytest.mark.parametrize("option", ["--n", "--seed", "--field-ut", "--hard-iron-ut"])
+def test_options_take_only_ascii_decimal_numbers(option, value, capsys):
+    if option == "--hard-iron-ut":
+        value = f"{value},0,0"
+    argv = ["simulate", "--frame", "ned", option, value] + ([] if option == "--n" else
+                                                             ["--n", "5"])
+    refused(run(argv, capsys), repr(value))
+
+
+@pytest.mark.parametrize("value", NOT_ASCII_NUMBERS)
+def test_log_cells_take_only_ascii_decimal_numbers(value, tmp_path, capsys):
+    path = tmp_path / "cells.csv"
+    path.write_text(f"{SCHEMA6}\n{ROW6}\n0,0,1,{value},0,40\n", encoding="utf-8")
+    want = f"cells.csv: line 3, column 4 ('mag_x_ut'): not a number: {value!r}"
+    for command in (["heading", "--frame", "ned"], ["calibrate"]):
+        refused(run([*command, path], capsys), want)
+    refused(run(["heading", "--frame", "ned", "--follow", path], capsys), want)
+
+
+@pytest.mark.parametrize("value", NOT_ASCII_NUMBERS)
+def test_saturated_flags_and_poses_take_only_ascii_numbers(value, tmp_path, capsys):
+    path = tmp_path / "flags.csv"
+    path.write_text(f"{SCHEMA6},saturated\n{ROW6},0\n{ROW6},{value}\n", encoding="utf-8")
+    refused(run(["heading", "--frame", "ned", path], capsys), "'saturated'", "not a number")
+    poses = tmp_path / "poses.csv"
+    lines = ["pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"]
+    for i, pose in enumerate(["x_down", "x_up", "y_down", "y_up", "z_down", "z_up"]):
+        lines.append(f"{pose},{value if i == 2 else 1},0,0,20,0,40")
+    poses.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    refused(run(["hal", "solve", "--frame", "ned", poses], capsys), "line 4: non-numeric value")
+
+
+@pytest.mark.parametrize("value", NOT_ASCII_NUMBERS)
+def test_raw_lines_with_other_digits_are_malformed(value, tmp_path, capsys):
+    path = tmp_path / "raw.txt"
+    path.write_text("Raw:0,0,8192,0,0,0,200,0,400\n"
+                    f"Raw:0,0,8192,0,0,0,{value},0,400\n", encoding="utf-8")
+    code, out, err = run(["heading", "--frame", "ned", path], capsys)
+    assert code == 0 and len(out.splitlines()) == 2, err
+    assert "1 malformed Raw: lines skipped" in err
+
+
+def test_a_column_position_is_an_ascii_number(tmp_path, capsys):
+    path = tmp_path / "plain.txt"
+    path.write_text("0 0 1 20 0 40\n")
+    cols = "accel_x=1,accel_y=2,accel_z=3,mag_x=4,mag_y=5,mag_z=\u0666"
+    refused(run(["heading", "--frame", "ned", "--columns", cols, "--accel-unit", "g",
+                 "--mag-unit", "ut", path], capsys), "mag_z=\u0666")
