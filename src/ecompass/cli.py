@@ -22,8 +22,8 @@ from ecompass.cli_types import integer as _integer
 from ecompass.cli_types import nonneg, positive
 from ecompass.cli_types import number as _number
 from ecompass.compass import STATUS_NAMES, attitude
-from ecompass.csvio import (FLOAT32_FMT, ascii_number, check_rows, read_columns, read_header,
-                            read_text, write_csv)
+from ecompass.csvio import (FLOAT32_FMT, ascii_number, check_rows, csv_field, read_columns,
+                            read_header, read_text, write_csv)
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
@@ -550,7 +550,7 @@ def _run_heading(args: argparse.Namespace) -> int:
                                        log.saturated))
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
-        names.insert(0, log.time_name)
+        names.insert(0, csv_field(log.time_name))
         columns.insert(0, np.asarray(log.time_text, dtype=object))
         formats.insert(0, "%s")
     write_csv(args.output, names, columns, formats,

@@ -224,6 +224,14 @@ def _restore_handlers(previous: dict) -> None:
         signal.signal(sig, handler)
 
 
+def csv_field(text: str) -> str:
+    """A cell as written to CSV: quoted (RFC 4180) when it holds a comma, a
+    quote or a line end, as a name read from a quoted header may."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
 def ascii_number(text: str) -> bool:
     """False for text that float() and int() would read but is no ASCII
     decimal number: Python also takes '1_0' and other scripts' digits

@@ -65,7 +65,8 @@ def stream_heading(args, declination_deg=None) -> int:
 def _heading_header(parser, names, declination_deg) -> List[str]:
     """heading's output columns: the time as named, the angles, the true
     heading with a declination, the status."""
-    return (([parser.time_name] if parser.time_name else []) + names
+    from ecompass.csvio import csv_field
+    return (([csv_field(parser.time_name)] if parser.time_name else []) + names
             + (["true_heading_deg"] if declination_deg is not None else []) + ["status"])
 
 

@@ -383,3 +383,18 @@ def test_a_column_position_is_an_ascii_number(tmp_path, capsys):
     cols = "accel_x=1,accel_y=2,accel_z=3,mag_x=4,mag_y=5,mag_z=\u0666"
     refused(run(["heading", "--frame", "ned", "--columns", cols, "--accel-unit", "g",
                  "--mag-unit", "ut", path], capsys), "mag_z=\u0666")
+
+
+def test_a_quoted_time_name_holding_a_comma_stays_one_output_column(tmp_path, capsys):
+    rows = _phyphox_rows(5)
+    path = tmp_path / "t.csv"
+    path.write_text(PHYPHOX_HEADER.replace('"Time (s)"', '"Time (s, ""UTC"")"') + "\n"
+                    + "".join(",".join(r) + "\n" for r in rows), encoding="utf-8")
+    for extra in ([], ["--follow"]):
+        code, out, err = run(["heading", "--frame", "ned", *extra, path], capsys)
+        assert code == 0, err
+        import csv
+        table = list(csv.reader(io.StringIO(out)))
+        assert table[0][0] == 'Time (s, "UTC")' and table[0][1] == "roll_deg"
+        assert {len(r) for r in table} == {len(table[0])}
+        assert [r[0] for r in table[1:]] == [r[0] for r in rows]
