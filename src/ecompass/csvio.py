@@ -243,9 +243,17 @@ def read_header(path: PathLike, text: str) -> list:
     first = text.split("\n", 1)[0].lstrip("\ufeff").strip()
     if not first:
         raise InputError(f"{path}: empty file (expected a CSV header line)")
-    names = [name.strip() for name in first.split(",")]
+    names = [name.strip() for name in _fields(path, 1, first)]
     check_unique_names(path, names)
     return names
+
+
+def _fields(path: PathLike, number: int, line: str) -> list:
+    """The comma-separated fields of a line, RFC 4180 quoting read."""
+    if '"' not in line:
+        return line.split(",")
+    from ecompass.logs import _split  # the log reader's tokenizer: one rule for quotes
+    return _split(line, ",", str(path), number)
 
 
 def check_unique_names(path: PathLike, names: Sequence[str]) -> None:
@@ -269,7 +277,7 @@ def check_rows(path: PathLike, text: str, width: int) -> None:
         if counts[i] == width - 1:
             continue
         body = lines[i].split("#", 1)[0]
-        got = body.count(",") + 1
+        got = len(_fields(path, i + 1, body)) if '"' in body else body.count(",") + 1
         if not body.strip() or got == width:
             continue
         hint = " (a decimal comma?)" if got > width else ""

@@ -398,3 +398,19 @@ def test_a_quoted_time_name_holding_a_comma_stays_one_output_column(tmp_path, ca
         assert table[0][0] == 'Time (s, "UTC")' and table[0][1] == "roll_deg"
         assert {len(r) for r in table} == {len(table[0])}
         assert [r[0] for r in table[1:]] == [r[0] for r in rows]
+
+
+def test_a_quoted_six_pose_header_reads_as_unquoted(tmp_path, capsys):
+    lines = ["pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z",
+             "x_down,1,0,0,32,0,38", "x_up,-1,0,0,32,0,-38", "y_down,0,1,0,32,-38,0",
+             "y_up,0,-1,0,32,38,0", "z_down,0,0,1,32,0,38", "z_up,0,0,-1,-32,0,38"]
+    plain, quoted = tmp_path / "plain.csv", tmp_path / "quoted.csv"
+    plain.write_text("\n".join(lines) + "\n")
+    quoted.write_text(",".join(f'"{n}"' for n in lines[0].split(",")) + "\n"
+                      + "\n".join(f'"{r.split(",", 1)[0]}",{r.split(",", 1)[1]}'
+                                  for r in lines[1:]) + "\n")
+    for argv in (["hal", "solve", "--frame", "ned"], ["calibrate", "--sensor", "accel",
+                                                      "--counts-per-g", "1"]):
+        want = run([*argv, plain], capsys)
+        assert want[0] in (0, 1), want[2]
+        assert run([*argv, quoted], capsys)[:2] == want[:2]
