@@ -292,7 +292,18 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         if u is not None:
             units[sensor] = parse_unit(sensor, u)
     lines, comments = _data_lines(text)
-    if any(body.lstrip().startswith("Raw:") for _, body in lines):
+    raw = any(body.lstrip().startswith("Raw:") for _, body in lines)
+    if raw and not lines[0][1].lstrip().startswith("Raw:"):
+        # the first line decides, as for a stream: a CSV header (or row) the
+        # reader takes makes a CSV log, whose Raw: lines are rows of the wrong width
+        try:
+            read_log(source, lines[0][1], need=need, optional=optional, columns=columns,
+                     accel_unit=accel_unit, mag_unit=mag_unit, counts_per_g=counts_per_g,
+                     counts_per_ut=counts_per_ut, allow_unknown_units=allow_unknown_units)
+            raw = False
+        except InputError:
+            pass
+    if raw:
         log = _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns)
         log.n_comments = comments
         return log

@@ -282,7 +282,8 @@ class LineParser:
             return None
         if self.on_line is not None and self.on_line(text.strip()):
             return None  # taken by the caller
-        body = logs.strip_comment(text.lstrip("\ufeff"))
+        # a byte-order mark only at the very start, as a file's is
+        body = logs.strip_comment(text.lstrip("\ufeff") if self.line_no == 1 else text)
         if not body.strip():
             return None
         if self.mode is None:
@@ -322,7 +323,7 @@ class LineParser:
             if self._first_error is not None:
                 raise self._first_error
             raise InputError(f"{source_name}: no data (empty, or only comments)"
-                             if not self.line_no else self.unknown_format_message())
+                             if not self._undecided else self.unknown_format_message())
 
     def _decide(self, body: str) -> Optional[Sample]:
         if body.strip().startswith("Raw:"):

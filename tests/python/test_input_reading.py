@@ -414,3 +414,31 @@ def test_a_quoted_six_pose_header_reads_as_unquoted(tmp_path, capsys):
         want = run([*argv, plain], capsys)
         assert want[0] in (0, 1), want[2]
         assert run([*argv, quoted], capsys)[:2] == want[:2]
+
+
+RAW_LINE = "Raw:0,0,8192,0,0,0,200,0,400"
+READ_ALIKE = {
+    "crlf": f"{SCHEMA6}\r\n{ROW6}\r\n",
+    "cr-alone": f"{SCHEMA6}\r{ROW6}\r",
+    "no-final-line-end": f"{SCHEMA6}\n{ROW6}",
+    "a-byte-order-mark-at-the-start": f"\ufeff{SCHEMA6}\n{ROW6}\n",
+    "a-byte-order-mark-inside": f"{SCHEMA6}\n\ufeff{ROW6}\n",
+    "only-comments": "# a\n\n# b\n",
+    "blank-lines": "\n\n\n",
+    "raw-after-other-output": f"sketch v1\n{SCHEMA6}\n{RAW_LINE}\n",
+    "raw-after-a-csv-header": f"{SCHEMA6}\n{ROW6}\n{RAW_LINE}\n",
+    "a-second-header": f"{SCHEMA6}\n{ROW6}\n{SCHEMA6}\n",
+}
+
+
+@pytest.mark.parametrize("case", sorted(READ_ALIKE))
+def test_a_stream_gives_the_answer_of_the_whole_file(case, tmp_path, capsys):
+    path = tmp_path / "in.csv"
+    path.write_bytes(READ_ALIKE[case].encode())
+    whole = run(["heading", "--frame", "ned", path], capsys)
+    streamed = run(["heading", "--frame", "ned", "--follow", path], capsys)
+    assert streamed[0] == whole[0], (whole, streamed)
+    if whole[0] == 2:
+        assert streamed[2] == whole[2]
+    else:
+        assert streamed[1] == whole[1]
