@@ -442,3 +442,26 @@ def test_a_stream_gives_the_answer_of_the_whole_file(case, tmp_path, capsys):
         assert streamed[2] == whole[2]
     else:
         assert streamed[1] == whole[1]
+
+
+def test_a_long_line_in_many_chunks_is_searched_once(monkeypatch):
+    """The line-end search sees each byte once (it saw the kept partial line
+    again with every chunk: quadratic in the line's length)."""
+    from ecompass import sources
+    searched = []
+
+    class Counting:
+        def split(self, data):
+            searched.append(len(data))
+            return sources.re.compile(rb"\r\n|\r|\n").split(data)
+
+    monkeypatch.setattr(sources, "_LINE_END", Counting())
+    p = sources.LineParser("<test>", need=("accel", "mag"), strict=True)
+    chunk = b"7" * 1000
+    assert p.feed(SCHEMA6.encode() + b"\n") == []
+    for _ in range(1000):  # a 10^6-byte line, under the bound
+        assert p.feed(chunk) == []
+    with pytest.raises(ecompass.InputError, match="<test>: line 2: 1 fields, the header has 6"):
+        p.feed(b"\n")
+        p.finish()
+    assert sum(searched) <= 1_000_000 + 1000 + len(SCHEMA6) + 1
