@@ -29,6 +29,21 @@ def pose_angles(frame, pose):
     axes[b] = NORTH[frame]
     c = 3 - a - b
     axes[c] = np.cross(axes[(c + 1) % 3], axes[(c + 2) % 3])  # right-handed
+    return axes_angles(frame, axes)
+
+
+def tilt_angles(frame):
+    """Euler angles of the tilted pose: product x and z both 45 deg below
+    horizontal, y pointing south (right-handed: x = (E + D)/sqrt 2, z = (D - E)/sqrt 2)."""
+    down, north = np.array(DOWN[frame], float), np.array(NORTH[frame], float)
+    east = np.cross(down, north)
+    axes = np.array([(east + down) / np.sqrt(2), -north, (down - east) / np.sqrt(2)])
+    return axes_angles(frame, axes)
+
+
+def axes_angles(frame, axes):
+    """The frame's (roll, pitch, yaw) of a device whose axes (rows) are
+    given in earth coordinates."""
     r = axes  # rows: device axes in earth coordinates -> R earth->device
     seq, order, signs = {"ned": ("ZYX", (2, 1, 0), (1, 1, 1)),
                          "android": ("ZYX", (2, 0, 1), (-1, -1, -1)),
@@ -52,13 +67,17 @@ class _quiet:
         self._w.__exit__(*exc)
 
 
-def pose_readings(frame, accel_map, mag_map, incl, seed):
-    angles = np.array([pose_angles(frame, p) for p in hal.POSES])
+def pose_readings(frame, accel_map, mag_map, incl, seed, tilt=False):
+    """{pose: raw counts (accel, mag)} of the six poses (and "tilt": the
+    tilted pose, when ``tilt``) of a board with these mappings."""
+    names = list(hal.POSES) + (["tilt"] if tilt else [])
+    angles = np.array([tilt_angles(frame) if p == "tilt" else pose_angles(frame, p)
+                       for p in names])
     sim = ecompass.simulate(frame, roll_deg=angles[:, 0], pitch_deg=angles[:, 1],
                             yaw_deg=angles[:, 2], inclination_deg=incl,
                             hard_iron_ut=(300, -250, 180), accel_noise_g=0.01,
                             mag_noise_ut=0.5, seed=seed, accel_hal=accel_map, mag_hal=mag_map)
-    return {p: np.r_[sim.accel_counts[i], sim.mag_counts[i]] for i, p in enumerate(hal.POSES)}
+    return {p: np.r_[sim.accel_counts[i], sim.mag_counts[i]] for i, p in enumerate(names)}
 
 
 def test_pose_angles_put_the_axis_vertical():
@@ -256,3 +275,211 @@ def test_simulate_hal_option_in_cli(capsys):
     assert main(["simulate", "--frame", "ned", "--n", "3", "--accel-hal", "-y,+x,+z"]) == 0
     assert main(["simulate", "--frame", "ned", "--n", "3", "--accel-hal", "+y,+y,+z"]) == 2
     assert "twice" in capsys.readouterr().err
+
+
+def _negated(mapping, axes):
+    """The mapping with the entries of product ``axes`` negated (written
+    here from the definition: entry i gives product axis i)."""
+    return [("-" if m[0] == "+" else "+") + m[1] if "xyz"[i] in axes else m
+            for i, m in enumerate(mapping)]
+
+
+def _swap_labels(poses, axis, cols=slice(0, 6)):
+    down, up = poses[f"{axis}_down"].copy(), poses[f"{axis}_up"].copy()
+    poses[f"{axis}_down"][cols], poses[f"{axis}_up"][cols] = up[cols], down[cols]
+
+
+@pytest.mark.parametrize("swapped", "xyz")
+def test_one_swapped_pair_names_every_candidate_pair_and_its_mappings(swapped, tmp_path, capsys):
+    """Relabelling any one pair makes both mirrors proper: the refusal names
+    all three pairs with the mappings each gives (the truth among them),
+    says the six poses cannot tell them apart, exit 2, one line."""
+    accel_map, mag_map = ["-y", "+x", "+z"], ["+z", "-y", "+x"]
+    poses = pose_readings("ned", accel_map, mag_map, 60.0, seed=11)
+    _swap_labels(poses, swapped)
+    path = tmp_path / "poses.csv"
+    _write_poses(path, poses)
+    assert main(["hal", "solve", "--frame", "ned", str(path)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "cannot tell" in err, err
+    for axis in "xyz":
+        # relabelling `axis` undoes the swap of `swapped` in both sensors: the
+        # truth with both entries negated (none when they are the same axis)
+        flipped = {axis, swapped} if axis != swapped else set()
+        want = (f"relabelling {axis}_down and {axis}_up gives accel "
+                f"{','.join(_negated(accel_map, flipped))}, mag {','.join(_negated(mag_map, flipped))}")
+        assert want in err, (want, err)
+    with pytest.raises(hal.SwappedLabels) as info:
+        hal.solve("ned", poses)
+    truth = [c for c in info.value.candidates if c["accel"] == accel_map and c["mag"] == mag_map]
+    assert [c["axis"] for c in truth] == [swapped]
+
+
+@pytest.mark.parametrize("sensor", ["accel", "mag"])
+def test_one_sensor_swapped_pair_names_every_candidate_for_that_sensor(sensor, tmp_path, capsys):
+    """One sensor a mirror one sign away from the other: every pair of that
+    sensor is a candidate, its mapping each named."""
+    same = ["+y", "-x", "+z"]
+    poses = pose_readings("ned", same, same, 60.0, seed=12)
+    _swap_labels(poses, "z", slice(0, 3) if sensor == "accel" else slice(3, 6))
+    path = tmp_path / "poses.csv"
+    _write_poses(path, poses)
+    assert main(["hal", "solve", "--frame", "ned", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ecompass: error: {sensor}:") and "cannot tell" in err, err
+    for axis in "xyz":
+        flipped = {axis, "z"} if axis != "z" else set()
+        assert (f"relabelling {axis}_down and {axis}_up gives {sensor} "
+                f"{','.join(_negated(same, flipped))}") in err, err
+
+
+def _to_sensor(mapping, product):
+    """Sensor channels of product-axis readings: product i = sign_i *
+    sensor[channel_i], so sensor[channel_i] = sign_i * product i."""
+    out = np.empty_like(product)
+    for i, m in enumerate(mapping):
+        out[:, "xyz".index(m[1])] = product[:, i] * (1 if m[0] == "+" else -1)
+    return out
+
+
+def test_simulated_misaligned_board_reads_in_the_sensor_axes_in_every_column():
+    kw = dict(n=300, seed=5, orientations="uniform", hard_iron_ut=(30, -20, 10),
+              mag_noise_ut=0.3, accel_noise_g=0.003)
+    aligned = ecompass.simulate("ned", **kw)
+    acc_map, mag_map = ["+z", "+x", "+y"], ["-y", "+x", "+z"]
+    sim = ecompass.simulate("ned", accel_hal=acc_map, mag_hal=mag_map, **kw)
+    np.testing.assert_array_equal(sim.accel_g, _to_sensor(acc_map, aligned.accel_g))
+    np.testing.assert_array_equal(sim.mag_ut, _to_sensor(mag_map, aligned.mag_ut))
+    np.testing.assert_array_equal(sim.accel_counts, _to_sensor(acc_map, aligned.accel_counts))
+    np.testing.assert_array_equal(sim.mag_counts, _to_sensor(mag_map, aligned.mag_counts))
+    for name in ("roll_deg", "pitch_deg", "yaw_deg", "heading_deg"):  # the device's
+        np.testing.assert_array_equal(getattr(sim, name), getattr(aligned, name))
+
+
+def test_simulate_mag_hal_csv_is_detected_and_undone_by_the_readers(tmp_path, capsys):
+    """A simulated misaligned magnetometer: hal detect on the CSV as written
+    names the mapping, and heading with the same --mag-hal gives the truth."""
+    path = tmp_path / "mis.csv"
+    assert main(["simulate", "--frame", "ned", "--n", "500", "--orientations", "uniform",
+                 "--seed", "3", "--mag-hal", "-y,+x,+z", "--mag-noise-ut", "0.3",
+                 "--accel-noise-g", "0.003", "-o", str(path)]) == 0
+    capsys.readouterr()
+    assert main(["hal", "detect", str(path)]) == 0
+    assert json.loads(capsys.readouterr().out)["mag"] == ["-y", "+x", "+z"]
+    main(["inspect", "--json", str(path)])  # its exit says whether the log is usable: not here
+    assert json.loads(capsys.readouterr().out)["axes"]["mag"] == ["-y", "+x", "+z"]
+    truth = np.genfromtxt(path, delimiter=",", names=True)["heading_deg"]
+    for hal_args, close in (([], False), (["--mag-hal", "-y,+x,+z"], True)):
+        out = tmp_path / "h.csv"
+        assert main(["heading", "--frame", "ned", *hal_args, str(path), "-o", str(out)]) == 0
+        got = np.genfromtxt(out, delimiter=",", names=True)["heading_deg"]
+        err = np.abs((got - truth + 180) % 360 - 180)
+        assert bool(np.percentile(err, 90) < 3.0) is close, np.percentile(err, 90)
+
+
+SIX_POSE_MAPS = {"ned": (["+y", "-x", "+z"], ["-x", "-y", "+z"]),
+                 "android": (["-z", "+x", "-y"], ["+y", "+z", "+x"]),
+                 "win8": (["+x", "-z", "+y"], ["-z", "-y", "-x"])}
+
+
+def _simulate_six_pose(path, frame, accel_map=None, mag_map=None, extra=()):
+    argv = ["simulate", "--frame", frame, "--motion", "six-pose", "--hold-s", "2",
+            "--duration-s", "20", "--odr-hz", "50", "--seed", "4", "--hard-iron-ut", "30,-20,40",
+            "--mag-noise-ut", "0.3", "--accel-noise-g", "0.003", *extra, "-o", str(path)]
+    if accel_map:
+        argv += ["--accel-hal", ",".join(accel_map), "--mag-hal", ",".join(mag_map)]
+    assert main(argv) == 0
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("live", [False, True], ids=["file", "live"])
+def test_simulated_six_pose_board_gives_back_its_mappings(frame, live, tmp_path, capsys):
+    """simulate --motion six-pose, then hal solve (or hal solve --live on the
+    same CSV, a board streaming the procedure): the mappings it was given."""
+    accel_map, mag_map = SIX_POSE_MAPS[frame]
+    assert hal.is_proper(accel_map) and hal.is_proper(mag_map)
+    path = tmp_path / "six.csv"
+    _simulate_six_pose(path, frame, accel_map, mag_map)
+    header = path.read_text().split("\n", 1)[0].split(",")
+    assert header[-1] == "pose"
+    capsys.readouterr()
+    assert main(["hal", "solve", "--frame", frame, *(["--live"] if live else []), str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["accel"] == accel_map and out["mag"] == mag_map
+
+
+def test_six_pose_labels_name_the_axis_that_points_down():
+    """The pose column, checked against the gravity the simulated
+    accelerometer reads: +1 g (gravity-positive) on the axis pointing down."""
+    from ecompass import motion
+    for frame in FRAMES:
+        tr = motion.trajectory("six-pose", frame=frame, duration_s=14, odr_hz=25, hold_s=1.0)
+        sim = motion.simulate(tr, seed=1)
+        held = sim.pose != ""
+        assert set(sim.pose[held]) == set(hal.POSES)
+        assert list(dict.fromkeys(sim.pose[held])) == list(hal.POSES)  # in the note's order
+        down = 1.0 if frame != "android" else -1.0
+        for pose in hal.POSES:
+            a = "xyz".index(pose[0])
+            want = down * (1 if pose.endswith("down") else -1)
+            np.testing.assert_allclose(sim.accel_g[sim.pose == pose, a], want, atol=1e-5)
+        # moving between poses: not labelled
+        turning = np.flatnonzero(~held)
+        assert turning.size >= 5 * 25 - 5
+
+
+def test_calibrate_accel_reads_a_simulated_six_pose_csv(tmp_path, capsys):
+    """The accelerometer's offset and scale from the simulated six poses:
+    the bias and scale error it was given (gain = 1 / (1 + s))."""
+    bias, scale = np.array([0.03, -0.02, 0.01]), np.array([0.02, -0.01, 0.015])
+    path = tmp_path / "six.csv"
+    _simulate_six_pose(path, "ned", extra=["--accel-bias-g", ",".join(map(str, bias)),
+                                           "--accel-scale-error", ",".join(map(str, scale))])
+    capsys.readouterr()
+    assert main(["calibrate", "--sensor", "accel", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(out["offset_g"], bias, atol=1e-3)
+    np.testing.assert_allclose(np.diag(out["gain"]), 1 / (1 + scale), atol=1e-3)
+
+
+def test_cross_talk_without_a_pose_to_blame_reads_as_a_sentence():
+    poses = pose_readings("ned", ["+x", "+y", "+z"], ["+x", "+y", "+z"], 60.0, seed=2)
+    poses["x_up"][4] += 300.0  # the magnetometer's y changes with x's turn: cross-talk
+    with pytest.raises(InputError) as info:
+        hal.solve("ned", poses)
+    assert str(info.value) == ("mag: the poses look wrong: other channels change too much "
+                               "between opposite poses")
+
+
+@pytest.mark.parametrize("command", ["hal", "accel"])
+def test_six_pose_file_with_comments_before_the_header(tmp_path, capsys, command):
+    lines, a, b = _pose_lines()
+    lines[:0] = ["# six poses, recorded 2026-12-22", "", "# counts, 4096 per g"]
+    assert _run_pose_file(tmp_path, lines, command)[0] == 0
+    out = json.loads(capsys.readouterr().out)
+    if command == "hal":
+        assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
+    else:
+        np.testing.assert_allclose(out["offset_g"], b, atol=1e-5)
+
+
+@pytest.mark.parametrize("command", ["hal", "accel"])
+def test_six_pose_file_with_an_unbalanced_quote_names_the_line_only(tmp_path, capsys, command):
+    lines, _, _ = _pose_lines()
+    lines[3] = '"' + lines[3]
+    code, path = _run_pose_file(tmp_path, lines, command)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert err.startswith(f"ecompass: error: {path}: line 4: unknown pose"), err
+    assert "z_up," not in err  # no later line's text
+
+
+def test_six_pose_file_quoted_cells_are_read():
+    from ecompass.cli import _read_poses
+    lines, _, _ = _pose_lines()
+    quoted = [lines[0]] + ['"{}",{}'.format(*ln.split(",", 1)) for ln in lines[1:]]
+    plain = _read_poses("<p>", "\n".join(lines), ("accel", "mag"))[0]
+    got = _read_poses("<q>", "\n".join(quoted), ("accel", "mag"))[0]
+    for pose in hal.POSES:
+        np.testing.assert_array_equal(got[pose], plain[pose])
