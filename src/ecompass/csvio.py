@@ -252,8 +252,8 @@ def _fields(path: PathLike, number: int, line: str) -> list:
     """The comma-separated fields of a line, RFC 4180 quoting read."""
     if '"' not in line:
         return line.split(",")
-    from ecompass.logs import _split  # the log reader's tokenizer: one rule for quotes
-    return _split(line, ",", str(path), number)
+    from ecompass.logs import split_fields  # the log reader's tokenizer: one rule for quotes
+    return split_fields(line, ",", str(path), number)
 
 
 def check_unique_names(path: PathLike, names: Sequence[str]) -> None:

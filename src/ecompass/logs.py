@@ -204,7 +204,8 @@ _FIELD = {d: re.compile(r"[%s]*(?:%s[%s]*|([^\"%s]*))(%s|$)"
 _FIELD[None] = re.compile(r'(?:%s|([^\s"]+))(\s+|$)' % _QUOTED)
 
 
-def _split(line: str, delimiter: Optional[str], source: str = "", number: int = 0) -> List[str]:
+def split_fields(line: str, delimiter: Optional[str], source: str = "",
+                 number: int = 0) -> List[str]:
     """The fields of a line, trimmed; RFC 4180 quoting is read (a quoted
     field may hold the delimiter, '#' and doubled quotes). ``source`` and
     ``number`` name the line in the message of a malformed quote."""
@@ -311,7 +312,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         raise InputError(f"{source}: no data (empty, or only comments)")
     first_no, first = lines[0]
     delimiter = _detect_delimiter(first)
-    names = _split(first, delimiter, source, first_no)
+    names = split_fields(first, delimiter, source, first_no)
     has_header = any(f and not _NUMBER.match(f) for f in names)
     width = len(names)
     if has_header:
@@ -330,7 +331,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     numbers = np.empty(len(body), dtype=np.int64)
     empty = np.zeros(len(body), dtype=bool)
     for r, (number, line) in enumerate(body):
-        fields = _split(line, delimiter, source, number)
+        fields = split_fields(line, delimiter, source, number)
         numbers[r] = number
         plain = ascii_number(line)  # else each used cell is checked
         if len(fields) != width:
@@ -354,7 +355,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     log.n_empty = int(empty.sum())
     if has_header and "saturated" in names:  # the project schema's flag column
         k = names.index("saturated")
-        flags = [_split(line, delimiter, source, number)[k]
+        flags = [split_fields(line, delimiter, source, number)[k]
                  for number, line in body]
         try:
             log.saturated = np.array([float((f or "0") if ascii_number(f) else "") != 0

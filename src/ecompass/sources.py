@@ -327,7 +327,7 @@ class LineParser:
 
     def _decide(self, body: str) -> Optional[Sample]:
         if body.strip().startswith("Raw:"):
-            self.mode = "raw"  # as in a file: a Raw: line anywhere makes it Raw: lines
+            self.mode = "raw"  # as in a file: other output before a Raw: line is skipped
             self._first_error = None
             return self._parse(body)
         if self._first_error is not None:  # strict: only a Raw: line can still decide
