@@ -319,6 +319,8 @@ def read_text(path: PathLike) -> str:
     /dev/zero and /dev/urandom are refused in their first chunk)."""
     import codecs
 
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"path: expected a file name, got {type(path).__name__}")
     name = "<stdin>" if str(path) == "-" else str(path)
     try:
         if str(path) == "-":
