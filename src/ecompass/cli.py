@@ -22,8 +22,8 @@ from ecompass.cli_types import integer as _integer
 from ecompass.cli_types import nonneg, positive
 from ecompass.cli_types import number as _number
 from ecompass.compass import STATUS_NAMES, attitude
-from ecompass.csvio import (FLOAT32_FMT, check_unique_names, read_columns, read_text,
-                            write_csv)
+from ecompass.csvio import (FLOAT32_FMT, ascii_number, check_unique_names, csv_field,
+                            read_columns, read_text, write_csv)
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
@@ -197,7 +197,8 @@ def _build_parser() -> argparse.ArgumentParser:
         "Solve the tilt-compensated eCompass for every row of a CSV in the "
         "project's schema: roll, pitch, yaw and heading in the frame's ranges, "
         "inclination and field strength, with a status per row (ok, free_fall, "
-        "no_field, field_parallel, nonfinite; NaN outputs when not ok). Reads "
+        "no_field, field_parallel, nonfinite, saturated: flagged by the log; NaN "
+        "outputs when not ok). Reads "
         "accel_*_g and mag_*_ut, or the *_counts columns when the float ones "
         "are absent.",
         ["ecompass simulate --frame ned --n 100 | ecompass heading --frame ned -",
@@ -478,21 +479,42 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=False):
+def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=False,
+              text: Optional[str] = None):
     """The input log read as docs/logs.md says, its HAL mappings applied;
-    what was recognised is one stderr line unless it is the project's schema."""
+    what was recognised is one stderr line unless it is the project's schema.
+    ``text``: the input already read (standard input can be read only once)."""
     from ecompass import logs
 
     source = "<stdin>" if args.input == "-" else args.input
-    text = read_text(args.input)
+    if text is None:
+        text = read_text(args.input)
     options = logs.command_options(args)
     hal = options.pop("accel_hal"), options.pop("mag_hal")
     log = logs.read_log(source, text, need=need, optional=optional,
                         allow_unknown_units=allow_unknown_units, **options)
     logs.apply_hal(log, *hal)
     if not log.plain_schema and args.command != "inspect":
-        print(_one_line(f"ecompass: {log.summary()}"), file=sys.stderr)
+        _note(args, _one_line(f"ecompass: {log.summary()}"))
     return log
+
+
+def _note(args: argparse.Namespace, line: str) -> None:
+    """A stderr line printed when the command goes on (before its next
+    line, or at its end): a run refused later prints its error line alone."""
+    args.notes = getattr(args, "notes", []) + [line]
+
+
+def _flush_notes(args: argparse.Namespace) -> None:
+    for line in getattr(args, "notes", ()):
+        print(line, file=sys.stderr)
+    args.notes = []
+
+
+def _say(args: argparse.Namespace, line: str) -> None:
+    """One stderr line, after the notes before it."""
+    _flush_notes(args)
+    print(line, file=sys.stderr)
 
 
 def _streaming(args) -> bool:
@@ -545,8 +567,11 @@ def _run_heading(args: argparse.Namespace) -> int:
             raise InputError("-o: a streamed heading goes to standard output (or a pipe)")
         from ecompass.live import stream_heading
         return stream_heading(args, declination_deg, status_names)
+    from ecompass import logs
+
     log = _read_log(args, ("accel", "mag"))
-    att = attitude(args.frame, log.accel, log.mag, calibration=args.calibration,
+    att = attitude(args.frame, log.accel, logs.unsaturated_mag(log.mag, log.saturated),
+                   calibration=args.calibration,
                    declination_deg=declination_deg, accel_calibration=args.accel_calibration)
     names = ["roll_deg", "pitch_deg", "yaw_deg", "heading_deg", "inclination_deg", "field_ut"]
     columns = [getattr(att, n) for n in names]
@@ -556,10 +581,11 @@ def _run_heading(args: argparse.Namespace) -> int:
         columns.append(att.true_heading_deg)
         formats.append(FLOAT32_FMT)
     names.append("status")
-    columns.append(np.asarray(status_names, dtype=object)[att.status])
+    columns.append(logs.heading_status(np.asarray(status_names, dtype=object)[att.status],
+                                       log.saturated))
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
-        names.insert(0, log.time_name)
+        names.insert(0, csv_field(log.time_name))
         columns.insert(0, np.asarray(log.time_text, dtype=object))
         formats.insert(0, "%s")
     write_csv(args.output, names, columns, formats,
@@ -595,7 +621,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     if reference is not None:
         measured = (f"; measured dip {result.dip_deg:.2f} deg" if result.aided and
                     result.dip_deg is not None and math.isfinite(result.dip_deg) else "")
-        print(f"ecompass: {cli_sensors.describe(reference)}{measured}", file=sys.stderr)
+        _say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
     return _emit_calibration(args, result)
 
 
@@ -626,20 +652,19 @@ def _run_calibrate_accel(args) -> int:
             scale = args.counts_per_g if args.counts_per_g is not None else COUNTS_PER_G
         result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
-        log = _read_log(args, ("accel",))
+        log = _read_log(args, ("accel",), text=text)
         result = calibrate_accel(log.accel, static_window=args.static_window,
                                  model=_ACCEL_MODELS[args.model])
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
-        print(f"ecompass: no accelerometer calibration written: {verdict}", file=sys.stderr)
+        _say(args, f"ecompass: no accelerometer calibration written: {verdict}")
         return EXIT_FAIL
     if _refuse_unaccepted(args, result.model, verdict, result.accepted):
         return EXIT_FAIL
     _emit(args, export(result, args.format))
     if (args.output is not None and args.output != "-") or not result.accepted:
-        print(f"ecompass: accelerometer model {result.model}, {verdict}; fit error "
-              f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %",
-              file=sys.stderr)
+        _say(args, f"ecompass: accelerometer model {result.model}, {verdict}; fit error "
+                   f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %")
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
@@ -648,8 +673,8 @@ def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
     without --force: JSON carries its verdict, a header would not be read."""
     if accepted or args.format == "json" or args.force:
         return False
-    print(f"ecompass: no {args.format} export written: model {model} {verdict} "
-          "(--force writes it marked NOT ACCEPTED)", file=sys.stderr)
+    _say(args, f"ecompass: no {args.format} export written: model {model} {verdict} "
+               "(--force writes it marked NOT ACCEPTED)")
     return True
 
 
@@ -658,8 +683,7 @@ def _emit_calibration(args, result) -> int:
     written) or is a firmware export of a refused fit without --force."""
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
-        print(f"ecompass: no calibration written: {verdict}; " + "; ".join(result.advice),
-              file=sys.stderr)
+        _say(args, f"ecompass: no calibration written: {verdict}; " + "; ".join(result.advice))
         return EXIT_FAIL
     if _refuse_unaccepted(args, result.model, verdict, result.accepted):
         return EXIT_FAIL
@@ -667,19 +691,19 @@ def _emit_calibration(args, result) -> int:
     if (args.output is not None and args.output != "-") or not result.accepted:
         dropped = (f"; {result.n_dropped} row{'' if result.n_dropped == 1 else 's'} dropped "
                    "(non-finite in float32, or saturated)" if result.n_dropped else "")
-        print(f"ecompass: model {result.model}, {verdict}; fit error {result.fit_error_pct:.2f} %, "
-              f"coverage {result.coverage_pct:.0f} %, heading sigma {result.heading_sigma_deg:.2f} deg"
-              f"{dropped}", file=sys.stderr)
+        _say(args, f"ecompass: model {result.model}, {verdict}; fit error "
+                   f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %, heading "
+                   f"sigma {result.heading_sigma_deg:.2f} deg{dropped}")
         for line in result.advice:
-            print(f"ecompass: {line}", file=sys.stderr)
+            _say(args, f"ecompass: {line}")
         if result.candidates:
             best = result.candidates[0]
             if best["reasons"]:
-                print(f"ecompass: closest to acceptance: model {best['model']} "
-                      f"({'; '.join(best['advice'])})", file=sys.stderr)
+                _say(args, f"ecompass: closest to acceptance: model {best['model']} "
+                           f"({'; '.join(best['advice'])})")
             else:  # a forced model refused, beside one that passes
-                print(f"ecompass: closest to acceptance: model {best['model']}, accepted on "
-                      f"these samples (--model {best['model']})", file=sys.stderr)
+                _say(args, f"ecompass: closest to acceptance: model {best['model']}, "
+                           f"accepted on these samples (--model {best['model']})")
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
@@ -717,7 +741,7 @@ def _pose_header(source: str, text: str):
     for i, line in enumerate(lines):
         body = line.split("#", 1)[0].strip()
         if body:
-            names = [name.strip() for name in body.split(",")]
+            names = [_cell(name) for name in body.split(",")]
             check_unique_names(source, names)
             return i, names
     raise InputError(f"{source}: empty file (expected a CSV header line)")
@@ -776,7 +800,9 @@ def _read_poses(source: str, text: str, sensors: Sequence[str]):
             raise InputError(f"{source}: line {i}: unknown pose {shown!r} "
                              f"(expected {', '.join(POSES)})")
         try:
-            rows.setdefault(pose, []).append([float(_cell(fields[k])) for k in want])
+            cells = [_cell(fields[k]) for k in want]
+            rows.setdefault(pose, []).append([float(c) if ascii_number(c) else float("")
+                                              for c in cells])
         except ValueError:
             raise InputError(f"{source}: line {i}: non-numeric value") from None
     absent = [p for p in POSES if p not in rows]
@@ -818,7 +844,7 @@ def _run_hal_detect(args: argparse.Namespace) -> int:
         raise InputError("--frame and --hemisphere go together (they give the sign of the dip)")
     result = hal.detect(accel, mag, frame=args.frame, hemisphere=args.hemisphere)
     if result["mag"] is None and args.format == "c":  # nothing to write: no mapping was found
-        print(f"ecompass: hal detect: undetermined: {result['reason']}", file=sys.stderr)
+        _say(args, f"ecompass: hal detect: undetermined: {result['reason']}")
         return EXIT_FAIL
     out = (hal.to_c("EC_MAG_TO_ACCEL_HAL", result["mag"]) if args.format == "c"
            else json.dumps(result, indent=2, allow_nan=False) + "\n")
@@ -929,6 +955,17 @@ def _one_line(text: str) -> str:
     return printable(text)
 
 
+#: The longest error line: a message quoting input (a header of 10^6
+#: names) stays readable; its start says what is wrong.
+MAX_MESSAGE_CHARS = 2000
+
+
+def _cap(line: str) -> str:
+    if len(line) <= MAX_MESSAGE_CHARS:
+        return line
+    return f"{line[:MAX_MESSAGE_CHARS]}... ({len(line) - MAX_MESSAGE_CHARS} more characters)"
+
+
 def _quiet_stdout() -> None:
     """After a closed pipe: point standard output at /dev/null, so that the
     final flush at exit cannot fail again (and print an 'Exception ignored')."""
@@ -946,9 +983,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         args = _build_parser().parse_args(_join_negative_lists(argv))
-        return args.run(args)
+        code = args.run(args)
+        _flush_notes(args)
+        return code
     except InputError as exc:
-        print(_one_line(f"ecompass: error: {exc}"), file=sys.stderr)
+        print(_cap(_one_line(f"ecompass: error: {exc}")), file=sys.stderr)
         return EXIT_USAGE
     except MemoryError:
         print("ecompass: error: not enough memory for this request", file=sys.stderr)

@@ -16,6 +16,8 @@ Recognised:
   a unit in ``()``, ``[]`` or after ``_``; a time column ``time``, ``t``,
   ``timestamp`` with an optional unit;
 - delimiters comma, semicolon, tab or runs of blanks (from the first line),
+  RFC 4180 quoting (``"Time (s)","Acceleration x (m/s^2)"``: a quoted field
+  may hold the delimiter, ``#`` or a doubled quote, not a line end),
   ``#`` comments, blank lines, empty fields (NaN: the row is counted);
 - header-less files, with ``columns`` naming the columns by position;
 - MotionCal's serial lines ``Raw:ax,ay,az,gx,gy,gz,mx,my,mz`` (int16
@@ -29,7 +31,7 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ecompass.csvio import check_unique_names
+from ecompass.csvio import ascii_number, check_unique_names
 from ecompass.errors import InputError
 
 SENSORS = ("accel", "mag")
@@ -192,13 +194,67 @@ def parse_columns(text: Optional[str]) -> Dict[str, str]:
     return out
 
 
-def _split(line: str, delimiter: Optional[str]) -> List[str]:
+#: A quoted field (RFC 4180: a quote inside it is doubled).
+_QUOTED = r'"((?:[^"]|"")*)"'
+#: One field and what ends it, per delimiter: blanks around a field are
+#: trimmed (as unquoted fields are), so the blanks exclude the delimiter.
+_FIELD = {d: re.compile(r"[%s]*(?:%s[%s]*|([^\"%s]*))(%s|$)"
+                        % (blanks, _QUOTED, blanks, re.escape(d), re.escape(d)))
+          for d, blanks in ((",", " \t"), (";", " \t"), ("\t", " "))}
+_FIELD[None] = re.compile(r'(?:%s|([^\s"]+))(\s+|$)' % _QUOTED)
+
+
+def split_fields(line: str, delimiter: Optional[str], source: str = "",
+                 number: int = 0) -> List[str]:
+    """The fields of a line, trimmed; RFC 4180 quoting is read (a quoted
+    field may hold the delimiter, '#' and doubled quotes). ``source`` and
+    ``number`` name the line in the message of a malformed quote."""
+    if '"' in line:
+        return _split_quoted(line, delimiter, f"{source}: line {number}")
     if delimiter is None:
         return line.split()
     return [f.strip() for f in line.split(delimiter)]
 
 
+def _split_quoted(line: str, delimiter: Optional[str], where: str) -> List[str]:
+    pattern = _FIELD[delimiter]
+    text = line.strip() if delimiter is None else line
+    out: List[str] = []
+    pos = 0
+    while True:
+        m = pattern.match(text, pos)
+        if m is None:
+            what = ("a quote is not closed (a quoted field spanning lines is not read)"
+                    if text.count('"') % 2 else
+                    "a quote inside an unquoted field, or text after a closing quote")
+            raise InputError(f"{where}: {what}")
+        quoted, plain, end = m.group(1), m.group(2), m.group(3)
+        out.append(quoted.replace('""', '"') if quoted is not None else plain.strip())
+        if not end:
+            return out
+        pos = m.end()
+
+
+def _unquoted(line: str) -> str:
+    """The line without its quoted fields (where a delimiter or '#' counts)."""
+    return re.sub(_QUOTED, "", line) if '"' in line else line
+
+
+def strip_comment(line: str) -> str:
+    """The line up to its first '#' outside quotes (the rest is a comment)."""
+    cut = line.find("#")
+    if cut < 0:
+        return line
+    if '"' in line:
+        for m in re.finditer("#", line):
+            if line.count('"', 0, m.start()) % 2 == 0:
+                return line[:m.start()]
+        return line
+    return line[:cut]
+
+
 def _detect_delimiter(line: str) -> Optional[str]:
+    line = _unquoted(line)
     for d in (";", "\t", ","):
         if d in line:
             return d
@@ -211,7 +267,7 @@ def _data_lines(text: str):
     out, comments = [], 0
     # CR alone ends lines too: MotionCal's sketches print CR
     for number, line in enumerate(_LINE_END.split(text.lstrip("\ufeff")), start=1):
-        body = line.split("#", 1)[0]
+        body = strip_comment(line)
         if not body.strip():
             comments += line.lstrip().startswith("#")
             continue
@@ -237,7 +293,18 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         if u is not None:
             units[sensor] = parse_unit(sensor, u)
     lines, comments = _data_lines(text)
-    if any(body.lstrip().startswith("Raw:") for _, body in lines):
+    raw = any(body.lstrip().startswith("Raw:") for _, body in lines)
+    if raw and not lines[0][1].lstrip().startswith("Raw:"):
+        # the first line decides, as for a stream: a CSV header (or row) the
+        # reader takes makes a CSV log, whose Raw: lines are rows of the wrong width
+        try:
+            read_log(source, lines[0][1], need=need, optional=optional, columns=columns,
+                     accel_unit=accel_unit, mag_unit=mag_unit, counts_per_g=counts_per_g,
+                     counts_per_ut=counts_per_ut, allow_unknown_units=allow_unknown_units)
+            raw = False
+        except InputError:
+            pass
+    if raw:
         log = _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns)
         log.n_comments = comments
         return log
@@ -245,7 +312,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         raise InputError(f"{source}: no data (empty, or only comments)")
     first_no, first = lines[0]
     delimiter = _detect_delimiter(first)
-    names = _split(first, delimiter)
+    names = split_fields(first, delimiter, source, first_no)
     has_header = any(f and not _NUMBER.match(f) for f in names)
     width = len(names)
     if has_header:
@@ -264,8 +331,9 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     numbers = np.empty(len(body), dtype=np.int64)
     empty = np.zeros(len(body), dtype=bool)
     for r, (number, line) in enumerate(body):
-        fields = _split(line, delimiter)
+        fields = split_fields(line, delimiter, source, number)
         numbers[r] = number
+        plain = ascii_number(line)  # else each used cell is checked
         if len(fields) != width:
             hint = " (a decimal comma?)" if len(fields) > width and delimiter == "," else ""
             raise InputError(f"{source}: line {number}: {len(fields)} fields, the "
@@ -278,7 +346,7 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
                 empty[r] = True
                 continue
             try:
-                values[r, i] = float(f)
+                values[r, i] = float(f) if plain or ascii_number(f) else float("")
             except ValueError:
                 label = f" ({names[i]!r})" if has_header else ""
                 raise InputError(f"{source}: line {number}, column {i + 1}{label}: not a "
@@ -287,9 +355,11 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
     log.n_empty = int(empty.sum())
     if has_header and "saturated" in names:  # the project schema's flag column
         k = names.index("saturated")
-        flags = [_split(line, delimiter)[k] for _, line in body]
+        flags = [split_fields(line, delimiter, source, number)[k]
+                 for number, line in body]
         try:
-            log.saturated = np.array([float(f or 0) != 0 for f in flags], dtype=bool)
+            log.saturated = np.array([float((f or "0") if ascii_number(f) else "") != 0
+                                      for f in flags], dtype=bool)
         except ValueError:
             raise InputError(f"{source}: column {k + 1} ('saturated'): not a number") from None
     if time_index is not None:
@@ -354,7 +424,7 @@ def _pick_columns(source, names, width, columns, need, optional):
             if names is None:
                 raise InputError(f"{source}: no header line: name the columns by position, "
                                  f"e.g. --columns {sensor}_x=1,{sensor}_y=2,{sensor}_z=3")
-            have = ", ".join(repr(n) for n in names)
+            have = _listed(names)
             unit = "g" if sensor == "accel" else "ut"
             raise InputError(f"{source}: missing columns {sensor}_x_{unit},{sensor}_y_{unit},"
                              f"{sensor}_z_{unit}: no {sensor} x, y, z recognised among {have} "
@@ -379,12 +449,22 @@ def _pick_columns(source, names, width, columns, need, optional):
     return picked
 
 
+#: Column names a message lists before it says how many more there are.
+LISTED_NAMES = 20
+
+
+def _listed(names: Sequence[str]) -> str:
+    shown = ", ".join(repr(n) for n in names[:LISTED_NAMES])
+    more = len(names) - LISTED_NAMES
+    return shown + (f" and {more} more" if more > 0 else "")
+
+
 def _column_index(source, names, width, key, value) -> int:
     if names is not None:
         folded = [n.strip().lower() for n in names]
         if value.strip().lower() in folded:
             return folded.index(value.strip().lower())
-    if value.isdigit():
+    if value.isascii() and value.isdigit():
         i = int(value)
         if 1 <= i <= width:
             return i - 1
@@ -393,7 +473,7 @@ def _column_index(source, names, width, key, value) -> int:
         raise InputError(f"--columns: {key}={value}: {source} has no header line: name its "
                          "columns by position (1, 2, ...)")
     raise InputError(f"--columns: {key}={value}: {source} has no column {value!r} (columns: "
-                     f"{', '.join(repr(n) for n in names)})")
+                     f"{_listed(names)})")
 
 
 def _label(sensor: str, unit: str, scale: Optional[float]) -> str:
@@ -453,9 +533,35 @@ def _convert(log, source, sensor, values, col_names, header_units, option_unit,
     setattr(log, sensor, out)
 
 
+#: ``heading``'s status of a row the log flags saturated (the schema's
+#: ``saturated`` column, counts at the int16 limits): a clipped reading gives
+#: a wrong heading, so the row gets NaN outputs, as every row not ``ok``.
+SATURATED = "saturated"
+
+
+def unsaturated_mag(mag: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndarray:
+    """The magnetometer rows to solve: NaN where the row is saturated (the
+    eCompass then gives NaN outputs there)."""
+    if saturated is None or not saturated.any():
+        return mag
+    out = np.array(mag, dtype=np.float64)
+    out[saturated] = np.nan
+    return out
+
+
+def heading_status(names: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndarray:
+    """The status words of ``heading``'s rows: the eCompass's (``names``),
+    ``saturated`` where the log flags the row."""
+    if saturated is None or not saturated.any():
+        return names
+    return np.where(saturated, SATURATED, names).astype(object)
+
+
 def parse_raw_line(line: str) -> Optional[List[int]]:
     """The nine int16 counts of one ``Raw:`` line, or None when it is cut
     or garbled (streaming sources call this per line)."""
+    if not ascii_number(line):
+        return None
     try:
         vals = [int(f) for f in line[4:].split(",")]
     except ValueError:
