@@ -13,7 +13,7 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
-.PHONY: test-m4f test-consumer
+.PHONY: test-m4f test-consumer docs
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
@@ -64,6 +64,13 @@ test-consumer:
 
 test-python: $(STAMP) test-c
 	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q
+
+# Regenerate every example of README.md and docs/*.md from a real run (cog
+# blocks, scripts/docgen.py); tests/python/test_docs.py checks in test-python
+# that the committed text is what this writes.
+DOCS := README.md $(wildcard docs/*.md)
+docs: $(STAMP)
+	$(VPY) -m cogapp -r -I scripts -p "import docgen" $(DOCS)
 
 # libFuzzer targets (clang; docs/fuzzing.md). The core is compiled once with
 # the sanitizers and linked into each target. New inputs go to

@@ -1,0 +1,122 @@
+"""Every example of README.md and docs/*.md runs and shows what it prints.
+
+The examples are cog blocks (scripts/docgen.py). Each document is
+regenerated into a copy, in a subprocess as `make docs` does, and compared
+with the committed text: every word exact, numbers within docgen's stated
+tolerance. A fenced block outside a cog block must be on the short list of
+those that cannot run inside a test (the build itself)."""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+#: Blocks shown but not run here, with why: they are the build and test
+#: commands that make test itself runs, or a header/CMake excerpt.
+NOT_RUN = {
+    ("README.md", "make demo"): "make demo and make test are the whole build",
+    ("README.md", "c/include/ecompass/"): "the repository layout, not a command",
+    ("fuzzing.md", "make test-fuzz"): "make test runs test-fuzz; make fuzz takes minutes",
+    ("target.md", "machine: "): "bench output: instruction counts bench_m4f.py prints",
+    ("target.md", "/* Stack: "): "an excerpt of online.h",
+    ("target.md", "cmake -S . -B build/rel"): "make test's consumer check installs the package",
+    ("target.md", "find_package(ecompass"): "make test's consumer check builds against it",
+}
+
+
+def _docgen():
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import cogapp  # noqa: F401  (the tool must be installed: the test extra)
+    import docgen
+    return docgen
+
+
+def _fences_outside_cog(text):
+    """(first line of the block, line number) of fenced blocks outside cog."""
+    out, in_cog, in_fence, start = [], False, False, None
+    lines = text.splitlines()
+    for i, line in enumerate(lines, 1):
+        if "[[[cog" in line:
+            in_cog = True
+        elif "[[[end]]]" in line:
+            in_cog = False
+        elif line.startswith("```"):
+            if not in_fence and not in_cog:
+                out.append((lines[i] if i < len(lines) else "", i))
+            in_fence = not in_fence
+    return out
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: p.name)
+def test_every_fenced_block_is_generated_or_listed(doc):
+    for first, line_no in _fences_outside_cog(doc.read_text()):
+        listed = [why for (name, start), why in NOT_RUN.items()
+                  if name == doc.name and first.startswith(start)]
+        assert listed, f"{doc.name}:{line_no}: a block not made by a run ({first!r})"
+
+
+@pytest.mark.parametrize("doc", [d for d in DOCS if "[[[cog" in d.read_text()],
+                         ids=lambda p: p.name)
+def test_the_generated_examples_are_current(doc, tmp_path):
+    docgen = _docgen()
+    copy = tmp_path / doc.name
+    shutil.copy(doc, copy)
+    proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
+                           "-p", "import docgen", str(copy)],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, f"an example of {doc.name} failed:\n{proc.stderr[-3000:]}"
+    problems = docgen.compare(doc.read_text(), copy.read_text())
+    assert not problems, (f"{doc.name} is not what its examples print now (make docs):\n"
+                          + "\n".join(problems))
+
+
+# -- the comparison itself ----------------------------------------------------
+
+def test_compare_accepts_numbers_within_the_tolerance():
+    docgen = _docgen()
+    assert docgen.compare("hdg RMS 0.244 PASS", "hdg RMS 0.246 PASS") == []
+    # float32 rounding of noise-free figures: below the absolute tolerance
+    assert docgen.compare("roll 2.72e-06, pitch 1.53e-05", "roll 4.53e-06, pitch 3.05e-05") == []
+    # column widths are not content
+    assert docgen.compare("a   0.12   PASS", "a 0.121 PASS") == []
+
+
+def test_compare_reports_a_number_beyond_the_tolerance():
+    docgen = _docgen()
+    problems = docgen.compare("static samples: 81.1 %", "static samples: 5.1 %")
+    assert problems and "81.1" in problems[0]
+    # 3 %: above the 2 % relative tolerance
+    assert docgen.compare("hdg RMS 1.00", "hdg RMS 1.03")
+
+
+def test_compare_holds_words_and_counts_exact():
+    docgen = _docgen()
+    assert docgen.compare("calibration: not accepted: dip_spread_too_high",
+                          "calibration: accepted")
+    assert docgen.compare("ned-euler PASS", "ned-euler FAIL")
+    assert docgen.compare("33 passed, 0 failed", "32 passed, 1 failed")
+    assert docgen.compare("21 scenarios", "25 scenarios")
+    # numbers inside names are part of the word
+    assert docgen.compare("mpu6050:2g", "mpu6051:2g")
+
+
+def test_compare_reports_a_missing_or_extra_line():
+    docgen = _docgen()
+    assert docgen.compare("a\nb\n", "a\n")
+    assert docgen.compare("a\n", "a\nb\n")
+
+
+def test_fold_keeps_matching_lines_and_marks_the_gaps():
+    docgen = _docgen()
+    assert docgen._fold(["head", "x1", "x2", "keep", "x3"], [r"^head", r"^keep"]) == \
+        ["head", "...", "keep", "..."]
+
+
+def test_commands_join_continuations_and_skip_comments():
+    docgen = _docgen()
+    assert docgen._commands("# note\nfoo \\\n    --bar 1\nbaz  # trailing\n") == \
+        ["foo      --bar 1", "baz  # trailing"]
