@@ -20,6 +20,8 @@ The helpers, called from a block as ``docgen.NAME(...)``:
   what it printed (stdout and stderr, in order) as a ``text`` block; ``keep``
   (regular expressions) keeps the matching lines and folds each run of the
   others into one ``...``.
+- ``output(command)``: run a command and return what it printed, for a
+  block that builds a table from it.
 - ``python(code)``: execute the code in the document's namespace (its
   working directory the scratch directory) and show it as a ``python`` block.
 - ``file(name, text, lang)``: write a file into the scratch directory and
@@ -170,6 +172,12 @@ def run(commands: str, keep=None, status=0) -> None:
             lines = _fold(lines, keep)
         shown += [f"$ {cmd}", *lines]
     _fence("text", "\n".join(shown))
+
+
+def output(cmd: str, status=0) -> str:
+    """Run one command and return what it printed, for a block that builds
+    its text (a table) from a run."""
+    return _exec(cmd, status)
 
 
 def python(code: str) -> None:
