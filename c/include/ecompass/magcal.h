@@ -99,7 +99,7 @@ typedef struct {
 /** Acceptance bounds; copy EC_MAGCAL_LIMITS_DEFAULT and edit. */
 typedef struct {
     float min_field_ut, max_field_ut; /**< plausible B, uT (companion software: 10, 90) */
-    float max_fit_error_pct;          /**< default 5 (companion software: 15) */
+    float max_fit_error_pct;          /**< default 3 (companion software: 15) */
     float min_coverage_pct[3];        /**< per model 4, 7, 10 */
     uint32_t min_samples[3];          /**< per model 4, 7, 10 */
     float max_soft_iron_ratio;        /**< largest / smallest eigenvalue of W^-1 */
