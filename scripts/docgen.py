@@ -8,7 +8,7 @@ the committed text by :func:`compare`.
 
 Every block of one document runs in that document's own scratch directory,
 in document order, so a file one example makes is there for the next one;
-``tests`` in it links to the repository's tests/ (tests/data/real). Commands
+``tests``, ``c`` and ``cmake`` in it link to the source tree's. Commands
 run under bash with the interpreter's own bin directory (the .venv's
 ``ecompass``) first on PATH, a fixed locale and no terminal.
 
@@ -31,6 +31,11 @@ The helpers, called from a block as ``docgen.NAME(...)``:
   ``prelude``, not shown, declares what the reader's firmware would have,
   such as a sensor driver) and show it as a ``c`` block; ``run=True`` also
   runs it.
+
+``requires`` (on ``sh`` and ``run``) names programs a block needs beyond
+Python (``qemu-system-arm``): where one is missing the block keeps its
+committed text and a warning says so, so the check runs on any machine
+and ``make docs`` there leaves those blocks as they were.
 
 A command whose exit status is not in ``status`` (default 0) stops the
 generation with its output, so a stale or broken example fails ``make docs``
@@ -83,7 +88,8 @@ def workdir() -> Path:
     key = _key()
     if key not in _workdirs:
         d = Path(tempfile.mkdtemp(prefix=f"ecompass-docs-{Path(key).stem}-"))
-        (d / "tests").symlink_to(ROOT / "tests", target_is_directory=True)
+        for name in ("tests", "c", "cmake"):   # what examples name in the source tree
+            (d / name).symlink_to(ROOT / name, target_is_directory=True)
         _workdirs[key] = d
     return _workdirs[key]
 
@@ -109,19 +115,21 @@ def _env() -> dict:
     return keep
 
 
-def _commands(text: str) -> list[str]:
-    """The commands of a block: continuation lines joined, comments skipped."""
-    out, cur = [], ""
+def _commands(text: str) -> list[tuple[str, str]]:
+    """The commands of a block as (as written, as run): continuation lines
+    joined for the run, kept for the reader; comment lines skipped."""
+    out, shown, cur = [], [], ""
     for line in textwrap.dedent(text).strip("\n").splitlines():
         if not cur and (not line.strip() or line.lstrip().startswith("#")):
             continue
+        shown.append(line)
         if line.rstrip().endswith("\\"):
             cur += line.rstrip()[:-1] + " "
             continue
-        out.append(cur + line)
-        cur = ""
+        out.append(("\n".join(shown), cur + line))
+        shown, cur = [], ""
     if cur:
-        out.append(cur)
+        out.append(("\n".join(shown), cur))
     return out
 
 
@@ -156,21 +164,35 @@ def _fold(lines: list[str], keep) -> list[str]:
     return out
 
 
-def sh(commands: str, status=0) -> None:
+def _missing(requires) -> bool:
+    """Keep the block's committed text when a program it needs is absent."""
+    absent = [p for p in requires if shutil.which(p) is None]
+    if absent:
+        print(f"docgen: {cog.inFile}: {', '.join(absent)} not found: block kept as committed",
+              file=sys.stderr)
+        cog.out(cog.previous)
+    return bool(absent)
+
+
+def sh(commands: str, status=0, requires=()) -> None:
     """Run the commands; show them (no output) as a sh block."""
-    for cmd in _commands(commands):
+    if _missing(requires):
+        return
+    for _, cmd in _commands(commands):
         _exec(cmd, status)
     _fence("sh", textwrap.dedent(commands).strip("\n"))
 
 
-def run(commands: str, keep=None, status=0) -> None:
+def run(commands: str, keep=None, status=0, requires=()) -> None:
     """Run the commands; show each and its output as a text block."""
+    if _missing(requires):
+        return
     shown: list[str] = []
-    for cmd in _commands(commands):
+    for written, cmd in _commands(commands):
         lines = _exec(cmd, status).rstrip("\n").splitlines()
         if keep is not None:
             lines = _fold(lines, keep)
-        shown += [f"$ {cmd}", *lines]
+        shown += [f"$ {written}", *lines]
     _fence("text", "\n".join(shown))
 
 

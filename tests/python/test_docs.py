@@ -119,4 +119,18 @@ def test_fold_keeps_matching_lines_and_marks_the_gaps():
 def test_commands_join_continuations_and_skip_comments():
     docgen = _docgen()
     assert docgen._commands("# note\nfoo \\\n    --bar 1\nbaz  # trailing\n") == \
-        ["foo      --bar 1", "baz  # trailing"]
+        [("foo \\\n    --bar 1", "foo      --bar 1"), ("baz  # trailing", "baz  # trailing")]
+
+
+def test_magcal_header_states_the_core_default_limits():
+    """A 'default N' in ec_magcal_limits' comments is the value the core uses."""
+    import re as _re
+
+    from ecompass import _core
+    header = (ROOT / "c" / "include" / "ecompass" / "magcal.h").read_text()
+    struct = header[header.index("/** Acceptance bounds"):header.index("} ec_magcal_limits;")]
+    limits = _core.magcal_default_limits()
+    stated = _re.findall(r"float (\w+);\s*/\*\*< default ([0-9.]+)", struct)
+    assert stated, "ec_magcal_limits states no defaults"
+    for field, value in stated:
+        assert getattr(limits, field) == pytest.approx(float(value)), field
