@@ -37,6 +37,8 @@ Python (``qemu-system-arm``): where one is missing the block keeps its
 committed text and a warning says so, so the check runs on any machine
 and ``make docs`` there leaves those blocks as they were.
 
+With DOCGEN_TIMES set, each command's wall time goes to stderr.
+
 A command whose exit status is not in ``status`` (default 0) stops the
 generation with its output, so a stale or broken example fails ``make docs``
 and the check alike.
@@ -51,6 +53,7 @@ import subprocess
 import sys
 import tempfile
 import textwrap
+import time
 from pathlib import Path
 
 
@@ -135,12 +138,15 @@ def _commands(text: str) -> list[tuple[str, str]]:
 
 def _exec(cmd: str, status) -> str:
     allowed = {status} if isinstance(status, int) else set(status)
+    start_s = time.monotonic()
     try:
         proc = subprocess.run(["bash", "-c", cmd], cwd=workdir(), env=_env(),
                               stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True, timeout=TIMEOUT_S)
     except subprocess.TimeoutExpired:
         raise ExampleFailed(f"{cog.inFile}: '{cmd}' ran over {TIMEOUT_S} s") from None
+    if os.environ.get("DOCGEN_TIMES"):
+        print(f"docgen: {time.monotonic() - start_s:6.2f} s  {cmd[:100]}", file=sys.stderr)
     if proc.returncode not in allowed:
         raise ExampleFailed(f"{cog.inFile}: '{cmd}' exited {proc.returncode} "
                             f"(expected {sorted(allowed)}):\n{proc.stdout}")

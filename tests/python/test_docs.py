@@ -59,16 +59,43 @@ def test_every_fenced_block_is_generated_or_listed(doc):
         assert listed, f"{doc.name}:{line_no}: a block not made by a run ({first!r})"
 
 
-@pytest.mark.parametrize("doc", [d for d in DOCS if "[[[cog" in d.read_text()],
-                         ids=lambda p: p.name)
-def test_the_generated_examples_are_current(doc, tmp_path):
+GENERATED = [d for d in DOCS if "[[[cog" in d.read_text()]
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory):
+    """Every document regenerated into a copy, the cog runs started together
+    (they wait on subprocesses: the wall time is the slowest document's,
+    not the sum)."""
+    out = tmp_path_factory.mktemp("docs")
+    runs = {}
+    for doc in GENERATED:
+        copy = out / doc.name
+        shutil.copy(doc, copy)
+        log = open(out / f"{doc.name}.log", "w+")
+        proc = subprocess.Popen([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
+                                 "-p", "import docgen", str(copy)],
+                                stdout=log, stderr=subprocess.STDOUT, text=True)
+        runs[doc.name] = (proc, copy, log)
+    yield runs
+    for proc, _, log in runs.values():
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        log.close()
+
+
+@pytest.mark.parametrize("doc", GENERATED, ids=lambda p: p.name)
+def test_the_generated_examples_are_current(doc, regenerated):
     docgen = _docgen()
-    copy = tmp_path / doc.name
-    shutil.copy(doc, copy)
-    proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
-                           "-p", "import docgen", str(copy)],
-                          capture_output=True, text=True, timeout=900)
-    assert proc.returncode == 0, f"an example of {doc.name} failed:\n{proc.stderr[-3000:]}"
+    proc, copy, log = regenerated[doc.name]
+    try:
+        code = proc.wait(timeout=900)   # docgen bounds each command; this, the whole document
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail(f"regenerating {doc.name} ran over 900 s")
+    log.seek(0)
+    assert code == 0, f"an example of {doc.name} failed:\n{log.read()[-3000:]}"
     problems = docgen.compare(doc.read_text(), copy.read_text())
     assert not problems, (f"{doc.name} is not what its examples print now (make docs):\n"
                           + "\n".join(problems))
@@ -134,3 +161,13 @@ def test_magcal_header_states_the_core_default_limits():
     assert stated, "ec_magcal_limits states no defaults"
     for field, value in stated:
         assert getattr(limits, field) == pytest.approx(float(value)), field
+
+
+def test_every_listed_exception_is_still_a_block():
+    """The list of blocks not run names only blocks that exist."""
+    present = set()
+    for doc in DOCS:
+        for first, _ in _fences_outside_cog(doc.read_text()):
+            present |= {(name, start) for (name, start) in NOT_RUN
+                        if name == doc.name and first.startswith(start)}
+    assert present == set(NOT_RUN), sorted(set(NOT_RUN) - present)
