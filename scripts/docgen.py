@@ -19,7 +19,7 @@ The helpers, called from a block as ``docgen.NAME(...)``:
 - ``run(commands, keep=...)``: run each command and show ``$ command`` and
   what it printed (stdout and stderr, in order) as a ``text`` block; ``keep``
   (regular expressions) keeps the matching lines and folds each run of the
-  others into one ``...``.
+  others into one ``...``; a pattern that matches no line is an error.
 - ``output(command)``: run a command and return what it printed, for a
   block that builds a table from it.
 - ``python(code)``: execute the code in the document's namespace (its
@@ -194,11 +194,18 @@ def run(commands: str, keep=None, status=0, requires=()) -> None:
     if _missing(requires):
         return
     shown: list[str] = []
+    printed: list[str] = []
     for written, cmd in _commands(commands):
         lines = _exec(cmd, status).rstrip("\n").splitlines()
+        printed += lines
         if keep is not None:
             lines = _fold(lines, keep)
         shown += [f"$ {written}", *lines]
+    # a pattern that keeps nothing means the output changed under the example
+    unused = [p for p in keep or () if not any(re.search(p, line) for line in printed)]
+    if unused:
+        raise ExampleFailed(f"{cog.inFile}: keep pattern {unused[0]!r} matches no line of:\n"
+                            + "\n".join(printed))
     _fence("text", "\n".join(shown))
 
 

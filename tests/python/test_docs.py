@@ -171,3 +171,27 @@ def test_every_listed_exception_is_still_a_block():
             present |= {(name, start) for (name, start) in NOT_RUN
                         if name == doc.name and first.startswith(start)}
     assert present == set(NOT_RUN), sorted(set(NOT_RUN) - present)
+
+
+def test_a_keep_pattern_that_matches_nothing_stops_the_example(tmp_path):
+    """Output that changed under an example fails it, not silently folds."""
+    doc = tmp_path / "example.md"
+    doc.write_text('<!-- [[[cog\ndocgen.run("echo hello", keep=[r"^goodbye"])\n]]] -->\n'
+                   "<!-- [[[end]]] -->\n")
+    proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
+                           "-p", "import docgen", str(doc)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode != 0
+    assert "keep pattern '^goodbye' matches no line" in proc.stderr + proc.stdout
+
+
+def test_a_failing_command_stops_the_example(tmp_path):
+    doc = tmp_path / "example.md"
+    doc.write_text('<!-- [[[cog\ndocgen.sh("ecompass heading --frame ned no-such.csv")\n]]] -->\n'
+                   "<!-- [[[end]]] -->\n")
+    proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
+                           "-p", "import docgen", str(doc)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode != 0
+    assert "exited 2" in proc.stderr + proc.stdout
+    assert "[[[end]]]" in doc.read_text() and "```" not in doc.read_text()   # left as it was
