@@ -29,7 +29,8 @@ NOT_RUN = {
 
 
 def _docgen():
-    sys.path.insert(0, str(ROOT / "scripts"))
+    if str(ROOT / "scripts") not in sys.path:
+        sys.path.insert(0, str(ROOT / "scripts"))
     import cogapp  # noqa: F401  (the tool must be installed: the test extra)
     import docgen
     return docgen
@@ -37,7 +38,7 @@ def _docgen():
 
 def _fences_outside_cog(text):
     """(first line of the block, line number) of fenced blocks outside cog."""
-    out, in_cog, in_fence, start = [], False, False, None
+    out, in_cog, in_fence = [], False, False
     lines = text.splitlines()
     for i, line in enumerate(lines, 1):
         if "[[[cog" in line:
