@@ -22,8 +22,9 @@ The helpers, called from a block as ``docgen.NAME(...)``:
   others into one ``...``; a pattern that matches no line is an error.
 - ``output(command)``: run a command and return what it printed, for a
   block that builds a table from it.
-- ``python(code)``: execute the code in the document's namespace (its
-  working directory the scratch directory) and show it as a ``python`` block.
+- ``python(code, check=...)``: execute the code in the document's namespace
+  (its working directory the scratch directory) and show it as a ``python``
+  block; ``check``, not shown, asserts what the code's comments claim.
 - ``file(name, text, lang)``: write a file into the scratch directory and
   show its text as a block of that language.
 - ``c(code, prelude=...)``: compile and link the C code against the core
@@ -215,14 +216,16 @@ def output(cmd: str, status=0) -> str:
     return _exec(cmd, status)
 
 
-def python(code: str) -> None:
-    """Execute the code in the document's namespace; show it."""
+def python(code: str, check: str = "") -> None:
+    """Execute the code in the document's namespace, then ``check`` (not
+    shown: assertions that hold what the code's comments say); show the code."""
     code = textwrap.dedent(code).strip("\n")
     ns = _namespaces.setdefault(_key(), {"__name__": "__docs__"})
     here = os.getcwd()
     os.chdir(workdir())
     try:
         exec(compile(code, f"<{cog.inFile} example>", "exec"), ns)
+        exec(compile(textwrap.dedent(check), f"<{cog.inFile} example's check>", "exec"), ns)
     finally:
         os.chdir(here)
     _fence("python", code)
