@@ -251,7 +251,12 @@ def c(code: str, prelude: str = "", run: bool = False) -> None:
     d = workdir() / "c-example"
     d.mkdir(exist_ok=True)
     (d / "example.c").write_text(src)
-    sources = " ".join(str(p) for p in sorted((ROOT / "c" / "src").glob("*.c")))
+    # the host build's library where the tests name it (make test builds it
+    # first), else the core's sources
+    build = os.environ.get("ECOMPASS_C_BUILD")
+    lib = (ROOT / build / "libecompass.a") if build else None
+    sources = str(lib) if lib is not None and lib.is_file() else \
+        " ".join(str(p) for p in sorted((ROOT / "c" / "src").glob("*.c")))
     cc = os.environ.get("CC", "cc")
     _exec(f"cd c-example && {cc} -std=c99 -Wall -Werror -Wno-unused-variable -I{ROOT / 'c' / 'include'} "
           f"example.c {sources} -lm -o example" + (" && ./example" if run else ""), 0)

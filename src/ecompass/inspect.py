@@ -4,8 +4,10 @@ Everything here is a report on figures the rest of the package computes
 (calibrate, dip_figures, hal.detect, the core's static test); the only new
 judgements are the checks below, each with its reason in docs/logs.md:
 
-- units: stated (header or option); else the magnitudes suggest one, which
-  is used for the figures and named, and the check fails;
+- units: stated (header or option); else the magnitudes suggest every
+  unit (and counts scale) that puts them where an Earth-bound sensor reads,
+  the first used for the figures, and the check fails; counts read at a
+  default scale that puts them elsewhere fail it too, naming the option;
 - saturation: at most 5 % of the rows (calibrate's own limit);
 - calibration: the fit is accepted (coverage, fit error, dip spread...);
 - convention (with a frame and a hemisphere): the sign of a.B over the
@@ -27,7 +29,8 @@ import numpy as np
 from ecompass._arrays import as_float32
 from ecompass.errors import InputError
 from ecompass.hal import _negate
-from ecompass.logs import Log, suggest_unit
+from ecompass.logs import Log
+from ecompass.magcal import MAX_DIP_STD_DEG
 
 #: calibrate()'s saturation limit (magcal.SATURATED_LIMIT), in percent.
 MAX_SATURATED_PCT = 5.0
@@ -127,26 +130,26 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
         if rec is None:
             continue
         if rec.get("unit") is None:
-            guess = suggest_unit(sensor, log.raw[sensor])
+            options = _suggest_units(sensor, log.raw[sensor])
             units[sensor] = {"columns": rec["columns"], "unit": None,
-                             "suggested": _SHOWN.get(guess, guess)}
-            if guess is not None:
-                from ecompass.logs import _ACCEL_UNITS, _MAG_UNITS
-                factor = (_ACCEL_UNITS if sensor == "accel" else _MAG_UNITS)[guess]
-                arrays[sensor] = log.raw[sensor] * factor
-                suggested_opts.append(f"{_UNIT_OPTION[sensor]} {_SHOWN.get(guess, guess)}")
+                             "suggested": options[0]["unit"] if options else None,
+                             "suggestions": [o["text"] for o in options]}
+            if options:  # the figures below use the first; the check fails anyway
+                arrays[sensor] = log.raw[sensor] * options[0]["factor"]
+                suggested_opts.append(options[0]["option"])
         else:
             units[sensor] = {"columns": rec["columns"], "unit": rec["label"], "from": rec["from"]}
     missing_units = [s for s, u in units.items() if u["unit"] is None]
     if missing_units:
         detail = "; ".join(
-            f"{s} ({','.join(units[s]['columns'])}): not stated"
-            + (f", the magnitudes suggest {units[s]['suggested']} "
-               f"({_UNIT_OPTION[s]} {units[s]['suggested']})" if units[s]["suggested"]
-               else f", give {_UNIT_OPTION[s]}") for s in missing_units)
+            f"{s} ({','.join(units[s]['columns'])}): not stated, "
+            + (("the magnitudes suggest " + ", or ".join(units[s]["suggestions"]))
+               if units[s]["suggestions"] else
+               f"no unit puts the magnitudes in {_RANGE_TEXT[s]}: give {_UNIT_OPTION[s]}")
+            for s in missing_units)
         checks.append({"name": "units", "ok": False, "detail": detail})
-        advice.append((0, "state the units: " + (" ".join(suggested_opts) or
-                                                 " ".join(_UNIT_OPTION[s] for s in missing_units))))
+        advice.append((0, "state the units: " + "; ".join(
+            ", or ".join(units[s]["suggestions"]) or _UNIT_OPTION[s] for s in missing_units)))
     else:
         checks.append({"name": "units", "ok": True, "detail": "stated"})
     acc, mag = arrays["accel"], arrays["mag"]
@@ -182,7 +185,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
     if a is not None:
         static = _static_rows(a)
         figures["static_pct"] = 100.0 * float(static.mean()) if a.shape[0] else 0.0
-    cal = None
+    cal, refused_advice = None, None
     try:
         cal = calibrate(b, accel=a) if a is not None else calibrate(b)
     except InputError:
@@ -219,11 +222,11 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
                     "admit moving samples; calibrate --no-aided, or --static-window K on a "
                     "time-ordered log"))
             elif cov is not None and cov < 75:
-                advice.append((4, f"coverage {cov:.0f} %: turn the board through more "
-                                  "orientations, including upside down"))
+                refused_advice = (f"coverage {cov:.0f} %: turn the board through more "
+                                  "orientations, including upside down")
             else:
-                advice.append((4, "calibration not accepted (" + ", ".join(cal.reasons) +
-                                  "): record again away from iron, turning the board slowly"))
+                refused_advice = ("calibration not accepted (" + ", ".join(cal.reasons) +
+                                  "): record again away from iron, turning the board slowly")
     if a is not None:
         for key, c in (("raw_dip_spread_deg", None), ("dip_spread_deg", cal)):
             try:
@@ -233,16 +236,35 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
                 dip = {"dip_std_deg": None, "dip_deg": None}
             figures[key] = _f(dip["dip_std_deg"])
         figures["dip_deg"] = _f(dip["dip_deg"])  # calibrated, gravity-positive sense
+    if refused_advice is not None:
+        raw_dip = figures.get("raw_dip_spread_deg")
+        if raw_dip is not None and raw_dip <= MAX_DIP_STD_DEG:
+            # No fit, but the raw dip is as steady as a calibrated
+            # magnetometer's: the log cannot tell which, so both are named.
+            refused_advice = (
+                "no calibration from this log is accepted, and it cannot show whether the "
+                f"magnetometer is calibrated already (raw static dip spread {raw_dip:.2f} deg, "
+                f"within the {MAX_DIP_STD_DEG:g} deg a calibrated one shows; |B| spread "
+                f"{figures['raw_field_spread_pct']:.2f} %). If it is, use it as it is: "
+                + _heading_command(frame, None, read_options, command_input)
+                + "; if not, " + refused_advice)
+        advice.append((4, refused_advice))
     report["figures"] = figures
-    report["already_calibrated"] = _already_calibrated(figures)
+    _check_counts_scales(log, checks, advice, a, b, cal)
+    report["already_calibrated"], report["already_calibrated_reason"] = \
+        _already_calibrated(figures, cal)
     if a is not None:
         report["convention"] = _convention(a, b, cal, frame, hemisphere, log, command_input,
                                            read_options + "".join(" " + o for o in suggested_opts))
         conv = report["convention"]
         if conv.get("checked"):
             checks.append({"name": "convention", "ok": conv["agrees"], "detail": conv["detail"]})
-            if not conv["agrees"]:
+            if not conv["agrees"] and "command" in conv:
                 advice.append((1, "run: " + conv["command"]))
+            elif not conv["agrees"]:  # nothing to measure the sign on: the recording
+                advice.append((4, "the convention cannot be checked (" + conv["detail"] +
+                                  "): record a log in which both sensors read, at rest "
+                                  "in several orientations"))
         report["axes"] = _axes(a, b, frame if conv.get("checked") else None,
                                hemisphere if conv.get("checked") else None)
         ax = report["axes"]
@@ -256,13 +278,121 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
     # the first step that fixes the others: units, frame, axes, then the recording
     report["next_step"] = min(advice)[1] if advice else (
         f"ready: ecompass calibrate{read_options} {command_input} -o cal.json, then "
-        f"ecompass heading --frame FRAME --calibration cal.json{read_options} {command_input}")
+        + _heading_command(frame, "cal.json", read_options, command_input))
     return report
+
+
+def _heading_command(frame: Optional[str], calibration: Optional[str], read_options: str,
+                     command_input: str) -> str:
+    """The heading command for this log: the frame given, else FRAME to
+    fill in."""
+    return (f"ecompass heading --frame {frame or 'FRAME'}"
+            + (f" --calibration {calibration}" if calibration else "")
+            + f"{read_options} {command_input}")
 
 
 def _f(x) -> Optional[float]:
     x = None if x is None else float(x)
     return x if x is not None and np.isfinite(x) else None
+
+
+#: What a sensor reads on Earth, at rest: |a| within 30 % of 1 g (a log
+#: that moves strays from it), and the field's |B| 20-70 uT (WMM2025's
+#: range at the surface is about 22-67 uT).
+ACCEL_RANGE_G, FIELD_RANGE_UT = (0.7, 1.4), (20.0, 70.0)
+_RANGE_TEXT = {"accel": "0.7-1.4 g", "mag": "20-70 uT"}
+
+
+def _magnitude(sensor: str, raw: np.ndarray) -> Optional[float]:
+    """The median |a|, or for the magnetometer the median |B - mean| (hard
+    iron moves the centre: the spread about the mean stands for |B|)."""
+    finite = raw[np.all(np.isfinite(raw), axis=1)] if raw is not None else np.zeros((0, 3))
+    if not finite.size:
+        return None
+    if sensor == "mag":
+        finite = finite - finite.mean(axis=0)
+    m = float(np.median(np.linalg.norm(finite, axis=1)))
+    return m if np.isfinite(m) and m > 0 else None
+
+
+def _counts_range(m: float, sensor: str) -> tuple:
+    lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
+    return m / hi, m / lo
+
+
+def _suggest_units(sensor: str, raw: np.ndarray) -> List[Dict[str, Any]]:
+    """Every unit that puts the log's magnitude where an Earth-bound sensor
+    reads (ACCEL_RANGE_G, FIELD_RANGE_UT), and counts when the readings are
+    int16 integers, with the scales that would: the data cannot tell these
+    apart, so all are listed. Each: unit, option, factor (to g or uT, the
+    figures use the first) and text."""
+    from ecompass.logs import _ACCEL_UNITS, _MAG_UNITS, INT16_MAX, INT16_MIN
+    m = _magnitude(sensor, raw)
+    if m is None:
+        return []
+    option = _UNIT_OPTION[sensor]
+    table = _ACCEL_UNITS if sensor == "accel" else _MAG_UNITS
+    lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
+    out, seen = [], set()
+    for unit, factor in table.items():
+        if unit == "counts" or factor in seen or not lo <= m * factor <= hi:
+            continue
+        seen.add(factor)
+        shown = _SHOWN.get(unit, unit)
+        out.append({"unit": shown, "option": f"{option} {shown}", "factor": factor,
+                    "text": f"{option} {shown}"})
+    finite = raw[np.all(np.isfinite(raw), axis=1)]
+    integral = bool(finite.size) and bool(np.all(finite == np.round(finite))) and \
+        bool(np.all((finite >= INT16_MIN) & (finite <= INT16_MAX)))
+    if integral:
+        a, b = _counts_range(m, sensor)
+        per = "g" if sensor == "accel" else "ut"
+        mid = float(np.sqrt(a * b))  # the middle of the range, in ratio
+        out.append({"unit": "counts", "factor": 1.0 / mid,
+                    "option": f"{option} counts --counts-per-{per} {mid:.3g}",
+                    "text": f"{option} counts with --counts-per-{per} from {a:.3g} to {b:.3g} "
+                            f"(the sensor's datasheet gives it)"})
+    return out
+
+
+def _check_counts_scales(log: Log, checks, advice, a, b, cal) -> None:
+    """Counts read at a default scale that puts |a| or |B| of the usable
+    rows (a, b) where no Earth sensor reads fail the units check: the scale
+    is the likely cause, not the recording (|B| from the fit when one is
+    accepted)."""
+    field = _f(cal.fitted_field_ut) if cal is not None and cal.accepted else None
+    found = [m for m in (
+        _counts_scale_check(log, "accel", _magnitude("accel", a) if a is not None else None),
+        _counts_scale_check(log, "mag", field if field is not None else
+                            _magnitude("mag", b))) if m]
+    if not found:
+        return
+    units = next(c for c in checks if c["name"] == "units")
+    units["detail"] = "; ".join(([] if units["ok"] else [units["detail"]]) + found)
+    units["ok"] = False
+    advice.append((0, "state the scale: " + "; ".join(found)))
+
+
+def _counts_scale_check(log: Log, sensor: str, magnitude: Optional[float]) -> Optional[str]:
+    """When a sensor's counts were read at the default scale and put its
+    magnitude (g or uT) outside where an Earth-bound sensor reads: what
+    to say, naming the option and the scales that would fit."""
+    rec = log.recognised.get(sensor) or {}
+    if rec.get("unit") != "counts" or "default" not in str(rec.get("from", "")) \
+            or magnitude is None:
+        return None
+    lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
+    if lo <= magnitude <= hi:
+        return None
+    per, unit = ("g", "g") if sensor == "accel" else ("ut", "uT")
+    from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT, RAW_COUNTS_PER_G, RAW_COUNTS_PER_UT
+    default = ((RAW_COUNTS_PER_G if sensor == "accel" else RAW_COUNTS_PER_UT) if log.raw_lines
+               else (COUNTS_PER_G if sensor == "accel" else COUNTS_PER_UT))
+    a, b = _counts_range(magnitude * default, sensor)
+    what = "|a|" if sensor == "accel" else "|B|"
+    return (f"{sensor} counts at the default {default:g} per {unit} give {what} "
+            f"{magnitude:.3g} {unit}, outside {_RANGE_TEXT[sensor]}: give --counts-per-{per} "
+            f"(from {a:.3g} to {b:.3g} puts it inside; the sensor's datasheet gives it)")
 
 
 def _spread_pct(norms: np.ndarray) -> Optional[float]:
@@ -285,15 +415,27 @@ def _time_figures(log: Log) -> Optional[Dict[str, Any]]:
     return out
 
 
-def _already_calibrated(f: Dict[str, Any]) -> Optional[bool]:
-    raw, cal = f.get("raw_field_spread_pct"), f.get("field_spread_pct")
-    if raw is None or cal is None:
-        return None
-    ok = raw <= CALIBRATED_FACTOR * cal + CALIBRATED_MARGIN_PCT
+def _already_calibrated(f: Dict[str, Any], cal) -> tuple:
+    """(True, False or None, the reason). The raw figures mean something only
+    beside an accepted fit's: a refused or failed fit's |B| and dip spreads
+    can be anything (a rest or a flat turn fits a wrong ellipsoid as well
+    as a right one), so without an accepted fit the answer is None."""
+    if cal is None:
+        return None, "cannot tell: no calibration could be fitted to compare with"
+    if not cal.accepted:
+        return None, ("cannot tell: the calibration was not accepted ("
+                      + ", ".join(cal.reasons) + "), so no fit shows what calibrated reads like")
+    raw, fitted = f.get("raw_field_spread_pct"), f.get("field_spread_pct")
+    if raw is None or fitted is None:
+        return None, "cannot tell: no |B| spread could be measured"
+    ok = raw <= CALIBRATED_FACTOR * fitted + CALIBRATED_MARGIN_PCT
+    why = f"|B| spread raw {raw:.2f} %, calibrated {fitted:.2f} %"
     rd, cd = f.get("raw_dip_spread_deg"), f.get("dip_spread_deg")
     if rd is not None and cd is not None:
         ok = ok and rd <= cd + CALIBRATED_DIP_MARGIN_DEG
-    return bool(ok)
+        why += f"; static dip spread raw {rd:.2f} deg, calibrated {cd:.2f} deg"
+    return bool(ok), ("the accepted fit improves on neither: " if ok else
+                      "the accepted fit improves on the raw figures: ") + why
 
 
 def _static_rows(a) -> np.ndarray:
@@ -407,7 +549,8 @@ def to_text(r: Dict[str, Any]) -> str:
                  f"non-finite, {d['saturated']} saturated; skipped lines: {s['comments']} "
                  f"comments, {s['other_output']} other output, {s['malformed_raw']} malformed Raw:")
     for sensor, u in r["columns"].items():
-        unit = u["unit"] or f"unit not stated (suggested: {u.get('suggested')})"
+        unit = u["unit"] or ("unit not stated (suggested: " + (
+            ", or ".join(u.get("suggestions") or []) or "none in " + _RANGE_TEXT[sensor]) + ")")
         lines.append(f"  {sensor}: {','.join(u['columns'])} in {unit}"
                      + (f" ({u['from']})" if u.get("from") else ""))
     t = r.get("time")
@@ -421,8 +564,14 @@ def to_text(r: Dict[str, Any]) -> str:
         v = f.get(key)
         return "n/a" if v is None else f"{v:{spec}} {unit}"
     if f:
+        # The field's directions are counted about the fit's hard iron: a
+        # refused fit's centre may be anywhere, and so may its coverage.
+        refused = r.get("calibration") and not r["calibration"]["accepted"] \
+            and f.get("coverage_pct") is not None
         lines.append(f"  static samples: {fmt('static_pct', '%', '.1f')}; coverage "
-                     f"{fmt('coverage_pct', '%', '.0f')}; |B| spread raw "
+                     f"{fmt('coverage_pct', '%', '.0f')}"
+                     + (" (about a refused fit's hard iron)" if refused else "")
+                     + "; |B| spread raw "
                      f"{fmt('raw_field_spread_pct', '%')}, calibrated {fmt('field_spread_pct', '%')}"
                      f"; static dip spread raw {fmt('raw_dip_spread_deg', 'deg')}, calibrated "
                      f"{fmt('dip_spread_deg', 'deg')}")
@@ -431,8 +580,10 @@ def to_text(r: Dict[str, Any]) -> str:
         lines.append(f"  calibration: model {cal['model']}{' aided' if cal['aided'] else ''}, "
                      + ("accepted" if cal["accepted"] else "not accepted: " + ", ".join(cal["reasons"]))
                      + f", field {fmt('field_ut', 'uT', '.1f')}")
-    if r.get("already_calibrated") is not None:
-        lines.append(f"  magnetometer already calibrated: {'yes' if r['already_calibrated'] else 'no'}")
+    if r.get("already_calibrated_reason"):
+        said = {True: "yes", False: "no", None: "cannot tell"}[r["already_calibrated"]]
+        lines.append(f"  magnetometer already calibrated: {said} "
+                     f"({r['already_calibrated_reason'].replace('cannot tell: ', '')})")
     conv = r.get("convention")
     if conv:
         lines.append(f"  convention: {conv['detail']}")

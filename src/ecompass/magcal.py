@@ -17,6 +17,7 @@ Example
 from __future__ import annotations
 
 import json
+import numbers
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -50,6 +51,8 @@ MAX_STATIC_WINDOW = 10_000
 # The C core's EC_MAGCAL_LIMITS_DEFAULT; the aided path applies its sample
 # and heading-sigma bounds to the static samples and the aided sigma.
 _LIMITS = _core.magcal_default_limits()
+#: A reference field_ut is taken within the acceptance's field bounds, uT.
+REFERENCE_FIELD_RANGE_UT = (float(_LIMITS.min_field_ut), float(_LIMITS.max_field_ut))
 _MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples))
 _MAX_HEADING_SIGMA_DEG = _LIMITS.max_heading_sigma_deg
 
@@ -259,8 +262,9 @@ def parse_model(model: Union[str, int]) -> Union[str, int]:
             return "auto"
         if name in MODEL_ALIASES:
             return MODEL_ALIASES[name]
-    try:
-        m = int(model)
+    try:  # a number names a model only when it is a whole one: never 7.5 or 7+0j
+        m = int(model) if isinstance(model, (str, numbers.Integral)) or (
+            isinstance(model, float) and model.is_integer()) else -1
     except (TypeError, ValueError, OverflowError):
         m = -1
     if m not in MODELS or isinstance(model, bool):
@@ -365,8 +369,12 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
         ref = 0.0
     else:
         ref = real_scalar(field_ut, "field_ut")
-        if not (np.isfinite(ref) and ref > 0):
-            raise InputError(f"field_ut must be finite and > 0, got {field_ut}")
+        # the field an accepted fit may have (field_out_of_range): below it
+        # |Bc| approaches the eCompass's no_field bound, and 1e-320 is 0
+        # (no reference) in float32
+        lo, hi = REFERENCE_FIELD_RANGE_UT
+        if not (lo <= ref <= hi):
+            raise InputError(f"field_ut must be in [{lo:g}, {hi:g}] uT, got {field_ut}")
     m = parse_model(model)
     if m == "auto":
         candidates = [m for m in reversed(MODELS) if b_used.shape[0] >= m]
@@ -510,9 +518,11 @@ def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated
         # 10-element model the dip constraint replaces the coverage bound;
         # the 4- and 7-element models keep it: the dip cannot show a model
         # error (a sphere fits a patch of a tilted ellipsoid), the
-        # benchmark's false accepts on 60 deg caps did.
-        dropped = {"uncertain", "insufficient_coverage"} if m == _core.EC_MAGCAL_MODEL_10 \
-            else {"uncertain"}
+        # benchmark's false accepts on 60 deg caps did. The model is the one
+        # fitted: a 10-element fit that fell back to a sphere keeps the
+        # sphere's bound.
+        dropped = {"uncertain", "insufficient_coverage"} \
+            if fit.model == _core.EC_MAGCAL_MODEL_10 else {"uncertain"}
         reasons = [r for r in _reason_names(quality.reasons) if r not in dropped]
         if not (sigma <= (_MAX_HEADING_SIGMA_DEG if quality.figures.coverage_pct >=
                           AIDED_LOW_COVERAGE_PCT else AIDED_LOW_COVERAGE_SIGMA_DEG)):
