@@ -279,7 +279,8 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="aided: apply this accelerometer calibration first")
     cal.add_argument("--force", action="store_true",
                      help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
-                          "that was not accepted (marked NOT ACCEPTED in its first line)")
+                          "that was not accepted (marked NOT ACCEPTED in its first line); apply "
+                          "an --accel-calibration whose JSON says it was not accepted")
     cal.add_argument("--live", action="store_true",
                      help="calibrate as the samples arrive (online engine; docs/live.md)")
     cal.add_argument("--until-accepted", action="store_true",
@@ -611,6 +612,14 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         raise InputError("give an input file ('-' = stdin)")
     if args.sensor == "accel":
         return _run_calibrate_accel(args)
+    if args.accel_calibration is not None:
+        from ecompass.accelcal import as_accel_calibration
+        args.accel_calibration = as_accel_calibration(args.accel_calibration,
+                                                      "--accel-calibration")
+        if args.accel_calibration.accepted is False and not args.force:
+            print("ecompass: --accel-calibration: the calibration was not accepted (its JSON "
+                  "says why); --force applies it", file=sys.stderr)
+            return EXIT_FAIL
     log = _read_log(args, ("mag",), () if args.no_aided else ("accel",))
     result = calibrate(log.mag, accel=log.accel,
                        model=args.model,

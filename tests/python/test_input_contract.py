@@ -80,6 +80,34 @@ def test_heading_refuses_a_calibration_that_was_not_accepted(tmp_path, sim_csv, 
     assert code == 1 and "not accepted" in err
 
 
+def test_calibrate_refuses_an_accel_calibration_that_was_not_accepted(tmp_path, capsys):
+    sim = ecompass.simulate("ned", n=300, seed=5, orientations="uniform", hard_iron_ut=V,
+                            mag_noise_ut=0.3, accel_noise_g=0.003)
+    log = tmp_path / "sim.csv"
+    sim.to_csv(log)
+    acal = {"sensor": "accel", "model": 7, "offset_g": [0.02, 0.0, 0.0],
+            "gain": [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]}
+    refused = _write_json(tmp_path / "refused.json",
+                          dict(acal, accepted=False, reasons=["insufficient_coverage"]))
+    good = _write_json(tmp_path / "good.json", dict(acal, accepted=True, reasons=[]))
+    out = tmp_path / "cal.json"
+    out.write_text("OLD")
+    code, stdout, err = run(["calibrate", "--accel-calibration", str(refused), str(log),
+                             "-o", str(out)], capsys)
+    assert code == 1 and stdout == ""
+    assert len(err.splitlines()) == 1 and "not accepted" in err and "--accel-calibration" in err
+    assert out.read_text() == "OLD"
+    # --force applies it: the same fit as from an accepted copy of the same numbers
+    code, _, _ = run(["calibrate", "--force", "--accel-calibration", str(refused), str(log),
+                      "-o", str(out)], capsys)
+    forced = json.loads(out.read_text())
+    code_good, _, _ = run(["calibrate", "--accel-calibration", str(good), str(log),
+                           "-o", str(out)], capsys)
+    plain = json.loads(out.read_text())
+    assert code == code_good
+    assert forced["hard_iron_ut"] == plain["hard_iron_ut"]
+
+
 @pytest.mark.parametrize("value", ["no", 0, 1, "true", [False]])
 def test_heading_refuses_an_accepted_field_that_is_not_a_boolean(tmp_path, sim_csv, capsys, value):
     cal = _write_json(tmp_path / "c.json", {"hard_iron_ut": V, "inv_soft_iron": W_INV,
