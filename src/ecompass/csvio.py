@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import io
 import os
+import secrets
 import signal
 import stat
 import sys
-import tempfile
 import threading
 import warnings
 from pathlib import Path
@@ -75,11 +75,15 @@ def write_csv(dest: Union[PathLike, TextIO, None], header: Sequence[str],
         write_output(dest, emit)
 
 
-#: Signals whose default action would end the process mid-write and leave
-#: the temporary file behind: while one is being written they remove it
-#: first, then end the process as the signal would have.
-_CLEANUP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
-                         if hasattr(signal, name))
+#: Signals whose default action ends the process (asynchronous ones: not the
+#: faults SIGSEGV, SIGBUS, ...): one arriving while the temporary file is
+#: being written would leave it behind, so each removes it first, then ends
+#: the process as it would have. SIGINT raises KeyboardInterrupt (Python's
+#: own handler), which the same cleanup sees; SIGPIPE and SIGXFSZ are
+#: ignored by Python (a write then fails: exit 2).
+_CLEANUP_SIGNALS = tuple(getattr(signal, name) for name in (
+    "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGVTALRM",
+    "SIGPROF", "SIGXCPU", "SIGIO", "SIGPWR") if hasattr(signal, name))
 
 
 class _Terminated(BaseException):
@@ -88,8 +92,10 @@ class _Terminated(BaseException):
         self.signum = signum
 
 
-def _raise_terminated(signum, frame):
-    raise _Terminated(signum)
+def _tmp_name(path: Path) -> Path:
+    """A fresh temporary name beside ``path`` (128 random bits: no other
+    writer's name, so removing it can only remove ours)."""
+    return path.parent / f".{path.name}.{secrets.token_hex(16)}.tmp"
 
 
 def _direct_target(path: str) -> bool:
@@ -147,42 +153,47 @@ def _write_direct(path: str, emit: Callable[[TextIO], None]) -> None:
 def atomic_write(path: Path, emit: Callable[[TextIO], None], mode: Optional[int] = None,
                  name: Optional[str] = None) -> None:
     """Run ``emit`` on a temporary file beside ``path``, then rename it over
-    ``path``; on any error, and on SIGTERM or SIGHUP, the temporary file is
-    removed and ``path`` is left as it was. The new file gets ``mode``, by
-    default the usual 0666 less the umask. ``name`` is the path as the user
-    gave it, for messages."""
+    ``path``; on any error, and on a terminating signal (_CLEANUP_SIGNALS),
+    the temporary file is removed and ``path`` is left as it was. The new
+    file gets ``mode``, by default the usual 0666 less the umask. ``name``
+    is the path as the user gave it, for messages.
+
+    Python runs a signal's handler in the main thread at the next bytecode,
+    whichever thread the kernel delivered the signal to, so no stretch of
+    this function can be kept free of it: instead the temporary name is
+    chosen before the file is created, and the cleanup removes that name
+    wherever the handler ran (a name not yet created is not there to remove).
+    """
     name = str(path) if name is None else name
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"{name}: folder {folder} does not exist")
     previous = _install_cleanup_handlers()  # before the file exists: no gap for a signal
-    tmp = None
+    tmp: Optional[Path] = None
     try:
         try:
-            # The signals wait while the file is made and its name kept: one
-            # arriving inside mkstemp would leave a file nobody knows of.
-            blocked = _block_signals()
-            try:
-                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-            except OSError as exc:
-                raise InputError(f"{name}: cannot write in {folder} "
-                                 f"({exc.strerror or exc})") from None
-            finally:
-                _unblock_signals(blocked)
+            fd = -1
+            while fd < 0:
+                tmp = _tmp_name(path)
+                try:
+                    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL
+                                 | getattr(os, "O_CLOEXEC", 0), 0o600)
+                except FileExistsError:  # not ours (a 1 in 2**128 draw): another name
+                    tmp = None
+                except OSError as exc:
+                    tmp = None
+                    raise InputError(f"{name}: cannot write in {folder} "
+                                     f"({exc.strerror or exc})") from None
             with os.fdopen(fd, "w", newline="") as out:
                 emit(out)
             if mode is None:
                 umask = os.umask(0)
                 os.umask(umask)
-                mode = 0o666 & ~umask  # mkstemp makes 0600; give the usual permissions
+                mode = 0o666 & ~umask  # created 0600; give the usual permissions
             os.chmod(tmp, mode)
             os.replace(tmp, path)
         except BaseException:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except FileNotFoundError:
-                    pass
+            _remove(tmp)
             raise
         finally:
             _restore_handlers(previous)
@@ -193,30 +204,35 @@ def atomic_write(path: Path, emit: Callable[[TextIO], None], mode: Optional[int]
         raise InputError(f"{name}: cannot write ({exc.strerror or exc})") from None
 
 
+def _remove(tmp: Optional[Path]) -> None:
+    """Remove the temporary file, if it was created (and not yet renamed)."""
+    if tmp is None:
+        return
+    try:
+        os.unlink(tmp)
+    except FileNotFoundError:
+        pass
+
+
 def _install_cleanup_handlers() -> dict:
-    """Make SIGTERM and SIGHUP raise _Terminated, where they would otherwise
-    end the process (their default action) and the main thread is ours."""
-    previous = {}
+    """Make each of _CLEANUP_SIGNALS raise _Terminated, where it would
+    otherwise end the process (its default action) and the main thread is
+    ours. Only the first signal raises: a second one arriving during the
+    cleanup must not cut it short (the first already ends the process)."""
+    previous: dict = {}
     if threading.current_thread() is not threading.main_thread():
         return previous
+    raised = []
+
+    def terminated(signum, frame):
+        if not raised:
+            raised.append(signum)
+            raise _Terminated(signum)
+
     for sig in _CLEANUP_SIGNALS:
         if signal.getsignal(sig) == signal.SIG_DFL:
-            previous[sig] = signal.signal(sig, _raise_terminated)
+            previous[sig] = signal.signal(sig, terminated)
     return previous
-
-
-def _block_signals() -> set:
-    """Hold SIGTERM and SIGHUP pending (main thread, where pthread_sigmask exists)."""
-    if not hasattr(signal, "pthread_sigmask") or \
-            threading.current_thread() is not threading.main_thread():
-        return set()
-    return signal.pthread_sigmask(signal.SIG_BLOCK, _CLEANUP_SIGNALS)
-
-
-def _unblock_signals(previous: set) -> None:
-    if hasattr(signal, "pthread_sigmask") and \
-            threading.current_thread() is threading.main_thread():
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _restore_handlers(previous: dict) -> None:

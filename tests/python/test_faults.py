@@ -292,6 +292,84 @@ def test_signal_during_the_write_leaves_no_temporary_file(sig, tmp_path):
     assert out.read_text() == PRECIOUS
 
 
+#: Asynchronous signals whose default action ends the process.
+ENDING_SIGNALS = [signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1,
+                  signal.SIGUSR2, signal.SIGALRM]
+
+# Runs the CLI with os.open wrapped: once the temporary file exists, and
+# before its descriptor is returned, another thread sends the process a
+# signal. Its Python handler then runs in the main thread right there: the
+# moment a process-directed signal taken by a NumPy or OpenBLAS thread can
+# reach, whatever the main thread blocks.
+_SIGNAL_AT_CREATION = """
+import os, signal, sys, threading
+real_open = os.open
+def open_then_signal(path, flags, *args, **kwargs):
+    fd = real_open(path, flags, *args, **kwargs)
+    if flags & os.O_CREAT and os.fspath(path).endswith(".tmp"):
+        other = threading.Thread(target=os.kill, args=(os.getpid(), int(sys.argv[1])))
+        other.start()
+        other.join()
+    return fd
+os.open = open_then_signal
+from ecompass.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _no_core_dump():
+    import resource
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+
+
+@pytest.mark.parametrize("sig", ENDING_SIGNALS, ids=lambda s: signal.Signals(s).name)
+def test_signal_handled_as_the_temporary_file_is_created_removes_it(sig, tmp_path):
+    out = tmp_path / "out.csv"
+    out.write_text(PRECIOUS)
+    proc = subprocess.run([sys.executable, "-c", _SIGNAL_AT_CREATION, str(int(sig)), "simulate",
+                           "--frame", "ned", "--n", "10", "-o", str(out)],
+                          capture_output=True, text=True, timeout=120, preexec_fn=_no_core_dump)
+    assert proc.returncode == -sig, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
+    assert out.read_text() == PRECIOUS
+
+
+def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_path):
+    """Another process signals runs of an -o write at random moments of
+    their life (start-up, simulation, file creation, writing, rename),
+    drawn over the duration of a clean run measured here, under the
+    machine's load of the moment: each run ends by the signal or succeeds,
+    and leaves the old file or the complete new one, never a temporary file."""
+    import random
+    rng = random.Random(20261222)  # replayable draws
+    argv = [sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n", "100000",
+            "--seed", "5", "-o"]
+    reference = tmp_path / "reference.csv"
+    start = time.monotonic()
+    subprocess.run(argv + [str(reference)], check=True, timeout=300)
+    took_s = time.monotonic() - start
+    whole = reference.read_bytes()
+    folder = tmp_path / "out"
+    folder.mkdir()
+    out = folder / "out.csv"
+    ended = {0: 0, "signal": 0}
+    for trial in range(24):
+        sig = ENDING_SIGNALS[trial % len(ENDING_SIGNALS)]
+        out.write_text(PRECIOUS)
+        proc = subprocess.Popen(argv + [str(out)], stderr=subprocess.PIPE, text=True,
+                                preexec_fn=_no_core_dump)
+        time.sleep(rng.uniform(0.0, 1.2 * took_s))
+        proc.send_signal(sig)
+        err = proc.communicate(timeout=300)[1]
+        assert proc.returncode in (0, -sig), err
+        assert "Traceback" not in err
+        assert [p.name for p in folder.iterdir()] == ["out.csv"], (trial, sig)
+        assert out.read_bytes() in (PRECIOUS.encode(), whole), (trial, sig)
+        ended["signal" if proc.returncode else 0] += 1
+    assert ended["signal"] >= 1, ended  # the draws reached into the runs
+
+
 # ---- defect 4: ragged rows, duplicated columns, complex input -----------------------
 
 @pytest.mark.parametrize("command", [["heading", "--frame", "ned"], ["calibrate"],
