@@ -25,6 +25,10 @@ from ecompass.errors import InputError
 _LINE_END = re.compile(rb"\r\n|\r|\n")
 #: Lines read without recognising a format before giving up (wrong baud).
 MAX_UNDECIDED_LINES = 200
+#: The longest a streaming read waits before Python runs again (the serial
+#: port's own read timeout is the same): the bound on how late a signal
+#: taken by another thread is acted on.
+WAIT_SLICE_S = 0.05
 LIVE_EXTRA = "pip install 'ecompass[live]'"
 
 
@@ -66,7 +70,12 @@ class Source:
 
     def chunks(self, timeout_s: Optional[float] = None) -> Iterator[bytes]:
         """Bytes as they arrive; b"" when ``timeout_s`` passed without any;
-        ends at end of input (or the port closing: ``self.closed_by_peer``)."""
+        ends at end of input (or the port closing: ``self.closed_by_peer``).
+
+        No wait lasts longer than WAIT_SLICE_S: a signal (Ctrl-C) taken by
+        another thread (NumPy's, OpenBLAS's) does not interrupt the main
+        thread's wait, and Python runs its handler only when the main thread
+        runs Python again."""
         self.closed_by_peer = False
         while True:
             if self.port is not None:
@@ -75,8 +84,7 @@ class Source:
                     return
                 yield data
                 continue
-            ready, _, _ = select.select([self.fd], [], [], timeout_s)
-            if not ready:
+            if not self._wait_readable(timeout_s):
                 yield b""
                 continue
             try:
@@ -87,6 +95,20 @@ class Source:
             if not data:
                 return
             yield data
+
+    def _wait_readable(self, timeout_s: Optional[float]) -> bool:
+        """True once the descriptor is readable; False after ``timeout_s``
+        (None: only True), waiting in slices of at most WAIT_SLICE_S."""
+        import time
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
+            left = WAIT_SLICE_S if deadline is None else \
+                min(WAIT_SLICE_S, max(0.0, deadline - time.monotonic()))
+            ready, _, _ = select.select([self.fd], [], [], left)
+            if ready:
+                return True
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
 
     def _read_port(self, timeout_s):
         import time
@@ -124,7 +146,8 @@ def open_source(path: Optional[str], serial_port: Optional[str] = None,
     if serial_port is not None:
         serial = require("serial")
         try:
-            port = serial.Serial(serial_port, baudrate=baud, timeout=0.05, exclusive=True)
+            port = serial.Serial(serial_port, baudrate=baud, timeout=WAIT_SLICE_S,
+                                 exclusive=True)
         except (serial.SerialException, OSError, ValueError) as exc:
             text = _first_line(exc)
             # pyserial's exclusive open: flock refused, or the kernel's EBUSY

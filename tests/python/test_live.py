@@ -534,6 +534,88 @@ def test_ctrl_c_ends_the_session_keeping_the_accepted_calibration(tmp_path):
     assert json.loads(out.read_text())["accepted"]
 
 
+def _signal_another_thread(pid, sig) -> bool:
+    """Send ``sig`` to one of pid's threads other than the main one (an
+    OpenBLAS worker), where the kernel may deliver a process-directed
+    Ctrl-C: the main thread's wait is then not interrupted. True when such
+    a thread took it; without one, the process gets it (False)."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    others = sorted(int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid)
+    if others and hasattr(libc, "tgkill"):
+        assert libc.tgkill(pid, others[0], int(sig)) == 0, ctypes.get_errno()
+        return True
+    os.kill(pid, sig)
+    return False
+
+
+def _unread_bytes(fd) -> int:
+    import array
+    import termios
+    n = array.array("i", [0])
+    fcntl.ioctl(fd, termios.FIONREAD, n)
+    return n[0]
+
+
+@pytest.mark.parametrize("command, source, code", [
+    (["heading", "--frame", "ned"], "pipe", 130),
+    (["heading", "--frame", "ned"], "serial", 130),
+    (["calibrate", "--live"], "pipe", 1),
+    (["calibrate", "--live"], "serial", 1),
+    (["hal", "solve", "--live", "--frame", "ned"], "pipe", 130),
+    (["hal", "solve", "--live", "--frame", "ned"], "serial", 130)])
+def test_ctrl_c_ends_a_waiting_live_command_within_1_s(command, source, code):
+    """Ctrl-C taken by a thread other than the main one, while the command
+    waits for a board that went quiet after 20 lines: it ends within 1 s
+    (the bound holds with the machine at load 6), saying it was
+    interrupted; calibrate --live with nothing accepted writes nothing."""
+    import signal
+    accel, mag = board_counts(20)
+    lines = "".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)).encode()
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="2")  # a worker thread beside the main one
+    master = slave = write_end = None
+    try:
+        if source == "pipe":
+            read_end, write_end = os.pipe()
+            proc = subprocess.Popen(ECOMPASS + command + ["-"], stdin=read_end, env=env,
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            os.close(read_end)
+            os.write(write_end, lines)
+            unread = lambda: _unread_bytes(write_end)  # noqa: E731
+        else:
+            master, slave = os.openpty()
+            tty.setraw(slave)
+            proc = subprocess.Popen(ECOMPASS + command + ["--serial", os.ttyname(slave)],
+                                    env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                    text=True)
+            assert _wait_open(proc.pid, os.ttyname(slave), timeout=60)
+            os.write(master, lines)
+            unread = lambda: _unread_bytes(slave)  # noqa: E731
+        end = time.monotonic() + 60
+        while unread() and time.monotonic() < end:  # the start-up, untimed
+            time.sleep(0.02)
+        assert not unread() and proc.poll() is None
+        time.sleep(0.5)  # the lines parsed: the main thread now waits for more
+        other = _signal_another_thread(proc.pid, signal.SIGINT)
+        t0 = time.monotonic()
+        try:
+            proc.wait(timeout=30)
+        finally:
+            took = time.monotonic() - t0
+            proc.kill()
+        err = proc.stderr.read()
+    finally:
+        for fd in (master, slave, write_end):
+            if fd is not None:
+                os.close(fd)
+    print(f"ended {took:.3f} s after SIGINT (another thread took it: {other})")
+    assert proc.returncode == code, err
+    assert "Traceback" not in err and "interrupted" in err.splitlines()[-1], err
+    if command[0] == "calibrate":
+        assert "20 rows" in err and "nothing written" in err, err
+    assert took < 1.0
+
+
 def _raw_file(tmp_path, n=2000):
     accel, mag = board_counts(n)
     raw = tmp_path / "raw.txt"
