@@ -13,7 +13,7 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
-.PHONY: test-m4f test-consumer
+.PHONY: test-m4f test-consumer test-stress
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
@@ -64,6 +64,14 @@ test-consumer:
 
 test-python: $(STAMP) test-c
 	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q
+
+# The pytest suite STRESS_ROUNDS times in a row with two CPU hogs beside it
+# (scripts/stress.sh; docs/testing.md); STRESS_ARGS narrows it, e.g.
+# STRESS_ARGS="tests/python/test_live.py".
+STRESS_ROUNDS ?= 20
+STRESS_ARGS ?=
+test-stress: $(STAMP) test-c
+	VPY=$(VPY) scripts/stress.sh $(STRESS_ROUNDS) $(STRESS_ARGS)
 
 # libFuzzer targets (clang; docs/fuzzing.md). The core is compiled once with
 # the sanitizers and linked into each target. New inputs go to
