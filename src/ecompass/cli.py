@@ -4,8 +4,8 @@ No algorithm lives here. Exit status: 0 success, 1 a failed check, 2 bad
 usage or input (one line on stderr naming the problem; no output file is
 left behind, an existing one is left as it was), 130 interrupted (Ctrl-C),
 70 an internal error (one line asking for a report: a bug, never a
-traceback). A closed output pipe (``| head``) ends the run quietly. Every
-numeric option is range-checked here, before it reaches the C core.
+traceback). A closed output pipe (``| head``) is quiet and keeps the
+command's verdict as its exit status. Every numeric option is range-checked here, before it reaches the C core.
 """
 from __future__ import annotations
 
@@ -647,7 +647,20 @@ def _emit(args, text: str) -> None:
         from ecompass.csvio import write_output
         write_output(args.output, lambda f: f.write(text))
     else:
+        write_stdout(text)
+
+
+def write_stdout(text: str) -> bool:
+    """Write and flush a command's output on standard output; False when the
+    pipe was closed (``| head``). That is no error: the reader has what it
+    wanted, and the command's own verdict stays its exit status."""
+    try:
         sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _quiet_stdout()
+        return False
+    return True
 
 
 def _run_hal_solve(args: argparse.Namespace) -> int:
@@ -771,6 +784,9 @@ def _run_validate(args: argparse.Namespace) -> int:
     from ecompass.validate import (Thresholds, command_calibration, command_ecompass,
                                    validate)
 
+    if args.report is not None:
+        from ecompass.csvio import check_output
+        check_output(args.report)  # now, not after the whole suite
     from ecompass.geomag import warnings_to
     with warnings_to(sys.stderr):  # a suite's location dated outside WMM2025's years
         suite = load_suite(args.suite) if args.suite else default_suite()
@@ -795,7 +811,7 @@ def _run_validate(args: argparse.Namespace) -> int:
             suite=suite, frame=args.frame, thresholds=thresholds, progress=progress, kinds=kinds)
     finally:
         progress.close()
-    if args.report:
+    if args.report is not None:
         from ecompass.csvio import write_output
         try:
             from ecompass.report import html_report
@@ -804,10 +820,10 @@ def _run_validate(args: argparse.Namespace) -> int:
             raise InputError("--report needs matplotlib (pip install 'ecompass[report]')") from None
         write_output(args.report, lambda f: f.write(page))
     if args.json:
-        sys.stdout.write(rep.to_json())
+        write_stdout(rep.to_json())
     else:
         from ecompass.report import text_table
-        sys.stdout.write(text_table(rep))
+        write_stdout(text_table(rep))
     return EXIT_OK if rep.passed else EXIT_FAIL
 
 
@@ -844,19 +860,60 @@ def _quiet_stdout() -> None:
     os.close(devnull)
 
 
+def _standard_streams() -> tuple:
+    """Start with descriptors 0, 1 and 2 open: a daemon or cron job may
+    start with one closed, and a file opened later would take its number
+    (diagnostics written into the output, or read as the input). A closed
+    one becomes /dev/null, and sys.stdout/sys.stderr write to it (Python
+    made them None: print(file=None) would write to stdout). Returns
+    (stdin closed, stdout closed): main() refuses a command that reads or
+    writes a closed one."""
+    closed = []
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            closed.append(fd)
+            null = os.open(os.devnull, os.O_RDONLY if fd == 0 else os.O_WRONLY)
+            if null != fd:  # the lowest free number: fd itself, unless a lower one was taken
+                os.dup2(null, fd)
+                os.close(null)
+    if sys.stdout is None:
+        sys.stdout = open(1, "w", closefd=False)
+    if sys.stderr is None:
+        sys.stderr = open(2, "w", closefd=False)
+    return 0 in closed or sys.stdin is None, 1 in closed
+
+
+def _reads_stdin(args) -> bool:
+    return "-" in (getattr(args, "input", None), getattr(args, "angles", None))
+
+
+def _writes_stdout(args) -> bool:
+    """Whether the command's result goes to standard output."""
+    return getattr(args, "output", None) in (None, "-")
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the ``ecompass`` command; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    stdin_closed, stdout_closed = _standard_streams()
     try:
         args = _build_parser().parse_args(_join_negative_lists(argv))
-        return args.run(args)
+        if stdin_closed and _reads_stdin(args):
+            raise InputError("<stdin>: standard input is closed")
+        if stdout_closed and _writes_stdout(args):
+            raise InputError("standard output is closed (give -o FILE)")
+        status = args.run(args)
+        write_stdout("")  # the last flush: a closed pipe seen now keeps the status
+        return status
     except InputError as exc:
         print(_one_line(f"ecompass: error: {exc}"), file=sys.stderr)
         return EXIT_USAGE
     except MemoryError:
         print("ecompass: error: not enough memory for this request", file=sys.stderr)
         return EXIT_USAGE
-    except BrokenPipeError:  # e.g. piped into head: the reader has what it wanted
+    except BrokenPipeError:  # a stream piped into head: the reader has what it wanted
         _quiet_stdout()
         return EXIT_OK
     except KeyboardInterrupt:

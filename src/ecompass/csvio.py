@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import secrets
 import signal
 import stat
@@ -98,18 +99,64 @@ def _tmp_name(path: Path) -> Path:
     return path.parent / f".{path.name}.{secrets.token_hex(16)}.tmp"
 
 
+#: An open descriptor by name: /dev/fd/N, /proc/self/fd/N, /proc/PID/fd/N
+#: (and a task's). /dev/stdout and /dev/stderr link to /proc/self/fd/1 and 2.
+_FD_NAME = re.compile(r"/(dev/fd|proc/(self|thread-self|[0-9]+)(/task/[0-9]+)?/fd)/[0-9]+")
+
+
 def _direct_target(path: str) -> bool:
-    """True when ``path`` is, or links through, a /proc or /dev/fd name
-    (/dev/stdout is /proc/self/fd/1): an open file, written directly even
-    when it is a regular file (the shell's redirection must keep it)."""
+    """True when ``path`` names an open descriptor (_FD_NAME), or is a
+    symlink to one: written directly even when it is a regular file (the
+    shell's redirection must keep it). Any other /proc path (such as
+    /proc/self/cwd/x, a regular file) is an ordinary path."""
     p = os.path.abspath(path)
     for _ in range(40):  # the kernel's own symlink limit
-        if p.startswith(("/proc/", "/dev/fd/")):
+        if _FD_NAME.fullmatch(p):
             return True
         if not os.path.islink(p):
             return False
         p = os.path.normpath(os.path.join(os.path.dirname(p), os.readlink(p)))
     return False
+
+
+def _writable(path: str) -> bool:
+    """Whether the shell's ``>`` could open the existing file ``path``: its
+    permission bits for this user (root passes them, as in the shell), a
+    read-only file system, an immutable file."""
+    if os.access in os.supports_effective_ids:
+        return os.access(path, os.W_OK, effective_ids=True)
+    return os.access(path, os.W_OK)
+
+
+def check_output(dest: PathLike) -> None:
+    """Refuse now what write_output would refuse when it writes, for a
+    command that works a long time before (calibrate --live, validate
+    --report): an empty name, a directory, a missing folder, a file or
+    folder this user cannot write. A FIFO or a device is opened only when
+    written (a FIFO would block here)."""
+    path = os.fspath(dest)
+    if not path:
+        raise InputError("output: empty file name")
+    try:
+        if _direct_target(path):
+            return
+        try:
+            st = os.stat(path)
+        except FileNotFoundError:
+            st = None
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            raise InputError(f"{path}: is a directory")
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            return
+        if st is not None and not _writable(path):
+            raise InputError(f"{path}: cannot write (Permission denied)")
+        folder = os.path.dirname(os.path.realpath(path))
+        if not os.path.isdir(folder):
+            raise InputError(f"{path}: folder {folder} does not exist")
+        if not _writable(folder) or not os.access(folder, os.X_OK):
+            raise InputError(f"{path}: cannot write in {folder} (Permission denied)")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
 def write_output(dest: PathLike, emit: Callable[[TextIO], None]) -> None:
@@ -136,6 +183,9 @@ def write_output(dest: PathLike, emit: Callable[[TextIO], None]) -> None:
             st = None
         if st is not None and stat.S_ISDIR(st.st_mode):
             raise InputError(f"{path}: is a directory")
+        if st is not None and stat.S_ISREG(st.st_mode) and not _writable(path):
+            # replacing it would go around its permissions: refused as by the shell
+            raise InputError(f"{path}: cannot write (Permission denied)")
         if st is None or stat.S_ISREG(st.st_mode):
             return atomic_write(Path(os.path.realpath(path)), emit,
                                 mode=None if st is None else stat.S_IMODE(st.st_mode),

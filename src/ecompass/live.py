@@ -51,6 +51,9 @@ def stream_heading(args, declination_deg=None) -> int:
                                     args.frame, declination_deg)
         started = _heading_rows(out, parser.finish(), parser, names, started, cal, acal,
                                 args.frame, declination_deg)
+    except BrokenPipeError:  # the reader has what it wanted; a bad row already read still counts
+        parser._raise_deferred()
+        raise
     finally:
         source.close()
     parser.check_decided(source.name)
@@ -249,6 +252,7 @@ def _render(session: Session, parser: LineParser, source_name: str):
 
 def calibrate_live(args) -> int:
     """calibrate --live SOURCE: see docs/live.md."""
+    from ecompass.cli import write_stdout
     from ecompass.exports import export
     from ecompass.online import OnlineCalibrator
 
@@ -258,6 +262,9 @@ def calibrate_live(args) -> int:
         raise InputError(f"--live: --sensor {args.sensor}: the live session calibrates the "
                          "magnetometer; fit the accelerometer from a log (calibrate --sensor "
                          "accel LOG)")
+    if args.output not in (None, "-"):
+        from ecompass.csvio import check_output
+        check_output(args.output)  # now, not after a whole session
     tty = sys.stdout.isatty()
     live_display = None
     if tty:
@@ -290,9 +297,10 @@ def calibrate_live(args) -> int:
                         session.sent = motioncal.expected_echo(r.hard_iron_ut, r.field_ut,
                                                                r.inv_soft_iron)
                         session.echo_ok, session.echo_seen = None, set()
-                    if not tty:
-                        sys.stdout.write(_json_line(session.best) + "\n")
-                        sys.stdout.flush()
+                    if not tty and not write_stdout(_json_line(session.best) + "\n"):
+                        ended = "standard output closed"  # the reader has what it wanted
+            if ended == "standard output closed":
+                break
             if live_display is not None and now - last_draw > 0.25:
                 live_display.update(_render(session, parser, source.name))
                 last_draw = now
@@ -333,7 +341,7 @@ def calibrate_live(args) -> int:
         from ecompass.csvio import write_output
         write_output(args.output, lambda f: f.write(text))
     elif tty or args.output == "-":
-        sys.stdout.write(text)
+        write_stdout(text)
     sigma = best.heading_sigma_deg
     print(f"ecompass: {source.name}: {ended}; {counts}; model {best.model} accepted, fit error "
           f"{best.fit_error_pct:.2f} %, heading sigma "

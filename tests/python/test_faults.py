@@ -671,6 +671,142 @@ def test_closed_pipe_is_quiet():
     assert proc.wait(60) == 0 and err == b""
 
 
+def _ecompass_in(cwd, argv, redirect="", **kw):
+    """The CLI as a shell runs it, with a redirection such as '<&-' or '>&-'
+    (descriptors closed as a daemon or a cron job may start)."""
+    return subprocess.run(["sh", "-c", f'exec "$@" {redirect}', "sh", sys.executable, "-m",
+                           "ecompass", *map(str, argv)], cwd=cwd, capture_output=True,
+                          text=True, timeout=120, **kw)
+
+
+def _failing_cases(tmp_path):
+    """(argv, the verdict's status) of commands that fail a check or refuse
+    input after a start, in tmp_path."""
+    one = _sim_csv(tmp_path / "one.csv", n=1)
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text(_sim_csv(tmp_path / "sim.csv").read_text() + "1,2,3\n")
+    suite = tmp_path / "suite.toml"
+    suite.write_text('[[scenario]]\nname = "s"\nkind = "ecompass"\nframe = "ned"\nn = 50\n'
+                     'accel_noise_g = 0.01\n')
+    return [(["validate", "--suite", suite, "--max-heading-rms-deg", "0"], 1),
+            (["inspect", one], 1),
+            (["heading", "--frame", "ned", "--follow", ragged], 2),
+            (["simulate", "--frame", "ned", "--n", 100000], 0)]
+
+
+def test_a_closed_output_pipe_keeps_the_verdicts_status(tmp_path):
+    """The reader gone before the first byte (``| head`` that has what it
+    wanted, ``| grep -q``): the status is the one the same command gives
+    with its output read to the end, and nothing is printed."""
+    for argv, verdict in _failing_cases(tmp_path):
+        read_all = subprocess.run([sys.executable, "-m", "ecompass", *map(str, argv)],
+                                  cwd=tmp_path, capture_output=True, text=True, timeout=120)
+        assert read_all.returncode == verdict, read_all.stderr
+        reader, writer = os.pipe()
+        os.close(reader)
+        try:
+            closed = subprocess.run([sys.executable, "-m", "ecompass", *map(str, argv)],
+                                    cwd=tmp_path, stdout=writer, stderr=subprocess.PIPE,
+                                    text=True, timeout=120)
+        finally:
+            os.close(writer)
+        assert closed.returncode == verdict, (argv, closed.stderr)
+        assert "Traceback" not in closed.stderr and "Exception ignored" not in closed.stderr
+        assert closed.stderr == read_all.stderr, argv
+
+
+CLOSED_STDIN_FORMS = [["heading", "--frame", "ned", "-"], ["calibrate", "-"],
+                      ["calibrate", "--live", "-"], ["simulate", "--frame", "ned", "--angles", "-"],
+                      ["hal", "solve", "--frame", "ned", "-"],
+                      ["hal", "solve", "--live", "--frame", "ned", "-"], ["inspect", "-"]]
+CLOSED_STDOUT_FORMS = [["simulate", "--frame", "ned", "--n", 10], ["heading", "--frame", "ned",
+                                                                    "sim.csv"],
+                       ["heading", "--frame", "ned", "--follow", "sim.csv"],
+                       ["validate", "--only", "ecompass", "--frame", "ned"],
+                       ["calibrate", "--live", "sim.csv"], ["presets"]]
+
+
+@pytest.mark.parametrize("argv, redirect, stream", [(a, "<&-", "input") for a in CLOSED_STDIN_FORMS]
+                         + [(a, ">&-", "output") for a in CLOSED_STDOUT_FORMS])
+def test_a_closed_standard_stream_is_one_line_and_exit_2(argv, redirect, stream, tmp_path):
+    _sim_csv(tmp_path / "sim.csv")
+    done = _ecompass_in(tmp_path, argv, redirect)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == [done.stderr.strip()] and \
+        done.stderr.startswith("ecompass: error: ") and f"standard {stream} is closed" in done.stderr
+    # with stderr closed too: the same status, and nothing anywhere
+    quiet = _ecompass_in(tmp_path, argv, redirect + " 2>&-")
+    assert quiet.returncode == 2 and quiet.stdout == "" and quiet.stderr == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.csv"]
+
+
+def test_closed_standard_output_with_o_writes_the_file(tmp_path):
+    done = _ecompass_in(tmp_path, ["simulate", "--frame", "ned", "--n", 10, "-o", "x.csv"], ">&-")
+    assert done.returncode == 0 and done.stderr == ""
+    assert len((tmp_path / "x.csv").read_text().splitlines()) == 11
+
+
+def test_closed_stderr_keeps_diagnostics_out_of_the_output(tmp_path):
+    """A log in another style gets one summary line on stderr; with stderr
+    closed it is dropped, never written into the CSV on stdout."""
+    lines = _sim_csv(tmp_path / "sim.csv").read_text().splitlines()
+    (tmp_path / "upper.csv").write_text("\n".join([lines[0].upper()] + lines[1:]) + "\n")
+    seen = _ecompass_in(tmp_path, ["heading", "--frame", "ned", "upper.csv"])
+    assert seen.returncode == 0 and len(seen.stderr.splitlines()) == 1  # the summary exists
+    done = _ecompass_in(tmp_path, ["heading", "--frame", "ned", "upper.csv"], "2>&-")
+    assert done.returncode == 0 and done.stdout == seen.stdout
+    assert done.stdout.startswith("roll_deg,")
+    cal = _ecompass_in(tmp_path, ["calibrate", "upper.csv"], "2>&-")
+    assert cal.returncode in (0, 1) and "hard_iron_ut" in json.loads(cal.stdout)
+
+
+def test_validate_report_with_an_empty_name_is_refused_before_the_run(capsys):
+    code, out, err = run(["validate", "--report", ""], capsys)
+    assert_refused((code, out, err), "empty file name")
+    assert out == ""  # refused up front: no scenario ran
+
+
+@pytest.mark.parametrize("target, fragment", [("folder", "is a directory"),
+                                              ("missing/cal.json", "does not exist")])
+def test_calibrate_live_checks_its_output_before_the_session(target, fragment, tmp_path):
+    """The check comes before any sample is read: with a source that never
+    ends (a pipe kept open) the command still ends, refusing the path."""
+    (tmp_path / "folder").mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "ecompass", "calibrate", "--live", "-", "-o",
+                             str(tmp_path / target)], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        code = proc.wait(timeout=120)  # a hang guard: the source stays open
+    finally:
+        proc.kill()
+        proc.stdin.close()
+    err = proc.stderr.read()
+    assert code == 2 and err.splitlines() == [err.strip()] and fragment in err, err
+
+
+def test_output_through_proc_cwd_is_replaced_atomically(tmp_path):
+    """/proc/self/cwd/NAME is an ordinary path to a regular file: replaced
+    by rename (a new inode), as -o NAME is; only descriptor names
+    (/proc/self/fd/N, /dev/fd/N, /dev/stdout) are written directly."""
+    out = tmp_path / "out.csv"
+    out.write_text(PRECIOUS)
+    inode = out.stat().st_ino
+    done = subprocess.run([sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n",
+                           "5", "-o", "/proc/self/cwd/out.csv"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert out.stat().st_ino != inode and len(out.read_text().splitlines()) == 6
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
+    # a signal as the temporary file appears leaves the old file whole
+    out.write_text(PRECIOUS)
+    killed = subprocess.run([sys.executable, "-c", _SIGNAL_AT_CREATION, str(int(signal.SIGTERM)),
+                             "simulate", "--frame", "ned", "--n", "5", "-o",
+                             "/proc/self/cwd/out.csv"], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=120)
+    assert killed.returncode == -signal.SIGTERM, killed.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"] and out.read_text() == PRECIOUS
+
+
 # ---- generated bad inputs ---------------------------------------------------------------
 
 # Mostly numbers (a file must parse to reach the algorithms), some not.
