@@ -807,6 +807,51 @@ def test_output_through_proc_cwd_is_replaced_atomically(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"] and out.read_text() == PRECIOUS
 
 
+@pytest.mark.parametrize("user, owner, mode, shell_writes", [
+    ("nobody", "nobody", 0o444, False),  # the user's own read-only file
+    ("nobody", "root", 0o644, False),    # another user's file in the user's folder
+    ("nobody", "nobody", 0o644, True),
+    ("nobody", "root", 0o666, True),     # another's, writable by all
+    ("root", "nobody", 0o444, True)])    # root passes permission bits, in the shell too
+def test_output_is_refused_exactly_where_the_shells_redirection_is(user, owner, mode,
+                                                                  shell_writes):
+    """The shell is the oracle: ': > FILE' run as the same user on a twin
+    file decides whether -o FILE may replace it."""
+    import pwd
+    import shutil
+    if os.geteuid() != 0 or not shutil.which("setpriv"):
+        pytest.skip("needs root and setpriv to act as another user")
+    as_user = [] if user == "root" else ["setpriv", "--reuid=nobody", "--regid=nogroup",
+                                         "--clear-groups"]
+    folder = pathlib.Path(tempfile.mkdtemp(prefix="ecompass-perm-"))
+    try:
+        nobody = pwd.getpwnam("nobody")
+        os.chown(folder, nobody.pw_uid, nobody.pw_gid)
+        os.chmod(folder, 0o755)
+        for name in ("shell.csv", "ours.csv"):
+            f = folder / name
+            f.write_text(PRECIOUS)
+            uid = 0 if owner == "root" else nobody.pw_uid
+            os.chown(f, uid, 0 if owner == "root" else nobody.pw_gid)
+            os.chmod(f, mode)
+        shell = subprocess.run(as_user + ["sh", "-c", ': > "$1"', "sh", str(folder / "shell.csv")],
+                               capture_output=True, text=True, timeout=60)
+        assert (shell.returncode == 0) == shell_writes, shell.stderr
+        ours = subprocess.run(as_user + [sys.executable, "-m", "ecompass", "simulate", "--frame",
+                                         "ned", "--n", "5", "-o", str(folder / "ours.csv")],
+                              cwd=folder, capture_output=True, text=True, timeout=120)
+        if shell_writes:
+            assert ours.returncode == 0, ours.stderr
+            assert len((folder / "ours.csv").read_text().splitlines()) == 6
+        else:
+            assert ours.returncode == 2 and ours.stderr.splitlines() == [
+                f"ecompass: error: {folder / 'ours.csv'}: cannot write (Permission denied)"]
+            assert (folder / "ours.csv").read_text() == PRECIOUS
+        assert sorted(p.name for p in folder.iterdir()) == ["ours.csv", "shell.csv"]
+    finally:
+        shutil.rmtree(folder)
+
+
 # ---- generated bad inputs ---------------------------------------------------------------
 
 # Mostly numbers (a file must parse to reach the algorithms), some not.
