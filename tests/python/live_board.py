@@ -94,7 +94,8 @@ def main():
     p.add_argument("--motion", choices=["uniform", "dance"], default="uniform")
     p.add_argument("--split", action="store_true",
                    help="each line in two writes 2 ms apart, as a UART delivers it")
-    p.add_argument("--log-out", help="JSON: each line's send time (time.monotonic, s) and "
+    p.add_argument("--log-out", help="JSON: the start and each line's send time "
+                                     "(time.monotonic, s; line i waits for t0 + i / rate) and "
                                      "the lines sent when the packet arrived")
     p.add_argument("--script", help="send this file's lines (N: how many, 0 = all)")
     args = p.parse_args()
@@ -144,7 +145,7 @@ def main():
     def finish():
         if args.log_out:
             with open(args.log_out, "w") as f:
-                json.dump({"sent_s": sent_s, "packet_after_lines": packet_after}, f)
+                json.dump({"t0_s": t0, "sent_s": sent_s, "packet_after_lines": packet_after}, f)
 
     def send(data):
         # the host may have gone (--until-accepted): never block on a full pty

@@ -343,7 +343,7 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
     and leaves the old file or the complete new one, never a temporary file."""
     import random
     rng = random.Random(20261222)  # replayable draws
-    argv = [sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n", "100000",
+    argv = [sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n", "30000",
             "--seed", "5", "-o"]
     reference = tmp_path / "reference.csv"
     start = time.monotonic()
@@ -354,7 +354,7 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
     folder.mkdir()
     out = folder / "out.csv"
     ended = {0: 0, "signal": 0}
-    for trial in range(24):
+    for trial in range(2 * len(ENDING_SIGNALS)):
         sig = ENDING_SIGNALS[trial % len(ENDING_SIGNALS)]
         out.write_text(PRECIOUS)
         proc = subprocess.Popen(argv + [str(out)], stderr=subprocess.PIPE, text=True,

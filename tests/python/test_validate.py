@@ -134,12 +134,15 @@ def test_crashing_hanging_and_malformed_commands_fail_without_stalling(tmp_path,
     crash = script(tmp_path, "crash.py", "import sys\nsys.stderr.write('boom\\n')\nsys.exit(3)\n")
     hang = script(tmp_path, "hang.py", "import time\ntime.sleep(30)\n")
     junk = script(tmp_path, "junk.py", "print('not,a,heading')\nprint('1,2,3')\n")
-    for cmd, fragment in ((crash, "exited with status 3: boom"), (hang, "timed out after 1 s"),
-                          (junk, "malformed output")):
-        code, out, _ = run(["validate", "--only", "ecompass", "--frame", "ned", "--timeout-s", "1",
-                            "--ecompass-cmd", cmd], capsys)
+    # only the hanging command meets its timeout: the others end by
+    # themselves, given time enough for a loaded machine to start them
+    for cmd, fragment, timeout_s in ((crash, "exited with status 3: boom", "60"),
+                                     (hang, "timed out after 1 s", "1"),
+                                     (junk, "malformed output", "60")):
+        code, out, _ = run(["validate", "--only", "ecompass", "--frame", "ned", "--timeout-s",
+                            timeout_s, "--ecompass-cmd", cmd], capsys)
         assert code == 1 and fragment in out, (cmd, out[-400:])
-    code, out, _ = run(["validate", "--only", "calibration", "--timeout-s", "1",
+    code, out, _ = run(["validate", "--only", "calibration", "--timeout-s", "60",
                         "--calibration-cmd", crash], capsys)
     assert code == 1 and "exited with status 3" in out
 
