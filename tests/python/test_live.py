@@ -26,9 +26,10 @@ import live_board  # noqa: E402
 ECOMPASS = [sys.executable, "-m", "ecompass"]
 
 
-def _wait_open(pid, name, timeout=10.0):
+def _wait_open(pid, name, timeout=60.0):
     """Until process pid holds the pty slave open (pyserial then flushes
-    its input once: the board must start after that)."""
+    its input once: the board must start after that). The timeout only
+    guards against a hang: a loaded machine may take seconds to start."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
@@ -216,16 +217,19 @@ def test_no_sample_within_the_timeout(tmp_path):
     name = os.ttyname(slave)
     out = tmp_path / "cal.json"
     try:
+        proc = subprocess.Popen(ECOMPASS + ["calibrate", "--live", "--serial", name,
+                                            "--timeout-s", "0.5", "-o", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert _wait_open(proc.pid, name)  # timed from here: the start-up is not the point
         t0 = time.monotonic()
-        done = subprocess.run(ECOMPASS + ["calibrate", "--live", "--serial", name, "--timeout-s",
-                                          "0.5", "-o", str(out)],
-                              capture_output=True, text=True, timeout=20)
+        stdout, stderr = proc.communicate(timeout=60)
         took = time.monotonic() - t0
     finally:
         os.close(slave)
         os.close(master)
+    done = subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
     _one_line_error(done, "no sample within --timeout-s 0.5")
-    assert took < 5 and not out.exists()
+    assert took < 3 and not out.exists()
 
 
 def test_unknown_line_format_in_a_file(tmp_path):
