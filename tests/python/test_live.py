@@ -630,6 +630,24 @@ def _raw_file(tmp_path, n=2000):
     return raw
 
 
+def test_a_closed_output_pipe_ends_the_session_keeping_the_calibration(tmp_path):
+    """The JSON lines' reader gone before the first one (``| head -1`` that
+    has what it wanted): the session ends there, as on Ctrl-C, and -o
+    still gets the accepted calibration, exit 0."""
+    out = tmp_path / "cal.json"
+    reader, writer = os.pipe()
+    os.close(reader)
+    try:
+        done = subprocess.run(ECOMPASS + ["calibrate", "--live", str(_raw_file(tmp_path)), "-o",
+                                          str(out)], stdout=writer, stderr=subprocess.PIPE,
+                              text=True, timeout=120)
+    finally:
+        os.close(writer)
+    assert done.returncode == 0, done.stderr
+    assert "standard output closed" in done.stderr and "Traceback" not in done.stderr
+    assert json.loads(out.read_text())["accepted"]
+
+
 def _c_calibration(header, tmp_path):
     first, second = c_header.printed(header, (
         '  printf("%.9g %.9g %.9g %.9g\\n", EC_CAL_FIELD_UT, EC_CAL.hard_iron_ut.x,'
