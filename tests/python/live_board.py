@@ -140,6 +140,14 @@ def main():
                     ",".join("%.5f" % x for row in w for x in row))
                 send(echo.encode())
 
+    def wait_until(deadline):
+        """Read what the host sends until the line's slot: a packet arriving
+        must not make the next line early (select returns at once then)."""
+        while True:
+            poll(max(0.0, deadline - time.monotonic()))
+            if time.monotonic() >= deadline:
+                return
+
     rng = np.random.default_rng(args.seed)
 
     def finish():
@@ -162,7 +170,7 @@ def main():
     for i, line in enumerate(lines):
         if args.garbage:
             send(bytes(rng.integers(0, 256, len(line), dtype=np.uint8)))
-            poll(max(0.0, t0 + (i + 1) * period - time.monotonic()))
+            wait_until(t0 + (i + 1) * period)
             continue
         if args.corrupt and i % args.corrupt == args.corrupt - 1:
             line = line[: len(line) // 2] + ("\r\n" if i % 2 else "\x07#!,@@\r\n")
@@ -173,7 +181,7 @@ def main():
             data = data[len(data) // 2:]
         send(data)
         sent_s.append(time.monotonic())
-        poll(max(0.0, t0 + (i + 1) * period - time.monotonic()))
+        wait_until(t0 + (i + 1) * period)
     end = time.monotonic() + args.linger
     while time.monotonic() < end:
         poll(0.02)
