@@ -5,7 +5,8 @@ usage or input (one line on stderr naming the problem; no output file is
 left behind, an existing one is left as it was), 130 interrupted (Ctrl-C),
 70 an internal error (one line asking for a report: a bug, never a
 traceback). A closed output pipe (``| head``) is quiet and keeps the
-command's verdict as its exit status. Every numeric option is range-checked here, before it reaches the C core.
+command's verdict as its exit status. Every numeric option is
+range-checked here, before it reaches the C core.
 """
 from __future__ import annotations
 

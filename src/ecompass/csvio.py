@@ -248,6 +248,7 @@ def atomic_write(path: Path, emit: Callable[[TextIO], None], mode: Optional[int]
         finally:
             _restore_handlers(previous)
     except _Terminated as exc:  # the file is removed: now end as the signal would have
+        signal.signal(exc.signum, signal.SIG_DFL)  # restored even if cut short in finally
         os.kill(os.getpid(), exc.signum)
         raise SystemExit(128 + exc.signum) from None
     except OSError as exc:
