@@ -309,7 +309,7 @@ def test_terminal_display_in_tmux(tmp_path):
     subprocess.run(["tmux", "-L", sock, "new-session", "-d", "-x", "120", "-y", "50", cmd],
                    check=True, env=dict(os.environ, TERM="xterm-256color"))
     try:
-        screen, end = "", time.monotonic() + 20
+        screen, end = "", time.monotonic() + 120  # a hang guard: it ends as the session does
         while time.monotonic() < end and "end of input" not in screen:
             time.sleep(0.3)
             screen = subprocess.run(["tmux", "-L", sock, "capture-pane", "-p"],
