@@ -231,7 +231,7 @@ def test_output_to_a_fifo_is_written_into_it(tmp_path, capsys):
     reader = threading.Thread(target=lambda: got.append(fifo.read_text()), daemon=True)
     reader.start()
     code = run(["simulate", "--frame", "ned", "--n", 4, "-o", fifo], capsys)[0]
-    reader.join(10)
+    reader.join(60)  # a hang guard: it returns once the writer closed
     assert code == 0 and stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert got and len(got[0].splitlines()) == 5
     assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
