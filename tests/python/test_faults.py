@@ -339,7 +339,8 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
     """Another process signals runs of an -o write at random moments of
     their life (start-up, simulation, file creation, writing, rename),
     drawn over the duration of a clean run measured here, under the
-    machine's load of the moment: each run ends by the signal or succeeds,
+    machine's load of the moment (shortened when a run ends before its
+    signal: the load fell): each run ends by the signal or succeeds,
     and leaves the old file or the complete new one, never a temporary file."""
     import random
     rng = random.Random(20261222)  # replayable draws
@@ -359,7 +360,8 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
         out.write_text(PRECIOUS)
         proc = subprocess.Popen(argv + [str(out)], stderr=subprocess.PIPE, text=True,
                                 preexec_fn=_no_core_dump)
-        time.sleep(rng.uniform(0.0, 1.2 * took_s))
+        delay_s = rng.uniform(0.0, 1.2 * took_s)
+        time.sleep(delay_s)
         proc.send_signal(sig)
         err = proc.communicate(timeout=300)[1]
         assert proc.returncode in (0, -sig), err
@@ -367,6 +369,8 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
         assert [p.name for p in folder.iterdir()] == ["out.csv"], (trial, sig)
         assert out.read_bytes() in (PRECIOUS.encode(), whole), (trial, sig)
         ended["signal" if proc.returncode else 0] += 1
+        if proc.returncode == 0:  # it took less than delay_s: the load fell, so the draws do
+            took_s = min(took_s, delay_s)
     assert ended["signal"] >= 1, ended  # the draws reached into the runs
 
 
