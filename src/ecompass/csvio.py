@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import io
 import os
+import re
+import secrets
 import signal
 import stat
 import sys
-import tempfile
 import threading
 import warnings
 from pathlib import Path
@@ -75,11 +76,15 @@ def write_csv(dest: Union[PathLike, TextIO, None], header: Sequence[str],
         write_output(dest, emit)
 
 
-#: Signals whose default action would end the process mid-write and leave
-#: the temporary file behind: while one is being written they remove it
-#: first, then end the process as the signal would have.
-_CLEANUP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
-                         if hasattr(signal, name))
+#: Signals whose default action ends the process (asynchronous ones: not the
+#: faults SIGSEGV, SIGBUS, ...): one arriving while the temporary file is
+#: being written would leave it behind, so each removes it first, then ends
+#: the process as it would have. SIGINT raises KeyboardInterrupt (Python's
+#: own handler), which the same cleanup sees; SIGPIPE and SIGXFSZ are
+#: ignored by Python (a write then fails: exit 2).
+_CLEANUP_SIGNALS = tuple(getattr(signal, name) for name in (
+    "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGVTALRM",
+    "SIGPROF", "SIGXCPU", "SIGIO", "SIGPWR") if hasattr(signal, name))
 
 
 class _Terminated(BaseException):
@@ -88,22 +93,70 @@ class _Terminated(BaseException):
         self.signum = signum
 
 
-def _raise_terminated(signum, frame):
-    raise _Terminated(signum)
+def _tmp_name(path: Path) -> Path:
+    """A fresh temporary name beside ``path`` (128 random bits: no other
+    writer's name, so removing it can only remove ours)."""
+    return path.parent / f".{path.name}.{secrets.token_hex(16)}.tmp"
+
+
+#: An open descriptor by name: /dev/fd/N, /proc/self/fd/N, /proc/PID/fd/N
+#: (and a task's). /dev/stdout and /dev/stderr link to /proc/self/fd/1 and 2.
+_FD_NAME = re.compile(r"/(dev/fd|proc/(self|thread-self|[0-9]+)(/task/[0-9]+)?/fd)/[0-9]+")
 
 
 def _direct_target(path: str) -> bool:
-    """True when ``path`` is, or links through, a /proc or /dev/fd name
-    (/dev/stdout is /proc/self/fd/1): an open file, written directly even
-    when it is a regular file (the shell's redirection must keep it)."""
+    """True when ``path`` names an open descriptor (_FD_NAME), or is a
+    symlink to one: written directly even when it is a regular file (the
+    shell's redirection must keep it). Any other /proc path (such as
+    /proc/self/cwd/x, a regular file) is an ordinary path."""
     p = os.path.abspath(path)
     for _ in range(40):  # the kernel's own symlink limit
-        if p.startswith(("/proc/", "/dev/fd/")):
+        if _FD_NAME.fullmatch(p):
             return True
         if not os.path.islink(p):
             return False
         p = os.path.normpath(os.path.join(os.path.dirname(p), os.readlink(p)))
     return False
+
+
+def _writable(path: str) -> bool:
+    """Whether the shell's ``>`` could open the existing file ``path``: its
+    permission bits for this user (root passes them, as in the shell), a
+    read-only file system, an immutable file."""
+    if os.access in os.supports_effective_ids:
+        return os.access(path, os.W_OK, effective_ids=True)
+    return os.access(path, os.W_OK)
+
+
+def check_output(dest: PathLike) -> None:
+    """Refuse now what write_output would refuse when it writes, for a
+    command that works a long time before (calibrate --live, validate
+    --report): an empty name, a directory, a missing folder, a file or
+    folder this user cannot write. A FIFO or a device is opened only when
+    written (a FIFO would block here)."""
+    path = os.fspath(dest)
+    if not path:
+        raise InputError("output: empty file name")
+    try:
+        if _direct_target(path):
+            return
+        try:
+            st = os.stat(path)
+        except FileNotFoundError:
+            st = None
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            raise InputError(f"{path}: is a directory")
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            return
+        if st is not None and not _writable(path):
+            raise InputError(f"{path}: cannot write (Permission denied)")
+        folder = os.path.dirname(os.path.realpath(path))
+        if not os.path.isdir(folder):
+            raise InputError(f"{path}: folder {folder} does not exist")
+        if not _writable(folder) or not os.access(folder, os.X_OK):
+            raise InputError(f"{path}: cannot write in {folder} (Permission denied)")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
 def write_output(dest: PathLike, emit: Callable[[TextIO], None]) -> None:
@@ -130,6 +183,9 @@ def write_output(dest: PathLike, emit: Callable[[TextIO], None]) -> None:
             st = None
         if st is not None and stat.S_ISDIR(st.st_mode):
             raise InputError(f"{path}: is a directory")
+        if st is not None and stat.S_ISREG(st.st_mode) and not _writable(path):
+            # replacing it would go around its permissions: refused as by the shell
+            raise InputError(f"{path}: cannot write (Permission denied)")
         if st is None or stat.S_ISREG(st.st_mode):
             return atomic_write(Path(os.path.realpath(path)), emit,
                                 mode=None if st is None else stat.S_IMODE(st.st_mode),
@@ -147,76 +203,87 @@ def _write_direct(path: str, emit: Callable[[TextIO], None]) -> None:
 def atomic_write(path: Path, emit: Callable[[TextIO], None], mode: Optional[int] = None,
                  name: Optional[str] = None) -> None:
     """Run ``emit`` on a temporary file beside ``path``, then rename it over
-    ``path``; on any error, and on SIGTERM or SIGHUP, the temporary file is
-    removed and ``path`` is left as it was. The new file gets ``mode``, by
-    default the usual 0666 less the umask. ``name`` is the path as the user
-    gave it, for messages."""
+    ``path``; on any error, and on a terminating signal (_CLEANUP_SIGNALS),
+    the temporary file is removed and ``path`` is left as it was. The new
+    file gets ``mode``, by default the usual 0666 less the umask. ``name``
+    is the path as the user gave it, for messages.
+
+    Python runs a signal's handler in the main thread at the next bytecode,
+    whichever thread the kernel delivered the signal to, so no stretch of
+    this function can be kept free of it: instead the temporary name is
+    chosen before the file is created, and the cleanup removes that name
+    wherever the handler ran (a name not yet created is not there to remove).
+    """
     name = str(path) if name is None else name
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"{name}: folder {folder} does not exist")
     previous = _install_cleanup_handlers()  # before the file exists: no gap for a signal
-    tmp = None
+    tmp: Optional[Path] = None
     try:
         try:
-            # The signals wait while the file is made and its name kept: one
-            # arriving inside mkstemp would leave a file nobody knows of.
-            blocked = _block_signals()
-            try:
-                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-            except OSError as exc:
-                raise InputError(f"{name}: cannot write in {folder} "
-                                 f"({exc.strerror or exc})") from None
-            finally:
-                _unblock_signals(blocked)
+            fd = -1
+            while fd < 0:
+                tmp = _tmp_name(path)
+                try:
+                    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL
+                                 | getattr(os, "O_CLOEXEC", 0), 0o600)
+                except FileExistsError:  # not ours (a 1 in 2**128 draw): another name
+                    tmp = None
+                except OSError as exc:
+                    tmp = None
+                    raise InputError(f"{name}: cannot write in {folder} "
+                                     f"({exc.strerror or exc})") from None
             with os.fdopen(fd, "w", newline="") as out:
                 emit(out)
             if mode is None:
                 umask = os.umask(0)
                 os.umask(umask)
-                mode = 0o666 & ~umask  # mkstemp makes 0600; give the usual permissions
+                mode = 0o666 & ~umask  # created 0600; give the usual permissions
             os.chmod(tmp, mode)
             os.replace(tmp, path)
         except BaseException:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except FileNotFoundError:
-                    pass
+            _remove(tmp)
             raise
         finally:
             _restore_handlers(previous)
     except _Terminated as exc:  # the file is removed: now end as the signal would have
+        signal.signal(exc.signum, signal.SIG_DFL)  # restored even if cut short in finally
         os.kill(os.getpid(), exc.signum)
         raise SystemExit(128 + exc.signum) from None
     except OSError as exc:
         raise InputError(f"{name}: cannot write ({exc.strerror or exc})") from None
 
 
+def _remove(tmp: Optional[Path]) -> None:
+    """Remove the temporary file, if it was created (and not yet renamed)."""
+    if tmp is None:
+        return
+    try:
+        os.unlink(tmp)
+    except FileNotFoundError:
+        pass
+
+
 def _install_cleanup_handlers() -> dict:
-    """Make SIGTERM and SIGHUP raise _Terminated, where they would otherwise
-    end the process (their default action) and the main thread is ours."""
-    previous = {}
+    """Make each of _CLEANUP_SIGNALS raise _Terminated, where it would
+    otherwise end the process (its default action) and the main thread is
+    ours. Only the first signal raises: a second one arriving during the
+    cleanup must not cut it short (the first already ends the process)."""
+    previous: dict = {}
     if threading.current_thread() is not threading.main_thread():
         return previous
+    raised = []
+
+    def terminated(signum, frame):
+        if not raised:
+            raised.append(signum)
+            raise _Terminated(signum)
+
     for sig in _CLEANUP_SIGNALS:
         if signal.getsignal(sig) == signal.SIG_DFL:
-            previous[sig] = signal.signal(sig, _raise_terminated)
+            previous[sig] = signal.signal(sig, terminated)
     return previous
-
-
-def _block_signals() -> set:
-    """Hold SIGTERM and SIGHUP pending (main thread, where pthread_sigmask exists)."""
-    if not hasattr(signal, "pthread_sigmask") or \
-            threading.current_thread() is not threading.main_thread():
-        return set()
-    return signal.pthread_sigmask(signal.SIG_BLOCK, _CLEANUP_SIGNALS)
-
-
-def _unblock_signals(previous: set) -> None:
-    if hasattr(signal, "pthread_sigmask") and \
-            threading.current_thread() is threading.main_thread():
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _restore_handlers(previous: dict) -> None:

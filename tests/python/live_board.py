@@ -110,7 +110,8 @@ def main():
     p.add_argument("--mag-hal", help="six-pose: the magnetometer's mounting")
     p.add_argument("--split", action="store_true",
                    help="each line in two writes 2 ms apart, as a UART delivers it")
-    p.add_argument("--log-out", help="JSON: each line's send time (time.monotonic, s) and "
+    p.add_argument("--log-out", help="JSON: the start and each line's send time "
+                                     "(time.monotonic, s; line i waits for t0 + i / rate) and "
                                      "the lines sent when the packet arrived")
     p.add_argument("--script", help="send this file's lines (N: how many, 0 = all)")
     args = p.parse_args()
@@ -156,12 +157,20 @@ def main():
                     ",".join("%.5f" % x for row in w for x in row))
                 send(echo.encode())
 
+    def wait_until(deadline):
+        """Read what the host sends until the line's slot: a packet arriving
+        must not make the next line early (select returns at once then)."""
+        while True:
+            poll(max(0.0, deadline - time.monotonic()))
+            if time.monotonic() >= deadline:
+                return
+
     rng = np.random.default_rng(args.seed)
 
     def finish():
         if args.log_out:
             with open(args.log_out, "w") as f:
-                json.dump({"sent_s": sent_s, "packet_after_lines": packet_after}, f)
+                json.dump({"t0_s": t0, "sent_s": sent_s, "packet_after_lines": packet_after}, f)
 
     def send(data):
         # the host may have gone (--until-accepted): never block on a full pty
@@ -178,7 +187,7 @@ def main():
     for i, line in enumerate(lines):
         if args.garbage:
             send(bytes(rng.integers(0, 256, len(line), dtype=np.uint8)))
-            poll(max(0.0, t0 + (i + 1) * period - time.monotonic()))
+            wait_until(t0 + (i + 1) * period)
             continue
         if args.corrupt and i % args.corrupt == args.corrupt - 1:
             line = line[: len(line) // 2] + ("\r\n" if i % 2 else "\x07#!,@@\r\n")
@@ -189,7 +198,7 @@ def main():
             data = data[len(data) // 2:]
         send(data)
         sent_s.append(time.monotonic())
-        poll(max(0.0, t0 + (i + 1) * period - time.monotonic()))
+        wait_until(t0 + (i + 1) * period)
     end = time.monotonic() + args.linger
     while time.monotonic() < end:
         poll(0.02)

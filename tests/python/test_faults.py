@@ -231,7 +231,7 @@ def test_output_to_a_fifo_is_written_into_it(tmp_path, capsys):
     reader = threading.Thread(target=lambda: got.append(fifo.read_text()), daemon=True)
     reader.start()
     code = run(["simulate", "--frame", "ned", "--n", 4, "-o", fifo], capsys)[0]
-    reader.join(10)
+    reader.join(60)  # a hang guard: it returns once the writer closed
     assert code == 0 and stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert got and len(got[0].splitlines()) == 5
     assert [p.name for p in tmp_path.iterdir()] == ["pipe"]
@@ -290,6 +290,88 @@ def test_signal_during_the_write_leaves_no_temporary_file(sig, tmp_path):
     assert "Traceback" not in proc.stderr.read()
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
     assert out.read_text() == PRECIOUS
+
+
+#: Asynchronous signals whose default action ends the process.
+ENDING_SIGNALS = [signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1,
+                  signal.SIGUSR2, signal.SIGALRM]
+
+# Runs the CLI with os.open wrapped: once the temporary file exists, and
+# before its descriptor is returned, another thread sends the process a
+# signal. Its Python handler then runs in the main thread right there: the
+# moment a process-directed signal taken by a NumPy or OpenBLAS thread can
+# reach, whatever the main thread blocks.
+_SIGNAL_AT_CREATION = """
+import os, signal, sys, threading
+real_open = os.open
+def open_then_signal(path, flags, *args, **kwargs):
+    fd = real_open(path, flags, *args, **kwargs)
+    if flags & os.O_CREAT and os.fspath(path).endswith(".tmp"):
+        other = threading.Thread(target=os.kill, args=(os.getpid(), int(sys.argv[1])))
+        other.start()
+        other.join()
+    return fd
+os.open = open_then_signal
+from ecompass.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _no_core_dump():
+    import resource
+    resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+
+
+@pytest.mark.parametrize("sig", ENDING_SIGNALS, ids=lambda s: signal.Signals(s).name)
+def test_signal_handled_as_the_temporary_file_is_created_removes_it(sig, tmp_path):
+    out = tmp_path / "out.csv"
+    out.write_text(PRECIOUS)
+    proc = subprocess.run([sys.executable, "-c", _SIGNAL_AT_CREATION, str(int(sig)), "simulate",
+                           "--frame", "ned", "--n", "10", "-o", str(out)],
+                          capture_output=True, text=True, timeout=120, preexec_fn=_no_core_dump)
+    assert proc.returncode == -sig, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
+    assert out.read_text() == PRECIOUS
+
+
+def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_path):
+    """Another process signals runs of an -o write at random moments of
+    their life (start-up, simulation, file creation, writing, rename),
+    drawn over the duration of a clean run measured here, under the
+    machine's load of the moment (shortened when a run ends before its
+    signal: the load fell): each run ends by the signal or succeeds,
+    and leaves the old file or the complete new one, never a temporary file."""
+    import random
+    rng = random.Random(20261222)  # replayable draws
+    argv = [sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n", "30000",
+            "--seed", "5", "-o"]
+    reference = tmp_path / "reference.csv"
+    start = time.monotonic()
+    subprocess.run(argv + [str(reference)], check=True, timeout=300)
+    took_s = time.monotonic() - start
+    whole = reference.read_bytes()
+    folder = tmp_path / "out"
+    folder.mkdir()
+    out = folder / "out.csv"
+    ended = {0: 0, "signal": 0}
+    for trial in range(2 * len(ENDING_SIGNALS)):
+        sig = ENDING_SIGNALS[trial % len(ENDING_SIGNALS)]
+        out.write_text(PRECIOUS)
+        proc = subprocess.Popen(argv + [str(out)], stderr=subprocess.PIPE, text=True,
+                                preexec_fn=_no_core_dump)
+        delay_s = rng.uniform(0.0, 1.2 * took_s)
+        time.sleep(delay_s)
+        proc.send_signal(sig)
+        err = proc.communicate(timeout=300)[1]
+        assert proc.returncode in (0, -sig), err
+        assert "Traceback" not in err
+        assert [p.name for p in folder.iterdir()] == ["out.csv"], (trial, sig)
+        assert out.read_bytes() in (PRECIOUS.encode(), whole), (trial, sig)
+        ended["signal" if proc.returncode else 0] += 1
+        if proc.returncode == 0:  # it took less than delay_s: the load fell, so the draws do
+            took_s = min(took_s, delay_s)
+    assert ended["signal"] >= 1, ended  # the draws reached into the runs
 
 
 # ---- defect 4: ragged rows, duplicated columns, complex input -----------------------
@@ -591,6 +673,187 @@ def test_closed_pipe_is_quiet():
     proc.stdout.close()
     err = proc.stderr.read()
     assert proc.wait(60) == 0 and err == b""
+
+
+def _ecompass_in(cwd, argv, redirect="", **kw):
+    """The CLI as a shell runs it, with a redirection such as '<&-' or '>&-'
+    (descriptors closed as a daemon or a cron job may start)."""
+    return subprocess.run(["sh", "-c", f'exec "$@" {redirect}', "sh", sys.executable, "-m",
+                           "ecompass", *map(str, argv)], cwd=cwd, capture_output=True,
+                          text=True, timeout=120, **kw)
+
+
+def _failing_cases(tmp_path):
+    """(argv, the verdict's status) of commands that fail a check or refuse
+    input after a start, in tmp_path."""
+    one = _sim_csv(tmp_path / "one.csv", n=1)
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text(_sim_csv(tmp_path / "sim.csv").read_text() + "1,2,3\n")
+    suite = tmp_path / "suite.toml"
+    suite.write_text('[[scenario]]\nname = "s"\nkind = "ecompass"\nframe = "ned"\nn = 50\n'
+                     'accel_noise_g = 0.01\n')
+    return [(["validate", "--suite", suite, "--max-heading-rms-deg", "0"], 1),
+            (["inspect", one], 1),
+            (["heading", "--frame", "ned", "--follow", ragged], 2),
+            (["simulate", "--frame", "ned", "--n", 100000], 0)]
+
+
+def test_a_closed_output_pipe_keeps_the_verdicts_status(tmp_path):
+    """The reader gone before the first byte (``| head`` that has what it
+    wanted, ``| grep -q``): the status is the one the same command gives
+    with its output read to the end, and nothing is printed."""
+    for argv, verdict in _failing_cases(tmp_path):
+        read_all = subprocess.run([sys.executable, "-m", "ecompass", *map(str, argv)],
+                                  cwd=tmp_path, capture_output=True, text=True, timeout=120)
+        assert read_all.returncode == verdict, read_all.stderr
+        reader, writer = os.pipe()
+        os.close(reader)
+        try:
+            closed = subprocess.run([sys.executable, "-m", "ecompass", *map(str, argv)],
+                                    cwd=tmp_path, stdout=writer, stderr=subprocess.PIPE,
+                                    text=True, timeout=120)
+        finally:
+            os.close(writer)
+        assert closed.returncode == verdict, (argv, closed.stderr)
+        assert "Traceback" not in closed.stderr and "Exception ignored" not in closed.stderr
+        assert closed.stderr == read_all.stderr, argv
+
+
+CLOSED_STDIN_FORMS = [["heading", "--frame", "ned", "-"], ["calibrate", "-"],
+                      ["calibrate", "--live", "-"], ["simulate", "--frame", "ned", "--angles", "-"],
+                      ["hal", "solve", "--frame", "ned", "-"],
+                      ["hal", "solve", "--live", "--frame", "ned", "-"], ["inspect", "-"]]
+CLOSED_STDOUT_FORMS = [["simulate", "--frame", "ned", "--n", 10], ["heading", "--frame", "ned",
+                                                                    "sim.csv"],
+                       ["heading", "--frame", "ned", "--follow", "sim.csv"],
+                       ["validate", "--only", "ecompass", "--frame", "ned"],
+                       ["calibrate", "--live", "sim.csv"], ["presets"]]
+
+
+@pytest.mark.parametrize("argv, redirect, stream", [(a, "<&-", "input") for a in CLOSED_STDIN_FORMS]
+                         + [(a, ">&-", "output") for a in CLOSED_STDOUT_FORMS])
+def test_a_closed_standard_stream_is_one_line_and_exit_2(argv, redirect, stream, tmp_path):
+    _sim_csv(tmp_path / "sim.csv")
+    done = _ecompass_in(tmp_path, argv, redirect)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == [done.stderr.strip()] and \
+        done.stderr.startswith("ecompass: error: ") and f"standard {stream} is closed" in done.stderr
+    # with stderr closed too: the same status, and nothing anywhere
+    quiet = _ecompass_in(tmp_path, argv, redirect + " 2>&-")
+    assert quiet.returncode == 2 and quiet.stdout == "" and quiet.stderr == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.csv"]
+
+
+def test_closed_standard_output_with_o_writes_the_file(tmp_path):
+    done = _ecompass_in(tmp_path, ["simulate", "--frame", "ned", "--n", 10, "-o", "x.csv"], ">&-")
+    assert done.returncode == 0 and done.stderr == ""
+    assert len((tmp_path / "x.csv").read_text().splitlines()) == 11
+
+
+def test_closed_stderr_keeps_diagnostics_out_of_the_output(tmp_path):
+    """A log in another style gets one summary line on stderr; with stderr
+    closed it is dropped, never written into the CSV on stdout."""
+    lines = _sim_csv(tmp_path / "sim.csv").read_text().splitlines()
+    (tmp_path / "upper.csv").write_text("\n".join([lines[0].upper()] + lines[1:]) + "\n")
+    seen = _ecompass_in(tmp_path, ["heading", "--frame", "ned", "upper.csv"])
+    assert seen.returncode == 0 and len(seen.stderr.splitlines()) == 1  # the summary exists
+    done = _ecompass_in(tmp_path, ["heading", "--frame", "ned", "upper.csv"], "2>&-")
+    assert done.returncode == 0 and done.stdout == seen.stdout
+    assert done.stdout.startswith("roll_deg,")
+    cal = _ecompass_in(tmp_path, ["calibrate", "upper.csv"], "2>&-")
+    assert cal.returncode in (0, 1) and "hard_iron_ut" in json.loads(cal.stdout)
+
+
+def test_validate_report_with_an_empty_name_is_refused_before_the_run(capsys):
+    code, out, err = run(["validate", "--report", ""], capsys)
+    assert_refused((code, out, err), "empty file name")
+    assert out == ""  # refused up front: no scenario ran
+
+
+@pytest.mark.parametrize("target, fragment", [("folder", "is a directory"),
+                                              ("missing/cal.json", "does not exist")])
+def test_calibrate_live_checks_its_output_before_the_session(target, fragment, tmp_path):
+    """The check comes before any sample is read: with a source that never
+    ends (a pipe kept open) the command still ends, refusing the path."""
+    (tmp_path / "folder").mkdir()
+    proc = subprocess.Popen([sys.executable, "-m", "ecompass", "calibrate", "--live", "-", "-o",
+                             str(tmp_path / target)], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        code = proc.wait(timeout=120)  # a hang guard: the source stays open
+    finally:
+        proc.kill()
+        proc.stdin.close()
+    err = proc.stderr.read()
+    assert code == 2 and err.splitlines() == [err.strip()] and fragment in err, err
+
+
+def test_output_through_proc_cwd_is_replaced_atomically(tmp_path):
+    """/proc/self/cwd/NAME is an ordinary path to a regular file: replaced
+    by rename (a new inode), as -o NAME is; only descriptor names
+    (/proc/self/fd/N, /dev/fd/N, /dev/stdout) are written directly."""
+    out = tmp_path / "out.csv"
+    out.write_text(PRECIOUS)
+    inode = out.stat().st_ino
+    done = subprocess.run([sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n",
+                           "5", "-o", "/proc/self/cwd/out.csv"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert out.stat().st_ino != inode and len(out.read_text().splitlines()) == 6
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
+    # a signal as the temporary file appears leaves the old file whole
+    out.write_text(PRECIOUS)
+    killed = subprocess.run([sys.executable, "-c", _SIGNAL_AT_CREATION, str(int(signal.SIGTERM)),
+                             "simulate", "--frame", "ned", "--n", "5", "-o",
+                             "/proc/self/cwd/out.csv"], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=120)
+    assert killed.returncode == -signal.SIGTERM, killed.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"] and out.read_text() == PRECIOUS
+
+
+@pytest.mark.parametrize("user, owner, mode, shell_writes", [
+    ("nobody", "nobody", 0o444, False),  # the user's own read-only file
+    ("nobody", "root", 0o644, False),    # another user's file in the user's folder
+    ("nobody", "nobody", 0o644, True),
+    ("nobody", "root", 0o666, True),     # another's, writable by all
+    ("root", "nobody", 0o444, True)])    # root passes permission bits, in the shell too
+def test_output_is_refused_exactly_where_the_shells_redirection_is(user, owner, mode,
+                                                                  shell_writes):
+    """The shell is the oracle: ': > FILE' run as the same user on a twin
+    file decides whether -o FILE may replace it."""
+    import pwd
+    import shutil
+    if os.geteuid() != 0 or not shutil.which("setpriv"):
+        pytest.skip("needs root and setpriv to act as another user")
+    as_user = [] if user == "root" else ["setpriv", "--reuid=nobody", "--regid=nogroup",
+                                         "--clear-groups"]
+    folder = pathlib.Path(tempfile.mkdtemp(prefix="ecompass-perm-"))
+    try:
+        nobody = pwd.getpwnam("nobody")
+        os.chown(folder, nobody.pw_uid, nobody.pw_gid)
+        os.chmod(folder, 0o755)
+        for name in ("shell.csv", "ours.csv"):
+            f = folder / name
+            f.write_text(PRECIOUS)
+            uid = 0 if owner == "root" else nobody.pw_uid
+            os.chown(f, uid, 0 if owner == "root" else nobody.pw_gid)
+            os.chmod(f, mode)
+        shell = subprocess.run(as_user + ["sh", "-c", ': > "$1"', "sh", str(folder / "shell.csv")],
+                               capture_output=True, text=True, timeout=60)
+        assert (shell.returncode == 0) == shell_writes, shell.stderr
+        ours = subprocess.run(as_user + [sys.executable, "-m", "ecompass", "simulate", "--frame",
+                                         "ned", "--n", "5", "-o", str(folder / "ours.csv")],
+                              cwd=folder, capture_output=True, text=True, timeout=120)
+        if shell_writes:
+            assert ours.returncode == 0, ours.stderr
+            assert len((folder / "ours.csv").read_text().splitlines()) == 6
+        else:
+            assert ours.returncode == 2 and ours.stderr.splitlines() == [
+                f"ecompass: error: {folder / 'ours.csv'}: cannot write (Permission denied)"]
+            assert (folder / "ours.csv").read_text() == PRECIOUS
+        assert sorted(p.name for p in folder.iterdir()) == ["ours.csv", "shell.csv"]
+    finally:
+        shutil.rmtree(folder)
 
 
 # ---- generated bad inputs ---------------------------------------------------------------

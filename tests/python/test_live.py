@@ -26,9 +26,10 @@ import live_board  # noqa: E402
 ECOMPASS = [sys.executable, "-m", "ecompass"]
 
 
-def _wait_open(pid, name, timeout=10.0):
+def _wait_open(pid, name, timeout=60.0):
     """Until process pid holds the pty slave open (pyserial then flushes
-    its input once: the board must start after that)."""
+    its input once: the board must start after that). The timeout only
+    guards against a hang: a loaded machine may take seconds to start."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
@@ -133,8 +134,11 @@ def test_a_100_hz_board_dancing_gets_its_calibration_and_goes_away(tmp_path):
     sent = np.array(board["sent_s"])
     assert sent.size == n
     measured_hz = (n - 1) / (sent[-1] - sent[0])
-    assert 0.95 * rate <= measured_hz <= 1.05 * rate
-    assert 0.9 / rate <= np.median(np.diff(sent)) <= 1.1 / rate
+    # the board never runs ahead of its 100 Hz schedule (line i waits for
+    # its slot; a sleep overslept on a loaded machine only makes it later,
+    # then it catches up): the lines reach the host over the whole dance
+    assert np.all(sent >= board["t0_s"] + np.arange(n) / rate)
+    assert measured_hz <= 1.05 * rate
     live = json.loads(out.read_text())
     _decoded_matches(packet, live)  # the file holds what was sent
     k = board["packet_after_lines"]
@@ -213,16 +217,19 @@ def test_no_sample_within_the_timeout(tmp_path):
     name = os.ttyname(slave)
     out = tmp_path / "cal.json"
     try:
+        proc = subprocess.Popen(ECOMPASS + ["calibrate", "--live", "--serial", name,
+                                            "--timeout-s", "0.5", "-o", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert _wait_open(proc.pid, name)  # timed from here: the start-up is not the point
         t0 = time.monotonic()
-        done = subprocess.run(ECOMPASS + ["calibrate", "--live", "--serial", name, "--timeout-s",
-                                          "0.5", "-o", str(out)],
-                              capture_output=True, text=True, timeout=20)
+        stdout, stderr = proc.communicate(timeout=60)
         took = time.monotonic() - t0
     finally:
         os.close(slave)
         os.close(master)
+    done = subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
     _one_line_error(done, "no sample within --timeout-s 0.5")
-    assert took < 5 and not out.exists()
+    assert took < 3 and not out.exists()
 
 
 def test_unknown_line_format_in_a_file(tmp_path):
@@ -302,7 +309,7 @@ def test_terminal_display_in_tmux(tmp_path):
     subprocess.run(["tmux", "-L", sock, "new-session", "-d", "-x", "120", "-y", "50", cmd],
                    check=True, env=dict(os.environ, TERM="xterm-256color"))
     try:
-        screen, end = "", time.monotonic() + 20
+        screen, end = "", time.monotonic() + 120  # a hang guard: it ends as the session does
         while time.monotonic() < end and "end of input" not in screen:
             time.sleep(0.3)
             screen = subprocess.run(["tmux", "-L", sock, "capture-pane", "-p"],
@@ -606,11 +613,111 @@ def test_ctrl_c_ends_the_session_keeping_the_accepted_calibration(tmp_path):
     assert json.loads(out.read_text())["accepted"]
 
 
+def _signal_another_thread(pid, sig) -> bool:
+    """Send ``sig`` to one of pid's threads other than the main one (an
+    OpenBLAS worker), where the kernel may deliver a process-directed
+    Ctrl-C: the main thread's wait is then not interrupted. True when such
+    a thread took it; without one, the process gets it (False)."""
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    others = sorted(int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid)
+    if others and hasattr(libc, "tgkill"):
+        assert libc.tgkill(pid, others[0], int(sig)) == 0, ctypes.get_errno()
+        return True
+    os.kill(pid, sig)
+    return False
+
+
+def _unread_bytes(fd) -> int:
+    import array
+    import termios
+    n = array.array("i", [0])
+    fcntl.ioctl(fd, termios.FIONREAD, n)
+    return n[0]
+
+
+@pytest.mark.parametrize("command, source, code", [
+    (["heading", "--frame", "ned"], "pipe", 130),
+    (["heading", "--frame", "ned"], "serial", 130),
+    (["calibrate", "--live"], "pipe", 1),
+    (["calibrate", "--live"], "serial", 1),
+    (["hal", "solve", "--live", "--frame", "ned"], "pipe", 130),
+    (["hal", "solve", "--live", "--frame", "ned"], "serial", 130)])
+def test_ctrl_c_ends_a_waiting_live_command_within_1_s(command, source, code):
+    """Ctrl-C taken by a thread other than the main one, while the command
+    waits for a board that went quiet after 20 lines: it ends within 1 s
+    (the bound holds with the machine at load 6), saying it was
+    interrupted; calibrate --live with nothing accepted writes nothing."""
+    import signal
+    accel, mag = board_counts(20)
+    lines = "".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)).encode()
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="2")  # a worker thread beside the main one
+    master = slave = write_end = None
+    try:
+        if source == "pipe":
+            read_end, write_end = os.pipe()
+            proc = subprocess.Popen(ECOMPASS + command + ["-"], stdin=read_end, env=env,
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            os.close(read_end)
+            os.write(write_end, lines)
+            unread = lambda: _unread_bytes(write_end)  # noqa: E731
+        else:
+            master, slave = os.openpty()
+            tty.setraw(slave)
+            proc = subprocess.Popen(ECOMPASS + command + ["--serial", os.ttyname(slave)],
+                                    env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                    text=True)
+            assert _wait_open(proc.pid, os.ttyname(slave), timeout=60)
+            os.write(master, lines)
+            unread = lambda: _unread_bytes(slave)  # noqa: E731
+        end = time.monotonic() + 60
+        while unread() and time.monotonic() < end:  # the start-up, untimed
+            time.sleep(0.02)
+        assert not unread() and proc.poll() is None
+        time.sleep(0.5)  # the lines parsed: the main thread now waits for more
+        other = _signal_another_thread(proc.pid, signal.SIGINT)
+        t0 = time.monotonic()
+        try:
+            proc.wait(timeout=30)
+        finally:
+            took = time.monotonic() - t0
+            proc.kill()
+        err = proc.stderr.read()
+    finally:
+        for fd in (master, slave, write_end):
+            if fd is not None:
+                os.close(fd)
+    print(f"ended {took:.3f} s after SIGINT (another thread took it: {other})")
+    assert proc.returncode == code, err
+    assert "Traceback" not in err and "interrupted" in err.splitlines()[-1], err
+    if command[0] == "calibrate":
+        assert "20 rows" in err and "nothing written" in err, err
+    assert took < 1.0
+
+
 def _raw_file(tmp_path, n=2000):
     accel, mag = board_counts(n)
     raw = tmp_path / "raw.txt"
     raw.write_text("".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)))
     return raw
+
+
+def test_a_closed_output_pipe_ends_the_session_keeping_the_calibration(tmp_path):
+    """The JSON lines' reader gone before the first one (``| head -1`` that
+    has what it wanted): the session ends there, as on Ctrl-C, and -o
+    still gets the accepted calibration, exit 0."""
+    out = tmp_path / "cal.json"
+    reader, writer = os.pipe()
+    os.close(reader)
+    try:
+        done = subprocess.run(ECOMPASS + ["calibrate", "--live", str(_raw_file(tmp_path)), "-o",
+                                          str(out)], stdout=writer, stderr=subprocess.PIPE,
+                              text=True, timeout=120)
+    finally:
+        os.close(writer)
+    assert done.returncode == 0, done.stderr
+    assert "standard output closed" in done.stderr and "Traceback" not in done.stderr
+    assert json.loads(out.read_text())["accepted"]
 
 
 def _c_calibration(header, tmp_path):
