@@ -25,6 +25,7 @@ NOT_RUN = {
     ("target.md", "/* Stack: "): "an excerpt of online.h",
     ("target.md", "cmake -S . -B build/rel"): "make test's consumer check installs the package",
     ("target.md", "find_package(ecompass"): "make test's consumer check builds against it",
+    ("testing.md", "make test-stress"): "20 rounds of the suite take hours; make test runs it once",
     ("validation.md", "import csv, math, os, sys"):
         "the worked external eCompass: test_validation_doc.py runs it through validate",
 }
