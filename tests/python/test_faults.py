@@ -27,7 +27,6 @@ from hypothesis import strategies as st
 
 import ecompass
 from ecompass import InputError, hal
-from ecompass.cli import main
 
 PRECIOUS = "precious\n"
 AXES_HEADER = "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut"
@@ -35,13 +34,7 @@ RAW_HEADER = "accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"
 POSE_HEADER = "pose," + RAW_HEADER
 
 
-def run(argv, capsys):
-    """main(argv) with every warning an error; (code, stdout, stderr)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
+from cli_run import run  # noqa: E402,F401  (other test modules import it from here)
 
 
 def assert_contract(code, err):

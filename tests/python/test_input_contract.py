@@ -9,17 +9,13 @@ import numpy as np
 import pytest
 
 import ecompass
-from ecompass.cli import main
 from ecompass.errors import InputError
 
 V = [40.0, -25.0, 60.0]
 W_INV = [[0.91, -0.05, 0.0], [-0.05, 1.11, 0.0], [0.0, 0.0, 1.0]]
 
 
-def run(argv, capsys):
-    code = main(argv)
-    out, err = capsys.readouterr()
-    return code, out, err
+from cli_run import run
 
 
 @pytest.fixture

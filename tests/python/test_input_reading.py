@@ -7,10 +7,8 @@ standard input is replaced by a byte stream where a test reads it, and a
 real pipe (subprocess) is used where the pipe itself is the point.
 """
 import io
-import pathlib
 import subprocess
 import sys
-import warnings
 
 import numpy as np
 import pytest
@@ -19,13 +17,7 @@ import ecompass
 from ecompass.cli import main
 
 
-def run(argv, capsys):
-    """main(argv) with every warning an error; (code, stdout, stderr)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
+from cli_run import run
 
 
 def refused(result, *fragments):
