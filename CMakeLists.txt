@@ -13,13 +13,21 @@ endif()
 
 option(ECOMPASS_TESTS "Build the C tests" ${PROJECT_IS_TOP_LEVEL})
 option(ECOMPASS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# Warnings as errors for the project's own builds (make test turns it on). Off
+# by default: a consumer's newer or different compiler may add a warning, and
+# that must not stop their build.
+option(ECOMPASS_WERROR "Treat the C core's (and its tests') warnings as errors" OFF)
+set(ECOMPASS_WERROR_FLAG "")
+if(ECOMPASS_WERROR)
+  set(ECOMPASS_WERROR_FLAG -Werror)
+endif()
 
-# Strict warnings for the core; -fno-math-errno lets sqrtf be one instruction,
-# -fno-trapping-math lets GCC if-convert (and so vectorise) float selects,
-# -ffp-contract=off keeps results identical across targets and to the Python
-# extension (setup.py uses the same flags).
+# Strict warnings for the core (GCC, clang and MinGW spellings); -fno-math-errno
+# lets sqrtf be one instruction, -fno-trapping-math lets GCC if-convert (and so
+# vectorise) float selects, -ffp-contract=off keeps results identical across
+# targets and to the Python extension (setup.py uses the same flags).
 set(ECOMPASS_WARNINGS -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion
-    -Wundef -Werror)
+    -Wundef ${ECOMPASS_WERROR_FLAG})
 set(ECOMPASS_FP_FLAGS -fno-math-errno -fno-trapping-math -ffp-contract=off)
 
 file(GLOB ECOMPASS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/c/src/*.c)

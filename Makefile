@@ -1,6 +1,6 @@
 # The two commands of the README's quick start:
 #   make demo  - set up and run the main job (ecompass validate, with an HTML report)
-#   make test  - set up and run every test (C host, sanitizers, Cortex-M4F,
+#   make test  - set up and run every test (C host, clang, sanitizers, Cortex-M4F,
 #                bounded libFuzzer runs, Python)
 # Everything is installed into .venv and build/; nothing system-wide but the
 # apt packages scripts/bootstrap.sh adds when they are missing.
@@ -13,13 +13,13 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
-.PHONY: test-m4f test-consumer docs test-stress
+.PHONY: test-m4f test-consumer docs test-stress test-compilers
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
 	@echo "report: validation-report.html"
 
-test: bootstrap-test test-c test-asan test-arm test-m4f test-consumer test-fuzz test-python
+test: bootstrap-test test-c test-compilers test-asan test-arm test-m4f test-consumer test-fuzz test-python
 
 bootstrap-demo:
 	@scripts/bootstrap.sh demo
@@ -34,12 +34,25 @@ $(STAMP): $(SOURCES)
 	touch $@
 
 test-c:
-	cmake -S . -B build/host -DCMAKE_BUILD_TYPE=Release >/dev/null
+	cmake -S . -B build/host -DCMAKE_BUILD_TYPE=Release -DECOMPASS_WERROR=ON >/dev/null
 	cmake --build build/host -j2
 	cd build/host && ctest --output-on-failure
 
+# The core (library only) built by the other compilers a consumer may use,
+# with the same warnings as errors: clang (the LLVM-based firmware toolchains
+# and macOS share its diagnostics).
+test-compilers:
+	cmake -S . -B build/clang -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=Release \
+	  -DECOMPASS_TESTS=OFF -DECOMPASS_WERROR=ON >/dev/null
+	cmake --build build/clang -j2
+	@# a consumer's default build: the same warnings, none of them an error
+	cmake -S . -B build/clang-default -DCMAKE_C_COMPILER=clang -DECOMPASS_TESTS=OFF \
+	  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON >/dev/null
+	grep -q -e '-Wconversion' build/clang-default/compile_commands.json
+	! grep -q -e '-Werror' build/clang-default/compile_commands.json
+
 test-asan:
-	cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DECOMPASS_SANITIZE=ON >/dev/null
+	cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DECOMPASS_SANITIZE=ON -DECOMPASS_WERROR=ON >/dev/null
 	cmake --build build/asan -j2
 	cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure
 
@@ -50,7 +63,7 @@ test-arm:
 # mps2-an386, semihosting); each run bounded by ECOMPASS_QEMU_TIMEOUT.
 test-m4f: $(STAMP)
 	cmake -S . -B build/m4f -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
-	  -DCMAKE_BUILD_TYPE=MinSizeRel -DECOMPASS_TESTS=OFF -DECOMPASS_M4F_TESTS=ON \
+	  -DCMAKE_BUILD_TYPE=MinSizeRel -DECOMPASS_TESTS=OFF -DECOMPASS_M4F_TESTS=ON -DECOMPASS_WERROR=ON \
 	  -DECOMPASS_PYTHON=$(abspath $(VPY)) >/dev/null
 	cmake --build build/m4f -j2
 	cd build/m4f && ctest -j2 --output-on-failure

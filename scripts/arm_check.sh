@@ -5,7 +5,7 @@
 set -euo pipefail
 build=${1:-build/arm}
 cmake -S . -B "$build" -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
-  -DCMAKE_BUILD_TYPE=MinSizeRel -DECOMPASS_TESTS=OFF >/dev/null
+  -DCMAKE_BUILD_TYPE=MinSizeRel -DECOMPASS_TESTS=OFF -DECOMPASS_WERROR=ON >/dev/null
 cmake --build "$build" >/dev/null
 lib="$build/libecompass.a"
 echo "Cortex-M4F (-mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -Os), $(arm-none-eabi-gcc --version | head -1)"

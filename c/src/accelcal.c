@@ -94,7 +94,7 @@ ec_status ec_accelcal_fit(ec_magcal_model model, const float *a, size_t n, ec_ac
     if (!a || !out) return EC_ERR_NULL;
     if (model != EC_MAGCAL_MODEL_7 && model != EC_MAGCAL_MODEL_10) return EC_ERR_MODEL;
     memset(out, 0, sizeof *out);
-    out->model = model;
+    out->model = (int32_t)model;
     out->n_samples = (uint32_t)n;
     s = ec_magcal_fit(model, a, n, 1.0f, 1, &fit); /* |a| = 1 g */
     if (s == EC_ERR_DEGENERATE) {

@@ -339,8 +339,8 @@ static void problem_init(aided_problem *P, ec_magcal_model model, const float *m
                          size_t n, int fit_rotation)
 {
     memset(P, 0, sizeof *P);
-    P->model = model, P->rot = fit_rotation != 0;
-    P->nl = ec_mc_n_params(model) - 3;
+    P->model = (int32_t)model, P->rot = fit_rotation != 0;
+    P->nl = ec_mc_n_params((int32_t)model) - 3;
     P->np = 3 + P->nl + 1 + (P->rot ? 3 : 0);
     P->accel = accel, P->st = st, P->accel_q = accel_q;
     P->s.b = mag, P->s.n = n;
@@ -469,7 +469,7 @@ ec_status ec_aided_i_job_start(ec_aided_job *j, const ec_magcal_result *start, i
 {
     if (!j || !start || !mag || (!accel && !accel_q)) return EC_ERR_NULL;
     memset(j, 0, sizeof *j);
-    problem_init(&j->p, start->model, mag, accel, st, accel_q, n, fit_rotation);
+    problem_init(&j->p, (ec_magcal_model)start->model, mag, accel, st, accel_q, n, fit_rotation);
     j->field_ut = field_ut;
     j->alg = *start;
     j->sphere_start = sphere_start;
@@ -747,7 +747,7 @@ ec_status ec_aided_fit(ec_magcal_model model, const float *mag, const float *acc
     s = ec_magcal_fit_algebraic(model, mag, n, field_ut, &start);
     if (s == EC_ERR_DEGENERATE) { /* start from the sphere when no ellipsoid fits */
         s = ec_magcal_fit_algebraic(4, mag, n, field_ut, &start);
-        start.model = model; /* the start of a model fit; a fallback says 4 */
+        start.model = (int32_t)model; /* the start of a model fit; a fallback says 4 */
         sphere_start = 1;
     }
     if (s != EC_OK) {

@@ -105,7 +105,10 @@ static EC_I_ALWAYS_INLINE int compass_ok(float a2, float b2, float h2)
     const uint32_t lo_a = ec_i_float_bits(EC_COMPASS_MIN_ACCEL_G * EC_COMPASS_MIN_ACCEL_G);
     const uint32_t lo_b = ec_i_float_bits(EC_COMPASS_MIN_FIELD_UT * EC_COMPASS_MIN_FIELD_UT);
     const uint32_t top = ec_i_float_bits(FLT_MAX);
-    return (ec_i_float_bits(a2) - lo_a <= top - lo_a) & (ec_i_float_bits(b2) - lo_b <= top - lo_b) &
+    /* the bits read first: '&' of the compares keeps them branch-free, and
+     * clang flags '&' beside a call as a possible '&&' */
+    const uint32_t a2_bits = ec_i_float_bits(a2), b2_bits = ec_i_float_bits(b2);
+    return (a2_bits - lo_a <= top - lo_a) & (b2_bits - lo_b <= top - lo_b) &
            !(h2 < EC_COMPASS_MIN_HORIZONTAL * EC_COMPASS_MIN_HORIZONTAL * b2);
 }
 

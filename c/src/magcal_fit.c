@@ -355,13 +355,13 @@ ec_status ec_magcal_fit_algebraic(ec_magcal_model model, const float *mag_ut, si
 {
     ec_magcal_sample_set s;
     float c[3], l[9];
-    const ec_status st = ec_mc_check_input(model, mag_ut, n, field_ut, out);
+    const ec_status st = ec_mc_check_input((int32_t)model, mag_ut, n, field_ut, out);
     if (st != EC_OK) return st;
     memset(&s, 0, sizeof s);
     s.b = mag_ut;
     s.n = n;
-    if (!ec_mc_normalise(&s) || !ec_mc_fit_scaled(model, &s, c, l)) return EC_ERR_DEGENERATE;
-    ec_mc_unscale(model, &s, c, l, field_ut, out);
+    if (!ec_mc_normalise(&s) || !ec_mc_fit_scaled((int32_t)model, &s, c, l)) return EC_ERR_DEGENERATE;
+    ec_mc_unscale((int32_t)model, &s, c, l, field_ut, out);
     out->refined = 0;
     out->fit_error_pct = ec_mc_fit_error_pct(out, mag_ut, n);
     return EC_OK;

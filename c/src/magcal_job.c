@@ -20,12 +20,12 @@ ec_status ec_magcal_job_start(ec_magcal_job *j, ec_magcal_model model, const flo
     ec_status st;
     if (!j) return EC_ERR_NULL;
     memset(j, 0, sizeof *j);
-    j->model = model;
+    j->model = (int32_t)model;
     j->field_ut = field_ut;
     j->raw.b = mag_ut;
     j->raw.n = n;
     j->raw.scale = 1.0f;
-    st = ec_mc_check_input(model, mag_ut, n, field_ut, j);
+    st = ec_mc_check_input((int32_t)model, mag_ut, n, field_ut, j);
     j->phase = J_MEAN;
     if (st != EC_OK) job_finish(j, st);
     return st;

@@ -336,7 +336,7 @@ static int next_job(ec_online *e)
         if (e->round_ten_coverage_pct >= 0.0f &&
             e->round_ten_coverage_pct < e->cfg.limits.min_coverage_pct[k])
             continue;
-        if (ec_magcal_job_start(&e->job, m, e->snap, e->round_count, 0.0f) == EC_OK) {
+        if (ec_magcal_job_start(&e->job, (ec_magcal_model)m, e->snap, e->round_count, 0.0f) == EC_OK) {
             /* a fit refused on coverage or on its heading sigma needs no
              * more figures, unless the aided fit (which stands in for the
              * 10-element coverage bound and has its own sigma) may follow */
