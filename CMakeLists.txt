@@ -7,8 +7,15 @@ project(ecompass VERSION ${ECOMPASS_VERSION} LANGUAGES C)
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
+# Without a build type: Release on a host; on bare metal (the Generic system of
+# cmake/arm-none-eabi.cmake) MinSizeRel, since Release's -O3 comes after the
+# toolchain's -Os on the command line and about doubles the code.
 if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
+  if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+    set(CMAKE_BUILD_TYPE MinSizeRel)
+  else()
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
 endif()
 
 option(ECOMPASS_TESTS "Build the C tests" ${PROJECT_IS_TOP_LEVEL})

@@ -13,9 +13,15 @@ for plat in host m4f; do
   tc=()
   [ "$plat" = m4f ] && tc=(-DCMAKE_TOOLCHAIN_FILE="$root/cmake/arm-none-eabi.cmake")
   b=$out/$plat
-  # 1. installed package, from a clean prefix
-  cmake -S "$root" -B "$b/lib" "${tc[@]}" -DCMAKE_BUILD_TYPE=Release -DECOMPASS_TESTS=OFF \
-    -DCMAKE_INSTALL_PREFIX="$b/prefix" >/dev/null
+  # 1. installed package, from a clean prefix, configured as docs/target.md
+  # shows it: no build type, so the project's default (MinSizeRel on
+  # Cortex-M4F, where Release's -O3 would override the toolchain's -Os)
+  cmake -S "$root" -B "$b/lib" "${tc[@]}" -DECOMPASS_TESTS=OFF \
+    -DCMAKE_INSTALL_PREFIX="$b/prefix" -DCMAKE_EXPORT_COMPILE_COMMANDS=ON >/dev/null
+  if [ "$plat" = m4f ] && grep -q -e ' -O[1-3] ' "$b/lib/compile_commands.json"; then
+    echo "consumer (m4f): the default build type overrides the toolchain's -Os:"
+    grep -o -e ' -O[0-3s] .* -O[1-3] ' "$b/lib/compile_commands.json" | head -1; exit 1
+  fi
   cmake --build "$b/lib" -j2 >/dev/null
   cmake --install "$b/lib" >/dev/null
   cmake -S "$root/examples/consumer" -B "$b/installed" "${tc[@]}" -DCMAKE_PREFIX_PATH="$b/prefix" > "$b/installed.log"
