@@ -1,6 +1,6 @@
 # The two commands of the README's quick start:
 #   make demo  - set up and run the main job (ecompass validate, with an HTML report)
-#   make test  - set up and run every test (C host, clang, sanitizers, Cortex-M4F,
+#   make test  - set up and run every test (C host, clang, mingw-w64, sanitizers, Cortex-M4F,
 #                bounded libFuzzer runs, Python)
 # Everything is installed into .venv and build/; nothing system-wide but the
 # apt packages scripts/bootstrap.sh adds when they are missing.
@@ -40,11 +40,15 @@ test-c:
 
 # The core (library only) built by the other compilers a consumer may use,
 # with the same warnings as errors: clang (the LLVM-based firmware toolchains
-# and macOS share its diagnostics).
+# and macOS share its diagnostics) and mingw-w64 for Windows (LLP64: a 32-bit
+# long).
 test-compilers:
 	cmake -S . -B build/clang -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=Release \
 	  -DECOMPASS_TESTS=OFF -DECOMPASS_WERROR=ON >/dev/null
 	cmake --build build/clang -j2
+	cmake -S . -B build/mingw -DCMAKE_SYSTEM_NAME=Windows -DCMAKE_C_COMPILER=x86_64-w64-mingw32-gcc \
+	  -DCMAKE_BUILD_TYPE=Release -DECOMPASS_TESTS=OFF -DECOMPASS_WERROR=ON >/dev/null
+	cmake --build build/mingw -j2
 	@# a consumer's default build: the same warnings, none of them an error
 	cmake -S . -B build/clang-default -DCMAKE_C_COMPILER=clang -DECOMPASS_TESTS=OFF \
 	  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON >/dev/null

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install what a fresh Debian machine lacks for `make demo` (a C compiler and
 # Python's venv) or `make test` (also cmake, the Cortex-M4F toolchain and
-# newlib, valgrind, Debian's chromium, clang with libFuzzer). Idempotent: installs only missing packages; needs root or sudo
+# newlib, valgrind, Debian's chromium, clang with libFuzzer, mingw-w64). Idempotent: installs only missing packages; needs root or sudo
 # for apt-get when something is missing.
 set -euo pipefail
 need=${1:-test}
@@ -19,6 +19,8 @@ if [ "$need" = test ]; then
   command -v qemu-system-arm >/dev/null 2>&1 || pkgs+=(qemu-system-arm) # the Cortex-M4F runs
   command -v pkg-config >/dev/null 2>&1 || pkgs+=(pkg-config)    # the consumer example
   command -v chromium >/dev/null 2>&1 || pkgs+=(chromium)        # the HTML report test
+  command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 \
+    || pkgs+=(gcc-mingw-w64-x86-64-win32)                        # the core for Windows
   # make test-fuzz: clang with libFuzzer and the sanitizer runtimes, which
   # Debian 12 ships in libclang-rt-14-dev (not pulled in by clang itself).
   # Checked by linking a trivial target, the way the fuzz targets are linked.
