@@ -22,6 +22,9 @@ The helpers, called from a block as ``docgen.NAME(...)``:
   others into one ``...``; a pattern that matches no line is an error.
 - ``output(command)``: run a command and return what it printed, for a
   block that builds a table from it.
+- ``table(command, same=...)``: run a command that prints Markdown (a table)
+  and write that as the block's text; ``same`` names what the numbers are
+  exact for (a compiler version), and another one keeps the committed text.
 - ``python(code, check=...)``: execute the code in the document's namespace
   (its working directory the scratch directory) and show it as a ``python``
   block; ``check``, not shown, asserts what the code's comments claim.
@@ -214,6 +217,27 @@ def output(cmd: str, status=0) -> str:
     """Run one command and return what it printed, for a block that builds
     its text (a table) from a run."""
     return _exec(cmd, status)
+
+
+def table(cmd: str, requires=(), same: str | None = None) -> None:
+    """Run one command and write what it printed (Markdown: a table and its
+    lines) as the block's text, unfenced. ``same``: a regular expression for
+    what the output is exact for (a compiler's version line); where its match
+    in the committed text differs from the new one, the committed text is
+    kept and a warning says so, as for a missing program."""
+    if _missing(requires):
+        return
+    text = _exec(cmd, 0)
+    if same is not None:
+        old, new = re.search(same, cog.previous), re.search(same, text)
+        if new is None:
+            raise ExampleFailed(f"{cog.inFile}: {same!r} matches nothing '{cmd}' printed:\n{text}")
+        if old is not None and old.group(0) != new.group(0):
+            print(f"docgen: {cog.inFile}: the committed text is for {old.group(0)!r}, this "
+                  f"machine has {new.group(0)!r}: block kept as committed", file=sys.stderr)
+            cog.out(cog.previous)
+            return
+    cog.out(text.rstrip("\n") + "\n")
 
 
 def python(code: str, check: str = "") -> None:

@@ -198,3 +198,30 @@ def test_a_failing_command_stops_the_example(tmp_path):
     assert proc.returncode != 0
     assert "exited 2" in proc.stderr + proc.stdout
     assert "[[[end]]]" in doc.read_text() and "```" not in doc.read_text()   # left as it was
+
+
+def _cog_table(tmp_path, committed):
+    """A document whose table block prints a version line and one size,
+    with ``committed`` as its committed text; the text after regeneration."""
+    doc = tmp_path / "sizes.md"
+    doc.write_text("<!-- [[[cog\n"
+                   "docgen.table(\"printf 'tool 1.2 build:\\\\n\\\\n| size |\\\\n| 4096 |\\\\n'\", "
+                   "same=r'(?m)^tool [0-9.]+')\n]]] -->\n"
+                   f"{committed}<!-- [[[end]]] -->\n")
+    proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
+                           "-p", "import docgen", str(doc)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    return doc.read_text().split("]]] -->\n", 1)[1], proc.stderr + proc.stdout
+
+
+def test_a_size_table_for_the_same_tool_is_rewritten_from_the_run(tmp_path):
+    text, _ = _cog_table(tmp_path, "tool 1.2 build:\n\n| size |\n| 4000 |\n")
+    assert "| 4096 |" in text and "| 4000 |" not in text
+
+
+def test_a_size_table_for_another_tool_version_is_kept_as_committed(tmp_path):
+    committed = "tool 1.3 build:\n\n| size |\n| 4000 |\n"
+    text, log = _cog_table(tmp_path, committed)
+    assert committed in text and "| 4096 |" not in text
+    assert "'tool 1.3'" in log and "'tool 1.2'" in log and "kept as committed" in log
