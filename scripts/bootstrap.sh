@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Install what a fresh Debian machine lacks for `make demo` (a C compiler and
 # Python's venv) or `make test` (also cmake, the Cortex-M4F toolchain and
-# newlib, valgrind, Debian's chromium, clang with libFuzzer, mingw-w64). Idempotent: installs only missing packages; needs root or sudo
-# for apt-get when something is missing.
+# newlib, valgrind, Debian's chromium, clang with libFuzzer, mingw-w64).
+# Idempotent: installs only missing packages; needs root or sudo for apt-get
+# when something is missing.
 set -euo pipefail
 need=${1:-test}
 
