@@ -7,19 +7,34 @@ project(ecompass VERSION ${ECOMPASS_VERSION} LANGUAGES C)
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
+# Without a build type: Release on a host; on bare metal (the Generic system of
+# cmake/arm-none-eabi.cmake) MinSizeRel, since Release's -O3 comes after the
+# toolchain's -Os on the command line and about doubles the code.
 if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release)
+  if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+    set(CMAKE_BUILD_TYPE MinSizeRel)
+  else()
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
 endif()
 
 option(ECOMPASS_TESTS "Build the C tests" ${PROJECT_IS_TOP_LEVEL})
 option(ECOMPASS_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+# Warnings as errors for the project's own builds (make test turns it on). Off
+# by default: a consumer's newer or different compiler may add a warning, and
+# that must not stop their build.
+option(ECOMPASS_WERROR "Treat the C core's (and its tests') warnings as errors" OFF)
+set(ECOMPASS_WERROR_FLAG "")
+if(ECOMPASS_WERROR)
+  set(ECOMPASS_WERROR_FLAG -Werror)
+endif()
 
-# Strict warnings for the core; -fno-math-errno lets sqrtf be one instruction,
-# -fno-trapping-math lets GCC if-convert (and so vectorise) float selects,
-# -ffp-contract=off keeps results identical across targets and to the Python
-# extension (setup.py uses the same flags).
+# Strict warnings for the core (GCC, clang and MinGW spellings); -fno-math-errno
+# lets sqrtf be one instruction, -fno-trapping-math lets GCC if-convert (and so
+# vectorise) float selects, -ffp-contract=off keeps results identical across
+# targets and to the Python extension (setup.py uses the same flags).
 set(ECOMPASS_WARNINGS -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion
-    -Wundef -Werror)
+    -Wundef ${ECOMPASS_WERROR_FLAG})
 set(ECOMPASS_FP_FLAGS -fno-math-errno -fno-trapping-math -ffp-contract=off)
 
 file(GLOB ECOMPASS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/c/src/*.c)
