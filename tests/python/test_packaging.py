@@ -1,5 +1,6 @@
 """The packages a user installs: the sdist that `python -m build` writes,
 its metadata and its licence."""
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -15,10 +16,19 @@ VERSION = (ROOT / "VERSION").read_text().strip()
 BUILD_TIMEOUT_S = 600
 
 
+#: What a clean checkout lacks: setuptools lists an existing
+#: src/ecompass.egg-info/SOURCES.txt in the sdist whatever MANIFEST.in says,
+#: so the sdist is built from a copy without these.
+NOT_COPIED = shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info", "__pycache__",
+                                    "*.py[cod]", ".pytest_cache", ".hypothesis")
+
+
 @pytest.fixture(scope="module")
 def sdist(tmp_path_factory):
+    tree = tmp_path_factory.mktemp("tree") / "ecompass"
+    shutil.copytree(ROOT, tree, ignore=NOT_COPIED, symlinks=True)
     out = tmp_path_factory.mktemp("dist")
-    done = subprocess.run([sys.executable, "-m", "build", "--sdist", "--outdir", str(out), str(ROOT)],
+    done = subprocess.run([sys.executable, "-m", "build", "--sdist", "--outdir", str(out), str(tree)],
                           capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     tarballs = list(out.glob("ecompass-*.tar.gz"))
@@ -66,3 +76,87 @@ def test_the_sdist_carries_the_licence_and_the_project_metadata(sdist):
                        and c.count("::") == 2), key=lambda v: tuple(map(int, v.split("."))))
     lowest = meta["Requires-Python"].removeprefix(">=")
     assert supported and supported[0] == lowest, (supported, meta["Requires-Python"])
+
+
+#: Not in the sdist: the CI entry point and git's own file.
+REPO_ONLY = {".ci/run", ".gitignore"}
+#: Written by setuptools into every sdist.
+GENERATED = {"PKG-INFO", "setup.cfg"}
+
+
+def _git(*args):
+    return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True,
+                          check=True).stdout.splitlines()
+
+
+def test_the_sdist_holds_every_tracked_file_and_nothing_ignored(sdist):
+    if not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout: the tracked files are unknown")
+    files = set(_members(sdist))
+    tracked = set(_git("ls-files")) - REPO_ONLY
+    assert not tracked - files, f"missing from the sdist: {sorted(tracked - files)[:20]}"
+    shipped = files - GENERATED - {f for f in files if f.startswith("src/ecompass.egg-info/")}
+    # A file present in the work tree but not tracked ships only if git
+    # would offer to add it (a new file not yet committed), never a build
+    # product or a cache that .gitignore names.
+    untracked = set(_git("ls-files", "--others", "--exclude-standard"))
+    extra = shipped - tracked - untracked
+    assert not extra, f"in the sdist but ignored by git: {sorted(extra)[:20]}"
+
+
+@pytest.fixture(scope="module")
+def installed(sdist, tmp_path_factory):
+    """A fresh venv with the sdist installed by pip (its extension built from
+    the sdist's sources alone): its bin directory."""
+    venv = tmp_path_factory.mktemp("venv") / "fresh"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=BUILD_TIMEOUT_S)
+    done = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q",
+                           "--disable-pip-version-check", "--no-input", str(sdist)],
+                          capture_output=True, text=True, timeout=BUILD_TIMEOUT_S, cwd=venv)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    return venv / "bin"
+
+
+def _clean_env():
+    import os
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+
+
+def test_the_installed_sdist_imports_and_runs(installed, tmp_path):
+    env = _clean_env()
+    probe = ("import importlib.metadata as m, ecompass, ecompass._core; "
+             "print(ecompass.__file__); print(ecompass.__version__); "
+             "print(*sorted(str(f) for f in m.distribution('ecompass').files), sep='\\n')")
+    out = subprocess.run([str(installed / "python"), "-c", probe], capture_output=True, text=True,
+                         check=True, cwd=tmp_path, env=env, timeout=120).stdout.splitlines()
+    package_file, version, files = out[0], out[1], out[2:]
+    # The package imported is the one installed into the venv, not the tree.
+    assert Path(package_file).resolve().is_relative_to(installed.parent.resolve())
+    assert version == VERSION
+    assert f"ecompass-{VERSION}.dist-info/licenses/LICENSE" in files
+    # What `validate --target m4f` builds from: the core's sources and headers.
+    target = {f.removeprefix("ecompass/_target/") for f in files if f.startswith("ecompass/_target/")}
+    for pattern in ("c/src/*.c", "c/src/*.h", "c/include/ecompass/*.h"):
+        tree = {str(p.relative_to(ROOT)) for p in ROOT.glob(pattern)}
+        assert tree and tree <= target, sorted(tree - target)
+
+    cli = str(installed / "ecompass")
+    assert subprocess.run([cli, "--version"], capture_output=True, text=True, check=True,
+                          env=env, timeout=120).stdout.strip() == f"ecompass {VERSION}"
+    # Noise-free readings of given orientations, then the eCompass on them:
+    # it returns the orientations written here (float32 rounding only).
+    angles_deg = [(0.0, 0.0, 10.0), (20.0, -30.0, 123.0), (-45.0, 60.0, 250.0), (170.0, 5.0, 340.0)]
+    (tmp_path / "angles.csv").write_text(
+        "roll_deg,pitch_deg,yaw_deg\n" + "".join(f"{r},{p},{y}\n" for r, p, y in angles_deg))
+    subprocess.run([cli, "simulate", "--frame", "ned", "--angles", "angles.csv", "-o", "sim.csv"],
+                   check=True, cwd=tmp_path, env=env, timeout=120)
+    rows = subprocess.run([cli, "heading", "--frame", "ned", "sim.csv"], capture_output=True,
+                          text=True, check=True, cwd=tmp_path, env=env, timeout=120).stdout.splitlines()
+    header = rows[0].split(",")
+    assert len(rows) == 1 + len(angles_deg)
+    for line, truth in zip(rows[1:], angles_deg):
+        got = dict(zip(header, line.split(",")))
+        assert got["status"] == "ok"
+        for name, want in zip(("roll_deg", "pitch_deg", "yaw_deg"), truth):
+            err = (float(got[name]) - want + 180.0) % 360.0 - 180.0
+            assert abs(err) < 1e-3, (name, want, got[name])
