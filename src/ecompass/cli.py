@@ -25,7 +25,7 @@ from ecompass.cli_types import number as _number
 from ecompass.compass import STATUS_NAMES, attitude
 from ecompass.csvio import (FLOAT32_FMT, ascii_number, check_unique_names, csv_field,
                             read_columns, read_text, write_csv)
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
 from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT
@@ -109,7 +109,7 @@ def _io_options(cmd, input_metavar: Optional[str], output_metavar: str = "OUT",
                          nargs="?" if stream else None)
     if stream:
         cmd.add_argument("--serial", metavar="PORT",
-                         help="read a serial port instead (pip install 'ecompass[live]')")
+                         help=f"read a serial port instead; needs pyserial: {install_hint('live')}")
         cmd.add_argument("--baud", type=_integer(1, 10_000_000), default=115200, metavar="N",
                          help="the serial port's baud rate (default 115200)")
     cmd.add_argument("-o", "--output", metavar=output_metavar,
@@ -948,7 +948,7 @@ def _run_validate(args: argparse.Namespace) -> int:
             from ecompass.report import html_report
             page = html_report(rep)
         except ImportError:
-            raise InputError("--report needs matplotlib (pip install 'ecompass[report]')") from None
+            raise InputError(f"--report needs matplotlib: {install_hint('report')}") from None
         write_output(args.report, lambda f: f.write(page))
     if args.json:
         write_stdout(rep.to_json())

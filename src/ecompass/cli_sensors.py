@@ -9,7 +9,7 @@ from typing import Optional
 from ecompass import motion, presets
 from ecompass.cli_types import nonneg, number_list, positive
 from ecompass.geomag import MODEL, GeoField, cli_field
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 from ecompass.sensors import SensorModel
 
 # (option prefix, unit suffix of the option names, unit shown in help,
@@ -113,7 +113,7 @@ def add_location_options(parser: argparse.ArgumentParser, gives: str) -> None:
     """--location and --date: the WMM2025 field (ecompass.geomag)."""
     parser.add_argument("--location", metavar="LAT,LON[,ALT_KM]",
                         help=f"a place (geodetic deg, km above the ellipsoid): WMM2025 gives {gives}"
-                             "; needs pygeomag (pip install 'ecompass[geo]')")
+                             f"; needs pygeomag: {install_hint('geo')}")
     parser.add_argument("--date", metavar="YYYY-MM-DD",
                         help="the date of the field at --location (default today); outside "
                              "2025-2030 it is extrapolated, with a warning")

@@ -19,7 +19,7 @@ import warnings
 from dataclasses import dataclass
 from typing import Optional, Tuple, Union
 
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 
 MODEL = "WMM2025"
 VALID_FROM, VALID_UNTIL = 2025.0, 2030.0
@@ -52,7 +52,7 @@ def _model():
         try:
             from pygeomag import GeoMag
         except ImportError:
-            raise InputError("the geomagnetic model needs pygeomag: pip install 'ecompass[geo]'") from None
+            raise InputError(f"the geomagnetic model needs pygeomag: {install_hint('geo')}") from None
         _MODEL_CACHE.append(GeoMag(coefficients_file="wmm/WMM_2025.COF"))
     return _MODEL_CACHE[0]
 

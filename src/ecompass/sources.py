@@ -23,7 +23,7 @@ import numpy as np
 
 from ecompass import logs
 from ecompass.csvio import not_text_message, size_text
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 
 _LINE_END = re.compile(rb"\r\n|\r|\n")
 #: Lines read without recognising a format before giving up (wrong baud).
@@ -37,7 +37,7 @@ MAX_LINE_BYTES = 1 << 20
 #: port's own read timeout is the same): the bound on how late a signal
 #: taken by another thread is acted on.
 WAIT_SLICE_S = 0.05
-LIVE_EXTRA = "pip install 'ecompass[live]'"
+LIVE_EXTRA = install_hint("live")
 
 
 def require(module: str):

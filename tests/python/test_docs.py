@@ -20,6 +20,8 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 NOT_RUN = {
     ("README.md", "make demo"): "make demo and make test are the whole build",
     ("README.md", "c/include/ecompass/"): "the repository layout, not a command",
+    ("README.md", "pip install ecompass"):
+        "installs from the package index; test_packaging.py installs the sdist into a fresh venv",
     ("fuzzing.md", "make test-fuzz"): "make test runs test-fuzz; make fuzz takes minutes",
     ("target.md", "machine: "): "bench output: instruction counts bench_m4f.py prints",
     ("target.md", "/* Stack: "): "an excerpt of online.h",

@@ -1,5 +1,6 @@
 """The packages a user installs: the sdist that `python -m build` writes,
 its metadata and its licence."""
+import re
 import shutil
 import subprocess
 import sys
@@ -8,6 +9,11 @@ from email.parser import Parser
 from pathlib import Path
 
 import pytest
+
+try:
+    from tomllib import loads as tomllib_loads
+except ImportError:  # Python 3.10
+    from tomli import loads as tomllib_loads
 
 ROOT = Path(__file__).resolve().parents[2]
 VERSION = (ROOT / "VERSION").read_text().strip()
@@ -160,3 +166,75 @@ def test_the_installed_sdist_imports_and_runs(installed, tmp_path):
         for name, want in zip(("roll_deg", "pitch_deg", "yaw_deg"), truth):
             err = (float(got[name]) - want + 180.0) % 360.0 - 180.0
             assert abs(err) < 1e-3, (name, want, got[name])
+
+
+def _readme_install_hints():
+    """{extra: the install command README.md's Install section gives for it},
+    code marks dropped."""
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("\n## Install\n"):]
+    section = section[:section.index("\n## ", 1)]
+    hints = {}
+    for item in re.findall(r"^- `(\w+)`: (.*?)(?=^- |\Z)", section, re.M | re.S):
+        extra, body = item
+        found = re.findall(r"`(pip install '[^`]*')` \(from a clone: `(pip install '[^`]*')`\)",
+                           " ".join(body.split()))
+        assert len(found) == 1, (extra, body)
+        hints[extra] = f"{found[0][0]} (from a clone: {found[0][1]})"
+    return hints
+
+
+def test_the_readme_names_every_extra_a_user_installs():
+    meta = tomllib_loads((ROOT / "pyproject.toml").read_text())
+    user_extras = set(meta["project"]["optional-dependencies"]) - {"test", "bench", "dist"}
+    hints = _readme_install_hints()
+    assert set(hints) == user_extras == {"live", "geo", "report"}
+    for extra, hint in hints.items():
+        assert hint == f"pip install 'ecompass[{extra}]' (from a clone: pip install '.[{extra}]')"
+
+
+def _without(module, tmp_path):
+    """An environment in which importing ``module`` fails, as when its extra
+    is not installed."""
+    import os
+    fake = tmp_path / "without"
+    (fake / module).mkdir(parents=True)
+    (fake / module / "__init__.py").write_text(f"raise ImportError('no {module} here')\n")
+    return dict(os.environ, PYTHONPATH=str(fake) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+
+
+def _one_line_error(done):
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ecompass: error: "), done.stderr
+    return lines[0]
+
+
+ECOMPASS = [sys.executable, "-m", "ecompass"]
+SUITE = """[[scenario]]
+name = "one"
+frame = "ned"
+n = 50
+"""
+
+
+@pytest.mark.parametrize("extra,module,args", [
+    ("live", "serial", ["calibrate", "--live", "--serial", "/dev/ttyUSB9"]),
+    ("geo", "pygeomag", ["simulate", "--frame", "ned", "--n", "1", "--location", "45,7"]),
+    ("report", "matplotlib", ["validate", "--suite", "suite.toml", "--report", "r.html"]),
+])
+def test_a_missing_extra_is_one_line_with_the_readme_install_command(extra, module, args, tmp_path):
+    (tmp_path / "suite.toml").write_text(SUITE)
+    done = subprocess.run(ECOMPASS + args, capture_output=True, text=True, cwd=tmp_path,
+                          env=_without(module, tmp_path), timeout=300)
+    line = _one_line_error(done)
+    assert line.endswith(_readme_install_hints()[extra]), line
+    assert not (tmp_path / "r.html").exists()
+
+
+@pytest.mark.parametrize("extra,command", [("live", "heading"), ("live", "calibrate"),
+                                           ("geo", "simulate")])
+def test_the_help_names_an_extra_with_the_readme_install_command(extra, command):
+    done = subprocess.run(ECOMPASS + [command, "--help"], capture_output=True, text=True,
+                          check=True, timeout=120)
+    assert _readme_install_hints()[extra] in " ".join(done.stdout.split())
