@@ -15,6 +15,7 @@ import contextlib
 import datetime as _dt
 import math
 import numbers
+import re
 import warnings
 from dataclasses import dataclass
 from typing import Optional, Tuple, Union
@@ -61,6 +62,7 @@ def _model():
 #: model extrapolates its secular variation outside its 5 years (with a
 #: warning); beyond these it would be centuries.
 MIN_YEAR, MAX_YEAR = 1900, 2100
+_ISO_DATE = re.compile(r"[0-9]{4}-[0-9]{2}-[0-9]{2}")
 
 
 def decimal_year(date: DateLike) -> float:
@@ -70,8 +72,13 @@ def decimal_year(date: DateLike) -> float:
     if date is None:
         date = _dt.datetime.now(_dt.timezone.utc).date()
     if isinstance(date, str):
+        # Only YYYY-MM-DD: Python 3.11's fromisoformat also reads 20260101
+        # and 2026-W01-1, 3.10's does not.
+        text = date.strip()
         try:
-            date = _dt.date.fromisoformat(date.strip())
+            if not _ISO_DATE.fullmatch(text):
+                raise ValueError(text)
+            date = _dt.date.fromisoformat(text)
         except ValueError:
             raise InputError(f"date: expected YYYY-MM-DD, got {date!r}") from None
     if isinstance(date, _dt.datetime):

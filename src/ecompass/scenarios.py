@@ -1,6 +1,7 @@
 """Validation scenarios: the default suite and TOML suites.
 
-A suite file (read with the standard library's tomllib) lists scenarios::
+A suite file (read with the standard library's tomllib, or tomli on
+Python 3.10) lists scenarios::
 
     [defaults]            # optional, applied to every scenario
     n = 2000
@@ -22,6 +23,7 @@ from __future__ import annotations
 import datetime
 import functools
 import math
+import sys
 from dataclasses import dataclass, field, fields
 from typing import List, Optional, Tuple
 
@@ -449,10 +451,13 @@ def _from_table(table, defaults: dict, path, index: int) -> Scenario:
 
 def load_suite(path) -> List[Scenario]:
     """Scenarios from a TOML suite file (see the module docstring)."""
-    try:
+    if sys.version_info >= (3, 11):
         import tomllib
-    except ImportError:  # Python < 3.11
-        raise InputError("suite files need Python 3.11 or later (tomllib)") from None
+    else:  # the same reader, a dependency on 3.10 (pyproject.toml)
+        try:
+            import tomli as tomllib
+        except ImportError:  # installed without its dependencies
+            raise InputError("suite files need tomli on Python 3.10 (pip install tomli)") from None
     from ecompass.csvio import read_text
     text = read_text(path).removeprefix("\ufeff")  # a BOM, as the CSV reader allows
     try:

@@ -71,6 +71,10 @@ def test_the_sdist_carries_the_licence_and_the_project_metadata(sdist):
     urls = dict(u.split(", ", 1) for u in meta.get_all("Project-URL"))
     assert {"Homepage", "Documentation", "Source", "Issues"} <= set(urls)
     assert all(u.startswith("https://") for u in urls.values())
+    # NumPy, and tomli where the standard library lacks tomllib (3.10).
+    core = sorted(d for d in meta.get_all("Requires-Dist") if "extra ==" not in d)
+    assert core == ["numpy>=1.22", 'tomli>=2.0; python_version < "3.11"'], core
+    assert meta["Requires-Python"] == ">=3.10"
     classifiers = meta.get_all("Classifier")
     assert "Programming Language :: C" in classifiers
     assert "Typing :: Typed" in classifiers

@@ -361,6 +361,15 @@ def test_geomag_dates_and_bad_input():
             _geomag_fn(**kw)
 
 
+@pytest.mark.parametrize("date", ["20260101", "2026-W01-1", "2026-1-01", "2026-01-1",
+                                  "\u0662\u0660\u0662\u0666-01-01"])
+def test_geomag_dates_are_yyyy_mm_dd_alone_on_every_python(date):
+    # Python 3.11's date.fromisoformat also reads the basic and week forms;
+    # 3.10's does not: the accepted dates must not depend on the version.
+    with pytest.raises(ecompass.InputError, match="YYYY-MM-DD"):
+        _geomag_fn(0, 0, date=date)
+
+
 def test_geomag_without_pygeomag_is_one_clear_error(monkeypatch):
     import builtins
     import ecompass.geomag as _mod  # noqa: F401 (the module, for its cache)

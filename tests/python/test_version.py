@@ -17,7 +17,10 @@ def test_one_version_everywhere(tmp_path):
     out = subprocess.run([sys.executable, "-m", "ecompass", "--version"], capture_output=True,
                          text=True, check=True).stdout
     assert out.strip() == f"ecompass {version}"
-    import tomllib
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        import tomli as tomllib
     meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert "version" not in meta["project"] and "version" in meta["project"]["dynamic"]
     assert meta["tool"]["setuptools"]["dynamic"]["version"] == {"file": "VERSION"}
