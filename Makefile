@@ -13,7 +13,7 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
-.PHONY: test-m4f test-consumer docs test-stress
+.PHONY: test-m4f test-consumer docs test-stress dist
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
@@ -138,5 +138,15 @@ bench: $(STAMP) test-c
 	$(VPY) bench/bench_m4f.py
 	$(VPY) bench/bench_stream.py
 
+# The sdist and a wheel for this machine into dist/, with PyPA's build (each
+# in its own isolated build environment). An existing src/ecompass.egg-info
+# is removed first: setuptools would add every file its SOURCES.txt lists to
+# the sdist, whatever MANIFEST.in says.
+dist: $(STAMP)
+	$(VPY) -m pip install -q --disable-pip-version-check "build>=1.2"
+	rm -rf dist src/ecompass.egg-info
+	$(VPY) -m build --outdir dist .
+	@ls -l dist
+
 clean:
-	rm -rf build $(VENV) src/*.egg-info
+	rm -rf build $(VENV) src/*.egg-info dist
