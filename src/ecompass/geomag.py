@@ -15,11 +15,12 @@ import contextlib
 import datetime as _dt
 import math
 import numbers
+import re
 import warnings
 from dataclasses import dataclass
 from typing import Optional, Tuple, Union
 
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 
 MODEL = "WMM2025"
 VALID_FROM, VALID_UNTIL = 2025.0, 2030.0
@@ -52,7 +53,7 @@ def _model():
         try:
             from pygeomag import GeoMag
         except ImportError:
-            raise InputError("the geomagnetic model needs pygeomag: pip install 'ecompass[geo]'") from None
+            raise InputError(f"the geomagnetic model needs pygeomag: {install_hint('geo')}") from None
         _MODEL_CACHE.append(GeoMag(coefficients_file="wmm/WMM_2025.COF"))
     return _MODEL_CACHE[0]
 
@@ -61,6 +62,7 @@ def _model():
 #: model extrapolates its secular variation outside its 5 years (with a
 #: warning); beyond these it would be centuries.
 MIN_YEAR, MAX_YEAR = 1900, 2100
+_ISO_DATE = re.compile(r"[0-9]{4}-[0-9]{2}-[0-9]{2}")
 
 
 def decimal_year(date: DateLike) -> float:
@@ -70,8 +72,13 @@ def decimal_year(date: DateLike) -> float:
     if date is None:
         date = _dt.datetime.now(_dt.timezone.utc).date()
     if isinstance(date, str):
+        # Only YYYY-MM-DD: Python 3.11's fromisoformat also reads 20260101
+        # and 2026-W01-1, 3.10's does not.
+        text = date.strip()
         try:
-            date = _dt.date.fromisoformat(date.strip())
+            if not _ISO_DATE.fullmatch(text):
+                raise ValueError(text)
+            date = _dt.date.fromisoformat(text)
         except ValueError:
             raise InputError(f"date: expected YYYY-MM-DD, got {date!r}") from None
     if isinstance(date, _dt.datetime):
