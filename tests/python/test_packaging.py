@@ -68,9 +68,9 @@ def test_the_sdist_carries_the_licence_and_the_project_metadata(sdist):
     assert meta["Name"] == "ecompass" and meta["Version"] == VERSION
     assert meta["License-Expression"] == "MIT"
     assert meta.get_all("License-File") == ["LICENSE"]
-    urls = dict(u.split(", ", 1) for u in meta.get_all("Project-URL"))
-    assert {"Homepage", "Documentation", "Source", "Issues"} <= set(urls)
-    assert all(u.startswith("https://") for u in urls.values())
+    # no project URL until the public repository's address is known: a
+    # guessed one would send users to somebody else's page
+    assert meta.get_all("Project-URL") is None
     # NumPy, and tomli where the standard library lacks tomllib (3.10).
     core = sorted(d for d in meta.get_all("Requires-Dist") if "extra ==" not in d)
     assert core == ["numpy>=1.22", 'tomli>=2.0; python_version < "3.11"'], core
