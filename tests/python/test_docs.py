@@ -179,25 +179,26 @@ def test_every_listed_exception_is_still_a_block():
     assert present == set(NOT_RUN), sorted(set(NOT_RUN) - present)
 
 
-def test_a_keep_pattern_that_matches_nothing_stops_the_example(tmp_path):
-    """Output that changed under an example fails it, not silently folds."""
+def _cog_one(tmp_path, source):
+    """A one-block document with this cog source, regenerated as make docs
+    does: (the document's path, the finished cog process)."""
     doc = tmp_path / "example.md"
-    doc.write_text('<!-- [[[cog\ndocgen.run("echo hello", keep=[r"^goodbye"])\n]]] -->\n'
-                   "<!-- [[[end]]] -->\n")
+    doc.write_text(f"<!-- [[[cog\n{source}\n]]] -->\n<!-- [[[end]]] -->\n")
     proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
                            "-p", "import docgen", str(doc)], capture_output=True, text=True,
                           timeout=120)
+    return doc, proc
+
+
+def test_a_keep_pattern_that_matches_nothing_stops_the_example(tmp_path):
+    """Output that changed under an example fails it, not silently folds."""
+    doc, proc = _cog_one(tmp_path, 'docgen.run("echo hello", keep=[r"^goodbye"])')
     assert proc.returncode != 0
     assert "keep pattern '^goodbye' matches no line" in proc.stderr + proc.stdout
 
 
 def test_a_failing_command_stops_the_example(tmp_path):
-    doc = tmp_path / "example.md"
-    doc.write_text('<!-- [[[cog\ndocgen.sh("ecompass heading --frame ned no-such.csv")\n]]] -->\n'
-                   "<!-- [[[end]]] -->\n")
-    proc = subprocess.run([sys.executable, "-m", "cogapp", "-r", "-I", str(ROOT / "scripts"),
-                           "-p", "import docgen", str(doc)], capture_output=True, text=True,
-                          timeout=120)
+    doc, proc = _cog_one(tmp_path, 'docgen.sh("ecompass heading --frame ned no-such.csv")')
     assert proc.returncode != 0
     assert "exited 2" in proc.stderr + proc.stdout
     assert "[[[end]]]" in doc.read_text() and "```" not in doc.read_text()   # left as it was

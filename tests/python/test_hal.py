@@ -219,6 +219,18 @@ def _pose_lines():
     return lines, a, b
 
 
+def _assert_pose_file_solved(tmp_path, capsys, lines, command, offset_g):
+    """The pose file of lines solved: identity mappings (hal) or the given
+    accelerometer offset (accel)."""
+    assert _run_pose_file(tmp_path, lines, command)[0] == 0
+    out = json.loads(capsys.readouterr().out)
+    if command == "hal":
+        assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
+    else:
+        np.testing.assert_allclose(out["offset_g"], offset_g, atol=1e-5)
+    return out
+
+
 def _run_pose_file(tmp_path, lines, command):
     """(exit status, path) of hal solve or calibrate --sensor accel on the lines."""
     path = tmp_path / "poses.csv"
@@ -236,12 +248,8 @@ def test_six_pose_file_skips_comments_and_blank_lines(tmp_path, capsys, command)
     lines.insert(1, "# six poses, two rows each")
     lines.insert(4, "")
     lines[6] += "  # a note"
-    assert _run_pose_file(tmp_path, lines, command)[0] == 0
-    out = json.loads(capsys.readouterr().out)
-    if command == "hal":
-        assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
-    else:
-        np.testing.assert_allclose(out["offset_g"], b, atol=1e-5)
+    out = _assert_pose_file_solved(tmp_path, capsys, lines, command, b)
+    if command == "accel":
         np.testing.assert_allclose(np.diag(out["gain"]), 1 / np.diag(a), rtol=1e-5)
 
 
@@ -456,12 +464,7 @@ def test_cross_talk_without_a_pose_to_blame_reads_as_a_sentence():
 def test_six_pose_file_with_comments_before_the_header(tmp_path, capsys, command):
     lines, a, b = _pose_lines()
     lines[:0] = ["# six poses, recorded 2026-12-22", "", "# counts, 4096 per g"]
-    assert _run_pose_file(tmp_path, lines, command)[0] == 0
-    out = json.loads(capsys.readouterr().out)
-    if command == "hal":
-        assert out["accel"] == ["+x", "+y", "+z"] and out["mag"] == ["+x", "+y", "+z"]
-    else:
-        np.testing.assert_allclose(out["offset_g"], b, atol=1e-5)
+    _assert_pose_file_solved(tmp_path, capsys, lines, command, b)
 
 
 @pytest.mark.parametrize("command", ["hal", "accel"])

@@ -345,14 +345,21 @@ def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
 ACCEL_MAP, MAG_MAP = ["-y", "+x", "+z"], ["+z", "-y", "+x"]
 
 
-def test_hal_solve_live_recovers_the_mapping_and_refuses_a_repeated_pose(tmp_path):
-    board = tmp_path / "board.txt"
-    order = ["x_down", "x_down", "x_up", "y_down", "y_up", "z_down", "z_up"]  # x_down twice
-    _hal_script(board, order, ACCEL_MAP, MAG_MAP)
+def _hal_solve_live(tmp_path, board):
+    """hal solve --live on a scripted board: (the finished process, -o's path);
+    the session must end with status 0."""
     out = tmp_path / "hal.json"
     done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
                                       "-o", str(out)], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
+    return done, out
+
+
+def test_hal_solve_live_recovers_the_mapping_and_refuses_a_repeated_pose(tmp_path):
+    board = tmp_path / "board.txt"
+    order = ["x_down", "x_down", "x_up", "y_down", "y_up", "z_down", "z_up"]  # x_down twice
+    _hal_script(board, order, ACCEL_MAP, MAG_MAP)
+    done, out = _hal_solve_live(tmp_path, board)
     assert "pose x_up refused: it reads like x_down, already recorded" in done.stderr
     result = json.loads(out.read_text())
     assert result["accel"] == ACCEL_MAP and result["mag"] == MAG_MAP
@@ -371,10 +378,7 @@ def test_hal_solve_live_asks_for_a_tilted_pose_when_one_pair_was_swapped(tmp_pat
         pair = [f"{axis}_down", f"{axis}_up"]
         order += pair[::-1] if axis == swapped else pair
     _hal_script(board, order + ["tilt"], ACCEL_MAP, MAG_MAP)
-    out = tmp_path / "hal.json"
-    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
-                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, done.stderr
+    done, out = _hal_solve_live(tmp_path, board)
     assert "cannot tell which" in done.stderr and "tilt the product" in done.stderr
     assert f"poses {swapped}_down and {swapped}_up were swapped" in done.stderr, done.stderr
     result = json.loads(out.read_text())
@@ -389,10 +393,7 @@ def test_hal_solve_live_refuses_a_tilt_no_candidate_reads_and_asks_again(tmp_pat
     board = tmp_path / "board.txt"
     order = ["x_down", "x_up", "y_up", "y_down", "z_down", "z_up", "z_down", "tilt"]
     _hal_script(board, order, ACCEL_MAP, MAG_MAP)
-    out = tmp_path / "hal.json"
-    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
-                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, done.stderr
+    done, out = _hal_solve_live(tmp_path, board)
     assert "tilted pose refused: it does not read like x and z both tilted down" in done.stderr
     assert "poses y_down and y_up were swapped" in done.stderr
     result = json.loads(out.read_text())
