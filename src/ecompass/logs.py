@@ -619,27 +619,6 @@ def _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns) 
     return log
 
 
-def suggest_unit(sensor: str, values: np.ndarray) -> Optional[str]:
-    """The unit a sensor's median magnitude suggests (for inspect's advice,
-    never applied silently): |a| near 1 g, 9.8 m/s2 or 1000 mg; |B| of the
-    Earth's field, 20-70 uT, in uT, gauss, mGauss or nT."""
-    finite = values[np.all(np.isfinite(values), axis=1)]
-    if not finite.size:
-        return None
-    if sensor == "accel":
-        m = float(np.median(np.linalg.norm(finite, axis=1)))
-        for unit, centre in (("g", 1.0), ("m/s2", STANDARD_GRAVITY), ("mg", 1000.0)):
-            if 0.7 * centre <= m <= 1.4 * centre:
-                return unit
-        return None
-    # Hard iron moves the centre: the spread about the mean stands for |B|.
-    m = float(np.median(np.linalg.norm(finite - finite.mean(axis=0), axis=1)))
-    for unit, factor in (("ut", 1.0), ("gauss", 100.0), ("mgauss", 0.1), ("nt", 1e-3)):
-        if 15.0 <= m * factor <= 100.0:
-            return unit
-    return None
-
-
 def resolve_hal(accel_hal, mag_hal, hal_path: Optional[str]):
     """The (accel, mag) mappings of --accel-hal/--mag-hal, or of --hal's
     JSON file (hal solve's output); giving both kinds is refused."""
@@ -695,6 +674,6 @@ def apply_hal(log: Log, accel_hal=None, mag_hal=None) -> None:
         log.plain_schema = False
 
 
-__all__ = ["Log", "read_log", "parse_columns", "parse_unit", "recognise", "suggest_unit",
+__all__ = ["Log", "read_log", "parse_columns", "parse_unit", "recognise",
            "COUNTS_PER_G", "COUNTS_PER_UT", "RAW_COUNTS_PER_G",
            "RAW_COUNTS_PER_UT", "apply_hal", "load_hal"]
