@@ -292,7 +292,7 @@ static ec_status angles(ec_frame frame, const ec_mat3 *r, float *roll, float *pi
     b.x = r->m[0][0] * br[0] + r->m[0][1] * br[1] + r->m[0][2] * br[2];
     b.y = r->m[1][0] * br[0] + r->m[1][1] * br[1] + r->m[1][2] * br[2];
     b.z = r->m[2][0] * br[0] + r->m[2][1] * br[1] + r->m[2][2] * br[2];
-    if (ec_compass_solve(frame, g, b, NULL, &att) != EC_COMPASS_OK) return EC_ERR_UNDETERMINED;
+    if (ec_compass_solve(frame, g, b, NULL, &att) != EC_COMPASS_OK) return EC_ERR_NUMERIC;
     *roll = att.roll_deg, *pitch = att.pitch_deg, *yaw = att.yaw_deg;
     return EC_OK;
 }
@@ -308,7 +308,7 @@ ec_status ec_motion_trajectory(ec_motion_kind kind, ec_frame frame, uint32_t n, 
     if (!out || !out->roll_deg || !out->pitch_deg || !out->yaw_deg || !out->rate_dps)
         return EC_ERR_NULL;
     if (!ec_i_frame_valid(frame)) return EC_ERR_FRAME;
-    if ((unsigned)kind > (unsigned)EC_MOTION_VEHICLE) return EC_ERR_MODE;
+    if ((unsigned)kind > (unsigned)EC_MOTION_VEHICLE) return EC_ERR_MOTION_KIND;
     if (n < 2u || !(odr_hz > 0.0f && odr_hz <= EC_MOTION_MAX_RATE_HZ) ||
         !(hold_s > 0.0f && hold_s <= EC_MOTION_MAX_HOLD_S))
         return EC_ERR_CONFIG;

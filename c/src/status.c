@@ -26,6 +26,8 @@ const char *ec_status_str(ec_status status)
     case EC_ERR_STATE: return "corrupt engine or job state";
     case EC_ERR_ARGUMENT: return "argument outside its documented range";
     case EC_ERR_UNDETERMINED: return "the log hardly turns: the data cannot tell the answers apart";
+    case EC_ERR_MOTION_KIND: return "unknown motion kind";
+    case EC_ERR_NUMERIC: return "an exact internal computation failed (a defect of the core)";
     }
     return "unknown status";
 }

@@ -134,7 +134,7 @@ static void test_refusals(void)
     CHECK(ec_motion_trajectory(EC_MOTION_STATIC, EC_FRAME_NED, 4u, 50.0f, 3.0f, 1u, NULL) == EC_ERR_NULL);
     CHECK(ec_motion_trajectory(EC_MOTION_STATIC, EC_FRAME_NED, 4u, 50.0f, 3.0f, 1u, &no_rate) == EC_ERR_NULL);
     CHECK(ec_motion_trajectory(EC_MOTION_STATIC, (ec_frame)3, 4u, 50.0f, 3.0f, 1u, &OUT) == EC_ERR_FRAME);
-    CHECK(ec_motion_trajectory((ec_motion_kind)5, EC_FRAME_NED, 4u, 50.0f, 3.0f, 1u, &OUT) == EC_ERR_MODE);
+    CHECK(ec_motion_trajectory((ec_motion_kind)5, EC_FRAME_NED, 4u, 50.0f, 3.0f, 1u, &OUT) == EC_ERR_MOTION_KIND);
     CHECK(ec_motion_trajectory(EC_MOTION_STATIC, EC_FRAME_NED, 1u, 50.0f, 3.0f, 1u, &OUT) == EC_ERR_CONFIG);
     CHECK(ec_motion_trajectory(EC_MOTION_STATIC, EC_FRAME_NED, 4u, 0.0f, 3.0f, 1u, &OUT) == EC_ERR_CONFIG);
     CHECK(ec_motion_trajectory(EC_MOTION_STATIC, EC_FRAME_NED, 4u, NAN, 3.0f, 1u, &OUT) == EC_ERR_CONFIG);

@@ -33,7 +33,7 @@ def _header_enumerators():
 
 def test_every_header_enumerator_is_exported_with_its_value():
     enumerators = _header_enumerators()
-    # status.h (22 codes), frames, modes, compass statuses, models, reasons, poses, problems
+    # status.h (every code), frames, modes, compass statuses, models, reasons, poses, problems
     assert len(enumerators) >= 22 + 3 + 2 + 5 + 3 + 8 + 7 + 5
     for key, value in enumerators.items():
         assert getattr(_core, key) == value, key

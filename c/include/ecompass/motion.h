@@ -99,9 +99,9 @@ typedef struct {
  *                (checked for every kind)
  * @param seed    the simulation's 64-bit seed
  * @param out     the outputs
- * @return EC_OK, EC_ERR_NULL, EC_ERR_FRAME, EC_ERR_MODE (unknown kind),
+ * @return EC_OK, EC_ERR_NULL, EC_ERR_FRAME, EC_ERR_MOTION_KIND,
  *         EC_ERR_CONFIG (n, odr_hz or hold_s), with nothing written; or
- *         EC_ERR_UNDETERMINED if an eCompass solve of an exact reading failed
+ *         EC_ERR_NUMERIC if an eCompass solve of an exact reading failed
  *         (not reachable: gravity and the 50 deg field are never parallel)
  */
 /* Stack: <= 768 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */

@@ -37,11 +37,13 @@ typedef enum {
     EC_ERR_HAL_MAP = 19,      /**< not a signed permutation of the three axes */
     EC_ERR_STATE = 20,        /**< corrupt engine or job state (unknown phase) */
     EC_ERR_ARGUMENT = 21,     /**< an argument outside its documented range */
-    EC_ERR_UNDETERMINED = 22  /**< the data cannot tell the answers apart (a log that hardly turns) */
+    EC_ERR_UNDETERMINED = 22, /**< the data cannot tell the answers apart (a log that hardly turns) */
+    EC_ERR_MOTION_KIND = 23,  /**< unknown motion kind (ec_motion_kind) */
+    EC_ERR_NUMERIC = 24       /**< an exact internal computation broke down: a defect of the core */
 } ec_status;
 
 /** One past the largest status code (for tables and range checks). */
-#define EC_STATUS_COUNT 23
+#define EC_STATUS_COUNT 25
 
 /** Short, static, human-readable description of a status (never NULL). */
 const char *ec_status_str(ec_status status);
