@@ -2,7 +2,12 @@
  * Internal: the names carry the ec_mc_ prefix and may change.
  *
  * ec_magcal_sample_set maps raw samples b_i to p_i = (T(b_i) - centre) / scale,
- * T the identity (has_cal = 0) or a calibration W^-1 (b - V). */
+ * T the identity (has_cal = 0) or a calibration W^-1 (b - V).
+ *
+ * The units build on each other in one order, each calling only those
+ * before it: magcal_linalg, magcal_residual, magcal_fit, magcal_coverage,
+ * magcal_refine, magcal_quality, magcal_job; aided.c, accelcal.c and
+ * online.c sit above them (tests/python/test_dag.py fails on a cycle). */
 #ifndef ECOMPASS_MAGCAL_INTERNAL_H
 #define ECOMPASS_MAGCAL_INTERNAL_H
 
@@ -159,11 +164,14 @@ float ec_mc_fit_error_pct(const ec_magcal_result *fit, const float *mag, size_t 
 ec_status ec_mc_check_input(int32_t model, const float *mag, size_t n, float field_ut,
                             const void *out);
 
-/* ---- magcal_refine.c ---------------------------------------------------------- */
+/* ---- magcal_residual.c -------------------------------------------------------- */
 
 void ec_mc_params_to_l(int32_t model, const float *th, float l[9]);
 void ec_mc_lm_acc(int32_t model, const ec_magcal_sample_set *s, const float *th, size_t i0,
                   size_t i1, float *jtj, float *jtr, float *cost);
+
+/* ---- magcal_refine.c ---------------------------------------------------------- */
+
 void ec_mc_lm_symmetrise(float *jtj, int np);
 int ec_mc_lm_plausible(int32_t model, const float *th0, const float *th);
 void ec_mc_fit_to_params(const ec_magcal_result *fit, const ec_magcal_sample_set *s, float *th);
