@@ -385,6 +385,7 @@ def _build_parser() -> argparse.ArgumentParser:
          "ecompass validate --frame win8 --json > result.json",
          "ecompass validate --report report.html",
          "ecompass validate --suite my_suite.toml --max-heading-rms-deg 0.2",
+         "ecompass validate --select 'ned-*' --tag realistic --junit results.xml",
          "ecompass validate --ecompass-cmd './my_compass' --calibration-cmd 'python3 fit.py'"],
         frame=False)
     val.add_argument("--frame", type=str.lower, choices=["ned", "android", "win8"],
@@ -393,6 +394,12 @@ def _build_parser() -> argparse.ArgumentParser:
     val.add_argument("--suite", metavar="SUITE.toml", help="scenarios from a TOML file")
     val.add_argument("--only", choices=["ecompass", "calibration"],
                      help="only eCompass or only calibration scenarios")
+    val.add_argument("--select", metavar="PATTERN", action="append", default=[],
+                     help="only the scenarios whose name matches this glob (*, ?, [seq]; "
+                          "case-sensitive); repeat for more")
+    val.add_argument("--tag", metavar="TAG", action="append", default=[],
+                     help="only the scenarios carrying this tag (its kind, its frame or a "
+                          "tag of the suite, e.g. realistic); repeat for more")
     val.add_argument("--ecompass-cmd", metavar="CMD",
                      help="external eCompass: CSV (accel_*_g, mag_*_ut, *_counts) on stdin, "
                           "CSV with heading_deg [roll_deg, pitch_deg, status] on stdout; "
@@ -428,6 +435,8 @@ def _build_parser() -> argparse.ArgumentParser:
     val.add_argument("--json", action="store_true", help="print JSON instead of the table")
     val.add_argument("--report", metavar="REPORT.html",
                      help="write a self-contained HTML report with plots (needs matplotlib)")
+    val.add_argument("--junit", metavar="FILE.xml",
+                     help="write JUnit XML for CI: one test case per scenario (docs/ci.md)")
     val.set_defaults(run=_run_validate)
 
     exp = _command(
@@ -911,11 +920,12 @@ def _run_validate(args: argparse.Namespace) -> int:
     from ecompass.validate import (Thresholds, command_calibration, command_ecompass,
                                    validate)
 
-    if args.report == "":  # refused before the run, as every empty -o
-        raise InputError("--report: empty file name")
-    if args.report is not None:
-        from ecompass.csvio import check_output
-        check_output(args.report)  # now, not after the whole suite
+    for option, path in (("--report", args.report), ("--junit", args.junit)):
+        if path == "":  # refused before the run, as every empty -o
+            raise InputError(f"{option}: empty file name")
+        if path is not None:
+            from ecompass.csvio import check_output
+            check_output(path)  # now, not after the whole suite
     from ecompass.geomag import warnings_to
     with warnings_to(sys.stderr):  # a suite's location dated outside WMM2025's years
         suite = load_suite(args.suite) if args.suite else default_suite()
@@ -939,7 +949,10 @@ def _run_validate(args: argparse.Namespace) -> int:
                       command_ecompass(args.ecompass_cmd, args.timeout_s) if args.ecompass_cmd else None),
             calibration=(command_calibration(args.calibration_cmd, args.timeout_s)
                          if args.calibration_cmd else None),
-            suite=suite, frame=args.frame, thresholds=thresholds, progress=progress, kinds=kinds)
+            suite=suite, frame=args.frame, thresholds=thresholds, progress=progress, kinds=kinds,
+            select=args.select, tags=args.tag,
+            suite_name=(os.path.splitext(os.path.basename(args.suite))[0] or "suite")
+            if args.suite else "default")
     finally:
         progress.close()
     if args.report is not None:
@@ -950,6 +963,11 @@ def _run_validate(args: argparse.Namespace) -> int:
         except ImportError:
             raise InputError(f"--report needs matplotlib: {install_hint('report')}") from None
         write_output(args.report, lambda f: f.write(page))
+    if args.junit is not None:
+        from ecompass.csvio import write_output
+        from ecompass.junit import junit_xml
+        xml = junit_xml(rep)
+        write_output(args.junit, lambda f: f.write(xml))
     if args.json:
         write_stdout(rep.to_json())
     else:

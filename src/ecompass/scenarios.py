@@ -25,7 +25,7 @@ import functools
 import math
 import sys
 from dataclasses import dataclass, field, fields
-from typing import List, Optional, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -176,6 +176,14 @@ class Scenario:
             _check(_core.check_config(FRAME_CODES[self.frame], params))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
+
+    @property
+    def all_tags(self) -> Tuple[str, ...]:
+        """The tags ``--tag`` selects by: the scenario's kind and frame, then
+        its own ``tags``."""
+        out = [self.kind, self.frame]
+        out += [t for t in self.tags if t not in out]
+        return tuple(out)
 
     def sensor_models(self) -> dict:
         """accel_sensor / mag_sensor of the presets, for simulate() (empty without)."""
@@ -381,8 +389,8 @@ def _field_value(key: str, value, where: str):
             raise bad("a list of tables {kind, start_s, vector, duration_s}")
         return tuple(_disturbance(d, f"{where}: disturbances[{k}]") for k, d in enumerate(value))
     if key == "tags":
-        if not (isinstance(value, list) and all(isinstance(t, str) for t in value)):
-            raise bad("a list of strings")
+        if not (isinstance(value, list) and all(isinstance(t, str) and t for t in value)):
+            raise bad("a list of non-empty strings")
         return tuple(value)
     if key == "hard_iron_ut":
         if not (isinstance(value, list) and len(value) == 3 and all(map(_number, value))):
@@ -425,12 +433,17 @@ def _disturbance(table, where: str) -> Disturbance:
     return d
 
 
-def _from_table(table, defaults: dict, path, index: int) -> Scenario:
+def _from_table(table, defaults: dict, path, index: int,
+                base: Optional[Scenario] = None) -> Scenario:
+    """A [[scenario]] table as a Scenario: built from the Scenario defaults
+    and ``defaults``, or, with ``base`` (a built-in scenario of the same
+    name, under ``extends``), ``base`` with the fields the table gives
+    replaced, its thresholds merged key by key."""
     where = f"{path}: scenario {index}"
     if not isinstance(table, dict):
         raise InputError(f"{where}: expected a [[scenario]] table")
     names = {f.name for f in fields(Scenario)}
-    data = {**defaults, **table}
+    data = {**defaults, **table} if base is None else dict(table)
     unknown = sorted(set(data) - names)
     if unknown:
         raise InputError(f"{where}: unknown field {unknown[0]!r}")
@@ -444,9 +457,21 @@ def _from_table(table, defaults: dict, path, index: int) -> Scenario:
         if both:
             raise InputError(f"{where}: give {given} or {both[0]}, not both")
     try:
-        return Scenario(**data).check()
+        if base is None:
+            return Scenario(**data).check()
+        if "thresholds" in data:
+            data["thresholds"] = tuple({**dict(base.thresholds), **dict(data["thresholds"])}.items())
+        from dataclasses import replace
+        return replace(base, **data).check()
     except InputError as exc:  # check() names the scenario; add the file
         raise InputError(f"{path}: {exc}") from None
+
+
+#: The keys of a suite file's top level.
+SUITE_KEYS = ("extends", "thresholds", "defaults", "scenario")
+#: What ``extends`` can name: the built-in suite only (so no file can extend
+#: itself, and a suite never depends on where another file lies).
+EXTENDABLE = ("default",)
 
 
 def load_suite(path) -> List[Scenario]:
@@ -468,14 +493,109 @@ def load_suite(path) -> List[Scenario]:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
     except ValueError:  # Python's bound on int(): more than 4300 digits
         raise InputError(f"{path}: not valid TOML (an integer of more than 4300 digits)") from None
+    unknown = [k for k in doc if k not in SUITE_KEYS]
+    if unknown:  # a misspelt "extends" must not run a suite of its own instead
+        raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(SUITE_KEYS)})")
+    extends = doc.get("extends")
+    if extends is not None and extends not in EXTENDABLE:
+        raise InputError(f"{path}: extends must be \"default\" (the built-in suite), "
+                         f"got {extends!r:.80}")
+    base = default_suite() if extends is not None else []
     tables = doc.get("scenario", [])
-    if not isinstance(tables, list) or not tables:
+    if not isinstance(tables, list) or not (tables or base):
         raise InputError(f"{path}: no [[scenario]] tables")
     defaults = doc.get("defaults", {})
     if not isinstance(defaults, dict):
         raise InputError(f"{path}: [defaults] must be a table, got {defaults!r}")
-    suite = [_from_table(t, defaults, path, i + 1) for i, t in enumerate(tables)]
+    suite_bounds = doc.get("thresholds", {})
+    if not isinstance(suite_bounds, dict):
+        raise InputError(f"{path}: [thresholds] must be a table, got {suite_bounds!r:.80}")
+    _check_thresholds(suite_bounds, f"{path}: [thresholds]")
+    suite = list(base)
+    position = {s.name: k for k, s in enumerate(base)}
+    seen = set()
+    for i, t in enumerate(tables):
+        name = t.get("name") if isinstance(t, dict) else None
+        if isinstance(name, str) and name in seen:
+            raise InputError(f"{path}: scenario names must be unique ({name!r} twice)")
+        seen.add(name)
+        if isinstance(name, str) and name in position:  # a built-in scenario, changed
+            suite[position[name]] = _from_table(t, defaults, path, i + 1, base[position[name]])
+        else:
+            suite.append(_from_table(t, defaults, path, i + 1))
     names = [x.name for x in suite]
     if len(set(names)) != len(names):
         raise InputError(f"{path}: scenario names must be unique")
+    if suite_bounds:  # under each scenario's own bounds
+        from dataclasses import replace
+        suite = [replace(s, thresholds=tuple({**suite_bounds, **dict(s.thresholds)}.items()))
+                 for s in suite]
     return suite
+
+
+def select(suite: Sequence[Scenario], patterns: Sequence[str] = (),
+           tags: Sequence[str] = ()) -> List[Scenario]:
+    """The scenarios whose name matches one of ``patterns`` (fnmatch globs,
+    case-sensitive: ``*``, ``?``, ``[seq]``) and that carry one of ``tags``
+    (Scenario.all_tags); an empty list selects everything. A pattern or a tag
+    that matches no scenario of the suite is an InputError naming it and the
+    names closest to it (a typo must not pass as an empty run)."""
+    import difflib
+    import fnmatch
+    for kind, wanted in (("patterns", patterns), ("tags", tags)):
+        if isinstance(wanted, (str, bytes)) or not all(isinstance(w, str) for w in wanted):
+            raise InputError(f"select: {kind} must be a list of strings, got {wanted!r:.80}")
+    names = [s.name for s in suite]
+    for pattern in patterns:
+        if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
+            close = difflib.get_close_matches(pattern, names, n=5, cutoff=0.4)
+            raise InputError(f"--select {pattern!r}: matches no scenario"
+                             + (f" (closest: {', '.join(close)})" if close else
+                                f" (the suite has {len(names)} scenarios, e.g. "
+                                f"{', '.join(names[:3])})"))
+    known = sorted({t for s in suite for t in s.all_tags})
+    for tag in tags:
+        if tag not in known:
+            close = difflib.get_close_matches(tag, known, n=5, cutoff=0.4)
+            raise InputError(f"--tag {tag!r}: no scenario carries it "
+                             f"({'closest: ' + ', '.join(close) + '; ' if close else ''}"
+                             f"tags: {', '.join(known)})")
+    return [s for s in suite
+            if (not patterns or any(fnmatch.fnmatchcase(s.name, p) for p in patterns))
+            and (not tags or any(t in s.all_tags for t in tags))]
+
+
+def canonical(suite: Sequence[Scenario]) -> str:
+    """A suite as canonical JSON: the scenarios in order, every field of
+    each (as checked: presets and places resolved), floats as floats
+    whichever way they were written, thresholds sorted by name and tags
+    sorted; so two files that give the same suite give the same text."""
+    import json
+    float_fields = {f.name for f in fields(Scenario) if isinstance(f.default, float)}
+
+    def value(key, v):
+        if key == "thresholds":
+            return {k: float(x) for k, x in sorted(dict(v).items())}
+        if key == "tags":
+            return sorted(set(v))
+        if key == "disturbances":
+            return [{"kind": d.kind, "start_s": float(d.start_s),
+                     "vector": [float(x) for x in d.vector],
+                     "duration_s": float(d.duration_s)} for d in v]
+        if key in float_fields:
+            return float(v)
+        if isinstance(v, (tuple, list, np.ndarray)):
+            return [value("", x) for x in v]
+        if isinstance(v, (np.floating, np.integer)):
+            return v.item()
+        if key == "" and _number(v):  # inside a vector or a matrix
+            return float(v)
+        return v
+    doc = [{f.name: value(f.name, getattr(s, f.name)) for f in fields(Scenario)} for s in suite]
+    return json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def suite_sha256(suite: Sequence[Scenario]) -> str:
+    """SHA-256 (hex) of the suite's canonical JSON (:func:`canonical`)."""
+    import hashlib
+    return hashlib.sha256(canonical(suite).encode("utf-8")).hexdigest()

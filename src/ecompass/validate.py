@@ -14,6 +14,7 @@ eCompass).
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import asdict, dataclass, field, replace
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
@@ -67,6 +68,7 @@ class ScenarioResult:
     metrics: Dict[str, object]
     plot: Dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     thresholds: Dict[str, float] = field(default_factory=dict)  # the scenario's own
+    time_s: float = 0.0  # wall time of its simulation, algorithm and scoring
 
 
 @dataclass
@@ -74,6 +76,10 @@ class ValidationReport:
     results: List[ScenarioResult]
     thresholds: Thresholds
     algorithms: Dict[str, str]
+    suite_name: str = "default"
+    suite_sha256: str = ""           # scenarios.suite_sha256 of the whole suite, before selection
+    ecompass_version: str = ""
+    selection: Dict[str, object] = field(default_factory=dict)  # select, tags, frame, kinds given
 
     @property
     def passed(self) -> bool:
@@ -88,11 +94,13 @@ class ValidationReport:
         return [f"{r.name}: {f}" for r in self.results for f in r.failures]
 
     def to_dict(self) -> dict:
-        return {"passed": self.passed, "algorithms": self.algorithms,
+        return {"passed": self.passed, "ecompass_version": self.ecompass_version,
+                "suite": self.suite_name, "suite_sha256": self.suite_sha256,
+                "selection": self.selection, "algorithms": self.algorithms,
                 "thresholds": asdict(self.thresholds),
                 "scenarios": [{"name": r.name, "kind": r.kind, "frame": r.frame,
                                "passed": r.passed, "failures": r.failures,
-                               "metrics": r.metrics,
+                               "time_s": r.time_s, "metrics": r.metrics,
                                **({"thresholds": r.thresholds} if r.thresholds else {})}
                               for r in self.results]}
 
@@ -628,7 +636,9 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
              suite: Optional[Sequence[Scenario]] = None, frame: Optional[str] = None,
              thresholds: Optional[Thresholds] = None,
              progress: Optional[Callable[[int, int], None]] = None,
-             kinds: Sequence[str] = ("ecompass", "calibration")) -> ValidationReport:
+             kinds: Sequence[str] = ("ecompass", "calibration"),
+             select: Sequence[str] = (), tags: Sequence[str] = (),
+             suite_name: Optional[str] = None) -> ValidationReport:
     """Run a suite (the default suite unless given) and score it.
 
     ``ecompass(frame, accel_g, mag_ut) -> object or dict`` with
@@ -636,26 +646,50 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     ``inclination_deg`` and ``status`` (0 = ok); ``calibration(mag_ut) ->``
     object or dict with ``hard_iron_ut``, ``inv_soft_iron`` and optionally
     ``accepted``. Both default to ecompass's own algorithms.
+
+    ``select`` (name globs) and ``tags`` run part of the suite
+    (scenarios.select); ``frame`` and ``kinds`` narrow it further. The
+    report names the suite (``suite_name``, default "default" for the
+    built-in suite), its SHA-256 (of the whole suite, before any selection)
+    and the ecompass version.
     """
     _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds)
     th = thresholds or Thresholds()
     # every scenario checked before the filters: a bad kind or frame is named,
     # not dropped into "no scenarios to run"
     scen = [s.check() for s in (suite if suite is not None else default_suite())]
-    scen = [s for s in scen if (frame is None or s.frame == frame) and s.kind in kinds]
-    if not scen:
-        raise InputError("no scenarios to run" + (f" for frame {frame!r}" if frame else ""))
+    from ecompass.scenarios import select as select_scenarios, suite_sha256
+    sha = suite_sha256(scen)
+    chosen = [s for s in select_scenarios(scen, select, tags)
+              if (frame is None or s.frame == frame) and s.kind in kinds]
+    if not chosen:
+        given = [f"frame {frame!r}"] if frame else []
+        given += [f"kinds {', '.join(kinds)}"] if tuple(kinds) != ("ecompass", "calibration") else []
+        given += [f"--select {' '.join(select)}"] if select else []
+        given += [f"--tag {' '.join(tags)}"] if tags else []
+        raise InputError("no scenarios to run" + (f" for {' and '.join(given)}" if given else ""))
+    scen = chosen
     ec = ecompass or ours_ecompass
     cal = calibration or ours_calibration
     results = []
     for i, s in enumerate(scen):
+        t0_s = time.perf_counter()
         th_s = replace(th, **dict(s.thresholds))  # the scenario's own bounds win
         r = (_score_ecompass(s, ec, th_s) if s.kind == "ecompass"
              else _score_calibration(s, cal, th_s))
         r.thresholds = dict(s.thresholds)
+        r.time_s = time.perf_counter() - t0_s
         results.append(r)
         if progress:
             progress(i + 1, len(scen))
     names = {"ecompass": getattr(ec, "__name__", str(ec)),
              "calibration": getattr(cal, "__name__", str(cal))}
-    return ValidationReport(results, th, names)
+    import ecompass
+    selection = {k: list(v) for k, v in (("select", select), ("tags", tags)) if v}
+    if frame is not None:
+        selection["frame"] = frame
+    if tuple(kinds) != ("ecompass", "calibration"):
+        selection["kinds"] = list(kinds)
+    return ValidationReport(results, th, names, suite_name=suite_name or
+                            ("default" if suite is None else "suite"), suite_sha256=sha,
+                            ecompass_version=ecompass.__version__, selection=selection)
