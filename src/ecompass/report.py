@@ -172,6 +172,8 @@ img {{ max-width: 100%; border: 1px solid #eee; margin-bottom: 1em; }}
 <p class="verdict" id="verdict">{verdict}: {len(rep.results) - n_fail} passed, {n_fail} failed</p>
 <p>eCompass: {html.escape(rep.algorithms['ecompass'])}; calibration:
 {html.escape(rep.algorithms['calibration'])}. Heading errors in degrees.</p>
+<p id="provenance">ecompass {html.escape(rep.ecompass_version)}; suite
+{html.escape(printable(rep.suite_name))}, SHA-256 {html.escape(rep.suite_sha256)}.</p>
 <table><tr><th>scenario</th><th>kind</th><th>frame</th><th>heading RMS</th><th>p99</th>
 <th>max</th><th>details</th><th>result</th></tr>
 {''.join(rows)}</table>

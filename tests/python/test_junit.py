@@ -4,9 +4,12 @@ the suite hash and version in the JSON."""
 import fnmatch
 import hashlib
 import json
+import re
+import shlex
 import sys
 import textwrap
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 
@@ -278,3 +281,37 @@ def test_python_validate_takes_select_and_tags():
         ecompass.validate(select="win8-*")
     root = ET.fromstring(__import__("ecompass.junit", fromlist=["junit_xml"]).junit_xml(rep))
     assert [c.get("name") for c in root.iter("testcase")] == [r.name for r in rep.results]
+
+
+# ---- the CI examples ----------------------------------------------------------------
+
+CI_EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples" / "ci").glob("*.yml"))
+_COMMAND = re.compile(r"^\s*(?:-\s+)?(?:run:\s+)?(ecompass\s[^#]*?)\s*(?:#.*)?$")
+_REPORT = re.compile(r"^\s*(?:report_paths|junit):\s*(\S+)\s*$")
+
+
+@pytest.mark.parametrize("example", CI_EXAMPLES, ids=lambda p: p.name)
+def test_the_ci_examples_commands_run_and_write_the_file_their_reporter_reads(
+        example, tmp_path, monkeypatch, capsys):
+    text = example.read_text()
+    commands = [m.group(1) for m in map(_COMMAND.match, text.splitlines()) if m]
+    reports = [m.group(1) for m in map(_REPORT.match, text.splitlines()) if m]
+    assert commands and reports, example
+    monkeypatch.chdir(tmp_path)
+    for command in commands:
+        argv = shlex.split(command)
+        assert argv[0] == "ecompass"
+        code, out, err = run(argv[1:], capsys)
+        assert code == 0 and err == "", (command, err)
+    for report in reports:
+        suites = _assert_valid(tmp_path / report)
+        assert suites[0]["tests"] == len(NAMES) and suites[0]["failures"] == 0
+
+
+def test_the_html_report_names_the_version_and_the_suite_hash():
+    pytest.importorskip("matplotlib")
+    from ecompass.report import html_report
+    rep = ecompass.validate(select=["cal-none-full"])
+    page = html_report(rep)
+    assert f"ecompass {ecompass.__version__}; suite\ndefault, SHA-256 " \
+           f"{suite_sha256(default_suite())}." in page
