@@ -654,6 +654,8 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     and the ecompass version.
     """
     _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds)
+    if suite_name is not None and (not isinstance(suite_name, str) or not suite_name):
+        raise InputError(f"suite_name: expected a non-empty string, got {suite_name!r:.40}")
     th = thresholds or Thresholds()
     # every scenario checked before the filters: a bad kind or frame is named,
     # not dropped into "no scenarios to run"
