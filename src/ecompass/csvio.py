@@ -21,6 +21,7 @@ from typing import Callable, Iterable, Mapping, Optional, Sequence, TextIO, Unio
 import numpy as np
 
 from ecompass.errors import InputError
+from ecompass.fields import split_fields
 
 #: Columns written by ``ecompass simulate``, in order.
 SIM_COLUMNS = (
@@ -319,7 +320,6 @@ def _fields(path: PathLike, number: int, line: str) -> list:
     """The comma-separated fields of a line, RFC 4180 quoting read."""
     if '"' not in line:
         return line.split(",")
-    from ecompass.logs import split_fields  # the log reader's tokenizer: one rule for quotes
     return split_fields(line, ",", str(path), number)
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from ecompass import logs
 from ecompass.csvio import not_text_message, size_text
 from ecompass.errors import InputError, install_hint
+from ecompass.fields import strip_comment
 
 _LINE_END = re.compile(rb"\r\n|\r|\n")
 #: Lines read without recognising a format before giving up (wrong baud).
@@ -307,7 +308,7 @@ class LineParser:
         if self.on_line is not None and self.on_line(text.strip()):
             return None  # taken by the caller
         # a byte-order mark only at the very start, as a file's is
-        body = logs.strip_comment(text.lstrip("\ufeff") if self.line_no == 1 else text)
+        body = strip_comment(text.lstrip("\ufeff") if self.line_no == 1 else text)
         if not body.strip():
             return None
         if self.mode is None:
