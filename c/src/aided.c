@@ -140,6 +140,53 @@ ec_status ec_aided_dip_figures(const float *a, const float *b, const uint8_t *st
     return dip_finish(sum, dev, m, out);
 }
 
+const ec_aided_bounds EC_AIDED_BOUNDS_DEFAULT = EC_AIDED_BOUNDS_INIT;
+
+float ec_aided_dip_bound_deg(const ec_aided_bounds *b, float noise, float gravity)
+{
+    float bound;
+    if (!b) b = &EC_AIDED_BOUNDS_DEFAULT;
+    bound = b->max_dip_std_deg;
+    /* written as "within range", so a NaN noise or gravity adds nothing */
+    if (noise >= 0.0f && noise <= FLT_MAX && gravity > 0.0f && gravity <= FLT_MAX) {
+        const float from_noise = b->dip_noise_factor * EC_I_RAD2DEG_F * (noise / gravity);
+        if (from_noise > bound) bound = from_noise;
+    }
+    return bound;
+}
+
+uint32_t ec_aided_reasons(const ec_aided_result *a, int32_t model, const ec_magcal_figures *q,
+                          size_t n, float noise, float gravity, const ec_magcal_limits *lim,
+                          const ec_aided_bounds *b)
+{
+    uint32_t why;
+    float sigma, dip_std;
+    if (!a || !q) return EC_MAGCAL_FIT_FAILED;
+    if (!lim) lim = &EC_MAGCAL_LIMITS_DEFAULT;
+    if (!b) b = &EC_AIDED_BOUNDS_DEFAULT;
+    why = ec_magcal_reasons(&a->fit, q, n, lim) & ~(uint32_t)EC_MAGCAL_UNCERTAIN;
+    if (a->fit.model == EC_MAGCAL_MODEL_10) why &= ~(uint32_t)EC_MAGCAL_LOW_COVERAGE;
+    sigma = a->heading_sigma_deg;
+    if (!(sigma <= lim->max_heading_sigma_deg &&
+          (q->coverage_pct >= b->low_coverage_pct || sigma <= b->low_coverage_sigma_deg)))
+        why |= EC_MAGCAL_UNCERTAIN;
+    dip_std = a->dip.dip_std_deg;
+    if (!(dip_std <= a->raw_dip.dip_std_deg + b->max_dip_increase_deg))
+        why |= EC_AIDED_DIP_SPREAD_INCREASED;
+    if (!(dip_std <= ec_aided_dip_bound_deg(b, noise, gravity))) why |= EC_AIDED_DIP_SPREAD_TOO_HIGH;
+    if (a->fit.model != model) why |= EC_MAGCAL_FIT_FAILED;
+    return why;
+}
+
+const char *ec_aided_reason_str(uint32_t bit)
+{
+    switch (bit) {
+    case EC_AIDED_DIP_SPREAD_TOO_HIGH: return "dip_spread_too_high";
+    case EC_AIDED_DIP_SPREAD_INCREASED: return "dip_spread_increased";
+    default: return ec_magcal_reason_str(bit);
+    }
+}
+
 typedef struct {
     float th[AIDED_MAX_PARAMS], l[9], q[9];
 } aided_point;
@@ -392,7 +439,7 @@ ec_status ec_aided_i_jacobian_check(ec_magcal_model model, const float *mag, con
 /* ---- the fit as a job in bounded slices -------------------------------------- */
 
 enum {
-    A_DIP0, A_MEAN, A_R2, A_RMS, A_JTJ, A_SOLVE, A_TRIAL, A_CHECK, A_FERR, A_DIP1, A_COV, A_DONE
+    A_DIPR, A_DIP0, A_MEAN, A_R2, A_RMS, A_JTJ, A_SOLVE, A_TRIAL, A_CHECK, A_FERR, A_DIP1, A_COV, A_DONE
 };
 
 static void job_done(ec_aided_job *j, ec_status st)
@@ -434,7 +481,7 @@ static void cost_begin(ec_aided_job *j, float *jtj, float *jtr)
     }
 }
 
-/* A_DIP0 and A_DIP1: the dip figures of cal (rotated by q, NULL: none)
+/* A_DIPR, A_DIP0 and A_DIP1: the dip figures of cal (rotated by q, NULL: none)
  * into j->out.dip, in two passes of `visits` samples a step: the mean,
  * then the spread about it (j->sum[0..1], j->dip_m and j->pass start at 0).
  * n_usable (may be NULL) counts the usable static samples on the first
@@ -476,7 +523,7 @@ ec_status ec_aided_i_job_start(ec_aided_job *j, const ec_magcal_result *start, i
     j->out.fit = *start;
     j->out.heading_sigma_deg = INFINITY; /* until the aided fit is kept */
     ec_i_eye3(j->out.accel_to_mag_rotation);
-    j->phase = A_DIP0;
+    j->phase = A_DIPR;
     return EC_OK;
 }
 
@@ -594,7 +641,8 @@ static void job_round_end(ec_aided_job *j)
 /* Sample visits per step, as in ec_magcal_job_step: max_samples on a pass
  * of ~760 x86 instructions per sample, by the measured cost of each:
  * J^T J ~1140 (half: also the trial's pass), cost and dip ~200-240 (x3,
- * the start's dip x2), fit error ~40 (x8), sums ~10-25 (x16). */
+ * the start's dip x2, the raw dip, without a calibration to apply, x3),
+ * fit error ~40 (x8), sums ~10-25 (x16). */
 int ec_aided_i_job_step(ec_aided_job *j, size_t max_samples)
 {
     const size_t budget = max_samples ? max_samples : 1;
@@ -606,6 +654,13 @@ int ec_aided_i_job_step(ec_aided_job *j, size_t max_samples)
     if (!j || j->phase == A_DONE) return 0;
     P = &j->p;
     switch (j->phase) {
+    case A_DIPR: /* the raw field's dip: what the calibration must not make worse */
+        if (job_dip(j, NULL, NULL, budget * 3u, NULL, &st)) {
+            j->out.raw_dip = j->out.dip;
+            j->sum[0] = j->sum[1] = j->sum[2] = 0.0f, j->dip_m = 0u;
+            j->phase = A_DIP0;
+        }
+        break;
     case A_DIP0: /* the start's dip: k's start, and the fallback's figures */
         if (job_dip(j, &j->alg, NULL, budget * 2u, &j->n_static, &st)) {
             j->alg_dip = j->out.dip;

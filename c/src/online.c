@@ -26,7 +26,7 @@ const ec_online_config EC_ONLINE_CONFIG_DEFAULT = {
     .change_misfit_pct = 10.0f,
     .static_tol_g = EC_AIDED_STATIC_TOL_G,
     .static_max_std_g = 0.015f, /* 3x the |a| noise of a 0.005 g accelerometer */
-    .max_dip_std_deg = 2.0f,   /* the offline bound (docs/aided.md) */
+    .aided = EC_AIDED_BOUNDS_INIT, /* the offline calibration's */
     /* The offline bounds, but a predicted heading sigma of 0.5 deg: a firmware
      * keeps what it accepts, and the true error runs up to ~2x the prediction */
     .limits = {.min_field_ut = 10.0f,
@@ -75,8 +75,16 @@ static const char *config_problem(const ec_online_config *c)
         return "static_tol_g: 0 < tol < 1 (g)";
     if (!(c->static_max_std_g > 0.0f && isfinite(c->static_max_std_g)))
         return "static_max_std_g: finite, > 0";
-    if (!(c->max_dip_std_deg > 0.0f && isfinite(c->max_dip_std_deg)))
-        return "max_dip_std_deg: finite, > 0";
+    if (!(c->aided.max_dip_std_deg > 0.0f && isfinite(c->aided.max_dip_std_deg)))
+        return "aided.max_dip_std_deg: finite, > 0";
+    if (!(c->aided.dip_noise_factor >= 0.0f && isfinite(c->aided.dip_noise_factor)))
+        return "aided.dip_noise_factor: finite, >= 0";
+    if (!(c->aided.max_dip_increase_deg >= 0.0f && isfinite(c->aided.max_dip_increase_deg)))
+        return "aided.max_dip_increase_deg: finite, >= 0";
+    if (!(c->aided.low_coverage_pct >= 0.0f && c->aided.low_coverage_pct <= 100.0f))
+        return "aided.low_coverage_pct: 0..100";
+    if (!(c->aided.low_coverage_sigma_deg > 0.0f && isfinite(c->aided.low_coverage_sigma_deg)))
+        return "aided.low_coverage_sigma_deg: finite, > 0";
     if (!(l->min_field_ut > 0.0f && l->max_field_ut > l->min_field_ut && isfinite(l->max_field_ut)))
         return "limits.min_field_ut, max_field_ut: 0 < min < max, finite";
     if (!(l->max_fit_error_pct > 0.0f && isfinite(l->max_fit_error_pct)))
@@ -439,33 +447,28 @@ static int start_aided(ec_online *e)
     return 1;
 }
 
-/* Decide on the finished aided fit, with the offline aided rules
- * (docs/aided.md): the dip constraint stands in for the 10-element
- * coverage bound, the aided sigma for the magnetometer-only one (and under
- * 40 % coverage at most 0.65 deg, where the linearised sigma ran ~3x
- * optimistic), and the static dip spread within max_dip_std_deg. Coverage,
- * field spread and wobble are the algebraic start's (the aided fit moves
- * directions by far less than a region); the centre and soft-iron sigmas
- * are not measured (NaN). */
+/* Decide on the finished aided fit by the aided acceptance
+ * (ec_aided_reasons, the offline calibration's verdict) under the
+ * engine's limits and aided bounds. Coverage, field spread and wobble are
+ * the algebraic start's (the aided fit moves directions by far less than a
+ * region); the centre and soft-iron sigmas are not measured (NaN). The
+ * engine measures no accelerometer noise floor: the dip spread bound is
+ * aided.max_dip_std_deg, which only refuses more on an accelerometer
+ * noisier than ~0.01 g. */
 static int decide_aided(ec_online *e)
 {
     const ec_aided_result *a = &e->ajob.out;
-    const ec_magcal_limits *lim = &e->cfg.limits;
     ec_magcal_figures fig = e->job.figures;
-    uint32_t why;
     fig.hard_iron_sigma_ut = NAN;
     fig.soft_iron_sigma = NAN;
-    if (e->ajob.status != EC_OK || !a->aided)
+    if (e->ajob.status != EC_OK)
         return settle(e, EC_MAGCAL_FIT_FAILED, &a->fit, &fig, 10, 1);
     fig.fit_error_pct = a->fit.fit_error_pct;
     fig.heading_sigma_deg = a->heading_sigma_deg;
-    why = ec_magcal_reasons(&a->fit, &fig, e->round_count, lim) &
-          ~(uint32_t)(EC_MAGCAL_UNCERTAIN | EC_MAGCAL_LOW_COVERAGE);
-    if (!(fig.heading_sigma_deg <= lim->max_heading_sigma_deg &&
-          (fig.coverage_pct >= 40.0f || fig.heading_sigma_deg <= 0.65f)))
-        why |= EC_MAGCAL_UNCERTAIN;
-    if (!(a->dip.dip_std_deg <= e->cfg.max_dip_std_deg)) why |= EC_ONLINE_DIP_SPREAD;
-    return settle(e, why, &a->fit, &fig, 10, 1);
+    return settle(e,
+                  ec_aided_reasons(a, EC_MAGCAL_MODEL_10, &fig, e->round_count, 0.0f, 1.0f,
+                                   &e->cfg.limits, &e->cfg.aided),
+                  &a->fit, &fig, 10, 1);
 }
 
 /* The end of a candidate: accepted ends the round (but for the figures

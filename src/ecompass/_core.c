@@ -123,7 +123,11 @@ static PyStructSequence_Desc record_desc[R_COUNT] = {
     [R_AIDED] = {"ecompass._core.Aided", "magcal_aided's result (ec_aided_result).",
                  FIELDS(STATUS_FIELD, {"fit", "Fit"}, {"accel_to_mag_rotation", "Q, 9 floats"},
                         {"rotation_deg", NULL}, {"dip", "Dip"}, {"heading_sigma_deg", NULL},
-                        {"aided", "1 if the aided solution was kept"}), 7},
+                        {"aided", "1 if the aided solution was kept"},
+                        {"raw_dip", "Dip of the raw field"},
+                        {"figures", "Figures of the fit on the samples (magcal_quality)"},
+                        {"reasons", "EC_MAGCAL_* / EC_AIDED_* bits: ec_aided_reasons"},
+                        {"dip_bound_deg", "ec_aided_dip_bound_deg"}), 11},
     [R_STATIC] = {"ecompass._core.StaticInfo", "static_adapt's result (ec_aided_static_info).",
                   FIELDS(STATUS_FIELD, {"gravity", "median |a|"}, {"noise", "per axis"},
                          {"magnitude_tol", NULL}, {"max_std", NULL}, {"order_ratio", NULL},
@@ -720,6 +724,15 @@ static PyObject *py_magcal_reason_str(PyObject *self, PyObject *args)
     return PyUnicode_FromString(ec_magcal_reason_str((uint32_t)bit));
 }
 
+/* aided_reason_str(bit) -> str: the EC_AIDED_* names, else magcal's */
+static PyObject *py_aided_reason_str(PyObject *self, PyObject *args)
+{
+    unsigned long bit;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "k", &bit)) return NULL;
+    return PyUnicode_FromString(ec_aided_reason_str((uint32_t)bit));
+}
+
 
 /* ---- accelerometer calibration ---- */
 
@@ -960,8 +973,11 @@ static PyObject *py_dip_figures(PyObject *self, PyObject *args)
                   (unsigned long)d.n_static);
 }
 
-/* magcal_aided(model, mag, accel, static, field_ut, fit_rotation) -> Aided
- * (every field but status None unless status is EC_OK) */
+/* magcal_aided(model, mag, accel, static, field_ut, fit_rotation[, noise, gravity])
+ * -> Aided (every field but status None unless status is EC_OK): the fit,
+ * its quality figures and the aided verdict under the default limits and
+ * bounds (noise and gravity: the accelerometer's, for the dip bound; 0:
+ * none measured), with model_too_simple from ec_magcal_check_model. */
 static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
 {
     int model, rot;
@@ -972,10 +988,15 @@ static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
     const float *m, *a;
     const uint8_t *stat;
     ec_aided_result r;
-    ec_status st;
+    ec_magcal_figures fig;
+    uint32_t why = 0u;
+    float noise = 0.0f, gravity = 0.0f;
+    ec_status st, qst = EC_OK;
     const float *q;
     (void)self;
-    if (!PyArg_ParseTuple(args, "iOOOfp", &model, &m_o, &a_o, &s_o, &field, &rot)) return NULL;
+    if (!PyArg_ParseTuple(args, "iOOOfp|ff", &model, &m_o, &a_o, &s_o, &field, &rot, &noise,
+                          &gravity))
+        return NULL;
     if ((n = items_of(m_o, 3)) < 0) return NULL;
     if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || !(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) ||
         !(stat = acquire(&bs, s_o, 'B', n, 0, "static"))) {
@@ -984,18 +1005,31 @@ static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
     }
     Py_BEGIN_ALLOW_THREADS
     st = ec_aided_fit((ec_magcal_model)model, m, a, stat, (size_t)n, field, rot, &r);
+    memset(&fig, 0, sizeof fig);
+    if (st == EC_OK) qst = ec_magcal_quality(m, (size_t)n, &r.fit, &fig);
+    if (st == EC_OK) {
+        /* figures that cannot be measured (a calibrated sample zero or
+         * non-finite) refuse the fit */
+        why = ec_aided_reasons(&r, (int32_t)model, &fig, (size_t)n, noise, gravity, NULL, NULL) |
+              (qst != EC_OK ? (uint32_t)EC_MAGCAL_FIT_FAILED : 0u);
+        (void)ec_magcal_check_model(m, (size_t)n, r.fit.model, fig.fit_error_pct, &why);
+    }
     Py_END_ALLOW_THREADS
     release_all(&bs);
     if (st != EC_OK)
-        return record(R_AIDED, "(iOOOOOO)", (int)st, Py_None, Py_None, Py_None, Py_None, Py_None,
-                      Py_None);
+        return record(R_AIDED, "(iOOOOOOOOOO)", (int)st, Py_None, Py_None, Py_None, Py_None,
+                      Py_None, Py_None, Py_None, Py_None, Py_None, Py_None);
     q = r.accel_to_mag_rotation;
-    return record(R_AIDED, "(iN(ddddddddd)dNdi)", (int)st, fit_tuple(&r.fit), (double)q[0],
+    return record(R_AIDED, "(iN(ddddddddd)dNdiNNkd)", (int)st, fit_tuple(&r.fit), (double)q[0],
                   (double)q[1], (double)q[2], (double)q[3], (double)q[4], (double)q[5],
                   (double)q[6], (double)q[7], (double)q[8], (double)r.rotation_deg,
                   record(R_DIP, "(ddk)", (double)r.dip.dip_deg, (double)r.dip.dip_std_deg,
                          (unsigned long)r.dip.n_static),
-                  (double)r.heading_sigma_deg, (int)r.aided);
+                  (double)r.heading_sigma_deg, (int)r.aided,
+                  record(R_DIP, "(ddk)", (double)r.raw_dip.dip_deg,
+                         (double)r.raw_dip.dip_std_deg, (unsigned long)r.raw_dip.n_static),
+                  figures_tuple(&fig), (unsigned long)why,
+                  (double)ec_aided_dip_bound_deg(NULL, noise, gravity));
 }
 
 static PyObject *py_status_str(PyObject *self, PyObject *args)
@@ -1018,6 +1052,7 @@ static PyMethodDef methods[] = {
     {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
     {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
+    {"aided_reason_str", py_aided_reason_str, METH_VARARGS, "aided_reason_str(bit) -> str"},
     {"accelcal_fit", py_accelcal_fit, METH_VARARGS, "accelcal_fit(model, accel) -> AccelCal"},
     {"accelcal_six_pose", py_accelcal_six_pose, METH_VARARGS, "accelcal_six_pose(poses) -> AccelCal"},
     {"accelcal_reason_str", py_accelcal_reason_str, METH_VARARGS, "accelcal_reason_str(bit) -> str"},
@@ -1027,7 +1062,7 @@ static PyMethodDef methods[] = {
     {"hal_detect", py_hal_detect, METH_VARARGS, "hal_detect(accel, mag) -> tuple"},
     {"static_adapt", py_static_adapt, METH_VARARGS, "static_adapt(accel, out, half_window) -> StaticInfo"},
     {"dip_figures", py_dip_figures, METH_VARARGS, "dip_figures(accel, mag, static, cal, q) -> tuple"},
-    {"magcal_aided", py_magcal_aided, METH_VARARGS, "magcal_aided(model, mag, accel, static, field, rot) -> tuple"},
+    {"magcal_aided", py_magcal_aided, METH_VARARGS, "magcal_aided(model, mag, accel, static, field, rot[, noise, gravity]) -> tuple"},
     {"sensor_seed", py_sensor_seed, METH_VARARGS, "sensor_seed(seed, state): seed the 4-word sensor stream"},
     {"sensor_check", py_sensor_check, METH_VARARGS, "sensor_check(params) -> status"},
     {"sensor_apply", py_sensor_apply, METH_VARARGS, "sensor_apply(accel, mag, state, walk, accel_g, mag_ut, clipped) -> status"},
@@ -1067,6 +1102,7 @@ static int add_constants(PyObject *m)
     INT_CONST(EC_MAGCAL_FIELD_RANGE); INT_CONST(EC_MAGCAL_FIT_ERROR);
     INT_CONST(EC_MAGCAL_SOFT_IRON); INT_CONST(EC_MAGCAL_FIT_FAILED);
     INT_CONST(EC_MAGCAL_UNCERTAIN); INT_CONST(EC_MAGCAL_MODEL_TOO_SIMPLE);
+    INT_CONST(EC_AIDED_DIP_SPREAD_TOO_HIGH); INT_CONST(EC_AIDED_DIP_SPREAD_INCREASED);
     INT_CONST(EC_ACCELCAL_TOO_FEW_SAMPLES); INT_CONST(EC_ACCELCAL_LOW_COVERAGE);
     INT_CONST(EC_ACCELCAL_SCALE_RANGE); INT_CONST(EC_ACCELCAL_FIT_ERROR);
     INT_CONST(EC_ACCELCAL_CROSS_AXIS); INT_CONST(EC_ACCELCAL_FIT_FAILED);
@@ -1093,6 +1129,11 @@ static int add_constants(PyObject *m)
     INT_CONST(EC_AIDED_STATIC_HALF_WINDOW);
     if (PyModule_AddObject(m, "EC_AIDED_STATIC_WINDOW_AUTO",
                            PyLong_FromUnsignedLong(EC_AIDED_STATIC_WINDOW_AUTO)) < 0) return -1;
+    /* the aided acceptance's spread bound (EC_AIDED_BOUNDS_DEFAULT), for the
+     * figures that quote it */
+    if (PyModule_AddObject(m, "AIDED_MAX_DIP_STD_DEG",
+                           PyFloat_FromDouble((double)EC_AIDED_BOUNDS_DEFAULT.max_dip_std_deg)) < 0)
+        return -1;
 #undef INT_CONST
 #undef FLOAT_CONST
     /* The params vector of check_config / sim_*: (name, floats) in the order

@@ -169,7 +169,7 @@ static int online_init(OnlineObject *o, PyObject *args, PyObject *kwds)
         return -1;
     for (k = 0; k < 7; ++k)
         if (int_arg(v[k], names[k], max[k], &u[k]) != 0) return -1;
-    f[4] = cfg.static_tol_g, f[5] = cfg.static_max_std_g, f[6] = cfg.max_dip_std_deg;
+    f[4] = cfg.static_tol_g, f[5] = cfg.static_max_std_g, f[6] = cfg.aided.max_dip_std_deg;
     for (k = 0; k < 7; ++k)
         if (v[7 + k] && float_arg(v[7 + k], names[7 + k], &f[k]) != 0) return -1;
     cfg.capacity = (uint16_t)u[0];
@@ -185,7 +185,7 @@ static int online_init(OnlineObject *o, PyObject *args, PyObject *kwds)
     cfg.change_misfit_pct = f[3];
     cfg.static_tol_g = f[4];
     cfg.static_max_std_g = f[5];
-    cfg.max_dip_std_deg = f[6];
+    cfg.aided.max_dip_std_deg = f[6];
     if (ec_online_check_config(&cfg, &problem) != EC_OK) {
         input_error("OnlineCalibrator: %s (%s)", problem ? problem : "bad configuration",
                     ec_status_str(EC_ERR_CONFIG));
@@ -525,7 +525,6 @@ int ecompass_online_add(PyObject *m)
         PyModule_AddIntConstant(m, "ONLINE_REJECTED", EC_ONLINE_REJECTED) < 0 ||
         PyModule_AddIntConstant(m, "ONLINE_RESET", EC_ONLINE_RESET) < 0 ||
         PyModule_AddIntConstant(m, "ONLINE_NOT_BETTER", (long)EC_ONLINE_NOT_BETTER) < 0 ||
-        PyModule_AddIntConstant(m, "ONLINE_DIP_SPREAD", (long)EC_ONLINE_DIP_SPREAD) < 0 ||
         PyModule_AddIntConstant(m, "MAGCAL_MODEL_TOO_SIMPLE", (long)EC_MAGCAL_MODEL_TOO_SIMPLE) < 0 ||
         PyModule_AddIntConstant(m, "ONLINE_BLOB_BYTES", (long)EC_ONLINE_BLOB_BYTES) < 0)
         return -1;

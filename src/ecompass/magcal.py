@@ -48,13 +48,12 @@ MODEL_ALIASES = {"eye": _core.EC_MAGCAL_MODEL_4, "diag": _core.EC_MAGCAL_MODEL_7
                  "sym": _core.EC_MAGCAL_MODEL_10}
 #: Largest static_window (half-window, samples): 10 s either side at 1 kHz.
 MAX_STATIC_WINDOW = 10_000
-# The C core's EC_MAGCAL_LIMITS_DEFAULT; the aided path applies its sample
-# and heading-sigma bounds to the static samples and the aided sigma.
+# The C core's EC_MAGCAL_LIMITS_DEFAULT: the reference field's range, and
+# the static samples the aided path needs (MIN_STATIC).
 _LIMITS = _core.magcal_default_limits()
 #: A reference field_ut is taken within the acceptance's field bounds, uT.
 REFERENCE_FIELD_RANGE_UT = (float(_LIMITS.min_field_ut), float(_LIMITS.max_field_ut))
 _MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples))
-_MAX_HEADING_SIGMA_DEG = _LIMITS.max_heading_sigma_deg
 
 
 @dataclass(frozen=True)
@@ -455,21 +454,16 @@ def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
                              reasons=["fit_failed"])
 
 
-#: The static dip spread a calibration may reach, deg: noise of 0.005 g and
-#: 0.5 uT gives ~0.5 deg; several degrees mean a wrong calibration or data
-#: that are not static.
-MAX_DIP_STD_DEG = 2.0
-#: The dip bound is at least this many times the dip noise of the log (the
-#: accelerometer noise floor over the 1 g level): a noisy board cannot show
-#: 2 deg.
-DIP_NOISE_FACTOR = 3.0
-#: Under this coverage (%) the aided fit's predicted heading sigma must be
-#: at most AIDED_LOW_COVERAGE_SIGMA_DEG: there the linearised sigma
-#: underestimated the error about 3x on the benchmark grid (60 deg caps at
-#: 1 uT and vehicle tilts: sigma 0.70-0.98 deg with 2.2-3.6 deg of heading
-#: error, 5 of 629 accepts); with 0.65 none of 558 accepts is false.
-AIDED_LOW_COVERAGE_PCT = 40.0
-AIDED_LOW_COVERAGE_SIGMA_DEG = 0.65
+#: The static dip spread a calibration may reach, deg (the C core's
+#: EC_AIDED_BOUNDS_DEFAULT, whose ec_aided_reasons gives the aided verdict).
+MAX_DIP_STD_DEG = float(_core.AIDED_MAX_DIP_STD_DEG)
+#: The aided verdict's reason bits in the order they are reported; the
+#: Python-side "saturated_samples" goes before fit_failed.
+_AIDED_REASON_BITS = [_core.EC_MAGCAL_TOO_FEW_SAMPLES, _core.EC_MAGCAL_LOW_COVERAGE,
+                      _core.EC_MAGCAL_FIELD_RANGE, _core.EC_MAGCAL_FIT_ERROR,
+                      _core.EC_MAGCAL_SOFT_IRON, _core.EC_MAGCAL_MODEL_TOO_SIMPLE,
+                      _core.EC_MAGCAL_UNCERTAIN, _core.EC_AIDED_DIP_SPREAD_INCREASED,
+                      _core.EC_AIDED_DIP_SPREAD_TOO_HIGH]
 #: Fewer static samples than this and the dip figure is not trusted: the
 #: verdict falls back to the magnetometer-only rules (the 10-element
 #: model's minimum sample count).
@@ -494,53 +488,37 @@ def _static(acc: np.ndarray, static_window: Optional[int]):
 def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated_reason,
                      fit_rotation, dip_sign) -> CalibrationResult:
     """The accelerometer-aided path of calibrate(): each candidate model is
-    fitted with the dip constraint and judged by the static dip spread;
-    among the accepted ones the lowest spread wins."""
+    fitted with the dip constraint and judged by the core's aided verdict
+    (ec_aided_reasons: the aided sigma, the static dip spread against the
+    raw field's and its bound); among the accepted ones the lowest spread
+    wins."""
     if b.shape[0] > AIDED_MAX_SAMPLES:
         pick = np.linspace(0, b.shape[0] - 1, AIDED_MAX_SAMPLES).round().astype(int)
         b, acc, static = (np.ascontiguousarray(x[pick]) for x in (b, acc, static))
-    raw_std = _core.dip_figures(acc, b, static, None, None).dip_std_deg
-    # The dip noise: the accelerometer's noise per axis over the 1 g level
-    # (0 for unordered pose sets, where no noise floor is measured).
-    bound = max(MAX_DIP_STD_DEG, DIP_NOISE_FACTOR * float(np.degrees(info.noise / info.gravity)))
     results = []
     for m in candidates:
-        out = _core.magcal_aided(m, b, acc, static, ref, fit_rotation)
+        # the verdict is the core's (ec_aided_reasons): the dip bound widens
+        # with the log's accelerometer noise (0 for unordered pose sets)
+        out = _core.magcal_aided(m, b, acc, static, ref, fit_rotation, info.noise, info.gravity)
         if out.status == _core.EC_ERR_DEGENERATE:
             results.append(_failed(m, b.shape[0], n_dropped))
             continue
         if out.status:
             raise InputError(f"mag_ut: {_core.status_str(out.status)}")
-        fit, dip, sigma = out.fit, out.dip, out.heading_sigma_deg
-        cal = np.concatenate([fit.hard_iron_ut, fit.inv_soft_iron]).astype(np.float32)
-        quality = _core.magcal_quality(b, fit.model, cal, fit.field_ut, fit.fitted_field_ut)
-        # The aided sigma replaces the magnetometer-only one, and for the
-        # 10-element model the dip constraint replaces the coverage bound;
-        # the 4- and 7-element models keep it: the dip cannot show a model
-        # error (a sphere fits a patch of a tilted ellipsoid), the
-        # benchmark's false accepts on 60 deg caps did. The model is the one
-        # fitted: a 10-element fit that fell back to a sphere keeps the
-        # sphere's bound.
-        dropped = {"uncertain", "insufficient_coverage"} \
-            if fit.model == _core.EC_MAGCAL_MODEL_10 else {"uncertain"}
-        reasons = [r for r in _reason_names(quality.reasons) if r not in dropped]
-        if not (sigma <= (_MAX_HEADING_SIGMA_DEG if quality.figures.coverage_pct >=
-                          AIDED_LOW_COVERAGE_PCT else AIDED_LOW_COVERAGE_SIGMA_DEG)):
-            reasons.append("uncertain")
-        if dip.dip_std_deg > raw_std + 0.01:
-            reasons.append("dip_spread_increased")
-        if dip.dip_std_deg > bound:
-            reasons.append("dip_spread_too_high")
+        fit, dip = out.fit, out.dip
+        reasons = [_core.aided_reason_str(bit) for bit in _AIDED_REASON_BITS if out.reasons & bit]
         reasons += saturated_reason
-        if fit.model != m:  # no m-element ellipsoid fitted: the sphere it fell back to
+        if out.reasons & _core.EC_MAGCAL_FIT_FAILED:
             reasons.append("fit_failed")
         results.append(_result(
-            fit, quality.figures, reasons, b.shape[0], n_dropped, heading_sigma_deg=sigma,
+            fit, out.figures, reasons, b.shape[0], n_dropped,
+            heading_sigma_deg=out.heading_sigma_deg,
             refined=bool(out.aided),  # the aided fit reports whether it was kept
             accel_to_mag_rotation=np.array(out.accel_to_mag_rotation).reshape(3, 3)
             if fit_rotation else None,
             aided=bool(out.aided), dip_deg=dip_sign * dip.dip_deg, dip_std_deg=dip.dip_std_deg,
-            raw_dip_std_deg=raw_std, n_static=int(dip.n_static), dip_bound_deg=bound))
+            raw_dip_std_deg=out.raw_dip.dip_std_deg, n_static=int(dip.n_static),
+            dip_bound_deg=out.dip_bound_deg))
     accepted = [r for r in results if r.accepted]
     if accepted:
         return min(accepted, key=lambda r: r.dip_std_deg)

@@ -192,7 +192,9 @@ class OnlineCalibrator(_core.OnlineEngine):
             "last_reasons": [_core.magcal_reason_str(bit)
                              for bit in _REASON_BITS if why & bit]
             + (["not_better_than_current"] if why & _core.ONLINE_NOT_BETTER else [])
-            + (["dip_spread_too_high"] if why & _core.ONLINE_DIP_SPREAD else []),
+            + [_core.aided_reason_str(bit) for bit in (_core.EC_AIDED_DIP_SPREAD_INCREASED,
+                                                        _core.EC_AIDED_DIP_SPREAD_TOO_HIGH)
+               if why & bit],
             "last_aided": bool(info.last_aided), "n_static": int(info.n_static),
             "n_accepted": int(info.n_accepted), "n_rejected": int(info.n_rejected),
             "n_resets": int(info.n_resets),

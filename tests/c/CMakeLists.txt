@@ -1,5 +1,5 @@
 set(ECOMPASS_VECTORS ${CMAKE_CURRENT_SOURCE_DIR}/../vectors)
-foreach(t test_mathf test_sim test_sensor test_motion test_compat test_vectors test_compass test_magcal test_hal test_harness test_aided test_aided_static test_accelcal test_aided_jacobian test_aided_job test_online test_motioncal)
+foreach(t test_mathf test_sim test_sensor test_motion test_compat test_vectors test_compass test_magcal test_hal test_harness test_aided test_aided_verdict test_aided_static test_accelcal test_aided_jacobian test_aided_job test_online test_motioncal)
   add_executable(${t} ${t}.c)
   target_link_libraries(${t} PRIVATE ecompass)
   target_compile_options(${t} PRIVATE -Wall -Wextra ${ECOMPASS_WERROR_FLAG})

@@ -116,6 +116,21 @@ int main(void)
     CHECK(aided.dip.dip_std_deg < 1.0f);
     CHECK(ec_aided_dip_figures(acc, mag, st, N, NULL, NULL, &dip) == EC_OK);
     CHECK(dip.dip_std_deg > 5.0f * aided.dip.dip_std_deg); /* raw: the hard iron shows */
+    { /* the fit's raw dip spread: that of the raw field, here in double */
+        double d[N], mean = 0.0, var = 0.0;
+        for (i = 0; i < N; ++i) {
+            const float *u = acc + 3 * i, *v = mag + 3 * i;
+            const double dot = (double)u[0] * v[0] + (double)u[1] * v[1] + (double)u[2] * v[2];
+            const double nu = sqrt((double)u[0] * u[0] + (double)u[1] * u[1] + (double)u[2] * u[2]);
+            const double nv = sqrt((double)v[0] * v[0] + (double)v[1] * v[1] + (double)v[2] * v[2]);
+            d[i] = asin(dot / (nu * nv)) * 57.29577951308232;
+            mean += d[i] / N;
+        }
+        for (i = 0; i < N; ++i) var += (d[i] - mean) * (d[i] - mean) / N;
+        CHECK(aided.raw_dip.n_static == N);
+        CHECK_NEAR(aided.raw_dip.dip_std_deg, sqrt(var), 1e-3);
+        CHECK_NEAR(aided.raw_dip.dip_deg, mean, 1e-3);
+    }
     test_nonfinite_static(acc, mag);
     /* a time-ordered log: a 0.3 g burst is not static, nor its window */
     for (i = 0; i < 40; ++i) acc[3 * i] = 0.0f, acc[3 * i + 1] = 0.0f, acc[3 * i + 2] = 1.0f;

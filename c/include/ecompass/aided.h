@@ -113,7 +113,89 @@ typedef struct {
     ec_aided_dip dip;          /**< with this calibration (and Q) */
     float heading_sigma_deg;   /**< predicted from the aided fit's covariance */
     int32_t aided;             /**< 1 if the aided solution was kept, 0 if it fell back */
+    ec_aided_dip raw_dip;      /**< of the raw field (no calibration) over the same samples */
 } ec_aided_result;
+
+/**
+ * Bounds of the aided acceptance (ec_aided_reasons); copy
+ * EC_AIDED_BOUNDS_DEFAULT and edit. Both the offline calibration and the
+ * online engine judge an aided fit by these.
+ */
+typedef struct {
+    /** Static dip spread a correct calibration stays within, deg (2): noise
+     *  of 0.005 g and 0.5 uT gives ~0.5 deg; several degrees mean a wrong
+     *  calibration, a misaligned accelerometer or samples that are not static. */
+    float max_dip_std_deg;
+    /** The spread bound is at least this many times the dip noise of the
+     *  data (the accelerometer's noise per axis over its 1 g level, in
+     *  deg): a noisy accelerometer cannot show 2 deg (3). */
+    float dip_noise_factor;
+    /** Calibrated dip spread above the raw one by more than this, deg
+     *  (0.01): the calibration makes the dip vary more than no calibration,
+     *  which a correct one never does. */
+    float max_dip_increase_deg;
+    /** Under this coverage (% of the 100 regions) the predicted heading
+     *  sigma must also be at most low_coverage_sigma_deg (40 %) ... */
+    float low_coverage_pct;
+    /** ... (0.65 deg): there the linearised sigma underestimated the error
+     *  about 3x on the calibration benchmark's grid (60 deg caps at 1 uT and
+     *  vehicle tilts: sigma 0.70-0.98 deg with 2.2-3.6 deg of heading
+     *  error); with 0.65 none of its 558 accepts was false. */
+    float low_coverage_sigma_deg;
+} ec_aided_bounds;
+
+/** The default bounds as an initialiser (for a struct that holds an
+ * ec_aided_bounds, as ec_online_config does); EC_AIDED_BOUNDS_DEFAULT is it. */
+#define EC_AIDED_BOUNDS_INIT {2.0f, 3.0f, 0.01f, 40.0f, 0.65f}
+extern const ec_aided_bounds EC_AIDED_BOUNDS_DEFAULT;
+
+/** Reason bit (beside the EC_MAGCAL_* ones, bits 0-7) of an aided fit whose
+ * static dip spread exceeds ec_aided_dip_bound_deg. */
+#define EC_AIDED_DIP_SPREAD_TOO_HIGH (1u << 9)
+/** Reason bit of an aided fit whose calibration makes the static dip
+ * spread exceed the raw field's by more than max_dip_increase_deg. */
+#define EC_AIDED_DIP_SPREAD_INCREASED (1u << 10)
+
+/**
+ * The dip spread bound, deg: max(max_dip_std_deg, dip_noise_factor x the
+ * dip noise), the dip noise being the angle accel_noise / gravity (rad,
+ * small) in deg; both in the accelerometer's unit (ec_aided_static_info's
+ * noise and gravity). A noise that is not finite and >= 0, or a gravity that is not
+ * finite and > 0, contributes nothing (pose sets measure no noise: 0).
+ * @p bounds NULL: EC_AIDED_BOUNDS_DEFAULT.
+ */
+float ec_aided_dip_bound_deg(const ec_aided_bounds *bounds, float accel_noise, float gravity);
+
+/**
+ * The aided acceptance: reasons (EC_MAGCAL_* and EC_AIDED_* bits) why the
+ * aided fit @p a of @p model on n samples fails; 0 means accepted.
+ *  - ec_magcal_reasons(a->fit, q, n, limits), but for its heading-sigma
+ *    test and, when a->fit.model is 10, its coverage bound: the dip
+ *    constraint stands in for the coverage a 10-element fit needs, while a
+ *    4- or 7-element fit keeps it (the dip cannot show a model error: a
+ *    sphere fits a patch of a tilted ellipsoid);
+ *  - EC_MAGCAL_UNCERTAIN unless a->heading_sigma_deg (the aided sigma, +inf
+ *    for a fit that fell back) is at most limits->max_heading_sigma_deg and,
+ *    under low_coverage_pct of q->coverage_pct, at most low_coverage_sigma_deg;
+ *  - EC_AIDED_DIP_SPREAD_INCREASED unless a->dip.dip_std_deg is at most
+ *    a->raw_dip.dip_std_deg + max_dip_increase_deg;
+ *  - EC_AIDED_DIP_SPREAD_TOO_HIGH unless a->dip.dip_std_deg is at most
+ *    ec_aided_dip_bound_deg(bounds, accel_noise, gravity);
+ *  - EC_MAGCAL_FIT_FAILED when a->fit.model is not @p model (no
+ *    model-element ellipsoid fitted: the sphere it fell back to).
+ * A NaN figure fails its test. @p q: the quality figures of a->fit on the
+ * samples (its heading sigma is not read). @p limits NULL:
+ * EC_MAGCAL_LIMITS_DEFAULT; @p bounds NULL: EC_AIDED_BOUNDS_DEFAULT.
+ * @return the reason bits; EC_MAGCAL_FIT_FAILED when a or q is NULL
+ */
+/* Stack: <= 272 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+uint32_t ec_aided_reasons(const ec_aided_result *a, int32_t model, const ec_magcal_figures *q,
+                          size_t n, float accel_noise, float gravity,
+                          const ec_magcal_limits *limits, const ec_aided_bounds *bounds);
+
+/** Name of one reason bit: the EC_AIDED_* ones ("dip_spread_too_high",
+ * "dip_spread_increased"), else ec_magcal_reason_str's. */
+const char *ec_aided_reason_str(uint32_t reason_bit);
 
 /* Internal state of the aided fit in bounded slices (ec_online runs it one
  * step per sensor period), public only so that a caller can own one by value
@@ -158,7 +240,9 @@ typedef struct {
  * @return EC_OK or the algebraic fit's error; EC_ERR_TOO_FEW with fewer than
  *         model usable static samples, or none left for the dip figures
  *         (then out->fit is the algebraic fit, aided = 0, out->dip as
- *         ec_aided_dip_figures gives it, heading_sigma_deg +inf)
+ *         ec_aided_dip_figures gives it, heading_sigma_deg +inf).
+ *         out->raw_dip is ec_aided_dip_figures of the raw field on the
+ *         static samples, the reference of EC_AIDED_DIP_SPREAD_INCREASED.
  */
 /* Stack: <= 3328 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_aided_fit(ec_magcal_model model, const float *mag_ut, const float *accel_g,

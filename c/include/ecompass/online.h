@@ -46,10 +46,13 @@
  * figures unmeasured) unless the aided fit may follow it. When the
  * 10-element fit is refused and the snapshot holds at least
  * limits.min_samples[2] static samples, the accelerometer-aided fit
- * (aided.h; no mounting rotation) follows it, judged by the offline aided
- * rules: the dip constraint stands in for the 10-element coverage bound,
- * its predicted heading sigma must meet the bound (and 0.65 deg under 40 %
- * coverage), its static dip spread at most max_dip_std_deg. A candidate
+ * (aided.h; no mounting rotation) follows it, judged by the offline
+ * calibration's aided acceptance, ec_aided_reasons under limits and the
+ * aided bounds: the dip constraint stands in for the 10-element coverage
+ * bound, its predicted heading sigma must meet the bound (and 0.65 deg
+ * under 40 % coverage), its static dip spread must not exceed the raw
+ * field's nor max_dip_std_deg (the engine measures no accelerometer noise
+ * floor, so the bound does not widen with the noise). A candidate
  * is accepted when ec_magcal_reasons() finds nothing (with a predicted
  * heading sigma bound of 0.5 deg by default), the lower models are not too
  * simple for the round's 10-element fit, and either there is no current
@@ -134,7 +137,10 @@ typedef struct {
     float static_tol_g;        /**< static: |a| within this of 1 g, 0 < tol < 1 (0.05 g) */
     float static_max_std_g;    /**< static: std of |a| over EC_ONLINE_STATIC_WINDOW
                                     samples at most this, finite > 0 (0.015 g) */
-    float max_dip_std_deg;     /**< aided acceptance: static dip spread bound, finite > 0 (2 deg) */
+    ec_aided_bounds aided;     /**< aided acceptance (EC_AIDED_BOUNDS_DEFAULT): max_dip_std_deg
+                                    finite > 0, dip_noise_factor and max_dip_increase_deg
+                                    finite >= 0, low_coverage_pct 0..100,
+                                    low_coverage_sigma_deg finite > 0 */
     ec_magcal_limits limits;   /**< acceptance bounds (EC_MAGCAL_LIMITS_DEFAULT): finite,
                                     0 < min field < max field, fit error > 0, coverage
                                     0..100, soft-iron ratio >= 1, heading sigma > 0 */
@@ -145,8 +151,6 @@ extern const ec_online_config EC_ONLINE_CONFIG_DEFAULT;
 /** Reason bit (beside the EC_MAGCAL_* ones) of a candidate that passed
  * acceptance but was not better than the current calibration. */
 #define EC_ONLINE_NOT_BETTER (1u << 8)
-/** Reason bit of an aided candidate whose static dip spread exceeds max_dip_std_deg. */
-#define EC_ONLINE_DIP_SPREAD (1u << 9)
 
 /** What a step decided. */
 typedef enum {
