@@ -32,7 +32,8 @@ int ec_mc_acc_cover(const ec_magcal_sample_set *s, size_t i0, size_t i1, uint32_
         md = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (!(m > 0.0f) || !isfinite(m) || !(md > 0.0f) || !isfinite(md)) return 0;
         {
-            const int r = ec_mc_region(d[2] / md, d[1] / md, d[0] / md, 10, 10); /* 100 regions */
+            const int r = ec_mc_region(d[2] / md, d[1] / md, d[0] / md, EC_MAGCAL_COVERAGE_BANDS,
+                                       EC_MAGCAL_COVERAGE_SECTORS);
             occupied[r / 32] |= 1u << (r % 32);
         }
         *sum += m;
@@ -67,4 +68,36 @@ float ec_mc_coverage_pct(const ec_magcal_result *fit, const float *mag, size_t n
         }
     }
     return ec_mc_count_regions(occupied);
+}
+
+ec_status ec_magcal_coverage_map(const ec_magcal_result *fit, const float *mag, size_t n,
+                                 uint32_t occupied[4])
+{
+    float c[3] = {0.0f, 0.0f, 0.0f};
+    size_t i, m = 0;
+    int k;
+    if (!occupied || (n > 0 && !mag)) return EC_ERR_NULL;
+    for (k = 0; k < 4; ++k) occupied[k] = 0u;
+    if (fit) {
+        c[0] = fit->hard_iron_ut.x, c[1] = fit->hard_iron_ut.y, c[2] = fit->hard_iron_ut.z;
+    } else {
+        for (i = 0; i < n; ++i) {
+            const float *b = mag + 3 * i;
+            if (!(isfinite(b[0]) && isfinite(b[1]) && isfinite(b[2]))) continue;
+            for (k = 0; k < 3; ++k) c[k] += b[k];
+            ++m;
+        }
+        for (k = 0; m && k < 3; ++k) c[k] /= (float)m;
+    }
+    for (i = 0; i < n; ++i) {
+        float d[3], md;
+        int r;
+        for (k = 0; k < 3; ++k) d[k] = mag[3 * i + (size_t)k] - c[k];
+        md = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (!(md > 0.0f) || !isfinite(md)) continue;
+        r = ec_mc_region(d[2] / md, d[1] / md, d[0] / md, EC_MAGCAL_COVERAGE_BANDS,
+                         EC_MAGCAL_COVERAGE_SECTORS);
+        occupied[r / 32] |= 1u << (r % 32);
+    }
+    return EC_OK;
 }

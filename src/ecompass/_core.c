@@ -715,6 +715,31 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     return record(R_QUALITY, "(iNk)", (int)st, figures_tuple(&q), (unsigned long)why);
 }
 
+/* coverage_map(mag, cal(12)|None) -> (status, 4 words): the coverage
+ * regions reached, bit r % 32 of word r / 32 (ec_magcal_coverage_map) */
+static PyObject *py_coverage_map(PyObject *self, PyObject *args)
+{
+    PyObject *m_o, *cal_o;
+    buffer_set bs = {0};
+    Py_ssize_t n;
+    const float *m;
+    ec_magcal_result fit;
+    uint32_t occ[4];
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO", &m_o, &cal_o)) return NULL;
+    if ((n = items_of(m_o, 3)) < 0) return NULL;
+    if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) ||
+        (cal_o != Py_None && cal_from_params(&bs, cal_o, &fit) != 0)) {
+        release_all(&bs);
+        return NULL;
+    }
+    st = ec_magcal_coverage_map(cal_o != Py_None ? &fit : NULL, m, (size_t)n, occ);
+    release_all(&bs);
+    return Py_BuildValue("(i(kkkk))", (int)st, (unsigned long)occ[0], (unsigned long)occ[1],
+                         (unsigned long)occ[2], (unsigned long)occ[3]);
+}
+
 /* magcal_reason_str(bit) -> str */
 static PyObject *py_magcal_reason_str(PyObject *self, PyObject *args)
 {
@@ -1052,6 +1077,7 @@ static PyMethodDef methods[] = {
     {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
     {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
+    {"coverage_map", py_coverage_map, METH_VARARGS, "coverage_map(mag, cal|None) -> (status, words)"},
     {"aided_reason_str", py_aided_reason_str, METH_VARARGS, "aided_reason_str(bit) -> str"},
     {"accelcal_fit", py_accelcal_fit, METH_VARARGS, "accelcal_fit(model, accel) -> AccelCal"},
     {"accelcal_six_pose", py_accelcal_six_pose, METH_VARARGS, "accelcal_six_pose(poses) -> AccelCal"},
@@ -1103,6 +1129,7 @@ static int add_constants(PyObject *m)
     INT_CONST(EC_MAGCAL_SOFT_IRON); INT_CONST(EC_MAGCAL_FIT_FAILED);
     INT_CONST(EC_MAGCAL_UNCERTAIN); INT_CONST(EC_MAGCAL_MODEL_TOO_SIMPLE);
     INT_CONST(EC_AIDED_DIP_SPREAD_TOO_HIGH); INT_CONST(EC_AIDED_DIP_SPREAD_INCREASED);
+    INT_CONST(EC_MAGCAL_COVERAGE_BANDS); INT_CONST(EC_MAGCAL_COVERAGE_SECTORS);
     INT_CONST(EC_ACCELCAL_TOO_FEW_SAMPLES); INT_CONST(EC_ACCELCAL_LOW_COVERAGE);
     INT_CONST(EC_ACCELCAL_SCALE_RANGE); INT_CONST(EC_ACCELCAL_FIT_ERROR);
     INT_CONST(EC_ACCELCAL_CROSS_AXIS); INT_CONST(EC_ACCELCAL_FIT_FAILED);

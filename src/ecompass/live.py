@@ -7,21 +7,21 @@ from __future__ import annotations
 
 import collections
 import json
-import math
 import sys
 import time
 from typing import Deque, List, Optional
 
 import numpy as np
 
-from ecompass import logs, motioncal
+from ecompass import _core, logs, motioncal
 from ecompass.errors import InputError
 from ecompass.sources import LineParser, open_source
 from ecompass.text import printable
 
-#: Equal-area regions of the coverage map: bands of equal height in z
-#: (equal area on a sphere, Archimedes) times equal longitude sectors.
-MAP_BANDS, MAP_SECTORS = 6, 12
+#: The coverage map: the core's 100 regions that coverage_pct counts
+#: (ec_magcal_coverage_map): bands of equal height in z (equal area on a
+#: sphere, Archimedes) times equal longitude sectors.
+MAP_BANDS, MAP_SECTORS = _core.EC_MAGCAL_COVERAGE_BANDS, _core.EC_MAGCAL_COVERAGE_SECTORS
 #: Samples kept for the display's figures (dip spread, coverage).
 KEEP = 4000
 _DIRECTIONS = {(0, 1): "+x", (0, -1): "-x", (1, 1): "+y", (1, -1): "-y", (2, 1): "+z",
@@ -102,13 +102,6 @@ def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
     return True
 
 
-def _region(d: np.ndarray) -> int:
-    z = max(-1.0, min(1.0, float(d[2])))
-    band = min(MAP_BANDS - 1, int((z + 1.0) / 2.0 * MAP_BANDS))
-    lon = (math.atan2(float(d[1]), float(d[0])) + math.pi) / (2 * math.pi)
-    return band * MAP_SECTORS + min(MAP_SECTORS - 1, int(lon * MAP_SECTORS))
-
-
 class Session:
     """What the live calibration has seen and decided, for the display and
     the final report."""
@@ -169,10 +162,13 @@ class Session:
         return c / np.where(n > 0, n, 1.0)
 
     def coverage(self) -> np.ndarray:
-        filled = np.zeros(MAP_BANDS * MAP_SECTORS, bool)
-        for d in self.directions():
-            filled[_region(d)] = True
-        return filled
+        """The core's coverage regions the kept samples reach (b - V about
+        the best calibration's V, before one about the samples' mean)."""
+        b = np.ascontiguousarray(np.array(self.mag, dtype=np.float32).reshape(-1, 3))
+        cal = None if self.best is None else np.asarray(self.best.as_params(), np.float32)
+        _, words = _core.coverage_map(b, cal)
+        r = np.arange(MAP_BANDS * MAP_SECTORS)
+        return (np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)) & 1 == 1
 
     def missing(self) -> List[str]:
         """The axis directions (of the calibrated field, in the sensor's
@@ -187,20 +183,21 @@ class Session:
         return out
 
     def dip_spread_deg(self) -> Optional[float]:
+        """The static dip spread under the best calibration: the core's
+        static test and dip figures (ecompass.dip_figures); None without
+        enough static samples for the figure to mean anything."""
+        from ecompass.magcal import MIN_STATIC, dip_figures
         if self.best is None:
             return None
         pairs = [(a, m) for a, m in zip(self.accel, self.mag) if a is not None]
-        if len(pairs) < 10:
+        if len(pairs) < MIN_STATIC:
             return None
-        a = np.array([p[0] for p in pairs])
-        b = self.best.apply(np.array([p[1] for p in pairs]))
-        na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
-        ok = (np.abs(na - 1.0) < 0.05) & (nb > 0)  # near-static samples only
-        if ok.sum() < 10:
+        try:
+            dip = dip_figures(np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs]),
+                              calibration=self.best)
+        except InputError:  # no static sample
             return None
-        dip = np.degrees(np.arcsin(np.clip(np.sum(a[ok] * b[ok], axis=1) / (na[ok] * nb[ok]),
-                                           -1, 1)))
-        return float(np.std(dip))
+        return dip["dip_std_deg"] if dip["n_static"] >= MIN_STATIC else None
 
     def echo(self, line: str) -> bool:
         hit = motioncal.parse_echo(line)

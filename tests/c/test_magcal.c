@@ -431,6 +431,37 @@ static void test_bad_input(buf *b)
     CHECK(strcmp(ec_magcal_reason_str(EC_MAGCAL_LOW_COVERAGE), "insufficient_coverage") == 0);
 }
 
+/* The coverage map's regions: band by z in 10 equal heights, sector by
+ * azimuth in 10 of 36 deg from -180; directions about V (or the mean). */
+static void test_coverage_map_regions(void)
+{
+    /* V = (100, 0, 0); samples at V + 50 d */
+    const float d[4][3] = {{0.0f, 0.0f, 1.0f},    /* z = 1: band 9; azimuth 0: sector 5 */
+                           {0.0f, 0.0f, -1.0f},   /* band 0, sector 5 */
+                           {-1.0f, 0.001f, 0.0f}, /* z = 0: band 5; azimuth ~180: sector 9 */
+                           {0.0f, -1.0f, 0.0f}};  /* band 5; azimuth -90: sector 2 */
+    const int want[4] = {95, 5, 59, 52};
+    float mag[5 * 3];
+    uint32_t occ[4];
+    ec_magcal_result fit;
+    int i, k, count = 0;
+    memset(&fit, 0, sizeof fit);
+    fit.hard_iron_ut.x = 100.0f;
+    for (i = 0; i < 4; ++i)
+        for (k = 0; k < 3; ++k) mag[3 * i + k] = (k == 0 ? 100.0f : 0.0f) + 50.0f * d[i][k];
+    mag[12] = NAN, mag[13] = 0.0f, mag[14] = 0.0f; /* skipped */
+    CHECK(ec_magcal_coverage_map(&fit, mag, 5, occ) == EC_OK);
+    for (i = 0; i < 4; ++i) CHECK((occ[want[i] / 32] >> (want[i] % 32)) & 1u);
+    for (k = 0; k < 100; ++k) count += (int)((occ[k / 32] >> (k % 32)) & 1u);
+    CHECK(count == 4);
+    /* without a calibration: about the mean; +-z pairs around V give +-z */
+    mag[0] = 100.0f, mag[1] = 0.0f, mag[2] = 50.0f, mag[3] = 100.0f, mag[4] = 0.0f, mag[5] = -50.0f;
+    CHECK(ec_magcal_coverage_map(NULL, mag, 2, occ) == EC_OK);
+    CHECK(occ[95 / 32] == 1u << (95 % 32) && occ[0] == 1u << 5 && occ[1] == 0u && occ[3] == 0u);
+    CHECK(ec_magcal_coverage_map(&fit, NULL, 2, occ) == EC_ERR_NULL);
+    CHECK(ec_magcal_coverage_map(&fit, mag, 2, NULL) == EC_ERR_NULL);
+}
+
 int main(void)
 {
     buf *b = malloc(sizeof *b);
@@ -452,5 +483,6 @@ int main(void)
     CHECK(ec_magcal_model_too_simple(NAN, 0.5f) == 1);
     CHECK(ec_magcal_model_too_simple(0.5f, NAN) == 1);
     CHECK(ec_magcal_model_too_simple(INFINITY, INFINITY) == 1);
+    test_coverage_map_regions();
     return CHECK_REPORT("test_magcal");
 }

@@ -321,8 +321,13 @@ def test_terminal_display_in_tmux(tmp_path):
                  "fit error", "heading sigma", "dip spread", "accepted", "yes", "next"):
         assert word in screen, word
     import re
-    grid = [ln for ln in screen.splitlines() if re.search(r"(^|\s)[#.]{12}(\s|$)", ln)]
-    assert len(grid) == 6, screen  # the coverage map: 6 bands of 12 regions, # filled
+    from ecompass import _core
+    # the coverage map: the core's regions, a row of sectors per band, # filled
+    sectors, bands = _core.EC_MAGCAL_COVERAGE_SECTORS, _core.EC_MAGCAL_COVERAGE_BANDS
+    grid = [ln for ln in screen.splitlines()
+            if re.search(r"(^|\s)[#.]{%d}(\s|$)" % sectors, ln)]
+    assert len(grid) == bands, screen
+    assert f"/{sectors * bands} regions" in screen
 
 
 def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):

@@ -274,6 +274,23 @@ uint32_t ec_magcal_reasons(const ec_magcal_result *fit, const ec_magcal_figures 
 /** Name of one reason bit ("too_few_samples", ...), or "unknown". */
 const char *ec_magcal_reason_str(uint32_t reason_bit);
 
+/** The coverage figure's regions: 10 bands of equal height in z (equal
+ * area, Archimedes) x 10 equal sectors in azimuth; region = 10 band +
+ * sector, band 0 at z = -1, sector 0 at azimuth -180 deg. */
+#define EC_MAGCAL_COVERAGE_BANDS 10
+#define EC_MAGCAL_COVERAGE_SECTORS 10
+
+/**
+ * The regions coverage_pct counts: bit r of @p occupied (word r / 32) set
+ * when a direction of b - V falls in region r. @p fit NULL (no calibration
+ * yet): the directions about the samples' mean, which the hard iron
+ * dominates. Zero and non-finite samples are skipped.
+ * @return EC_OK; EC_ERR_NULL
+ */
+/* Stack: <= 128 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+ec_status ec_magcal_coverage_map(const ec_magcal_result *fit, const float *mag_ut, size_t n,
+                                 uint32_t occupied[4]);
+
 /** Apply a calibration: bc = W^-1 (b - V) for n samples (may alias). */
 /* Stack: <= 128 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_magcal_apply(const ec_magcal_result *fit, const float *mag_ut, size_t n,
