@@ -9,9 +9,15 @@ non-finite exactly like inf.
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
+from ecompass import _core
 from ecompass.errors import InputError
+
+#: Largest static_window (half-window, samples): 10 s either side at 1 kHz.
+MAX_STATIC_WINDOW = 10_000
 
 
 def _is_complex(x) -> bool:
@@ -71,3 +77,44 @@ def as_float32(arr: np.ndarray) -> np.ndarray:
     float32's range become +-inf without a warning."""
     with np.errstate(over="ignore", invalid="ignore"):
         return np.ascontiguousarray(arr, dtype=np.float32)
+
+
+def sensor_array(values, name: str, counts=None, counts_name: str = "") -> np.ndarray:
+    """(n, 3) real readings of one sensor as float32, divided by ``counts``
+    (per unit) when given; refusals name ``name`` / ``counts_name``. The
+    magnetometer's reader, and the accelerometer calibration's."""
+    b = real_array(values, name)
+    if b.ndim != 2 or b.shape[1] != 3:
+        raise InputError(f"{name}: expected shape (n, 3), got {b.shape}")
+    if counts is not None:
+        counts = real_scalar(counts, counts_name)
+        if not (np.isfinite(counts) and counts > 0):
+            raise InputError(f"{counts_name} must be finite and > 0, got {counts}")
+        with np.errstate(over="ignore"):  # a tiny scale: inf, dropped below
+            b = b / counts
+    # The core works in float32: values beyond its range are inf, and are
+    # dropped below like inf and NaN.
+    return as_float32(b)
+
+
+def static_window_arg(value) -> Optional[int]:
+    """The half-window as an int in [0, MAX_STATIC_WINDOW], or None (decide
+    from the data); the core takes a uint32: a negative or huge value would wrap."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"static_window: expected an integer, got {value!r}")
+    if not 0 <= value <= MAX_STATIC_WINDOW:
+        raise InputError(f"static_window: must lie in [0, {MAX_STATIC_WINDOW}], got {value}")
+    return int(value)
+
+
+def static_flags(acc: np.ndarray, static_window: Optional[int]):
+    """Static flags (uint8) and the C core's StaticInfo of float32 (n, 3)
+    accelerometer rows; static_window None decides from the data."""
+    hw = static_window_arg(static_window)
+    if hw is None:
+        hw = _core.EC_AIDED_STATIC_WINDOW_AUTO
+    static = np.zeros(acc.shape[0], np.uint8)
+    info = _core.static_adapt(acc, static, hw)
+    return static, info

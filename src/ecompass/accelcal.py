@@ -29,7 +29,7 @@ from ecompass import _core
 from ecompass.csvio import atomic_write
 from ecompass.errors import InputError
 
-_REASON_BITS = [_core.EC_ACCELCAL_TOO_FEW_SAMPLES, _core.EC_ACCELCAL_LOW_COVERAGE,
+REASON_BITS = [_core.EC_ACCELCAL_TOO_FEW_SAMPLES, _core.EC_ACCELCAL_LOW_COVERAGE,
                 _core.EC_ACCELCAL_SCALE_RANGE, _core.EC_ACCELCAL_FIT_ERROR,
                 _core.EC_ACCELCAL_CROSS_AXIS, _core.EC_ACCELCAL_FIT_FAILED]
 #: The six HAL poses in the C core's order (ec_hal_pose).
@@ -67,7 +67,7 @@ class AccelCalibration:
 
     def to_json(self) -> str:
         """Standard JSON: a non-finite figure is null."""
-        from ecompass.magcal import json_text
+        from ecompass.jsontext import json_text
         return json_text(self.to_dict())
 
     def save(self, path: Union[str, Path]) -> None:
@@ -80,7 +80,7 @@ class AccelCalibration:
 
 
 def _from_record(rec) -> AccelCalibration:
-    reasons = [_core.accelcal_reason_str(b) for b in _REASON_BITS if rec.reasons & b]
+    reasons = [_core.accelcal_reason_str(b) for b in REASON_BITS if rec.reasons & b]
     return AccelCalibration(offset_g=np.array(rec.offset), gain=np.array(rec.gain).reshape(3, 3),
                             model=rec.model, fit_error_pct=rec.fit_error_pct,
                             coverage_pct=rec.coverage_pct, n_samples=int(rec.n_samples),
@@ -111,7 +111,7 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
     -------
     AccelCalibration
     """
-    from ecompass.magcal import _static, sensor_array
+    from ecompass._arrays import sensor_array, static_flags
     if (accel is None) == (poses is None):
         raise InputError("calibrate_accel: give either accel or poses")
     if poses is not None:
@@ -129,7 +129,7 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
             raise InputError(f"poses: {_core.status_str(rec.status)}")
         return _from_record(rec)
     a32 = np.ascontiguousarray(sensor_array(accel, "accel", counts_per_g, "counts_per_g"))
-    static, _ = _static(a32, static_window)
+    static, _ = static_flags(a32, static_window)
     picked = np.ascontiguousarray(a32[static.astype(bool)])
     if model == "auto":
         models = [_core.EC_MAGCAL_MODEL_10, _core.EC_MAGCAL_MODEL_7]

@@ -37,7 +37,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ecompass.geomag import _coord  # a finite number in [lo, hi], or InputError
+from ecompass.geomag import coordinate  # a finite number in [lo, hi], or InputError
 from ecompass.errors import InputError
 
 
@@ -50,7 +50,7 @@ def expected_heading_rms_deg(accel_noise_g: float, mag_noise_ut: float, *, field
     heading axis' elevation (NED pitch). Refuses |elevation| >= 89 deg and
     |inclination| >= 89 deg, where the first order breaks down.
     """
-    vals = {name: _coord(v, lo, hi, name, "") for name, v, lo, hi in (
+    vals = {name: coordinate(v, lo, hi, name, "") for name, v, lo, hi in (
         ("accel_noise_g", accel_noise_g, 0.0, 1e6), ("mag_noise_ut", mag_noise_ut, 0.0, 1e6),
         ("field_ut", field_ut, 1e-9, 1e6), ("inclination_deg", inclination_deg, -89.0, 89.0),
         ("axis_elevation_deg", axis_elevation_deg, -89.0, 89.0))}

@@ -29,10 +29,12 @@ from ecompass.errors import InputError, install_hint
 from ecompass.exports import FORMATS, export
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
 from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT
-from ecompass.magcal import MAX_STATIC_WINDOW, REFERENCE_FIELD_RANGE_UT, calibrate
+from ecompass._arrays import MAX_STATIC_WINDOW
+from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, calibrate
 from ecompass.progress import Progress
 from ecompass.simulation import MAX_N as MAX_SIMULATE_N
 from ecompass.simulation import simulate
+from ecompass.stdout import quiet_stdout, write_stdout
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report it
@@ -734,19 +736,6 @@ def _emit(args, text: str) -> None:
         write_stdout(text)
 
 
-def write_stdout(text: str) -> bool:
-    """Write and flush a command's output on standard output; False when the
-    pipe was closed (``| head``). That is no error: the reader has what it
-    wanted, and the command's own verdict stays its exit status."""
-    try:
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    except BrokenPipeError:
-        _quiet_stdout()
-        return False
-    return True
-
-
 def _run_hal_solve(args: argparse.Namespace) -> int:
     if args.live:
         from ecompass.live import solve_live
@@ -1010,18 +999,6 @@ def _cap(line: str) -> str:
     return f"{line[:MAX_MESSAGE_CHARS]}... ({len(line) - MAX_MESSAGE_CHARS} more characters)"
 
 
-def _quiet_stdout() -> None:
-    """After a closed pipe: point standard output at /dev/null, so that the
-    final flush at exit cannot fail again (and print an 'Exception ignored')."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # not a real file (e.g. under a test)
-        return
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, fd)
-    os.close(devnull)
-
-
 def _standard_streams() -> tuple:
     """Start with descriptors 0, 1 and 2 open: a daemon or cron job may
     start with one closed, and a file opened later would take its number
@@ -1077,7 +1054,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("ecompass: error: not enough memory for this request", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:  # a stream piped into head: the reader has what it wanted
-        _quiet_stdout()
+        quiet_stdout()
         return EXIT_OK
     except KeyboardInterrupt:
         print("ecompass: interrupted", file=sys.stderr)

@@ -38,7 +38,7 @@ def _f(x: float) -> str:
     return f"{float(x):.9g}"
 
 
-def _cf(x: float) -> str:
+def c_float_literal(x: float) -> str:
     """A C float literal: 40 -> 40.0f (a bare 40f is not C)."""
     text = _f(x)
     if not any(ch in text for ch in ".en"):
@@ -48,12 +48,12 @@ def _cf(x: float) -> str:
 
 def _c_rows(m) -> str:
     """A 3x3 matrix as C initialiser rows, one a line."""
-    return ",\n    ".join("{" + ", ".join(_cf(x) for x in row) + "}" for row in m)
+    return ",\n    ".join("{" + ", ".join(c_float_literal(x) for x in row) + "}" for row in m)
 
 
 def _c_figure(x: float) -> str:
     """A figure for a C initialiser; a non-finite one (unknown) as 0."""
-    return _cf(x) if np.isfinite(x) else "0.0f /* unknown */"
+    return c_float_literal(x) if np.isfinite(x) else "0.0f /* unknown */"
 
 
 def _c_header(title: str, guard: str, include: str, body: str) -> str:
@@ -70,19 +70,19 @@ def to_c(cal) -> str:
         "ECOMPASS_CALIBRATION_CONSTANTS_H", "compass.h",
         f"/* model {cal.model}, B = {_f(cal.field_ut)} uT, fit error {_f(cal.fit_error_pct)} %, "
         f"coverage {_f(cal.coverage_pct)} %, accepted {str(bool(cal.accepted)).lower()} */\n"
-        f"#define EC_CAL_FIELD_UT {_cf(cal.field_ut)}\n"
+        f"#define EC_CAL_FIELD_UT {c_float_literal(cal.field_ut)}\n"
         "static const ec_calibration EC_CAL = {\n"
-        f"    {{{', '.join(_cf(x) for x in v)}}},\n"
+        f"    {{{', '.join(c_float_literal(x) for x in v)}}},\n"
         f"    {{{{\n    {rows}}}}}\n}};\n")
 
 
 def to_fusion(cal) -> str:
     v, w = cal.hard_iron_ut, cal.inv_soft_iron
-    flat = ", ".join(_cf(x) for x in w.reshape(9))
+    flat = ", ".join(c_float_literal(x) for x in w.reshape(9))
     return ("/* x-io Fusion: calibrated = FusionModelMagnetic(m, softIronMatrix, hardIronOffset)"
             " = S (m - h) */\n"
             f"const FusionMatrix softIronMatrix = {{{flat}}};\n"
-            f"const FusionVector hardIronOffset = {{{', '.join(_cf(x) for x in v)}}};\n")
+            f"const FusionVector hardIronOffset = {{{', '.join(c_float_literal(x) for x in v)}}};\n")
 
 
 def to_matlab(cal) -> str:
@@ -112,8 +112,8 @@ GRAVITY_MSS = 9.80665
 
 def _reason_bits(reasons) -> int:
     from ecompass import _core
-    from ecompass.accelcal import _REASON_BITS
-    names = {_core.accelcal_reason_str(b): b for b in _REASON_BITS}
+    from ecompass.accelcal import REASON_BITS
+    names = {_core.accelcal_reason_str(b): b for b in REASON_BITS}
     bits = 0
     for r in reasons:
         bits |= names.get(r, 0)
@@ -130,12 +130,12 @@ def accel_to_c(cal) -> str:
         f"{_f(cal.coverage_pct)} %, accepted {str(bool(cal.accepted)).lower()} */\n"
         "static const ec_accelcal_result EC_ACCEL_CAL = {\n"
         f"    {int(cal.model)},\n"
-        f"    {{{', '.join(_cf(x) for x in b)}}},\n"
+        f"    {{{', '.join(c_float_literal(x) for x in b)}}},\n"
         f"    {{{{\n    {rows}}}}},\n"
         f"    {_c_figure(cal.fit_error_pct)}, {_c_figure(cal.coverage_pct)}, "
         f"{int(cal.n_samples)}u, {_reason_bits(cal.reasons)}u\n}};\n\n"
         "/* The same numbers as plain arrays: b (g) and K (row by row). */\n"
-        f"static const float EC_ACCEL_OFFSET_G[3] = {{{', '.join(_cf(x) for x in b)}}};\n"
+        f"static const float EC_ACCEL_OFFSET_G[3] = {{{', '.join(c_float_literal(x) for x in b)}}};\n"
         f"static const float EC_ACCEL_GAIN[3][3] = {{\n    {rows}}};\n")
 
 
@@ -143,13 +143,13 @@ def accel_to_fusion(cal) -> str:
     k = cal.gain
     s = np.diag(k).copy()
     m = k / s[None, :]  # K = M diag(s): Fusion scales first, then mixes
-    flat = ", ".join(_cf(x) for x in m.reshape(9))
+    flat = ", ".join(c_float_literal(x) for x in m.reshape(9))
     return ("/* x-io Fusion: calibrated accelerometer (g) = FusionCalibrationInertial(a, "
             "accelerometerMisalignment, accelerometerSensitivity, accelerometerOffset)"
             " = M (s o (a - o)), a in the axes and signs the calibration was fitted to */\n"
             f"const FusionMatrix accelerometerMisalignment = {{{flat}}};\n"
-            f"const FusionVector accelerometerSensitivity = {{{', '.join(_cf(x) for x in s)}}};\n"
-            f"const FusionVector accelerometerOffset = {{{', '.join(_cf(x) for x in cal.offset_g)}}};\n")
+            f"const FusionVector accelerometerSensitivity = {{{', '.join(c_float_literal(x) for x in s)}}};\n"
+            f"const FusionVector accelerometerOffset = {{{', '.join(c_float_literal(x) for x in cal.offset_g)}}};\n")
 
 
 def accel_to_ardupilot(cal) -> str:

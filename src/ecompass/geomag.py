@@ -102,7 +102,7 @@ def decimal_year(date: DateLike) -> float:
     return year
 
 
-def _coord(value, lo, hi, name, unit):
+def coordinate(value, lo, hi, name, unit):
     from ecompass._arrays import real_scalar
     x = real_scalar(value, name)  # strings, complex, bools and 10**400 refused by name
     if not (math.isfinite(x) and lo <= x <= hi):
@@ -120,9 +120,9 @@ def geomag(lat_deg: float, lon_deg: float, *, alt_km: float = 0.0,
     >>> round(f.declination_deg, 2), round(f.inclination_deg, 2)
     (0.5, 64.1)
     """
-    lat = _coord(lat_deg, -90.0, 90.0, "latitude", "deg")
-    lon = _coord(lon_deg, -180.0, 360.0, "longitude", "deg")
-    alt = _coord(alt_km, MIN_ALT_KM, MAX_ALT_KM, "altitude", "km")
+    lat = coordinate(lat_deg, -90.0, 90.0, "latitude", "deg")
+    lon = coordinate(lon_deg, -180.0, 360.0, "longitude", "deg")
+    alt = coordinate(alt_km, MIN_ALT_KM, MAX_ALT_KM, "altitude", "km")
     year = decimal_year(date)
     valid = VALID_FROM <= year <= VALID_UNTIL
     if not valid:
@@ -146,7 +146,7 @@ def parse_location(text: str) -> Tuple[float, float, float]:
             value = float(part)
         except ValueError:
             raise InputError(f"{name}: expected a number, got {part!r:.40}") from None
-        return _coord(value, lo, hi, name, unit)
+        return coordinate(value, lo, hi, name, unit)
 
     lat = text_coord(parts[0], -90.0, 90.0, "--location latitude", "deg")
     lon = text_coord(parts[1], -180.0, 360.0, "--location longitude", "deg")

@@ -263,7 +263,7 @@ def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
         f"{_swap_advice(['accel', 'mag'])}", candidates, ["accel", "mag"], result)
 
 
-def _negate(mapping: Sequence[str]) -> List[str]:
+def negate_mapping(mapping: Sequence[str]) -> List[str]:
     return [("-" if m[0] == "+" else "+") + m[1] for m in mapping]
 
 
@@ -365,12 +365,12 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
     margin = float(second / best) if best > 0 else None
     mapping, proper, alternative = format_map(t), True, None
     if signs is None:
-        proper, alternative = None, _negate(mapping)
+        proper, alternative = None, negate_mapping(mapping)
     else:
         # The expected sign of a.B: + for gravity-positive frames in the north.
         dots = np.sum(au[use] * apply(mapping, bu[use]).astype(np.float64), axis=1)
         if np.median(dots) * signs[0] * signs[1] < 0:
-            mapping, proper = _negate(mapping), False
+            mapping, proper = negate_mapping(mapping), False
     reason = None
     if not accepted:
         reason = "the calibration was not accepted (" + ", ".join(

@@ -28,7 +28,7 @@ import numpy as np
 
 from ecompass._arrays import as_float32
 from ecompass.errors import InputError
-from ecompass.hal import _negate
+from ecompass.hal import negate_mapping
 from ecompass.logs import Log
 from ecompass.magcal import MAX_DIP_STD_DEG
 
@@ -59,12 +59,12 @@ def _remap(frame: str, az_median: float):
     frame's (a board turned in its mounting, NWU say, needs docs/logs.md's
     table: the readings cannot show a turn about the vertical)."""
     if frame == "ned":      # the log is acceleration-positive: an ENU board
-        return _negate(_NED_ENU), _NED_ENU
+        return negate_mapping(_NED_ENU), _NED_ENU
     if frame == "win8":     # same axes as Android, the other convention
         return ["-x", "-y", "-z"], ["+x", "+y", "+z"]
     # android: a gravity-positive log, z down when flat (+1 g) is NED-like
     if az_median > 0:
-        return _negate(_NED_ENU), _NED_ENU
+        return negate_mapping(_NED_ENU), _NED_ENU
     return ["-x", "-y", "-z"], ["+x", "+y", "+z"]
 
 
@@ -326,12 +326,12 @@ def _suggest_units(sensor: str, raw: np.ndarray) -> List[Dict[str, Any]]:
     int16 integers, with the scales that would: the data cannot tell these
     apart, so all are listed. Each: unit, option, factor (to g or uT, the
     figures use the first) and text."""
-    from ecompass.logs import _ACCEL_UNITS, _MAG_UNITS, INT16_MAX, INT16_MIN
+    from ecompass.logs import ACCEL_UNITS, MAG_UNITS, INT16_MAX, INT16_MIN
     m = _magnitude(sensor, raw)
     if m is None:
         return []
     option = _UNIT_OPTION[sensor]
-    table = _ACCEL_UNITS if sensor == "accel" else _MAG_UNITS
+    table = ACCEL_UNITS if sensor == "accel" else MAG_UNITS
     lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
     out, seen = [], set()
     for unit, factor in table.items():
@@ -441,8 +441,8 @@ def _already_calibrated(f: Dict[str, Any], cal) -> tuple:
 def _static_rows(a) -> np.ndarray:
     """The rows at rest by calibrate's own adaptive test (noise floor and
     steadiness from the log, docs/aided.md), as uint8 flags."""
-    from ecompass.magcal import _static
-    return _static(as_float32(a), None)[0]
+    from ecompass._arrays import static_flags
+    return static_flags(as_float32(a), None)[0]
 
 
 def _convention(a, b, cal, frame, hemisphere, log, command_input, read_options):

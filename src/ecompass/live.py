@@ -219,8 +219,8 @@ class Session:
 
 
 def _json_line(result) -> str:
-    from ecompass.magcal import _json_safe  # NaN/inf -> null at every depth
-    return json.dumps(_json_safe(result.to_dict()), separators=(",", ":"), allow_nan=False)
+    from ecompass.jsontext import json_safe  # NaN/inf -> null at every depth
+    return json.dumps(json_safe(result.to_dict()), separators=(",", ":"), allow_nan=False)
 
 
 def _render(session: Session, parser: LineParser, source_name: str):
@@ -263,7 +263,7 @@ def _render(session: Session, parser: LineParser, source_name: str):
 
 def calibrate_live(args) -> int:
     """calibrate --live SOURCE: see docs/live.md."""
-    from ecompass.cli import write_stdout
+    from ecompass.stdout import write_stdout
     from ecompass.exports import export
     from ecompass.online import OnlineCalibrator
 

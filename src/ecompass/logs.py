@@ -46,8 +46,8 @@ RAW_COUNTS_PER_G, RAW_COUNTS_PER_UT = 8192.0, 10.0
 INT16_MIN, INT16_MAX = -32768, 32767
 
 #: Units per sensor: name -> factor to g or uT (None: raw counts).
-_ACCEL_UNITS = {"g": 1.0, "m/s2": 1.0 / STANDARD_GRAVITY, "mg": 1e-3}
-_MAG_UNITS = {"ut": 1.0, "nt": 1e-3, "mgauss": 0.1, "gauss": 100.0}
+ACCEL_UNITS = {"g": 1.0, "m/s2": 1.0 / STANDARD_GRAVITY, "mg": 1e-3}
+MAG_UNITS = {"ut": 1.0, "nt": 1e-3, "mgauss": 0.1, "gauss": 100.0}
 _ALIASES = {
     "accel": {"g": "g", "gs": "g", "m/s2": "m/s2", "m/s/s": "m/s2", "ms-2": "m/s2",
               "mps2": "m/s2", "ms2": "m/s2", "mg": "mg", "millig": "mg"},
@@ -461,7 +461,7 @@ def _convert(log, source, sensor, values, col_names, header_units, option_unit,
             out = values / scale
     else:
         scale = None
-        factor = (_ACCEL_UNITS if sensor == "accel" else _MAG_UNITS)[unit]
+        factor = (ACCEL_UNITS if sensor == "accel" else MAG_UNITS)[unit]
         out = values * factor
     rec["label"] = _label(sensor, unit, scale)
     setattr(log, sensor, out)

@@ -16,9 +16,7 @@ Example
 """
 from __future__ import annotations
 
-import json
 import numbers
-import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Dict, List, Optional, Union
@@ -27,17 +25,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ecompass import _core
-from ecompass._arrays import as_float32, real_array, real_scalar
+from ecompass._arrays import (as_float32, real_array, real_scalar, sensor_array, static_flags,
+                              static_window_arg)
 from ecompass.calibration import Calibration, CalibrationLike
 from ecompass.csvio import write_output
 from ecompass.errors import InputError
+from ecompass.jsontext import json_text
 
 #: Reason words, one per EC_MAGCAL_* bit of the C core, plus the Python-side
 #: "saturated_samples" (more than SATURATED_LIMIT of the rows were clamped).
 #: The core adds EC_MAGCAL_MODEL_TOO_SIMPLE to every 4- or 7-element fit,
 #: forced or chosen, from the 10-element fit of the same samples
 #: (ec_magcal_check_model).
-_REASON_BITS = [_core.EC_MAGCAL_TOO_FEW_SAMPLES, _core.EC_MAGCAL_LOW_COVERAGE,
+REASON_BITS = [_core.EC_MAGCAL_TOO_FEW_SAMPLES, _core.EC_MAGCAL_LOW_COVERAGE,
                 _core.EC_MAGCAL_FIELD_RANGE, _core.EC_MAGCAL_FIT_ERROR,
                 _core.EC_MAGCAL_SOFT_IRON, _core.EC_MAGCAL_FIT_FAILED,
                 _core.EC_MAGCAL_UNCERTAIN, _core.EC_MAGCAL_MODEL_TOO_SIMPLE]
@@ -46,8 +46,6 @@ MODELS = (_core.EC_MAGCAL_MODEL_4, _core.EC_MAGCAL_MODEL_7, _core.EC_MAGCAL_MODE
 #: MATLAB magcal's fitkind names for the models.
 MODEL_ALIASES = {"eye": _core.EC_MAGCAL_MODEL_4, "diag": _core.EC_MAGCAL_MODEL_7,
                  "sym": _core.EC_MAGCAL_MODEL_10}
-#: Largest static_window (half-window, samples): 10 s either side at 1 kHz.
-MAX_STATIC_WINDOW = 10_000
 # The C core's EC_MAGCAL_LIMITS_DEFAULT: the reference field's range, and
 # the static samples the aided path needs (MIN_STATIC).
 _LIMITS = _core.magcal_default_limits()
@@ -153,26 +151,6 @@ class CalibrationResult(Calibration):
         write_output(path, lambda out: out.write(text))
 
 
-def json_text(d: Dict[str, object]) -> str:
-    """Standard indented JSON (non-finite floats as null) with each vector
-    and matrix row on one line."""
-    text = json.dumps(_json_safe(d), indent=2, allow_nan=False)
-    flat = re.sub(r"\[\s+([^\[\]{}]*?)\s+\]",
-                  lambda m: "[" + ", ".join(p.strip() for p in m.group(1).split(",")) + "]", text)
-    return flat + "\n"
-
-
-def _json_safe(obj):
-    """obj with every non-finite float replaced by None (JSON null)."""
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
-
-
 def _num(x, unit: str, fmt: str = ".2f") -> str:
     return "unknown" if x is None or not np.isfinite(x) else f"{x:{fmt}}{unit}"
 
@@ -218,36 +196,6 @@ def _closest(results: List["CalibrationResult"]) -> List[Dict[str, object]]:
             for r in order]
 
 
-def sensor_array(values, name: str, counts=None, counts_name: str = "") -> np.ndarray:
-    """(n, 3) real readings of one sensor as float32, divided by ``counts``
-    (per unit) when given; refusals name ``name`` / ``counts_name``. The
-    magnetometer's reader, and the accelerometer calibration's."""
-    b = real_array(values, name)
-    if b.ndim != 2 or b.shape[1] != 3:
-        raise InputError(f"{name}: expected shape (n, 3), got {b.shape}")
-    if counts is not None:
-        counts = real_scalar(counts, counts_name)
-        if not (np.isfinite(counts) and counts > 0):
-            raise InputError(f"{counts_name} must be finite and > 0, got {counts}")
-        with np.errstate(over="ignore"):  # a tiny scale: inf, dropped below
-            b = b / counts
-    # The core works in float32: values beyond its range are inf, and are
-    # dropped below like inf and NaN.
-    return as_float32(b)
-
-
-def _static_window(value) -> Optional[int]:
-    """The half-window as an int in [0, MAX_STATIC_WINDOW], or None (decide
-    from the data); the core takes a uint32: a negative or huge value would wrap."""
-    if value is None:
-        return None
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InputError(f"static_window: expected an integer, got {value!r}")
-    if not 0 <= value <= MAX_STATIC_WINDOW:
-        raise InputError(f"static_window: must lie in [0, {MAX_STATIC_WINDOW}], got {value}")
-    return int(value)
-
-
 def parse_model(model: Union[str, int]) -> Union[str, int]:
     """"auto", or the model 4, 7 or 10 from a number or MATLAB's fitkind name
     ("eye", "diag", "sym").
@@ -272,7 +220,7 @@ def parse_model(model: Union[str, int]) -> Union[str, int]:
 
 
 def _reason_names(why: int) -> List[str]:
-    return [_core.magcal_reason_str(bit) for bit in _REASON_BITS if why & bit]
+    return [_core.magcal_reason_str(bit) for bit in REASON_BITS if why & bit]
 
 
 def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
@@ -339,7 +287,7 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
         unknowns, an unknown model, a bad field_ut.
     """
     b = sensor_array(mag_ut, "mag_ut", counts_per_ut, "counts_per_ut")
-    static_window = _static_window(static_window)
+    static_window = static_window_arg(static_window)
     keep = np.all(np.isfinite(b), axis=1)
     n_sat = 0
     if saturated is not None:
@@ -387,7 +335,7 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
     fit = lambda models: _calibrate_mag(  # noqa: E731
         b_used, models, ref, refine, n_dropped, saturated_reason)
     if acc_used is not None:
-        static, info = _static(acc_used, static_window)
+        static, info = static_flags(acc_used, static_window)
         if info.n_static >= MIN_STATIC:
             fit = lambda models: _calibrate_aided(  # noqa: E731
                 b_used, acc_used, static, info, models, ref, n_dropped, saturated_reason,
@@ -474,17 +422,6 @@ MIN_STATIC = int(_MIN_SAMPLES[_core.EC_MAGCAL_MODEL_10])
 AIDED_MAX_SAMPLES = 3000
 
 
-def _static(acc: np.ndarray, static_window: Optional[int]):
-    """Static flags (uint8) and the C core's StaticInfo of float32 (n, 3)
-    accelerometer rows; static_window None decides from the data."""
-    hw = _static_window(static_window)
-    if hw is None:
-        hw = _core.EC_AIDED_STATIC_WINDOW_AUTO
-    static = np.zeros(acc.shape[0], np.uint8)
-    info = _core.static_adapt(acc, static, hw)
-    return static, info
-
-
 def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated_reason,
                      fit_rotation, dip_sign) -> CalibrationResult:
     """The accelerometer-aided path of calibrate(): each candidate model is
@@ -540,7 +477,7 @@ def dip_figures(accel: ArrayLike, mag_ut: ArrayLike, *, calibration: Calibration
         raise InputError(f"accel and mag_ut must be (n, 3) of one length, got {a.shape}, {b.shape}")
     keep = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
     a, b = np.ascontiguousarray(a[keep]), np.ascontiguousarray(b[keep])
-    static, _ = _static(a, static_window)
+    static, _ = static_flags(a, static_window)
     cal = as_calibration(calibration)
     out = _core.dip_figures(a, b, static, None if cal is None else cal.as_params(), None)
     if out.status:

@@ -22,7 +22,7 @@ import numpy as np
 from ecompass import _core
 from ecompass._arrays import as_float32, real_array
 from ecompass.errors import InputError
-from ecompass.magcal import _REASON_BITS, CalibrationResult
+from ecompass.magcal import REASON_BITS, CalibrationResult
 
 #: What a step decided (ec_online_event), indexed by the event code.
 EVENTS = ("none", "accepted", "rejected", "reset")
@@ -190,7 +190,7 @@ class OnlineCalibrator(_core.OnlineEngine):
             "aged_error_pct": float(info.aged_error_pct),
             "last_model": int(info.last_model),
             "last_reasons": [_core.magcal_reason_str(bit)
-                             for bit in _REASON_BITS if why & bit]
+                             for bit in REASON_BITS if why & bit]
             + (["not_better_than_current"] if why & _core.ONLINE_NOT_BETTER else [])
             + [_core.aided_reason_str(bit) for bit in (_core.EC_AIDED_DIP_SPREAD_INCREASED,
                                                         _core.EC_AIDED_DIP_SPREAD_TOO_HIGH)

@@ -145,7 +145,7 @@ class Scenario:
                 out[key] = value
         elif self.date is not None:
             raise InputError(f"{where}: date needs a location")
-        _check_thresholds(self.thresholds, where)
+        check_thresholds(self.thresholds, where)
         return replace(self, **out) if out else self
 
     def _check_plain(self, where: str) -> None:
@@ -167,13 +167,13 @@ class Scenario:
                 len(self.hard_iron_ut) != 3:
             raise InputError(f"{where}: hard_iron_ut needs 3 numbers")
         # The simulation's own rules for the field, the irons, scales and noise.
-        from ecompass.simulation import _check, _params
+        from ecompass.simulation import check_status, sim_params
         try:
-            params = _params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
+            params = sim_params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
                              hard_iron_ut=self.hard_iron_ut, soft_iron=self.soft_iron,
                              counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
                              accel_noise_g=self.accel_noise_g, mag_noise_ut=self.mag_noise_ut)
-            _check(_core.check_config(FRAME_CODES[self.frame], params))
+            check_status(_core.check_config(FRAME_CODES[self.frame], params))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
 
@@ -216,10 +216,33 @@ def _positive(value, key: str, where: str) -> float:
     return float(value)
 
 
-def _check_thresholds(pairs, where: str) -> None:
-    """Per-scenario thresholds: names of validate.Thresholds, values >= 0
+@dataclass
+class Thresholds:
+    """Pass/fail bounds; the defaults suit the default suite."""
+
+    max_heading_rms_deg: float = 0.5
+    max_heading_p99_deg: float = 1.5
+    max_heading_max_deg: float = 5.0
+    max_tilt_rms_deg: float = 0.5          # roll and pitch, when reported
+    max_inclination_rms_deg: float = 0.5   # when reported
+    max_false_flags: int = 0               # valid samples reported degenerate
+    min_degenerate_flagged_pct: float = 100.0
+    max_cal_heading_rms_deg: float = 1.0   # heading RMS an accepted calibration leaves
+    max_hard_iron_error_ut: float = 1.0
+    max_soft_iron_error: float = 0.02
+    false_accept_heading_deg: float = 2.0  # accepted with more than this: a false accept
+    max_heading_rms_ratio: float = float("inf")  # heading RMS / the noise-implied figure
+
+    def __post_init__(self):
+        # the suite's rule for each bound (a count an integer, *_pct in
+        # [0, 100], inf no bound): refused here, by name, not in a comparison
+        check_thresholds(vars(self).items(), "Thresholds")
+
+
+
+def check_thresholds(pairs, where: str) -> None:
+    """Per-scenario thresholds: names of Thresholds, values >= 0
     (inf = no bound; *_pct within [0, 100]; counts integers)."""
-    from ecompass.validate import Thresholds
     known = {f.name: f.default for f in fields(Thresholds)}
     if isinstance(pairs, dict):
         pairs = tuple(pairs.items())
@@ -510,7 +533,7 @@ def load_suite(path) -> List[Scenario]:
     suite_bounds = doc.get("thresholds", {})
     if not isinstance(suite_bounds, dict):
         raise InputError(f"{path}: [thresholds] must be a table, got {suite_bounds!r:.80}")
-    _check_thresholds(suite_bounds, f"{path}: [thresholds]")
+    check_thresholds(suite_bounds, f"{path}: [thresholds]")
     suite = list(base)
     position = {s.name: k for k, s in enumerate(base)}
     seen = set()

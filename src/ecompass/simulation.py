@@ -133,7 +133,7 @@ def _vector(value, length: int, name: str) -> np.ndarray:
     return arr
 
 
-def _params(**values) -> np.ndarray:
+def sim_params(**values) -> np.ndarray:
     """The float32 params vector of the C core, laid out as _core.SIM_PARAMS
     names it, from the named values (soft_iron None: identity)."""
     if values["soft_iron"] is None:
@@ -183,7 +183,7 @@ def _outputs(n: int):
             np.empty((n, 3), np.int16), np.empty(n, np.uint8))
 
 
-def _check(status: int) -> None:
+def check_status(status: int) -> None:
     if status:
         raise InputError(_CONFIG_ERRORS.get(status, _core.status_str(status)))
 
@@ -257,11 +257,11 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
     code = frame_code(frame)
     maps = [None if m is None else hal.parse_map(m, name)
             for m, name in ((accel_hal, "accel_hal"), (mag_hal, "mag_hal"))]
-    params = _params(field_ut=field_ut, inclination_deg=inclination_deg,
+    params = sim_params(field_ut=field_ut, inclination_deg=inclination_deg,
                      hard_iron_ut=hard_iron_ut, soft_iron=soft_iron, counts_per_g=counts_per_g,
                      counts_per_ut=counts_per_ut, accel_noise_g=accel_noise_g,
                      mag_noise_ut=mag_noise_ut)
-    _check(_core.check_config(code, params))
+    check_status(_core.check_config(code, params))
     # checked before anything is drawn; ideal models skip the stage (bit-identical)
     real = not (sensors.is_ideal(accel_sensor, "accel_sensor") &
                 sensors.is_ideal(mag_sensor, "mag_sensor"))
@@ -342,6 +342,6 @@ def _run_chunks(n: int, progress, call) -> None:
     step = _CHUNK if progress else max(n, 1)
     for start in range(0, n, step):
         stop = min(n, start + step)
-        _check(call(start, stop))
+        check_status(call(start, stop))
         if progress:
             progress(stop, n)

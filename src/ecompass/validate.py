@@ -25,37 +25,13 @@ from ecompass.compass import Attitude, attitude
 from ecompass.csvio import FLOAT32_FMT, read_columns, read_header, write_csv
 from ecompass.errors import AlgorithmError, InputError
 from ecompass.magcal import CalibrationResult, calibrate
-from ecompass.scenarios import Scenario, default_suite
+from ecompass.scenarios import Scenario, Thresholds, default_suite
 from ecompass.shell import CANNOT_RUN, CommandFailed, run_checked
 from ecompass.simulation import Simulation, simulate
 
 G_SIGN = {"ned": 1.0, "android": 1.0, "win8": -1.0}
 TILT_BINS_DEG = (0, 30, 60, 90, 120, 150, 180)
 HEADING_BINS_DEG = (0, 45, 90, 135, 180, 225, 270, 315, 360)
-
-
-@dataclass
-class Thresholds:
-    """Pass/fail bounds; the defaults suit the default suite."""
-
-    max_heading_rms_deg: float = 0.5
-    max_heading_p99_deg: float = 1.5
-    max_heading_max_deg: float = 5.0
-    max_tilt_rms_deg: float = 0.5          # roll and pitch, when reported
-    max_inclination_rms_deg: float = 0.5   # when reported
-    max_false_flags: int = 0               # valid samples reported degenerate
-    min_degenerate_flagged_pct: float = 100.0
-    max_cal_heading_rms_deg: float = 1.0   # heading RMS an accepted calibration leaves
-    max_hard_iron_error_ut: float = 1.0
-    max_soft_iron_error: float = 0.02
-    false_accept_heading_deg: float = 2.0  # accepted with more than this: a false accept
-    max_heading_rms_ratio: float = float("inf")  # heading RMS / the noise-implied figure
-
-    def __post_init__(self):
-        # the suite's rule for each bound (a count an integer, *_pct in
-        # [0, 100], inf no bound): refused here, by name, not in a comparison
-        from ecompass.scenarios import _check_thresholds
-        _check_thresholds(vars(self).items(), "Thresholds")
 
 
 @dataclass

@@ -7,7 +7,7 @@ import numpy as np
 
 from ecompass.compass import attitude
 from ecompass.errors import InputError
-from ecompass.exports import _cf
+from ecompass.exports import c_float_literal
 from ecompass.scenarios import Scenario
 from ecompass.validate import ecompass_inputs, to_counts
 
@@ -75,10 +75,10 @@ def export_header(s: Scenario, n: int) -> str:
 #define {ident}_N {n}
 static const ec_frame {ident}_FRAME = {frame};
 static const float {ident}_ACCEL_G[{n}][3] = {{
-{_rows(accel, _cf)}
+{_rows(accel, c_float_literal)}
 }};
 static const float {ident}_MAG_UT[{n}][3] = {{
-{_rows(mag, _cf)}
+{_rows(mag, c_float_literal)}
 }};
 static const int16_t {ident}_ACCEL_COUNTS[{n}][3] = {{
 {_rows(to_counts(accel, s.counts_per_g), str)}
@@ -86,9 +86,9 @@ static const int16_t {ident}_ACCEL_COUNTS[{n}][3] = {{
 static const int16_t {ident}_MAG_COUNTS[{n}][3] = {{
 {_rows(to_counts(mag, s.counts_per_ut), str)}
 }};
-static const float {ident}_HEADING_DEG[{n}] = {{{", ".join(_cf(x) for x in sim.heading_deg[:n])}}};
-static const float {ident}_ROLL_DEG[{n}] = {{{", ".join(_cf(x) for x in sim.roll_deg[:n])}}};
-static const float {ident}_PITCH_DEG[{n}] = {{{", ".join(_cf(x) for x in sim.pitch_deg[:n])}}};
+static const float {ident}_HEADING_DEG[{n}] = {{{", ".join(c_float_literal(x) for x in sim.heading_deg[:n])}}};
+static const float {ident}_ROLL_DEG[{n}] = {{{", ".join(c_float_literal(x) for x in sim.roll_deg[:n])}}};
+static const float {ident}_PITCH_DEG[{n}] = {{{", ".join(c_float_literal(x) for x in sim.pitch_deg[:n])}}};
 static const uint8_t {ident}_STATUS[{n}] = {{{", ".join(str(int(x)) for x in att.status)}}};
 
 #endif

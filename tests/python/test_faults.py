@@ -570,7 +570,7 @@ def test_tiny_counts_scale_overflows_quietly(command, scale, tmp_path, capsys):
 
 
 def test_static_window_range_in_the_api():
-    from ecompass.magcal import MAX_STATIC_WINDOW
+    from ecompass._arrays import MAX_STATIC_WINDOW
     for bad in (-1, 2**32 + 3, 1.0, 2.5, True, MAX_STATIC_WINDOW + 1):
         with pytest.raises(InputError, match="static_window"):
             ecompass.calibrate(M, accel=A, static_window=bad)
