@@ -603,6 +603,28 @@ static int plausible(const ec_magcal_result *c, const ec_magcal_limits *l)
     return ec_mc_sym3_ratio_ok(w, l->max_soft_iron_ratio);
 }
 
+/* Make a checked calibration the current one. Nothing measured its
+ * figures: unknown, never 0 (a 0 sigma could never be beaten in settle(), a
+ * 0 % coverage would be a false figure). */
+static void adopt(ec_online *e, const ec_magcal_result *c)
+{
+    e->cal = *c;
+    e->cal_figures.coverage_pct = NAN;
+    e->cal_figures.field_spread_pct = NAN;
+    e->cal_figures.wobble_pct = NAN;
+    e->cal_figures.fit_error_pct = c->fit_error_pct;
+    e->cal_figures.hard_iron_sigma_ut = INFINITY;
+    e->cal_figures.soft_iron_sigma = INFINITY;
+    e->cal_figures.heading_sigma_deg = INFINITY;
+    e->cal_figures_known = 0;
+    e->cal_aided = 0; /* the source does not say; the engine knows no more */
+    e->have_cal = 1;
+    e->stale = 0;
+    e->cal_time_s = e->time_s;
+    e->cal_clock = e->clock;
+    e->misfit = 0.0f;
+}
+
 ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTES])
 {
     ec_magcal_result c;
@@ -626,22 +648,35 @@ ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTE
     for (k = 12; k < 72; k += 4)
         if (!isfinite(ec_i_get_f32(blob + k))) return EC_ERR_BLOB;
     if (!plausible(&c, &e->cfg.limits)) return EC_ERR_BLOB;
-    e->cal = c;
-    /* Nothing measured these: unknown, never 0 (a 0 sigma could never be
-     * beaten in decide(), a 0 % coverage would be a false figure). */
-    e->cal_figures.coverage_pct = NAN;
-    e->cal_figures.field_spread_pct = NAN;
-    e->cal_figures.wobble_pct = NAN;
-    e->cal_figures.fit_error_pct = c.fit_error_pct;
-    e->cal_figures.hard_iron_sigma_ut = INFINITY;
-    e->cal_figures.soft_iron_sigma = INFINITY;
-    e->cal_figures.heading_sigma_deg = INFINITY;
-    e->cal_figures_known = 0;
-    e->cal_aided = 0; /* the blob does not say; the engine knows no more */
-    e->have_cal = 1;
-    e->stale = 0;
-    e->cal_time_s = e->time_s;
-    e->cal_clock = e->clock;
-    e->misfit = 0.0f;
+    adopt(e, &c);
+    return EC_OK;
+}
+
+ec_status ec_online_adopt_motioncal(ec_online *e, const ec_motioncal_cal *cal)
+{
+    ec_magcal_result c;
+    const float(*w)[3];
+    if (!e || !cal) return EC_ERR_NULL;
+    w = cal->inv_soft_iron.m;
+    memset(&c, 0, sizeof c);
+    /* the packet names no model: the shape of W^-1 does (what plausible()
+     * requires of each model) */
+    if (w[0][1] != 0.0f || w[0][2] != 0.0f || w[1][2] != 0.0f || w[1][0] != 0.0f ||
+        w[2][0] != 0.0f || w[2][1] != 0.0f)
+        c.model = 10;
+    else
+        c.model = (w[0][0] == w[1][1] && w[1][1] == w[2][2]) ? 4 : 7;
+    c.hard_iron_ut = cal->hard_iron_ut;
+    c.inv_soft_iron = cal->inv_soft_iron;
+    c.field_ut = cal->field_ut;
+    c.fitted_field_ut = cal->field_ut;
+    /* no fit error in the packet: the most the acceptance allows, so that a
+     * fit of the engine's own with a lower error counts as better */
+    c.fit_error_pct = e->cfg.limits.max_fit_error_pct;
+    if (!(isfinite(c.hard_iron_ut.x) && isfinite(c.hard_iron_ut.y) && isfinite(c.hard_iron_ut.z) &&
+          isfinite(c.field_ut)))
+        return EC_ERR_ARGUMENT;
+    if (!plausible(&c, &e->cfg.limits)) return EC_ERR_ARGUMENT;
+    adopt(e, &c);
     return EC_OK;
 }

@@ -214,6 +214,66 @@ static void test_blob_plausibility(void)
           isnan(e.cal_figures.wobble_pct));
 }
 
+/* A MotionCal packet's calibration adopted as the current one: the model
+ * from the shape of W^-1, the values as sent, the figures unknown; a
+ * calibration the engine could not accept is refused, nothing changed. */
+static void test_motioncal_calibration_is_adopted(void)
+{
+    static ec_online e;
+    static float storage[EC_ONLINE_STORAGE_BYTES(256) / sizeof(float)];
+    /* det = 1.1 * 0.9114 - 0.05^2 = 0.9999... (within EC_ONLINE_DET_TOLERANCE) */
+    const float full[9] = {1.1f, 0.05f, 0.0f, 0.05f, 0.9114f, 0.0f, 0.0f, 0.0f, 1.0f};
+    const float diag[9] = {1.25f, 0.0f, 0.0f, 0.0f, 0.8f, 0.0f, 0.0f, 0.0f, 1.0f};
+    const float sphere[9] = {1.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
+    const float det2[9] = {2.0f, 0.0f, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 1.0f};
+    const float *shapes[3] = {full, diag, sphere};
+    const int32_t models[3] = {10, 7, 4};
+    ec_motioncal_cal mc;
+    uint8_t packet[EC_MOTIONCAL_PACKET_BYTES];
+    int i, k;
+    CHECK(ec_online_init(&e, NULL, storage, sizeof storage) == EC_OK);
+    for (i = 0; i < 3; ++i) {
+        ec_motioncal_cal got;
+        memset(&mc, 0, sizeof mc);
+        mc.hard_iron_ut.x = 31.5f, mc.hard_iron_ut.y = -12.25f, mc.hard_iron_ut.z = 40.0f;
+        mc.field_ut = 48.5f;
+        for (k = 0; k < 9; ++k) mc.inv_soft_iron.m[k / 3][k % 3] = shapes[i][k];
+        /* through the wire format, as a board receives it */
+        CHECK(ec_motioncal_encode(&mc, packet) == EC_OK);
+        CHECK(ec_motioncal_decode(packet, &got) == EC_OK);
+        CHECK(ec_online_adopt_motioncal(&e, &got) == EC_OK);
+        CHECK(e.have_cal == 1 && e.stale == 0 && e.cal_figures_known == 0);
+        CHECK(e.cal.model == models[i]);
+        CHECK(e.cal.hard_iron_ut.x == 31.5f && e.cal.hard_iron_ut.y == -12.25f &&
+              e.cal.hard_iron_ut.z == 40.0f);
+        CHECK(e.cal.field_ut == 48.5f && e.cal.fitted_field_ut == 48.5f);
+        for (k = 0; k < 9; ++k) CHECK(e.cal.inv_soft_iron.m[k / 3][k % 3] == shapes[i][k]);
+        CHECK(e.cal.fit_error_pct == EC_ONLINE_CONFIG_DEFAULT.limits.max_fit_error_pct);
+        CHECK(isinf(e.cal_figures.heading_sigma_deg) && isnan(e.cal_figures.coverage_pct));
+        CHECK(isinf(ec_online_aged_error_pct(&e)) == 0);
+        {   /* what it adopted saves and restores like its own */
+            uint8_t blob[EC_ONLINE_BLOB_BYTES];
+            CHECK(ec_online_save(&e, blob) == EC_OK);
+            CHECK(ec_online_restore(&e, blob) == EC_OK && e.cal.model == models[i]);
+        }
+    }
+    /* refused, the current calibration (the sphere) unchanged */
+    memset(&mc, 0, sizeof mc);
+    mc.hard_iron_ut.x = 5.0f;
+    mc.field_ut = 48.5f;
+    for (k = 0; k < 9; ++k) mc.inv_soft_iron.m[k / 3][k % 3] = det2[k];
+    CHECK(ec_online_adopt_motioncal(&e, &mc) == EC_ERR_ARGUMENT);
+    for (k = 0; k < 9; ++k) mc.inv_soft_iron.m[k / 3][k % 3] = sphere[k];
+    mc.field_ut = 5.0f; /* below limits.min_field_ut */
+    CHECK(ec_online_adopt_motioncal(&e, &mc) == EC_ERR_ARGUMENT);
+    mc.field_ut = 48.5f;
+    mc.hard_iron_ut.y = NAN;
+    CHECK(ec_online_adopt_motioncal(&e, &mc) == EC_ERR_ARGUMENT);
+    CHECK(e.cal.model == 4 && e.cal.hard_iron_ut.x == 31.5f);
+    CHECK(ec_online_adopt_motioncal(NULL, &mc) == EC_ERR_NULL);
+    CHECK(ec_online_adopt_motioncal(&e, NULL) == EC_ERR_NULL);
+}
+
 #define NS 3000
 
 typedef struct {
@@ -389,6 +449,7 @@ int main(void)
     test_region_of_nonfinite();
     test_config_refusals();
     test_blob_plausibility();
+    test_motioncal_calibration_is_adopted();
     test_restored_is_replaceable(&b);
     test_copy_is_independent(&b);
     test_rounds_take_new_samples_and_decide_early(&b);

@@ -86,6 +86,7 @@
 
 #include "ecompass/aided.h"
 #include "ecompass/magcal.h"
+#include "ecompass/motioncal.h"
 #include "ecompass/status.h"
 
 #ifdef __cplusplus
@@ -287,6 +288,23 @@ ec_status ec_online_save(const ec_online *e, uint8_t blob[EC_ONLINE_BLOB_BYTES])
  */
 /* Stack: <= 336 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTES]);
+
+/**
+ * Make a calibration received in MotionCal's packet (ec_motioncal_decode)
+ * the current one, as ec_online_restore does a blob: the model is read from
+ * the shape of W^-1 (off-diagonal entries: 10; a diagonal: 7; s I: 4), the
+ * fitted B is B, and the fit error, which the packet does not carry, is
+ * recorded as limits.max_fit_error_pct. Refused with EC_ERR_ARGUMENT,
+ * nothing changed, when a calibration by the engine's bounds could not be
+ * accepted (the checks of ec_online_restore: V, W^-1 symmetric positive
+ * definite with det 1 within EC_ONLINE_DET_TOLERANCE and the soft-iron
+ * ratio bound, B in the field bounds). The figures are unknown as after a
+ * restore (sigmas +inf), so the engine's next accepted fit replaces it; the
+ * change monitor watches it from the next sample on.
+ * @return EC_OK, EC_ERR_NULL, or EC_ERR_ARGUMENT
+ */
+/* Stack: <= 336 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+ec_status ec_online_adopt_motioncal(ec_online *e, const ec_motioncal_cal *cal);
 
 #ifdef __cplusplus
 }
