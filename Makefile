@@ -14,12 +14,13 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
 .PHONY: test-m4f test-consumer docs test-stress test-compilers dist
+.PHONY: arduino test-arduino
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
 	@echo "report: validation-report.html"
 
-test: bootstrap-test test-c test-compilers test-asan test-arm test-m4f test-consumer test-fuzz test-python
+test: bootstrap-test test-c test-compilers test-asan test-arm test-m4f test-consumer test-arduino test-fuzz test-python
 
 bootstrap-demo:
 	@scripts/bootstrap.sh demo
@@ -73,6 +74,17 @@ test-m4f: $(STAMP)
 	cd build/m4f && ctest -j2 --output-on-failure
 	$(VPY) -m pip install -q --disable-pip-version-check "unicorn>=2.0"  # the counter's test (bench extra)
 	$(VPY) -m pytest -q tests/python/test_m4f_cost.py
+
+# The Arduino library (1.5 format and PlatformIO's library.json) in
+# build/arduino/ecompass/ and build/arduino/ecompass-arduino-VERSION.zip
+# (docs/arduino.md).
+arduino:
+	$(PYTHON) scripts/arduino.py build/arduino
+
+# That library and its example sketch compiled for Cortex-M4F against the
+# stand-in Arduino core of tests/arduino/stub, warnings as errors, and linked.
+test-arduino:
+	scripts/arduino_check.sh build/arduino-check
 
 # Issue 16: examples/consumer against the installed package (CMake and
 # pkg-config), add_subdirectory and FetchContent, host and Cortex-M4F.
