@@ -46,4 +46,29 @@ for ino in "$lib"/examples/*/*.ino; do
   echo "$name for Cortex-M4F ($n_c library sources, $(arm-none-eabi-gcc --version | head -1)):"
   arm-none-eabi-size "$elf"
 done
+# The same through Arduino's own builder where it is installed (Debian's
+# arduino-builder; scripts/bootstrap.sh adds it): it finds the library by
+# src/ecompass.h, compiles its src/ and the sketch (with its .ino
+# preprocessing) for the stand-in platform of tests/arduino/platform, and links.
+if command -v arduino-builder >/dev/null 2>&1; then
+  ab="$build/builder"
+  rm -rf "$ab" && mkdir -p "$ab/hardware/ecstub/m4f/cores/stub" "$ab/libraries" "$ab/build"
+  cp tests/arduino/platform/platform.txt tests/arduino/platform/boards.txt "$ab/hardware/ecstub/m4f/"
+  cp tests/arduino/stub/Arduino.h tests/arduino/stub/Arduino.cpp "$ab/hardware/ecstub/m4f/cores/stub/"
+  cp -r "$lib" "$ab/libraries/"
+  for ex in "$lib"/examples/*/; do
+    name=$(basename "$ex")
+    cp -r "$ex" "$ab/$name"
+    timeout 300 arduino-builder -compile -hardware "$ab/hardware" -tools /usr/bin \
+      -libraries "$ab/libraries" -fqbn ecstub:m4f:m4f -build-path "$(pwd)/$ab/build" \
+      -warnings all "$ab/$name/$name.ino" > "$ab/$name.log" 2>&1 \
+      || { tail -n 20 "$ab/$name.log"; echo "FAIL: arduino-builder: $name"; exit 1; }
+    n_lib=$(find "$ab/build/libraries/ecompass" -name '*.o' | wc -l)
+    [ "$n_lib" -eq "$n_c" ] || { echo "FAIL: arduino-builder compiled $n_lib of $n_c library sources"; exit 1; }
+    echo "$name by arduino-builder $(arduino-builder -version 2>/dev/null | awk '/Builder/ {print $NF}'): $n_lib library sources, linked"
+    arm-none-eabi-size "$ab/build/$name.ino.elf"
+  done
+else
+  echo "arduino-builder not installed: the check through Arduino's builder skipped"
+fi
 echo "arduino check: the library and its example compile and link for Cortex-M4F: ok"
