@@ -303,7 +303,7 @@ ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTE
  * change monitor watches it from the next sample on.
  * @return EC_OK, EC_ERR_NULL, or EC_ERR_ARGUMENT
  */
-/* Stack: <= 336 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 328 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_online_adopt_motioncal(ec_online *e, const ec_motioncal_cal *cal);
 
 #ifdef __cplusplus
