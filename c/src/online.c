@@ -683,3 +683,34 @@ ec_status ec_online_adopt_motioncal(ec_online *e, const ec_motioncal_cal *cal)
     adopt(e, &c);
     return EC_OK;
 }
+
+ec_status ec_online_calibration(const ec_online *e, ec_magcal_result *cal,
+                                ec_magcal_figures *figures)
+{
+    if (!e || !cal) return EC_ERR_NULL;
+    if (!e->have_cal) return EC_ERR_NO_CALIBRATION;
+    *cal = e->cal;
+    if (figures) *figures = e->cal_figures;
+    return EC_OK;
+}
+
+ec_status ec_online_get_state(const ec_online *e, ec_online_state *state)
+{
+    if (!e || !state) return EC_ERR_NULL;
+    state->has_calibration = e->have_cal;
+    state->stale = e->stale;
+    state->fitting = e->fitting;
+    state->calibration_aided = e->cal_aided;
+    state->figures_known = e->cal_figures_known;
+    state->stored_samples = e->count;
+    state->static_samples = e->n_static;
+    state->updates = e->clock;
+    state->last_model = e->last_model;
+    state->last_aided = e->last_aided;
+    state->last_reasons = e->last_reasons;
+    state->n_accepted = e->n_accepted;
+    state->n_rejected = e->n_rejected;
+    state->n_resets = e->n_resets;
+    state->calibration_time_s = e->cal_time_s;
+    return EC_OK;
+}

@@ -32,6 +32,7 @@ int main(void)
     ec_sim_config board = EC_SIM_CONFIG_DEFAULT;
     ec_sim_rng rng;
     ec_online_config cfg = EC_ONLINE_CONFIG_DEFAULT;
+    ec_magcal_result final_cal;
     int i, accepted = 0;
     float worst = 0.0f;
     board.hard_iron_ut.x = 120.0f, board.hard_iron_ut.y = -45.0f, board.hard_iron_ut.z = 80.0f;
@@ -52,17 +53,19 @@ int main(void)
         ec_online_update(&engine, r.mag_ut, t);
         ec_online_step(&engine, &ev);
         if (ev == EC_ONLINE_ACCEPTED) {
+            ec_magcal_result cur;
+            ec_magcal_figures fig;
             ++accepted;
+            if (ec_online_calibration(&engine, &cur, &fig) != EC_OK) return 1;
 #ifndef EC_EXAMPLE_QUIET
             printf("t = %6.2f s: accepted a %d-element calibration, fit error %.2f %%, "
                    "coverage %.0f %%, heading sigma %.2f deg\n",
-                   (double)t, (int)engine.cal.model, (double)engine.cal.fit_error_pct,
-                   (double)engine.cal_figures.coverage_pct,
-                   (double)engine.cal_figures.heading_sigma_deg);
+                   (double)t, (int)cur.model, (double)cur.fit_error_pct,
+                   (double)fig.coverage_pct, (double)fig.heading_sigma_deg);
 #endif
         }
     }
-    if (!accepted) return 1;
+    if (!accepted || ec_online_calibration(&engine, &final_cal, NULL) != EC_OK) return 1;
     for (i = 0; i < 360; ++i) { /* check: heading with the accepted calibration */
         ec_sim_config clean = board;
         ec_sim_reading r;
@@ -73,8 +76,8 @@ int main(void)
         clean.mag_noise_ut = clean.accel_noise_g = 0.0f;
         ec_sim_sample(EC_FRAME_NED, &clean, (float)(i % 7) * 20.0f - 60.0f,
                       (float)(i % 11) * 12.0f - 60.0f, (float)i, NULL, &r);
-        cal.hard_iron_ut = engine.cal.hard_iron_ut;
-        cal.inv_soft_iron = engine.cal.inv_soft_iron;
+        cal.hard_iron_ut = final_cal.hard_iron_ut;
+        cal.inv_soft_iron = final_cal.inv_soft_iron;
         a.x = r.accel_g[0], a.y = r.accel_g[1], a.z = r.accel_g[2];
         m.x = r.mag_ut[0], m.y = r.mag_ut[1], m.z = r.mag_ut[2];
         if (ec_compass_solve(EC_FRAME_NED, a, m, &cal, &att) != EC_COMPASS_OK) return 1;

@@ -442,6 +442,47 @@ static void test_handheld_is_calibrated_through_the_aided_fit(void)
     }
 }
 
+/* The getters: nothing before a calibration, then what was adopted, and the
+ * counters of what was offered. */
+static void test_getters_report_the_calibration_and_counters(void)
+{
+    static ec_online e;
+    static float storage[EC_ONLINE_STORAGE_BYTES(256) / sizeof(float)];
+    const float w[9] = {1.25f, 0.0f, 0.0f, 0.0f, 0.8f, 0.0f, 0.0f, 0.0f, 1.0f};
+    const float samples[3][3] = {{20.0f, 0.0f, 40.0f}, {0.0f, 20.0f, 40.0f}, {-20.0f, 0.0f, 40.0f}};
+    ec_motioncal_cal mc;
+    ec_magcal_result cal;
+    ec_magcal_figures fig;
+    ec_online_state st;
+    int k;
+    CHECK(ec_online_init(&e, NULL, storage, sizeof storage) == EC_OK);
+    CHECK(ec_online_get_state(&e, &st) == EC_OK);
+    CHECK(st.has_calibration == 0 && st.stale == 0 && st.fitting == 0 && st.updates == 0u &&
+          st.stored_samples == 0u && st.n_accepted == 0u && st.last_model == 0);
+    cal.model = -7; /* refused: nothing written */
+    CHECK(ec_online_calibration(&e, &cal, &fig) == EC_ERR_NO_CALIBRATION && cal.model == -7);
+    for (k = 0; k < 3; ++k) CHECK(ec_online_update(&e, samples[k], -1.0f) == EC_OK);
+    CHECK(ec_online_get_state(&e, &st) == EC_OK);
+    CHECK(st.updates == 3u && st.stored_samples >= 1u && st.stored_samples <= 3u &&
+          st.static_samples == 0u);
+    memset(&mc, 0, sizeof mc);
+    mc.hard_iron_ut.x = -4.5f, mc.hard_iron_ut.y = 7.0f, mc.hard_iron_ut.z = 12.25f;
+    mc.field_ut = 45.0f;
+    for (k = 0; k < 9; ++k) mc.inv_soft_iron.m[k / 3][k % 3] = w[k];
+    CHECK(ec_online_adopt_motioncal(&e, &mc) == EC_OK);
+    CHECK(ec_online_calibration(&e, &cal, NULL) == EC_OK);
+    CHECK(cal.model == 7 && cal.hard_iron_ut.x == -4.5f && cal.hard_iron_ut.y == 7.0f &&
+          cal.hard_iron_ut.z == 12.25f && cal.field_ut == 45.0f);
+    for (k = 0; k < 9; ++k) CHECK(cal.inv_soft_iron.m[k / 3][k % 3] == w[k]);
+    CHECK(ec_online_calibration(&e, &cal, &fig) == EC_OK && isinf(fig.heading_sigma_deg));
+    CHECK(ec_online_get_state(&e, &st) == EC_OK);
+    CHECK(st.has_calibration == 1 && st.figures_known == 0 && st.calibration_aided == 0 &&
+          st.stale == 0);
+    CHECK(ec_online_get_state(NULL, &st) == EC_ERR_NULL && ec_online_get_state(&e, NULL) == EC_ERR_NULL);
+    CHECK(ec_online_calibration(NULL, &cal, NULL) == EC_ERR_NULL &&
+          ec_online_calibration(&e, NULL, &fig) == EC_ERR_NULL);
+}
+
 int main(void)
 {
     static sim_buf b;
@@ -450,6 +491,7 @@ int main(void)
     test_config_refusals();
     test_blob_plausibility();
     test_motioncal_calibration_is_adopted();
+    test_getters_report_the_calibration_and_counters();
     test_restored_is_replaceable(&b);
     test_copy_is_independent(&b);
     test_rounds_take_new_samples_and_decide_early(&b);

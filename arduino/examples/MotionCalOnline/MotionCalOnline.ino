@@ -64,10 +64,12 @@ static void print_values(const char *tag, const float *v, int n, int digits)
  * apply: 0; V; B) and "Cal2:" (W^-1 row by row): what the engine holds. */
 static void print_calibration(void)
 {
-    float cal1[10] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, engine.cal.hard_iron_ut.x,
-                      engine.cal.hard_iron_ut.y, engine.cal.hard_iron_ut.z, engine.cal.field_ut};
+    ec_magcal_result cur;
+    if (ec_online_calibration(&engine, &cur, NULL) != EC_OK) return;
+    float cal1[10] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f, cur.hard_iron_ut.x,
+                      cur.hard_iron_ut.y, cur.hard_iron_ut.z, cur.field_ut};
     float cal2[9];
-    for (int k = 0; k < 9; ++k) cal2[k] = engine.cal.inv_soft_iron.m[k / 3][k % 3];
+    for (int k = 0; k < 9; ++k) cal2[k] = cur.inv_soft_iron.m[k / 3][k % 3];
     print_values("Cal1:", cal1, 10, 4);
     print_values("Cal2:", cal2, 9, 5);
 }
@@ -132,11 +134,17 @@ static void print_heading(const float accel_g[3], const float mag_ut[3])
     ec_vec3 a = {accel_g[0], accel_g[1], accel_g[2]};
     ec_vec3 m = {mag_ut[0], mag_ut[1], mag_ut[2]};
     ec_calibration cal;
+    ec_magcal_result cur;
+    ec_online_state state;
     float heading_deg;
-    cal.hard_iron_ut = engine.cal.hard_iron_ut;
-    cal.inv_soft_iron = engine.cal.inv_soft_iron;
+    const bool have_cal = ec_online_calibration(&engine, &cur, NULL) == EC_OK;
+    ec_online_get_state(&engine, &state);
+    if (have_cal) {
+        cal.hard_iron_ut = cur.hard_iron_ut;
+        cal.inv_soft_iron = cur.inv_soft_iron;
+    }
     const ec_compass_status st =
-        ec_compass_heading(FRAME, a, m, engine.have_cal ? &cal : NULL, &heading_deg);
+        ec_compass_heading(FRAME, a, m, have_cal ? &cal : NULL, &heading_deg);
     Serial.print("# heading ");
     if (st == EC_COMPASS_OK) {
         Serial.print(heading_deg, 1);
@@ -145,11 +153,11 @@ static void print_heading(const float accel_g[3], const float mag_ut[3])
         Serial.print(ec_compass_status_str(st));
         Serial.print(", ");
     }
-    if (!engine.have_cal) {
+    if (!have_cal) {
         Serial.println("uncalibrated");
     } else {
-        Serial.print((int)engine.cal.model);
-        Serial.println(engine.stale ? "-element calibration, stale" : "-element calibration");
+        Serial.print((int)cur.model);
+        Serial.println(state.stale ? "-element calibration, stale" : "-element calibration");
     }
 }
 
@@ -179,9 +187,10 @@ void loop()
      * millis() wrapping after 49 days does not matter */
     ec_online_update_accel(&engine, mag_ut, accel_g, -1.0f);
     ec_online_step(&engine, &ev);
-    if (ev == EC_ONLINE_ACCEPTED) {
+    ec_magcal_result cur;
+    if (ev == EC_ONLINE_ACCEPTED && ec_online_calibration(&engine, &cur, NULL) == EC_OK) {
         Serial.print("# ecompass: accepted a ");
-        Serial.print((int)engine.cal.model);
+        Serial.print((int)cur.model);
         Serial.println("-element calibration of its own");
     }
     if ((long)(now - next_heading_ms) >= 0) {

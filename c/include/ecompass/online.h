@@ -161,7 +161,11 @@ typedef enum {
     EC_ONLINE_RESET = 3     /**< a changed environment cleared the buffer */
 } ec_online_event;
 
-/** The engine (caller-owned; about 3.6 KB plus the sample storage). */
+/** The engine (caller-owned; about 3.6 KB plus the sample storage).
+ * Every field is private: its layout may change in any release. Read the
+ * calibration with ec_online_calibration() and the counters and flags with
+ * ec_online_get_state(); change the engine only through the functions below.
+ * (The struct is declared here so that the caller can own it without a heap.) */
 typedef struct {
     ec_online_config cfg;
     float *mag;        /* [capacity][3] */
@@ -198,6 +202,27 @@ typedef struct {
     int32_t last_event, last_model;
     uint32_t last_reasons, n_accepted, n_rejected, n_resets;
 } ec_online;
+
+/** What an application reads of the engine (ec_online_get_state). */
+typedef struct {
+    int32_t has_calibration;   /**< a calibration is current: accepted, restored or adopted */
+    int32_t stale;             /**< the change monitor found that it no longer fits the
+                                    samples: a new calibration is due, the old one is not used */
+    int32_t fitting;           /**< a fit round is in progress (ec_online_step has work) */
+    int32_t calibration_aided; /**< the current calibration came from the accelerometer-aided fit */
+    int32_t figures_known;     /**< 0 after a restore or adopt: its quality figures were not measured */
+    uint32_t stored_samples;   /**< samples in the buffer */
+    uint32_t static_samples;   /**< of them, those stored with a gravity direction */
+    uint32_t updates;          /**< samples offered since init (wraps at 2^32) */
+    int32_t last_model;        /**< model of the last candidate decided on (0 before any) */
+    int32_t last_aided;        /**< that candidate came from the aided fit */
+    uint32_t last_reasons;     /**< its refusal reasons: EC_MAGCAL_* and EC_AIDED_* bits, or
+                                    EC_ONLINE_NOT_BETTER; 0 when it was accepted */
+    uint32_t n_accepted;       /**< calibrations accepted since init */
+    uint32_t n_rejected;       /**< fit rounds that ended with no acceptable candidate */
+    uint32_t n_resets;         /**< buffers cleared by a changed environment */
+    float calibration_time_s;  /**< sample time at which the current calibration was taken */
+} ec_online_state;
 
 /**
  * Check a configuration against the ranges documented in ec_online_config.
@@ -309,6 +334,22 @@ ec_status ec_online_restore(ec_online *e, const uint8_t blob[EC_ONLINE_BLOB_BYTE
  */
 /* Stack: <= 328 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_online_adopt_motioncal(ec_online *e, const ec_motioncal_cal *cal);
+
+/**
+ * The current calibration (V, W^-1, B, fit error, model) and, when
+ * @p figures is not NULL, its quality figures (coverage, spreads, sigmas;
+ * +inf sigmas and NaN figures when not measured: figures_known of
+ * ec_online_get_state). A stale calibration is still returned (stale tells).
+ * @return EC_OK, EC_ERR_NULL (e or cal), or EC_ERR_NO_CALIBRATION with
+ *         nothing written
+ */
+/* Stack: <= 16 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+ec_status ec_online_calibration(const ec_online *e, ec_magcal_result *cal,
+                                ec_magcal_figures *figures);
+
+/** The engine's flags and counters (ec_online_state). @return EC_OK or EC_ERR_NULL */
+/* Stack: <= 16 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+ec_status ec_online_get_state(const ec_online *e, ec_online_state *state);
 
 #ifdef __cplusplus
 }
