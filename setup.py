@@ -4,10 +4,14 @@ Metadata lives in pyproject.toml. The flags match CMakeLists.txt so that the
 Python path and the C path give identical numbers.
 """
 import glob
+import os
 import shutil
+import sys
+import sysconfig
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
 from setuptools.command.build_py import build_py
 
 core_sources = sorted(glob.glob("c/src/*.c"))
@@ -17,6 +21,46 @@ core_sources = sorted(glob.glob("c/src/*.c"))
 #: package builds its own sources, never a tree found near the working directory.
 TARGET_FILES = ("c/src/*.c", "c/src/*.h", "c/include/ecompass/*.h", "cmake/m4f/m4f.ld",
                 "cmake/m4f/run.sh", "cmake/m4f/startup.c", "cmake/m4f/validate_main.c")
+
+
+
+def use_limited_api():
+    """The glue is built for the stable ABI (one abi3 wheel for CPython 3.11
+    and later: the buffer protocol is in the limited API from 3.11) unless the
+    interpreter is 3.10, a free-threaded build (no stable ABI before 3.15) or
+    not CPython, or ECOMPASS_LIMITED_API=0 asks for the version-specific build
+    (bench/bench_abi3.py compares the two)."""
+    env = os.environ.get("ECOMPASS_LIMITED_API", "").strip()
+    if env not in ("", "0", "1"):
+        sys.exit(f"setup.py: ECOMPASS_LIMITED_API must be 0 or 1, not {env!r}")
+    if env == "0":
+        return False
+    return (sys.implementation.name == "cpython" and sys.version_info >= (3, 11)
+            and not sysconfig.get_config_var("Py_GIL_DISABLED"))
+
+
+LIMITED_API = use_limited_api()
+
+
+class BuildExtFlags(build_ext):
+    """MSVC (the Windows wheels) takes its own spelling of the flags: /O2, and
+    /fp:precise, under which it neither contracts a*b+c into an FMA nor
+    assumes errno-free math, as -ffp-contract=off does for GCC and clang."""
+
+    def build_extensions(self):
+        if self.compiler.compiler_type == "msvc":
+            for ext in self.extensions:
+                ext.extra_compile_args = ["/O2", "/fp:precise"]
+        super().build_extensions()
+        # Only the extension just built: a build directory kept from a build
+        # of the other ABI (abi3 or version-specific) still holds that one,
+        # which the interpreter would prefer or find beside this one.
+        for ext in self.extensions:
+            built = Path(self.get_ext_fullpath(ext.name))
+            stem = built.name.split(".")[0]
+            for other in built.parent.glob(stem + ".*"):
+                if other != built and other.suffix in (".so", ".pyd"):
+                    other.unlink()
 
 
 class BuildPyWithTarget(build_py):
@@ -31,12 +75,16 @@ class BuildPyWithTarget(build_py):
 
 
 setup(
-    cmdclass={"build_py": BuildPyWithTarget},
+    cmdclass={"build_py": BuildPyWithTarget, "build_ext": BuildExtFlags},
+    # the wheel's tag: cp311-abi3 (installs on every CPython from 3.11)
+    options={"bdist_wheel": {"py_limited_api": "cp311"}} if LIMITED_API else {},
     ext_modules=[
         Extension(
             "ecompass._core",
             sources=["src/ecompass/_core.c", "src/ecompass/_online.c", *core_sources],
             include_dirs=["c/include", "c/src"],
+            py_limited_api=LIMITED_API,
+            define_macros=[("Py_LIMITED_API", "0x030B0000")] if LIMITED_API else [],
             extra_compile_args=[
                 "-std=c99",
                 "-O3",

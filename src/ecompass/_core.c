@@ -137,6 +137,13 @@ static PyStructSequence_Desc record_desc[R_COUNT] = {
 
 static PyTypeObject *record_type[R_COUNT];
 
+/* The __name__ of obj's type, a new reference (NULL with an exception): the
+ * fields of a type object are not part of the limited API. */
+PyObject *ecompass_type_name(PyObject *obj)
+{
+    return PyObject_GetAttrString((PyObject *)Py_TYPE(obj), "__name__");
+}
+
 /* A record of kind k from Py_BuildValue's format (parenthesised, one value
  * per field); 'N' arguments are consumed as in Py_BuildValue. */
 static PyObject *record(int k, const char *fmt, ...)
@@ -148,7 +155,7 @@ static PyObject *record(int k, const char *fmt, ...)
     t = Py_VaBuildValue(fmt, va);
     va_end(va);
     if (!t) return NULL;
-    if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != record_desc[k].n_in_sequence) {
+    if (!PyTuple_Check(t) || PyTuple_Size(t) != record_desc[k].n_in_sequence) {
         Py_DECREF(t);
         PyErr_Format(PyExc_SystemError, "%s: wrong field count", record_desc[k].name);
         return NULL;
@@ -157,10 +164,10 @@ static PyObject *record(int k, const char *fmt, ...)
         Py_DECREF(t);
         return NULL;
     }
-    for (i = 0; i < PyTuple_GET_SIZE(t); ++i) {
-        PyObject *x = PyTuple_GET_ITEM(t, i);
+    for (i = 0; i < record_desc[k].n_in_sequence; ++i) {
+        PyObject *x = PyTuple_GetItem(t, i); /* borrowed; SetItem steals one */
         Py_INCREF(x);
-        PyStructSequence_SET_ITEM(r, i, x);
+        PyStructSequence_SetItem(r, i, x);
     }
     Py_DECREF(t);
     return r;
@@ -792,8 +799,11 @@ static int parse_map(PyObject *t, ec_hal_map *m)
     int v[6], i;
     /* PyArg_ParseTuple on anything but a tuple is a SystemError */
     if (!PyTuple_Check(t)) {
-        PyErr_Format(PyExc_TypeError, "map: expected a tuple of 6 ints, got %.80s",
-                     Py_TYPE(t)->tp_name);
+        PyObject *name = ecompass_type_name(t);
+        if (name) {
+            PyErr_Format(PyExc_TypeError, "map: expected a tuple of 6 ints, got %.80U", name);
+            Py_DECREF(name);
+        }
         return -1;
     }
     if (!PyArg_ParseTuple(t, "iiiiii", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5])) return -1;
@@ -1119,7 +1129,7 @@ PyMODINIT_FUNC PyInit__core(void)
             Py_DECREF(m);
             return NULL;
         }
-        Py_INCREF(record_type[k]); /* one reference for the module, one for record() */
+        Py_INCREF((PyObject *)record_type[k]); /* one reference for the module, one for record() */
     }
     if (add_constants(m) < 0) {
         Py_DECREF(m);

@@ -29,8 +29,13 @@ typedef struct {
     ec_online engine;
 } OnlineObject;
 
-static PyTypeObject OnlineType;
-static PyTypeObject InfoType;
+/* Both types are made at module init from specs (heap types), so that the
+ * glue builds under the limited API; _core.c's PyInit__core calls
+ * ecompass_online_add once. */
+static PyTypeObject *OnlineType;
+static PyTypeObject *InfoType;
+
+PyObject *ecompass_type_name(PyObject *obj); /* _core.c */
 
 /* Raise ecompass.errors.InputError (a ValueError) with a message. */
 static PyObject *input_error(const char *fmt, ...)
@@ -51,6 +56,16 @@ static PyObject *input_error(const char *fmt, ...)
     }
     Py_DECREF(cls);
     return NULL;
+}
+
+/* input_error's message for an argument of the wrong type. */
+static void wrong_type(const char *name, const char *expected, PyObject *v)
+{
+    PyObject *type_name = ecompass_type_name(v);
+    if (type_name) {
+        input_error("%s: expected %s, got %U", name, expected, type_name);
+        Py_DECREF(type_name);
+    }
 }
 
 static void lock(OnlineObject *o)
@@ -80,7 +95,7 @@ static PyObject *online_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
 {
     OnlineObject *o;
     (void)args, (void)kwds; /* configured by __init__ (a subclass may take other arguments) */
-    o = (OnlineObject *)type->tp_alloc(type, 0);
+    o = (OnlineObject *)((allocfunc)PyType_GetSlot(type, Py_tp_alloc))(type, 0);
     if (!o) return NULL;
     o->lock = PyThread_allocate_lock();
     if (!o->lock) {
@@ -92,9 +107,11 @@ static PyObject *online_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
 
 static void online_dealloc(OnlineObject *o)
 {
+    PyTypeObject *type = Py_TYPE((PyObject *)o);
     PyMem_Free(o->storage);
     if (o->lock) PyThread_free_lock(o->lock);
-    Py_TYPE(o)->tp_free((PyObject *)o);
+    ((freefunc)PyType_GetSlot(type, Py_tp_free))(o);
+    Py_DECREF((PyObject *)type); /* an instance of a heap type holds a reference to it */
 }
 
 /* An integer argument into [0, max]; the documented range is online.h's. */
@@ -103,7 +120,7 @@ static int int_arg(PyObject *v, const char *name, unsigned long max, unsigned lo
     long long x;
     int overflow = 0;
     if (PyBool_Check(v) || !PyLong_Check(v)) {
-        input_error("%s: expected an integer, got %s", name, Py_TYPE(v)->tp_name);
+        wrong_type(name, "an integer", v);
         return -1;
     }
     x = PyLong_AsLongLongAndOverflow(v, &overflow);
@@ -125,7 +142,7 @@ static int float_arg(PyObject *v, const char *name, float *out)
 {
     double x;
     if (PyBool_Check(v) || !(PyFloat_Check(v) || PyLong_Check(v))) {
-        input_error("%s: expected a real number, got %s", name, Py_TYPE(v)->tp_name);
+        wrong_type(name, "a real number", v);
         return -1;
     }
     x = PyFloat_AsDouble(v);
@@ -328,13 +345,13 @@ static PyObject *online_info(OnlineObject *o, PyObject *noargs)
     s = *e; /* copied under the lock; its pointers are not used */
     aged = ec_online_aged_error_pct(e);
     unlock(o);
-    if (!(r = PyStructSequence_New(&InfoType))) return NULL;
+    if (!(r = PyStructSequence_New(InfoType))) return NULL;
     w = &s.cal.inv_soft_iron.m[0][0];
 #define SET(v)                                  \
     do {                                        \
         PyObject *x_ = (v);                     \
         if (!x_) goto fail;                     \
-        PyStructSequence_SET_ITEM(r, k++, x_);  \
+        PyStructSequence_SetItem(r, k++, x_);   \
     } while (0)
     SET(PyBool_FromLong(s.have_cal));
     SET(PyBool_FromLong(s.stale));
@@ -423,7 +440,7 @@ static PyObject *online_copy(OnlineObject *o, PyObject *unused)
     size_t bytes;
     ec_status st;
     (void)unused; /* __deepcopy__'s memo: the engine refers to no Python object */
-    if (!(c = (OnlineObject *)online_new(Py_TYPE(o), NULL, NULL))) return NULL;
+    if (!(c = (OnlineObject *)online_new(Py_TYPE((PyObject *)o), NULL, NULL))) return NULL;
     if (!(e = locked_engine(o))) {
         Py_DECREF(c);
         return NULL;
@@ -449,12 +466,15 @@ static PyObject *online_copy(OnlineObject *o, PyObject *unused)
 
 static PyObject *online_reduce(OnlineObject *o, PyObject *unused)
 {
+    PyObject *type_name = ecompass_type_name((PyObject *)o);
     (void)unused;
+    if (!type_name) return NULL;
     PyErr_Format(PyExc_TypeError,
-                 "cannot pickle '%s': the engine points into its own storage; save the "
+                 "cannot pickle '%U': the engine points into its own storage; save the "
                  "calibration with to_bytes() and restore() it into a new engine, or "
                  "copy.deepcopy() it",
-                 Py_TYPE(o)->tp_name);
+                 type_name);
+    Py_DECREF(type_name);
     return NULL;
 }
 
@@ -490,34 +510,35 @@ static PyGetSetDef online_getset[] = {
      "EC_ONLINE_STORAGE_BYTES(capacity), bytes (0 before __init__)", NULL},
     {NULL, NULL, NULL, NULL, NULL}};
 
-static PyTypeObject OnlineType = {
-    PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "ecompass._core.OnlineEngine",
-    .tp_doc = "The online calibration engine (ec_online) with its own storage and lock.",
-    .tp_basicsize = sizeof(OnlineObject),
-    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_BASETYPE,
-    .tp_new = online_new,
-    .tp_init = (initproc)online_init,
-    .tp_dealloc = (destructor)online_dealloc,
-    .tp_methods = online_methods,
-    .tp_getset = online_getset,
-};
+static PyType_Slot online_slots[] = {
+    {Py_tp_doc, (void *)"The online calibration engine (ec_online) with its own storage and lock."},
+    {Py_tp_new, (void *)online_new},
+    {Py_tp_init, (void *)online_init},
+    {Py_tp_dealloc, (void *)online_dealloc},
+    {Py_tp_methods, online_methods},
+    {Py_tp_getset, online_getset},
+    {0, NULL}};
+
+/* Immutable as a static type would be; subclassed by ecompass.OnlineCalibrator. */
+static PyType_Spec online_spec = {
+    "ecompass._core.OnlineEngine", sizeof(OnlineObject), 0,
+    Py_TPFLAGS_DEFAULT | Py_TPFLAGS_BASETYPE | Py_TPFLAGS_IMMUTABLETYPE, online_slots};
 
 /* Called from PyInit__core: the type, its info record and the constants the
  * Python layer reads (ec_online_event, the reason bits, the sample bound). */
 int ecompass_online_add(PyObject *m)
 {
-    if (PyType_Ready(&OnlineType) < 0) return -1;
-    if (InfoType.tp_name == NULL && PyStructSequence_InitType2(&InfoType, &info_desc) < 0)
-        return -1;
-    Py_INCREF(&OnlineType);
-    if (PyModule_AddObject(m, "OnlineEngine", (PyObject *)&OnlineType) < 0) {
-        Py_DECREF(&OnlineType);
+    if (!OnlineType && !(OnlineType = (PyTypeObject *)PyType_FromSpec(&online_spec))) return -1;
+    if (!InfoType && !(InfoType = PyStructSequence_NewType(&info_desc))) return -1;
+    /* one reference each for the module, one kept here */
+    Py_INCREF((PyObject *)OnlineType);
+    if (PyModule_AddObject(m, "OnlineEngine", (PyObject *)OnlineType) < 0) {
+        Py_DECREF((PyObject *)OnlineType);
         return -1;
     }
-    Py_INCREF(&InfoType);
-    if (PyModule_AddObject(m, "OnlineInfo", (PyObject *)&InfoType) < 0) {
-        Py_DECREF(&InfoType);
+    Py_INCREF((PyObject *)InfoType);
+    if (PyModule_AddObject(m, "OnlineInfo", (PyObject *)InfoType) < 0) {
+        Py_DECREF((PyObject *)InfoType);
         return -1;
     }
     if (PyModule_AddIntConstant(m, "ONLINE_NONE", EC_ONLINE_NONE) < 0 ||
