@@ -13,13 +13,13 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
-.PHONY: test-m4f test-consumer docs test-stress test-compilers dist
+.PHONY: test-m4f test-consumer docs test-stress test-compilers dist test-wheels
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
 	@echo "report: validation-report.html"
 
-test: bootstrap-test test-c test-compilers test-asan test-arm test-m4f test-consumer test-fuzz test-python
+test: bootstrap-test test-c test-compilers test-asan test-arm test-m4f test-consumer test-fuzz test-wheels
 
 bootstrap-demo:
 	@scripts/bootstrap.sh demo
@@ -81,6 +81,14 @@ test-consumer:
 
 test-python: $(STAMP) test-c
 	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q
+
+# make test's Python run: the wheels of `make dist`, each installed into a
+# fresh venv with no C compiler (scripts/wheels.py; docs/packaging.md); the
+# whole suite on $(PYTHON), the smoke set on pyenv's other 3.10-3.13. The
+# tests that run a compiler (marker needs_cc) skip there and run here, in .venv.
+test-wheels: dist test-c
+	ECOMPASS_C_BUILD=build/host PYTHON=$(PYTHON) $(VPY) scripts/wheels.py test --dist dist
+	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q -m needs_cc
 
 # Regenerate every example of README.md and docs/*.md from a real run (cog
 # blocks, scripts/docgen.py); tests/python/test_docs.py checks in test-python
@@ -155,14 +163,18 @@ bench: $(STAMP) test-c
 	$(VPY) bench/bench_m4f.py
 	$(VPY) bench/bench_stream.py
 
-# The sdist and a wheel for this machine into dist/, with PyPA's build (each
-# in its own isolated build environment). An existing src/ecompass.egg-info
+# The sdist into dist/ with PyPA's build, then from it the wheels
+# (scripts/wheels.py): cp310 by CPython 3.10 and cp311-abi3 by 3.11 or later,
+# $(PYTHON) and pyenv's 3.10-3.13 where present, each repaired by auditwheel
+# to its manylinux tag (docs/packaging.md). An existing src/ecompass.egg-info
 # is removed first: setuptools would add every file its SOURCES.txt lists to
 # the sdist, whatever MANIFEST.in says.
 dist: $(STAMP)
-	$(VPY) -m pip install -q --disable-pip-version-check "build>=1.2"
+	$(VPY) -m pip install -q --disable-pip-version-check "build>=1.2" \
+	  "auditwheel>=6.1; sys_platform == 'linux'" "patchelf>=0.17; sys_platform == 'linux'"
 	rm -rf dist src/ecompass.egg-info
-	$(VPY) -m build --outdir dist .
+	$(VPY) -m build --sdist --outdir dist .
+	PYTHON=$(PYTHON) $(VPY) scripts/wheels.py build --dist dist
 	@ls -l dist
 
 clean:

@@ -6,7 +6,6 @@ import subprocess
 from pathlib import Path
 
 INCLUDE = Path(__file__).resolve().parents[2] / "c" / "include"
-HAVE_CC = shutil.which("cc") is not None
 
 
 def printed(header: Path, body: str, tmp_path: Path) -> list:

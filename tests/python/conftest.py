@@ -1,4 +1,5 @@
 import pathlib
+import shutil
 import signal
 import sys
 
@@ -25,6 +26,25 @@ def _children_get_default_signals():
 
 
 _children_get_default_signals()
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "needs_cc(*compilers): the test runs a C compiler (default cc); skipped, naming it, "
+        "where one is not on PATH, as in make test's wheel venvs (scripts/wheels.py), so make "
+        "test runs these in .venv with -m needs_cc")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        mark = item.get_closest_marker("needs_cc")
+        if mark is None:
+            continue
+        missing = [cc for cc in (mark.args or ("cc",)) if shutil.which(cc) is None]
+        if missing:
+            item.add_marker(pytest.mark.skip(
+                reason=f"needs the C compiler {', '.join(missing)}, not on PATH"))
 
 
 @pytest.fixture

@@ -205,7 +205,7 @@ def _board_truth():
     return a, np.array([0.03, -0.03, 0.02])
 
 
-@pytest.mark.skipif(not c_header.HAVE_CC, reason="needs a C compiler")
+@pytest.mark.needs_cc
 def test_accel_c_header_compiles_and_holds_the_calibration(tmp_path, capsys):
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b)
@@ -289,7 +289,7 @@ def test_accel_matlab_export_refused_naming_the_format(tmp_path, capsys):
     assert len(lines) == 1 and "--format matlab" in lines[0] and "magnetometer" in lines[0]
 
 
-@pytest.mark.skipif(not c_header.HAVE_CC, reason="needs a C compiler")
+@pytest.mark.needs_cc
 def test_unaccepted_accel_export_refused_without_force_marked_with_it(tmp_path, capsys):
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b, tilt_deg=30.0)  # a cap: too little coverage

@@ -279,6 +279,7 @@ def test_calibrate_counts_and_formats(tmp_path, capsys):
 
 
 @pytest.mark.skipif(not C_BUILD, reason="needs the CMake build (make test)")
+@pytest.mark.needs_cc
 def test_c_header_export_compiles_and_calibrates(tmp_path, capsys):
     path = _cal_input(tmp_path, hard_iron_ut=(40, -25, 60))
     header = tmp_path / "ec_cal.h"

@@ -764,6 +764,7 @@ _READERS = {"c": _c_calibration, "fusion": _read_fusion, "matlab": _read_matlab,
             "ardupilot": _read_ardupilot}
 
 
+@pytest.mark.needs_cc
 def test_live_writes_every_calibrate_format(tmp_path, capsys):
     """calibrate --live --format F for every format calibrate has: each file
     read back by the test's own parser (the C compiler for the header)."""
@@ -776,8 +777,6 @@ def test_live_writes_every_calibrate_format(tmp_path, capsys):
     ref = json.loads(ref_path.read_text())
     assert ref["accepted"]
     for fmt, read in _READERS.items():
-        if fmt == "c" and not c_header.HAVE_CC:
-            continue
         path = tmp_path / f"cal.{fmt}"
         assert main(["calibrate", "--live", str(raw), "--format", fmt, "-o", str(path)]) == 0
         assert "NOT ACCEPTED" not in path.read_text()

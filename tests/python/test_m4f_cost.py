@@ -14,8 +14,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT / "cmake" / "m4f"))
 import stack  # noqa: E402
 
-needs_arm = pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None,
-                               reason="needs arm-none-eabi-gcc")
+needs_arm = pytest.mark.needs_cc("arm-none-eabi-gcc")
 M4F = ["-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os",
        "-ffunction-sections", "-fdata-sections", "-fno-math-errno", "-fno-trapping-math",
        "-ffp-contract=off", f"-I{ROOT / 'c' / 'include'}"]

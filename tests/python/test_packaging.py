@@ -4,6 +4,7 @@ import re
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tarfile
 from email.parser import Parser
 from pathlib import Path
@@ -132,6 +133,11 @@ def _clean_env():
     return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
 
 
+#: The compiler pip builds the extension with (sysconfig's CC).
+SYSCONFIG_CC = (sysconfig.get_config_var("CC") or "cc").split()[0]
+
+
+@pytest.mark.needs_cc(SYSCONFIG_CC)
 def test_the_installed_sdist_imports_and_runs(installed, tmp_path):
     env = _clean_env()
     probe = ("import importlib.metadata as m, ecompass, ecompass._core; "

@@ -243,13 +243,14 @@ def test_the_band_fails_an_ecompass_without_tilt_compensation():
     assert all(not r.passed and "heading_rms_ratio" in " ".join(r.failures) for r in rep.results)
 
 
+@pytest.mark.needs_cc
 def test_exported_vectors_name_the_motion_and_presets(tmp_path, capsys):
     code, out, _ = run(["export-vectors", "--scenario", "real-vehicle-fxos8700cq-capetown-disturbed",
                         "--n", "4"], capsys)
     # it used to say "orientations uniform" for a trajectory with datasheet noise
     assert code == 0 and "motion vehicle at 20 Hz, preset fxos8700cq" in out
     assert "orientations uniform" not in out.split("*/")[0]
-    if c_header.HAVE_CC:  # and the header compiles
-        (tmp_path / "v.h").write_text(out)
-        names, _ = c_header.names_defined(tmp_path / "v.h", tmp_path)
-        assert "REAL_VEHICLE_FXOS8700CQ_CAPETOWN_DISTURBED_HEADING_DEG" in names
+    # and the header compiles
+    (tmp_path / "v.h").write_text(out)
+    names, _ = c_header.names_defined(tmp_path / "v.h", tmp_path)
+    assert "REAL_VEHICLE_FXOS8700CQ_CAPETOWN_DISTURBED_HEADING_DEG" in names

@@ -14,9 +14,9 @@ from ecompass.scenarios import default_suite
 from ecompass.validate import validate
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-pytestmark = pytest.mark.skipif(
-    shutil.which("qemu-system-arm") is None or shutil.which("arm-none-eabi-gcc") is None,
-    reason="needs qemu-system-arm and arm-none-eabi-gcc")
+pytestmark = [pytest.mark.needs_cc("arm-none-eabi-gcc"),
+              pytest.mark.skipif(shutil.which("qemu-system-arm") is None,
+                                 reason="needs qemu-system-arm")]
 
 
 @pytest.fixture(scope="module")

@@ -292,6 +292,7 @@ C_BUILD = os.environ.get("ECOMPASS_C_BUILD")
 
 
 @pytest.mark.skipif(not C_BUILD, reason="needs the CMake build (make test)")
+@pytest.mark.needs_cc
 def test_exported_vectors_compile_and_match_the_core(tmp_path, capsys):
     header = tmp_path / "vectors.h"
     assert run(["export-vectors", "--scenario", "win8-tilt60-noisy", "--n", "32", "-o",
@@ -338,7 +339,7 @@ SUFFIXES = ("_VECTORS_H", "_N", "_FRAME", "_ACCEL_G", "_MAG_UT", "_ACCEL_COUNTS"
             "_HEADING_DEG", "_ROLL_DEG", "_PITCH_DEG", "_STATUS")
 
 
-@pytest.mark.skipif(not c_header.HAVE_CC, reason="needs a C compiler")
+@pytest.mark.needs_cc
 @pytest.mark.parametrize("name, ident", [
     ("ned-euler", "NED_EULER"),
     ("x */ int injected(void) { return 42; } /*", "X_INT_INJECTED_VOID_RETURN_42"),
