@@ -51,7 +51,7 @@ TOOLS = ("sh", "bash", "env", "cat", "cp", "mv", "rm", "ln", "mkdir", "rmdir", "
          "ls", "sort", "tr", "wc", "cut", "sed", "grep", "awk", "tee", "dd", "kill",
          "timeout", "mktemp", "dirname", "basename", "readlink", "realpath", "stat", "id",
          "uname", "date", "od", "cmp", "diff", "find", "xargs", "setpriv", "chattr",
-         "tmux", "git", "chromium", "chromium-browser", "qemu-system-arm")
+         "yes", "tmux", "git", "chromium", "chromium-browser", "qemu-system-arm")
 
 #: What a PATH must not reach in the test venvs (and what test_installed.py
 #: checks is absent); matched against every file name on that PATH.

@@ -66,16 +66,22 @@ def test_every_fenced_block_is_generated_or_listed(doc):
 
 
 GENERATED = [d for d in DOCS if "[[[cog" in d.read_text()]
+#: A document with a C example (docgen.c) is regenerated only where cc is.
+GENERATED_PARAMS = [pytest.param(d, marks=pytest.mark.needs_cc) if "docgen.c(" in d.read_text()
+                    else d for d in GENERATED]
 
 
 @pytest.fixture(scope="module")
-def regenerated(tmp_path_factory):
-    """Every document regenerated into a copy, the cog runs started together
-    (they wait on subprocesses: the wall time is the slowest document's,
-    not the sum)."""
+def regenerated(tmp_path_factory, request):
+    """Every document this session checks (selected, not skipped)
+    regenerated into a copy, the cog runs started together (they wait on
+    subprocesses: the wall time is the slowest document's, not the sum)."""
     out = tmp_path_factory.mktemp("docs")
     runs = {}
-    for doc in GENERATED:
+    checked = {item.callspec.params["doc"].name for item in request.session.items
+               if getattr(item, "originalname", None) == "test_the_generated_examples_are_current"
+               and item.get_closest_marker("skip") is None}
+    for doc in (d for d in GENERATED if d.name in checked):
         copy = out / doc.name
         shutil.copy(doc, copy)
         log = open(out / f"{doc.name}.log", "w+")
@@ -91,7 +97,7 @@ def regenerated(tmp_path_factory):
         log.close()
 
 
-@pytest.mark.parametrize("doc", GENERATED, ids=lambda p: p.name)
+@pytest.mark.parametrize("doc", GENERATED_PARAMS, ids=lambda p: p.name)
 def test_the_generated_examples_are_current(doc, regenerated):
     docgen = _docgen()
     proc, copy, log = regenerated[doc.name]
