@@ -4,8 +4,9 @@ share of the time is largest.
 
 Both extensions are built from one sdist of this tree, by the interpreter
 running this script (CPython 3.11 or later), with ECOMPASS_LIMITED_API=1
-and =0 (setup.py), each into its own directory. A child interpreter per
-build and round times, best of the rounds, one call repeated:
+and =0 (setup.py), each into its own directory. One child interpreter loads
+both (the same package, either extension as ecompass._core) and times, in
+blocks of calls, best block per build:
 
   heading  ecompass.heading("ned", a, m) on one (3,) sample: the public
            API (argument checks and NumPy allocation in Python);
@@ -14,10 +15,11 @@ build and round times, best of the rounds, one call repeated:
   record   _core.magcal_default_limits(): a named record built through
            PyStructSequence_SetItem, the calls that replace macros.
 
-The rounds alternate the two builds, so a change of machine load reaches
-both alike. Printed: ns per call for each and the ratio abi3 / version.
+The blocks alternate between the two builds, so a change of machine load
+reaches both alike. Printed: ns per call for each and the ratio abi3 /
+version.
 
-usage: python bench/bench_abi3.py [--calls 200000] [--rounds 5]
+usage: python bench/bench_abi3.py [--block 2000] [--blocks 100]
 """
 from __future__ import annotations
 
@@ -34,28 +36,42 @@ sys.path.insert(0, str(HERE))
 from common import machine  # noqa: E402
 
 CHILD = r"""
-import sys, time
+import importlib.machinery, importlib.util, sys, time
 import numpy as np
 import ecompass
-from ecompass import _core
-calls = int(sys.argv[1])
+import ecompass.compass
+
+def load(path):  # the extension at path as ecompass._core, beside the other
+    loader = importlib.machinery.ExtensionFileLoader("ecompass._core", path)
+    spec = importlib.util.spec_from_file_location("ecompass._core", path, loader=loader)
+    mod = importlib.util.module_from_spec(spec)
+    loader.exec_module(mod)
+    return mod
+
+mods = {"abi3": load(sys.argv[1]), "version": load(sys.argv[2])}
+block, blocks = int(sys.argv[3]), int(sys.argv[4])
 a = np.array([0.1, -0.2, 0.97], np.float32)
 m = np.array([20.0, 3.0, 40.0], np.float32)
 h, st = np.empty(1, np.float32), np.empty(1, np.uint8)
-ned = _core.EC_FRAME_NED
-work = {
-    "heading": lambda: ecompass.heading("ned", a, m),
-    "glue": lambda: _core.compass_heading(ned, a, m, None, h, st),
-    "record": _core.magcal_default_limits,
-}
-for name, fn in work.items():
-    for _ in range(1000):
-        fn()
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        fn()
-    print(name, (time.perf_counter() - t0) / calls * 1e9)
-print("file", _core.__file__)
+
+def work(core):
+    ned = core.EC_FRAME_NED
+    return {"heading": lambda: ecompass.heading("ned", a, m),
+            "glue": lambda: core.compass_heading(ned, a, m, None, h, st),
+            "record": core.magcal_default_limits}
+
+fns = {name: work(core) for name, core in mods.items()}
+best = {(name, w): float("inf") for name in mods for w in fns["abi3"]}
+for k in range(blocks):
+    for name in (("abi3", "version") if k % 2 == 0 else ("version", "abi3")):
+        ecompass.compass._core = mods[name]  # the public call through this build
+        for w, fn in fns[name].items():
+            t0 = time.perf_counter()
+            for _ in range(block):
+                fn()
+            best[name, w] = min(best[name, w], (time.perf_counter() - t0) / block * 1e9)
+for (name, w), ns in best.items():
+    print(name, w, ns)
 """
 
 WORK = ("heading", "glue", "record")
@@ -70,18 +86,17 @@ def build(sdist: Path, limited: bool, dest: Path) -> None:
                    env=env, check=True)
 
 
-def run(dest: Path, calls: int) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(dest))
-    out = subprocess.run([sys.executable, "-c", CHILD, str(calls)], env=env, cwd=dest,
-                         capture_output=True, text=True, check=True).stdout
-    rows = dict(line.split(None, 1) for line in out.splitlines())
-    return {k: (v.strip() if k == "file" else float(v)) for k, v in rows.items()}
+def extension(dest: Path) -> Path:
+    found = sorted((dest / "ecompass").glob("_core.*.so"))
+    if len(found) != 1:
+        sys.exit(f"bench_abi3: expected one extension in {dest}, found {found}")
+    return found[0]
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--calls", type=int, default=200_000)
-    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--block", type=int, default=2000, help="calls per timed block")
+    ap.add_argument("--blocks", type=int, default=100, help="blocks per build and path")
     args = ap.parse_args()
     if sys.version_info < (3, 11):
         print("bench_abi3: needs CPython 3.11 or later (the abi3 build's floor)")
@@ -94,21 +109,23 @@ def main() -> int:
         dests = {"abi3": tmp_path / "abi3", "version": tmp_path / "version"}
         for name, dest in dests.items():
             build(sdist, name == "abi3", dest)
-        best = {name: {w: float("inf") for w in WORK} for name in dests}
-        files = {}
-        for _ in range(args.rounds):
-            for name, dest in dests.items():
-                r = run(dest, args.calls)
-                files[name] = Path(r.pop("file")).name
-                for w in WORK:
-                    best[name][w] = min(best[name][w], r[w])
+        exts = {name: extension(dest) for name, dest in dests.items()}
+        env = dict(os.environ, PYTHONPATH=str(dests["abi3"]))
+        out = subprocess.run([sys.executable, "-c", CHILD, str(exts["abi3"]),
+                              str(exts["version"]), str(args.block), str(args.blocks)],
+                             env=env, cwd=tmp, capture_output=True, text=True, check=True).stdout
+    best = {}
+    for line in out.splitlines():
+        name, w, ns = line.split()
+        best[name, w] = float(ns)
     print(f"machine: {machine()}")
-    print(f"{args.calls} calls each, best of {args.rounds} alternating rounds; "
-          f"abi3 = {files['abi3']}, version = {files['version']}")
+    print(f"one process, both extensions loaded; best of {args.blocks} blocks of {args.block} "
+          f"calls per build and path, the builds alternating block by block")
+    print(f"abi3 = {exts['abi3'].name}, version = {exts['version'].name}")
     print()
     print(f"{'path':10} {'abi3 ns':>10} {'version ns':>11} {'abi3/version':>13}")
     for w in WORK:
-        a, v = best["abi3"][w], best["version"][w]
+        a, v = best["abi3", w], best["version", w]
         print(f"{w:10} {a:10.0f} {v:11.0f} {a / v:13.3f}")
     return 0
 
