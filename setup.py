@@ -23,7 +23,6 @@ TARGET_FILES = ("c/src/*.c", "c/src/*.h", "c/include/ecompass/*.h", "cmake/m4f/m
                 "cmake/m4f/run.sh", "cmake/m4f/startup.c", "cmake/m4f/validate_main.c")
 
 
-
 def use_limited_api():
     """The glue is built for the stable ABI (one abi3 wheel for CPython 3.11
     and later: the buffer protocol is in the limited API from 3.11) unless the
@@ -43,9 +42,9 @@ LIMITED_API = use_limited_api()
 
 
 class BuildExtFlags(build_ext):
-    """MSVC (the Windows wheels) takes its own spelling of the flags: /O2, and
-    /fp:precise, under which it neither contracts a*b+c into an FMA nor
-    assumes errno-free math, as -ffp-contract=off does for GCC and clang."""
+    """MSVC (the Windows wheels) knows none of the GCC spellings: /O2, and
+    /fp:precise, under which it does not contract a*b+c into an FMA, as
+    -ffp-contract=off keeps GCC and clang from doing."""
 
     def build_extensions(self):
         if self.compiler.compiler_type == "msvc":
