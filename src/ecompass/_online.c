@@ -335,54 +335,60 @@ static PyStructSequence_Desc info_desc = {
 static PyObject *online_info(OnlineObject *o, PyObject *noargs)
 {
     ec_online *e;
-    ec_online s;
+    ec_online_state s;
+    ec_magcal_result cal;
+    ec_magcal_figures fig;
     float aged;
     PyObject *r;
     const float *w;
     int k = 0;
     (void)noargs;
+    /* zeros before the first calibration, as the engine's own fields read */
+    memset(&cal, 0, sizeof cal);
+    memset(&fig, 0, sizeof fig);
     if (!(e = locked_engine(o))) return NULL;
-    s = *e; /* copied under the lock; its pointers are not used */
+    (void)ec_online_get_state(e, &s); /* read under the lock, through the getters */
+    (void)ec_online_calibration(e, &cal, &fig);
     aged = ec_online_aged_error_pct(e);
     unlock(o);
     if (!(r = PyStructSequence_New(InfoType))) return NULL;
-    w = &s.cal.inv_soft_iron.m[0][0];
+    w = &cal.inv_soft_iron.m[0][0];
 #define SET(v)                                  \
     do {                                        \
         PyObject *x_ = (v);                     \
         if (!x_) goto fail;                     \
         PyStructSequence_SetItem(r, k++, x_);   \
     } while (0)
-    SET(PyBool_FromLong(s.have_cal));
+    SET(PyBool_FromLong(s.has_calibration));
     SET(PyBool_FromLong(s.stale));
     SET(PyBool_FromLong(s.fitting));
-    SET(PyLong_FromUnsignedLong(s.count));
-    SET(PyLong_FromUnsignedLong(s.clock));
+    SET(PyLong_FromUnsignedLong(s.stored_samples));
+    SET(PyLong_FromUnsignedLong(s.updates));
     SET(PyLong_FromLong(s.last_model));
     SET(PyLong_FromUnsignedLong(s.last_reasons));
     SET(PyLong_FromUnsignedLong(s.n_accepted));
     SET(PyLong_FromUnsignedLong(s.n_rejected));
     SET(PyLong_FromUnsignedLong(s.n_resets));
     SET(PyFloat_FromDouble((double)aged));
-    SET(PyLong_FromLong(s.cal.model));
-    SET(Py_BuildValue("(ddd)", (double)s.cal.hard_iron_ut.x, (double)s.cal.hard_iron_ut.y,
-                      (double)s.cal.hard_iron_ut.z));
+    SET(PyLong_FromLong(cal.model));
+    SET(Py_BuildValue("(ddd)", (double)cal.hard_iron_ut.x, (double)cal.hard_iron_ut.y,
+                      (double)cal.hard_iron_ut.z));
     SET(Py_BuildValue("(ddddddddd)", (double)w[0], (double)w[1], (double)w[2], (double)w[3],
                       (double)w[4], (double)w[5], (double)w[6], (double)w[7], (double)w[8]));
-    SET(PyFloat_FromDouble((double)s.cal.field_ut));
-    SET(PyFloat_FromDouble((double)s.cal.fitted_field_ut));
-    SET(PyFloat_FromDouble((double)s.cal.fit_error_pct));
-    SET(PyBool_FromLong(s.cal.refined));
-    SET(PyBool_FromLong(s.cal_figures_known));
-    SET(PyFloat_FromDouble((double)s.cal_figures.coverage_pct));
-    SET(PyFloat_FromDouble((double)s.cal_figures.field_spread_pct));
-    SET(PyFloat_FromDouble((double)s.cal_figures.wobble_pct));
-    SET(PyFloat_FromDouble((double)s.cal_figures.hard_iron_sigma_ut));
-    SET(PyFloat_FromDouble((double)s.cal_figures.soft_iron_sigma));
-    SET(PyFloat_FromDouble((double)s.cal_figures.heading_sigma_deg));
-    SET(PyBool_FromLong(s.cal_aided));
+    SET(PyFloat_FromDouble((double)cal.field_ut));
+    SET(PyFloat_FromDouble((double)cal.fitted_field_ut));
+    SET(PyFloat_FromDouble((double)cal.fit_error_pct));
+    SET(PyBool_FromLong(cal.refined));
+    SET(PyBool_FromLong(s.figures_known));
+    SET(PyFloat_FromDouble((double)fig.coverage_pct));
+    SET(PyFloat_FromDouble((double)fig.field_spread_pct));
+    SET(PyFloat_FromDouble((double)fig.wobble_pct));
+    SET(PyFloat_FromDouble((double)fig.hard_iron_sigma_ut));
+    SET(PyFloat_FromDouble((double)fig.soft_iron_sigma));
+    SET(PyFloat_FromDouble((double)fig.heading_sigma_deg));
+    SET(PyBool_FromLong(s.calibration_aided));
     SET(PyBool_FromLong(s.last_aided));
-    SET(PyLong_FromUnsignedLong(s.n_static));
+    SET(PyLong_FromUnsignedLong(s.static_samples));
 #undef SET
     return r;
 fail:
