@@ -69,7 +69,7 @@ if(ECOMPASS_TESTS AND NOT CMAKE_CROSSCOMPILING)
   add_subdirectory(bench/c)
 endif()
 
-# Issue 16: the host-free C tests and the harness on an emulated Cortex-M4F
+# The host-free C tests and the harness on an emulated Cortex-M4F
 # (cross build only; make test-m4f).
 option(ECOMPASS_M4F_TESTS "Cross build: run the C tests on Cortex-M4F under QEMU" OFF)
 if(ECOMPASS_M4F_TESTS AND CMAKE_CROSSCOMPILING)
@@ -77,6 +77,6 @@ if(ECOMPASS_M4F_TESTS AND CMAKE_CROSSCOMPILING)
   add_subdirectory(cmake/m4f)
 endif()
 
-# Issue 16: cmake --install (headers, library, ecompass::ecompass config,
+# cmake --install (headers, library, ecompass::ecompass config,
 # pkg-config) and the ecompass::ecompass alias for add_subdirectory/FetchContent.
 include(cmake/install.cmake)

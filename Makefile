@@ -65,7 +65,7 @@ test-asan:
 test-arm:
 	scripts/arm_check.sh build/arm
 
-# Issue 16: the C tests and the harness on an emulated Cortex-M4F (QEMU
+# The C tests and the harness on an emulated Cortex-M4F (QEMU
 # mps2-an386, semihosting); each run bounded by ECOMPASS_QEMU_TIMEOUT.
 test-m4f: $(STAMP)
 	cmake -S . -B build/m4f -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
@@ -87,7 +87,7 @@ arduino:
 test-arduino:
 	scripts/arduino_check.sh build/arduino-check
 
-# Issue 16: examples/consumer against the installed package (CMake and
+# examples/consumer against the installed package (CMake and
 # pkg-config), add_subdirectory and FetchContent, host and Cortex-M4F.
 test-consumer:
 	scripts/consumer_check.sh build/consumer

@@ -5,14 +5,14 @@
 
 #include "ecompass/sim.h"
 
-/* rand() / (RAND_MAX + 1) in float: no int overflow (defect 1). */
+/* rand() / (RAND_MAX + 1) in float: no int overflow. */
 static float rand_unit(void)
 {
     return (float)rand() / ((float)RAND_MAX + 1.0f);
 }
 
 /* The note's (u - 0.5) * span for span 180 or 360, kept below the open
- * bound span / 2 (defect 2): the largest float32 below 90 is 90 - 2^-17,
+ * bound span / 2: the largest float32 below 90 is 90 - 2^-17,
  * below 180 it is 180 - 2^-16. */
 static float centred(float span)
 {
@@ -21,7 +21,7 @@ static float centred(float span)
     return a > below ? below : a;
 }
 
-/* Truncation toward zero as the note's casts, saturated (defect 3); a NaN
+/* Truncation toward zero as the note's casts, saturated; a NaN
  * (not reachable from a checked configuration) gives 0, not a NaN cast. */
 static int16 trunc_sat(float v)
 {

@@ -24,8 +24,8 @@ static int is_identity(const float q[9])
     return 1;
 }
 
-/* Defect 6 of issue 11: non-finite accelerometer rows flagged static
- * reached the dip (its NaN an int cast in the sine) and counted as static. */
+/* Non-finite accelerometer rows are never static: flagged static, their
+ * NaN would reach the dip (an int cast in the sine) and the static count. */
 static void test_nonfinite_static(const float *acc, const float *mag)
 {
     static float bad[3 * N];

@@ -278,8 +278,8 @@ static int honest(const ec_attitude *att, ec_compass_status st)
     return st == EC_COMPASS_OK ? finite : nan;
 }
 
-/* Defect 4 of issue 11: squared norms that overflow float32 gave inf (or a
- * heading of 0) with status ok. */
+/* Squared norms that overflow float32 must not give inf (or a heading of 0)
+ * with status ok. */
 static void test_overflow(void)
 {
     const ec_vec3 flat = {0.0f, 0.0f, 1.0f}, m40 = {20.0f, 5.0f, 40.0f};
@@ -337,8 +337,8 @@ static void test_overflow(void)
         }
 }
 
-/* Defect 6: a tiny z made the horizontal field underflow to 0 and 1/0 gave
- * a NaN that reached an int cast (found with -fsanitize=float-cast-overflow). */
+/* A tiny z must not make the horizontal field underflow to 0 and 1/0 give a
+ * NaN that reaches an int cast (-fsanitize=float-cast-overflow sees it). */
 static void test_underflow(void)
 {
     const ec_vec3 a = {1.0f, 0.0f, 1.0e-40f}, m = {1.0f, 0.0f, 0.0f};

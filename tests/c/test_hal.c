@@ -44,7 +44,7 @@ static int is_identity(const ec_hal_map *m)
            m->sign[1] == 1 && m->sign[2] == 1;
 }
 
-/* Defect 5 of issue 11: detect on degenerate and huge input. */
+/* detect on degenerate and huge input. */
 static void test_detect(void)
 {
     static float acc[3 * LOG], mag[3 * LOG];

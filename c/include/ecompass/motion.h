@@ -1,7 +1,7 @@
 /**
  * @file motion.h
- * @brief Motion as time series (issue 15, section 3): seeded trajectories at
- * an output data rate, with the body angular rate.
+ * @brief Motion as time series: seeded trajectories at an output data rate,
+ * with the body angular rate.
  *
  * Sample k is at t_k = k / odr_hz (float32). Each trajectory is a sequence
  * of rotations R_k (reference -> body, the simulation's G_p = R G_r) built

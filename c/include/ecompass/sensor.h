@@ -1,6 +1,6 @@
 /**
  * @file sensor.h
- * @brief Sensor error models applied to simulated readings (issue 15, section 1).
+ * @brief Sensor error models applied to simulated readings.
  *
  * Per sensor, every term optional and zero by default (EC_SENSOR_IDEAL), in
  * this order, per axis k of the true reading x (output units: g or uT):
