@@ -14,7 +14,7 @@ import numpy as np
 
 from ecompass import _core
 from ecompass.compass import attitude
-from ecompass.exports import _cf
+from ecompass.exports import c_float_literal
 from ecompass.scenarios import default_suite
 from ecompass.validate import Thresholds, _coverage_angles, _simulate, _truth_calibration, ecompass_inputs
 from ecompass.vectors import export_header
@@ -24,7 +24,7 @@ ECOMPASS = ("ned-tilt60-noisy", "android-uniform", "win8-upside-down")
 CALIBRATION = ("cal-hard-soft-full", "cal-hard-soft-full-android", "cal-hard-soft-full-win8-south")
 
 
-def _arr(name, ctype, values, fmt=_cf):
+def _arr(name, ctype, values, fmt=c_float_literal):
     flat = np.asarray(values).reshape(-1)
     return f"static const {ctype} {name}[{flat.size}] = {{{', '.join(fmt(x) for x in flat)}}};\n"
 
