@@ -54,3 +54,19 @@ def test_no_c_compiler_is_reachable_in_the_wheel_venv():
     assert not cc or shutil.which(cc[0]) is None, f"sysconfig's CC {cc[0]} is reachable"
     for var in ("CC", "CXX", "LDSHARED"):
         assert var not in os.environ, f"{var} is set"
+
+
+@pytest.mark.skipif(not (WHEEL_VENV and sys.platform.startswith("linux")),
+                    reason="make test's wheel venvs on Linux only (ECOMPASS_WHEEL_VENV=1)")
+def test_the_installed_wheel_is_a_repaired_manylinux_wheel_of_this_abi():
+    from importlib.metadata import distribution
+    wheel = distribution("ecompass").read_text("WHEEL") or ""
+    tags = [line.split(":", 1)[1].strip() for line in wheel.splitlines() if line.startswith("Tag:")]
+    assert tags, f"no Tag lines in WHEEL:\n{wheel}"
+    limited = sys.version_info >= (3, 11) and not sysconfig.get_config_var("Py_GIL_DISABLED")
+    abi = "cp311-abi3" if limited else f"cp3{sys.version_info.minor}-cp3{sys.version_info.minor}"
+    for tag in tags:
+        interpreter, abi_tag, platform = tag.split("-")
+        assert f"{interpreter}-{abi_tag}" == abi, tag
+        # auditwheel's repair: a manylinux platform, never the bare linux_x86_64
+        assert re.fullmatch(r"(manylinux_\d+_\d+|manylinux2014|manylinux\d*)_x86_64", platform), tag
