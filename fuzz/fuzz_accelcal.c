@@ -31,7 +31,7 @@ static void check_ok(const ec_accelcal_result *r)
     if (r->reasons == 0u) {
         FUZZ_ASSERT(isfinite(r->fit_error_pct) && isfinite(r->coverage_pct));
         /* a unit vector stays finite wherever K (e - b) is within float32 range */
-        FUZZ_ASSERT(ec_accelcal_apply(r, e, 1, c) == EC_OK);
+        FUZZ_ASSERT(ec_accelcal_apply(e, 1, r, c) == EC_OK);
         {
             double bmax = 1.0, ksum = 0.0;
             for (i = 0; i < 3; ++i) bmax += fabs((double)b[i]);

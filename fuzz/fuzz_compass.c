@@ -82,7 +82,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (i = 0; i < n; ++i)
         for (j = 0; j < 3; ++j) acc[3 * i + (size_t)j] = fuzz_f32(&in), mag[3 * i + (size_t)j] = fuzz_f32(&in);
     memset(st, 0xee, sizeof st);
-    s = ec_compass_batch(f, n, acc, mag, use_cal ? &cal : NULL, &o, &n_ok);
+    s = ec_compass_batch(f, acc, mag, n, use_cal ? &cal : NULL, &o, &n_ok);
     if (f > EC_FRAME_WIN8) {
         FUZZ_ASSERT(s == EC_ERR_FRAME);
         return 0;

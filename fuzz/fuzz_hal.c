@@ -60,7 +60,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (i = 0; i < 3 * n; ++i) acc[i] = fuzz_f32(&in), mag[i] = fuzz_f32(&in);
     memset(&best, 0xee, sizeof best);
     b1 = b2 = 0.0f;
-    s = ec_hal_detect(n, acc, mag, &best, &b1, &b2, (head & 2) ? NULL : spread);
+    s = ec_hal_detect(acc, mag, n, &best, &b1, &b2, (head & 2) ? NULL : spread);
     FUZZ_ASSERT(ec_hal_check(&best, &proper) == EC_OK && proper == 1);
     if (s != EC_OK) {
         FUZZ_ASSERT(is_identity(&best) && isnan(b1) && isnan(b2));

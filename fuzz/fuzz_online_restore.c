@@ -72,7 +72,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         cal.hard_iron_ut = e.cal.hard_iron_ut;
         cal.inv_soft_iron = e.cal.inv_soft_iron;
         mag[0] = fuzz_f32(&in), mag[1] = fuzz_f32(&in), mag[2] = fuzz_f32(&in);
-        FUZZ_ASSERT(ec_compass_batch(EC_FRAME_NED, 1, acc, mag, &cal, &co, NULL) == EC_OK);
+        FUZZ_ASSERT(ec_compass_batch(EC_FRAME_NED, acc, mag, 1, &cal, &co, NULL) == EC_OK);
         if (st == EC_COMPASS_OK) FUZZ_ASSERT(all_finite(rot, 9) && all_finite(q, 4) && isfinite(o[5][0]));
     }
     while (in.n >= 12) { /* the engine goes on from the restored state */

@@ -78,7 +78,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         for (i = 0; i < n; ++i)
             b2.ang[0][i] = fuzz_f32(&in), b2.ang[1][i] = fuzz_f32(&in), b2.ang[2][i] = fuzz_f32(&in);
         rng0 = rng;
-        s = ec_sim_batch_angles(f, &cfg, n, b2.ang[0], b2.ang[1], b2.ang[2], &rng, &o1);
+        s = ec_sim_batch_angles(f, &cfg, b2.ang[0], b2.ang[1], b2.ang[2], n, &rng, &o1);
         if (s != EC_OK) {
             FUZZ_ASSERT(memcmp(&b1, &before, sizeof b1) == 0);
             FUZZ_ASSERT(memcmp(&rng, &rng0, sizeof rng) == 0);

@@ -75,7 +75,7 @@ int main(int argc, char **argv)
         }
         for (r = 0; r < reps; ++r) {
             double t0 = now_s(), t1;
-            if (ec_compass_batch((ec_frame)f, n, acc, mag, NULL, &o, NULL) != EC_OK) return 2;
+            if (ec_compass_batch((ec_frame)f, acc, mag, n, NULL, &o, NULL) != EC_OK) return 2;
             t1 = now_s();
             if (t1 - t0 < best) best = t1 - t0;
         }

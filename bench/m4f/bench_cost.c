@@ -111,12 +111,12 @@ static void compass_cases(int which)
     o.quaternion_wxyz = out + 15 * NC, o.status = st;
     if (which == 0 || which == CASE_BATCH) {
         bench_case(CASE_BATCH);
-        ec_compass_batch(EC_FRAME_NED, NC, acc, mag, NULL, &o, NULL);
+        ec_compass_batch(EC_FRAME_NED, acc, mag, NC, NULL, &o, NULL);
     }
     o.rotation = NULL, o.quaternion_wxyz = NULL;
     if (which == 0 || which == CASE_BATCH_NO_RQ) {
         bench_case(CASE_BATCH_NO_RQ);
-        ec_compass_batch(EC_FRAME_NED, NC, acc, mag, NULL, &o, NULL);
+        ec_compass_batch(EC_FRAME_NED, acc, mag, NC, NULL, &o, NULL);
     }
 #ifdef HAVE_FUSION
     if (which == 0 || which == CASE_FUSION) {

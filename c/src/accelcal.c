@@ -46,7 +46,7 @@ static float magnitude_error_pct(const ec_accelcal_result *cal, const float *a, 
     size_t i;
     for (i = 0; i < n; ++i) {
         float c[3], m;
-        ec_accelcal_apply(cal, a + 3 * i, 1, c);
+        ec_accelcal_apply(a + 3 * i, 1, cal, c);
         m = sqrtf(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) - 1.0f;
         e2 += m * m;
     }
@@ -136,7 +136,7 @@ ec_status ec_accelcal_fit(ec_magcal_model model, const float *a, size_t n, ec_ac
     return EC_OK;
 }
 
-ec_status ec_accelcal_apply(const ec_accelcal_result *cal, const float *r, size_t n, float *out)
+ec_status ec_accelcal_apply(const float *r, size_t n, const ec_accelcal_result *cal, float *out)
 {
     size_t i;
     if (!cal || !r || !out) return EC_ERR_NULL;

@@ -127,7 +127,7 @@ static ec_status dip_finish(float sum, float dev, uint32_t m, ec_aided_dip *out)
 }
 
 ec_status ec_aided_dip_figures(const float *a, const float *b, const uint8_t *st, size_t n,
-                               const ec_magcal_result *cal, const float *q, ec_aided_dip *out)
+                               const ec_magcal_result *cal, const float q[9], ec_aided_dip *out)
 {
     aided_problem P;
     float sum = 0.0f, dev = 0.0f;
@@ -142,7 +142,7 @@ ec_status ec_aided_dip_figures(const float *a, const float *b, const uint8_t *st
 
 const ec_aided_bounds EC_AIDED_BOUNDS_DEFAULT = EC_AIDED_BOUNDS_INIT;
 
-float ec_aided_dip_bound_deg(const ec_aided_bounds *b, float noise, float gravity)
+float ec_aided_dip_bound_deg(float noise, float gravity, const ec_aided_bounds *b)
 {
     float bound;
     if (!b) b = &EC_AIDED_BOUNDS_DEFAULT;
@@ -155,7 +155,7 @@ float ec_aided_dip_bound_deg(const ec_aided_bounds *b, float noise, float gravit
     return bound;
 }
 
-uint32_t ec_aided_reasons(const ec_aided_result *a, int32_t model, const ec_magcal_figures *q,
+uint32_t ec_aided_reasons(int32_t model, const ec_aided_result *a, const ec_magcal_figures *q,
                           size_t n, float noise, float gravity, const ec_magcal_limits *lim,
                           const ec_aided_bounds *b)
 {
@@ -173,7 +173,7 @@ uint32_t ec_aided_reasons(const ec_aided_result *a, int32_t model, const ec_magc
     dip_std = a->dip.dip_std_deg;
     if (!(dip_std <= a->raw_dip.dip_std_deg + b->max_dip_increase_deg))
         why |= EC_AIDED_DIP_SPREAD_INCREASED;
-    if (!(dip_std <= ec_aided_dip_bound_deg(b, noise, gravity))) why |= EC_AIDED_DIP_SPREAD_TOO_HIGH;
+    if (!(dip_std <= ec_aided_dip_bound_deg(noise, gravity, b))) why |= EC_AIDED_DIP_SPREAD_TOO_HIGH;
     if (a->fit.model != model) why |= EC_MAGCAL_FIT_FAILED;
     return why;
 }

@@ -345,8 +345,8 @@ static int cal_finite(const ec_calibration *c)
     return 1;
 }
 
-ec_status ec_compass_batch(ec_frame frame, size_t n, const float *accel_g,
-                           const float *mag_ut, const ec_calibration *cal,
+ec_status ec_compass_batch(ec_frame frame, const float *accel_g, const float *mag_ut,
+                           size_t n, const ec_calibration *cal,
                            const ec_compass_out *out, size_t *n_ok)
 {
     size_t i, ok = 0;
@@ -453,7 +453,7 @@ ec_compass_status ec_compass_tilt(ec_frame frame, ec_vec3 accel_g, float *roll_d
     return st;
 }
 
-ec_status ec_compass_tilt_batch(ec_frame frame, size_t n, const float *accel_g,
+ec_status ec_compass_tilt_batch(ec_frame frame, const float *accel_g, size_t n,
                                 float *roll_deg, float *pitch_deg, uint8_t *status)
 {
     size_t i;

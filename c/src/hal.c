@@ -35,7 +35,7 @@ ec_status ec_hal_invert(const ec_hal_map *m, ec_hal_map *inv)
     return EC_OK;
 }
 
-ec_status ec_hal_apply_i16(const ec_hal_map *m, size_t n, const int16_t *in, int16_t *out)
+ec_status ec_hal_apply_i16(const int16_t *in, size_t n, const ec_hal_map *m, int16_t *out)
 {
     size_t k;
     int i;
@@ -53,7 +53,7 @@ ec_status ec_hal_apply_i16(const ec_hal_map *m, size_t n, const int16_t *in, int
     return EC_OK;
 }
 
-ec_status ec_hal_apply_f(const ec_hal_map *m, size_t n, const float *in, float *out)
+ec_status ec_hal_apply_f(const float *in, size_t n, const ec_hal_map *m, float *out)
 {
     size_t k;
     int i;
@@ -205,7 +205,7 @@ static float direction_spread(const float sum[3], size_t n)
     return 1.0f - sqrtf(x * x + y * y + z * z);
 }
 
-ec_status ec_hal_detect(size_t n, const float *accel, const float *mag, ec_hal_map *best,
+ec_status ec_hal_detect(const float *accel, const float *mag, size_t n, ec_hal_map *best,
                         float *best_deg, float *second_deg, float *spread_deg)
 {
     float lo = INFINITY, lo2 = INFINITY, sum_a[3] = {0.0f, 0.0f, 0.0f};

@@ -70,7 +70,7 @@ float ec_mc_coverage_pct(const ec_magcal_result *fit, const float *mag, size_t n
     return ec_mc_count_regions(occupied);
 }
 
-ec_status ec_magcal_coverage_map(const ec_magcal_result *fit, const float *mag, size_t n,
+ec_status ec_magcal_coverage_map(const float *mag, size_t n, const ec_magcal_result *fit,
                                  uint32_t occupied[4])
 {
     float c[3] = {0.0f, 0.0f, 0.0f};

@@ -113,7 +113,7 @@ int ec_magcal_model_too_simple(float lower_pct, float ten_pct)
                  EC_MC_MAX_MODEL_ERROR_PCT * EC_MC_MAX_MODEL_ERROR_PCT);
 }
 
-ec_status ec_magcal_check_model(const float *mag_ut, size_t n, int32_t model,
+ec_status ec_magcal_check_model(int32_t model, const float *mag_ut, size_t n,
                                 float fit_error_pct, uint32_t *why)
 {
     ec_magcal_result ten;
@@ -141,7 +141,7 @@ const char *ec_magcal_reason_str(uint32_t bit)
     }
 }
 
-ec_status ec_magcal_apply(const ec_magcal_result *fit, const float *mag_ut, size_t n,
+ec_status ec_magcal_apply(const float *mag_ut, size_t n, const ec_magcal_result *fit,
                           float *calibrated_ut)
 {
     ec_magcal_sample_set s;

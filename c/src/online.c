@@ -140,8 +140,8 @@ ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storag
     return EC_OK;
 }
 
-ec_status ec_online_copy(ec_online *dst, void *storage, size_t storage_bytes,
-                         const ec_online *src)
+ec_status ec_online_copy(ec_online *dst, const ec_online *src, void *storage,
+                         size_t storage_bytes)
 {
     if (!dst || !storage || !src || !src->mag) return EC_ERR_NULL; /* src initialised */
     if (storage_bytes < EC_ONLINE_STORAGE_BYTES(src->cfg.capacity)) return EC_ERR_STORAGE;
@@ -466,7 +466,7 @@ static int decide_aided(ec_online *e)
     fig.fit_error_pct = a->fit.fit_error_pct;
     fig.heading_sigma_deg = a->heading_sigma_deg;
     return settle(e,
-                  ec_aided_reasons(a, EC_MAGCAL_MODEL_10, &fig, e->round_count, 0.0f, 1.0f,
+                  ec_aided_reasons(EC_MAGCAL_MODEL_10, a, &fig, e->round_count, 0.0f, 1.0f,
                                    &e->cfg.limits, &e->cfg.aided),
                   &a->fit, &fig, 10, 1);
 }

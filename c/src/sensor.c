@@ -90,9 +90,9 @@ static int apply_one(const ec_sensor_model *m, const float *n6, float *walk, flo
     return hit;
 }
 
-ec_status ec_sensor_apply(const ec_sensor_model *accel, const ec_sensor_model *mag,
-                          ec_rng *rng, float *walk, size_t n, float *accel_g,
-                          float *mag_ut, uint8_t *clipped)
+ec_status ec_sensor_apply(float *accel_g, float *mag_ut, size_t n,
+                          const ec_sensor_model *accel, const ec_sensor_model *mag,
+                          ec_rng *rng, float *walk, uint8_t *clipped)
 {
     ec_status st;
     size_t i;
@@ -118,7 +118,7 @@ ec_status ec_sensor_apply(const ec_sensor_model *accel, const ec_sensor_model *m
     return EC_OK;
 }
 
-ec_status ec_sensor_counts(size_t n, const float *values, float counts_per_unit,
+ec_status ec_sensor_counts(const float *values, size_t n, float counts_per_unit,
                            int16_t *counts, uint8_t *saturated)
 {
     size_t i;

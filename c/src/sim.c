@@ -357,8 +357,8 @@ static void physics(ec_frame frame, const sim_consts *k, const ec_sim_out *o,
 }
 
 ec_status ec_sim_batch_angles(ec_frame frame, const ec_sim_config *config,
-                              size_t n, const float *roll_deg,
-                              const float *pitch_deg, const float *yaw_deg,
+                              const float *roll_deg, const float *pitch_deg,
+                              const float *yaw_deg, size_t n,
                               ec_sim_rng *rng, const ec_sim_out *out)
 {
     sim_consts k;
@@ -445,8 +445,8 @@ ec_status ec_sim_sample(ec_frame frame, const ec_sim_config *config,
     ec_sim_out o;
     if (!reading) return EC_ERR_NULL;
     reading_out(reading, &o);
-    return ec_sim_batch_angles(frame, config, 1, &roll_deg, &pitch_deg,
-                               &yaw_deg, rng, &o);
+    return ec_sim_batch_angles(frame, config, &roll_deg, &pitch_deg, &yaw_deg,
+                               1, rng, &o);
 }
 
 ec_status ec_sim_random_sample(ec_frame frame, const ec_sim_config *config,

@@ -301,7 +301,7 @@ static PyObject *py_sensor_apply(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    st = ec_sensor_apply(&a, &m, rng, walk, (size_t)n, acc, mag, clip);
+    st = ec_sensor_apply(acc, mag, (size_t)n, &a, &m, rng, walk, clip);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     return PyLong_FromLong((long)st);
@@ -328,7 +328,7 @@ static PyObject *py_sensor_counts(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    st = ec_sensor_counts((size_t)n, val, cpu, cnt, sat);
+    st = ec_sensor_counts(val, (size_t)n, cpu, cnt, sat);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     return PyLong_FromLong((long)st);
@@ -467,7 +467,7 @@ static PyObject *py_sim_angles(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    st = ec_sim_batch_angles((ec_frame)frame, &c, (size_t)n, roll, pitch, yaw, rng, &o);
+    st = ec_sim_batch_angles((ec_frame)frame, &c, roll, pitch, yaw, (size_t)n, rng, &o);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     return PyLong_FromLong((long)st);
@@ -563,7 +563,7 @@ static PyObject *py_compass_batch(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    st = ec_compass_batch((ec_frame)frame, (size_t)n, acc, mag, calp, &o, &n_ok);
+    st = ec_compass_batch((ec_frame)frame, acc, mag, (size_t)n, calp, &o, &n_ok);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     return record(R_COMPASS, "(in)", (int)st, (Py_ssize_t)n_ok);
@@ -591,7 +591,7 @@ static PyObject *py_compass_tilt(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    st = ec_compass_tilt_batch((ec_frame)frame, (size_t)n, acc, roll, pitch, sts);
+    st = ec_compass_tilt_batch((ec_frame)frame, acc, (size_t)n, roll, pitch, sts);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     return PyLong_FromLong((long)st);
@@ -658,7 +658,7 @@ static PyObject *py_magcal_calibrate(PyObject *self, PyObject *args)
     st = ec_magcal_fit((ec_magcal_model)model, mag, (size_t)n, field_ut, refine, &fit);
     if (st == EC_OK) st = ec_magcal_quality(mag, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
-    if (st == EC_OK) st = ec_magcal_check_model(mag, (size_t)n, fit.model, q.fit_error_pct, &why);
+    if (st == EC_OK) st = ec_magcal_check_model(fit.model, mag, (size_t)n, q.fit_error_pct, &why);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     if (st != EC_OK) return record(R_CALIBRATE, "(iOOk)", (int)st, Py_None, Py_None, 0ul);
@@ -717,7 +717,7 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     memset(&q, 0, sizeof q);
     st = ec_magcal_quality(m, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
-    if (st == EC_OK) st = ec_magcal_check_model(m, (size_t)n, model, q.fit_error_pct, &why);
+    if (st == EC_OK) st = ec_magcal_check_model(model, m, (size_t)n, q.fit_error_pct, &why);
     release_all(&bs);
     return record(R_QUALITY, "(iNk)", (int)st, figures_tuple(&q), (unsigned long)why);
 }
@@ -741,7 +741,7 @@ static PyObject *py_coverage_map(PyObject *self, PyObject *args)
         release_all(&bs);
         return NULL;
     }
-    st = ec_magcal_coverage_map(cal_o != Py_None ? &fit : NULL, m, (size_t)n, occ);
+    st = ec_magcal_coverage_map(m, (size_t)n, cal_o != Py_None ? &fit : NULL, occ);
     release_all(&bs);
     return Py_BuildValue("(i(kkkk))", (int)st, (unsigned long)occ[0], (unsigned long)occ[1],
                          (unsigned long)occ[2], (unsigned long)occ[3]);
@@ -898,11 +898,11 @@ static PyObject *py_hal_apply(PyObject *self, PyObject *args)
     if (fmt == 'h') {
         const int16_t *in = acquire(&bs, in_o, 'h', 3 * n, 0, "data");
         int16_t *out = in ? acquire(&bs, out_o, 'h', 3 * n, 1, "out") : NULL;
-        st = out ? ec_hal_apply_i16(&m, (size_t)n, in, out) : EC_ERR_NULL;
+        st = out ? ec_hal_apply_i16(in, (size_t)n, &m, out) : EC_ERR_NULL;
     } else {
         const float *in = acquire(&bs, in_o, 'f', 3 * n, 0, "data");
         float *out = in ? acquire(&bs, out_o, 'f', 3 * n, 1, "out") : NULL;
-        st = out ? ec_hal_apply_f(&m, (size_t)n, in, out) : EC_ERR_NULL;
+        st = out ? ec_hal_apply_f(in, (size_t)n, &m, out) : EC_ERR_NULL;
     }
     release_all(&bs);
     if (PyErr_Occurred()) return NULL;
@@ -959,7 +959,7 @@ static PyObject *py_hal_detect(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
-    st = ec_hal_detect((size_t)n, a, m, &best, &b1, &b2, NULL);
+    st = ec_hal_detect(a, m, (size_t)n, &best, &b1, &b2, NULL);
     Py_END_ALLOW_THREADS
     release_all(&bs);
     if (st != EC_OK) return record(R_HAL_DETECT, "(iOOO)", (int)st, Py_None, Py_None, Py_None);
@@ -1045,9 +1045,9 @@ static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
     if (st == EC_OK) {
         /* figures that cannot be measured (a calibrated sample zero or
          * non-finite) refuse the fit */
-        why = ec_aided_reasons(&r, (int32_t)model, &fig, (size_t)n, noise, gravity, NULL, NULL) |
+        why = ec_aided_reasons((int32_t)model, &r, &fig, (size_t)n, noise, gravity, NULL, NULL) |
               (qst != EC_OK ? (uint32_t)EC_MAGCAL_FIT_FAILED : 0u);
-        (void)ec_magcal_check_model(m, (size_t)n, r.fit.model, fig.fit_error_pct, &why);
+        (void)ec_magcal_check_model(r.fit.model, m, (size_t)n, fig.fit_error_pct, &why);
     }
     Py_END_ALLOW_THREADS
     release_all(&bs);
@@ -1064,7 +1064,7 @@ static PyObject *py_magcal_aided(PyObject *self, PyObject *args)
                   record(R_DIP, "(ddk)", (double)r.raw_dip.dip_deg,
                          (double)r.raw_dip.dip_std_deg, (unsigned long)r.raw_dip.n_static),
                   figures_tuple(&fig), (unsigned long)why,
-                  (double)ec_aided_dip_bound_deg(NULL, noise, gravity));
+                  (double)ec_aided_dip_bound_deg(noise, gravity, NULL));
 }
 
 static PyObject *py_status_str(PyObject *self, PyObject *args)

@@ -453,7 +453,7 @@ static PyObject *online_copy(OnlineObject *o, PyObject *unused)
     }
     bytes = o->storage_bytes;
     storage = PyMem_Malloc(bytes); /* with the GIL: lock() returns holding it */
-    st = storage ? ec_online_copy(&c->engine, storage, bytes, e) : EC_ERR_STORAGE;
+    st = storage ? ec_online_copy(&c->engine, e, storage, bytes) : EC_ERR_STORAGE;
     unlock(o);
     if (!storage) {
         Py_DECREF(c);

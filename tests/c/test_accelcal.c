@@ -86,7 +86,7 @@ int main(void)
     /* apply: |a| = 1 at rest */
     {
         float c[3];
-        CHECK(ec_accelcal_apply(&r, acc, 1, c) == EC_OK);
+        CHECK(ec_accelcal_apply(acc, 1, &r, c) == EC_OK);
         CHECK_NEAR(sqrt((double)(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])), 1.0, 0.02);
     }
     /* model 7 leaves the cross-axis out */

@@ -97,7 +97,7 @@ int main(void)
         ec_sim_out o2 = {ang, ang + POOL, ang + 2 * POOL, ang + 3 * POOL, acc, mag, cnt,
                          cnt + 3 * POOL, sat};
         ec_sim_rng_seed(&rng, 6u);
-        CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, N, roll, pitch, yaw, &rng, &o2) == EC_OK);
+        CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, roll, pitch, yaw, N, &rng, &o2) == EC_OK);
     }
     CHECK(ec_aided_static_detect(acc, N, 0.05f, 0u, 0.01f, st) == EC_OK);
     for (i = 0; i < N; ++i) CHECK(st[i] == 1);

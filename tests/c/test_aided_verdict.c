@@ -29,7 +29,7 @@ static void good(ec_aided_result *a, ec_magcal_figures *q)
 
 static uint32_t why(const ec_aided_result *a, int32_t model, const ec_magcal_figures *q)
 {
-    return ec_aided_reasons(a, model, q, 100u, 0.0f, 1.0f, NULL, NULL);
+    return ec_aided_reasons(model, a, q, 100u, 0.0f, 1.0f, NULL, NULL);
 }
 
 static void test_heading_sigma_bound_tightens_under_40_pct_coverage(void)
@@ -58,9 +58,9 @@ static void test_heading_sigma_bound_tightens_under_40_pct_coverage(void)
         lim.max_heading_sigma_deg = 0.5f;
         good(&a, &q);
         a.heading_sigma_deg = 0.55f;
-        CHECK(ec_aided_reasons(&a, 10, &q, 100u, 0.0f, 1.0f, &lim, NULL) == EC_MAGCAL_UNCERTAIN);
+        CHECK(ec_aided_reasons(10, &a, &q, 100u, 0.0f, 1.0f, &lim, NULL) == EC_MAGCAL_UNCERTAIN);
         a.heading_sigma_deg = 0.45f;
-        CHECK(ec_aided_reasons(&a, 10, &q, 100u, 0.0f, 1.0f, &lim, NULL) == 0u);
+        CHECK(ec_aided_reasons(10, &a, &q, 100u, 0.0f, 1.0f, &lim, NULL) == 0u);
     }
 }
 
@@ -76,29 +76,29 @@ static void test_dip_spread_bound_widens_with_the_accelerometer_noise(void)
     CHECK(why(&a, 10, &q) == 0u);
     a.dip.dip_std_deg = 2.01f;
     CHECK(why(&a, 10, &q) == EC_AIDED_DIP_SPREAD_TOO_HIGH);
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, 0.0f, 1.0f), 2.0, 0.0);
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, 0.02f, 1.0f), wide, 1e-5);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.0f, 1.0f, NULL), 2.0, 0.0);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.02f, 1.0f, NULL), wide, 1e-5);
     /* any unit: m/s^2 */
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, 0.02f * 9.80665f, 9.80665f), wide, 1e-5);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.02f * 9.80665f, 9.80665f, NULL), wide, 1e-5);
     /* a noise floor under 2 / 3 deg leaves the 2 deg */
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, 0.01f, 1.0f), 2.0, 0.0);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.01f, 1.0f, NULL), 2.0, 0.0);
     /* no usable noise or gravity: the fixed bound */
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, NAN, 1.0f), 2.0, 0.0);
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, -0.1f, 1.0f), 2.0, 0.0);
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, 0.02f, 0.0f), 2.0, 0.0);
-    CHECK_NEAR(ec_aided_dip_bound_deg(NULL, 0.02f, INFINITY), 2.0, 0.0);
+    CHECK_NEAR(ec_aided_dip_bound_deg(NAN, 1.0f, NULL), 2.0, 0.0);
+    CHECK_NEAR(ec_aided_dip_bound_deg(-0.1f, 1.0f, NULL), 2.0, 0.0);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.02f, 0.0f, NULL), 2.0, 0.0);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.02f, INFINITY, NULL), 2.0, 0.0);
     a.dip.dip_std_deg = (float)wide - 0.01f;
-    CHECK(ec_aided_reasons(&a, 10, &q, 100u, 0.02f, 1.0f, NULL, NULL) == 0u);
+    CHECK(ec_aided_reasons(10, &a, &q, 100u, 0.02f, 1.0f, NULL, NULL) == 0u);
     a.dip.dip_std_deg = (float)wide + 0.01f;
-    CHECK(ec_aided_reasons(&a, 10, &q, 100u, 0.02f, 1.0f, NULL, NULL) ==
+    CHECK(ec_aided_reasons(10, &a, &q, 100u, 0.02f, 1.0f, NULL, NULL) ==
           EC_AIDED_DIP_SPREAD_TOO_HIGH);
     a.dip.dip_std_deg = NAN;
     CHECK(why(&a, 10, &q) & EC_AIDED_DIP_SPREAD_TOO_HIGH);
     /* the caller's bounds */
     good(&a, &q);
     b.max_dip_std_deg = 0.5f;
-    CHECK(ec_aided_reasons(&a, 10, &q, 100u, 0.0f, 1.0f, NULL, &b) == EC_AIDED_DIP_SPREAD_TOO_HIGH);
-    CHECK_NEAR(ec_aided_dip_bound_deg(&b, 0.0f, 1.0f), 0.5, 0.0);
+    CHECK(ec_aided_reasons(10, &a, &q, 100u, 0.0f, 1.0f, NULL, &b) == EC_AIDED_DIP_SPREAD_TOO_HIGH);
+    CHECK_NEAR(ec_aided_dip_bound_deg(0.0f, 1.0f, &b), 0.5, 0.0);
 }
 
 static void test_a_calibration_may_not_spread_the_dip_beyond_the_raw_field(void)
@@ -138,8 +138,8 @@ static void test_the_magnetometer_bounds_still_apply(void)
     ec_aided_result a;
     ec_magcal_figures q;
     good(&a, &q);
-    CHECK(ec_aided_reasons(&a, 10, &q, 30u, 0.0f, 1.0f, NULL, NULL) == 0u);
-    CHECK(ec_aided_reasons(&a, 10, &q, 29u, 0.0f, 1.0f, NULL, NULL) == EC_MAGCAL_TOO_FEW_SAMPLES);
+    CHECK(ec_aided_reasons(10, &a, &q, 30u, 0.0f, 1.0f, NULL, NULL) == 0u);
+    CHECK(ec_aided_reasons(10, &a, &q, 29u, 0.0f, 1.0f, NULL, NULL) == EC_MAGCAL_TOO_FEW_SAMPLES);
     a.fit.fitted_field_ut = 91.0f;
     CHECK(why(&a, 10, &q) == EC_MAGCAL_FIELD_RANGE);
     good(&a, &q);
@@ -148,8 +148,8 @@ static void test_the_magnetometer_bounds_still_apply(void)
     good(&a, &q);
     a.fit.inv_soft_iron.m[0][0] = 2.0f, a.fit.inv_soft_iron.m[2][2] = 0.5f; /* ratio 4 > 3 */
     CHECK(why(&a, 10, &q) == EC_MAGCAL_SOFT_IRON);
-    CHECK(ec_aided_reasons(NULL, 10, &q, 100u, 0.0f, 1.0f, NULL, NULL) == EC_MAGCAL_FIT_FAILED);
-    CHECK(ec_aided_reasons(&a, 10, NULL, 100u, 0.0f, 1.0f, NULL, NULL) == EC_MAGCAL_FIT_FAILED);
+    CHECK(ec_aided_reasons(10, NULL, &q, 100u, 0.0f, 1.0f, NULL, NULL) == EC_MAGCAL_FIT_FAILED);
+    CHECK(ec_aided_reasons(10, &a, NULL, 100u, 0.0f, 1.0f, NULL, NULL) == EC_MAGCAL_FIT_FAILED);
 }
 
 static void test_reason_names(void)

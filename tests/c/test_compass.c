@@ -72,7 +72,7 @@ static void round_trip(data *d, ec_frame f, ec_orient_mode mode, int calibrated)
     if (!calibrated) cal.inv_soft_iron.m[0][1] = 0.0f, cal.inv_soft_iron.m[0][0] = 1.0f, cal.inv_soft_iron.m[1][1] = 1.0f;
     ec_sim_rng_seed(&rng, 21u + (uint64_t)f);
     CHECK(ec_sim_batch_random(f, &cfg, mode, N, &rng, &so) == EC_OK);
-    CHECK(ec_compass_batch(f, N, d->accel, d->mag, &cal, &co, &n_ok) == EC_OK);
+    CHECK(ec_compass_batch(f, d->accel, d->mag, N, &cal, &co, &n_ok) == EC_OK);
     CHECK(n_ok == N);
     for (i = 0; i < N; ++i) {
         double truth[3][3], got[3][3], qm[3][3];
@@ -126,7 +126,7 @@ static void test_ranges_and_batch_equals_scalar(data *d)
         int ok = 1, same = 1;
         ec_sim_rng_seed(&rng, 5u);
         ec_sim_batch_random(f, &cfg, EC_ORIENT_UNIFORM, N, &rng, &so);
-        ec_compass_batch(f, N, d->accel, d->mag, NULL, &co, NULL);
+        ec_compass_batch(f, d->accel, d->mag, N, NULL, &co, NULL);
         for (i = 0; i < N; ++i) {
             ec_attitude att;
             ec_vec3 a = {d->accel[3 * i], d->accel[3 * i + 1], d->accel[3 * i + 2]};
@@ -222,7 +222,7 @@ static void test_degenerate(void)
     size_t n_ok, i;
     int j;
     ec_calibration bad_cal;
-    CHECK(ec_compass_batch(EC_FRAME_NED, 7, &acc[0][0], &mag[0][0], NULL, &o, &n_ok) == EC_OK);
+    CHECK(ec_compass_batch(EC_FRAME_NED, &acc[0][0], &mag[0][0], 7, NULL, &o, &n_ok) == EC_OK);
     CHECK(n_ok == 1);
     for (i = 0; i < 7; ++i) {
         CHECK(st[i] == expect[i]);
@@ -238,10 +238,10 @@ static void test_degenerate(void)
     CHECK(strcmp(ec_compass_status_str(EC_COMPASS_FIELD_PARALLEL), "field_parallel") == 0);
     memset(&bad_cal, 0, sizeof bad_cal);
     bad_cal.inv_soft_iron.m[1][1] = nan;
-    CHECK(ec_compass_batch(EC_FRAME_NED, 7, &acc[0][0], &mag[0][0], &bad_cal, &o, &n_ok) == EC_ERR_NONFINITE);
-    CHECK(ec_compass_batch((ec_frame)9, 7, &acc[0][0], &mag[0][0], NULL, &o, &n_ok) == EC_ERR_FRAME);
+    CHECK(ec_compass_batch(EC_FRAME_NED, &acc[0][0], &mag[0][0], 7, &bad_cal, &o, &n_ok) == EC_ERR_NONFINITE);
+    CHECK(ec_compass_batch((ec_frame)9, &acc[0][0], &mag[0][0], 7, NULL, &o, &n_ok) == EC_ERR_FRAME);
     o.status = NULL;
-    CHECK(ec_compass_batch(EC_FRAME_NED, 7, &acc[0][0], &mag[0][0], NULL, &o, &n_ok) == EC_ERR_NULL);
+    CHECK(ec_compass_batch(EC_FRAME_NED, &acc[0][0], &mag[0][0], 7, NULL, &o, &n_ok) == EC_ERR_NULL);
 }
 
 static void test_tilt(void)
@@ -397,7 +397,7 @@ static void test_status_thresholds(void)
                 CHECK(st == EC_COMPASS_OK ? h >= 0.0f && h < 360.0f : isnan(h));
                 in_a[0] = a.x, in_a[1] = a.y, in_a[2] = a.z;
                 in_m[0] = m.x, in_m[1] = m.y, in_m[2] = m.z;
-                CHECK(ec_compass_batch(FRAMES[fi], 1, in_a, in_m, NULL, &co, &n_ok) == EC_OK);
+                CHECK(ec_compass_batch(FRAMES[fi], in_a, in_m, 1, NULL, &co, &n_ok) == EC_OK);
                 CHECK(st_b == (uint8_t)st && n_ok == (st == EC_COMPASS_OK));
                 seen_ok += which == 4 && st == EC_COMPASS_OK;
                 seen_parallel += which == 4 && st == EC_COMPASS_FIELD_PARALLEL;

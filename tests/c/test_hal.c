@@ -35,7 +35,7 @@ static void make_log(int k, double sa, double sm, float *acc, float *mag)
     }
     ec_hal_proper(k, &m);
     ec_hal_invert(&m, &inv);
-    ec_hal_apply_f(&inv, LOG, prod, mag);
+    ec_hal_apply_f(prod, LOG, &inv, mag);
 }
 
 static int is_identity(const ec_hal_map *m)
@@ -58,7 +58,7 @@ static void test_detect(void)
             memset(&got, 0xee, sizeof got);
             make_log(k, scales[s][0], scales[s][1], acc, mag);
             ec_hal_proper(k, &want);
-            CHECK(ec_hal_detect(LOG, acc, mag, &got, &b1, &b2, spread) == EC_OK);
+            CHECK(ec_hal_detect(acc, mag, LOG, &got, &b1, &b2, spread) == EC_OK);
             CHECK(memcmp(&got, &want, sizeof got) == 0);
             CHECK(b1 < 0.01f && b2 > 1.0f);
         }
@@ -68,7 +68,7 @@ static void test_detect(void)
         mag[3 * i] = 20.0f, mag[3 * i + 1] = 0.0f, mag[3 * i + 2] = 40.0f;
     }
     memset(&got, 0xee, sizeof got);
-    CHECK(ec_hal_detect(LOG, acc, mag, &got, &b1, &b2, spread) == EC_ERR_UNDETERMINED);
+    CHECK(ec_hal_detect(acc, mag, LOG, &got, &b1, &b2, spread) == EC_ERR_UNDETERMINED);
     CHECK(is_identity(&got) && isnan(b1) && isnan(b2));
     for (k = 0; k < 24; ++k) CHECK(isnan(spread[k]));
     /* ... or held still with noise: turning by 0.5 deg is not enough */
@@ -77,22 +77,22 @@ static void test_detect(void)
         acc[3 * i] = (float)sin(t), acc[3 * i + 2] = (float)cos(t);
         mag[3 * i + 1] = (float)(40.0 * sin(t));
     }
-    CHECK(ec_hal_detect(LOG, acc, mag, &got, &b1, &b2, spread) == EC_ERR_UNDETERMINED);
+    CHECK(ec_hal_detect(acc, mag, LOG, &got, &b1, &b2, spread) == EC_ERR_UNDETERMINED);
     /* too few rows and NaN: an error, the outputs still written */
     memset(&got, 0xee, sizeof got), b1 = b2 = 0.0f;
-    CHECK(ec_hal_detect(2, acc, mag, &got, &b1, &b2, NULL) == EC_ERR_TOO_FEW);
+    CHECK(ec_hal_detect(acc, mag, 2, &got, &b1, &b2, NULL) == EC_ERR_TOO_FEW);
     CHECK(is_identity(&got) && isnan(b1) && isnan(b2));
     make_log(3, 1.0, 50.0, acc, mag);
     mag[7] = strtof("nan", NULL);
-    CHECK(ec_hal_detect(LOG, acc, mag, &got, &b1, &b2, NULL) == EC_ERR_NONFINITE);
+    CHECK(ec_hal_detect(acc, mag, LOG, &got, &b1, &b2, NULL) == EC_ERR_NONFINITE);
     /* a zero vector has no direction: its row is skipped */
     mag[6] = mag[7] = mag[8] = 0.0f;
     ec_hal_proper(3, &want);
-    CHECK(ec_hal_detect(LOG, acc, mag, &got, &b1, &b2, NULL) == EC_OK);
+    CHECK(ec_hal_detect(acc, mag, LOG, &got, &b1, &b2, NULL) == EC_OK);
     CHECK(memcmp(&got, &want, sizeof got) == 0 && b1 < 0.01f);
     for (i = 0; i < 3 * (LOG - 2); ++i) acc[i] = 0.0f;
-    CHECK(ec_hal_detect(LOG, acc, mag, &got, &b1, &b2, NULL) == EC_ERR_TOO_FEW);
-    CHECK(ec_hal_detect(LOG, NULL, mag, &got, &b1, &b2, NULL) == EC_ERR_NULL);
+    CHECK(ec_hal_detect(acc, mag, LOG, &got, &b1, &b2, NULL) == EC_ERR_TOO_FEW);
+    CHECK(ec_hal_detect(NULL, mag, LOG, &got, &b1, &b2, NULL) == EC_ERR_NULL);
     CHECK(is_identity(&got));
 }
 
@@ -137,7 +137,7 @@ int main(void)
         for (pose = 0; pose < 6; ++pose)
             for (i = 0; i < 3; ++i)
                 product[pose][i] = (i == pose / 2) ? (pose % 2 ? -1.0f : 1.0f) : 0.01f * (float)i;
-        CHECK(ec_hal_apply_f(&inv, 6, &product[0][0], &sensor[0][0]) == EC_OK);
+        CHECK(ec_hal_apply_f(&product[0][0], 6, &inv, &sensor[0][0]) == EC_OK);
         CHECK(ec_hal_solve((const float(*)[3])sensor, 1.0f, 0, &sol) == EC_OK);
         CHECK(sol.ok && sol.proper);
         CHECK(memcmp(&sol.map, &m, sizeof m) == 0);
@@ -151,10 +151,10 @@ int main(void)
     m.sign[0] = -1; /* and one negation: proper again */
     CHECK(ec_hal_check(&m, &proper) == EC_OK && proper == 1);
     m.channel[0] = 0, m.channel[1] = 1, m.channel[2] = 2, m.sign[0] = -1, m.sign[1] = -1, m.sign[2] = 1;
-    CHECK(ec_hal_apply_i16(&m, 2, in, out) == EC_OK);
+    CHECK(ec_hal_apply_i16(in, 2, &m, out) == EC_OK);
     CHECK(out[0] == 32767 && out[1] == -32767 && out[2] == 100); /* -(-32768) saturates */
     CHECK(ec_hal_invert(&m, &inv) == EC_OK);
-    CHECK(ec_hal_apply_i16(&inv, 2, out, back) == EC_OK);
+    CHECK(ec_hal_apply_i16(out, 2, &inv, back) == EC_OK);
     CHECK(back[1] == 32767 && back[3] == 1 && back[4] == -2 && back[5] == 3);
     /* Each documented check names its problem (and the pose, where one is to
      * blame) on identity-mounted accelerometer poses spoilt by hand. */

@@ -99,7 +99,7 @@ static void test_reference_field_scaling(buf *b)
     simulate(b, &cfg, EC_ORIENT_UNIFORM, 3u, N);
     CHECK(ec_magcal_fit(10, b->mag, N, 48.5f, 1, &fit) == EC_OK);
     CHECK(fit.field_ut == 48.5f);
-    CHECK(ec_magcal_apply(&fit, b->mag, N, bc) == EC_OK);
+    CHECK(ec_magcal_apply(b->mag, N, &fit, bc) == EC_OK);
     for (i = 0; i < N; ++i)
         CHECK_NEAR(sqrt((double)bc[3 * i] * bc[3 * i] + (double)bc[3 * i + 1] * bc[3 * i + 1] +
                         (double)bc[3 * i + 2] * bc[3 * i + 2]), 48.5, 1e-3);
@@ -163,7 +163,7 @@ static void test_flat_turn_and_small_cap_are_refused(buf *b)
     cfg.hard_iron_ut.x = 80.0f;
     cfg.mag_noise_ut = 0.3f;
     ec_sim_rng_seed(&rng, 9u);
-    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, N, roll, pitch, yaw, &rng, &o) == EC_OK);
+    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, roll, pitch, yaw, N, &rng, &o) == EC_OK);
     for (model = 4; model <= 10; model += 3) {
         ec_magcal_result fit;
         ec_magcal_figures q;
@@ -389,7 +389,7 @@ static void test_lower_model_checked_against_ten(buf *b)
             simulate(b, &cfg, EC_ORIENT_UNIFORM, (uint64_t)(500 + t), N);
             CHECK(ec_magcal_fit(model, b->mag, N, 0.0f, 1, &fit) == EC_OK);
             CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
-            CHECK(ec_magcal_check_model(b->mag, N, model, q.fit_error_pct, &why) == EC_OK);
+            CHECK(ec_magcal_check_model(model, b->mag, N, q.fit_error_pct, &why) == EC_OK);
             CHECK(why == 0u); /* the model the data were made with */
             cfg.soft_iron.m[0][1] = cfg.soft_iron.m[1][0] = 0.03f;
             cfg.soft_iron.m[1][2] = cfg.soft_iron.m[2][1] = -0.03f;
@@ -397,7 +397,7 @@ static void test_lower_model_checked_against_ten(buf *b)
             CHECK(ec_magcal_fit(model, b->mag, N, 0.0f, 1, &fit) == EC_OK);
             CHECK(ec_magcal_quality(b->mag, N, &fit, &q) == EC_OK);
             why = EC_MAGCAL_LOW_COVERAGE; /* ORed into, not replaced */
-            CHECK(ec_magcal_check_model(b->mag, N, model, q.fit_error_pct, &why) == EC_OK);
+            CHECK(ec_magcal_check_model(model, b->mag, N, q.fit_error_pct, &why) == EC_OK);
             CHECK(why & EC_MAGCAL_LOW_COVERAGE);
             caught[model == 7] += (why & EC_MAGCAL_MODEL_TOO_SIMPLE) != 0u;
         }
@@ -406,10 +406,10 @@ static void test_lower_model_checked_against_ten(buf *b)
     CHECK(caught[0] == trials && caught[1] == trials);
     {
         uint32_t why = 0u;
-        CHECK(ec_magcal_check_model(b->mag, N, 10, 50.0f, &why) == EC_OK && why == 0u);
-        CHECK(ec_magcal_check_model(b->mag, 9, 7, 50.0f, &why) == EC_OK && why == 0u);
-        CHECK(ec_magcal_check_model(NULL, N, 7, 1.0f, &why) == EC_ERR_NULL);
-        CHECK(ec_magcal_check_model(b->mag, N, 7, 1.0f, NULL) == EC_ERR_NULL);
+        CHECK(ec_magcal_check_model(10, b->mag, N, 50.0f, &why) == EC_OK && why == 0u);
+        CHECK(ec_magcal_check_model(7, b->mag, 9, 50.0f, &why) == EC_OK && why == 0u);
+        CHECK(ec_magcal_check_model(7, NULL, N, 1.0f, &why) == EC_ERR_NULL);
+        CHECK(ec_magcal_check_model(7, b->mag, N, 1.0f, NULL) == EC_ERR_NULL);
     }
 }
 
@@ -450,16 +450,16 @@ static void test_coverage_map_regions(void)
     for (i = 0; i < 4; ++i)
         for (k = 0; k < 3; ++k) mag[3 * i + k] = (k == 0 ? 100.0f : 0.0f) + 50.0f * d[i][k];
     mag[12] = NAN, mag[13] = 0.0f, mag[14] = 0.0f; /* skipped */
-    CHECK(ec_magcal_coverage_map(&fit, mag, 5, occ) == EC_OK);
+    CHECK(ec_magcal_coverage_map(mag, 5, &fit, occ) == EC_OK);
     for (i = 0; i < 4; ++i) CHECK((occ[want[i] / 32] >> (want[i] % 32)) & 1u);
     for (k = 0; k < 100; ++k) count += (int)((occ[k / 32] >> (k % 32)) & 1u);
     CHECK(count == 4);
     /* without a calibration: about the mean; +-z pairs around V give +-z */
     mag[0] = 100.0f, mag[1] = 0.0f, mag[2] = 50.0f, mag[3] = 100.0f, mag[4] = 0.0f, mag[5] = -50.0f;
-    CHECK(ec_magcal_coverage_map(NULL, mag, 2, occ) == EC_OK);
+    CHECK(ec_magcal_coverage_map(mag, 2, NULL, occ) == EC_OK);
     CHECK(occ[95 / 32] == 1u << (95 % 32) && occ[0] == 1u << 5 && occ[1] == 0u && occ[3] == 0u);
-    CHECK(ec_magcal_coverage_map(&fit, NULL, 2, occ) == EC_ERR_NULL);
-    CHECK(ec_magcal_coverage_map(&fit, mag, 2, NULL) == EC_ERR_NULL);
+    CHECK(ec_magcal_coverage_map(NULL, 2, &fit, occ) == EC_ERR_NULL);
+    CHECK(ec_magcal_coverage_map(mag, 2, &fit, NULL) == EC_ERR_NULL);
 }
 
 int main(void)

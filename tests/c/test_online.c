@@ -333,11 +333,11 @@ static void test_copy_is_independent(const sim_buf *b)
     if (!sa || !sr || !sc) return;
     CHECK(ec_online_init(&a, NULL, sa, bytes) == EC_OK);
     CHECK(ec_online_init(&ref, NULL, sr, bytes) == EC_OK);
-    CHECK(ec_online_copy(&c, sc, bytes - 1u, &a) == EC_ERR_STORAGE);
+    CHECK(ec_online_copy(&c, &a, sc, bytes - 1u) == EC_ERR_STORAGE);
     for (i = 0; i < NS; ++i) {
         ec_online_event ev;
         if (!copied && ref.fitting) { /* copy with a job running on the snapshot */
-            CHECK(ec_online_copy(&c, sc, bytes, &a) == EC_OK);
+            CHECK(ec_online_copy(&c, &a, sc, bytes) == EC_OK);
             memset(sa, 0xFF, bytes);
             free(sa);
             copied = 1;

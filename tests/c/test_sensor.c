@@ -31,7 +31,7 @@ static ec_status run(const ec_sensor_model *a, const ec_sensor_model *m, uint64_
     memcpy(ya, xa, sizeof ya);
     memcpy(ym, xm, sizeof ym);
     ec_sensor_seed(&rng, seed);
-    return ec_sensor_apply(a, m, &rng, walk, N, ya, ym, clip);
+    return ec_sensor_apply(ya, ym, N, a, m, &rng, walk, clip);
 }
 
 static void test_ideal_is_identity(void)
@@ -170,7 +170,7 @@ static void test_bias_walk_variance(void)
         memset(acc, 0, sizeof acc);
         memset(mag, 0, sizeof mag);
         ec_sensor_seed(&rng, (uint64_t)run_i + 1000u);
-        CHECK(ec_sensor_apply(&a, &EC_SENSOR_IDEAL, &rng, walk, 100, acc, mag, NULL) == EC_OK);
+        CHECK(ec_sensor_apply(acc, mag, 100, &a, &EC_SENSOR_IDEAL, &rng, walk, NULL) == EC_OK);
         for (k = 0; k < 3; ++k) ss += (double)acc[3 * 99 + k] * acc[3 * 99 + k];
     }
     /* 1200 draws of N(0, 100 sigma^2): relative sd sqrt(2/1200) = 4.1 %; 5 sd */
@@ -187,16 +187,16 @@ static void test_chunks_and_errors(void)
     memcpy(a2, xa, sizeof a2), memcpy(m2, xm, sizeof m2);
     a.noise_rms = 0.01f, a.bias_walk = 0.001f, a.lsb = 0.001f;
     ec_sensor_seed(&r1, 9), ec_sensor_seed(&r2, 9);
-    CHECK(ec_sensor_apply(&a, &a, &r1, w1, 100, a1, m1, NULL) == EC_OK);
-    CHECK(ec_sensor_apply(&a, &a, &r2, w2, 37, a2, m2, NULL) == EC_OK);
-    CHECK(ec_sensor_apply(&a, &a, &r2, w2, 63, a2 + 111, m2 + 111, NULL) == EC_OK);
+    CHECK(ec_sensor_apply(a1, m1, 100, &a, &a, &r1, w1, NULL) == EC_OK);
+    CHECK(ec_sensor_apply(a2, m2, 37, &a, &a, &r2, w2, NULL) == EC_OK);
+    CHECK(ec_sensor_apply(a2 + 111, m2 + 111, 63, &a, &a, &r2, w2, NULL) == EC_OK);
     CHECK(memcmp(a1, a2, sizeof a1) == 0 && memcmp(m1, m2, sizeof m1) == 0);
     CHECK(memcmp(w1, w2, sizeof w1) == 0);
     before = r1;
     bad = a, bad.noise_rms = -1.0f;
-    CHECK(ec_sensor_apply(&bad, &a, &r1, w1, 100, a1, m1, NULL) == EC_ERR_NOISE);
+    CHECK(ec_sensor_apply(a1, m1, 100, &bad, &a, &r1, w1, NULL) == EC_ERR_NOISE);
     bad = a, bad.bias_walk = NAN;
-    CHECK(ec_sensor_apply(&a, &bad, &r1, w1, 100, a1, m1, NULL) == EC_ERR_NOISE);
+    CHECK(ec_sensor_apply(a1, m1, 100, &a, &bad, &r1, w1, NULL) == EC_ERR_NOISE);
     bad = a, bad.scale_error.y = -1.0f;
     CHECK(ec_sensor_check(&bad) == EC_ERR_CONFIG);
     bad = a, bad.range = -1.0f;
@@ -204,7 +204,7 @@ static void test_chunks_and_errors(void)
     bad = a, bad.misalignment.m[1][2] = INFINITY;
     CHECK(ec_sensor_check(&bad) == EC_ERR_CONFIG);
     CHECK(memcmp(&before, &r1, sizeof before) == 0 && memcmp(a1, a2, sizeof a1) == 0);
-    CHECK(ec_sensor_apply(&a, &a, NULL, w1, 1, a1, m1, NULL) == EC_ERR_NULL);
+    CHECK(ec_sensor_apply(a1, m1, 1, &a, &a, NULL, w1, NULL) == EC_ERR_NULL);
     CHECK(ec_sensor_seed(NULL, 1) == EC_ERR_NULL);
 }
 
@@ -223,27 +223,27 @@ static void test_counts(void)
     int16_t c[6 * 3];
     uint8_t sat[6] = {7, 0, 0, 0, 0, 0};  /* row 0 already flagged: left alone */
     int i;
-    CHECK(ec_sensor_counts(6, v, 10.0f, c, sat) == EC_OK);
+    CHECK(ec_sensor_counts(v, 6, 10.0f, c, sat) == EC_OK);
     for (i = 0; i < 6 * 3; ++i) CHECK(c[i] == want[i]);
     for (i = 0; i < 6; ++i) CHECK(sat[i] == want_sat[i]);
     /* the product is float32: 4096 counts/g of 1/3 g is 1365.33 -> 1365 */
     {
         const float third[3] = {1.0f / 3.0f, -1.0f / 3.0f, 2.0f};
         int16_t t[3];
-        CHECK(ec_sensor_counts(1, third, 4096.0f, t, NULL) == EC_OK);
+        CHECK(ec_sensor_counts(third, 1, 4096.0f, t, NULL) == EC_OK);
         CHECK(t[0] == 1365 && t[1] == -1365 && t[2] == 8192);
     }
     /* bad scales and pointers: nothing written */
     memset(c, 0x55, sizeof c);
-    CHECK(ec_sensor_counts(6, v, 0.0f, c, sat) == EC_ERR_SCALE);
-    CHECK(ec_sensor_counts(6, v, -1.0f, c, sat) == EC_ERR_SCALE);
-    CHECK(ec_sensor_counts(6, v, NAN, c, sat) == EC_ERR_SCALE);
-    CHECK(ec_sensor_counts(6, v, INFINITY, c, sat) == EC_ERR_SCALE);
-    CHECK(ec_sensor_counts(6, v, 2.0e9f, c, sat) == EC_ERR_SCALE);
-    CHECK(ec_sensor_counts(6, NULL, 10.0f, c, sat) == EC_ERR_NULL);
-    CHECK(ec_sensor_counts(6, v, 10.0f, NULL, sat) == EC_ERR_NULL);
+    CHECK(ec_sensor_counts(v, 6, 0.0f, c, sat) == EC_ERR_SCALE);
+    CHECK(ec_sensor_counts(v, 6, -1.0f, c, sat) == EC_ERR_SCALE);
+    CHECK(ec_sensor_counts(v, 6, NAN, c, sat) == EC_ERR_SCALE);
+    CHECK(ec_sensor_counts(v, 6, INFINITY, c, sat) == EC_ERR_SCALE);
+    CHECK(ec_sensor_counts(v, 6, 2.0e9f, c, sat) == EC_ERR_SCALE);
+    CHECK(ec_sensor_counts(NULL, 6, 10.0f, c, sat) == EC_ERR_NULL);
+    CHECK(ec_sensor_counts(v, 6, 10.0f, NULL, sat) == EC_ERR_NULL);
     for (i = 0; i < 6 * 3; ++i) CHECK(c[i] == 0x5555);
-    CHECK(ec_sensor_counts(0, NULL, 10.0f, NULL, NULL) == EC_OK);
+    CHECK(ec_sensor_counts(NULL, 0, 10.0f, NULL, NULL) == EC_OK);
 }
 
 int main(void)

@@ -152,7 +152,7 @@ static void test_batch_equals_scalar(big_out *a, big_out *b)
              * stream is in the same state. */
             ec_sim_rng_seed(&r1, 99u);
             o3 = view(b, 0);
-            CHECK(ec_sim_batch_angles(FRAMES[fi], &cfg, n, a->roll, a->pitch, a->yaw, &r1, &o3) == EC_OK);
+            CHECK(ec_sim_batch_angles(FRAMES[fi], &cfg, a->roll, a->pitch, a->yaw, n, &r1, &o3) == EC_OK);
             CHECK(memcmp(a->mag, b->mag, 3 * n * sizeof(float)) == 0);
             CHECK(memcmp(a->accel, b->accel, 3 * n * sizeof(float)) == 0);
         }
@@ -297,12 +297,12 @@ static void test_bad_input(big_out *a)
     CHECK(ec_sim_batch_random(EC_FRAME_NED, &cfg, EC_ORIENT_EULER, 10, NULL, &o) == EC_ERR_NULL);
     CHECK(ec_sim_batch_random(EC_FRAME_NED, NULL, EC_ORIENT_EULER, 10, &rng, &o) == EC_ERR_NULL);
     angles[1] = nan;
-    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, 1, angles, angles + 1, angles + 2, NULL, &o) == EC_ERR_ANGLE);
+    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, angles, angles + 1, angles + 2, 1, NULL, &o) == EC_ERR_ANGLE);
     angles[1] = 2.0e5f;
-    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, 1, angles, angles + 1, angles + 2, NULL, &o) == EC_ERR_ANGLE);
+    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, angles, angles + 1, angles + 2, 1, NULL, &o) == EC_ERR_ANGLE);
     cfg.mag_noise_ut = 1.0f; /* noise needs a generator */
     angles[1] = 0.0f;
-    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, 1, angles, angles + 1, angles + 2, NULL, &o) == EC_ERR_NULL);
+    CHECK(ec_sim_batch_angles(EC_FRAME_NED, &cfg, angles, angles + 1, angles + 2, 1, NULL, &o) == EC_ERR_NULL);
     /* Nothing was written and the generator did not move. */
     {
         unsigned char sentinel[30 * sizeof(float)];

@@ -118,9 +118,9 @@ static void receive(void)
 static void print_raw(const float accel_g[3], const float gyro_dps[3], const float mag_ut[3])
 {
     int16_t counts[9];
-    ec_sensor_counts(1, accel_g, 8192.0f, counts, NULL);
-    ec_sensor_counts(1, gyro_dps, 16.0f, counts + 3, NULL);
-    ec_sensor_counts(1, mag_ut, 10.0f, counts + 6, NULL);
+    ec_sensor_counts(accel_g, 1, 8192.0f, counts, NULL);
+    ec_sensor_counts(gyro_dps, 1, 16.0f, counts + 3, NULL);
+    ec_sensor_counts(mag_ut, 1, 10.0f, counts + 6, NULL);
     Serial.print("Raw:");
     for (int i = 0; i < 9; ++i) {
         if (i) Serial.print(',');

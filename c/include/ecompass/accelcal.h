@@ -96,7 +96,7 @@ ec_status ec_accelcal_fit(ec_magcal_model model, const float *accel, size_t n,
 /** Apply: out = K (r - b) for n samples, g (may alias). A sample that is
  * not finite, or whose K (r - b) overflows float32 (readings near 3e38),
  * gives a non-finite output, which ec_compass_* marks nonfinite. */
-ec_status ec_accelcal_apply(const ec_accelcal_result *cal, const float *accel, size_t n,
+ec_status ec_accelcal_apply(const float *accel, size_t n, const ec_accelcal_result *cal,
                             float *out_g);
 
 /** Name of one reason bit ("too_few_samples", ...), or "unknown". */

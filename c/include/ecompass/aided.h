@@ -103,7 +103,7 @@ ec_status ec_aided_static_adapt(const float *accel, size_t n, uint32_t half_wind
  */
 ec_status ec_aided_dip_figures(const float *accel_g, const float *mag_ut,
                                const uint8_t *is_static, size_t n, const ec_magcal_result *cal,
-                               const float *q, ec_aided_dip *out);
+                               const float q[9], ec_aided_dip *out);
 
 /** The aided fit's result. */
 typedef struct {
@@ -164,7 +164,7 @@ extern const ec_aided_bounds EC_AIDED_BOUNDS_DEFAULT;
  * finite and > 0, contributes nothing (pose sets measure no noise: 0).
  * @p bounds NULL: EC_AIDED_BOUNDS_DEFAULT.
  */
-float ec_aided_dip_bound_deg(const ec_aided_bounds *bounds, float accel_noise, float gravity);
+float ec_aided_dip_bound_deg(float accel_noise, float gravity, const ec_aided_bounds *bounds);
 
 /**
  * The aided acceptance: reasons (EC_MAGCAL_* and EC_AIDED_* bits) why the
@@ -180,7 +180,7 @@ float ec_aided_dip_bound_deg(const ec_aided_bounds *bounds, float accel_noise, f
  *  - EC_AIDED_DIP_SPREAD_INCREASED unless a->dip.dip_std_deg is at most
  *    a->raw_dip.dip_std_deg + max_dip_increase_deg;
  *  - EC_AIDED_DIP_SPREAD_TOO_HIGH unless a->dip.dip_std_deg is at most
- *    ec_aided_dip_bound_deg(bounds, accel_noise, gravity);
+ *    ec_aided_dip_bound_deg(accel_noise, gravity, bounds);
  *  - EC_MAGCAL_FIT_FAILED when a->fit.model is not @p model (no
  *    model-element ellipsoid fitted: the sphere it fell back to).
  * A NaN figure fails its test. @p q: the quality figures of a->fit on the
@@ -189,7 +189,7 @@ float ec_aided_dip_bound_deg(const ec_aided_bounds *bounds, float accel_noise, f
  * @return the reason bits; EC_MAGCAL_FIT_FAILED when a or q is NULL
  */
 /* Stack: <= 272 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-uint32_t ec_aided_reasons(const ec_aided_result *a, int32_t model, const ec_magcal_figures *q,
+uint32_t ec_aided_reasons(int32_t model, const ec_aided_result *a, const ec_magcal_figures *q,
                           size_t n, float accel_noise, float gravity,
                           const ec_magcal_limits *limits, const ec_aided_bounds *bounds);
 

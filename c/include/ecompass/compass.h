@@ -145,8 +145,8 @@ ec_compass_status ec_compass_heading(ec_frame frame, ec_vec3 accel_g, ec_vec3 ma
  *         calibration with NaN or infinity (then nothing is written)
  */
 /* Stack: <= 336 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_compass_batch(ec_frame frame, size_t n, const float *accel_g,
-                           const float *mag_ut, const ec_calibration *cal,
+ec_status ec_compass_batch(ec_frame frame, const float *accel_g, const float *mag_ut,
+                           size_t n, const ec_calibration *cal,
                            const ec_compass_out *out, size_t *n_ok);
 
 /**
@@ -163,7 +163,7 @@ ec_compass_status ec_compass_tilt(ec_frame frame, ec_vec3 accel_g,
  * @return EC_OK, EC_ERR_NULL or EC_ERR_FRAME
  */
 /* Stack: <= 128 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_compass_tilt_batch(ec_frame frame, size_t n, const float *accel_g,
+ec_status ec_compass_tilt_batch(ec_frame frame, const float *accel_g, size_t n,
                                 float *roll_deg, float *pitch_deg, uint8_t *status);
 
 /** Short name of a per-sample status ("ok", "free_fall", ...), never NULL. */

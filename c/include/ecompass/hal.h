@@ -44,11 +44,11 @@ ec_status ec_hal_invert(const ec_hal_map *map, ec_hal_map *inverse);
 
 /** Apply to n int16 triples (counts); negating -32768 saturates to 32767. */
 /* Stack: <= 84 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_hal_apply_i16(const ec_hal_map *map, size_t n, const int16_t *in, int16_t *out);
+ec_status ec_hal_apply_i16(const int16_t *in, size_t n, const ec_hal_map *map, int16_t *out);
 
 /** Apply to n float triples (in and out must not overlap). */
 /* Stack: <= 68 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_hal_apply_f(const ec_hal_map *map, size_t n, const float *in, float *out);
+ec_status ec_hal_apply_f(const float *in, size_t n, const ec_hal_map *map, float *out);
 
 /** The i-th of the 24 proper mappings (i in 0..23), in a fixed order. */
 ec_status ec_hal_proper(int i, ec_hal_map *map);
@@ -134,7 +134,7 @@ ec_status ec_hal_solve(const float readings[6][3], float expected_sign, int has_
  *         identity and the spreads are NaN.
  */
 /* Stack: <= 224 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_hal_detect(size_t n, const float *accel, const float *mag, ec_hal_map *best,
+ec_status ec_hal_detect(const float *accel, const float *mag, size_t n, ec_hal_map *best,
                         float *best_deg, float *second_deg, float *spread_deg);
 
 #ifdef __cplusplus

@@ -228,7 +228,7 @@ int ec_magcal_model_too_simple(float lower_pct, float ten_pct);
  * @return EC_OK, or EC_ERR_NULL (why, or mag_ut with n > 0)
  */
 /* Stack: <= 1200 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_magcal_check_model(const float *mag_ut, size_t n, int32_t model,
+ec_status ec_magcal_check_model(int32_t model, const float *mag_ut, size_t n,
                                 float fit_error_pct, uint32_t *why);
 
 /**
@@ -288,12 +288,12 @@ const char *ec_magcal_reason_str(uint32_t reason_bit);
  * @return EC_OK; EC_ERR_NULL
  */
 /* Stack: <= 128 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_magcal_coverage_map(const ec_magcal_result *fit, const float *mag_ut, size_t n,
+ec_status ec_magcal_coverage_map(const float *mag_ut, size_t n, const ec_magcal_result *fit,
                                  uint32_t occupied[4]);
 
 /** Apply a calibration: bc = W^-1 (b - V) for n samples (may alias). */
 /* Stack: <= 128 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_magcal_apply(const ec_magcal_result *fit, const float *mag_ut, size_t n,
+ec_status ec_magcal_apply(const float *mag_ut, size_t n, const ec_magcal_result *fit,
                           float *calibrated_ut);
 
 #ifdef __cplusplus

@@ -251,8 +251,8 @@ ec_status ec_online_init(ec_online *e, const ec_online_config *cfg, void *storag
  * independently. @return EC_OK, EC_ERR_NULL, or EC_ERR_STORAGE (dst unchanged)
  */
 /* Stack: <= 40 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_online_copy(ec_online *dst, void *storage, size_t storage_bytes,
-                         const ec_online *src);
+ec_status ec_online_copy(ec_online *dst, const ec_online *src, void *storage,
+                         size_t storage_bytes);
 
 /**
  * Offer one magnetometer sample (uT, raw) taken at @p t_s seconds (a

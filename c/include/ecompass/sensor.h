@@ -77,16 +77,16 @@ int ec_sensor_is_ideal(const ec_sensor_model *m);
 /**
  * Apply both models to n samples in place.
  * @param accel_g, mag_ut  [n][3] readings, overwritten with the sensor outputs
- * @param walk   [6] bias-walk state (accel xyz, mag xyz), caller-owned, start at 0
  * @param rng    sensor stream; may be NULL when no sigma is positive
+ * @param walk   [6] bias-walk state (accel xyz, mag xyz), caller-owned, start at 0
  * @param clipped [n] set to 1 where any axis hit its range, else left alone
  *        (so it can be the simulation's saturated flags); may be NULL
  * @return EC_OK; on any error nothing is written and @p rng is unchanged
  */
 /* Stack: <= 224 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_sensor_apply(const ec_sensor_model *accel, const ec_sensor_model *mag,
-                          ec_rng *rng, float *walk, size_t n, float *accel_g,
-                          float *mag_ut, uint8_t *clipped);
+ec_status ec_sensor_apply(float *accel_g, float *mag_ut, size_t n,
+                          const ec_sensor_model *accel, const ec_sensor_model *mag,
+                          ec_rng *rng, float *walk, uint8_t *clipped);
 
 /** Largest counts per unit accepted by ec_sensor_counts (the simulation's bound). */
 #define EC_SENSOR_MAX_SCALE 1.0e9f
@@ -105,7 +105,7 @@ ec_status ec_sensor_apply(const ec_sensor_model *accel, const ec_sensor_model *m
  * @return EC_OK, EC_ERR_NULL or EC_ERR_SCALE (nothing written)
  */
 /* Stack: <= 24 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
-ec_status ec_sensor_counts(size_t n, const float *values, float counts_per_unit,
+ec_status ec_sensor_counts(const float *values, size_t n, float counts_per_unit,
                            int16_t *counts, uint8_t *saturated);
 
 #ifdef __cplusplus

@@ -123,8 +123,8 @@ ec_status ec_sim_check_config(ec_frame frame, const ec_sim_config *config);
  */
 /* Stack: <= 400 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_sim_batch_angles(ec_frame frame, const ec_sim_config *config,
-                              size_t n, const float *roll_deg,
-                              const float *pitch_deg, const float *yaw_deg,
+                              const float *roll_deg, const float *pitch_deg,
+                              const float *yaw_deg, size_t n,
                               ec_sim_rng *rng, const ec_sim_out *out);
 
 /**
