@@ -1,4 +1,4 @@
-"""The heading error that sensor noise alone implies (issue 15, section 5).
+"""The heading error that sensor noise alone implies.
 
 First-order error propagation through the tilt-compensated eCompass, for
 white noise of RMS sigma_a (g, per accelerometer axis) and sigma_m (uT, per

@@ -1,5 +1,5 @@
 """The geomagnetic field by place and date: the World Magnetic Model 2025
-through pygeomag (issue 15, section 4).
+through pygeomag.
 
 pygeomag (MIT, pure Python, no dependencies) carries NOAA's WMM2025
 coefficient file; it is an optional extra (``pip install 'ecompass[geo]'``)

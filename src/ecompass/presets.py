@@ -1,4 +1,4 @@
-"""Datasheet presets for common accelerometers and magnetometers (issue 15, section 2).
+"""Datasheet presets for common accelerometers and magnetometers.
 
 Every figure here was read from the datasheet named with it (title, revision,
 table or section) or, where only a driver gives it, from the driver source

@@ -65,7 +65,7 @@ class Scenario:
     degenerate: int = 0               # ecompass: rows of free fall / no field / NaN appended
     expect: str = "accept"            # calibration: accept, reject or any
     tags: Tuple[str, ...] = field(default_factory=tuple)
-    # Realistic sensors and world (issue 15; docs/validation.md, realistic scenarios)
+    # Realistic sensors and world (docs/validation.md, realistic scenarios)
     preset: Optional[str] = None        # NAME[:RANGE] of both sensors (ecompass presets)
     accel_preset: Optional[str] = None  # NAME[:RANGE], accelerometer only
     mag_preset: Optional[str] = None    # NAME[:RANGE], magnetometer only
@@ -328,8 +328,7 @@ _REALISTIC_BOUNDS = (("max_heading_rms_ratio", 1.5), ("max_heading_rms_deg", 3.0
 
 def realistic_band() -> List[Scenario]:
     """Datasheet presets on handheld and vehicle motion in three places and
-    every frame, one drive with disturbances, and a calibration on the dance
-    (issue 15)."""
+    every frame, one drive with disturbances, and a calibration on the dance."""
     def at(place):
         _, f, i = PLACES[place]
         return dict(field_ut=f, inclination_deg=i, tags=("realistic", place))
