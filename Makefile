@@ -14,7 +14,7 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
 .PHONY: test-m4f test-consumer docs test-stress test-compilers dist test-wheels
-.PHONY: arduino test-arduino
+.PHONY: arduino test-arduino lint
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
@@ -102,6 +102,18 @@ test-python: $(STAMP) test-c
 test-wheels: dist test-c
 	ECOMPASS_C_BUILD=build/host PYTHON=$(PYTHON) $(VPY) scripts/wheels.py test --dist dist
 	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q -m needs_cc
+
+# The linters (docs/testing.md), pinned by the lint extra: ruff's rules and
+# layout on the Python of the tree, mypy --strict on src/ecompass (with its
+# stubs of the C extension), clang-format on the C lines changed since BASE
+# (scripts/check_format.sh; default the merge base with main).
+BASE ?=
+lint: $(STAMP)
+	$(VPY) -m pip install -q --disable-pip-version-check ".[lint]"
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+	scripts/check_format.sh $(BASE)
 
 # Regenerate every example of README.md and docs/*.md from a real run (cog
 # blocks, scripts/docgen.py); tests/python/test_docs.py checks in test-python
