@@ -503,10 +503,9 @@ def _read_log(args: argparse.Namespace, need, optional=(), allow_unknown_units=F
     if text is None:
         text = read_text(args.input)
     options = logs.command_options(args)
-    hal = options.pop("accel_hal"), options.pop("mag_hal")
-    log = logs.read_log(source, text, need=need, optional=optional,
-                        allow_unknown_units=allow_unknown_units, **options)
-    logs.apply_hal(log, *hal)
+    log = options.read(source, text, need=need, optional=optional,
+                       allow_unknown_units=allow_unknown_units)
+    logs.apply_hal(log, options.accel_hal, options.mag_hal)
     if not log.plain_schema and args.command != "inspect":
         _note(args, _one_line(f"ecompass: {log.summary()}"))
     return log

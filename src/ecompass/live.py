@@ -30,7 +30,7 @@ _DIRECTIONS = {(0, 1): "+x", (0, -1): "-x", (1, 1): "+y", (1, -1): "-y", (2, 1):
 
 def _parser(args, source_name, need, optional=(), on_line=None) -> LineParser:
     return LineParser(source_name, need=need, optional=optional, on_line=on_line,
-                      **logs.command_options(args))
+                      options=logs.command_options(args))
 
 
 def stream_heading(args, declination_deg=None, status_names=None) -> int:

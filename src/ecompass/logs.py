@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -563,15 +563,44 @@ def resolve_hal(accel_hal, mag_hal, hal_path: Optional[str]):
     return load_hal(hal_path)
 
 
-def command_options(args) -> Dict[str, object]:
-    """The reader's keywords (``read_log``'s and ``sources.LineParser``'s)
-    from a command's log options: --columns, --accel-unit, --mag-unit,
-    --counts-per-g, --counts-per-ut and the mappings of --accel-hal,
-    --mag-hal or --hal (``accel_hal``, ``mag_hal``)."""
+#: A HAL mapping as --accel-hal/--mag-hal give it ("+y,-x,+z") or as a list of
+#: its three entries (hal solve's JSON); ecompass.hal.parse_map reads both.
+HalSpec = Union[str, Sequence[str]]
+
+
+@dataclass(frozen=True)
+class ReadOptions:
+    """How a command reads its log: the options a user gives beside the
+    file (--columns, --accel-unit, --mag-unit, --counts-per-g,
+    --counts-per-ut) and the HAL mappings applied after reading
+    (--accel-hal, --mag-hal or --hal). ``read`` passes the reader's part to
+    ``read_log``; the mappings are for ``apply_hal`` (or ``LineParser``)."""
+
+    columns: Mapping[str, str] = field(default_factory=dict)
+    accel_unit: Optional[str] = None
+    mag_unit: Optional[str] = None
+    counts_per_g: Optional[float] = None
+    counts_per_ut: Optional[float] = None
+    accel_hal: Optional[HalSpec] = None
+    mag_hal: Optional[HalSpec] = None
+
+    def read(self, source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
+             optional: Sequence[str] = (), allow_unknown_units: bool = False) -> Log:
+        """``read_log`` of ``text`` with these options (the HAL not applied)."""
+        return read_log(source, text, need=need, optional=optional, columns=self.columns,
+                        accel_unit=self.accel_unit, mag_unit=self.mag_unit,
+                        counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
+                        allow_unknown_units=allow_unknown_units)
+
+
+def command_options(args: Any) -> ReadOptions:
+    """A command's log options (an argparse namespace with columns,
+    accel_unit, mag_unit, counts_per_g, counts_per_ut, accel_hal, mag_hal
+    and hal) as the reader takes them."""
     accel_hal, mag_hal = resolve_hal(args.accel_hal, args.mag_hal, args.hal)
-    return dict(columns=parse_columns(args.columns), accel_unit=args.accel_unit,
-                mag_unit=args.mag_unit, counts_per_g=args.counts_per_g,
-                counts_per_ut=args.counts_per_ut, accel_hal=accel_hal, mag_hal=mag_hal)
+    return ReadOptions(columns=parse_columns(args.columns), accel_unit=args.accel_unit,
+                       mag_unit=args.mag_unit, counts_per_g=args.counts_per_g,
+                       counts_per_ut=args.counts_per_ut, accel_hal=accel_hal, mag_hal=mag_hal)
 
 
 def load_hal(path: str) -> Tuple[List[str], List[str]]:

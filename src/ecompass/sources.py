@@ -17,7 +17,7 @@ import os
 import re
 import select
 from dataclasses import dataclass
-from typing import Iterator, List, Mapping, Optional, Sequence
+from typing import Callable, Iterator, List, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -183,16 +183,28 @@ class LineParser:
 
     def __init__(self, source: str, *, need: Sequence[str] = ("accel", "mag"),
                  optional: Sequence[str] = (), columns: Optional[Mapping[str, str]] = None,
-                 accel_unit=None, mag_unit=None, counts_per_g=None, counts_per_ut=None,
-                 accel_hal=None, mag_hal=None, on_line=None, strict: bool = False):
+                 accel_unit: Optional[str] = None, mag_unit: Optional[str] = None,
+                 counts_per_g: Optional[float] = None, counts_per_ut: Optional[float] = None,
+                 accel_hal: Optional[logs.HalSpec] = None, mag_hal: Optional[logs.HalSpec] = None,
+                 options: Optional[logs.ReadOptions] = None,
+                 on_line: Optional[Callable[[str], None]] = None, strict: bool = False):
+        """``options`` (a command's, logs.command_options) or the reader's
+        keywords one by one; not both."""
         self.source = source
         #: a bad CSV row is an error naming its line (as for a whole file), not skipped
         self.strict = strict
         self.on_line = on_line  # sees every complete text line (the Cal1:/Cal2: echo)
-        self.options = dict(need=need, optional=optional, columns=columns or {},
-                            accel_unit=accel_unit, mag_unit=mag_unit,
-                            counts_per_g=counts_per_g, counts_per_ut=counts_per_ut)
-        self.hal = (accel_hal, mag_hal)
+        if options is None:
+            options = logs.ReadOptions(columns=columns or {}, accel_unit=accel_unit,
+                                       mag_unit=mag_unit, counts_per_g=counts_per_g,
+                                       counts_per_ut=counts_per_ut, accel_hal=accel_hal,
+                                       mag_hal=mag_hal)
+        elif (columns, accel_unit, mag_unit, counts_per_g, counts_per_ut, accel_hal,
+              mag_hal) != (None,) * 7:
+            raise TypeError("LineParser: give options or the reader's keywords, not both")
+        self.options = options
+        self.need, self.optional = need, optional
+        self.hal = (options.accel_hal, options.mag_hal)
         self.mode: Optional[str] = None  # "raw" or "csv" once decided
         self.header: Optional[str] = None
         self.header_line: Optional[int] = None
@@ -265,7 +277,7 @@ class LineParser:
         text = "\n".join(([self.header] if self.header is not None else [])
                          + [body for _, body in pending])
         try:
-            log = logs.read_log(self.source, text, **self.options)
+            log = self._read(text)
         except InputError:
             log = None
         if log is None or log.n_rows != len(pending):
@@ -361,7 +373,7 @@ class LineParser:
             self._check_undecided()
             return None
         try:
-            log = logs.read_log(self.source, body, **self.options)
+            log = self._read(body)
         except InputError as exc:
             if self.strict:  # a file's first line is its header: this is the file's error
                 self._first_error = self._with_line_numbers(body, exc)
@@ -377,10 +389,14 @@ class LineParser:
             return None
         return self._sample(log, 0)
 
+    def _read(self, text: str) -> logs.Log:
+        """The log reader on ``text`` with this parser's options."""
+        return self.options.read(self.source, text, need=self.need, optional=self.optional)
+
     def _with_line_numbers(self, body: str, exc: InputError) -> InputError:
         """The log reader's error for ``body`` with the stream's own line number."""
         try:
-            logs.read_log(self.source, "\n" * (self.line_no - 1) + body, **self.options)
+            self._read("\n" * (self.line_no - 1) + body)
         except InputError as numbered:
             return numbered
         return exc
@@ -391,13 +407,13 @@ class LineParser:
             return got[0] if got else None
         text = body if self.header is None else self.header + "\n" + body
         try:
-            log = logs.read_log(self.source, text, **self.options)
+            log = self._read(text)
         except InputError:
             if self.strict:  # again with the stream's own line numbers, for the message
                 h = self.header_line or 0
                 padded = ("\n" * (h - 1) + self.header + "\n" * (self.line_no - h)
                           if self.header is not None else "\n" * (self.line_no - 1)) + body
-                logs.read_log(self.source, padded, **self.options)
+                self._read(padded)
                 raise
             self.n_malformed += 1
             return None
@@ -417,13 +433,13 @@ class LineParser:
                 self.n_malformed += 1
                 continue
             if not self._raw_checked:
-                logs.read_log(self.source, body, **self.options)  # checks the options once
+                self._read(body)  # checks the options once
                 self._raw_checked = True
             rows.append(vals)
             numbers.append(number)
         if not rows:
             return []
-        g, u = logs.raw_scales(self.options["counts_per_g"], self.options["counts_per_ut"])
+        g, u = logs.raw_scales(self.options.counts_per_g, self.options.counts_per_ut)
         accel, mag, saturated = logs.raw_counts(np.array(rows, dtype=np.float64), g, u)
         log = logs.Log(source=self.source, n_rows=len(rows), accel=accel, mag=mag,
                        saturated=saturated, raw_lines=True)

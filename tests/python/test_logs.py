@@ -522,3 +522,32 @@ def test_hal_solve_names_swapped_labels(axis, which, tmp_path, capsys):
             *(f"relabelling {a}_down and {a}_up gives" for a in "xyz"))
     if which != "both":
         assert err.startswith(f"ecompass: error: {which}:")
+
+
+def test_command_options_are_a_typed_record_the_readers_take():
+    """A command's log options are one ReadOptions: the file reader and the
+    line parser read with it as with the same keywords given one by one, and
+    the HAL mappings travel with it (for apply_hal / the parser)."""
+    import argparse
+    import dataclasses
+
+    from ecompass import logs, sources
+
+    args = argparse.Namespace(columns="accel_x=a1,accel_y=a2,accel_z=a3,mag_x=m1,mag_y=m2,mag_z=m3", accel_unit="g",
+                              mag_unit="uT", counts_per_g=None, counts_per_ut=None,
+                              accel_hal="+y,-x,+z", mag_hal=None, hal=None)
+    options = logs.command_options(args)
+    assert isinstance(options, logs.ReadOptions) and dataclasses.is_dataclass(options)
+    assert (options.accel_hal, options.mag_hal) == ("+y,-x,+z", None)
+    text = "a1,a2,a3,m1,m2,m3\n0,0,1,20,0,-40\n0.5,0,0.8,18,3,-41\n"
+    by_options = options.read("<t>", text, need=("accel", "mag"))
+    by_keywords = read_log("<t>", text, need=("accel", "mag"),
+                           columns={"accel_x": "a1", "accel_y": "a2", "accel_z": "a3",
+                                    "mag_x": "m1", "mag_y": "m2", "mag_z": "m3"},
+                           accel_unit="g", mag_unit="uT")
+    np.testing.assert_array_equal(by_options.accel, by_keywords.accel)
+    np.testing.assert_array_equal(by_options.mag, by_keywords.mag)
+    parser = sources.LineParser("<t>", need=("accel", "mag"), options=options)
+    assert parser.hal == ("+y,-x,+z", None)
+    with pytest.raises(TypeError):
+        sources.LineParser("<t>", options=options, accel_unit="g")
