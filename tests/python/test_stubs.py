@@ -71,9 +71,11 @@ def test_the_stub_aliases_are_not_extension_names():
 
 
 def _record_types():
-    return sorted(name for name in _exported()
-                  if isinstance(getattr(_core, name), type)
-                  and issubclass(getattr(_core, name), tuple))
+    return sorted(
+        name
+        for name in _exported()
+        if isinstance(getattr(_core, name), type) and issubclass(getattr(_core, name), tuple)
+    )
 
 
 def test_record_types_are_found():
@@ -95,13 +97,18 @@ def test_the_online_engine_stub_declares_its_methods_and_attributes():
     node = _top_level(_stub_tree())["OnlineEngine"]
     assert isinstance(node, ast.ClassDef)
     # what the type itself defines (method table, getters), object's excluded
-    runtime = {name for name, value in vars(_core.OnlineEngine).items()
-               if inspect.ismethoddescriptor(value) or inspect.isgetsetdescriptor(value)
-               or inspect.isdatadescriptor(value)}
+    runtime = {
+        name
+        for name, value in vars(_core.OnlineEngine).items()
+        if inspect.ismethoddescriptor(value)
+        or inspect.isgetsetdescriptor(value)
+        or inspect.isdatadescriptor(value)
+    }
     runtime -= {"__new__", "__init__", "__dealloc__"}
     declared = set(_members(node)) - {"__init__"}
-    assert runtime == declared, (f"missing: {sorted(runtime - declared)}, "
-                                 f"extra: {sorted(declared - runtime)}")
+    assert runtime == declared, (
+        f"missing: {sorted(runtime - declared)}, extra: {sorted(declared - runtime)}"
+    )
 
 
 def test_the_module_functions_are_positional_in_the_stub():
