@@ -196,7 +196,7 @@ def _readme_install_hints():
 
 def test_the_readme_names_every_extra_a_user_installs():
     meta = tomllib_loads((ROOT / "pyproject.toml").read_text())
-    user_extras = set(meta["project"]["optional-dependencies"]) - {"test", "bench", "dist"}
+    user_extras = set(meta["project"]["optional-dependencies"]) - {"test", "bench", "dist", "lint"}
     hints = _readme_install_hints()
     assert set(hints) == user_extras == {"live", "geo", "report"}
     for extra, hint in hints.items():
