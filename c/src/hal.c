@@ -281,3 +281,17 @@ ec_status ec_hal_detect(size_t n, const float *accel, const float *mag, ec_hal_m
     *second_deg = lo2;
     return EC_OK;
 }
+
+const char *ec_hal_pose_str(ec_hal_pose pose)
+{
+    switch (pose) {
+    case EC_HAL_POSE_NONE: return "none";
+    case EC_HAL_X_DOWN: return "x_down";
+    case EC_HAL_X_UP: return "x_up";
+    case EC_HAL_Y_DOWN: return "y_down";
+    case EC_HAL_Y_UP: return "y_up";
+    case EC_HAL_Z_DOWN: return "z_down";
+    case EC_HAL_Z_UP: return "z_up";
+    }
+    return "unknown";
+}

@@ -334,3 +334,15 @@ ec_status ec_motion_trajectory(ec_motion_kind kind, ec_frame frame, uint32_t n, 
     }
     return EC_OK;
 }
+
+const char *ec_motion_kind_str(ec_motion_kind kind)
+{
+    switch (kind) {
+    case EC_MOTION_STATIC: return "static";
+    case EC_MOTION_SIX_POSE: return "six-pose";
+    case EC_MOTION_DANCE: return "calibration-dance";
+    case EC_MOTION_HANDHELD: return "handheld";
+    case EC_MOTION_VEHICLE: return "vehicle";
+    }
+    return "unknown";
+}

@@ -714,3 +714,14 @@ ec_status ec_online_get_state(const ec_online *e, ec_online_state *state)
     state->calibration_time_s = e->cal_time_s;
     return EC_OK;
 }
+
+const char *ec_online_event_str(ec_online_event event)
+{
+    switch (event) {
+    case EC_ONLINE_NONE: return "none";
+    case EC_ONLINE_ACCEPTED: return "accepted";
+    case EC_ONLINE_REJECTED: return "rejected";
+    case EC_ONLINE_RESET: return "reset";
+    }
+    return "unknown";
+}

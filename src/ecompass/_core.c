@@ -14,6 +14,8 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <float.h>
+#include <math.h>
 #include <stdarg.h>
 #include <string.h>
 
@@ -25,8 +27,6 @@
 #include "ecompass/motion.h"
 #include "ecompass/sensor.h"
 #include "ecompass/sim.h"
-
-#define N_PARAMS 18 /* B, delta, V[3], W[9], counts/g, counts/uT, sigma_a, sigma_m */
 
 typedef struct {
     Py_buffer views[16];
@@ -69,6 +69,152 @@ static Py_ssize_t items_of(PyObject *obj, Py_ssize_t per)
     n = v.itemsize ? v.len / v.itemsize / per : 0;
     PyBuffer_Release(&v);
     return n;
+}
+
+/* ---- named input records ----
+ *
+ * A configuration crosses as a record read by field name: a dict keyed by
+ * the C struct's field names (what the Python layer builds), or any object
+ * with those attributes (a Fit given back). Every field must be given; a
+ * dict key that is no field is refused, so a misspelt name cannot fall back
+ * to a default silently. A matrix is its 9 floats, row-major. The defaults
+ * are the C initialisers, exported as dicts of the same shape
+ * (SIM_CONFIG_DEFAULT, SENSOR_IDEAL, ONLINE_CONFIG_DEFAULT). */
+
+/* A double as float32 with the rounding NumPy's astype uses: beyond the
+ * float32 range becomes +-inf (a cast there is undefined), NaN stays NaN. */
+static float to_f32(double x)
+{
+    if (x > (double)FLT_MAX || x < -(double)FLT_MAX) {
+        /* round to nearest, ties to even: from FLT_MAX + half its ulp on, inf */
+        const double edge = (double)FLT_MAX + ldexp(1.0, FLT_MAX_EXP - FLT_MANT_DIG - 1);
+        if (x >= edge) return INFINITY;
+        if (x <= -edge) return -INFINITY;
+        return x > 0 ? FLT_MAX : -FLT_MAX;
+    }
+    return (float)x;
+}
+
+/* rec's field `field` (new reference), NULL with ValueError if absent. */
+PyObject *ecompass_record_field(PyObject *rec, const char *what, const char *field)
+{
+    PyObject *v;
+    if (PyDict_Check(rec)) {
+        v = PyDict_GetItemString(rec, field); /* borrowed */
+        Py_XINCREF(v);
+    } else {
+        v = PyObject_GetAttrString(rec, field);
+        if (!v && PyErr_ExceptionMatches(PyExc_AttributeError)) PyErr_Clear();
+    }
+    if (!v && !PyErr_Occurred())
+        PyErr_Format(PyExc_ValueError, "%s: missing field '%s'", what, field);
+    return v;
+}
+
+/* A dict record may hold only the fields named in `fields` (NULL-terminated);
+ * 0, or -1 with ValueError naming the first other key. */
+int ecompass_record_keys(PyObject *rec, const char *what, const char *const *fields)
+{
+    PyObject *key, *value;
+    Py_ssize_t pos = 0;
+    if (!PyDict_Check(rec)) return 0; /* attributes: only the fields are read */
+    while (PyDict_Next(rec, &pos, &key, &value)) {
+        const char *const *f;
+        int known = 0;
+        for (f = fields; *f && !known; ++f) {
+            PyObject *name = PyUnicode_FromString(*f);
+            if (!name) return -1;
+            known = PyObject_RichCompareBool(key, name, Py_EQ);
+            Py_DECREF(name);
+            if (known < 0) return -1;
+        }
+        if (!known) {
+            PyErr_Format(PyExc_ValueError, "%s: unknown field %R", what, key);
+            return -1;
+        }
+    }
+    (void)value;
+    return 0;
+}
+
+/* rec.field as `count` float32 values: a real number for 1, a flat
+ * sequence of `count` real numbers otherwise. */
+static int record_floats(PyObject *rec, const char *what, const char *field, Py_ssize_t count,
+                         float *out)
+{
+    PyObject *v = ecompass_record_field(rec, what, field);
+    Py_ssize_t i;
+    int ok = 1;
+    if (!v) return -1;
+    if (count == 1) {
+        double x = PyFloat_AsDouble(v);
+        ok = !(x == -1.0 && PyErr_Occurred());
+        if (ok) out[0] = to_f32(x);
+    } else if (!PySequence_Check(v) || PySequence_Size(v) != count) {
+        if (!PyErr_Occurred() || PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_ValueError, "%s: %s must be %zd numbers", what, field, count);
+        }
+        ok = 0;
+    } else {
+        for (i = 0; i < count && ok; ++i) {
+            PyObject *item = PySequence_GetItem(v, i);
+            double x = item ? PyFloat_AsDouble(item) : -1.0;
+            Py_XDECREF(item);
+            ok = !(x == -1.0 && PyErr_Occurred());
+            if (ok) out[i] = to_f32(x);
+        }
+    }
+    if (!ok && PyErr_ExceptionMatches(PyExc_TypeError)) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: %s must be real numbers", what, field);
+    }
+    Py_DECREF(v);
+    return ok ? 0 : -1;
+}
+
+static int record_vec3(PyObject *rec, const char *what, const char *field, ec_vec3 *out)
+{
+    float v[3];
+    if (record_floats(rec, what, field, 3, v) != 0) return -1;
+    out->x = v[0], out->y = v[1], out->z = v[2];
+    return 0;
+}
+
+static int record_mat3(PyObject *rec, const char *what, const char *field, ec_mat3 *out)
+{
+    float v[9];
+    int i;
+    if (record_floats(rec, what, field, 9, v) != 0) return -1;
+    for (i = 0; i < 9; ++i) out->m[i / 3][i % 3] = v[i];
+    return 0;
+}
+
+/* A dict of float fields for the exported defaults: name then value. */
+static int dict_set_float(PyObject *d, const char *name, float x)
+{
+    PyObject *v = PyFloat_FromDouble((double)x);
+    int r = v ? PyDict_SetItemString(d, name, v) : -1;
+    Py_XDECREF(v);
+    return r;
+}
+
+static int dict_set_floats(PyObject *d, const char *name, const float *x, int count)
+{
+    PyObject *t = PyTuple_New(count);
+    int i, r;
+    if (!t) return -1;
+    for (i = 0; i < count; ++i) {
+        PyObject *v = PyFloat_FromDouble((double)x[i]);
+        if (!v) {
+            Py_DECREF(t);
+            return -1;
+        }
+        PyTuple_SetItem(t, i, v); /* steals v */
+    }
+    r = PyDict_SetItemString(d, name, t);
+    Py_DECREF(t);
+    return r;
 }
 
 /* ---- named records ---- */
@@ -177,22 +323,41 @@ static PyObject *record(int k, const char *fmt, ...)
     return r;
 }
 
-static int unpack_config(buffer_set *bs, PyObject *params, ec_sim_config *c)
+static const char *const sim_config_fields[] = {
+    "field_ut", "inclination_deg", "hard_iron_ut", "soft_iron", "counts_per_g",
+    "counts_per_ut", "accel_noise_g", "mag_noise_ut", NULL};
+
+/* An ec_sim_config from its record (SIM_CONFIG_DEFAULT's fields). */
+static int unpack_config(PyObject *rec, ec_sim_config *c)
 {
-    const float *p = acquire(bs, params, 'f', N_PARAMS, 0, "params");
-    int i;
-    if (!p) return -1;
-    c->field_ut = p[0];
-    c->inclination_deg = p[1];
-    c->hard_iron_ut.x = p[2];
-    c->hard_iron_ut.y = p[3];
-    c->hard_iron_ut.z = p[4];
-    for (i = 0; i < 9; ++i) c->soft_iron.m[i / 3][i % 3] = p[5 + i];
-    c->counts_per_g = p[14];
-    c->counts_per_ut = p[15];
-    c->accel_noise_g = p[16];
-    c->mag_noise_ut = p[17];
+    const char *what = "sim config";
+    if (ecompass_record_keys(rec, what, sim_config_fields) != 0 ||
+        record_floats(rec, what, "field_ut", 1, &c->field_ut) != 0 ||
+        record_floats(rec, what, "inclination_deg", 1, &c->inclination_deg) != 0 ||
+        record_vec3(rec, what, "hard_iron_ut", &c->hard_iron_ut) != 0 ||
+        record_mat3(rec, what, "soft_iron", &c->soft_iron) != 0 ||
+        record_floats(rec, what, "counts_per_g", 1, &c->counts_per_g) != 0 ||
+        record_floats(rec, what, "counts_per_ut", 1, &c->counts_per_ut) != 0 ||
+        record_floats(rec, what, "accel_noise_g", 1, &c->accel_noise_g) != 0 ||
+        record_floats(rec, what, "mag_noise_ut", 1, &c->mag_noise_ut) != 0)
+        return -1;
     return 0;
+}
+
+static PyObject *sim_config_dict(const ec_sim_config *c)
+{
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    if (dict_set_float(d, "field_ut", c->field_ut) != 0 ||
+        dict_set_float(d, "inclination_deg", c->inclination_deg) != 0 ||
+        dict_set_floats(d, "hard_iron_ut", &c->hard_iron_ut.x, 3) != 0 ||
+        dict_set_floats(d, "soft_iron", &c->soft_iron.m[0][0], 9) != 0 ||
+        dict_set_float(d, "counts_per_g", c->counts_per_g) != 0 ||
+        dict_set_float(d, "counts_per_ut", c->counts_per_ut) != 0 ||
+        dict_set_float(d, "accel_noise_g", c->accel_noise_g) != 0 ||
+        dict_set_float(d, "mag_noise_ut", c->mag_noise_ut) != 0)
+        Py_CLEAR(d);
+    return d;
 }
 
 /* The nine output arrays, in ec_sim_out order, each for n samples. */
@@ -221,22 +386,37 @@ static int unpack_rng(buffer_set *bs, PyObject *obj, ec_sim_rng **rng)
     return *rng ? 0 : -1;
 }
 
-/* A sensor model from 19 floats: bias[3], scale_error[3], misalignment[9]
- * row-major, noise_rms, bias_walk, lsb, range (ecompass.simulation.SensorModel). */
-#define N_SENSOR_PARAMS 19
-static int unpack_sensor(buffer_set *bs, PyObject *obj, ec_sensor_model *m)
+static const char *const sensor_fields[] = {"bias", "scale_error", "misalignment", "noise_rms",
+                                            "bias_walk", "lsb", "range", NULL};
+
+/* An ec_sensor_model from its record (SENSOR_IDEAL's fields). */
+static int unpack_sensor(PyObject *rec, ec_sensor_model *m)
 {
-    const float *p = acquire(bs, obj, 'f', N_SENSOR_PARAMS, 0, "sensor params");
-    int i;
-    if (!p) return -1;
-    m->bias.x = p[0], m->bias.y = p[1], m->bias.z = p[2];
-    m->scale_error.x = p[3], m->scale_error.y = p[4], m->scale_error.z = p[5];
-    for (i = 0; i < 9; ++i) m->misalignment.m[i / 3][i % 3] = p[6 + i];
-    m->noise_rms = p[15];
-    m->bias_walk = p[16];
-    m->lsb = p[17];
-    m->range = p[18];
+    const char *what = "sensor model";
+    if (ecompass_record_keys(rec, what, sensor_fields) != 0 ||
+        record_vec3(rec, what, "bias", &m->bias) != 0 ||
+        record_vec3(rec, what, "scale_error", &m->scale_error) != 0 ||
+        record_mat3(rec, what, "misalignment", &m->misalignment) != 0 ||
+        record_floats(rec, what, "noise_rms", 1, &m->noise_rms) != 0 ||
+        record_floats(rec, what, "bias_walk", 1, &m->bias_walk) != 0 ||
+        record_floats(rec, what, "lsb", 1, &m->lsb) != 0 ||
+        record_floats(rec, what, "range", 1, &m->range) != 0)
+        return -1;
     return 0;
+}
+
+static PyObject *sensor_dict(const ec_sensor_model *m)
+{
+    PyObject *d = PyDict_New();
+    if (!d) return NULL;
+    if (dict_set_floats(d, "bias", &m->bias.x, 3) != 0 ||
+        dict_set_floats(d, "scale_error", &m->scale_error.x, 3) != 0 ||
+        dict_set_floats(d, "misalignment", &m->misalignment.m[0][0], 9) != 0 ||
+        dict_set_float(d, "noise_rms", m->noise_rms) != 0 ||
+        dict_set_float(d, "bias_walk", m->bias_walk) != 0 ||
+        dict_set_float(d, "lsb", m->lsb) != 0 || dict_set_float(d, "range", m->range) != 0)
+        Py_CLEAR(d);
+    return d;
 }
 
 /* sensor_seed(seed, state[4 uint32]) */
@@ -257,21 +437,16 @@ static PyObject *py_sensor_seed(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-/* sensor_check(params) -> status */
+/* sensor_check(model) -> status */
 static PyObject *py_sensor_check(PyObject *self, PyObject *args)
 {
     PyObject *params;
-    buffer_set bs = {0};
     ec_sensor_model m;
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "O", &params)) return NULL;
-    if (unpack_sensor(&bs, params, &m) != 0) {
-        release_all(&bs);
-        return NULL;
-    }
+    if (unpack_sensor(params, &m) != 0) return NULL;
     st = ec_sensor_check(&m);
-    release_all(&bs);
     return PyLong_FromLong((long)st);
 }
 
@@ -291,7 +466,7 @@ static PyObject *py_sensor_apply(PyObject *self, PyObject *args)
                           &clip_obj))
         return NULL;
     if ((n = items_of(clip_obj, 1)) < 0) return NULL;
-    if (unpack_sensor(&bs, pa, &a) != 0 || unpack_sensor(&bs, pm, &m) != 0 ||
+    if (unpack_sensor(pa, &a) != 0 || unpack_sensor(pm, &m) != 0 ||
         (state != Py_None && !(rng = acquire(&bs, state, 'I', 4, 1, "sensor state"))) ||
         !(walk = acquire(&bs, walk_obj, 'f', 6, 1, "walk")) ||
         !(acc = acquire(&bs, acc_obj, 'f', 3 * n, 1, "accel")) ||
@@ -370,22 +545,17 @@ static PyObject *py_motion_trajectory(PyObject *self, PyObject *args)
     return PyLong_FromLong((long)st);
 }
 
-/* check_config(frame, params) -> status */
+/* check_config(frame, config) -> status */
 static PyObject *py_check_config(PyObject *self, PyObject *args)
 {
     int frame;
     PyObject *params;
-    buffer_set bs = {0};
     ec_sim_config c;
     ec_status st;
     (void)self;
     if (!PyArg_ParseTuple(args, "iO", &frame, &params)) return NULL;
-    if (unpack_config(&bs, params, &c) != 0) {
-        release_all(&bs);
-        return NULL;
-    }
+    if (unpack_config(params, &c) != 0) return NULL;
     st = ec_sim_check_config((ec_frame)frame, &c);
-    release_all(&bs);
     return PyLong_FromLong((long)st);
 }
 
@@ -408,7 +578,7 @@ static PyObject *py_rng_seed(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
-/* sim_random(frame, mode, n, state, params, 9 outputs) -> status */
+/* sim_random(frame, mode, n, state, config, 9 outputs) -> status */
 static PyObject *py_sim_random(PyObject *self, PyObject *args)
 {
     int frame, mode;
@@ -428,7 +598,7 @@ static PyObject *py_sim_random(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "n must be >= 0");
         return NULL;
     }
-    if (unpack_config(&bs, params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
+    if (unpack_config(params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
         unpack_out(&bs, outs, n, &o) != 0) {
         release_all(&bs);
         return NULL;
@@ -440,7 +610,7 @@ static PyObject *py_sim_random(PyObject *self, PyObject *args)
     return PyLong_FromLong((long)st);
 }
 
-/* sim_angles(frame, state|None, params, roll, pitch, yaw, 9 outputs) -> status */
+/* sim_angles(frame, state|None, config, roll, pitch, yaw, 9 outputs) -> status */
 static PyObject *py_sim_angles(PyObject *self, PyObject *args)
 {
     int frame;
@@ -458,7 +628,7 @@ static PyObject *py_sim_angles(PyObject *self, PyObject *args)
                           &outs[4], &outs[5], &outs[6], &outs[7], &outs[8]))
         return NULL;
     if ((n = items_of(in[0], 1)) < 0) return NULL;
-    if (unpack_config(&bs, params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
+    if (unpack_config(params, &c) != 0 || unpack_rng(&bs, state, &rng) != 0 ||
         !(roll = acquire(&bs, in[0], 'f', n, 0, "roll_deg")) ||
         !(pitch = acquire(&bs, in[1], 'f', n, 0, "pitch_deg")) ||
         !(yaw = acquire(&bs, in[2], 'f', n, 0, "yaw_deg")) ||
@@ -474,22 +644,34 @@ static PyObject *py_sim_angles(PyObject *self, PyObject *args)
 }
 
 
-/* compass_batch(frame, accel, mag, cal|None, roll, pitch, yaw, heading, incl,
- * field, rotation, quaternion, status) -> CompassBatch. cal is 12 floats:
- * V[3] then W^-1 row-major. */
-/* The 12 calibration floats (V, W^-1 row-major) or None; 0 on a bad buffer. */
-static int compass_cal_arg(buffer_set *bs, PyObject *cal_o, ec_calibration *cal,
-                           ec_calibration **calp)
+static const char *const calibration_fields[] = {"hard_iron_ut", "inv_soft_iron", NULL};
+
+/* V and W^-1 from a calibration record (hard_iron_ut, inv_soft_iron). */
+static int unpack_calibration(PyObject *rec, ec_vec3 *v, ec_mat3 *w)
 {
-    const float *c;
-    int i;
+    const char *what = "calibration";
+    if (ecompass_record_keys(rec, what, calibration_fields) != 0 ||
+        record_vec3(rec, what, "hard_iron_ut", v) != 0 ||
+        record_mat3(rec, what, "inv_soft_iron", w) != 0)
+        return -1;
+    return 0;
+}
+
+/* A calibration record as an ec_magcal_result (the other fields zero). */
+static int cal_from_record(PyObject *o, ec_magcal_result *c)
+{
+    memset(c, 0, sizeof *c);
+    return unpack_calibration(o, &c->hard_iron_ut, &c->inv_soft_iron);
+}
+
+/* compass_batch(frame, accel, mag, cal|None, roll, pitch, yaw, heading, incl,
+ * field, rotation, quaternion, status) -> CompassBatch. */
+/* A calibration record or None; 0 on a bad record. */
+static int compass_cal_arg(PyObject *cal_o, ec_calibration *cal, ec_calibration **calp)
+{
     *calp = NULL;
     if (cal_o == Py_None) return 1;
-    if (!(c = acquire(bs, cal_o, 'f', 12, 0, "calibration"))) return 0;
-    cal->hard_iron_ut.x = c[0];
-    cal->hard_iron_ut.y = c[1];
-    cal->hard_iron_ut.z = c[2];
-    for (i = 0; i < 9; ++i) cal->inv_soft_iron.m[i / 3][i % 3] = c[3 + i];
+    if (unpack_calibration(cal_o, &cal->hard_iron_ut, &cal->inv_soft_iron) != 0) return 0;
     *calp = cal;
     return 1;
 }
@@ -512,7 +694,7 @@ static PyObject *py_compass_heading(PyObject *self, PyObject *args)
         !(mag = acquire(&bs, mag_o, 'f', 3 * n, 0, "mag")) ||
         !(head = acquire(&bs, head_o, 'f', n, 1, "heading_deg")) ||
         !(sts = acquire(&bs, st_o, 'B', n, 1, "status")) ||
-        !compass_cal_arg(&bs, cal_o, &cal, &calp)) {
+        !compass_cal_arg(cal_o, &cal, &calp)) {
         release_all(&bs);
         return NULL;
     }
@@ -558,7 +740,7 @@ static PyObject *py_compass_batch(PyObject *self, PyObject *args)
         release_all(&bs);
         return NULL;
     }
-    if (!compass_cal_arg(&bs, cal_o, &cal, &calp)) {
+    if (!compass_cal_arg(cal_o, &cal, &calp)) {
         release_all(&bs);
         return NULL;
     }
@@ -691,14 +873,37 @@ static PyObject *py_static_adapt(PyObject *self, PyObject *args)
                   (unsigned long)info.half_window, (unsigned long)info.n_static);
 }
 
-static int cal_from_params(buffer_set *bs, PyObject *o, ec_magcal_result *c);
+static const char *const fit_fields[] = {"model", "hard_iron_ut", "inv_soft_iron", "field_ut",
+                                         "fitted_field_ut", "fit_error_pct", "refined", NULL};
 
-/* magcal_quality(mag, model, V + W^-1 (12), B, fitted B) -> Quality */
+/* An ec_magcal_result from a Fit record (or a dict of its fields): the
+ * quality figures read model, V, W^-1, B and the fitted B. */
+static int fit_from_record(PyObject *rec, ec_magcal_result *f)
+{
+    const char *what = "fit";
+    PyObject *model;
+    long k;
+    memset(f, 0, sizeof *f);
+    if (ecompass_record_keys(rec, what, fit_fields) != 0 ||
+        !(model = ecompass_record_field(rec, what, "model")))
+        return -1;
+    k = PyLong_AsLong(model);
+    Py_DECREF(model);
+    if (k == -1 && PyErr_Occurred()) return -1;
+    f->model = (int32_t)(k < INT32_MIN || k > INT32_MAX ? 0 : k); /* 0: refused as a model */
+    if (record_vec3(rec, what, "hard_iron_ut", &f->hard_iron_ut) != 0 ||
+        record_mat3(rec, what, "inv_soft_iron", &f->inv_soft_iron) != 0 ||
+        record_floats(rec, what, "field_ut", 1, &f->field_ut) != 0 ||
+        record_floats(rec, what, "fitted_field_ut", 1, &f->fitted_field_ut) != 0)
+        return -1;
+    return 0;
+}
+
+/* magcal_quality(mag, fit) -> Quality: the figures and reasons of a Fit on mag */
 static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
 {
     PyObject *m_o, *cal_o;
     int model;
-    float b, bf;
     buffer_set bs = {0};
     Py_ssize_t n;
     const float *m;
@@ -707,13 +912,13 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     uint32_t why = 0u;
     ec_status st;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OiOff", &m_o, &model, &cal_o, &b, &bf)) return NULL;
+    if (!PyArg_ParseTuple(args, "OO", &m_o, &cal_o)) return NULL;
     if ((n = items_of(m_o, 3)) < 0) return NULL;
-    if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || cal_from_params(&bs, cal_o, &fit) != 0) {
+    if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || fit_from_record(cal_o, &fit) != 0) {
         release_all(&bs);
         return NULL;
     }
-    fit.model = model, fit.field_ut = b, fit.fitted_field_ut = bf;
+    model = (int)fit.model;
     memset(&q, 0, sizeof q);
     st = ec_magcal_quality(m, (size_t)n, &fit, &q);
     if (st == EC_OK) why = ec_magcal_reasons(&fit, &q, (size_t)n, NULL);
@@ -722,7 +927,7 @@ static PyObject *py_magcal_quality(PyObject *self, PyObject *args)
     return record(R_QUALITY, "(iNk)", (int)st, figures_tuple(&q), (unsigned long)why);
 }
 
-/* coverage_map(mag, cal(12)|None) -> (status, 4 words): the coverage
+/* coverage_map(mag, calibration|None) -> (status, 4 words): the coverage
  * regions reached, bit r % 32 of word r / 32 (ec_magcal_coverage_map) */
 static PyObject *py_coverage_map(PyObject *self, PyObject *args)
 {
@@ -737,7 +942,7 @@ static PyObject *py_coverage_map(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OO", &m_o, &cal_o)) return NULL;
     if ((n = items_of(m_o, 3)) < 0) return NULL;
     if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) ||
-        (cal_o != Py_None && cal_from_params(&bs, cal_o, &fit) != 0)) {
+        (cal_o != Py_None && cal_from_record(cal_o, &fit) != 0)) {
         release_all(&bs);
         return NULL;
     }
@@ -969,18 +1174,8 @@ static PyObject *py_hal_detect(PyObject *self, PyObject *args)
 
 /* ---- accelerometer-aided calibration ---- */
 
-static int cal_from_params(buffer_set *bs, PyObject *o, ec_magcal_result *c)
-{
-    const float *p = acquire(bs, o, 'f', 12, 0, "calibration");
-    int i;
-    if (!p) return -1;
-    memset(c, 0, sizeof *c);
-    c->hard_iron_ut.x = p[0], c->hard_iron_ut.y = p[1], c->hard_iron_ut.z = p[2];
-    for (i = 0; i < 9; ++i) c->inv_soft_iron.m[i / 3][i % 3] = p[3 + i];
-    return 0;
-}
 
-/* dip_figures(accel, mag, static|None, cal(12)|None, q(9)|None) -> DipFigures */
+/* dip_figures(accel, mag, static|None, calibration|None, q(9)|None) -> DipFigures */
 static PyObject *py_dip_figures(PyObject *self, PyObject *args)
 {
     PyObject *a_o, *m_o, *s_o, *c_o, *q_o;
@@ -996,7 +1191,7 @@ static PyObject *py_dip_figures(PyObject *self, PyObject *args)
     if ((n = items_of(a_o, 3)) < 0) return NULL;
     if (!(a = acquire(&bs, a_o, 'f', 3 * n, 0, "accel")) || !(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) ||
         (s_o != Py_None && !(stat = acquire(&bs, s_o, 'B', n, 0, "static"))) ||
-        (c_o != Py_None && cal_from_params(&bs, c_o, &cal) != 0) ||
+        (c_o != Py_None && cal_from_record(c_o, &cal) != 0) ||
         (q_o != Py_None && !(q = acquire(&bs, q_o, 'f', 9, 0, "rotation")))) {
         release_all(&bs);
         return NULL;
@@ -1076,16 +1271,16 @@ static PyObject *py_status_str(PyObject *self, PyObject *args)
 }
 
 static PyMethodDef methods[] = {
-    {"check_config", py_check_config, METH_VARARGS, "check_config(frame, params) -> status"},
+    {"check_config", py_check_config, METH_VARARGS, "check_config(frame, config) -> status"},
     {"rng_seed", py_rng_seed, METH_VARARGS, "rng_seed(seed, state): seed the 8-word state"},
-    {"sim_random", py_sim_random, METH_VARARGS, "sim_random(frame, mode, n, state, params, *outs) -> status"},
-    {"sim_angles", py_sim_angles, METH_VARARGS, "sim_angles(frame, state, params, roll, pitch, yaw, *outs) -> status"},
+    {"sim_random", py_sim_random, METH_VARARGS, "sim_random(frame, mode, n, state, config, *outs) -> status"},
+    {"sim_angles", py_sim_angles, METH_VARARGS, "sim_angles(frame, state, config, roll, pitch, yaw, *outs) -> status"},
     {"compass_batch", py_compass_batch, METH_VARARGS, "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
     {"compass_heading", py_compass_heading, METH_VARARGS, "compass_heading(frame, accel, mag, cal, heading, status)"},
     {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
     {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
     {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
-    {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, model, cal, B, fitted B) -> tuple"},
+    {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, fit) -> Quality"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
     {"coverage_map", py_coverage_map, METH_VARARGS, "coverage_map(mag, cal|None) -> (status, words)"},
     {"aided_reason_str", py_aided_reason_str, METH_VARARGS, "aided_reason_str(bit) -> str"},
@@ -1110,6 +1305,27 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "ecompass._core",
                                     "C kernels of ecompass (internal).", -1, methods,
                                     NULL, NULL, NULL, NULL};
+
+/* m.attr = the tuple of `count` names. */
+int ecompass_add_names(PyObject *m, const char *attr, const char *const *names, int count)
+{
+    PyObject *t = PyTuple_New(count);
+    int k;
+    if (!t) return -1;
+    for (k = 0; k < count; ++k) {
+        PyObject *s = PyUnicode_FromString(names[k]);
+        if (!s) {
+            Py_DECREF(t);
+            return -1;
+        }
+        PyTuple_SetItem(t, k, s); /* steals s */
+    }
+    if (PyModule_AddObject(m, attr, t) < 0) {
+        Py_DECREF(t);
+        return -1;
+    }
+    return 0;
+}
 
 /* The C constants, under their C names. */
 static int add_constants(PyObject *m)
@@ -1172,15 +1388,27 @@ static int add_constants(PyObject *m)
     if (PyModule_AddObject(m, "AIDED_MAX_DIP_STD_DEG",
                            PyFloat_FromDouble((double)EC_AIDED_BOUNDS_DEFAULT.max_dip_std_deg)) < 0)
         return -1;
+    /* motion kinds */
+    INT_CONST(EC_MOTION_STATIC); INT_CONST(EC_MOTION_SIX_POSE); INT_CONST(EC_MOTION_DANCE);
+    INT_CONST(EC_MOTION_HANDHELD); INT_CONST(EC_MOTION_VEHICLE); INT_CONST(EC_MOTION_KIND_COUNT);
+    INT_CONST(EC_HAL_POSE_COUNT);
 #undef INT_CONST
 #undef FLOAT_CONST
-    /* The params vector of check_config / sim_*: (name, floats) in the order
-     * unpack_config reads it. */
-    return PyModule_AddObject(
-        m, "SIM_PARAMS",
-        Py_BuildValue("((si)(si)(si)(si)(si)(si)(si)(si))", "field_ut", 1, "inclination_deg", 1,
-                      "hard_iron_ut", 3, "soft_iron", 9, "counts_per_g", 1, "counts_per_ut", 1,
-                      "accel_noise_g", 1, "mag_noise_ut", 1));
+    /* name tables, indexed by code: the Python layer keeps no ordered copy */
+    {
+        const char *kinds[EC_MOTION_KIND_COUNT], *poses[EC_HAL_POSE_COUNT];
+        int k;
+        for (k = 0; k < EC_MOTION_KIND_COUNT; ++k) kinds[k] = ec_motion_kind_str((ec_motion_kind)k);
+        for (k = 0; k < EC_HAL_POSE_COUNT; ++k) poses[k] = ec_hal_pose_str((ec_hal_pose)k);
+        if (ecompass_add_names(m, "MOTION_KINDS", kinds, EC_MOTION_KIND_COUNT) < 0 ||
+            ecompass_add_names(m, "HAL_POSES", poses, EC_HAL_POSE_COUNT) < 0)
+            return -1;
+    }
+    /* the defaults of the input records */
+    if (PyModule_AddObject(m, "SIM_CONFIG_DEFAULT", sim_config_dict(&EC_SIM_CONFIG_DEFAULT)) < 0 ||
+        PyModule_AddObject(m, "SENSOR_IDEAL", sensor_dict(&EC_SENSOR_IDEAL)) < 0)
+        return -1;
+    return 0;
 }
 
 /* The online engine's type lives in _online.c. */

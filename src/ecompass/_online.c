@@ -17,6 +17,7 @@
 #include <pythread.h>
 #include <float.h>
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "ecompass/online.h"
@@ -158,51 +159,149 @@ static int float_arg(PyObject *v, const char *name, float *out)
     return 0;
 }
 
-/* OnlineEngine(capacity, slice_samples, min_samples[0], [1], [2], change_window,
- *              fit_interval, min_distance_ut, age_pct_per_day, update_rate_hz,
- *              change_misfit_pct[, static_tol_g, static_max_std_g, max_dip_std_deg]):
- * each is ec_online_config's field (the last three default to its defaults). */
+/* The configuration record: ec_online_config's settable fields by name
+ * (aided.max_dip_std_deg as max_dip_std_deg); ONLINE_CONFIG_DEFAULT is
+ * EC_ONLINE_CONFIG_DEFAULT in this shape. */
+enum { ONLINE_U16, ONLINE_U32, ONLINE_F32 };
+typedef struct {
+    const char *name;
+    int kind;
+    int count; /* min_samples: 3, named min_samples[k] in messages */
+    size_t offset;
+} online_field;
+
+static const online_field online_fields[] = {
+    {"capacity", ONLINE_U16, 1, offsetof(ec_online_config, capacity)},
+    {"slice_samples", ONLINE_U16, 1, offsetof(ec_online_config, slice_samples)},
+    {"min_samples", ONLINE_U16, 3, offsetof(ec_online_config, min_samples)},
+    {"change_window", ONLINE_U16, 1, offsetof(ec_online_config, change_window)},
+    {"fit_interval", ONLINE_U32, 1, offsetof(ec_online_config, fit_interval)},
+    {"min_distance_ut", ONLINE_F32, 1, offsetof(ec_online_config, min_distance_ut)},
+    {"age_pct_per_day", ONLINE_F32, 1, offsetof(ec_online_config, age_pct_per_day)},
+    {"update_rate_hz", ONLINE_F32, 1, offsetof(ec_online_config, update_rate_hz)},
+    {"change_misfit_pct", ONLINE_F32, 1, offsetof(ec_online_config, change_misfit_pct)},
+    {"static_tol_g", ONLINE_F32, 1, offsetof(ec_online_config, static_tol_g)},
+    {"static_max_std_g", ONLINE_F32, 1, offsetof(ec_online_config, static_max_std_g)},
+    {"max_dip_std_deg", ONLINE_F32, 1,
+     offsetof(ec_online_config, aided) + offsetof(ec_aided_bounds, max_dip_std_deg)},
+};
+#define N_ONLINE_FIELDS ((int)(sizeof online_fields / sizeof online_fields[0]))
+
+PyObject *ecompass_record_field(PyObject *rec, const char *what, const char *field); /* _core.c */
+int ecompass_record_keys(PyObject *rec, const char *what, const char *const *fields);
+int ecompass_add_names(PyObject *m, const char *attr, const char *const *names, int count);
+
+/* One value of field f (element k) into cfg; -1 with InputError naming it. */
+static int online_set(ec_online_config *cfg, const online_field *f, int k, PyObject *v)
+{
+    char name[32];
+    unsigned char *at = (unsigned char *)cfg + f->offset;
+    unsigned long u;
+    float x;
+    if (f->count > 1) PyOS_snprintf(name, sizeof name, "%s[%d]", f->name, k);
+    else PyOS_snprintf(name, sizeof name, "%s", f->name);
+    if (f->kind == ONLINE_F32) {
+        if (float_arg(v, name, &x) != 0) return -1;
+        memcpy(at + (size_t)k * sizeof x, &x, sizeof x);
+    } else if (f->kind == ONLINE_U16) {
+        uint16_t w;
+        if (int_arg(v, name, 65535ul, &u) != 0) return -1;
+        w = (uint16_t)u;
+        memcpy(at + (size_t)k * sizeof w, &w, sizeof w);
+    } else {
+        uint32_t w;
+        if (int_arg(v, name, 4294967295ul, &u) != 0) return -1;
+        w = (uint32_t)u;
+        memcpy(at + (size_t)k * sizeof w, &w, sizeof w);
+    }
+    return 0;
+}
+
+/* cfg from the record: every field given, no other key. */
+static int online_config_from(PyObject *rec, ec_online_config *cfg)
+{
+    const char *names[N_ONLINE_FIELDS + 1];
+    int i, k;
+    for (i = 0; i < N_ONLINE_FIELDS; ++i) names[i] = online_fields[i].name;
+    names[N_ONLINE_FIELDS] = NULL;
+    if (ecompass_record_keys(rec, "online config", names) != 0) return -1;
+    for (i = 0; i < N_ONLINE_FIELDS; ++i) {
+        const online_field *f = &online_fields[i];
+        PyObject *v = ecompass_record_field(rec, "online config", f->name);
+        int bad = !v;
+        if (v && f->count == 1) bad = online_set(cfg, f, 0, v) != 0;
+        else if (v) {
+            if (!PyTuple_Check(v) || PyTuple_Size(v) != f->count) {
+                input_error("%s: expected %d integers", f->name, f->count);
+                bad = 1;
+            }
+            for (k = 0; k < f->count && !bad; ++k)
+                bad = online_set(cfg, f, k, PyTuple_GetItem(v, k)) != 0; /* borrowed */
+        }
+        Py_XDECREF(v);
+        if (bad) return -1;
+    }
+    return 0;
+}
+
+/* EC_ONLINE_CONFIG_DEFAULT as the record online_config_from reads. */
+static PyObject *online_config_dict(const ec_online_config *cfg)
+{
+    PyObject *d = PyDict_New();
+    int i, k;
+    if (!d) return NULL;
+    for (i = 0; i < N_ONLINE_FIELDS; ++i) {
+        const online_field *f = &online_fields[i];
+        const unsigned char *at = (const unsigned char *)cfg + f->offset;
+        PyObject *v = f->count > 1 ? PyTuple_New(f->count) : NULL;
+        if (f->count > 1 && !v) goto fail;
+        for (k = 0; k < f->count; ++k) {
+            PyObject *x;
+            if (f->kind == ONLINE_F32) {
+                float y;
+                memcpy(&y, at + (size_t)k * sizeof y, sizeof y);
+                x = PyFloat_FromDouble((double)y);
+            } else if (f->kind == ONLINE_U16) {
+                uint16_t y;
+                memcpy(&y, at + (size_t)k * sizeof y, sizeof y);
+                x = PyLong_FromUnsignedLong(y);
+            } else {
+                uint32_t y;
+                memcpy(&y, at + (size_t)k * sizeof y, sizeof y);
+                x = PyLong_FromUnsignedLong(y);
+            }
+            if (!x) {
+                Py_XDECREF(v);
+                goto fail;
+            }
+            if (v) PyTuple_SetItem(v, k, x); /* steals x */
+            else v = x;
+        }
+        if (PyDict_SetItemString(d, f->name, v) < 0) {
+            Py_DECREF(v);
+            goto fail;
+        }
+        Py_DECREF(v);
+    }
+    return d;
+fail:
+    Py_DECREF(d);
+    return NULL;
+}
+
+/* OnlineEngine(config): config is the record of ONLINE_CONFIG_DEFAULT's
+ * fields (the rest of ec_online_config keeps its default). */
 static int online_init(OnlineObject *o, PyObject *args, PyObject *kwds)
 {
-    static char *names[] = {"capacity", "slice_samples", "min_samples[0]", "min_samples[1]",
-                            "min_samples[2]",
-                            "change_window", "fit_interval", "min_distance_ut",
-                            "age_pct_per_day", "update_rate_hz", "change_misfit_pct",
-                            "static_tol_g", "static_max_std_g", "max_dip_std_deg", NULL};
-    PyObject *v[14] = {NULL};
-    unsigned long u[7];
-    float f[7];
-    const unsigned long max[7] = {65535ul, 65535ul, 65535ul, 65535ul, 65535ul, 65535ul,
-                                  4294967295ul};
+    static char *kwlist[] = {"config", NULL};
+    PyObject *rec;
     ec_online_config cfg = EC_ONLINE_CONFIG_DEFAULT;
     ec_online fresh;
     const char *problem = NULL;
     void *storage;
     size_t bytes;
-    int k;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOOOOOOOOOO|OOO", names, &v[0], &v[1], &v[2],
-                                     &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10],
-                                     &v[11], &v[12], &v[13]))
-        return -1;
-    for (k = 0; k < 7; ++k)
-        if (int_arg(v[k], names[k], max[k], &u[k]) != 0) return -1;
-    f[4] = cfg.static_tol_g, f[5] = cfg.static_max_std_g, f[6] = cfg.aided.max_dip_std_deg;
-    for (k = 0; k < 7; ++k)
-        if (v[7 + k] && float_arg(v[7 + k], names[7 + k], &f[k]) != 0) return -1;
-    cfg.capacity = (uint16_t)u[0];
-    cfg.slice_samples = (uint16_t)u[1];
-    cfg.min_samples[0] = (uint16_t)u[2];
-    cfg.min_samples[1] = (uint16_t)u[3];
-    cfg.min_samples[2] = (uint16_t)u[4];
-    cfg.change_window = (uint16_t)u[5];
-    cfg.fit_interval = (uint32_t)u[6];
-    cfg.min_distance_ut = f[0];
-    cfg.age_pct_per_day = f[1];
-    cfg.update_rate_hz = f[2];
-    cfg.change_misfit_pct = f[3];
-    cfg.static_tol_g = f[4];
-    cfg.static_max_std_g = f[5];
-    cfg.aided.max_dip_std_deg = f[6];
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O", kwlist, &rec)) return -1;
+    if (online_config_from(rec, &cfg) != 0) return -1;
     if (ec_online_check_config(&cfg, &problem) != EC_OK) {
         input_error("OnlineCalibrator: %s (%s)", problem ? problem : "bad configuration",
                     ec_status_str(EC_ERR_CONFIG));
@@ -553,8 +652,29 @@ int ecompass_online_add(PyObject *m)
         PyModule_AddIntConstant(m, "ONLINE_RESET", EC_ONLINE_RESET) < 0 ||
         PyModule_AddIntConstant(m, "ONLINE_NOT_BETTER", (long)EC_ONLINE_NOT_BETTER) < 0 ||
         PyModule_AddIntConstant(m, "MAGCAL_MODEL_TOO_SIMPLE", (long)EC_MAGCAL_MODEL_TOO_SIMPLE) < 0 ||
-        PyModule_AddIntConstant(m, "ONLINE_BLOB_BYTES", (long)EC_ONLINE_BLOB_BYTES) < 0)
+        PyModule_AddIntConstant(m, "ONLINE_BLOB_BYTES", (long)EC_ONLINE_BLOB_BYTES) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_NONE", EC_ONLINE_NONE) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_ACCEPTED", EC_ONLINE_ACCEPTED) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_REJECTED", EC_ONLINE_REJECTED) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_RESET", EC_ONLINE_RESET) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_EVENT_COUNT", EC_ONLINE_EVENT_COUNT) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_NOT_BETTER", (long)EC_ONLINE_NOT_BETTER) < 0 ||
+        PyModule_AddIntConstant(m, "EC_ONLINE_BLOB_BYTES", (long)EC_ONLINE_BLOB_BYTES) < 0)
         return -1;
+    {
+        const char *events[EC_ONLINE_EVENT_COUNT];
+        PyObject *defaults = online_config_dict(&EC_ONLINE_CONFIG_DEFAULT);
+        int k;
+        for (k = 0; k < EC_ONLINE_EVENT_COUNT; ++k) events[k] = ec_online_event_str((ec_online_event)k);
+        if (ecompass_add_names(m, "ONLINE_EVENTS", events, EC_ONLINE_EVENT_COUNT) < 0) {
+            Py_XDECREF(defaults);
+            return -1;
+        }
+        if (!defaults || PyModule_AddObject(m, "ONLINE_CONFIG_DEFAULT", defaults) < 0) {
+            Py_XDECREF(defaults);
+            return -1;
+        }
+    }
     {
         PyObject *bound = PyFloat_FromDouble((double)EC_ONLINE_MAX_ABS_UT);
         if (!bound || PyModule_AddObject(m, "ONLINE_MAX_ABS_UT", bound) < 0) {

@@ -33,7 +33,7 @@ REASON_BITS = [_core.EC_ACCELCAL_TOO_FEW_SAMPLES, _core.EC_ACCELCAL_LOW_COVERAGE
                 _core.EC_ACCELCAL_SCALE_RANGE, _core.EC_ACCELCAL_FIT_ERROR,
                 _core.EC_ACCELCAL_CROSS_AXIS, _core.EC_ACCELCAL_FIT_FAILED]
 #: The six HAL poses in the C core's order (ec_hal_pose).
-POSES = ("x_down", "x_up", "y_down", "y_up", "z_down", "z_up")
+POSES = _core.HAL_POSES
 
 
 @dataclass(frozen=True)

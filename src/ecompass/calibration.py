@@ -33,14 +33,22 @@ class Calibration:
     #: JSON), else None; ``ecompass heading`` refuses False without --force
     accepted: Optional[bool] = None
 
-    def as_params(self) -> NDArray[np.float32]:
-        """12 float32 values for the C core: V, then W^-1 row-major, or
-        Q W^-1 when a mounting rotation Q was fitted (the calibrated field
-        in accelerometer axes is Q W^-1 (Bp - V))."""
+    def as_record(self) -> Dict[str, NDArray[np.float32]]:
+        """The C core's calibration record (docs/python-c-contract.md):
+        ``hard_iron_ut`` V and ``inv_soft_iron`` W^-1 row-major as float32,
+        or Q W^-1 when a mounting rotation Q was fitted (the calibrated
+        field in accelerometer axes is Q W^-1 (Bp - V))."""
         w = self.inv_soft_iron
         if self.accel_to_mag_rotation is not None:
             w = np.asarray(self.accel_to_mag_rotation) @ w
-        return as_float32(np.concatenate([self.hard_iron_ut, np.reshape(w, 9)]))
+        return {"hard_iron_ut": as_float32(np.reshape(self.hard_iron_ut, 3)),
+                "inv_soft_iron": as_float32(np.reshape(w, 9))}
+
+    def as_params(self) -> NDArray[np.float32]:
+        """The record's 12 float32 values in one vector: V, then W^-1
+        row-major (or Q W^-1), for callers that store them flat."""
+        r = self.as_record()
+        return np.concatenate([r["hard_iron_ut"], r["inv_soft_iron"]])
 
     def to_dict(self) -> Dict[str, Any]:
         d = {"hard_iron_ut": self.hard_iron_ut.tolist(),

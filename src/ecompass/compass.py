@@ -145,7 +145,7 @@ def attitude(frame: str, accel: ArrayLike, mag: ArrayLike, *,
     rot = np.empty((n, 3, 3), np.float32)
     quat = np.empty((n, 4), np.float32)
     status = np.empty(n, np.uint8)
-    st = _core.compass_batch(code, a, m, None if cal is None else cal.as_params(),
+    st = _core.compass_batch(code, a, m, None if cal is None else cal.as_record(),
                              *outs, rot, quat, status).status
     if st:
         raise InputError(f"calibration: {_core.status_str(st)}")
@@ -179,12 +179,12 @@ def heading(frame: str, accel: ArrayLike, mag: ArrayLike, *,
     if a.shape != m.shape:
         raise InputError(f"accel and mag differ in shape: {a.shape} vs {m.shape}")
     cal = as_calibration(calibration)
-    params = None if cal is None else np.ascontiguousarray(cal.as_params(), dtype=np.float32)
-    if params is not None and not np.isfinite(params).all():
+    record = None if cal is None else cal.as_record()
+    if record is not None and not all(np.isfinite(v).all() for v in record.values()):
         raise InputError("calibration: nonfinite")  # as attitude() reports it
     n = a.shape[0]
     out, status = np.empty(n, np.float32), np.empty(n, np.uint8)
-    _core.compass_heading(code, a, m, params, out, status)
+    _core.compass_heading(code, a, m, record, out, status)
     if np.ndim(accel) == 1:
         return out[0], status[0]
     return out, status

@@ -27,7 +27,7 @@ from ecompass.errors import InputError
 from ecompass.frames import frame_code
 
 AXES = "xyz"
-POSES = ("x_down", "x_up", "y_down", "y_up", "z_down", "z_up")
+POSES = _core.HAL_POSES
 #: What each ec_hal_problem of the six-pose solve means.
 _PROBLEMS = {
     _core.EC_HAL_PROBLEM_POSE_PAIR: "its reading does not agree with the opposite pose",

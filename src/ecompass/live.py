@@ -165,7 +165,7 @@ class Session:
         """The core's coverage regions the kept samples reach (b - V about
         the best calibration's V, before one about the samples' mean)."""
         b = np.ascontiguousarray(np.array(self.mag, dtype=np.float32).reshape(-1, 3))
-        cal = None if self.best is None else np.asarray(self.best.as_params(), np.float32)
+        cal = None if self.best is None else self.best.as_record()
         _, words = _core.coverage_map(b, cal)
         r = np.arange(MAP_BANDS * MAP_SECTORS)
         return (np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)) & 1 == 1

@@ -479,7 +479,7 @@ def dip_figures(accel: ArrayLike, mag_ut: ArrayLike, *, calibration: Calibration
     a, b = np.ascontiguousarray(a[keep]), np.ascontiguousarray(b[keep])
     static, _ = static_flags(a, static_window)
     cal = as_calibration(calibration)
-    out = _core.dip_figures(a, b, static, None if cal is None else cal.as_params(), None)
+    out = _core.dip_figures(a, b, static, None if cal is None else cal.as_record(), None)
     if out.status:
         raise InputError("accel: no static samples (|a| near its median and steady)")
     return {"dip_deg": float(out.dip_deg), "dip_std_deg": float(out.dip_std_deg),

@@ -33,7 +33,7 @@ from ecompass import _core
 from ecompass.errors import InputError
 from ecompass.frames import FRAME_CODES, frame_code
 
-KINDS = ("static", "six-pose", "calibration-dance", "handheld", "vehicle")
+KINDS = _core.MOTION_KINDS
 MAX_SAMPLES = 10_000_000
 
 @dataclass(frozen=True)

@@ -24,8 +24,20 @@ from ecompass._arrays import as_float32, real_array
 from ecompass.errors import InputError
 from ecompass.magcal import REASON_BITS, CalibrationResult
 
-#: What a step decided (ec_online_event), indexed by the event code.
-EVENTS = ("none", "accepted", "rejected", "reset")
+#: What a step decided (ec_online_event), indexed by the event code: the C names.
+EVENTS = _core.ONLINE_EVENTS
+
+
+def _shortest(v):
+    """A C default as the shortest decimal that is the same float32 (0.05,
+    not 0.05000000074505806), so the signature shows what online.c writes."""
+    if isinstance(v, tuple):
+        return tuple(_shortest(x) for x in v)
+    return float(str(np.float32(v))) if isinstance(v, float) else v
+
+
+#: EC_ONLINE_CONFIG_DEFAULT, the one source of the defaults below.
+_DEFAULT = {k: _shortest(v) for k, v in _core.ONLINE_CONFIG_DEFAULT.items()}
 
 
 def _integer(name, v):
@@ -82,29 +94,38 @@ class OnlineCalibrator(_core.OnlineEngine):
     with ``to_bytes``/``restore``.
     """
 
-    def __init__(self, capacity: int = 256, *, slice_samples: int = 24,
-                 min_samples=(40, 80, 100), fit_interval: int = 200,
-                 min_distance_ut: float = 5.0, age_pct_per_day: float = 1.0,
-                 update_rate_hz: float = 100.0, change_window: int = 50,
-                 change_misfit_pct: float = 10.0, static_tol_g: float = 0.05,
-                 static_max_std_g: float = 0.015, max_dip_std_deg: float = 2.0):
+    def __init__(self, capacity: int = _DEFAULT["capacity"], *,
+                 slice_samples: int = _DEFAULT["slice_samples"],
+                 min_samples=_DEFAULT["min_samples"],
+                 fit_interval: int = _DEFAULT["fit_interval"],
+                 min_distance_ut: float = _DEFAULT["min_distance_ut"],
+                 age_pct_per_day: float = _DEFAULT["age_pct_per_day"],
+                 update_rate_hz: float = _DEFAULT["update_rate_hz"],
+                 change_window: int = _DEFAULT["change_window"],
+                 change_misfit_pct: float = _DEFAULT["change_misfit_pct"],
+                 static_tol_g: float = _DEFAULT["static_tol_g"],
+                 static_max_std_g: float = _DEFAULT["static_max_std_g"],
+                 max_dip_std_deg: float = _DEFAULT["max_dip_std_deg"]):
         try:
             mins = tuple(min_samples)
         except TypeError:
             mins = ()
         if len(mins) != 3:
             raise InputError("min_samples: expected 3 integers (4, 7, 10 elements)")
-        m4, m7, m10 = (_integer(f"min_samples[{k}]", v) for k, v in enumerate(mins))
-        super().__init__(  # positional: the C type names min_samples[k] in its messages
-            _integer("capacity", capacity), _integer("slice_samples", slice_samples),
-            m4, m7, m10, _integer("change_window", change_window),
-            _integer("fit_interval", fit_interval),
-            _real("min_distance_ut", min_distance_ut),
-            _real("age_pct_per_day", age_pct_per_day),
-            _real("update_rate_hz", update_rate_hz),
-            _real("change_misfit_pct", change_misfit_pct),
-            _real("static_tol_g", static_tol_g), _real("static_max_std_g", static_max_std_g),
-            _real("max_dip_std_deg", max_dip_std_deg))
+        # the record of ONLINE_CONFIG_DEFAULT's fields, by name (range checks in C)
+        super().__init__({
+            "capacity": _integer("capacity", capacity),
+            "slice_samples": _integer("slice_samples", slice_samples),
+            "min_samples": tuple(_integer(f"min_samples[{k}]", v) for k, v in enumerate(mins)),
+            "change_window": _integer("change_window", change_window),
+            "fit_interval": _integer("fit_interval", fit_interval),
+            "min_distance_ut": _real("min_distance_ut", min_distance_ut),
+            "age_pct_per_day": _real("age_pct_per_day", age_pct_per_day),
+            "update_rate_hz": _real("update_rate_hz", update_rate_hz),
+            "change_misfit_pct": _real("change_misfit_pct", change_misfit_pct),
+            "static_tol_g": _real("static_tol_g", static_tol_g),
+            "static_max_std_g": _real("static_max_std_g", static_max_std_g),
+            "max_dip_std_deg": _real("max_dip_std_deg", max_dip_std_deg)})
         self.events = np.zeros(0, np.uint8)
 
     def __copy__(self):
@@ -147,7 +168,7 @@ class OnlineCalibrator(_core.OnlineEngine):
         events = np.zeros(b.shape[0], np.uint8)
         self._feed(b, t, events, a)
         self.events = events
-        return bool(np.any(events == _core.ONLINE_ACCEPTED))
+        return bool(np.any(events == _core.EC_ONLINE_ACCEPTED))
 
     @property
     def result(self) -> Optional[CalibrationResult]:
@@ -191,7 +212,7 @@ class OnlineCalibrator(_core.OnlineEngine):
             "last_model": int(info.last_model),
             "last_reasons": [_core.magcal_reason_str(bit)
                              for bit in REASON_BITS if why & bit]
-            + (["not_better_than_current"] if why & _core.ONLINE_NOT_BETTER else [])
+            + (["not_better_than_current"] if why & _core.EC_ONLINE_NOT_BETTER else [])
             + [_core.aided_reason_str(bit) for bit in (_core.EC_AIDED_DIP_SPREAD_INCREASED,
                                                         _core.EC_AIDED_DIP_SPREAD_TOO_HIGH)
                if why & bit],

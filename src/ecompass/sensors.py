@@ -32,6 +32,9 @@ _ERRORS = {
                           "must be finite and within 1e6"),
 }
 
+#: EC_SENSOR_IDEAL by field name: the one source of SensorModel's defaults.
+_IDEAL = _core.SENSOR_IDEAL
+
 
 @dataclass(frozen=True)
 class SensorModel:
@@ -47,14 +50,14 @@ class SensorModel:
     range : full scale +-range (0: none)
     odr_hz : output data rate, Hz (for the density and walk)
     """
-    bias: Sequence[float] = (0.0, 0.0, 0.0)
-    scale_error: Sequence[float] = (0.0, 0.0, 0.0)
+    bias: Sequence[float] = _IDEAL["bias"]
+    scale_error: Sequence[float] = _IDEAL["scale_error"]
     misalignment: Optional[Sequence[Sequence[float]]] = None
-    noise_rms: float = 0.0
+    noise_rms: float = _IDEAL["noise_rms"]
     noise_density: Optional[float] = None
-    bias_walk: float = 0.0
-    lsb: float = 0.0
-    range: float = 0.0
+    bias_walk: float = _IDEAL["bias_walk"]
+    lsb: float = _IDEAL["lsb"]
+    range: float = _IDEAL["range"]
     odr_hz: Optional[float] = None
 
     def __post_init__(self):
@@ -87,9 +90,11 @@ class SensorModel:
             raise InputError(f"{what} needs odr_hz, a finite rate > 0 Hz, got {f!r}")
         return float(f)
 
-    def params(self, name: str, label: Optional[Callable[[str], str]] = None) -> np.ndarray:
-        """The core's 19 float32 parameters (checked); errors name ``name``.field,
-        or ``label(field)`` when given (the CLI's option names)."""
+    def params(self, name: str, label: Optional[Callable[[str], str]] = None) -> dict:
+        """The core's sensor record (ec_sensor_model by field name, the shape
+        of _core.SENSOR_IDEAL: float32 scalars and flat float32 vectors),
+        checked; errors name ``name``.field, or ``label(field)`` when given
+        (the CLI's option names)."""
         label = label or (lambda what: f"{name}.{what}")
 
         def num(v, what):
@@ -116,7 +121,7 @@ class SensorModel:
         if min(vec[3:6]) <= -1:
             raise InputError(f"{label('scale_error')}: each must be > -1 (gain 1 + s > 0), "
                              f"got {vec[3:6]}")
-        mis = np.eye(3).tolist() if self.misalignment is None else self.misalignment
+        mis = _IDEAL["misalignment"] if self.misalignment is None else self.misalignment
         m = list(np.reshape(np.asarray(mis, dtype=object), -1))
         if len(m) != 9:
             raise InputError(f"{label('misalignment')}: expected 9 numbers (3x3), got {len(m)}")
@@ -126,10 +131,12 @@ class SensorModel:
         vec += [num(self.rms(), "noise"), step, num(self.lsb, "lsb"), num(self.range, "range")]
         with np.errstate(over="ignore"):
             p = np.asarray(vec, dtype=np.float64).astype(np.float32)
-        st = _core.sensor_check(p)
+        record = {"bias": p[0:3], "scale_error": p[3:6], "misalignment": p[6:15],
+                  "noise_rms": p[15], "bias_walk": p[16], "lsb": p[17], "range": p[18]}
+        st = _core.sensor_check(record)
         if st:
             raise InputError(f"{name}: {_ERRORS.get(st, _core.status_str(st))}")
-        return p
+        return record
 
 
 IDEAL = SensorModel()
@@ -137,7 +144,10 @@ IDEAL = SensorModel()
 
 def is_ideal(model: Optional[SensorModel], name: str) -> bool:
     """True when applying ``model`` changes nothing (checked: errors name ``name``)."""
-    return model is None or np.array_equal(model.params(name), IDEAL.params(name))
+    if model is None:
+        return True
+    mine, ideal = model.params(name), IDEAL.params(name)
+    return all(np.array_equal(mine[k], ideal[k]) for k in ideal)
 
 
 def apply(accel_model: Optional[SensorModel], mag_model: Optional[SensorModel],

@@ -39,6 +39,8 @@ from ecompass.frames import frame_code, orientation_code
 
 #: Largest |angle| accepted, deg (EC_SIM_MAX_ABS_ANGLE_DEG in sim.h).
 MAX_ABS_ANGLE_DEG = _core.EC_SIM_MAX_ABS_ANGLE_DEG
+#: EC_SIM_CONFIG_DEFAULT by field name: the one source of simulate()'s defaults.
+_DEFAULT = _core.SIM_CONFIG_DEFAULT
 
 # ec_status values (status.h) that name a configuration argument.
 _CONFIG_ERRORS = {
@@ -133,24 +135,20 @@ def _vector(value, length: int, name: str) -> np.ndarray:
     return arr
 
 
-def sim_params(**values) -> np.ndarray:
-    """The float32 params vector of the C core, laid out as _core.SIM_PARAMS
-    names it, from the named values (soft_iron None: identity)."""
+def sim_params(**values) -> dict:
+    """The C core's simulation record (ec_sim_config by field name, the
+    shape of _core.SIM_CONFIG_DEFAULT): float32 scalars and flat float32
+    vectors from the named values (soft_iron None: the default, identity)."""
     if values["soft_iron"] is None:
-        values["soft_iron"] = np.eye(3)
-    parts = [real_scalar(values[name], name) if size == 1 else _vector(values[name], size, name)
-             for name, size in _core.SIM_PARAMS]
+        values["soft_iron"] = _DEFAULT["soft_iron"]
+    record = {}
     with np.errstate(over="ignore"):  # out-of-float32-range values become inf: refused
-        return np.concatenate([np.reshape(p, -1) for p in parts]).astype(np.float32)
-
-
-def _param_fields(params: np.ndarray) -> dict:
-    """The named parts of a params vector (views), by _core.SIM_PARAMS."""
-    out, start = {}, 0
-    for name, size in _core.SIM_PARAMS:
-        out[name] = params[start:start + size]
-        start += size
-    return out
+        for name, default in _DEFAULT.items():
+            if isinstance(default, tuple):
+                record[name] = _vector(values[name], len(default), name).astype(np.float32)
+            else:
+                record[name] = np.float32(real_scalar(values[name], name))
+    return record
 
 
 def _angles(value, name: str) -> np.ndarray:
@@ -191,11 +189,14 @@ def check_status(status: int) -> None:
 def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
              roll_deg: Optional[ArrayLike] = None, pitch_deg: Optional[ArrayLike] = None,
              yaw_deg: Optional[ArrayLike] = None,
-             orientations: str = "euler", field_ut: float = 50.0,
-             inclination_deg: float = 50.0,
-             hard_iron_ut: ArrayLike = (0.0, 0.0, 0.0), soft_iron: Optional[ArrayLike] = None,
-             counts_per_g: float = 4096, counts_per_ut: float = 10,
-             accel_noise_g: float = 0.0, mag_noise_ut: float = 0.0,
+             orientations: str = "euler", field_ut: float = _DEFAULT["field_ut"],
+             inclination_deg: float = _DEFAULT["inclination_deg"],
+             hard_iron_ut: ArrayLike = _DEFAULT["hard_iron_ut"],
+             soft_iron: Optional[ArrayLike] = None,
+             counts_per_g: float = _DEFAULT["counts_per_g"],
+             counts_per_ut: float = _DEFAULT["counts_per_ut"],
+             accel_noise_g: float = _DEFAULT["accel_noise_g"],
+             mag_noise_ut: float = _DEFAULT["mag_noise_ut"],
              accel_hal: Optional[hal.MapLike] = None, mag_hal: Optional[hal.MapLike] = None,
              accel_sensor: Optional[sensors.SensorModel] = None,
              mag_sensor: Optional[sensors.SensorModel] = None,
@@ -270,11 +271,10 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
     given = [a is not None for a in (roll_deg, pitch_deg, yaw_deg)]
     if any(given) and n is not None:
         raise InputError("give either n or roll_deg/pitch_deg/yaw_deg, not both")
-    named = _param_fields(params)
-    noisy = named["accel_noise_g"][0] > 0 or named["mag_noise_ut"][0] > 0
+    noisy = params["accel_noise_g"] > 0 or params["mag_noise_ut"] > 0
     noisy = noisy or (real and sensors.stochastic(accel_sensor, mag_sensor))
-    info = {name: (float(v[0]) if v.size == 1 else v.tolist()) for name, v in named.items()}
-    info["soft_iron"] = named["soft_iron"].reshape(3, 3).tolist()
+    info = {name: (v.tolist() if v.ndim else float(v)) for name, v in params.items()}
+    info["soft_iron"] = params["soft_iron"].reshape(3, 3).tolist()
     if any(given):
         if not all(given):
             raise InputError("roll_deg, pitch_deg and yaw_deg must be given together")
@@ -318,8 +318,8 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
     if real or disturbed is not None:
         clipped = np.zeros(len(sat), np.uint8)
         sensors.apply(accel_sensor, mag_sensor, seed_used, accel, mag, clipped)
-        acc_c[:], acc_sat = sensors.counts(accel, named["counts_per_g"][0])
-        mag_c[:], mag_sat = sensors.counts(mag, named["counts_per_ut"][0])
+        acc_c[:], acc_sat = sensors.counts(accel, params["counts_per_g"])
+        mag_c[:], mag_sat = sensors.counts(mag, params["counts_per_ut"])
         sat[:] = (clipped != 0) | acc_sat | mag_sat
         info.update(accel_sensor=repr(accel_sensor), mag_sensor=repr(mag_sensor))
     # a misaligned board: every column of a sensor is its own channels, the

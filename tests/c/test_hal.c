@@ -188,5 +188,11 @@ int main(void)
     }
     test_detect();
     test_solve_errors();
+    /* the pose names, in ec_hal_solve's input order */
+    CHECK(strcmp(ec_hal_pose_str(EC_HAL_X_DOWN), "x_down") == 0);
+    CHECK(strcmp(ec_hal_pose_str(EC_HAL_Z_UP), "z_up") == 0);
+    CHECK(EC_HAL_Z_UP + 1 == EC_HAL_POSE_COUNT);
+    CHECK(strcmp(ec_hal_pose_str(EC_HAL_POSE_NONE), "none") == 0);
+    CHECK(strcmp(ec_hal_pose_str((ec_hal_pose)EC_HAL_POSE_COUNT), "unknown") == 0);
     return CHECK_REPORT("test_hal");
 }

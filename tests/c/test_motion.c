@@ -156,5 +156,10 @@ int main(void)
     test_dance_covers_the_sphere();
     test_six_poses_held();
     test_refusals();
+    CHECK(strcmp(ec_motion_kind_str(EC_MOTION_STATIC), "static") == 0);
+    CHECK(strcmp(ec_motion_kind_str(EC_MOTION_DANCE), "calibration-dance") == 0);
+    CHECK(strcmp(ec_motion_kind_str(EC_MOTION_VEHICLE), "vehicle") == 0);
+    CHECK(EC_MOTION_VEHICLE + 1 == EC_MOTION_KIND_COUNT);
+    CHECK(strcmp(ec_motion_kind_str((ec_motion_kind)EC_MOTION_KIND_COUNT), "unknown") == 0);
     return CHECK_REPORT("test_motion");
 }

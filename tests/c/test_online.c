@@ -496,5 +496,9 @@ int main(void)
     test_copy_is_independent(&b);
     test_rounds_take_new_samples_and_decide_early(&b);
     test_handheld_is_calibrated_through_the_aided_fit();
+    CHECK(strcmp(ec_online_event_str(EC_ONLINE_NONE), "none") == 0);
+    CHECK(strcmp(ec_online_event_str(EC_ONLINE_RESET), "reset") == 0);
+    CHECK(EC_ONLINE_RESET + 1 == EC_ONLINE_EVENT_COUNT);
+    CHECK(strcmp(ec_online_event_str((ec_online_event)EC_ONLINE_EVENT_COUNT), "unknown") == 0);
     return CHECK_REPORT("test_online");
 }

@@ -14,8 +14,9 @@ from ecompass.cli import main
 from ecompass.errors import InputError
 
 INCLUDE = pathlib.Path(__file__).resolve().parents[2] / "c" / "include" / "ecompass"
-# Enumerators of the non-online headers; online.h belongs to the online engine's type.
-HEADERS = ("status.h", "frame.h", "sim.h", "compass.h", "magcal.h", "hal.h")
+SRC = INCLUDE.parents[1] / "src"
+# Every public header: each enumerator any of them declares is exported.
+HEADERS = tuple(sorted(p.name for p in INCLUDE.glob("*.h")))
 
 
 def _header_enumerators():
@@ -32,9 +33,12 @@ def _header_enumerators():
 
 
 def test_every_header_enumerator_is_exported_with_its_value():
+    assert {"accelcal.h", "motion.h", "online.h", "sensor.h"} <= set(HEADERS)
     enumerators = _header_enumerators()
-    # status.h (every code), frames, modes, compass statuses, models, reasons, poses, problems
-    assert len(enumerators) >= 22 + 3 + 2 + 5 + 3 + 8 + 7 + 5
+    # status.h (every code), frames, modes, compass statuses, models, reasons, poses,
+    # problems, accelcal reasons, motion kinds, online events
+    assert len(enumerators) >= 22 + 3 + 2 + 5 + 3 + 8 + 7 + 5 + 6 + 5 + 4
+    assert {"EC_MOTION_VEHICLE", "EC_ONLINE_RESET", "EC_ACCELCAL_CROSS_AXIS"} <= set(enumerators)
     for key, value in enumerators.items():
         assert getattr(_core, key) == value, key
 
@@ -157,3 +161,133 @@ def test_every_reference_citation_resolves():
     assert not stale, f"cite docs/references.md, not {old_name}: {stale}"
     assert len(cited) >= 10
     assert all(n in sections for _, n in cited), cited
+
+
+def _doc_names(header, function):
+    """The quoted names, in order, of the doc comment just above `function`."""
+    text = (INCLUDE / header).read_text()
+    doc = re.search(r"/\*\*((?:(?!\*/).)*)\*/\s*const char \*" + function, text, flags=re.S)
+    assert doc, function
+    return re.findall(r'"([^"]+)"', doc.group(1))
+
+
+@pytest.mark.parametrize("table, count, header, function, first", [
+    ("MOTION_KINDS", "EC_MOTION_KIND_COUNT", "motion.h", "ec_motion_kind_str", "EC_MOTION_STATIC"),
+    ("ONLINE_EVENTS", "EC_ONLINE_EVENT_COUNT", "online.h", "ec_online_event_str", "EC_ONLINE_NONE"),
+    ("HAL_POSES", "EC_HAL_POSE_COUNT", "hal.h", "ec_hal_pose_str", "EC_HAL_X_DOWN"),
+])
+def test_enum_names_come_from_c_indexed_by_code(table, count, header, function, first):
+    names = getattr(_core, table)
+    assert isinstance(names, tuple) and len(names) == getattr(_core, count)
+    assert getattr(_core, first) == 0
+    assert list(names) == _doc_names(header, function)[:len(names)]
+    # the header counts its enumerators: one past the largest code
+    codes = [v for k, v in _header_enumerators().items()
+             if k.startswith(first.rsplit("_", 1)[0] if "HAL" not in first else "EC_HAL_")
+             and "PROBLEM" not in k and v >= 0]
+    assert max(codes) + 1 == len(names)
+
+
+def test_python_keeps_no_copy_of_the_c_name_tables():
+    from ecompass import accelcal, hal, motion, online
+    assert motion.KINDS is _core.MOTION_KINDS
+    assert online.EVENTS is _core.ONLINE_EVENTS
+    assert hal.POSES is _core.HAL_POSES and accelcal.POSES is _core.HAL_POSES
+
+
+def _c_initialiser(path, name):
+    """{field: [numbers]} of `const T name = {...};` in a C source, read from
+    its text; a macro value is looked up among the headers' #defines."""
+    text = re.sub(r"/\*.*?\*/", "", (SRC / path).read_text(), flags=re.S)
+    body = re.search(rf"\b{name}\s*=\s*\{{(.*?)\n\}};", text, flags=re.S).group(1)
+    defines = {}
+    for h in INCLUDE.glob("*.h"):
+        defines.update(re.findall(r"#define (EC_\w+) ([^\n]+)", h.read_text()))
+    out = {}
+    for field, value in re.findall(r"^\s{4}\.(\w+)\s*=\s*(.*?),?$", body, flags=re.M):
+        value = defines.get(value.strip().rstrip(","), value)
+        out[field] = [float(x) for x in re.findall(r"-?\d+(?:\.\d*)?(?:e[-+]?\d+)?", value)]
+    return out
+
+
+def _as_numbers(v):
+    return [float(x) for x in (v if isinstance(v, tuple) else (v,))]
+
+
+def test_record_defaults_are_the_c_initialisers():
+    sim = _c_initialiser("sim.c", "EC_SIM_CONFIG_DEFAULT")
+    assert set(sim) == set(_core.SIM_CONFIG_DEFAULT)
+    for field, value in _core.SIM_CONFIG_DEFAULT.items():
+        assert _as_numbers(value) == sim[field], field
+    ideal = _c_initialiser("sensor.c", "EC_SENSOR_IDEAL")
+    assert set(ideal) == set(_core.SENSOR_IDEAL)
+    for field, value in _core.SENSOR_IDEAL.items():
+        assert _as_numbers(value) == ideal[field], field
+    online = _c_initialiser("online.c", "EC_ONLINE_CONFIG_DEFAULT")
+    online["max_dip_std_deg"] = online["aided"][:1]  # ec_aided_bounds' first field
+    for field, value in _core.ONLINE_CONFIG_DEFAULT.items():
+        assert np.float32(_as_numbers(value)).tolist() == \
+            np.float32(online[field]).tolist(), field
+
+
+def test_python_defaults_are_read_from_c():
+    import dataclasses
+    import inspect
+    from ecompass.sensors import SensorModel
+    params = inspect.signature(ecompass.OnlineCalibrator).parameters
+    for field, value in _core.ONLINE_CONFIG_DEFAULT.items():
+        assert np.float32(_as_numbers(params[field].default)).tolist() == \
+            np.float32(_as_numbers(value)).tolist(), field
+    assert params["static_tol_g"].default == 0.05  # shown as online.c writes it
+    params = inspect.signature(ecompass.simulate).parameters
+    for field, value in _core.SIM_CONFIG_DEFAULT.items():
+        if field != "soft_iron":  # None: the default, identity
+            assert _as_numbers(params[field].default) == _as_numbers(value), field
+    fields = {f.name: f.default for f in dataclasses.fields(SensorModel)}
+    for field, value in _core.SENSOR_IDEAL.items():
+        if field != "misalignment":  # None: the default, identity
+            assert _as_numbers(fields[field]) == _as_numbers(value), field
+
+
+def test_no_input_crosses_by_position_or_repeats_a_default():
+    import runpy
+    script = runpy.run_path(str(INCLUDE.parents[2] / "scripts" / "boundary_count.py"))
+    positional, keyword, slots = script["glue_counts"]()
+    assert slots == 0  # no parameter vector read by index
+    assert script["duplicated_defaults"]() == []
+
+
+def test_input_records_are_read_by_name_and_refuse_unknown_fields():
+    sim = dict(_core.SIM_CONFIG_DEFAULT)
+    assert _core.check_config(_core.EC_FRAME_NED, sim) == _core.EC_OK
+    assert _core.check_config(_core.EC_FRAME_NED, dict(sim, field_ut=-1.0)) == _core.EC_ERR_FIELD
+    with pytest.raises(ValueError, match="unknown field 'field'"):
+        _core.check_config(_core.EC_FRAME_NED, dict(sim, field=50.0))
+    del sim["mag_noise_ut"]
+    with pytest.raises(ValueError, match="missing field 'mag_noise_ut'"):
+        _core.check_config(_core.EC_FRAME_NED, sim)
+    with pytest.raises(ValueError, match="soft_iron must be 9 numbers"):
+        _core.check_config(_core.EC_FRAME_NED, dict(_core.SIM_CONFIG_DEFAULT, soft_iron=(1.0,)))
+    # a value beyond float32 becomes inf, as NumPy's cast makes it: refused by the check
+    assert _core.check_config(_core.EC_FRAME_NED, dict(_core.SIM_CONFIG_DEFAULT,
+                                                       field_ut=1e39)) == _core.EC_ERR_FIELD
+    assert _core.sensor_check(dict(_core.SENSOR_IDEAL)) == _core.EC_OK
+    assert _core.sensor_check(dict(_core.SENSOR_IDEAL, noise_rms=-1.0)) == _core.EC_ERR_NOISE
+    with pytest.raises(ValueError, match="unknown field 'noise'"):
+        _core.sensor_check(dict(_core.SENSOR_IDEAL, noise=0.0))
+    with pytest.raises(ValueError, match="unknown field"):
+        ecompass.OnlineCalibrator.__bases__[0](dict(_core.ONLINE_CONFIG_DEFAULT, capacty=64))
+
+
+def test_a_fit_record_goes_back_as_it_came():
+    sim = ecompass.simulate("ned", n=400, seed=5, orientations="uniform",
+                            hard_iron_ut=(30, -10, 20), mag_noise_ut=0.3)
+    mag = np.ascontiguousarray(sim.mag_ut, np.float32)
+    out = _core.magcal_calibrate(_core.EC_MAGCAL_MODEL_10, mag, 0.0, True)
+    assert out.status == _core.EC_OK
+    again = _core.magcal_quality(mag, out.fit)  # the record itself, no flattening
+    assert again.status == _core.EC_OK
+    assert again.figures == out.figures and again.reasons == out.reasons
+    as_dict = {name: getattr(out.fit, name) for name in
+               ("model", "hard_iron_ut", "inv_soft_iron", "field_ut", "fitted_field_ut")}
+    assert _core.magcal_quality(mag, as_dict).figures == out.figures

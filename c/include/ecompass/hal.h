@@ -64,6 +64,13 @@ typedef enum {
     EC_HAL_Z_UP = 5
 } ec_hal_pose;
 
+/** The number of poses (EC_HAL_X_DOWN .. EC_HAL_Z_UP). */
+#define EC_HAL_POSE_COUNT 6
+
+/** The pose's name ("x_down", "x_up", "y_down", "y_up", "z_down", "z_up"),
+ * "none" for EC_HAL_POSE_NONE, "unknown" for any other value. */
+const char *ec_hal_pose_str(ec_hal_pose pose);
+
 /** Why a six-pose solve is not ok (ec_hal_solution.problem). */
 typedef enum {
     EC_HAL_PROBLEM_NONE = 0,          /**< every check passed */

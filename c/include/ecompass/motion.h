@@ -68,7 +68,7 @@
 extern "C" {
 #endif
 
-/** The trajectory kinds (ecompass.motion.KINDS in this order). */
+/** The trajectory kinds. */
 typedef enum {
     EC_MOTION_STATIC = 0,
     EC_MOTION_SIX_POSE = 1,
@@ -76,6 +76,14 @@ typedef enum {
     EC_MOTION_HANDHELD = 3,
     EC_MOTION_VEHICLE = 4
 } ec_motion_kind;
+
+/** One past the largest ec_motion_kind. */
+#define EC_MOTION_KIND_COUNT 5
+
+/** The kind's name ("static", "six-pose", "calibration-dance", "handheld",
+ * "vehicle"), "unknown" for any other value: the names the Python layer and
+ * the CLI use. */
+const char *ec_motion_kind_str(ec_motion_kind kind);
 
 /** Largest odr_hz and hold_s accepted. */
 #define EC_MOTION_MAX_RATE_HZ 1.0e6f

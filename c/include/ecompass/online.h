@@ -161,6 +161,13 @@ typedef enum {
     EC_ONLINE_RESET = 3     /**< a changed environment cleared the buffer */
 } ec_online_event;
 
+/** One past the largest ec_online_event. */
+#define EC_ONLINE_EVENT_COUNT 4
+
+/** The event's name ("none", "accepted", "rejected", "reset"), "unknown"
+ * for any other value. */
+const char *ec_online_event_str(ec_online_event event);
+
 /** The engine (caller-owned; about 3.6 KB plus the sample storage).
  * Every field is private: its layout may change in any release. Read the
  * calibration with ec_online_calibration() and the counters and flags with
