@@ -12,10 +12,11 @@ Two counts over the glue (src/ecompass/_core.c, _online.c):
   vector, the `p[k]` / `c[k]` reads of a params buffer plus the loops that
   unpack a 3x3 block (9 each).
 
-And one over the Python layer: literal defaults of src/ecompass/online.py's
-OnlineCalibrator.__init__ and simulation.simulate that repeat a C
-EC_*_DEFAULT value (a number in the signature instead of a name read from
-_core).
+And one over the Python layer: literal numeric defaults (a number in the
+signature instead of a name read from _core) of the callables and records
+that mirror a C record: OnlineCalibrator.__init__ (EC_ONLINE_CONFIG_DEFAULT),
+simulation.simulate and scenarios.Scenario's simulation fields
+(EC_SIM_CONFIG_DEFAULT), sensors.SensorModel (EC_SENSOR_IDEAL).
 """
 import ast
 import pathlib
@@ -56,20 +57,36 @@ def glue_counts(root=HERE):
     return positional, keyword, slots
 
 
+SIM_FIELDS = ("field_ut", "inclination_deg", "hard_iron_ut", "soft_iron", "counts_per_g",
+              "counts_per_ut", "accel_noise_g", "mag_noise_ut")
+
+
+def _numbers(node):
+    return [c.value for c in ast.walk(node) if isinstance(c, ast.Constant)
+            and isinstance(c.value, (int, float)) and not isinstance(c.value, bool)]
+
+
 def duplicated_defaults(root=HERE):
     found = []
-    for rel, func in (("online.py", "__init__"), ("simulation.py", "simulate")):
+    for rel, name, only in (("online.py", "__init__", None), ("simulation.py", "simulate", None),
+                            ("scenarios.py", "Scenario", SIM_FIELDS),
+                            ("sensors.py", "SensorModel", None)):
         tree = ast.parse((root / "src" / "ecompass" / rel).read_text())
         for node in ast.walk(tree):
-            if isinstance(node, ast.FunctionDef) and node.name == func:
+            pairs = []
+            if isinstance(node, ast.FunctionDef) and node.name == name:
                 a = node.args
                 pairs = list(zip(a.args[len(a.args) - len(a.defaults):], a.defaults)) + \
                     [(k, d) for k, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None]
-                for arg, default in pairs:
-                    nums = [c.value for c in ast.walk(default) if isinstance(c, ast.Constant)
-                            and isinstance(c.value, (int, float)) and not isinstance(c.value, bool)]
-                    if nums:
-                        found.append(f"{rel}:{func}:{arg.arg}={nums}")
+                pairs = [(arg.arg, d) for arg, d in pairs]
+            elif isinstance(node, ast.ClassDef) and node.name == name:
+                pairs = [(s.target.id, s.value) for s in node.body
+                         if isinstance(s, ast.AnnAssign) and s.value is not None
+                         and isinstance(s.target, ast.Name)]
+            for arg, default in pairs:
+                nums = _numbers(default)
+                if nums and (only is None or arg in only):
+                    found.append(f"{rel}:{name}:{arg}={nums}")
     return found
 
 

@@ -6,9 +6,10 @@
  * writability and length before the core runs; the GIL is released while it
  * runs.
  *
- * The contract with the Python layer (docs/python-c-contract.md): results
- * come back as named records (PyStructSequence: tuples whose fields also
- * have names), and the C constants (ec_status codes, frames, modes, models,
+ * The contract with the Python layer (docs/python-c-contract.md): every
+ * configuration comes in as a record read by field name (below, "named
+ * input records"), results come back as named records (PyStructSequence:
+ * tuples whose fields also have names), and the C constants (ec_status codes, frames, modes, models,
  * reason bits, HAL poses and problems, limits) are module attributes with
  * their C names, so Python never copies a number or reads a field by index.
  */
@@ -73,12 +74,13 @@ static Py_ssize_t items_of(PyObject *obj, Py_ssize_t per)
 
 /* ---- named input records ----
  *
- * A configuration crosses as a record read by field name: a dict keyed by
- * the C struct's field names (what the Python layer builds), or any object
- * with those attributes (a Fit given back). Every field must be given; a
- * dict key that is no field is refused, so a misspelt name cannot fall back
- * to a default silently. A matrix is its 9 floats, row-major. The defaults
- * are the C initialisers, exported as dicts of the same shape
+ * A configuration crosses as a record read by field name: a mapping keyed
+ * by the C struct's field names (the dict the Python layer builds), or any
+ * other object with those attributes (a Fit given back; a tuple is never
+ * read as a mapping). Every field must be given; a mapping key that is no
+ * field is refused, so a misspelt name cannot fall back to a default
+ * silently. A matrix is its 9 floats, row-major. The defaults are the C
+ * initialisers, exported read-only (mappingproxy) in the same shape
  * (SIM_CONFIG_DEFAULT, SENSOR_IDEAL, ONLINE_CONFIG_DEFAULT). */
 
 /* A double as float32 with the rounding NumPy's astype uses: beyond the
@@ -95,13 +97,19 @@ static float to_f32(double x)
     return (float)x;
 }
 
+/* A record read by key (a dict, a mappingproxy), not by attribute. */
+static int is_mapping(PyObject *rec)
+{
+    return PyDict_Check(rec) || (!PyTuple_Check(rec) && PyMapping_Check(rec));
+}
+
 /* rec's field `field` (new reference), NULL with ValueError if absent. */
 PyObject *ecompass_record_field(PyObject *rec, const char *what, const char *field)
 {
     PyObject *v;
-    if (PyDict_Check(rec)) {
-        v = PyDict_GetItemString(rec, field); /* borrowed */
-        Py_XINCREF(v);
+    if (is_mapping(rec)) {
+        v = PyMapping_GetItemString(rec, field);
+        if (!v && PyErr_ExceptionMatches(PyExc_KeyError)) PyErr_Clear();
     } else {
         v = PyObject_GetAttrString(rec, field);
         if (!v && PyErr_ExceptionMatches(PyExc_AttributeError)) PyErr_Clear();
@@ -111,29 +119,43 @@ PyObject *ecompass_record_field(PyObject *rec, const char *what, const char *fie
     return v;
 }
 
-/* A dict record may hold only the fields named in `fields` (NULL-terminated);
- * 0, or -1 with ValueError naming the first other key. */
+/* A mapping record may hold only the fields named in `fields`
+ * (NULL-terminated); 0, or -1 with ValueError naming the first other key. */
 int ecompass_record_keys(PyObject *rec, const char *what, const char *const *fields)
 {
-    PyObject *key, *value;
-    Py_ssize_t pos = 0;
-    if (!PyDict_Check(rec)) return 0; /* attributes: only the fields are read */
-    while (PyDict_Next(rec, &pos, &key, &value)) {
+    PyObject *keys, *iter, *key;
+    int status = 0;
+    if (!is_mapping(rec)) return 0; /* attributes: only the fields are read */
+    if (!(keys = PyMapping_Keys(rec))) return -1;
+    iter = PyObject_GetIter(keys);
+    Py_DECREF(keys);
+    if (!iter) return -1;
+    while (status == 0 && (key = PyIter_Next(iter))) {
         const char *const *f;
         int known = 0;
-        for (f = fields; *f && !known; ++f) {
+        for (f = fields; *f && known == 0; ++f) {
             PyObject *name = PyUnicode_FromString(*f);
-            if (!name) return -1;
-            known = PyObject_RichCompareBool(key, name, Py_EQ);
-            Py_DECREF(name);
-            if (known < 0) return -1;
+            known = name ? PyObject_RichCompareBool(key, name, Py_EQ) : -1;
+            Py_XDECREF(name);
         }
-        if (!known) {
-            PyErr_Format(PyExc_ValueError, "%s: unknown field %R", what, key);
-            return -1;
-        }
+        if (known == 0) PyErr_Format(PyExc_ValueError, "%s: unknown field %R", what, key);
+        if (known <= 0) status = -1;
+        Py_DECREF(key);
     }
-    (void)value;
+    Py_DECREF(iter);
+    return status == 0 && PyErr_Occurred() ? -1 : status;
+}
+
+/* m.attr = a read-only view of the dict d (consumed). */
+int ecompass_add_defaults(PyObject *m, const char *attr, PyObject *d)
+{
+    PyObject *view = d ? PyDictProxy_New(d) : NULL;
+    Py_XDECREF(d);
+    if (!view) return -1;
+    if (PyModule_AddObject(m, attr, view) < 0) {
+        Py_DECREF(view);
+        return -1;
+    }
     return 0;
 }
 
@@ -1405,8 +1427,8 @@ static int add_constants(PyObject *m)
             return -1;
     }
     /* the defaults of the input records */
-    if (PyModule_AddObject(m, "SIM_CONFIG_DEFAULT", sim_config_dict(&EC_SIM_CONFIG_DEFAULT)) < 0 ||
-        PyModule_AddObject(m, "SENSOR_IDEAL", sensor_dict(&EC_SENSOR_IDEAL)) < 0)
+    if (ecompass_add_defaults(m, "SIM_CONFIG_DEFAULT", sim_config_dict(&EC_SIM_CONFIG_DEFAULT)) < 0 ||
+        ecompass_add_defaults(m, "SENSOR_IDEAL", sensor_dict(&EC_SENSOR_IDEAL)) < 0)
         return -1;
     return 0;
 }

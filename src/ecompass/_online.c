@@ -190,6 +190,7 @@ static const online_field online_fields[] = {
 PyObject *ecompass_record_field(PyObject *rec, const char *what, const char *field); /* _core.c */
 int ecompass_record_keys(PyObject *rec, const char *what, const char *const *fields);
 int ecompass_add_names(PyObject *m, const char *attr, const char *const *names, int count);
+int ecompass_add_defaults(PyObject *m, const char *attr, PyObject *d);
 
 /* One value of field f (element k) into cfg; -1 with InputError naming it. */
 static int online_set(ec_online_config *cfg, const online_field *f, int k, PyObject *v)
@@ -663,17 +664,12 @@ int ecompass_online_add(PyObject *m)
         return -1;
     {
         const char *events[EC_ONLINE_EVENT_COUNT];
-        PyObject *defaults = online_config_dict(&EC_ONLINE_CONFIG_DEFAULT);
         int k;
         for (k = 0; k < EC_ONLINE_EVENT_COUNT; ++k) events[k] = ec_online_event_str((ec_online_event)k);
-        if (ecompass_add_names(m, "ONLINE_EVENTS", events, EC_ONLINE_EVENT_COUNT) < 0) {
-            Py_XDECREF(defaults);
+        if (ecompass_add_names(m, "ONLINE_EVENTS", events, EC_ONLINE_EVENT_COUNT) < 0 ||
+            ecompass_add_defaults(m, "ONLINE_CONFIG_DEFAULT",
+                                  online_config_dict(&EC_ONLINE_CONFIG_DEFAULT)) < 0)
             return -1;
-        }
-        if (!defaults || PyModule_AddObject(m, "ONLINE_CONFIG_DEFAULT", defaults) < 0) {
-            Py_XDECREF(defaults);
-            return -1;
-        }
     }
     {
         PyObject *bound = PyFloat_FromDouble((double)EC_ONLINE_MAX_ABS_UT);

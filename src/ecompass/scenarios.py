@@ -34,6 +34,9 @@ from ecompass.errors import InputError
 from ecompass.frames import FRAME_CODES
 from ecompass.motion import Disturbance
 
+#: EC_SIM_CONFIG_DEFAULT, the one source of a scenario's simulation defaults.
+_SIM = _core.SIM_CONFIG_DEFAULT
+
 #: Largest n (and degenerate) of a scenario: a calibration scenario draws
 #: 40 n candidate orientations, so 100 000 already simulates 4 million.
 MAX_N = 100_000
@@ -54,14 +57,14 @@ class Scenario:
     coverage: str = "full"            # calibration: one of COVERAGES
     n: int = 2000                     # ecompass samples, or calibration samples
     seed: int = 1
-    field_ut: float = 50.0
-    inclination_deg: float = 50.0
-    hard_iron_ut: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    field_ut: float = _SIM["field_ut"]  # EC_SIM_CONFIG_DEFAULT's, read from C
+    inclination_deg: float = _SIM["inclination_deg"]
+    hard_iron_ut: Tuple[float, float, float] = _SIM["hard_iron_ut"]
     soft_iron: Optional[Tuple[Tuple[float, ...], ...]] = None
-    accel_noise_g: float = 0.0
-    mag_noise_ut: float = 0.0
-    counts_per_g: float = 4096.0
-    counts_per_ut: float = 10.0
+    accel_noise_g: float = _SIM["accel_noise_g"]
+    mag_noise_ut: float = _SIM["mag_noise_ut"]
+    counts_per_g: float = _SIM["counts_per_g"]
+    counts_per_ut: float = _SIM["counts_per_ut"]
     degenerate: int = 0               # ecompass: rows of free fall / no field / NaN appended
     expect: str = "accept"            # calibration: accept, reject or any
     tags: Tuple[str, ...] = field(default_factory=tuple)
@@ -102,7 +105,8 @@ class Scenario:
                                          names=("preset", "accel_preset", "mag_preset"))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
-        for key, default in (("counts_per_g", 4096.0), ("counts_per_ut", 10.0)):
+        for key in ("counts_per_g", "counts_per_ut"):
+            default = _SIM[key]
             if key in kw:
                 if getattr(self, key) not in (default, kw[key]):
                     raise InputError(f"{where}: give a preset or {key}, not both")
@@ -138,8 +142,8 @@ class Scenario:
                 g = _field_at(loc, self.date)
             except InputError as exc:
                 raise InputError(f"{where}: location: {exc}") from None
-            for key, default, value in (("field_ut", 50.0, g.field_ut),
-                                        ("inclination_deg", 50.0, g.inclination_deg)):
+            for key, value in (("field_ut", g.field_ut), ("inclination_deg", g.inclination_deg)):
+                default = _SIM[key]
                 if getattr(self, key) not in (default, value):
                     raise InputError(f"{where}: give a location or {key}, not both")
                 out[key] = value

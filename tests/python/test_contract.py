@@ -243,6 +243,11 @@ def test_python_defaults_are_read_from_c():
     for field, value in _core.SIM_CONFIG_DEFAULT.items():
         if field != "soft_iron":  # None: the default, identity
             assert _as_numbers(params[field].default) == _as_numbers(value), field
+    from ecompass.scenarios import Scenario
+    fields = {f.name: f.default for f in dataclasses.fields(Scenario)}
+    for field, value in _core.SIM_CONFIG_DEFAULT.items():
+        if field != "soft_iron":
+            assert _as_numbers(fields[field]) == _as_numbers(value), field
     fields = {f.name: f.default for f in dataclasses.fields(SensorModel)}
     for field, value in _core.SENSOR_IDEAL.items():
         if field != "misalignment":  # None: the default, identity
@@ -255,6 +260,15 @@ def test_no_input_crosses_by_position_or_repeats_a_default():
     positional, keyword, slots = script["glue_counts"]()
     assert slots == 0  # no parameter vector read by index
     assert script["duplicated_defaults"]() == []
+
+
+def test_exported_defaults_are_read_only_records():
+    for defaults in (_core.SIM_CONFIG_DEFAULT, _core.SENSOR_IDEAL, _core.ONLINE_CONFIG_DEFAULT):
+        with pytest.raises(TypeError):
+            defaults["field_ut"] = 1.0
+    assert _core.check_config(_core.EC_FRAME_NED, _core.SIM_CONFIG_DEFAULT) == _core.EC_OK
+    assert _core.sensor_check(_core.SENSOR_IDEAL) == _core.EC_OK
+    assert _core.OnlineEngine(_core.ONLINE_CONFIG_DEFAULT).storage_bytes > 0
 
 
 def test_input_records_are_read_by_name_and_refuse_unknown_fields():
@@ -276,7 +290,7 @@ def test_input_records_are_read_by_name_and_refuse_unknown_fields():
     with pytest.raises(ValueError, match="unknown field 'noise'"):
         _core.sensor_check(dict(_core.SENSOR_IDEAL, noise=0.0))
     with pytest.raises(ValueError, match="unknown field"):
-        ecompass.OnlineCalibrator.__bases__[0](dict(_core.ONLINE_CONFIG_DEFAULT, capacty=64))
+        _core.OnlineEngine(dict(_core.ONLINE_CONFIG_DEFAULT, capacty=64))
 
 
 def test_a_fit_record_goes_back_as_it_came():
