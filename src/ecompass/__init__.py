@@ -12,8 +12,8 @@ from ecompass.exports import export
 from ecompass.frames import EULER_RANGES_DEG, FRAME_CODES
 from ecompass.magcal import CalibrationResult, calibrate, dip_figures
 from ecompass.online import OnlineCalibrator
-from ecompass.scenarios import Scenario, default_suite, load_suite
-from ecompass.validate import Thresholds, ValidationReport, validate
+from ecompass.scenarios import Scenario, Thresholds, default_suite, load_suite
+from ecompass.validate import ValidationReport, validate
 from ecompass.geomag import GeoField, geomag
 from ecompass.sensors import SensorModel
 from ecompass.simulation import Simulation, simulate

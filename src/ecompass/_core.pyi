@@ -8,6 +8,7 @@
 # Every function returns an ec_status code (int) or a record whose first field
 # is one, unless noted.
 
+from collections.abc import Mapping
 from typing import Any, Final, final
 
 from _typeshed import ReadableBuffer, WriteableBuffer, structseq
@@ -21,6 +22,10 @@ _Out = WriteableBuffer | NDArray[Any]
 _HalMap = tuple[int, int, int, int, int, int]
 _Vec3 = tuple[float, float, float]
 _Mat3 = tuple[float, float, float, float, float, float, float, float, float]
+# A configuration input: a mapping keyed by the C struct's field names (or
+# any object with those attributes, such as a Fit record); a missing or an
+# unknown field is a ValueError naming it (docs/python-c-contract.md).
+_Record = Mapping[str, Any]
 
 # ---- records (PyStructSequence types) ----
 
@@ -316,24 +321,8 @@ class OnlineInfo(structseq[Any], tuple[Any, ...]):
 # ---- the online engine ----
 
 class OnlineEngine:
-    def __init__(
-        self,
-        capacity: int,
-        slice_samples: int,
-        min_samples_4: int,
-        min_samples_7: int,
-        min_samples_10: int,
-        change_window: int,
-        fit_interval: int,
-        min_distance_ut: float,
-        age_pct_per_day: float,
-        update_rate_hz: float,
-        change_misfit_pct: float,
-        static_tol_g: float = ...,
-        static_max_std_g: float = ...,
-        max_dip_std_deg: float = ...,
-        /,
-    ) -> None: ...
+    # config: the fields of ec_online_config (ONLINE_CONFIG_DEFAULT names them)
+    def __init__(self, config: _Record | Any) -> None: ...
     @property
     def state_bytes(self) -> int: ...
     @property
@@ -354,21 +343,21 @@ class OnlineEngine:
 
 # ---- functions (positional arguments only) ----
 
-def check_config(frame: int, params: _In, /) -> int: ...
+def check_config(frame: int, config: _Record | Any, /) -> int: ...
 def rng_seed(seed: int, state: _Out, /) -> None: ...
 def sim_random(
     frame: int,
     mode: int,
     n: int,
     state: _Out | None,
-    params: _In,
+    config: _Record | Any,
     /,
     *outs: _Out,
 ) -> int: ...
 def sim_angles(
     frame: int,
     state: _Out | None,
-    params: _In,
+    config: _Record | Any,
     roll: _In,
     pitch: _In,
     yaw: _In,
@@ -376,19 +365,17 @@ def sim_angles(
     *outs: _Out,
 ) -> int: ...
 def compass_batch(
-    frame: int, accel: _In, mag: _In, cal: _In | None, /, *outs: _Out
+    frame: int, accel: _In, mag: _In, cal: _Record | Any | None, /, *outs: _Out
 ) -> CompassBatch: ...
 def compass_heading(
-    frame: int, accel: _In, mag: _In, cal: _In | None, heading: _Out, status: _Out, /
+    frame: int, accel: _In, mag: _In, cal: _Record | Any | None, heading: _Out, status: _Out, /
 ) -> None: ...
 def compass_tilt(frame: int, accel: _In, roll: _Out, pitch: _Out, status: _Out, /) -> int: ...
 def magcal_calibrate(model: int, mag: _In, field_ut: float, refine: bool, /) -> Calibrate: ...
 def magcal_default_limits() -> Limits: ...
-def magcal_quality(
-    mag: _In, model: int, cal: _In, field_ut: float, fitted_field_ut: float, /
-) -> Quality: ...
+def magcal_quality(mag: _In, fit: Fit | _Record, /) -> Quality: ...
 def magcal_reason_str(bit: int, /) -> str: ...
-def coverage_map(mag: _In, cal: _In | None, /) -> tuple[int, tuple[int, int, int, int]]: ...
+def coverage_map(mag: _In, fit: Fit | _Record, /) -> tuple[int, tuple[int, int, int, int]]: ...
 def aided_reason_str(bit: int, /) -> str: ...
 def accelcal_fit(model: int, accel: _In, /) -> AccelCal: ...
 def accelcal_six_pose(poses: _In, /) -> AccelCal: ...
@@ -399,9 +386,9 @@ def hal_solve(readings: _In, sign: float, has_offset: bool, /) -> HalSolve: ...
 def hal_detect(accel: _In, mag: _In, /) -> HalDetect: ...
 def static_adapt(accel: _In, out: _Out, half_window: int, /) -> StaticInfo: ...
 
-# static, cal (a fit's 12 floats) and q (9 floats) may each be None
+# static, cal (a calibration record) and q (9 floats) may each be None
 def dip_figures(
-    accel: _In, mag: _In, static: _In | None, cal: _In | None, q: _In | None, /
+    accel: _In, mag: _In, static: _In | None, cal: _Record | Any | None, q: _In | None, /
 ) -> DipFigures: ...
 def magcal_aided(
     model: int,
@@ -415,10 +402,10 @@ def magcal_aided(
     /,
 ) -> Aided: ...
 def sensor_seed(seed: int, state: _Out, /) -> None: ...
-def sensor_check(params: _In, /) -> int: ...
+def sensor_check(model: _Record | Any, /) -> int: ...
 def sensor_apply(
-    accel: _In,
-    mag: _In,
+    accel_model: _Record | Any,
+    mag_model: _Record | Any,
     state: _Out | None,
     walk: _Out,
     accel_g: _Out,
@@ -445,8 +432,16 @@ def status_str(code: int, /) -> str: ...
 
 # ---- constants (the C names) ----
 
-# (name, float count) of the params vector of check_config / sim_*
-SIM_PARAMS: Final[tuple[tuple[str, int], ...]]
+# The C initialisers as read-only mappings (EC_SIM_CONFIG_DEFAULT,
+# EC_SENSOR_IDEAL, EC_ONLINE_CONFIG_DEFAULT), keyed by field name.
+SIM_CONFIG_DEFAULT: Final[Mapping[str, Any]]
+SENSOR_IDEAL: Final[Mapping[str, Any]]
+ONLINE_CONFIG_DEFAULT: Final[Mapping[str, Any]]
+# Enumerator names indexed by code (ec_motion_kind_str, ec_online_event_str,
+# ec_hal_pose_str).
+MOTION_KINDS: Final[tuple[str, ...]]
+ONLINE_EVENTS: Final[tuple[str, ...]]
+HAL_POSES: Final[tuple[str, ...]]
 
 EC_OK: Final[int]
 EC_ERR_NULL: Final[int]
@@ -545,3 +540,19 @@ ONLINE_NOT_BETTER: Final[int]
 MAGCAL_MODEL_TOO_SIMPLE: Final[int]
 ONLINE_BLOB_BYTES: Final[int]
 ONLINE_MAX_ABS_UT: Final[float]
+
+# motion kinds, online events and HAL poses by their C names
+EC_HAL_POSE_COUNT: Final[int]
+EC_MOTION_DANCE: Final[int]
+EC_MOTION_HANDHELD: Final[int]
+EC_MOTION_KIND_COUNT: Final[int]
+EC_MOTION_SIX_POSE: Final[int]
+EC_MOTION_STATIC: Final[int]
+EC_MOTION_VEHICLE: Final[int]
+EC_ONLINE_ACCEPTED: Final[int]
+EC_ONLINE_BLOB_BYTES: Final[int]
+EC_ONLINE_EVENT_COUNT: Final[int]
+EC_ONLINE_NONE: Final[int]
+EC_ONLINE_NOT_BETTER: Final[int]
+EC_ONLINE_REJECTED: Final[int]
+EC_ONLINE_RESET: Final[int]
