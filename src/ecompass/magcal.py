@@ -24,7 +24,7 @@ from typing import Dict, List, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ecompass import _core
+from ecompass import _core, magcal_advice
 from ecompass._arrays import (as_float32, real_array, real_scalar, sensor_array, static_flags,
                               static_window_arg)
 from ecompass.calibration import Calibration, CalibrationLike
@@ -101,7 +101,7 @@ class CalibrationResult(Calibration):
     @property
     def advice(self) -> List[str]:
         """What to do about each reason, in words a user can act on."""
-        return [_advice(r, self) for r in self.reasons]
+        return [magcal_advice.advice(r, self) for r in self.reasons]
 
     def apply(self, mag_ut: ArrayLike) -> NDArray[np.float64]:
         """Calibrated field W^-1 (b - V) of (3,) or (n, 3) readings, uT."""
@@ -149,43 +149,6 @@ class CalibrationResult(Calibration):
             raise InputError(f"{path}: no calibration to save ({', '.join(self.reasons)})")
         text = self.to_json()
         write_output(path, lambda out: out.write(text))
-
-
-def _num(x, unit: str, fmt: str = ".2f") -> str:
-    return "unknown" if x is None or not np.isfinite(x) else f"{x:{fmt}}{unit}"
-
-
-def _pct(x) -> str:
-    return _num(x, " %", ".0f")
-
-
-def _advice(reason: str, r: "CalibrationResult") -> str:
-    """One actionable sentence for a reason word, with the figure behind it."""
-    words = {
-        "insufficient_coverage": f"coverage {_pct(r.coverage_pct)}: turn the board through more "
-                                 "orientations, including upside down",
-        "too_few_samples": f"{r.n_samples} samples: record longer while turning the board",
-        "field_out_of_range": f"fitted field {_num(r.fitted_field_ut, ' uT', '.4g')} outside "
-                              f"[{_LIMITS.min_field_ut:g}, {_LIMITS.max_field_ut:g}] uT: check the "
-                              "unit (--counts-per-ut) or move away from iron",
-        "fit_error_too_high": f"fit error {_num(r.fit_error_pct, ' %')}: keep magnets and currents away "
-                              "while recording, or try a higher model",
-        "implausible_soft_iron": "the fitted soft iron is implausibly strong: record again away "
-                                 "from iron, turning through all orientations",
-        "uncertain": f"predicted heading uncertainty {_num(r.heading_sigma_deg, ' deg')}: turn "
-                     "the board through more orientations",
-        "saturated_samples": "too many saturated samples: lower the magnetometer gain or move "
-                             "away from the magnet",
-        "model_too_simple": "this model cannot express the soft iron: use model 10",
-        "fit_failed": "no ellipsoid fits the samples (all in one plane?): tilt the board, not "
-                      "only turn it flat",
-        "dip_spread_increased": "the calibration makes the dip angle vary more than the raw "
-                                "data: check the accelerometer is mounted with the magnetometer",
-        "dip_spread_too_high": f"dip spread {_num(r.dip_std_deg, ' deg')} (bound "
-                               f"{_num(r.dip_bound_deg, ' deg')}): hold the board still at each "
-                               "orientation, or calibrate the accelerometer",
-    }
-    return words.get(reason, reason)
 
 
 def _closest(results: List["CalibrationResult"]) -> List[Dict[str, object]]:
