@@ -577,7 +577,7 @@ def _run_heading(args: argparse.Namespace) -> int:
     if _streaming(args):
         if args.output not in (None, "-"):
             raise InputError("-o: a streamed heading goes to standard output (or a pipe)")
-        from ecompass.live import stream_heading
+        from ecompass.live_heading import stream_heading
         return stream_heading(args, declination_deg, status_names)
     from ecompass import logs
 
@@ -613,7 +613,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
                              "reference field)")
         args.field_ut = reference.field_ut
     if args.live:
-        from ecompass.live import calibrate_live
+        from ecompass.live_calibrate import calibrate_live
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
         return calibrate_live(args)
@@ -737,7 +737,7 @@ def _emit(args, text: str) -> None:
 
 def _run_hal_solve(args: argparse.Namespace) -> int:
     if args.live:
-        from ecompass.live import solve_live
+        from ecompass.live_hal import solve_live
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
         return _emit_hal(args, solve_live(args))

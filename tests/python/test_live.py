@@ -813,7 +813,7 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
     from types import SimpleNamespace
 
     from calib_peers import heading_rms_deg, random_distortion
-    from ecompass.live import Session
+    from ecompass.live_calibrate import Session
     from test_online import handheld_walk
 
     rng = np.random.default_rng(100)
