@@ -638,7 +638,7 @@ def test_hal_detect_on_a_still_log_is_exit_1_with_strict_json(tmp_path, capsys):
 def test_an_unexpected_exception_is_one_line_and_exit_70(monkeypatch, capsys):
     def boom(*args, **kwargs):
         raise RuntimeError("synthetic\nfailure")
-    monkeypatch.setattr("ecompass.cli.simulate", boom)
+    monkeypatch.setattr("ecompass.cli_simulate.simulate", boom)
     code, out, err = run(["simulate", "--frame", "ned", "--n", 3], capsys)
     assert code == 70 and out == ""
     assert len(err.splitlines()) == 1 and "internal error: RuntimeError" in err and "report" in err
@@ -647,7 +647,7 @@ def test_an_unexpected_exception_is_one_line_and_exit_70(monkeypatch, capsys):
 def test_keyboard_interrupt_is_one_line_and_exit_130(monkeypatch, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr("ecompass.cli.simulate", interrupted)
+    monkeypatch.setattr("ecompass.cli_simulate.simulate", interrupted)
     code, out, err = run(["simulate", "--frame", "ned", "--n", 3], capsys)
     assert code == 130 and err == "ecompass: interrupted\n"
 
@@ -655,7 +655,7 @@ def test_keyboard_interrupt_is_one_line_and_exit_130(monkeypatch, capsys):
 def test_memory_error_is_one_line(monkeypatch, capsys):
     def hungry(*args, **kwargs):
         raise MemoryError
-    monkeypatch.setattr("ecompass.cli.simulate", hungry)
+    monkeypatch.setattr("ecompass.cli_simulate.simulate", hungry)
     assert_refused(run(["simulate", "--frame", "ned", "--n", 3], capsys), "memory")
 
 

@@ -479,10 +479,10 @@ def test_six_pose_file_with_an_unbalanced_quote_names_the_line_only(tmp_path, ca
 
 
 def test_six_pose_file_quoted_cells_are_read():
-    from ecompass.cli import _read_poses
+    from ecompass.poses import read_poses
     lines, _, _ = _pose_lines()
     quoted = [lines[0]] + ['"{}",{}'.format(*ln.split(",", 1)) for ln in lines[1:]]
-    plain = _read_poses("<p>", "\n".join(lines), ("accel", "mag"))[0]
-    got = _read_poses("<q>", "\n".join(quoted), ("accel", "mag"))[0]
+    plain = read_poses("<p>", "\n".join(lines), ("accel", "mag"))[0]
+    got = read_poses("<q>", "\n".join(quoted), ("accel", "mag"))[0]
     for pose in hal.POSES:
         np.testing.assert_array_equal(got[pose], plain[pose])
