@@ -34,3 +34,16 @@ def stream(rng, n, v, w, noise=0.5):
     return ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw,
                              hard_iron_ut=v, soft_iron=w, mag_noise_ut=noise,
                              seed=int(rng.integers(1 << 31))).mag_ut
+
+
+def _reflect(x, lim):
+    return np.abs((x + lim) % (4 * lim) - 2 * lim) - lim
+
+
+def handheld_walk(n, rng, rate_hz=50.0, sigma_dps=60.0, tau_s=0.5, lim_deg=55.0):
+    """A hand-held device turned about by a user who never turns it over:
+    random_walk's motion with roll and pitch reflected into +-55 deg (tilt
+    <= 71 deg), yaw free."""
+    ang = _turned(n, rng, rate_hz, sigma_dps, tau_s) + [rng.uniform(-30, 30),
+                                                        rng.uniform(-30, 30), rng.uniform(0, 360)]
+    return _reflect(ang[:, 0], lim_deg), _reflect(ang[:, 1], lim_deg), ang[:, 2] % 360

@@ -380,8 +380,8 @@ def test_coverage_counts_the_gravity_directions_as_measured():
 
 
 def test_coverage_of_a_flat_turn_is_its_few_gravity_directions():
-    from test_inspect import CK_FLAT_PAN, _ck_rows
-    acc, _ = _ck_rows()
+    from real_logs import CK_FLAT_PAN, ck_rows
+    acc, _ = ck_rows()
     pan = acc[CK_FLAT_PAN]
     cal = ecompass.calibrate_accel(pan)
     assert _regions(pan) <= 10  # every row of the turn: flat, a_z < -0.93 |a|

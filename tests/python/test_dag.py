@@ -51,3 +51,32 @@ def test_python_modules_import_each_other_in_one_direction():
 def test_no_module_takes_another_modules_private_names():
     _, private = python_module_graph()
     assert private == []
+
+
+def imported_test_modules(folder: Path) -> Dict[str, Set[str]]:
+    """test module -> the test_* modules it imports (at any depth)."""
+    out: Dict[str, Set[str]] = {}
+    for path in sorted(folder.glob("test_*.py")):
+        names: Set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                names.add(node.module.split(".")[0])
+        out[path.stem] = {n for n in names if n.startswith("test_") and n != path.stem}
+    return out
+
+
+def test_the_test_import_finder_sees_a_test_module_import(tmp_path):
+    (tmp_path / "test_a.py").write_text("def test_x():\n    from test_b import helper\n")
+    (tmp_path / "test_b.py").write_text("import helpers\nhelper = 1\n")
+    assert imported_test_modules(tmp_path) == {"test_a": {"test_b"}, "test_b": set()}
+
+
+def test_test_modules_share_helper_modules_not_each_other():
+    """What two test modules share lives in a helper module (cli_run.py,
+    real_logs.py, ...): importing a test module runs its collection-time
+    code and ties the two files together (docs/layout.md)."""
+    imports = imported_test_modules(Path(__file__).resolve().parent)
+    assert len(imports) > 10, "the finder found no test modules"
+    assert {m: sorted(i) for m, i in imports.items() if i} == {}

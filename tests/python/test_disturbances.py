@@ -6,7 +6,7 @@ hard-iron step is in the device frame), not from the code under test."""
 import numpy as np
 import pytest
 
-from test_faults import assert_refused, run
+from cli_run import assert_refused, run
 
 BASE = ["simulate", "--frame", "ned", "--motion", "handheld", "--duration-s", "30",
         "--odr-hz", "20", "--seed", "5"]

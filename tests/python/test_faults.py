@@ -22,34 +22,17 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ecompass
 from ecompass import InputError, hal
+from cli_run import assert_contract, assert_refused, run
+from generated_inputs import PRECIOUS, TOML_VALUES, check_generated, toml
 
-PRECIOUS = "precious\n"
 AXES_HEADER = "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut"
 RAW_HEADER = "accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"
 POSE_HEADER = "pose," + RAW_HEADER
-
-
-from cli_run import run  # noqa: E402,F401  (other test modules import it from here)
-
-
-def assert_contract(code, err):
-    assert "Traceback" not in err and "Warning" not in err, err
-    assert code in (0, 1, 2), err
-    if code == 2:
-        assert len(err.splitlines()) == 1 and err.startswith("ecompass: error: "), err
-
-
-def assert_refused(result, *fragments):
-    code, out, err = result
-    assert_contract(code, err)
-    assert code == 2, err
-    for fragment in fragments:
-        assert fragment in err, err
 
 
 def cli_subprocess(args, **kw):
@@ -913,29 +896,13 @@ def csv_texts(draw, command):
     return raw
 
 
-def _check_generated(argv_of, capsys, data: bytes = b"", output: bool = True):
-    """Run argv_of(input path) [-o an existing file]: the contract holds."""
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = pathlib.Path(tmp)
-        src = tmp / "in.csv"
-        src.write_bytes(data)
-        out = tmp / "out"
-        out.write_text(PRECIOUS)
-        code, stdout, err = run(argv_of(src) + (["-o", out] if output else []), capsys)
-        event(f"{argv_of(src)[0]}: exit {code}")  # see --hypothesis-show-statistics
-        assert_contract(code, err)
-        if code == 2:
-            assert out.read_text() == PRECIOUS
-        assert sorted(p.name for p in tmp.iterdir()) == ["in.csv", "out"]
-
-
 @settings(max_examples=300, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(picks=st.data())
 def test_generated_csv(picks, capsys):
     command = picks.draw(st.sampled_from(sorted(COMMANDS)))
     data = picks.draw(csv_texts(command))
-    _check_generated(lambda src: COMMANDS[command] + [str(src)], capsys, data)
+    check_generated(lambda src: COMMANDS[command] + [str(src)], capsys, data)
 
 
 OPTION_VALUES = st.one_of(
@@ -990,15 +957,10 @@ def test_generated_option_values(command, picks, capsys):
             "validate": ["validate", "--suite", "LOG", "--json"]}[command]
     good = (f"{AXES_HEADER}\n" + "\n".join(
         ",".join(f"{v:.6g}" for v in row) for row in np.column_stack([A, M])) + "\n").encode()
-    _check_generated(lambda src: [str(src) if a == "LOG" else a for a in base] + extra, capsys,
-                     TINY_SUITE if command == "validate" else good, output=command != "validate")
+    check_generated(lambda src: [str(src) if a == "LOG" else a for a in base] + extra, capsys,
+                    TINY_SUITE if command == "validate" else good, output=command != "validate")
 
 
-TOML_VALUES = st.one_of(
-    st.integers(-2**40, 2**40), st.floats(allow_nan=True, allow_infinity=True),
-    st.booleans(), st.text(max_size=6), st.lists(st.integers(-3, 3), max_size=4),
-    st.lists(st.lists(st.floats(-2, 2), max_size=4), max_size=4),
-    st.sampled_from(["ned", "win8", "calibration", "ecompass", "flat", "cap60", "tilt60"]))
 _small = st.floats(-2, 2)
 VALID_FIELDS = {
     "kind": st.sampled_from(["ecompass", "calibration"]),
@@ -1019,22 +981,6 @@ SCENARIO_FIELDS = ["kind", "frame", "orientations", "coverage", "n", "seed", "fi
                    "tags", "name", "bogus"]
 
 
-def _toml(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        if value != value:
-            return "nan"
-        if abs(value) == float("inf"):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    return str(value)
-
-
 @settings(max_examples=120, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(picks=st.data(), defaults=st.one_of(st.none(), st.none(), TOML_VALUES))
@@ -1050,12 +996,12 @@ def test_generated_suites(picks, defaults, capsys):
         value = fields.get(key)
         if isinstance(value, int) and not isinstance(value, bool) and value >= lo:
             fields[key] = lo + value % span
-    lines = [] if defaults is None else [f"defaults = {_toml(defaults)}"]
+    lines = [] if defaults is None else [f"defaults = {toml(defaults)}"]
     lines += ["[[scenario]]", "n = 20"] if "n" not in fields else ["[[scenario]]"]
-    lines += [f"{k} = {_toml(v)}" for k, v in fields.items()]
+    lines += [f"{k} = {toml(v)}" for k, v in fields.items()]
     text = "\n".join(lines) + "\n"
-    _check_generated(lambda src: ["validate", "--suite", str(src), "--json"], capsys,
-                     text.encode(), output=False)
+    check_generated(lambda src: ["validate", "--suite", str(src), "--json"], capsys,
+                    text.encode(), output=False)
 
 
 EXTREME = st.sampled_from([0.0, 1.0, -1.0, 50.0, 1e-45, 1e20, 3e38, 3.4e38, 1e39, -1e39, 1e300,

@@ -8,6 +8,7 @@ import pytest
 import ecompass
 from ecompass import hal
 from ecompass.cli import main
+from real_logs import BAZHIN, CK, CK_FLAT_PAN, CK_REST, REAL, ck_rows
 
 HEADER = "t_s,ax,ay,az,mx,my,mz"
 UNITS = ["--accel-unit", "g", "--mag-unit", "uT"]
@@ -107,7 +108,6 @@ def test_real_log_is_usable_with_the_aided_calibration(capsys):
     # samples). With the adaptive static test it is accepted, inspect says
     # usable, and its static share is the adaptive test's (a few percent of a
     # hand-turned log, not the 81 % the magnitude test alone admits).
-    from test_logs import CK
     code = main(["inspect", "--json", "--accel-unit", "g", "--mag-unit", "gauss", str(CK)])
     rep = json.loads(capsys.readouterr().out)
     assert code == 0 and rep["calibration"]["accepted"] and rep["calibration"]["aided"]
@@ -116,30 +116,17 @@ def test_real_log_is_usable_with_the_aided_calibration(capsys):
     assert "--no-aided" not in rep["next_step"]
 
 
-def _ck_rows():
-    from test_logs import CK
-    d = np.loadtxt(CK, delimiter=",", skiprows=1)
-    return d[:, :3], d[:, 3:] * 100.0  # g, gauss to uT
-
-
 def _ck_segment(tmp_path, rows, name):
-    acc, mag = _ck_rows()
+    acc, mag = ck_rows()
     path = tmp_path / name
     path.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
         ",".join(f"{v:.9g}" for v in r) for r in np.column_stack([acc[rows], mag[rows]])) + "\n")
     return path
 
 
-#: Two stretches of the ck-explorer log: its first 1750 rows turn the board
-#: flat about the vertical (|a_z| > 0.93 |a| throughout); rows 1300-1399 hold
-#: it almost still (accelerometer std 0.03 g). The whole log, a full sphere,
-#: has an accepted calibration that shows neither stretch is calibrated.
-CK_FLAT_PAN, CK_REST = slice(0, 1750), slice(1300, 1400)
-
-
 @pytest.mark.parametrize("rows", [CK_FLAT_PAN, CK_REST], ids=["flat-pan", "rest"])
 def test_already_calibrated_needs_an_accepted_fit(tmp_path, capsys, rows):
-    acc, mag = _ck_rows()
+    acc, mag = ck_rows()
     full = ecompass.calibrate(mag, aided=False)
     assert full.accepted
     raw_hdg = ecompass.attitude("win8", acc[rows], mag[rows]).heading_deg
@@ -171,7 +158,6 @@ def _median_spread(values):
 
 
 def test_headerless_counts_are_suggested_with_the_scales_that_fit(capsys):
-    from test_logs import BAZHIN
     raw = np.loadtxt(BAZHIN)
     m = _median_spread(raw)
     assert m * 0.1 < 20.0  # read as mGauss the field would be under any Earth field
@@ -210,7 +196,6 @@ def test_non_integer_readings_no_unit_fits_say_so(tmp_path, capsys):
 
 
 def test_counts_at_the_default_scale_name_the_scale_not_the_recording(capsys):
-    from test_logs import BAZHIN
     base = ["inspect", "--json", "--columns", "mag_x=1,mag_y=2,mag_z=3", "--mag-unit", "counts"]
     assert main([*base, str(BAZHIN)]) == 1  # 10 counts/uT by default: |B| 17 uT
     rep = json.loads(capsys.readouterr().out)
@@ -223,7 +208,6 @@ def test_counts_at_the_default_scale_name_the_scale_not_the_recording(capsys):
 
 
 def _xio():
-    from test_logs import REAL
     return REAL / "xio-fusion_sensor_data.csv"
 
 
@@ -289,7 +273,7 @@ def _few_usable_rows(tmp_path):
                                    ["--location", "52,0", "--date", "2026-06-01"]],
                          ids=["hemisphere", "inclination", "location"])
 def test_a_frame_check_on_too_few_usable_rows_is_a_verdict_not_a_crash(tmp_path, capsys, where):
-    from test_faults import assert_contract, run
+    from cli_run import assert_contract, run
     for path, extra in _few_usable_rows(tmp_path):
         code, out, err = run(["inspect", "--frame", "ned", *where, *extra, path], capsys)
         assert_contract(code, err)

@@ -333,11 +333,11 @@ def test_terminal_display_in_tmux(tmp_path):
 def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
     """A scripted board for hal solve --live: each pose of ``order`` held
     for ``hold`` samples (fresh noise each), moving in between."""
-    import test_hal
+    from six_poses import pose_readings
     lines = []
     for k, pose in enumerate(order):
         for i in range(hold):
-            r = test_hal.pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i,
+            r = pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i,
                                        tilt=True)[pose]
             lines.append("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % tuple(int(v) for v in r))
         sim = ecompass.simulate("ned", n=move, seed=seed + k, orientations="uniform",
@@ -814,7 +814,7 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
 
     from calib_peers import heading_rms_deg, random_distortion
     from ecompass.live_calibrate import Session
-    from test_online import handheld_walk
+    from online_streams import handheld_walk
 
     rng = np.random.default_rng(100)
     v, w = random_distortion(rng, 300.0)

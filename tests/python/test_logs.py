@@ -3,22 +3,16 @@ lines, --columns, HAL options on every command, board conventions, and
 the HAL answers that never mislead. Expected values are computed by hand
 here (unit factors, remaps) or come from the simulator's ground truth."""
 import json
-import pathlib
 
 import numpy as np
 import pytest
 
 import ecompass
 from ecompass import hal
+from cli_run import run  # main(argv) with warnings as errors
 from ecompass.logs import read_log
-from test_hal import pose_readings
-
-REAL = pathlib.Path(__file__).resolve().parents[1] / "data" / "real"
-CK = REAL / "ck-explorer_acc_mag_log.csv"
-BAZHIN = REAL / "bazhin_mag_out.txt"
-
-
-from test_faults import run  # noqa: E402  (main(argv) with warnings as errors)
+from real_logs import BAZHIN, CK
+from six_poses import pose_readings
 
 
 def refused(code, err, *fragments):

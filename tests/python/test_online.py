@@ -9,7 +9,7 @@ import pytest
 import ecompass
 from calib_peers import heading_rms_deg, random_distortion
 from ecompass import InputError
-from online_streams import _turned, random_walk, stream
+from online_streams import handheld_walk, random_walk, stream
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
@@ -398,19 +398,6 @@ def test_a_restored_calibration_reports_unknown_figures_and_can_be_replaced():
 
 
 # ---- issue 13: the accelerometer in the engine; the first calibration sooner ----
-
-def _reflect(x, lim):
-    return np.abs((x + lim) % (4 * lim) - 2 * lim) - lim
-
-
-def handheld_walk(n, rng, rate_hz=50.0, sigma_dps=60.0, tau_s=0.5, lim_deg=55.0):
-    """A hand-held device turned about by a user who never turns it over:
-    random_walk's motion with roll and pitch reflected into +-55 deg (tilt
-    <= 71 deg), yaw free."""
-    ang = _turned(n, rng, rate_hz, sigma_dps, tau_s) + [rng.uniform(-30, 30),
-                                                        rng.uniform(-30, 30), rng.uniform(0, 360)]
-    return _reflect(ang[:, 0], lim_deg), _reflect(ang[:, 1], lim_deg), ang[:, 2] % 360
-
 
 def _handheld(seed):
     rng = np.random.default_rng(100 + seed)

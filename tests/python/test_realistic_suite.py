@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 
 import c_header
 from ecompass.scenarios import load_suite
-from test_faults import TOML_VALUES, _check_generated, _toml, assert_refused, run
+from cli_run import assert_refused, run
+from generated_inputs import TOML_VALUES, check_generated, toml
 
 # NOAA WMM2025 test value: 2025.0, 65 km, 43 N 93 E: F 55626.621348 nT, I 64.1 deg
 NOAA = dict(location=[43, 93, 65], date="2025-01-01", F=55.626621348, I=64.1)
@@ -199,9 +200,9 @@ def test_generated_realistic_suites(picks, capsys):
     fields = {k: picks.draw(v) for k, v in REALISTIC.items() if picks.draw(st.booleans())}
     for key in picks.draw(st.lists(st.sampled_from(sorted(REALISTIC) + ["thresholds"]), max_size=2)):
         fields[key] = picks.draw(TOML_VALUES)
-    lines = ["[[scenario]]", 'name = "s"', "n = 20"] + [f"{k} = {_toml(v)}" for k, v in fields.items()]
-    _check_generated(lambda src: ["validate", "--suite", str(src), "--json"], capsys,
-                     ("\n".join(lines) + "\n").encode(), output=False)
+    lines = ["[[scenario]]", 'name = "s"', "n = 20"] + [f"{k} = {toml(v)}" for k, v in fields.items()]
+    check_generated(lambda src: ["validate", "--suite", str(src), "--json"], capsys,
+                    ("\n".join(lines) + "\n").encode(), output=False)
 
 
 # ---- the realistic band of the default suite ----

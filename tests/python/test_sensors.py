@@ -9,7 +9,7 @@ import pytest
 
 import ecompass
 from ecompass import SensorModel
-from test_faults import assert_refused, run
+from cli_run import assert_refused, run
 
 N = 20000
 
