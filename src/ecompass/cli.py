@@ -1,6 +1,8 @@
 """The ``ecompass`` command line: parse, call the library, format.
 
-No algorithm lives here. Exit status: 0 success, 1 a failed check, 2 bad
+This module holds main() and the top level of the parser; each command's
+options and run are in its cli_<command> module (docs/maintainers.md). No
+algorithm lives here. Exit status: 0 success, 1 a failed check, 2 bad
 usage or input (one line on stderr naming the problem; no output file is
 left behind, an existing one is left as it was), 130 interrupted (Ctrl-C),
 70 an internal error (one line asking for a report: a bug, never a

@@ -1,6 +1,6 @@
-"""``ecompass calibrate``: its options and its run, for the magnetometer
-(ecompass.magcal) or the accelerometer (ecompass.accelcal), from a log or
-live (ecompass.live_calibrate)."""
+"""The ``calibrate`` command, its options beside its run, for the
+magnetometer (ecompass.magcal) or the accelerometer (ecompass.accelcal),
+from a log or live (ecompass.live_calibrate)."""
 from __future__ import annotations
 
 import argparse

@@ -1,5 +1,5 @@
-"""``ecompass hal solve`` and ``hal detect``: their options and their runs
-(the guided ``solve --live`` in ecompass.live_hal)."""
+"""The ``hal solve`` and ``hal detect`` commands, their options beside
+their runs (the guided ``solve --live`` in ecompass.live_hal)."""
 from __future__ import annotations
 
 import argparse

@@ -1,5 +1,5 @@
-"""``ecompass heading``: its options and its run, the whole file at once
-or, as the input arrives, through ecompass.live_heading."""
+"""The ``heading`` command, its options beside its run (the whole file at
+once, or as the input arrives through ecompass.live_heading)."""
 from __future__ import annotations
 
 import argparse

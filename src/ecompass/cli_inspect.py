@@ -1,4 +1,4 @@
-"""``ecompass inspect``: its options and its run."""
+"""The ``inspect`` command, its options beside its run."""
 from __future__ import annotations
 
 import argparse

@@ -1,4 +1,4 @@
-"""``ecompass simulate``: its options and its run."""
+"""The ``simulate`` command, its options beside its run."""
 from __future__ import annotations
 
 import argparse

@@ -1,5 +1,5 @@
-"""``ecompass validate`` and ``export-vectors``, the commands of the
-scenario suite: their options and their runs."""
+"""The ``validate`` and ``export-vectors`` commands (both read the scenario
+suite), their options beside their runs."""
 from __future__ import annotations
 
 import argparse

@@ -1,4 +1,4 @@
-"""``calibrate --live``: the online engine (``OnlineCalibrator``, the
+"""``calibrate --live``, the online engine (``OnlineCalibrator``, the
 firmware's C code) fed sample by sample, with a display on a terminal, one
 JSON line per new calibration off one, and the result sent back to the
 board in MotionCal's packet (docs/live.md)."""

@@ -1,4 +1,4 @@
-"""``hal solve --live``: the guided six-pose procedure. Each pose is
+"""``hal solve --live``, the guided six-pose procedure. Each pose is
 recorded when the accelerometer has been steady and reads like the pose
 asked for; one more, tilted pose tells apart the candidates the six leave
 open (docs/live.md)."""

@@ -1,4 +1,4 @@
-"""``heading`` on a stream: one output row per input row, written and
+"""``heading`` on a stream, one output row per input row, written and
 flushed as the input arrives (docs/live.md)."""
 from __future__ import annotations
 

@@ -2,11 +2,14 @@
 one direction: the graph of who uses whom has no cycle. A cycle means a
 maintainer cannot read, test or move one unit without the other; the layer
 order is written in c/src/magcal_internal.h and docs/maintainers.md; the
-graphs are scripts/module_map.py's."""
+graphs are scripts/module_map.py's. The test modules, too, import shared
+helper modules, never each other."""
 from __future__ import annotations
 
+import ast
 import sys
 from pathlib import Path
+from typing import Dict, Set
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 from module_map import c_unit_graph, find_cycle, python_module_graph  # noqa: E402
@@ -76,7 +79,7 @@ def test_the_test_import_finder_sees_a_test_module_import(tmp_path):
 def test_test_modules_share_helper_modules_not_each_other():
     """What two test modules share lives in a helper module (cli_run.py,
     real_logs.py, ...): importing a test module runs its collection-time
-    code and ties the two files together (docs/layout.md)."""
+    code and ties the two files together (docs/maintainers.md)."""
     imports = imported_test_modules(Path(__file__).resolve().parent)
     assert len(imports) > 10, "the finder found no test modules"
     assert {m: sorted(i) for m, i in imports.items() if i} == {}
