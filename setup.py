@@ -64,6 +64,15 @@ class BuildExtFlags(build_ext):
 
 class BuildPyWithTarget(build_py):
     def run(self):
+        # A build directory left by an earlier build keeps the modules that
+        # src/ecompass no longer has (a module split, a rename), and they
+        # would be installed beside the current ones: the package's Python
+        # files are copied afresh each time (the extension stays).
+        stale = Path(self.build_lib) / "ecompass"
+        if stale.is_dir():
+            for old in stale.glob("*.py*"):
+                if old.suffix in (".py", ".pyi"):
+                    old.unlink()
         super().run()
         dest = Path(self.build_lib) / "ecompass" / "_target"
         for pattern in TARGET_FILES:

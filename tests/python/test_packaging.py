@@ -248,3 +248,19 @@ def test_the_help_names_an_extra_with_the_readme_install_command(extra, command)
     done = subprocess.run(ECOMPASS + [command, "--help"], capture_output=True, text=True,
                           check=True, timeout=120)
     assert _readme_install_hints()[extra] in " ".join(done.stdout.split())
+
+
+def test_a_module_left_in_an_old_build_directory_is_not_installed(tmp_path):
+    # setuptools copies src/ecompass into build_lib and installs what is
+    # there: a module removed from the tree since an earlier build must go.
+    lib = tmp_path / "lib"
+    (lib / "ecompass").mkdir(parents=True)
+    (lib / "ecompass" / "removed_module.py").write_text("STALE = True\n")
+    (lib / "ecompass" / "_core.abi3.so").write_bytes(b"")  # an extension stays
+    # egg_info into tmp_path: the source tree is left as it was
+    subprocess.run([sys.executable, "setup.py", "-q", "egg_info", "--egg-base", str(tmp_path),
+                    "build_py", "--build-lib", str(lib)],
+                   cwd=ROOT, check=True, capture_output=True, timeout=300)
+    built = {p.name for p in (lib / "ecompass").iterdir()}
+    assert "removed_module.py" not in built
+    assert {"__init__.py", "cli.py", "_core.pyi", "_core.abi3.so"} <= built
