@@ -3,6 +3,7 @@
 Metadata lives in pyproject.toml. The flags match CMakeLists.txt so that the
 Python path and the C path give identical numbers.
 """
+
 import glob
 import os
 import shutil
@@ -19,8 +20,15 @@ core_sources = sorted(glob.glob("c/src/*.c"))
 #: What `ecompass validate --target m4f` builds its image from: the C core and
 #: cmake/m4f, shipped in the package (ecompass/_target) so that the installed
 #: package builds its own sources, never a tree found near the working directory.
-TARGET_FILES = ("c/src/*.c", "c/src/*.h", "c/include/ecompass/*.h", "cmake/m4f/m4f.ld",
-                "cmake/m4f/run.sh", "cmake/m4f/startup.c", "cmake/m4f/validate_main.c")
+TARGET_FILES = (
+    "c/src/*.c",
+    "c/src/*.h",
+    "c/include/ecompass/*.h",
+    "cmake/m4f/m4f.ld",
+    "cmake/m4f/run.sh",
+    "cmake/m4f/startup.c",
+    "cmake/m4f/validate_main.c",
+)
 
 
 def use_limited_api():
@@ -34,8 +42,11 @@ def use_limited_api():
         sys.exit(f"setup.py: ECOMPASS_LIMITED_API must be 0 or 1, not {env!r}")
     if env == "0":
         return False
-    return (sys.implementation.name == "cpython" and sys.version_info >= (3, 11)
-            and not sysconfig.get_config_var("Py_GIL_DISABLED"))
+    return (
+        sys.implementation.name == "cpython"
+        and sys.version_info >= (3, 11)
+        and not sysconfig.get_config_var("Py_GIL_DISABLED")
+    )
 
 
 LIMITED_API = use_limited_api()

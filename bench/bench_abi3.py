@@ -21,6 +21,7 @@ version.
 
 usage: python bench/bench_abi3.py [--block 2000] [--blocks 100]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -81,9 +82,22 @@ def build(sdist: Path, limited: bool, dest: Path) -> None:
     """Install the sdist's extension built with or without the limited API
     into dest (pip's own isolated build of the sdist)."""
     env = dict(os.environ, ECOMPASS_LIMITED_API="1" if limited else "0")
-    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps",
-                    "--no-cache-dir", "--target", str(dest), str(sdist)],
-                   env=env, check=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--no-deps",
+            "--no-cache-dir",
+            "--target",
+            str(dest),
+            str(sdist),
+        ],
+        env=env,
+        check=True,
+    )
 
 
 def extension(dest: Path) -> Path:
@@ -103,24 +117,42 @@ def main() -> int:
         return 2
     with tempfile.TemporaryDirectory() as tmp:
         tmp_path = Path(tmp)
-        subprocess.run([sys.executable, "-m", "build", "--sdist", "--outdir", tmp, str(ROOT)],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [sys.executable, "-m", "build", "--sdist", "--outdir", tmp, str(ROOT)],
+            check=True,
+            capture_output=True,
+        )
         sdist = next(tmp_path.glob("ecompass-*.tar.gz"))
         dests = {"abi3": tmp_path / "abi3", "version": tmp_path / "version"}
         for name, dest in dests.items():
             build(sdist, name == "abi3", dest)
         exts = {name: extension(dest) for name, dest in dests.items()}
         env = dict(os.environ, PYTHONPATH=str(dests["abi3"]))
-        out = subprocess.run([sys.executable, "-c", CHILD, str(exts["abi3"]),
-                              str(exts["version"]), str(args.block), str(args.blocks)],
-                             env=env, cwd=tmp, capture_output=True, text=True, check=True).stdout
+        out = subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                CHILD,
+                str(exts["abi3"]),
+                str(exts["version"]),
+                str(args.block),
+                str(args.blocks),
+            ],
+            env=env,
+            cwd=tmp,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
     best = {}
     for line in out.splitlines():
         name, w, ns = line.split()
         best[name, w] = float(ns)
     print(f"machine: {machine()}")
-    print(f"one process, both extensions loaded; best of {args.blocks} blocks of {args.block} "
-          f"calls per build and path, the builds alternating block by block")
+    print(
+        f"one process, both extensions loaded; best of {args.blocks} blocks of {args.block} "
+        f"calls per build and path, the builds alternating block by block"
+    )
     print(f"abi3 = {exts['abi3'].name}, version = {exts['version'].name}")
     print()
     print(f"{'path':10} {'abi3 ns':>10} {'version ns':>11} {'abi3/version':>13}")

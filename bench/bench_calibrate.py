@@ -25,6 +25,7 @@ and the Cortex-M4F .text of magcal_*.c (arm-none-eabi-size build/arm/libecompass
 
 usage: python bench/bench_calibrate.py [--trials 10] [--quick] [--csv OUT.csv]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -72,14 +73,18 @@ def our_methods() -> list:
     out = []
     for model in (4, 7, 10, "auto"):
         for refine in (True, False):
+
             def fit(mag, model=model, refine=refine):
                 r = calibrate(mag, model=model, refine=refine)
                 return r.hard_iron_ut, r.inv_soft_iron, bool(r.accepted), int(r.model)
+
             out.append(Method(f"ours {model}{'' if refine else ' norefine'}", fit, True))
     for model in (10, "auto"):
+
         def fit_aided(mag, accel, model=model):
             r = calibrate(mag, accel=accel, model=model)
             return r.hard_iron_ut, r.inv_soft_iron, bool(r.accepted), int(r.model)
+
         out.append(Method(f"ours aided {model}", fit_aided, True, aided=True))
     return out
 
@@ -89,10 +94,13 @@ def peer_methods() -> list:
         def fit(mag):
             v, winv, _ = f(mag)
             return v, winv, None, None
+
         return fit
+
     out = []
     try:
         import magcal.core  # noqa: F401
+
         out.append(Method("PyPI magcal 1.0.1", wrap(cp.magcal_fit), False))
     except ImportError:
         print("note: PyPI magcal not installed; skipped")
@@ -121,10 +129,12 @@ def outside_cap_rms(frame, sc, v, winv, seed, n):
         return math.nan
     half = cp.CAP_HALF_ANGLE_DEG[sc.kind]
     axis = cp.reference_axes(frame, INCL_DEG)[0]
-    s = ecompass.simulate(frame, n=n, seed=seed, orientations="uniform", field_ut=FIELD_UT,
-                          inclination_deg=INCL_DEG)
-    out = (cp.field_angle_deg(frame, s.roll_deg, s.pitch_deg, s.yaw_deg, INCL_DEG, axis) > half) & \
-        (np.abs(s.pitch_deg) < 89)
+    s = ecompass.simulate(
+        frame, n=n, seed=seed, orientations="uniform", field_ut=FIELD_UT, inclination_deg=INCL_DEG
+    )
+    out = (cp.field_angle_deg(frame, s.roll_deg, s.pitch_deg, s.yaw_deg, INCL_DEG, axis) > half) & (
+        np.abs(s.pitch_deg) < 89
+    )
     raw = (s.mag_ut.astype(np.float64) @ sc.soft_iron.T) + sc.hard_iron_ut
     bc = (raw - v) @ winv.T
     with np.errstate(over="ignore", invalid="ignore"):
@@ -142,39 +152,92 @@ def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, fram
     for ci, (noise, n, cov, vmax) in enumerate(cells):
         for trial in range(trials):
             # the seed names the cell and the trial, not the position in the grid
-            ss = np.random.SeedSequence([seed, int(noise * 1000), n, COVERAGES.index(cov)
-                                         if cov in COVERAGES else 99, int(vmax), trial])
-            data_rng, eval_seed = np.random.default_rng(ss.spawn(1)[0]), int(ss.generate_state(1)[0])
-            sc = cp.scenario(cov, n, data_rng, v_max_ut=vmax, noise_ut=noise, frame=frame,
-                             field_ut=FIELD_UT, inclination_deg=INCL_DEG)
+            ss = np.random.SeedSequence(
+                [
+                    seed,
+                    int(noise * 1000),
+                    n,
+                    COVERAGES.index(cov) if cov in COVERAGES else 99,
+                    int(vmax),
+                    trial,
+                ]
+            )
+            data_rng, eval_seed = (
+                np.random.default_rng(ss.spawn(1)[0]),
+                int(ss.generate_state(1)[0]),
+            )
+            sc = cp.scenario(
+                cov,
+                n,
+                data_rng,
+                v_max_ut=vmax,
+                noise_ut=noise,
+                frame=frame,
+                field_ut=FIELD_UT,
+                inclination_deg=INCL_DEG,
+            )
             mag32 = sc.mag_ut.astype(np.float32)
             for m in methods:
-                rec = dict(noise_ut=noise, n=n, coverage=cov, v_max_ut=vmax, trial=trial,
-                           method=m.name, ours=m.ours, v_norm_ut=float(np.linalg.norm(sc.hard_iron_ut)),
-                           fail=False, error="", hard=math.nan, soft=math.nan, heading=math.nan,
-                           outside=math.nan, accepted=None, model=None, us=math.nan)
+                rec = dict(
+                    noise_ut=noise,
+                    n=n,
+                    coverage=cov,
+                    v_max_ut=vmax,
+                    trial=trial,
+                    method=m.name,
+                    ours=m.ours,
+                    v_norm_ut=float(np.linalg.norm(sc.hard_iron_ut)),
+                    fail=False,
+                    error="",
+                    hard=math.nan,
+                    soft=math.nan,
+                    heading=math.nan,
+                    outside=math.nan,
+                    accepted=None,
+                    model=None,
+                    us=math.nan,
+                )
                 try:
-                    (v, winv, acc, model), us = timed_fit(m, mag32 if m.ours else sc.mag_ut,
-                                                          sc.accel_g)
+                    (v, winv, acc, model), us = timed_fit(
+                        m, mag32 if m.ours else sc.mag_ut, sc.accel_g
+                    )
                     v = np.asarray(v, np.float64).reshape(3)
                     winv = np.asarray(winv, np.float64).reshape(3, 3)
                     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(winv))):
                         raise ValueError("non-finite parameters")
                 except Exception as exc:  # noqa: BLE001 - any raise is a failed fit
-                    rec.update(fail=True, error=f"{type(exc).__name__}: {exc}"[:120],
-                               accepted=False if m.ours else None)
+                    rec.update(
+                        fail=True,
+                        error=f"{type(exc).__name__}: {exc}"[:120],
+                        accepted=False if m.ours else None,
+                    )
                     records.append(rec)
                     continue
-                rec.update(us=us, accepted=acc, model=model,
-                           hard=cp.hard_iron_error(v, sc.hard_iron_ut),
-                           soft=cp.soft_iron_error(winv, sc.soft_iron),
-                           heading=cp.heading_rms_deg(frame, sc.hard_iron_ut, sc.soft_iron, v, winv,
-                                                      np.random.default_rng(eval_seed), n=eval_n,
-                                                      field_ut=FIELD_UT, inclination_deg=INCL_DEG),
-                           outside=outside_cap_rms(frame, sc, v, winv, eval_seed, eval_n))
+                rec.update(
+                    us=us,
+                    accepted=acc,
+                    model=model,
+                    hard=cp.hard_iron_error(v, sc.hard_iron_ut),
+                    soft=cp.soft_iron_error(winv, sc.soft_iron),
+                    heading=cp.heading_rms_deg(
+                        frame,
+                        sc.hard_iron_ut,
+                        sc.soft_iron,
+                        v,
+                        winv,
+                        np.random.default_rng(eval_seed),
+                        n=eval_n,
+                        field_ut=FIELD_UT,
+                        inclination_deg=INCL_DEG,
+                    ),
+                    outside=outside_cap_rms(frame, sc, v, winv, eval_seed, eval_n),
+                )
                 if m.aided:  # the truth-free figure beside the truth
-                    dip = ecompass.dip_figures(sc.accel_g, sc.mag_ut,
-                                               calibration={"hard_iron_ut": v, "inv_soft_iron": winv})
+                    dip = ecompass.dip_figures(
+                        sc.accel_g,
+                        sc.mag_ut,
+                        calibration={"hard_iron_ut": v, "inv_soft_iron": winv},
+                    )
                     rec["dip_std_deg"] = dip["dip_std_deg"]
                 records.append(rec)
         progress(ci + 1, len(cells))
@@ -185,6 +248,7 @@ def run_grid(methods, noises, ns, coverages, v_maxes, trials, seed, eval_n, fram
 # --------------------------------------------------------------------------
 # statistics and tables
 # --------------------------------------------------------------------------
+
 
 def _median(xs):
     xs = [x for x in xs if not math.isnan(x)]
@@ -201,12 +265,22 @@ def stats(recs):
     ok = [r for r in recs if not r["fail"]]
     ours = bool(recs and recs[0]["ours"])
     bad = sum(1 for r in ok if r["heading"] > BAD_DEG)
-    s = dict(trials=n, fail=sum(r["fail"] for r in recs) / n if n else math.nan,
-             hard=_median([r["hard"] for r in ok]), soft=_median([r["soft"] for r in ok]),
-             heading=_median([r["heading"] for r in ok]), heading_p90=_pct([r["heading"] for r in ok], 90),
-             outside=_median([r["outside"] for r in ok]),
-             bad=bad / n if n else math.nan, us=_median([r["us"] for r in ok]), ours=ours,
-             accept=math.nan, false_accept=math.nan, false_reject=math.nan, models="")
+    s = dict(
+        trials=n,
+        fail=sum(r["fail"] for r in recs) / n if n else math.nan,
+        hard=_median([r["hard"] for r in ok]),
+        soft=_median([r["soft"] for r in ok]),
+        heading=_median([r["heading"] for r in ok]),
+        heading_p90=_pct([r["heading"] for r in ok], 90),
+        outside=_median([r["outside"] for r in ok]),
+        bad=bad / n if n else math.nan,
+        us=_median([r["us"] for r in ok]),
+        ours=ours,
+        accept=math.nan,
+        false_accept=math.nan,
+        false_reject=math.nan,
+        models="",
+    )
     if ours:
         s["accept"] = sum(1 for r in recs if r["accepted"]) / n
         s["false_accept"] = sum(1 for r in ok if r["accepted"] and r["heading"] > BAD_DEG) / n
@@ -249,19 +323,25 @@ def print_tables(records, methods, ns):
     by_cov_m = group(records, ("coverage", "method"))
     covs = [c for c in COVERAGES if any(k[0] == c for k in by_cov_m)]
 
-    print("\nTable 1. Per coverage and method, pooled over noise, N and |V| max "
-          "(medians over fits that did not fail)")
-    print(f"{'coverage':<9}{'method':<{wname}}{'fail':>6}{'|dV| uT':>9}{'soft err':>9}"
-          f"{'hdg med':>9}{'hdg p90':>9}{'>2deg':>7}{'accept':>7}{'f.acc':>8}{'f.rej':>7}{'us/fit':>9}")
+    print(
+        "\nTable 1. Per coverage and method, pooled over noise, N and |V| max "
+        "(medians over fits that did not fail)"
+    )
+    print(
+        f"{'coverage':<9}{'method':<{wname}}{'fail':>6}{'|dV| uT':>9}{'soft err':>9}"
+        f"{'hdg med':>9}{'hdg p90':>9}{'>2deg':>7}{'accept':>7}{'f.acc':>8}{'f.rej':>7}{'us/fit':>9}"
+    )
     for cov in covs:
         for name in names:
             recs = by_cov_m.get((cov, name))
             if not recs:
                 continue
             s = stats(recs)
-            print(f"{cov:<9}{name:<{wname}}{fpct(s['fail'])}{fnum(s['hard'], 9)}{fnum(s['soft'], 9)}"
-                  f"{fnum(s['heading'], 9)}{fnum(s['heading_p90'], 9)}{fpct(s['bad'], 7)}"
-                  f"{fpct(s['accept'], 7)}{fa_cell(s)}{fpct(s['false_reject'], 7)}{fnum(s['us'], 9)}")
+            print(
+                f"{cov:<9}{name:<{wname}}{fpct(s['fail'])}{fnum(s['hard'], 9)}{fnum(s['soft'], 9)}"
+                f"{fnum(s['heading'], 9)}{fnum(s['heading_p90'], 9)}{fpct(s['bad'], 7)}"
+                f"{fpct(s['accept'], 7)}{fa_cell(s)}{fpct(s['false_reject'], 7)}{fnum(s['us'], 9)}"
+            )
         print()
 
     by_cov_m_n = group(records, ("coverage", "method", "n"))
@@ -272,8 +352,10 @@ def print_tables(records, methods, ns):
         print(f"{'coverage':<9}{'method':<{wname}}" + "".join(f"{'N=' + str(n):>10}" for n in ns))
         for cov in covs:
             for name in names:
-                row = "".join(cell(recs) if recs else f"{'-':>10}"
-                              for recs in (by_cov_m_n.get((cov, name, n)) for n in ns))
+                row = "".join(
+                    cell(recs) if recs else f"{'-':>10}"
+                    for recs in (by_cov_m_n.get((cov, name, n)) for n in ns)
+                )
                 print(f"{cov:<9}{name:<{wname}}{row}")
             print()
 
@@ -283,26 +365,39 @@ def print_tables(records, methods, ns):
             return f"{'fail':>10}"
         return fnum(s["heading"], 9) + ("*" if s["fail"] > 0 else " ")
 
-    by_n_table("Table 2. Median heading RMS (deg) by N, pooled over noise and |V| max "
-               "('fail' = every fit failed; '*' = some failed)", heading_cell)
-    by_n_table("Table 3. False accepts by N: ours = accepted with heading RMS > 2 deg; "
-               "(peers) = would-be, heading RMS > 2 deg; share of all trials",
-               lambda recs: fa_cell(stats(recs), 10))
+    by_n_table(
+        "Table 2. Median heading RMS (deg) by N, pooled over noise and |V| max "
+        "('fail' = every fit failed; '*' = some failed)",
+        heading_cell,
+    )
+    by_n_table(
+        "Table 3. False accepts by N: ours = accepted with heading RMS > 2 deg; "
+        "(peers) = would-be, heading RMS > 2 deg; share of all trials",
+        lambda recs: fa_cell(stats(recs), 10),
+    )
 
     def outside_cell(recs):
         s = stats(recs)
         return f"{'-':>10}" if math.isnan(s["outside"]) else fnum(s["outside"], 9) + " "
 
-    by_n_table("Table 5. Out of coverage: median heading RMS (deg) of a cap's fit on the "
-               "orientations whose field lies outside the cap ('-': not a cap)", outside_cell)
+    by_n_table(
+        "Table 5. Out of coverage: median heading RMS (deg) of a cap's fit on the "
+        "orientations whose field lies outside the cap ('-': not a cap)",
+        outside_cell,
+    )
 
     # |V| near B is where "right-hand side = 1" algebraic fits break
-    print("Table 4. Full-sphere and cap90 coverage, N >= 50, by |V| max "
-          "(|V| drawn uniformly in [0, max]): fail rate, heading RMS > 2 deg, p90 heading RMS")
+    print(
+        "Table 4. Full-sphere and cap90 coverage, N >= 50, by |V| max "
+        "(|V| drawn uniformly in [0, max]): fail rate, heading RMS > 2 deg, p90 heading RMS"
+    )
     sel = [r for r in records if r["coverage"] in ("full", "cap90") and r["n"] >= 50]
     vmaxes = sorted({r["v_max_ut"] for r in sel})
     near = [r for r in sel if abs(r["v_norm_ut"] - FIELD_UT) < 0.2 * FIELD_UT]
-    head = "".join(f"{'|V| <= ' + format(v, 'g'):>24}  " for v in vmaxes) + f"{'|V| within 20% of B':>24}"
+    head = (
+        "".join(f"{'|V| <= ' + format(v, 'g'):>24}  " for v in vmaxes)
+        + f"{'|V| within 20% of B':>24}"
+    )
     print(f"{'method':<{wname}}{head}")
     print(f"{'':<{wname}}" + f"{'fail':>8}{'>2deg':>7}{'p90':>9}  " * (len(vmaxes) + 1))
     gv = group(sel, ("method", "v_max_ut"))
@@ -321,25 +416,58 @@ def print_tables(records, methods, ns):
 
 def write_csv(records, path):
     cells = group(records, ("noise_ut", "n", "coverage", "v_max_ut", "method"))
-    cols = ["noise_ut", "n", "coverage", "v_max_ut", "method", "trials", "fail_rate",
-            "hard_iron_err_med_ut", "soft_iron_err_med", "heading_rms_med_deg",
-            "heading_rms_p90_deg", "outside_cap_heading_rms_med_deg", "heading_gt2_rate", "accept_rate", "false_accept_rate",
-            "false_reject_rate", "us_per_fit_med", "models_chosen", "first_error"]
+    cols = [
+        "noise_ut",
+        "n",
+        "coverage",
+        "v_max_ut",
+        "method",
+        "trials",
+        "fail_rate",
+        "hard_iron_err_med_ut",
+        "soft_iron_err_med",
+        "heading_rms_med_deg",
+        "heading_rms_p90_deg",
+        "outside_cap_heading_rms_med_deg",
+        "heading_gt2_rate",
+        "accept_rate",
+        "false_accept_rate",
+        "false_reject_rate",
+        "us_per_fit_med",
+        "models_chosen",
+        "first_error",
+    ]
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(cols)
         for key, recs in cells.items():
             s = stats(recs)
             errors = [r["error"] for r in recs if r["error"]]
-            w.writerow(list(key) + [s["trials"], s["fail"], s["hard"], s["soft"], s["heading"],
-                                    s["heading_p90"], s["outside"], s["bad"], s["accept"], s["false_accept"],
-                                    s["false_reject"], s["us"], s["models"],
-                                    errors[0] if errors else ""])
+            w.writerow(
+                list(key)
+                + [
+                    s["trials"],
+                    s["fail"],
+                    s["hard"],
+                    s["soft"],
+                    s["heading"],
+                    s["heading_p90"],
+                    s["outside"],
+                    s["bad"],
+                    s["accept"],
+                    s["false_accept"],
+                    s["false_reject"],
+                    s["us"],
+                    s["models"],
+                    errors[0] if errors else "",
+                ]
+            )
 
 
 # --------------------------------------------------------------------------
 # C side: callgrind and Cortex-M4F size (if built)
 # --------------------------------------------------------------------------
+
 
 def callgrind_fit(exe: Path, n: int, symbol: str = "ec_magcal_fit", mode: str = "callgrind") -> str:
     """Inclusive instructions of ``symbol`` in ``exe mode n`` (one fit)."""
@@ -361,18 +489,24 @@ def aided_fit_ms(frame: str) -> str:
     (ec_aided_fit through ecompass._core, all samples static) over 3 seeds,
     per coverage and N, without and with the mounting rotation."""
     from ecompass import _core
+
     lines = []
     for cov in ("full", "cap60", "handheld", "vehicle"):
         cells = []
         for n in (300, 1000, 3000):
             per = []
             for seed in range(3):
-                sc = cp.scenario(cov, n, np.random.default_rng(seed), v_max_ut=300.0, noise_ut=0.3,
-                                 frame=frame)
+                sc = cp.scenario(
+                    cov, n, np.random.default_rng(seed), v_max_ut=300.0, noise_ut=0.3, frame=frame
+                )
                 b, a = sc.mag_ut.astype(np.float32), sc.accel_g.astype(np.float32)
                 st = np.ones(n, np.uint8)
-                per.append([best_of(lambda r=r: _core.magcal_aided(10, b, a, st, 0.0, r), 5) * 1e3
-                            for r in (0, 1)])
+                per.append(
+                    [
+                        best_of(lambda r=r: _core.magcal_aided(10, b, a, st, 0.0, r), 5) * 1e3
+                        for r in (0, 1)
+                    ]
+                )
             med = np.median(np.array(per), axis=0)
             cells.append(f"N={n}: {med[0]:.2f} / {med[1]:.2f}")
         lines.append(f"  {cov:<9}" + "   ".join(cells))
@@ -382,11 +516,15 @@ def aided_fit_ms(frame: str) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=10, help="seeded trials per cell (default 10)")
-    ap.add_argument("--quick", action="store_true",
-                    help=f"N in {QUICK['ns']}, {QUICK['trials']} trials per cell")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"N in {QUICK['ns']}, {QUICK['trials']} trials per cell",
+    )
     ap.add_argument("--seed", type=int, default=2027)
-    ap.add_argument("--eval-n", type=int, default=1000,
-                    help="independent orientations for the heading RMS")
+    ap.add_argument(
+        "--eval-n", type=int, default=1000, help="independent orientations for the heading RMS"
+    )
     ap.add_argument("--frame", default="ned", choices=("ned", "android", "win8"))
     ap.add_argument("--csv", metavar="OUT", help="write every cell x method to OUT")
     ap.add_argument("--build", default="build/host")
@@ -402,27 +540,42 @@ def main() -> int:
     print(f"machine: {machine()}")
     if not ours:
         print("ecompass.calibrate: not available (or --peers-only): peers only")
-    print(f"grid: noise {list(noises)} uT x N {list(ns)} x coverage {list(COVERAGES)} x "
-          f"|V| max {[int(v) for v in V_MAXES]} uT, {trials} trials per cell, seed {args.seed}")
-    print(f"frame {args.frame}, B = {FIELD_UT:g} uT, inclination {INCL_DEG:g} deg; W symmetric, "
-          f"diagonal 1 +- 0.3, off-diagonal +- 0.1; |V| uniform in [0, max], direction uniform")
-    print(f"heading RMS on {args.eval_n} independent Haar orientations, noise-free, exact tilt, "
-          f"true distortion, estimated calibration; 'bad' = heading RMS > {BAD_DEG:g} deg")
+    print(
+        f"grid: noise {list(noises)} uT x N {list(ns)} x coverage {list(COVERAGES)} x "
+        f"|V| max {[int(v) for v in V_MAXES]} uT, {trials} trials per cell, seed {args.seed}"
+    )
+    print(
+        f"frame {args.frame}, B = {FIELD_UT:g} uT, inclination {INCL_DEG:g} deg; W symmetric, "
+        f"diagonal 1 +- 0.3, off-diagonal +- 0.1; |V| uniform in [0, max], direction uniform"
+    )
+    print(
+        f"heading RMS on {args.eval_n} independent Haar orientations, noise-free, exact tilt, "
+        f"true distortion, estimated calibration; 'bad' = heading RMS > {BAD_DEG:g} deg"
+    )
     t0 = time.perf_counter()
-    records = run_grid(methods, noises, ns, COVERAGES, V_MAXES, trials, args.seed, args.eval_n,
-                       args.frame)
+    records = run_grid(
+        methods, noises, ns, COVERAGES, V_MAXES, trials, args.seed, args.eval_n, args.frame
+    )
     elapsed = time.perf_counter() - t0
     print_tables(records, methods, ns)
     if args.csv:
         write_csv(records, args.csv)
         print(f"\nwrote {args.csv}")
-    print(f"\nx86 (callgrind): {callgrind_fit(Path(args.build) / 'bench' / 'c' / 'bench_magcal', 300)}")
-    print("  anchor (docs/references.md section 7, measured elsewhere): NXP 10-element ~126k + 505 N "
-          f"= {126000 + 505 * 300} at N = 300")
+    print(
+        f"\nx86 (callgrind): {callgrind_fit(Path(args.build) / 'bench' / 'c' / 'bench_magcal', 300)}"
+    )
+    print(
+        "  anchor (docs/references.md section 7, measured elsewhere): NXP 10-element ~126k + 505 N "
+        f"= {126000 + 505 * 300} at N = 300"
+    )
     print(f"Cortex-M4F code size: {arm_size(Path(args.arm_build))}")
-    print("  anchor (docs/references.md section 7): NXP 4+7+10 solvers 7.0 KB, 10-element alone 4.8 KB")
-    print("aided fit, ms per fit through Python (analytic Jacobian; without / with the "
-          "mounting rotation):")
+    print(
+        "  anchor (docs/references.md section 7): NXP 4+7+10 solvers 7.0 KB, 10-element alone 4.8 KB"
+    )
+    print(
+        "aided fit, ms per fit through Python (analytic Jacobian; without / with the "
+        "mounting rotation):"
+    )
     print(aided_fit_ms(args.frame))
     print(f"\n{len(records)} fits in {elapsed:.1f} s")
     return 0

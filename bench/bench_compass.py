@@ -13,6 +13,7 @@ Cortex-M4F code size of the eCompass object.
 
 usage: python bench/bench_compass.py [--n 1000000] [--repeats 5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,7 +47,9 @@ E_ENU_TO_NED = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]])
 
 def zyx_yaw_deg(r_earth_to_device: np.ndarray) -> np.ndarray:
     """Yaw of the ZYX decomposition of the device -> earth rotation."""
-    return Rotation.from_matrix(np.swapaxes(r_earth_to_device, 1, 2)).as_euler("ZYX", degrees=True)[:, 0]
+    return Rotation.from_matrix(np.swapaxes(r_earth_to_device, 1, 2)).as_euler("ZYX", degrees=True)[
+        :, 0
+    ]
 
 
 def wrap_err(a, b):
@@ -55,7 +58,9 @@ def wrap_err(a, b):
 
 
 def c_speed(exe: Path, n: int, repeats: int) -> dict:
-    out = subprocess.run([str(exe), str(n), str(repeats)], check=True, capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [str(exe), str(n), str(repeats)], check=True, capture_output=True, text=True
+    ).stdout
     return {line.split()[0]: float(line.split()[1]) for line in out.splitlines()}
 
 
@@ -67,7 +72,11 @@ def callgrind_per_call(exe: Path, mode: str, n: int, symbol: str) -> float:
 
 def arm_size(build: Path) -> str:
     text = arm_text_bytes(build, r"\bcompass\.c")
-    return f"{text[0]} B .text (compass.c, -Os, all outputs)" if text else "n/a (run scripts/arm_check.sh)"
+    return (
+        f"{text[0]} B .text (compass.c, -Os, all outputs)"
+        if text
+        else "n/a (run scripts/arm_check.sh)"
+    )
 
 
 def main() -> int:
@@ -85,9 +94,14 @@ def main() -> int:
     print(f"machine: {machine()}")
     print(f"{n} Haar-random samples per frame, noise-free, best of {args.repeats}\n")
     c_ns = c_speed(exe, n, args.repeats)
-    fusion_conv = {"ned": (imufusion.CONVENTION_NED, -1.0), "android": (imufusion.CONVENTION_ENU, 1.0),
-                   "win8": (imufusion.CONVENTION_ENU, -1.0)}
-    print(f"{'frame':<8} {'implementation':<34} {'ns/sample':>10} {'heading max':>12} {'heading RMS':>12}")
+    fusion_conv = {
+        "ned": (imufusion.CONVENTION_NED, -1.0),
+        "android": (imufusion.CONVENTION_ENU, 1.0),
+        "win8": (imufusion.CONVENTION_ENU, -1.0),
+    }
+    print(
+        f"{'frame':<8} {'implementation':<34} {'ns/sample':>10} {'heading max':>12} {'heading RMS':>12}"
+    )
     worst_c, worst_py = 0.0, 0.0
     for frame in ("ned", "android", "win8"):
         sim = ecompass.simulate(frame, n=n, seed=1, orientations="uniform")
@@ -100,9 +114,15 @@ def main() -> int:
 
         def report(name, ns, err):
             e = err[keep]
-            print(f"{frame:<8} {name:<34} {ns:>10.1f} {e.max():>11.2e}° {np.sqrt(np.mean(e**2)):>11.2e}°")
+            print(
+                f"{frame:<8} {name:<34} {ns:>10.1f} {e.max():>11.2e}° {np.sqrt(np.mean(e**2)):>11.2e}°"
+            )
 
-        py_ns = best_of(lambda: ecompass.attitude(frame, sim.accel_g, sim.mag_ut), args.repeats) * 1e9 / n
+        py_ns = (
+            best_of(lambda: ecompass.attitude(frame, sim.accel_g, sim.mag_ut), args.repeats)
+            * 1e9
+            / n
+        )
         err = wrap_err(att.heading_deg, sim.heading_deg)
         report("ecompass C batch loop", c_ns[frame], err)
         report("ecompass Python API", py_ns, err)
@@ -121,21 +141,30 @@ def main() -> int:
         acc_p = (s * sim.accel_g.astype(np.float64)) @ p.T
         mag_p = sim.mag_ut.astype(np.float64) @ p.T
         tilt = {}
-        t_ahrs = best_of(lambda: tilt.update(
-            out=ahrs.filters.Tilt(acc=acc_p, mag=mag_p, representation="angles")),
-            max(1, args.repeats // 2))
+        t_ahrs = best_of(
+            lambda: tilt.update(
+                out=ahrs.filters.Tilt(acc=acc_p, mag=mag_p, representation="angles")
+            ),
+            max(1, args.repeats // 2),
+        )
         yaw = np.degrees(tilt["out"].Q[:, 2])
         earth = np.eye(3) if frame == "ned" else E_ENU_TO_NED
         r_mapped = p @ truth_r @ earth.T  # NED earth -> mapped device
-        report("ahrs.filters.Tilt (vectorised)", t_ahrs * 1e9 / n, wrap_err(yaw, zyx_yaw_deg(r_mapped)))
+        report(
+            "ahrs.filters.Tilt (vectorised)", t_ahrs * 1e9 / n, wrap_err(yaw, zyx_yaw_deg(r_mapped))
+        )
         print()
     ins_call = callgrind_per_call(exe, "callgrind", 2000, "ec_compass_solve")
     ins_batch = callgrind_per_call(exe, "callgrind-batch", 20000, "ec_compass_batch")
-    print(f"x86 instructions (callgrind): {ins_call:.0f} per single-sample call (ec_compass_solve), "
-          f"{ins_batch / 3:.0f} per sample in a batch (ec_compass_batch)")
+    print(
+        f"x86 instructions (callgrind): {ins_call:.0f} per single-sample call (ec_compass_solve), "
+        f"{ins_batch / 3:.0f} per sample in a batch (ec_compass_batch)"
+    )
     print(f"Cortex-M4F code size: {arm_size(Path(args.arm_build))}")
-    print(f"\nworst C batch {worst_c:.1f} ns/sample (target <= 60); worst Python API "
-          f"{worst_py:.1f} ns/sample (target <= 100)")
+    print(
+        f"\nworst C batch {worst_c:.1f} ns/sample (target <= 60); worst Python API "
+        f"{worst_py:.1f} ns/sample (target <= 100)"
+    )
     return 0
 
 

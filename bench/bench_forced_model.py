@@ -20,6 +20,7 @@ fit above 2 deg, a good fit one at or under 1 deg.
 
 usage: python bench/bench_forced_model.py [--trials 400] [--n 1000]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,10 +58,19 @@ def one_set(kind, w_kind, model, n, rng):
         v, w = cp.random_distortion(rng, 500.0, *W_KINDS[w_kind])
     noise = float(rng.uniform(0.3, 1.0))
     roll, pitch, yaw = orientations(kind, n, rng)
-    sim = ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw,
-                            seed=int(rng.integers(0, 2 ** 63)), field_ut=50.0,
-                            inclination_deg=50.0, hard_iron_ut=v, soft_iron=w,
-                            mag_noise_ut=noise, accel_noise_g=0.005)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        seed=int(rng.integers(0, 2**63)),
+        field_ut=50.0,
+        inclination_deg=50.0,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=noise,
+        accel_noise_g=0.005,
+    )
     return v, w, sim
 
 
@@ -69,15 +79,27 @@ def cell(kind, w_kind, model, n, trials, seed):
     how many refusals named model_too_simple."""
     out = {p: [0, 0, 0, 0, 0] for p in ("mag", "aided")}
     for t in range(trials):
-        rng = np.random.default_rng([seed, KINDS.index(kind), model, n, t,
-                                     ("mild", "wide", "right").index(w_kind)])
+        rng = np.random.default_rng(
+            [seed, KINDS.index(kind), model, n, t, ("mild", "wide", "right").index(w_kind)]
+        )
         v, w, sim = one_set(kind, w_kind, model, n, rng)
-        eval_seed = int(rng.integers(0, 2 ** 63))
+        eval_seed = int(rng.integers(0, 2**63))
         for path in out:
-            cal = ecompass.calibrate(sim.mag_ut, model=model,
-                                     accel=sim.accel_g if path == "aided" else None)
-            h = cp.heading_rms_deg("ned", v, w, cal.hard_iron_ut, cal.inv_soft_iron,
-                                   np.random.default_rng(eval_seed)) if cal.usable else 180.0
+            cal = ecompass.calibrate(
+                sim.mag_ut, model=model, accel=sim.accel_g if path == "aided" else None
+            )
+            h = (
+                cp.heading_rms_deg(
+                    "ned",
+                    v,
+                    w,
+                    cal.hard_iron_ut,
+                    cal.inv_soft_iron,
+                    np.random.default_rng(eval_seed),
+                )
+                if cal.usable
+                else 180.0
+            )
             c = out[path]
             c[0] += cal.accepted
             c[1] += cal.accepted and h > 2.0
@@ -94,21 +116,29 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args()
     print(f"machine: {machine()}")
-    print(f"N = {args.n}, {args.trials} sets per cell, seed {args.seed}; FA = accepted with "
-          "heading RMS > 2 deg, good = heading RMS <= 1 deg, too simple = refusals naming "
-          "model_too_simple")
+    print(
+        f"N = {args.n}, {args.trials} sets per cell, seed {args.seed}; FA = accepted with "
+        "heading RMS > 2 deg, good = heading RMS <= 1 deg, too simple = refusals naming "
+        "model_too_simple"
+    )
     cols = "accepted  FA good refused too-simple"
-    print(f"{'orientations':12s} {'W':5s} model | {'magnetometer only':^{len(cols)}s} | "
-          f"{'aided':^{len(cols)}s}")
+    print(
+        f"{'orientations':12s} {'W':5s} model | {'magnetometer only':^{len(cols)}s} | "
+        f"{'aided':^{len(cols)}s}"
+    )
     print(f"{'':12s} {'':5s}       | {cols} | {cols}")
     t0 = time.perf_counter()
     for kind in KINDS:
         for w_kind in ("mild", "wide", "right"):
             for model in (4, 7):
                 res = cell(kind, w_kind, model, args.n, args.trials, args.seed)
-                print(f"{kind:12s} {w_kind:5s} {model:5d} | " + " | ".join(
-                    f"{c[0]:8d} {c[1]:3d} {c[2]:4d} {c[3]:7d} {c[4]:10d}"
-                    for c in res.values()), flush=True)
+                print(
+                    f"{kind:12s} {w_kind:5s} {model:5d} | "
+                    + " | ".join(
+                        f"{c[0]:8d} {c[1]:3d} {c[2]:4d} {c[3]:7d} {c[4]:10d}" for c in res.values()
+                    ),
+                    flush=True,
+                )
     print(f"\n{time.perf_counter() - t0:.0f} s")
     return 0
 

@@ -10,6 +10,7 @@ Fusion/ folder; they are compiled here, never committed.
 
 usage: python bench/bench_m4f.py [--fusion-dir DIR] [--no-fusion]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,9 +28,19 @@ sys.path.insert(0, str(ROOT / "cmake" / "m4f"))
 from common import callgrind_inclusive, machine  # noqa: E402
 from m4f_count import count_calls  # noqa: E402
 
-M4F = ["-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os",
-       "-ffunction-sections", "-fdata-sections", "-fno-math-errno", "-fno-trapping-math",
-       "-ffp-contract=off"]
+M4F = [
+    "-std=c99",
+    "-mcpu=cortex-m4",
+    "-mthumb",
+    "-mfloat-abi=hard",
+    "-mfpu=fpv4-sp-d16",
+    "-Os",
+    "-ffunction-sections",
+    "-fdata-sections",
+    "-fno-math-errno",
+    "-fno-trapping-math",
+    "-ffp-contract=off",
+]
 HOST = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
 NC, NSTREAM = 200, 3000  # bench_cost.c
 # case id (bench_cost.c) -> (row, measured function, samples per call, calls of a host run)
@@ -59,8 +70,22 @@ def fusion_sources(fusion_dir: str | None, build: Path) -> Path | None:
         dl = build / "fusion"
         dl.mkdir(parents=True, exist_ok=True)
         # the sdist only (its build dependencies as wheels)
-        subprocess.run([sys.executable, "-m", "pip", "download", "-q", "--no-deps", "--no-binary",
-                        "imufusion", "imufusion", "-d", str(dl)], capture_output=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "pip",
+                "download",
+                "-q",
+                "--no-deps",
+                "--no-binary",
+                "imufusion",
+                "imufusion",
+                "-d",
+                str(dl),
+            ],
+            capture_output=True,
+        )
         for sdist in dl.glob("imufusion-*.tar.gz"):
             with tarfile.open(sdist) as t:
                 t.extractall(dl, filter="data")
@@ -78,21 +103,48 @@ def build(out: Path, fusion: Path | None):
         if "FusionCompassCalculateHeading" in (fusion / "FusionCompass.c").read_text():
             defs.append("-DFUSION_HEADING=FusionCompassCalculateHeading")
     elf, host = out / "bench_cost.elf", out / "bench_cost_host"
-    subprocess.run(["arm-none-eabi-gcc", *M4F, *defs, *srcs, "-nostartfiles", "--specs=nano.specs",
-                    "--specs=nosys.specs", "-T", str(HERE / "m4f" / "m4f_bench.ld"),
-                    "-Wl,--gc-sections", "-lm", "-o", str(elf)], check=True)
+    subprocess.run(
+        [
+            "arm-none-eabi-gcc",
+            *M4F,
+            *defs,
+            *srcs,
+            "-nostartfiles",
+            "--specs=nano.specs",
+            "--specs=nosys.specs",
+            "-T",
+            str(HERE / "m4f" / "m4f_bench.ld"),
+            "-Wl,--gc-sections",
+            "-lm",
+            "-o",
+            str(elf),
+        ],
+        check=True,
+    )
     subprocess.run(["cc", *HOST, *defs, *srcs, "-lm", "-o", str(host)], check=True)
     return elf, host
 
 
 def stack_table(out: Path):
     import stack
+
     su = out / "su"
     su.mkdir(parents=True, exist_ok=True)
     for c in (ROOT / "c" / "src").glob("*.c"):
-        subprocess.run(["arm-none-eabi-gcc", *M4F, f"-I{ROOT / 'c' / 'include'}", "-fstack-usage",
-                        "-fcallgraph-info=su", "-c", str(c), "-o", str(su / (c.stem + ".o"))],
-                       check=True)
+        subprocess.run(
+            [
+                "arm-none-eabi-gcc",
+                *M4F,
+                f"-I{ROOT / 'c' / 'include'}",
+                "-fstack-usage",
+                "-fcallgraph-info=su",
+                "-c",
+                str(c),
+                "-o",
+                str(su / (c.stem + ".o")),
+            ],
+            check=True,
+        )
     frames, edges = stack.read_graph(su)
     return stack.worst(frames, edges, {}), frames
 
@@ -120,8 +172,10 @@ def main() -> int:
     assert counts[12] == [22] and counts[13] == [48], "instruction counter off"
     visit, frames = stack_table(out)
     print(f"machine: {machine()}")
-    print("Cortex-M4F: arm-none-eabi-gcc -Os, unicorn instruction counts (exact, inclusive of "
-          "callees); x86-64: gcc -O3, callgrind\n")
+    print(
+        "Cortex-M4F: arm-none-eabi-gcc -Os, unicorn instruction counts (exact, inclusive of "
+        "callees); x86-64: gcc -O3, callgrind\n"
+    )
     print(f"{'call':50} {'M4F mean':>10} {'M4F max':>10} {'x86 mean':>10} {'stack B':>8}")
     rows = {}
     for cid, (label, fn, per, host_calls) in CASES.items():
@@ -139,20 +193,28 @@ def main() -> int:
     if 11 in rows:
         f = rows[11][0]
         print(f"\ntargets, against Fusion's heading-only call ({f:.0f} instructions):")
-        for cid, what, limit in ((1, "ec_compass_solve, all outputs", 1.5),
-                                 (14, "ec_compass_heading", 1.0),
-                                 (3, "batch without R and q, per sample", 1.0)):
+        for cid, what, limit in (
+            (1, "ec_compass_solve, all outputs", 1.5),
+            (14, "ec_compass_heading", 1.0),
+            (3, "batch without R and q, per sample", 1.0),
+        ):
             if cid in rows:
                 r = rows[cid][0] / f
-                print(f"  {what:36} {rows[cid][0]:6.0f} = {r:.2f}x (target <= {limit}x: "
-                      f"{'met' if r <= limit else 'NOT met'})")
+                print(
+                    f"  {what:36} {rows[cid][0]:6.0f} = {r:.2f}x (target <= {limit}x: "
+                    f"{'met' if r <= limit else 'NOT met'})"
+                )
     if 5 in rows:
         w = rows[5][1]
-        print(f"ec_online_step worst case: {w:.0f} instructions; Cortex-M4 runs about 1-1.5 "
-              f"cycles per instruction from zero-wait memory (2 as a safe budget): <= {2 * w:.0f} "
-              f"cycles = {2 * w / 64e3:.2f} ms at 64 MHz, {100 * 2 * w / 64e3 / 10:.1f} % of a 10 ms tick")
-    print("stack: worst case over the call graph (-fstack-usage); every entry point: "
-          "python3 cmake/m4f/stack.py build/bench-m4f/su")
+        print(
+            f"ec_online_step worst case: {w:.0f} instructions; Cortex-M4 runs about 1-1.5 "
+            f"cycles per instruction from zero-wait memory (2 as a safe budget): <= {2 * w:.0f} "
+            f"cycles = {2 * w / 64e3:.2f} ms at 64 MHz, {100 * 2 * w / 64e3 / 10:.1f} % of a 10 ms tick"
+        )
+    print(
+        "stack: worst case over the call graph (-fstack-usage); every entry point: "
+        "python3 cmake/m4f/stack.py build/bench-m4f/su"
+    )
     return 0
 
 

@@ -15,6 +15,7 @@ builds them. bench/c/bench_online_latency runs on each:
 
 usage: python bench/bench_online_latency.py [--build build/host] [--streams 200]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,8 +52,12 @@ def firsts(exe: Path, mag: np.ndarray) -> np.ndarray:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "streams.f32"
         np.ascontiguousarray(mag, "<f4").tofile(path)
-        run = subprocess.run([str(exe), str(path), str(mag.shape[0]), str(mag.shape[1])],
-                             capture_output=True, text=True, check=True)
+        run = subprocess.run(
+            [str(exe), str(path), str(mag.shape[0]), str(mag.shape[1])],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
     return np.array([[int(x) for x in line.split()] for line in run.stdout.splitlines()])
 
 
@@ -71,11 +76,15 @@ def main() -> int:
     print(f"{'':8} {'median':>7} {'min':>5} {'max':>5} {'never':>6}")
     for k, name in enumerate(COLUMNS):
         got = f[:, k][f[:, k] > 0]
-        print(f"{name:8} {np.median(got):7.1f} {got.min():5d} {got.max():5d} "
-              f"{int(np.sum(f[:, k] == 0)):6d}")
+        print(
+            f"{name:8} {np.median(got):7.1f} {got.min():5d} {got.max():5d} "
+            f"{int(np.sum(f[:, k] == 0)):6d}"
+        )
     for n in (40, args.streams):
-        print(f"first {n} streams: engine median {np.median(f[:n, 0]):.1f}, "
-              f"zero-latency median {np.median(f[:n, 1]):.1f}")
+        print(
+            f"first {n} streams: engine median {np.median(f[:n, 0]):.1f}, "
+            f"zero-latency median {np.median(f[:n, 1]):.1f}"
+        )
     return 0
 
 

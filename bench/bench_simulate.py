@@ -8,6 +8,7 @@ computes no Euler angles or headings (ours does), which favours it.
 
 usage: python bench/bench_simulate.py [--n 1000000] [--repeats 5] [--c-bench PATH]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,8 +33,8 @@ def baseline(n: int, rng: np.random.Generator, noise: bool):
     r = Rotation.random(n, random_state=rng).as_matrix().transpose(0, 2, 1)
     d = np.radians(50.0)
     b_r = 50.0 * np.array([np.cos(d), 0.0, np.sin(d)])
-    accel = r[:, :, 2].copy()                      # R (0, 0, 1)
-    mag = (r @ b_r) @ W.T + V                      # W R B_r + V
+    accel = r[:, :, 2].copy()  # R (0, 0, 1)
+    mag = (r @ b_r) @ W.T + V  # W R B_r + V
     if noise:
         accel += rng.normal(0.0, 0.01, accel.shape)
         mag += rng.normal(0.0, 0.5, mag.shape)
@@ -46,14 +47,22 @@ def baseline(n: int, rng: np.random.Generator, noise: bool):
 
 
 def ours(n: int, mode: str, noise: bool):
-    return ecompass.simulate("ned", n=n, seed=1, orientations=mode, hard_iron_ut=V,
-                             soft_iron=W, accel_noise_g=0.01 if noise else 0.0,
-                             mag_noise_ut=0.5 if noise else 0.0)
+    return ecompass.simulate(
+        "ned",
+        n=n,
+        seed=1,
+        orientations=mode,
+        hard_iron_ut=V,
+        soft_iron=W,
+        accel_noise_g=0.01 if noise else 0.0,
+        mag_noise_ut=0.5 if noise else 0.0,
+    )
 
 
 def c_rates(exe: str, n: int, repeats: int) -> dict:
-    out = subprocess.run([exe, str(n), str(repeats)], check=True, capture_output=True,
-                         text=True).stdout
+    out = subprocess.run(
+        [exe, str(n), str(repeats)], check=True, capture_output=True, text=True
+    ).stdout
     rates = {}
     for line in out.splitlines():
         frame, mode, noise, rate = line.split()
@@ -65,8 +74,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1_000_000)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--c-bench", default="build/host/bench/c/bench_sim",
-                    help="the CMake-built bench_sim binary")
+    ap.add_argument(
+        "--c-bench", default="build/host/bench/c/bench_sim", help="the CMake-built bench_sim binary"
+    )
     args = ap.parse_args()
     n = args.n
     print(f"machine: {machine()}")
@@ -91,8 +101,10 @@ def main() -> int:
     print(f"{'implementation':<44} {'samples/s':>12} {'ns/sample':>10} {'vs baseline':>12}")
     for name, rate, ratio in rows:
         print(f"{name:<44} {rate:>12.3e} {1e9 / rate:>10.1f} {ratio:>11.2f}x")
-    print(f"\nPython API (Haar, like the baseline) vs baseline, worst case: {worst_ratio:.2f}x "
-          f"(target >= 5x)")
+    print(
+        f"\nPython API (Haar, like the baseline) vs baseline, worst case: {worst_ratio:.2f}x "
+        f"(target >= 5x)"
+    )
     return 0
 
 

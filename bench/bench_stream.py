@@ -11,6 +11,7 @@ it reads shows up here too.
 
 usage: python bench/bench_stream.py [--lines 100000] [--repeats 5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,11 +41,16 @@ def raw_stream(n: int, seed: int = 1) -> bytes:
         elif kind[k] < 0.03:  # cut by the port
             out.append("Raw:" + ",".join(str(v) for v in c[:5]))
         elif kind[k] < 0.035:  # garbled
-            out.append("Raw:" + ",".join(str(v) for v in c[:4]) + ",1x2," + ",".join(
-                str(v) for v in c[5:]))
+            out.append(
+                "Raw:" + ",".join(str(v) for v in c[:4]) + ",1x2," + ",".join(str(v) for v in c[5:])
+            )
         elif kind[k] < 0.04:  # saturated
-            out.append("Raw:" + ",".join(str(v) for v in c[:6]) + ",32767," + ",".join(
-                str(v) for v in c[7:]))
+            out.append(
+                "Raw:"
+                + ",".join(str(v) for v in c[:6])
+                + ",32767,"
+                + ",".join(str(v) for v in c[7:])
+            )
         else:
             out.append("Raw:" + ",".join(str(v) for v in c))
     return ("\r\n".join(out) + "\r\n").encode()
@@ -54,15 +60,14 @@ def csv_stream(n: int, seed: int = 1) -> bytes:
     rng = np.random.default_rng(seed)
     rows = np.column_stack([rng.normal(0, 0.5, (n, 3)), rng.normal(0, 30, (n, 3))])
     head = "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut"
-    return (head + "\n" + "\n".join(",".join(f"{v:.5f}" for v in r) for r in rows)
-            + "\n").encode()
+    return (head + "\n" + "\n".join(",".join(f"{v:.5f}" for v in r) for r in rows) + "\n").encode()
 
 
 def read(data: bytes, need):
     p = LineParser("<bench>", need=need)
     samples = []
     for i in range(0, len(data), CHUNK):
-        samples += p.feed(data[i:i + CHUNK])
+        samples += p.feed(data[i : i + CHUNK])
     samples += p.finish()
     return p, samples
 
@@ -71,8 +76,10 @@ def summary(p, samples) -> str:
     mag = np.array([s.mag for s in samples])
     acc = np.array([s.accel for s in samples])
     lines = np.array([s.line for s in samples])
-    return (f"{p.counts()}; sum mag {np.nansum(mag):.6g}, sum accel {np.nansum(acc):.6g}, "
-            f"NaN rows {int(np.isnan(mag[:, 0]).sum())}, sum line {int(lines.sum())}")
+    return (
+        f"{p.counts()}; sum mag {np.nansum(mag):.6g}, sum accel {np.nansum(acc):.6g}, "
+        f"NaN rows {int(np.isnan(mag[:, 0]).sum())}, sum line {int(lines.sum())}"
+    )
 
 
 def main() -> None:
@@ -83,8 +90,10 @@ def main() -> None:
     print(f"machine: {machine()}")
     print(f"{args.lines} lines fed in {CHUNK}-byte chunks, best of {args.repeats}\n")
     print(f"{'stream':<10} {'lines/s':>10}  what was read")
-    for name, data, need in (("Raw:", raw_stream(args.lines), ("accel", "mag")),
-                             ("CSV", csv_stream(args.lines), ("accel", "mag"))):
+    for name, data, need in (
+        ("Raw:", raw_stream(args.lines), ("accel", "mag")),
+        ("CSV", csv_stream(args.lines), ("accel", "mag")),
+    ):
         t = best_of(lambda: read(data, need), args.repeats)
         print(f"{name:<10} {args.lines / t:>10.4g}  {summary(*read(data, need))}")
 

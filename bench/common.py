@@ -1,5 +1,6 @@
 """Shared helpers of the benchmarks: machine description, best-of timing,
 callgrind instruction counts and Cortex-M4F code size."""
+
 from __future__ import annotations
 
 import os
@@ -24,8 +25,11 @@ def machine() -> str:
     except OSError:
         pass
     import numpy
-    return (f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
-            f"Python {platform.python_version()}, NumPy {numpy.__version__}")
+
+    return (
+        f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}, "
+        f"Python {platform.python_version()}, NumPy {numpy.__version__}"
+    )
 
 
 def best_of(fn: Callable[[], object], repeats: int) -> float:
@@ -42,15 +46,24 @@ def callgrind_inclusive(argv: Sequence[str], symbol: str, tag: str) -> Optional[
     """Inclusive x86 instructions of ``symbol`` in one run of ``argv`` under
     valgrind --tool=callgrind; None without valgrind, on a failed run or when
     the symbol is absent."""
-    if not Path(argv[0]).exists() or not (shutil.which("valgrind")
-                                          and shutil.which("callgrind_annotate")):
+    if not Path(argv[0]).exists() or not (
+        shutil.which("valgrind") and shutil.which("callgrind_annotate")
+    ):
         return None
     out_file = Path("/tmp") / f"ecompass_cg_{tag}.out"
     try:
-        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}",
-                        *map(str, argv)], check=True, capture_output=True, timeout=300)
-        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out_file)],
-                             check=True, capture_output=True, text=True).stdout
+        subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}", *map(str, argv)],
+            check=True,
+            capture_output=True,
+            timeout=300,
+        )
+        ann = subprocess.run(
+            ["callgrind_annotate", "--inclusive=yes", str(out_file)],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
     except (subprocess.SubprocessError, OSError):
         return None
     for line in ann.splitlines():
@@ -65,6 +78,7 @@ def arm_text_bytes(build: Path, object_pattern: str) -> List[int]:
     lib = build / "libecompass.a"
     if not lib.exists() or not shutil.which("arm-none-eabi-size"):
         return []
-    out = subprocess.run(["arm-none-eabi-size", str(lib)], check=True, capture_output=True,
-                         text=True).stdout
+    out = subprocess.run(
+        ["arm-none-eabi-size", str(lib)], check=True, capture_output=True, text=True
+    ).stdout
     return [int(line.split()[0]) for line in out.splitlines() if re.search(object_pattern, line)]

@@ -3,6 +3,7 @@ emulator (QEMU's Cortex-M4 core) with a basic-block hook. A call is counted
 from its function's first instruction to the return to its caller,
 inclusive of callees (as callgrind's inclusive cost). Used by
 bench/bench_m4f.py and tests/python/test_m4f_cost.py."""
+
 from __future__ import annotations
 
 import struct
@@ -16,8 +17,9 @@ HALT = 0x003FFFF0  # a return address no code occupies
 
 def symbols(elf: Path) -> Dict[str, int]:
     """Function symbols of ``elf`` (arm-none-eabi-nm), Thumb bit cleared."""
-    out = subprocess.run(["arm-none-eabi-nm", str(elf)], check=True, capture_output=True,
-                         text=True).stdout
+    out = subprocess.run(
+        ["arm-none-eabi-nm", str(elf)], check=True, capture_output=True, text=True
+    ).stdout
     syms = {}
     for line in out.splitlines():
         parts = line.split()
@@ -30,13 +32,15 @@ def _load_segments(elf: Path):
     data = elf.read_bytes()
     if data[:4] != b"\x7fELF" or data[4] != 1 or data[5] != 1:
         raise ValueError(f"{elf}: not a 32-bit little-endian ELF")
-    phoff, = struct.unpack_from("<I", data, 28)
+    (phoff,) = struct.unpack_from("<I", data, 28)
     phentsize, phnum = struct.unpack_from("<HH", data, 42)
     segs = []
     for i in range(phnum):
-        p_type, off, vaddr, _, filesz, memsz, _, _ = struct.unpack_from("<8I", data, phoff + i * phentsize)
+        p_type, off, vaddr, _, filesz, memsz, _, _ = struct.unpack_from(
+            "<8I", data, phoff + i * phentsize
+        )
         if p_type == 1 and filesz:  # PT_LOAD, at its run address (.data initialised in place)
-            segs.append((vaddr, data[off:off + filesz]))
+            segs.append((vaddr, data[off : off + filesz]))
     return segs
 
 
@@ -51,8 +55,14 @@ def _thumb_count(code: bytes) -> int:
     return n
 
 
-def count_calls(elf: Path, entry: str, arg: int, marker: str,
-                measured: Mapping[int, str], limit: int = 2_000_000_000) -> Dict[int, List[int]]:
+def count_calls(
+    elf: Path,
+    entry: str,
+    arg: int,
+    marker: str,
+    measured: Mapping[int, str],
+    limit: int = 2_000_000_000,
+) -> Dict[int, List[int]]:
     """Run ``entry(arg)``; after each ``marker(id)`` call, count every call of
     the function ``measured[id]``. Returns id -> instructions per call."""
     from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_MODE_MCLASS, UC_MODE_THUMB, Uc
@@ -99,5 +109,7 @@ def count_calls(elf: Path, entry: str, arg: int, marker: str,
     uc.hook_add(UC_HOOK_BLOCK, block)
     uc.emu_start(syms[entry] | 1, HALT, count=limit)
     if uc.reg_read(a.UC_ARM_REG_PC) & ~1 != HALT:
-        raise RuntimeError(f"{elf.name}: stopped at {uc.reg_read(a.UC_ARM_REG_PC):#x}, not the return")
+        raise RuntimeError(
+            f"{elf.name}: stopped at {uc.reg_read(a.UC_ARM_REG_PC):#x}, not the return"
+        )
     return result

@@ -7,6 +7,7 @@ few edge cases, so the fuzzer starts inside the interesting code rather than
 at the input checks. Deterministic: rerunning rewrites the same files.
 Usage: python3 fuzz/make_corpus.py
 """
+
 import math
 import os
 import struct
@@ -30,10 +31,19 @@ def u32(*v):
 def rotation(i):
     """R = Rz Ry Rx of three angles stepping through the circle."""
     x, y, z = 0.37 * i, 0.23 * i + 0.5, 0.61 * i
-    cx, sx, cy, sy, cz, sz = math.cos(x), math.sin(x), math.cos(y), math.sin(y), math.cos(z), math.sin(z)
-    return [[cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
-            [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
-            [-sy, cy * sx, cy * cx]]
+    cx, sx, cy, sy, cz, sz = (
+        math.cos(x),
+        math.sin(x),
+        math.cos(y),
+        math.sin(y),
+        math.cos(z),
+        math.sin(z),
+    )
+    return [
+        [cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+        [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+        [-sy, cy * sx, cy * cx],
+    ]
 
 
 def body(r, v):
@@ -70,10 +80,19 @@ def seeds():
     s["compass"] = {
         "ned_rows": u8(0) + interleave(rows),
         "win8_rows": u8(2) + interleave(rows),
-        "calibrated": u8(1 | 4) + f32(*V) + f32(0.8, 0.05, 0, 0.05, 1.25, 0, 0, 0, 1.0)
+        "calibrated": u8(1 | 4)
+        + f32(*V)
+        + f32(0.8, 0.05, 0, 0.05, 1.25, 0, 0, 0, 1.0)
         + interleave(device_rows(6, V)),
-        "edge_rows": u8(0) + interleave([([0, 0, 1], [1e20, 0, 1e20]), ([1, 0, 1e-40], [1, 0, 0]),
-                                        ([0, 0, 0], [20, 0, 40]), ([math.nan, 0, 1], [20, 0, 40])]),
+        "edge_rows": u8(0)
+        + interleave(
+            [
+                ([0, 0, 1], [1e20, 0, 1e20]),
+                ([1, 0, 1e-40], [1, 0, 0]),
+                ([0, 0, 0], [20, 0, 40]),
+                ([math.nan, 0, 1], [20, 0, 40]),
+            ]
+        ),
     }
     poses = []
     for axis in range(3):
@@ -89,12 +108,18 @@ def seeds():
     s["sim"] = {
         "default_euler": u8(0, 0) + u32(1, 2) + u8(5),
         "noisy_uniform_win8": u8(2 | 4, 20) + noisy + u32(7, 9) + u8(70),
-        "angles_android": u8(1 | 0x40, 0) + u32(3, 4) + u8(3) + f32(10, 20, 30, -89.9, 179.9, 359.9, 1e5, -1e5, 0),
+        "angles_android": u8(1 | 0x40, 0)
+        + u32(3, 4)
+        + u8(3)
+        + f32(10, 20, 30, -89.9, 179.9, 359.9, 1e5, -1e5, 0),
     }
     s["compat"] = {
         "ned_identity": u8(1, 0) + f32(*V) + u32(12345),
-        "win8_soft_iron": u8(3, 1 | 4 | 8) + f32(1.2, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1.05) + f32(*V)
-        + f32(45.0, -30.0) + u32(99),
+        "win8_soft_iron": u8(3, 1 | 4 | 8)
+        + f32(1.2, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1.05)
+        + f32(*V)
+        + f32(45.0, -30.0)
+        + u32(99),
         "singular": u8(2, 1) + f32(1, 0, 0, 1, 0, 0, 0, 0, 1) + f32(0, 0, 0) + u32(1),
     }
     sphere = b"".join(f32(*m) for _, m in device_rows(30, V))
@@ -120,11 +145,15 @@ def seeds():
     s["online_restore"] = {
         "valid_blob": u8(0) + bytes(blob) + f32(20, 5, 40) + stream[:240],
         "patched_random": u8(3) + bytes(range(76)) + f32(1, 2, 3),
-        "valid_huge_w": u8(2) + bytes(blob[:24]) + f32(1e30, 0, 0, 0, 1e30, 0, 0, 0, 1e30) + bytes(blob[60:]),
+        "valid_huge_w": u8(2)
+        + bytes(blob[:24])
+        + f32(1e30, 0, 0, 0, 1e30, 0, 0, 0, 1e30)
+        + bytes(blob[60:]),
     }
     s["online_update"] = {
         "turning_device": u8(0, 16, 24, 10, 20) + stream,
-        "timed_huge": u8(2, 0, 8, 4, 4) + b"".join(f32(*m, 0.01 * i) for i, (_, m) in enumerate(device_rows(12, V)))
+        "timed_huge": u8(2, 0, 8, 4, 4)
+        + b"".join(f32(*m, 0.01 * i) for i, (_, m) in enumerate(device_rows(12, V)))
         + f32(0, 0, 3e38, 1.0, 0, 0, 3.3e38, 2.0, 0, 0, 1, 3.0),
         "float_settings": u8(1, 0, 4, 4, 8) + f32(5.0, 1.0, 100.0, 10.0) + stream[:360],
     }
@@ -136,8 +165,14 @@ def seeds():
     s["accelcal"] = {
         "six_poses": u8(1) + f32(*six),
         "six_poses_counts": u8(1) + f32(*[4096.0 * v + 100.0 for v in six]),
-        "six_poses_huge": u8(1) + f32(*([3.39615136e38] * 6 + [-25443.248, -25443.387, -25443.387,
-                                                              1.78e-4, 0.0268, 7.25e-41] + [0.0] * 6)),
+        "six_poses_huge": u8(1)
+        + f32(
+            *(
+                [3.39615136e38] * 6
+                + [-25443.248, -25443.387, -25443.387, 1.78e-4, 0.0268, 7.25e-41]
+                + [0.0] * 6
+            )
+        ),
         "fit_ten_sphere": u8(0) + still,
         "fit_seven_sphere": u8(2) + still,
     }

@@ -12,6 +12,7 @@ src/*.c with the core's private headers beside them; examples/NAME/NAME.ino.
 The folder is built beside its destination and renamed into place, and the
 zip written to a temporary name and renamed: a failed run leaves what was
 there before. Standard library only."""
+
 from __future__ import annotations
 
 import os
@@ -55,8 +56,9 @@ def _copy(src: Path, dst: Path) -> None:
 def populate(lib: Path, version: str, root: Path = ROOT) -> None:
     """Write the library's files into the empty folder lib."""
     tmpl = root / "arduino"
-    (lib / "library.properties").write_text(fill(tmpl / "library.properties.in", version),
-                                            encoding="utf-8")
+    (lib / "library.properties").write_text(
+        fill(tmpl / "library.properties.in", version), encoding="utf-8"
+    )
     (lib / "library.json").write_text(fill(tmpl / "library.json.in", version), encoding="utf-8")
     _copy(root / "LICENSE", lib / "LICENSE")
     _copy(tmpl / "ecompass.h", lib / "src" / "ecompass.h")

@@ -18,6 +18,7 @@ that mirror a C record: OnlineCalibrator.__init__ (EC_ONLINE_CONFIG_DEFAULT),
 simulation.simulate and scenarios.Scenario's simulation fields
 (EC_SIM_CONFIG_DEFAULT), sensors.SensorModel (EC_SENSOR_IDEAL).
 """
+
 import ast
 import pathlib
 import re
@@ -45,8 +46,11 @@ def glue_counts(root=HERE):
     positional = keyword = slots = 0
     for path in (root / "src" / "ecompass" / n for n in ("_core.c", "_online.c")):
         text = path.read_text()
-        for kind, fmt in re.findall(r"PyArg_ParseTuple(AndKeywords)?\(\s*\w+,\s*(?:\w+,\s*)?"
-                                    r"\"([^\"]*)\"", text):
+        for kind, fmt in re.findall(
+            r"PyArg_ParseTuple(AndKeywords)?\(\s*\w+,\s*(?:\w+,\s*)?"
+            r"\"([^\"]*)\"",
+            text,
+        ):
             if kind:
                 keyword += _units(fmt)
             else:
@@ -57,32 +61,53 @@ def glue_counts(root=HERE):
     return positional, keyword, slots
 
 
-SIM_FIELDS = ("field_ut", "inclination_deg", "hard_iron_ut", "soft_iron", "counts_per_g",
-              "counts_per_ut", "accel_noise_g", "mag_noise_ut")
+SIM_FIELDS = (
+    "field_ut",
+    "inclination_deg",
+    "hard_iron_ut",
+    "soft_iron",
+    "counts_per_g",
+    "counts_per_ut",
+    "accel_noise_g",
+    "mag_noise_ut",
+)
 
 
 def _numbers(node):
-    return [c.value for c in ast.walk(node) if isinstance(c, ast.Constant)
-            and isinstance(c.value, (int, float)) and not isinstance(c.value, bool)]
+    return [
+        c.value
+        for c in ast.walk(node)
+        if isinstance(c, ast.Constant)
+        and isinstance(c.value, (int, float))
+        and not isinstance(c.value, bool)
+    ]
 
 
 def duplicated_defaults(root=HERE):
     found = []
-    for rel, name, only in (("online.py", "__init__", None), ("simulation.py", "simulate", None),
-                            ("scenarios.py", "Scenario", SIM_FIELDS),
-                            ("sensors.py", "SensorModel", None)):
+    for rel, name, only in (
+        ("online.py", "__init__", None),
+        ("simulation.py", "simulate", None),
+        ("scenarios.py", "Scenario", SIM_FIELDS),
+        ("sensors.py", "SensorModel", None),
+    ):
         tree = ast.parse((root / "src" / "ecompass" / rel).read_text())
         for node in ast.walk(tree):
             pairs = []
             if isinstance(node, ast.FunctionDef) and node.name == name:
                 a = node.args
-                pairs = list(zip(a.args[len(a.args) - len(a.defaults):], a.defaults)) + \
-                    [(k, d) for k, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None]
+                pairs = list(zip(a.args[len(a.args) - len(a.defaults) :], a.defaults)) + [
+                    (k, d) for k, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None
+                ]
                 pairs = [(arg.arg, d) for arg, d in pairs]
             elif isinstance(node, ast.ClassDef) and node.name == name:
-                pairs = [(s.target.id, s.value) for s in node.body
-                         if isinstance(s, ast.AnnAssign) and s.value is not None
-                         and isinstance(s.target, ast.Name)]
+                pairs = [
+                    (s.target.id, s.value)
+                    for s in node.body
+                    if isinstance(s, ast.AnnAssign)
+                    and s.value is not None
+                    and isinstance(s.target, ast.Name)
+                ]
             for arg, default in pairs:
                 nums = _numbers(default)
                 if nums and (only is None or arg in only):

@@ -47,6 +47,7 @@ A command whose exit status is not in ``status`` (default 0) stops the
 generation with its output, so a stale or broken example fails ``make docs``
 and the check alike.
 """
+
 from __future__ import annotations
 
 import atexit
@@ -76,6 +77,7 @@ class _Cog:
 
     def __getattr__(self, name):
         import cog as module
+
         return getattr(module, name)
 
 
@@ -95,7 +97,7 @@ def workdir() -> Path:
     key = _key()
     if key not in _workdirs:
         d = Path(tempfile.mkdtemp(prefix=f"ecompass-docs-{Path(key).stem}-"))
-        for name in ("tests", "c", "cmake"):   # what examples name in the source tree
+        for name in ("tests", "c", "cmake"):  # what examples name in the source tree
             (d / name).symlink_to(ROOT / name, target_is_directory=True)
         _workdirs[key] = d
     return _workdirs[key]
@@ -113,12 +115,20 @@ atexit.register(cleanup)
 
 
 def _env() -> dict:
-    keep = {k: v for k, v in os.environ.items()
-            if k in ("HOME", "TMPDIR", "USER") or k.startswith("ECOMPASS_C_BUILD")}
+    keep = {
+        k: v
+        for k, v in os.environ.items()
+        if k in ("HOME", "TMPDIR", "USER") or k.startswith("ECOMPASS_C_BUILD")
+    }
     bindir = str(Path(sys.executable).parent)
-    keep.update(PATH=bindir + os.pathsep + os.environ.get("PATH", "/usr/bin:/bin"),
-                LC_ALL="C.UTF-8", PYTHONUNBUFFERED="1", COLUMNS="200", TERM="dumb",
-                ECOMPASS_SOURCE_DIR=str(ROOT))
+    keep.update(
+        PATH=bindir + os.pathsep + os.environ.get("PATH", "/usr/bin:/bin"),
+        LC_ALL="C.UTF-8",
+        PYTHONUNBUFFERED="1",
+        COLUMNS="200",
+        TERM="dumb",
+        ECOMPASS_SOURCE_DIR=str(ROOT),
+    )
     return keep
 
 
@@ -144,16 +154,25 @@ def _exec(cmd: str, status) -> str:
     allowed = {status} if isinstance(status, int) else set(status)
     start_s = time.monotonic()
     try:
-        proc = subprocess.run(["bash", "-c", cmd], cwd=workdir(), env=_env(),
-                              stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True, timeout=TIMEOUT_S)
+        proc = subprocess.run(
+            ["bash", "-c", cmd],
+            cwd=workdir(),
+            env=_env(),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            timeout=TIMEOUT_S,
+        )
     except subprocess.TimeoutExpired:
         raise ExampleFailed(f"{cog.inFile}: '{cmd}' ran over {TIMEOUT_S} s") from None
     if os.environ.get("DOCGEN_TIMES"):
         print(f"docgen: {time.monotonic() - start_s:6.2f} s  {cmd[:100]}", file=sys.stderr)
     if proc.returncode not in allowed:
-        raise ExampleFailed(f"{cog.inFile}: '{cmd}' exited {proc.returncode} "
-                            f"(expected {sorted(allowed)}):\n{proc.stdout}")
+        raise ExampleFailed(
+            f"{cog.inFile}: '{cmd}' exited {proc.returncode} "
+            f"(expected {sorted(allowed)}):\n{proc.stdout}"
+        )
     return proc.stdout
 
 
@@ -178,8 +197,10 @@ def _missing(requires) -> bool:
     """Keep the block's committed text when a program it needs is absent."""
     absent = [p for p in requires if shutil.which(p) is None]
     if absent:
-        print(f"docgen: {cog.inFile}: {', '.join(absent)} not found: block kept as committed",
-              file=sys.stderr)
+        print(
+            f"docgen: {cog.inFile}: {', '.join(absent)} not found: block kept as committed",
+            file=sys.stderr,
+        )
         cog.out(cog.previous)
     return bool(absent)
 
@@ -208,8 +229,9 @@ def run(commands: str, keep=None, status=0, requires=()) -> None:
     # a pattern that keeps nothing means the output changed under the example
     unused = [p for p in keep or () if not any(re.search(p, line) for line in printed)]
     if unused:
-        raise ExampleFailed(f"{cog.inFile}: keep pattern {unused[0]!r} matches no line of:\n"
-                            + "\n".join(printed))
+        raise ExampleFailed(
+            f"{cog.inFile}: keep pattern {unused[0]!r} matches no line of:\n" + "\n".join(printed)
+        )
     _fence("text", "\n".join(shown))
 
 
@@ -233,8 +255,11 @@ def table(cmd: str, requires=(), same: str | None = None) -> None:
         if new is None:
             raise ExampleFailed(f"{cog.inFile}: {same!r} matches nothing '{cmd}' printed:\n{text}")
         if old is not None and old.group(0) != new.group(0):
-            print(f"docgen: {cog.inFile}: the committed text is for {old.group(0)!r}, this "
-                  f"machine has {new.group(0)!r}: block kept as committed", file=sys.stderr)
+            print(
+                f"docgen: {cog.inFile}: the committed text is for {old.group(0)!r}, this "
+                f"machine has {new.group(0)!r}: block kept as committed",
+                file=sys.stderr,
+            )
             cog.out(cog.previous)
             return
     cog.out(text.rstrip("\n") + "\n")
@@ -270,8 +295,18 @@ def c(code: str, prelude: str = "", run: bool = False) -> None:
     lines = code.splitlines()
     includes = [ln for ln in lines if ln.startswith("#include")]
     body = [ln for ln in lines if not ln.startswith("#include")]
-    src = "\n".join(["#include <stdint.h>", *includes, textwrap.dedent(prelude),
-                     "int main(void) {", *body, "return 0;", "}", ""])
+    src = "\n".join(
+        [
+            "#include <stdint.h>",
+            *includes,
+            textwrap.dedent(prelude),
+            "int main(void) {",
+            *body,
+            "return 0;",
+            "}",
+            "",
+        ]
+    )
     d = workdir() / "c-example"
     d.mkdir(exist_ok=True)
     (d / "example.c").write_text(src)
@@ -279,11 +314,17 @@ def c(code: str, prelude: str = "", run: bool = False) -> None:
     # first), else the core's sources
     build = os.environ.get("ECOMPASS_C_BUILD")
     lib = (ROOT / build / "libecompass.a") if build else None
-    sources = str(lib) if lib is not None and lib.is_file() else \
-        " ".join(str(p) for p in sorted((ROOT / "c" / "src").glob("*.c")))
+    sources = (
+        str(lib)
+        if lib is not None and lib.is_file()
+        else " ".join(str(p) for p in sorted((ROOT / "c" / "src").glob("*.c")))
+    )
     cc = os.environ.get("CC", "cc")
-    _exec(f"cd c-example && {cc} -std=c99 -Wall -Werror -Wno-unused-variable -I{ROOT / 'c' / 'include'} "
-          f"example.c {sources} -lm -o example" + (" && ./example" if run else ""), 0)
+    _exec(
+        f"cd c-example && {cc} -std=c99 -Wall -Werror -Wno-unused-variable -I{ROOT / 'c' / 'include'} "
+        f"example.c {sources} -lm -o example" + (" && ./example" if run else ""),
+        0,
+    )
     _fence("c", code)
 
 
@@ -308,7 +349,7 @@ def _tokens(text: str):
             # a number glued to a word (md5, x86, ec_online_update, 6-axis) is part of the word
             if m.start() > 0 and (line[m.start() - 1].isalnum() or line[m.start() - 1] == "_"):
                 continue
-            toks += [("w", w, line_no) for w in line[pos:m.start()].split()]
+            toks += [("w", w, line_no) for w in line[pos : m.start()].split()]
             toks.append(("n", m.group(), line_no))
             pos = m.end()
         toks += [("w", w, line_no) for w in line[pos:].split()]
@@ -319,7 +360,7 @@ def _same_number(a: str, b: str) -> bool:
     if a == b:
         return True
     if re.fullmatch(r"[-+]?\d+", a) and re.fullmatch(r"[-+]?\d+", b):
-        return False                      # counts, seeds, sizes: exact
+        return False  # counts, seeds, sizes: exact
     x, y = float(a), float(b)
     return abs(x - y) <= ABS_TOL + REL_TOL * max(abs(x), abs(y))
 

@@ -11,6 +11,7 @@ arm-none-eabi-size counts them: text is code plus read-only data.
 
 usage: scripts/m4f_sizes.py BUILD_DIR    (docs/target.md's cog block runs it)
 """
+
 from __future__ import annotations
 
 import re
@@ -22,15 +23,36 @@ ROOT = Path(__file__).resolve().parent.parent
 TARGET = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
 #: The examples are compiled as cmake/arm-none-eabi.cmake and CMakeLists.txt
 #: compile the core (-Os, sections for --gc-sections, the core's FP flags).
-CFLAGS = ["-std=c99", *TARGET, "-Os", "-ffunction-sections", "-fdata-sections",
-          "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off", "-Wall", "-Wextra"]
+CFLAGS = [
+    "-std=c99",
+    *TARGET,
+    "-Os",
+    "-ffunction-sections",
+    "-fdata-sections",
+    "-fno-math-errno",
+    "-fno-trapping-math",
+    "-ffp-contract=off",
+    "-Wall",
+    "-Wextra",
+]
 LDFLAGS = ["--specs=nano.specs", "--specs=nosys.specs", "-Wl,--gc-sections"]
-EXAMPLES = [("examples/c/online_demo.c", "EC_EXAMPLE_QUIET"),
-            ("examples/consumer/main.c", "CONSUMER_QUIET")]
+EXAMPLES = [
+    ("examples/c/online_demo.c", "EC_EXAMPLE_QUIET"),
+    ("examples/consumer/main.c", "CONSUMER_QUIET"),
+]
 #: Output sections counted as text, data and bss (as arm-none-eabi-size does).
-KIND = {".text": "text", ".init": "text", ".fini": "text", ".rodata": "text",
-        ".ARM.exidx": "text", ".eh_frame": "text", ".init_array": "text",
-        ".fini_array": "text", ".data": "data", ".bss": "bss"}
+KIND = {
+    ".text": "text",
+    ".init": "text",
+    ".fini": "text",
+    ".rodata": "text",
+    ".ARM.exidx": "text",
+    ".eh_frame": "text",
+    ".init_array": "text",
+    ".fini_array": "text",
+    ".data": "data",
+    ".bss": "bss",
+}
 
 
 def run(cmd: list[str]) -> str:
@@ -41,9 +63,17 @@ def run(cmd: list[str]) -> str:
 
 
 def build_library(build: Path) -> Path:
-    run(["cmake", "-S", str(ROOT), "-B", str(build / "lib"),
-         f"-DCMAKE_TOOLCHAIN_FILE={ROOT / 'cmake' / 'arm-none-eabi.cmake'}",
-         "-DECOMPASS_TESTS=OFF"])
+    run(
+        [
+            "cmake",
+            "-S",
+            str(ROOT),
+            "-B",
+            str(build / "lib"),
+            f"-DCMAKE_TOOLCHAIN_FILE={ROOT / 'cmake' / 'arm-none-eabi.cmake'}",
+            "-DECOMPASS_TESTS=OFF",
+        ]
+    )
     cache = (build / "lib" / "CMakeCache.txt").read_text()
     # the page describes the default build; a cached type would be another
     if re.search(r"^CMAKE_BUILD_TYPE:STRING=.+$", cache, re.M):
@@ -68,9 +98,9 @@ def core_share(map_file: Path) -> dict[str, int]:
     kind, pending = None, None
     entry = re.compile(r"^ (\S+)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$")
     text = map_file.read_text()
-    text = text[text.index("Linker script and memory map"):]
+    text = text[text.index("Linker script and memory map") :]
     for line in text.splitlines():
-        if re.match(r"^\.\S+", line):          # an output section
+        if re.match(r"^\.\S+", line):  # an output section
             kind = KIND.get(line.split()[0])
             pending = None
             continue
@@ -96,9 +126,22 @@ def symbol_size(elf: Path, name: str) -> int:
 
 
 def newlib_version() -> str:
-    macros = subprocess.run(["arm-none-eabi-gcc", *TARGET, "--specs=nano.specs", "-dM", "-E",
-                             "-include", "newlib.h", "-"], input="", stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True).stdout
+    macros = subprocess.run(
+        [
+            "arm-none-eabi-gcc",
+            *TARGET,
+            "--specs=nano.specs",
+            "-dM",
+            "-E",
+            "-include",
+            "newlib.h",
+            "-",
+        ],
+        input="",
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    ).stdout
     m = re.search(r'^#define _NEWLIB_VERSION "([^"]+)"', macros, re.M)
     if m is None:
         sys.exit(f"m4f_sizes: no _NEWLIB_VERSION in newlib.h:\n{macros}")
@@ -118,19 +161,36 @@ def main(argv: list[str]) -> int:
     rows = sizes(lib)
     for member, t, d, b in rows:
         print(f"| {member.removesuffix('.obj')} | {t} | {d} | {b} |")
-    print(f"| **libecompass.a** | **{sum(r[1] for r in rows)}** | "
-          f"**{sum(r[2] for r in rows)}** | **{sum(r[3] for r in rows)}** |")
+    print(
+        f"| **libecompass.a** | **{sum(r[1] for r in rows)}** | "
+        f"**{sum(r[2] for r in rows)}** | **{sum(r[3] for r in rows)}** |"
+    )
     print()
-    print("| example (linked, `--gc-sections`) | text B | data B | bss B "
-          "| of which the core: text B | bss: engine B + storage B |")
+    print(
+        "| example (linked, `--gc-sections`) | text B | data B | bss B "
+        "| of which the core: text B | bss: engine B + storage B |"
+    )
     print("| --- | ---: | ---: | ---: | ---: | ---: |")
     for src, quiet in EXAMPLES:
         stem = Path(src).parent.name if src.endswith("main.c") else Path(src).stem
         elf = build / f"{stem}.elf"
         map_file = build / f"{stem}.map"
-        run(["arm-none-eabi-gcc", *CFLAGS, f"-D{quiet}", f"-I{ROOT / 'c' / 'include'}",
-             str(ROOT / src), str(lib), *LDFLAGS, f"-Wl,-Map={map_file}", "-lm", "-o", str(elf)])
-        (_, t, d, b), = sizes(elf)
+        run(
+            [
+                "arm-none-eabi-gcc",
+                *CFLAGS,
+                f"-D{quiet}",
+                f"-I{ROOT / 'c' / 'include'}",
+                str(ROOT / src),
+                str(lib),
+                *LDFLAGS,
+                f"-Wl,-Map={map_file}",
+                "-lm",
+                "-o",
+                str(elf),
+            ]
+        )
+        ((_, t, d, b),) = sizes(elf)
         core = core_share(map_file)
         if core["data"] or core["bss"]:
             sys.exit(f"m4f_sizes: the core brings data or bss into {elf}: {core}")

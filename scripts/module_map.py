@@ -12,6 +12,7 @@ depth of the file (an import inside a function counts). A unit's layer is
 the length of the longest chain of units below it: layer 0 uses nothing of
 the others, and data flows up the layers.
 """
+
 from __future__ import annotations
 
 import ast
@@ -105,7 +106,7 @@ def find_cycle(graph: Graph) -> Optional[List[str]]:
         path.append(node)
         for nxt in sorted(graph.get(node, ())):
             if state.get(nxt) == 1:
-                return path[path.index(nxt):] + [nxt]
+                return path[path.index(nxt) :] + [nxt]
             if nxt not in state:
                 found = visit(nxt)
                 if found:
@@ -175,8 +176,10 @@ def python_table() -> str:
 def c_table() -> str:
     graph = c_unit_graph()
     lay = layers(graph)
-    rows = [(str(lay[u]), f"`{u}.c`", _c_comment(C_SRC / f"{u}.c"), ", ".join(sorted(graph[u])) or "-")
-            for u in sorted(graph, key=lambda n: (lay[n], n))]
+    rows = [
+        (str(lay[u]), f"`{u}.c`", _c_comment(C_SRC / f"{u}.c"), ", ".join(sorted(graph[u])) or "-")
+        for u in sorted(graph, key=lambda n: (lay[n], n))
+    ]
     return _table(rows, ("layer", "unit", "its job", "calls"))
 
 

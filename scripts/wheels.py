@@ -22,6 +22,7 @@ The interpreters: $PYTHON (default python3), always, and CPython 3.10 to
 one is named as skipped. The tool itself runs in the project's .venv (it
 needs auditwheel and, on 3.10, tomli).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,27 +47,91 @@ MINORS = (10, 11, 12, 13)
 #: Tools the Python tests run besides the interpreter (the shell scripts they
 #: write use the POSIX utilities). None of them compiles C; the tests that
 #: need a compiler carry the needs_cc marker and skip here.
-TOOLS = ("sh", "bash", "env", "cat", "cp", "mv", "rm", "ln", "mkdir", "rmdir", "touch",
-         "chmod", "head", "tail", "sleep", "echo", "printf", "true", "false", "test",
-         "ls", "sort", "tr", "wc", "cut", "sed", "grep", "awk", "tee", "dd", "kill",
-         "timeout", "mktemp", "dirname", "basename", "readlink", "realpath", "stat", "id",
-         "uname", "date", "od", "cmp", "diff", "find", "xargs", "setpriv", "chattr",
-         "yes", "tmux", "git", "chromium", "chromium-browser", "qemu-system-arm")
+TOOLS = (
+    "sh",
+    "bash",
+    "env",
+    "cat",
+    "cp",
+    "mv",
+    "rm",
+    "ln",
+    "mkdir",
+    "rmdir",
+    "touch",
+    "chmod",
+    "head",
+    "tail",
+    "sleep",
+    "echo",
+    "printf",
+    "true",
+    "false",
+    "test",
+    "ls",
+    "sort",
+    "tr",
+    "wc",
+    "cut",
+    "sed",
+    "grep",
+    "awk",
+    "tee",
+    "dd",
+    "kill",
+    "timeout",
+    "mktemp",
+    "dirname",
+    "basename",
+    "readlink",
+    "realpath",
+    "stat",
+    "id",
+    "uname",
+    "date",
+    "od",
+    "cmp",
+    "diff",
+    "find",
+    "xargs",
+    "setpriv",
+    "chattr",
+    "yes",
+    "tmux",
+    "git",
+    "chromium",
+    "chromium-browser",
+    "qemu-system-arm",
+)
 
 #: What a PATH must not reach in the test venvs (and what test_installed.py
 #: checks is absent); matched against every file name on that PATH.
-COMPILER = re.compile(r"^(cc|c89|c99|c\+\+|gcc|g\+\+|clang|clang\+\+|tcc|icc|icx|cl|"
-                      r"[\w.-]*-(gcc|g\+\+|cc|clang))([-.\d]*)$")
+COMPILER = re.compile(
+    r"^(cc|c89|c99|c\+\+|gcc|g\+\+|clang|clang\+\+|tcc|icc|icx|cl|"
+    r"[\w.-]*-(gcc|g\+\+|cc|clang))([-.\d]*)$"
+)
 
 #: Environment variables that would point a build at a compiler.
-COMPILER_ENV = ("CC", "CXX", "CPP", "LDSHARED", "LDCXXSHARED", "CFLAGS", "CPPFLAGS",
-                "LDFLAGS", "PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV", "ECOMPASS_LIMITED_API")
+COMPILER_ENV = (
+    "CC",
+    "CXX",
+    "CPP",
+    "LDSHARED",
+    "LDCXXSHARED",
+    "CFLAGS",
+    "CPPFLAGS",
+    "LDFLAGS",
+    "PYTHONPATH",
+    "PYTHONHOME",
+    "VIRTUAL_ENV",
+    "ECOMPASS_LIMITED_API",
+)
 
 
 class Interp(NamedTuple):
-    path: str       # what to run
-    real: str       # its sys.executable, resolved: one entry per real interpreter
-    minor: int      # 3.minor
+    path: str  # what to run
+    real: str  # its sys.executable, resolved: one entry per real interpreter
+    minor: int  # 3.minor
     free_threaded: bool
     version: str
 
@@ -77,12 +142,15 @@ class Interp(NamedTuple):
 
 
 def probe(path: str) -> Optional[Interp]:
-    code = ("import os, sys, sysconfig; print(os.path.realpath(sys.executable)); "
-            "print(sys.version_info[1]); print(bool(sysconfig.get_config_var('Py_GIL_DISABLED')));"
-            "print(sys.implementation.name, sys.version.split()[0])")
+    code = (
+        "import os, sys, sysconfig; print(os.path.realpath(sys.executable)); "
+        "print(sys.version_info[1]); print(bool(sysconfig.get_config_var('Py_GIL_DISABLED')));"
+        "print(sys.implementation.name, sys.version.split()[0])"
+    )
     try:
-        out = subprocess.run([path, "-c", code], capture_output=True, text=True, check=True,
-                             timeout=120).stdout.split("\n")
+        out = subprocess.run(
+            [path, "-c", code], capture_output=True, text=True, check=True, timeout=120
+        ).stdout.split("\n")
     except (OSError, subprocess.SubprocessError):
         return None
     impl, version = out[3].split()
@@ -95,8 +163,9 @@ def pyenv_root() -> Path:
     exe = shutil.which("pyenv")
     if exe:
         try:
-            out = subprocess.run([exe, "root"], capture_output=True, text=True, check=True,
-                                 timeout=60).stdout.strip()
+            out = subprocess.run(
+                [exe, "root"], capture_output=True, text=True, check=True, timeout=60
+            ).stdout.strip()
             if out:
                 return Path(out)
         except (OSError, subprocess.SubprocessError):
@@ -132,8 +201,10 @@ def interpreters(default: str) -> List[Interp]:
 def sdist(dist: Path) -> Path:
     found = sorted(dist.glob("ecompass-*.tar.gz"))
     if len(found) != 1:
-        sys.exit(f"wheels.py: expected one ecompass sdist in {dist}, found {len(found)} "
-                 "(make dist writes it)")
+        sys.exit(
+            f"wheels.py: expected one ecompass sdist in {dist}, found {len(found)} "
+            "(make dist writes it)"
+        )
     return found[0]
 
 
@@ -146,8 +217,7 @@ def clean_env(**extra: str) -> Dict[str, str]:
 def fresh_venv(it: Interp, where: Path) -> Path:
     """A new venv of interpreter it at where; its python."""
     shutil.rmtree(where, ignore_errors=True)
-    subprocess.run([it.path, "-m", "venv", str(where)], check=True, env=clean_env(),
-                   timeout=600)
+    subprocess.run([it.path, "-m", "venv", str(where)], check=True, env=clean_env(), timeout=600)
     return where / "bin" / "python"
 
 
@@ -166,12 +236,16 @@ def build(args) -> int:
     for it in interpreters(args.python):
         builders.setdefault(it.abi, it)
     for abi, it in builders.items():
-        print(f"wheels.py: building the {abi} wheel with CPython {it.version} ({it.path})",
-              flush=True)
+        print(
+            f"wheels.py: building the {abi} wheel with CPython {it.version} ({it.path})", flush=True
+        )
         py = fresh_venv(it, WORK / f"build-{abi}")
         # pip's isolated build of the sdist (setuptools from the index)
-        run([py, "-m", "pip", "wheel", "-q", "--no-deps", "--wheel-dir", raw, src],
-            env=clean_env(), timeout=1800)
+        run(
+            [py, "-m", "pip", "wheel", "-q", "--no-deps", "--wheel-dir", raw, src],
+            env=clean_env(),
+            timeout=1800,
+        )
     wheels = sorted(raw.glob("*.whl"))
     if not sys.platform.startswith("linux"):
         for whl in wheels:
@@ -183,8 +257,12 @@ def build(args) -> int:
         for whl in wheels:
             # --strip: the debug sections of the interpreter's CFLAGS (-g)
             # are half the extension's size and no user's concern
-            run([tools / "auditwheel", "repair", "--strip", "--wheel-dir", dist, whl], env=env,
-                timeout=600, stdout=subprocess.DEVNULL)
+            run(
+                [tools / "auditwheel", "repair", "--strip", "--wheel-dir", dist, whl],
+                env=env,
+                timeout=600,
+                stdout=subprocess.DEVNULL,
+            )
         for whl in sorted(dist.glob("*.whl")):
             run([tools / "auditwheel", "show", whl], env=env, timeout=600)
     for whl in sorted(dist.glob("*.whl")):
@@ -226,15 +304,28 @@ def test_one(it: Interp, dist: Path, full: bool) -> float:
     env = clean_env(PATH=path, ECOMPASS_WHEEL_VENV="1", PIP_DISABLE_PIP_VERSION_CHECK="1")
     version = (ROOT / "VERSION").read_text().strip()
     pip = [py, "-m", "pip", "install", "-q", "--only-binary=:all:"]
-    run([*pip, *requirements("test" if full else None), *([] if full else ["pytest>=7"])],
-        env=env, timeout=1800)
-    run([*pip, "--no-index", "--find-links", dist, "--no-deps", f"ecompass=={version}"],
-        env=env, timeout=600)
+    run(
+        [*pip, *requirements("test" if full else None), *([] if full else ["pytest>=7"])],
+        env=env,
+        timeout=1800,
+    )
+    run(
+        [*pip, "--no-index", "--find-links", dist, "--no-deps", f"ecompass=={version}"],
+        env=env,
+        timeout=600,
+    )
     run([py, "-m", "pip", "check"], env=env, timeout=300)
-    tests = ["tests/python"] if full else ["tests/python/test_smoke.py",
-                                            "tests/python/test_installed.py"]
-    run([py, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests], env=env, cwd=ROOT,
-        timeout=3600)
+    tests = (
+        ["tests/python"]
+        if full
+        else ["tests/python/test_smoke.py", "tests/python/test_installed.py"]
+    )
+    run(
+        [py, "-m", "pytest", "-q", "-p", "no:cacheprovider", *tests],
+        env=env,
+        cwd=ROOT,
+        timeout=3600,
+    )
     return time.monotonic() - t0
 
 
@@ -247,8 +338,9 @@ def test(args) -> int:
     for it in interpreters(args.python):
         is_full = it.real == full.real
         kind = "the whole suite" if is_full else "the smoke set"
-        print(f"wheels.py: CPython {it.version} ({it.path}): the {it.abi} wheel, {kind}",
-              flush=True)
+        print(
+            f"wheels.py: CPython {it.version} ({it.path}): the {it.abi} wheel, {kind}", flush=True
+        )
         try:
             times.append(f"CPython {it.version} ({kind}): {test_one(it, dist, is_full):.0f} s")
         except subprocess.SubprocessError as e:
@@ -266,11 +358,16 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("command", choices=("build", "test"))
     ap.add_argument("--dist", default=str(ROOT / "dist"))
-    ap.add_argument("--python", default=os.environ.get("PYTHON") or "python3",
-                    help="the interpreter always built for and tested (default $PYTHON "
-                         "or python3)")
-    ap.add_argument("--full", default=os.environ.get("PYTHON") or "python3",
-                    help="the interpreter that runs the whole suite")
+    ap.add_argument(
+        "--python",
+        default=os.environ.get("PYTHON") or "python3",
+        help="the interpreter always built for and tested (default $PYTHON or python3)",
+    )
+    ap.add_argument(
+        "--full",
+        default=os.environ.get("PYTHON") or "python3",
+        help="the interpreter that runs the whole suite",
+    )
     args = ap.parse_args()
     return build(args) if args.command == "build" else test(args)
 

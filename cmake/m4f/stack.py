@@ -11,6 +11,7 @@ rand() may reach _sbrk) is reported as "+cb": the callee's stack comes on top.
 --check compares with the bounds written in the headers, a comment line
 "/* Stack: <= N bytes on Cortex-M4F ... */" right before the declaration,
 and fails when one is exceeded or names no function."""
+
 from __future__ import annotations
 
 import argparse
@@ -24,7 +25,9 @@ NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
 EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 BYTES = re.compile(r"\\n(\d+) bytes \((static|dynamic[^)]*)\)")
 # a bound is a line of its own right before the declaration it bounds
-BOUND = re.compile(r"^/\* Stack: <= (\d+) bytes on Cortex-M4F[^\n]*\*/\n[\w \*]*?\b(ec_\w+)\s*\(", re.M)
+BOUND = re.compile(
+    r"^/\* Stack: <= (\d+) bytes on Cortex-M4F[^\n]*\*/\n[\w \*]*?\b(ec_\w+)\s*\(", re.M
+)
 INDIRECT = "__indirect_call"
 M4F_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]
 
@@ -65,14 +68,26 @@ _LIBS: List[str] = []
 
 def _disassemble(name: str, gcc: str = "arm-none-eabi-gcc") -> List[str]:
     if not _LIBS:
-        _LIBS.extend(subprocess.run([gcc, *M4F_FLAGS, f"-print-file-name={lib}"],
-                                    capture_output=True, text=True, check=True).stdout.strip()
-                     for lib in ("libc_nano.a", "libm.a"))
+        _LIBS.extend(
+            subprocess.run(
+                [gcc, *M4F_FLAGS, f"-print-file-name={lib}"],
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout.strip()
+            for lib in ("libc_nano.a", "libm.a")
+        )
     for lib in _LIBS:
-        dis = subprocess.run(["arm-none-eabi-objdump", "-d", f"--disassemble={name}", lib],
-                             capture_output=True, text=True).stdout
-        body = [l.split("\t", 2)[2].strip() for l in dis.splitlines()
-                if re.match(r"\s+[0-9a-f]+:\t", l) and l.count("\t") >= 2]
+        dis = subprocess.run(
+            ["arm-none-eabi-objdump", "-d", f"--disassemble={name}", lib],
+            capture_output=True,
+            text=True,
+        ).stdout
+        body = [
+            l.split("\t", 2)[2].strip()
+            for l in dis.splitlines()
+            if re.match(r"\s+[0-9a-f]+:\t", l) and l.count("\t") >= 2
+        ]
         if body:
             return body
     raise StackError(f"no code for {name} in {', '.join(_LIBS)}")
@@ -149,7 +164,11 @@ def header_bounds(headers: Path) -> Tuple[Set[str], Dict[str, int]]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("ci_dir", type=Path)
-    ap.add_argument("--headers", type=Path, default=Path(__file__).resolve().parents[2] / "c" / "include" / "ecompass")
+    ap.add_argument(
+        "--headers",
+        type=Path,
+        default=Path(__file__).resolve().parents[2] / "c" / "include" / "ecompass",
+    )
     ap.add_argument("--check", action="store_true")
     args = ap.parse_args(argv)
     try:
@@ -166,8 +185,10 @@ def main(argv=None) -> int:
             if bound is not None and b > bound:
                 flag = "  EXCEEDS"
                 fails.append(f"{f}: {b} B > bound {bound} B")
-            print(f"{f:32} {b:>8}{'+cb' if ind else '   '}{bound if bound is not None else '-':>6}  "
-                  f"{' > '.join(path)}{flag}")
+            print(
+                f"{f:32} {b:>8}{'+cb' if ind else '   '}{bound if bound is not None else '-':>6}  "
+                f"{' > '.join(path)}{flag}"
+            )
         for f in sorted(set(bounds) - set(public)):
             fails.append(f"{f}: bound in a header but no such function")
     except StackError as exc:

@@ -3,6 +3,7 @@ before the board exists.
 
 The public API is Python; the kernels are the project's C99 core.
 """
+
 from ecompass.accelcal import AccelCalibration, calibrate_accel
 from ecompass.calibration import Calibration, load_calibration
 from ecompass.compass import STATUS_NAMES, Attitude, attitude, heading, tilt
@@ -20,11 +21,40 @@ from ecompass.simulation import Simulation, simulate
 
 try:  # the one version is the VERSION file, through the installed metadata
     from importlib.metadata import version as _dist_version
+
     __version__ = _dist_version("ecompass")
 except Exception:  # imported from a tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["AccelCalibration", "Attitude", "calibrate_accel", "Calibration", "CalibrationResult", "calibrate", "export", "EULER_RANGES_DEG", "FRAME_CODES", "InputError", "OnlineCalibrator", "Scenario", "Thresholds", "ValidationReport",
-           "default_suite", "dip_figures", "load_suite", "validate",
-           "SIM_COLUMNS", "STATUS_NAMES", "Simulation", "attitude", "load_calibration",
-           "simulate", "tilt", "heading", "GeoField", "geomag", "SensorModel", "__version__"]
+__all__ = [
+    "AccelCalibration",
+    "Attitude",
+    "calibrate_accel",
+    "Calibration",
+    "CalibrationResult",
+    "calibrate",
+    "export",
+    "EULER_RANGES_DEG",
+    "FRAME_CODES",
+    "InputError",
+    "OnlineCalibrator",
+    "Scenario",
+    "Thresholds",
+    "ValidationReport",
+    "default_suite",
+    "dip_figures",
+    "load_suite",
+    "validate",
+    "SIM_COLUMNS",
+    "STATUS_NAMES",
+    "Simulation",
+    "attitude",
+    "load_calibration",
+    "simulate",
+    "tilt",
+    "heading",
+    "GeoField",
+    "geomag",
+    "SensorModel",
+    "__version__",
+]

@@ -7,6 +7,7 @@ a masked array's masked entries become NaN (missing), and the float32 cast
 is silent: the caller checks finiteness *after* it, so 1e39 counts as
 non-finite exactly like inf.
 """
+
 from __future__ import annotations
 
 from typing import Optional
@@ -35,8 +36,10 @@ def _unmasked(value, name: str):
     if kind == "c":
         raise InputError(f"{name}: complex values are not accepted")
     if kind not in "iuf":
-        raise InputError(f"{name}: a masked array of dtype {value.dtype} cannot mark "
-                         "entries missing (NaN); give numbers")
+        raise InputError(
+            f"{name}: a masked array of dtype {value.dtype} cannot mark "
+            "entries missing (NaN); give numbers"
+        )
     dtype = value.dtype if kind == "f" else np.float64
     return np.ma.filled(value.astype(dtype), np.nan)
 

@@ -16,6 +16,7 @@ Example
 >>> cal.accepted, np.round(cal.offset_g, 2).tolist()
 (True, [0.03, -0.02, 0.01])
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -29,9 +30,14 @@ from ecompass import _core
 from ecompass.csvio import atomic_write
 from ecompass.errors import InputError
 
-REASON_BITS = [_core.EC_ACCELCAL_TOO_FEW_SAMPLES, _core.EC_ACCELCAL_LOW_COVERAGE,
-                _core.EC_ACCELCAL_SCALE_RANGE, _core.EC_ACCELCAL_FIT_ERROR,
-                _core.EC_ACCELCAL_CROSS_AXIS, _core.EC_ACCELCAL_FIT_FAILED]
+REASON_BITS = [
+    _core.EC_ACCELCAL_TOO_FEW_SAMPLES,
+    _core.EC_ACCELCAL_LOW_COVERAGE,
+    _core.EC_ACCELCAL_SCALE_RANGE,
+    _core.EC_ACCELCAL_FIT_ERROR,
+    _core.EC_ACCELCAL_CROSS_AXIS,
+    _core.EC_ACCELCAL_FIT_FAILED,
+]
 #: The six HAL poses in the C core's order (ec_hal_pose).
 POSES = _core.HAL_POSES
 
@@ -58,38 +64,56 @@ class AccelCalibration:
         return (np.asarray(accel_g, dtype=np.float64) - self.offset_g) @ self.gain.T
 
     def to_dict(self) -> Dict[str, Any]:
-        return {"sensor": "accel", "model": int(self.model),
-                "offset_g": [float(v) for v in self.offset_g],
-                "gain": [[float(v) for v in row] for row in self.gain],
-                "fit_error_pct": float(self.fit_error_pct),
-                "coverage_pct": float(self.coverage_pct), "n_samples": int(self.n_samples),
-                "accepted": bool(self.accepted), "reasons": list(self.reasons)}
+        return {
+            "sensor": "accel",
+            "model": int(self.model),
+            "offset_g": [float(v) for v in self.offset_g],
+            "gain": [[float(v) for v in row] for row in self.gain],
+            "fit_error_pct": float(self.fit_error_pct),
+            "coverage_pct": float(self.coverage_pct),
+            "n_samples": int(self.n_samples),
+            "accepted": bool(self.accepted),
+            "reasons": list(self.reasons),
+        }
 
     def to_json(self) -> str:
         """Standard JSON: a non-finite figure is null."""
         from ecompass.jsontext import json_text
+
         return json_text(self.to_dict())
 
     def save(self, path: Union[str, Path]) -> None:
         """Write the JSON atomically; raises InputError for a failed fit."""
         if not self.usable:
-            raise InputError(f"{path}: no accelerometer calibration to save "
-                             f"({', '.join(self.reasons)})")
+            raise InputError(
+                f"{path}: no accelerometer calibration to save ({', '.join(self.reasons)})"
+            )
         text = self.to_json()
         atomic_write(Path(path), lambda out: out.write(text))
 
 
 def _from_record(rec) -> AccelCalibration:
     reasons = [_core.accelcal_reason_str(b) for b in REASON_BITS if rec.reasons & b]
-    return AccelCalibration(offset_g=np.array(rec.offset), gain=np.array(rec.gain).reshape(3, 3),
-                            model=rec.model, fit_error_pct=rec.fit_error_pct,
-                            coverage_pct=rec.coverage_pct, n_samples=int(rec.n_samples),
-                            accepted=not reasons, reasons=reasons)
+    return AccelCalibration(
+        offset_g=np.array(rec.offset),
+        gain=np.array(rec.gain).reshape(3, 3),
+        model=rec.model,
+        fit_error_pct=rec.fit_error_pct,
+        coverage_pct=rec.coverage_pct,
+        n_samples=int(rec.n_samples),
+        accepted=not reasons,
+        reasons=reasons,
+    )
 
 
-def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mapping[str, ArrayLike]] = None,
-                    model: Union[str, int] = "auto", static_window: Optional[int] = None,
-                    counts_per_g: Optional[float] = None) -> AccelCalibration:
+def calibrate_accel(
+    accel: Optional[ArrayLike] = None,
+    *,
+    poses: Optional[Mapping[str, ArrayLike]] = None,
+    model: Union[str, int] = "auto",
+    static_window: Optional[int] = None,
+    counts_per_g: Optional[float] = None,
+) -> AccelCalibration:
     """Fit an accelerometer calibration.
 
     Parameters
@@ -112,6 +136,7 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
     AccelCalibration
     """
     from ecompass._arrays import sensor_array, static_flags
+
     if (accel is None) == (poses is None):
         raise InputError("calibrate_accel: give either accel or poses")
     if poses is not None:
@@ -119,6 +144,7 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
         if missing:
             raise InputError(f"poses: missing {', '.join(missing)}")
         from ecompass._arrays import real_array
+
         rows = [real_array(poses[k], f"poses: {k}") for k in POSES]  # masks honoured
         if any(v.shape != (3,) for v in rows):
             raise InputError("poses: expected three numbers per pose")
@@ -140,9 +166,15 @@ def calibrate_accel(accel: Optional[ArrayLike] = None, *, poses: Optional[Mappin
     results = []
     for m in models:
         if picked.shape[0] < m:
-            results.append(AccelCalibration(np.full(3, np.nan), np.full((3, 3), np.nan), model=m,
-                                            n_samples=int(picked.shape[0]),
-                                            reasons=["too_few_samples"]))
+            results.append(
+                AccelCalibration(
+                    np.full(3, np.nan),
+                    np.full((3, 3), np.nan),
+                    model=m,
+                    n_samples=int(picked.shape[0]),
+                    reasons=["too_few_samples"],
+                )
+            )
             continue
         rec = _core.accelcal_fit(m, picked)
         if rec.status:
@@ -164,20 +196,26 @@ def as_accel_calibration(obj, name: str = "accel_calibration") -> Optional[Accel
         return obj
     if isinstance(obj, (str, Path)):
         from ecompass.calibration import read_json_object
+
         return as_accel_calibration(read_json_object(obj), str(obj))
     if not isinstance(obj, Mapping):
         raise InputError(f"{name}: expected an AccelCalibration, a mapping or a JSON path")
     from ecompass._arrays import as_float32, real_array
+
     for key in ("offset_g", "gain"):
         if key not in obj:
             raise InputError(f"{name}: missing key {key!r}")
     b = real_array(obj["offset_g"], f"{name}: offset_g", kinds="iuf")
     k = real_array(obj["gain"], f"{name}: gain", kinds="iuf")
     # the core applies them in float32: beyond its range is as bad as inf
-    if b.shape != (3,) or k.shape != (3, 3) or not (
-            np.all(np.isfinite(as_float32(b))) and np.all(np.isfinite(as_float32(k)))):
-        raise InputError(f"{name}: expected finite offset_g (3) and gain (3x3) within "
-                         "float32 range")
+    if (
+        b.shape != (3,)
+        or k.shape != (3, 3)
+        or not (np.all(np.isfinite(as_float32(b))) and np.all(np.isfinite(as_float32(k))))
+    ):
+        raise InputError(
+            f"{name}: expected finite offset_g (3) and gain (3x3) within float32 range"
+        )
     if not abs(np.linalg.det(k)) > 1e-6:
         raise InputError(f"{name}: gain is singular")
     model = obj.get("model", 10)
@@ -189,5 +227,6 @@ def as_accel_calibration(obj, name: str = "accel_calibration") -> Optional[Accel
     reasons = obj.get("reasons", [])
     if not isinstance(reasons, (list, tuple)) or not all(isinstance(r, str) for r in reasons):
         raise InputError(f"{name}: reasons must be a list of names, got {reasons!r:.40}")
-    return AccelCalibration(offset_g=b, gain=k, model=int(model), accepted=bool(accepted),
-                            reasons=list(reasons))
+    return AccelCalibration(
+        offset_g=b, gain=k, model=int(model), accepted=bool(accepted), reasons=list(reasons)
+    )

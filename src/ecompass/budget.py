@@ -30,6 +30,7 @@ the axis is x and its azimuth psi + 90. The elevation is the axis' up
 component, which the accelerometer reads: gravity-positive NED and
 Windows 8 read -up (G_r points down), acceleration-positive Android +up.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,24 +42,36 @@ from ecompass.geomag import coordinate  # a finite number in [lo, hi], or InputE
 from ecompass.errors import InputError
 
 
-def expected_heading_rms_deg(accel_noise_g: float, mag_noise_ut: float, *, field_ut: float,
-                             inclination_deg: float, axis_elevation_deg: float = 0.0,
-                             heading_deg: Optional[float] = None) -> float:
+def expected_heading_rms_deg(
+    accel_noise_g: float,
+    mag_noise_ut: float,
+    *,
+    field_ut: float,
+    inclination_deg: float,
+    axis_elevation_deg: float = 0.0,
+    heading_deg: Optional[float] = None,
+) -> float:
     """RMS heading error (deg) from white sensor noise alone, to first order.
 
     ``heading_deg`` None averages over headings; ``axis_elevation_deg`` is the
     heading axis' elevation (NED pitch). Refuses |elevation| >= 89 deg and
     |inclination| >= 89 deg, where the first order breaks down.
     """
-    vals = {name: coordinate(v, lo, hi, name, "") for name, v, lo, hi in (
-        ("accel_noise_g", accel_noise_g, 0.0, 1e6), ("mag_noise_ut", mag_noise_ut, 0.0, 1e6),
-        ("field_ut", field_ut, 1e-9, 1e6), ("inclination_deg", inclination_deg, -89.0, 89.0),
-        ("axis_elevation_deg", axis_elevation_deg, -89.0, 89.0))}
+    vals = {
+        name: coordinate(v, lo, hi, name, "")
+        for name, v, lo, hi in (
+            ("accel_noise_g", accel_noise_g, 0.0, 1e6),
+            ("mag_noise_ut", mag_noise_ut, 0.0, 1e6),
+            ("field_ut", field_ut, 1e-9, 1e6),
+            ("inclination_deg", inclination_deg, -89.0, 89.0),
+            ("axis_elevation_deg", axis_elevation_deg, -89.0, 89.0),
+        )
+    }
     d = math.radians(vals["inclination_deg"])
     t = math.tan(math.radians(vals["axis_elevation_deg"]))
     mag = (vals["mag_noise_ut"] / (vals["field_ut"] * math.cos(d))) ** 2
     if heading_deg is None:
-        acc = math.tan(d) ** 2 + t ** 2
+        acc = math.tan(d) ** 2 + t**2
     else:
         p = math.radians(float(heading_deg))
         acc = (math.tan(d) + t * math.cos(p)) ** 2 + (t * math.sin(p)) ** 2
@@ -81,19 +94,34 @@ def heading_axis(frame: str, accel_g, heading_deg) -> Tuple[np.ndarray, np.ndarr
     up = up_sign * a[:, axis]
     azimuth = np.asarray(heading_deg, np.float64) + offset
     if frame == "win8":  # upside down the heading follows -y
-        flip = a[:, 2] > 0   # Windows 8 reads -1 g on z face up
+        flip = a[:, 2] > 0  # Windows 8 reads -1 g on z face up
         up = np.where(flip, -up, up)
     return np.degrees(np.arcsin(np.clip(up, -1, 1))), azimuth % 360.0
 
 
-def expected_per_sample_deg(frame: str, accel_g, heading_deg, accel_noise_g: float,
-                            mag_noise_ut: float, *, field_ut: float,
-                            inclination_deg: float) -> np.ndarray:
+def expected_per_sample_deg(
+    frame: str,
+    accel_g,
+    heading_deg,
+    accel_noise_g: float,
+    mag_noise_ut: float,
+    *,
+    field_ut: float,
+    inclination_deg: float,
+) -> np.ndarray:
     """The first-order heading RMS (deg) at each sample of a simulation in
     ``frame`` (its noise-free accelerometer readings and headings)."""
     elev, az = heading_axis(frame, accel_g, heading_deg)
-    return np.array([expected_heading_rms_deg(accel_noise_g, mag_noise_ut, field_ut=field_ut,
-                                              inclination_deg=inclination_deg,
-                                              axis_elevation_deg=float(np.clip(e, -89, 89)),
-                                              heading_deg=float(h))
-                     for e, h in zip(elev, az)])
+    return np.array(
+        [
+            expected_heading_rms_deg(
+                accel_noise_g,
+                mag_noise_ut,
+                field_ut=field_ut,
+                inclination_deg=inclination_deg,
+                axis_elevation_deg=float(np.clip(e, -89, 89)),
+                heading_deg=float(h),
+            )
+            for e, h in zip(elev, az)
+        ]
+    )

@@ -7,6 +7,7 @@ The JSON form, shared by ``ecompass calibrate`` and ``ecompass heading``::
 
 Other keys are kept but not needed here.
 """
+
 from __future__ import annotations
 
 import json
@@ -41,8 +42,10 @@ class Calibration:
         w = self.inv_soft_iron
         if self.accel_to_mag_rotation is not None:
             w = np.asarray(self.accel_to_mag_rotation) @ w
-        return {"hard_iron_ut": as_float32(np.reshape(self.hard_iron_ut, 3)),
-                "inv_soft_iron": as_float32(np.reshape(w, 9))}
+        return {
+            "hard_iron_ut": as_float32(np.reshape(self.hard_iron_ut, 3)),
+            "inv_soft_iron": as_float32(np.reshape(w, 9)),
+        }
 
     def as_params(self) -> NDArray[np.float32]:
         """The record's 12 float32 values in one vector: V, then W^-1
@@ -51,8 +54,10 @@ class Calibration:
         return np.concatenate([r["hard_iron_ut"], r["inv_soft_iron"]])
 
     def to_dict(self) -> Dict[str, Any]:
-        d = {"hard_iron_ut": self.hard_iron_ut.tolist(),
-             "inv_soft_iron": self.inv_soft_iron.tolist()}
+        d = {
+            "hard_iron_ut": self.hard_iron_ut.tolist(),
+            "inv_soft_iron": self.inv_soft_iron.tolist(),
+        }
         if self.accel_to_mag_rotation is not None:
             d["accel_to_mag_rotation"] = np.asarray(self.accel_to_mag_rotation).tolist()
         return d
@@ -77,15 +82,23 @@ def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
     if q is not None:
         q = real_array(q, f"{where}: accel_to_mag_rotation")
         with np.errstate(all="ignore"):  # huge entries: q q^T overflows, and is refused
-            bad = q.shape != (3, 3) or not np.all(np.isfinite(q)) or \
-                not np.allclose(q @ q.T, np.eye(3), atol=1e-4) or np.linalg.det(q) < 0
+            bad = (
+                q.shape != (3, 3)
+                or not np.all(np.isfinite(q))
+                or not np.allclose(q @ q.T, np.eye(3), atol=1e-4)
+                or np.linalg.det(q) < 0
+            )
         if bad:
             raise InputError(f"{where}: accel_to_mag_rotation must be a 3x3 rotation")
     accepted = data.get("accepted")
     if accepted is not None and not isinstance(accepted, (bool, np.bool_)):
         raise InputError(f"{where}: accepted must be true or false, got {accepted!r:.40}")
-    return Calibration(hard_iron_ut=v, inv_soft_iron=w, accel_to_mag_rotation=q,
-                       accepted=None if accepted is None else bool(accepted))
+    return Calibration(
+        hard_iron_ut=v,
+        inv_soft_iron=w,
+        accel_to_mag_rotation=q,
+        accepted=None if accepted is None else bool(accepted),
+    )
 
 
 #: What the calibration= arguments accept.
@@ -104,12 +117,18 @@ def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Optional[
     if isinstance(obj, Mapping):
         return _from_mapping(obj, name)
     if hasattr(obj, "hard_iron_ut") and hasattr(obj, "inv_soft_iron"):
-        return _from_mapping({"hard_iron_ut": obj.hard_iron_ut,
-                              "inv_soft_iron": obj.inv_soft_iron,
-                              "accel_to_mag_rotation": getattr(obj, "accel_to_mag_rotation", None),
-                              "accepted": getattr(obj, "accepted", None)},
-                             name)
-    raise InputError(f"{name}: expected a Calibration, a mapping or a JSON path, got {type(obj).__name__}")
+        return _from_mapping(
+            {
+                "hard_iron_ut": obj.hard_iron_ut,
+                "inv_soft_iron": obj.inv_soft_iron,
+                "accel_to_mag_rotation": getattr(obj, "accel_to_mag_rotation", None),
+                "accepted": getattr(obj, "accepted", None),
+            },
+            name,
+        )
+    raise InputError(
+        f"{name}: expected a Calibration, a mapping or a JSON path, got {type(obj).__name__}"
+    )
 
 
 def load_calibration(path: Union[str, Path]) -> Calibration:
@@ -121,6 +140,7 @@ def read_json_object(path: Union[str, Path]) -> dict:
     """A JSON file holding one object: bad JSON, a nesting too deep for the
     parser and anything but an object are each one clear InputError."""
     from ecompass.csvio import read_text
+
     text = read_text(path)
     try:
         data = json.loads(text)

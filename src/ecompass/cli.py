@@ -10,6 +10,7 @@ traceback). A closed output pipe (``| head``) is quiet and keeps the
 command's verdict as its exit status. Every numeric option is
 range-checked here, before it reaches the C core.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -18,18 +19,31 @@ import re
 import sys
 from typing import List, Optional, Sequence
 
-from ecompass import (__version__, cli_calibrate, cli_hal, cli_heading, cli_inspect, cli_sensors,
-                      cli_simulate, cli_validate)
+from ecompass import (
+    __version__,
+    cli_calibrate,
+    cli_hal,
+    cli_heading,
+    cli_inspect,
+    cli_sensors,
+    cli_simulate,
+    cli_validate,
+)
 from ecompass.cli_common import EXIT_OK, EXIT_USAGE, Parser, command, flush_notes, one_line
 from ecompass.errors import InputError
 from ecompass.stdout import quiet_stdout, write_stdout
 
-EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report it
-EXIT_INTERNAL = 70       # EX_SOFTWARE (sysexits.h): a bug, reported in one line
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
+EXIT_INTERNAL = 70  # EX_SOFTWARE (sysexits.h): a bug, reported in one line
 
 # Options whose value is a comma-separated list that may start with '-'.
-_LIST_OPTIONS = ("--hard-iron-ut", "--soft-iron", "--accel-hal", "--mag-hal",
-                 *cli_sensors.LIST_OPTIONS)
+_LIST_OPTIONS = (
+    "--hard-iron-ut",
+    "--soft-iron",
+    "--accel-hal",
+    "--mag-hal",
+    *cli_sensors.LIST_OPTIONS,
+)
 _NUMBER_LIST = re.compile(r"^-?[0-9.xyzXYZ]")
 
 
@@ -53,8 +67,9 @@ def _build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="ecompass",
         description="Simulate, calibrate and validate tilt-compensated eCompasses "
-                    "in the NED, Android and Windows 8 frames.",
-        epilog="Exit status: 0 ok, 1 a check failed, 2 bad usage or input.")
+        "in the NED, Android and Windows 8 frames.",
+        epilog="Exit status: 0 ok, 1 a check failed, 2 bad usage or input.",
+    )
     parser.add_argument("--version", action="version", version=f"ecompass {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
@@ -142,7 +157,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("ecompass: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as exc:  # the last resort: a bug, never a traceback
-        print(one_line(f"ecompass: internal error: {type(exc).__name__}: {exc} (a bug: "
-                        "please report it with the command line that caused it)"),
-              file=sys.stderr)
+        print(
+            one_line(
+                f"ecompass: internal error: {type(exc).__name__}: {exc} (a bug: "
+                "please report it with the command line that caused it)"
+            ),
+            file=sys.stderr,
+        )
         return EXIT_INTERNAL

@@ -1,6 +1,7 @@
 """The ``calibrate`` command, its options beside its run, for the
 magnetometer (ecompass.magcal) or the accelerometer (ecompass.accelcal),
 from a log or live (ecompass.live_calibrate)."""
+
 from __future__ import annotations
 
 import argparse
@@ -8,8 +9,17 @@ import math
 import sys
 
 from ecompass import cli_sensors
-from ecompass.cli_common import (EXIT_FAIL, EXIT_OK, command, counts_options, emit, io_options,
-                                 log_options, read_log, say)
+from ecompass.cli_common import (
+    EXIT_FAIL,
+    EXIT_OK,
+    command,
+    counts_options,
+    emit,
+    io_options,
+    log_options,
+    read_log,
+    say,
+)
 from ecompass.cli_types import integer, number
 from ecompass.csvio import read_text
 from ecompass.errors import InputError
@@ -23,73 +33,134 @@ from ecompass.poses import pose_header, read_poses
 def add_calibrate(sub) -> None:
     """The ``calibrate`` command."""
     cal = command(
-        sub, "calibrate", "fit a hard/soft-iron calibration (4, 7 or 10 elements)",
+        sub,
+        "calibrate",
+        "fit a hard/soft-iron calibration (4, 7 or 10 elements)",
         "Fit V and W^-1 (Bc = W^-1 (Bp - V)) to the magnetometer columns of a CSV "
         "(mag_*_ut, or mag_*_counts with --counts-per-ut). Rows with NaN are dropped; "
         "rows flagged in a 'saturated' column are dropped too. Prints the calibration "
         "with its fit error, coverage, predicted heading uncertainty and verdict. Exit "
         "status 0 when accepted, 1 when fitted but not accepted (the reasons are in the "
         "output), 2 for bad input.",
-        ["ecompass simulate --frame ned --n 300 --orientations uniform --hard-iron-ut 40,-25,60 "
-         "-o sim.csv",
-         "ecompass calibrate sim.csv -o cal.json",
-         "ecompass calibrate --model 7 --field-ut 50.2 --format c sim.csv > ec_cal.h",
-         "ecompass calibrate --format ardupilot log.csv",
-         "ecompass calibrate --location 52.2,0.12 --date 2026-06-01 log.csv -o cal.json"],
-        frame=False)
-    cal.add_argument("--model", default="auto",
-                     choices=["auto", "4", "7", "10", "eye", "diag", "sym"],
-                     help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
-                          "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
-                          "A forced 4 or 7 passes the same checks, model_too_simple included")
-    cal.add_argument("--field-ut", type=number(*REFERENCE_FIELD_RANGE_UT), metavar="B",
-                     help="reference field strength in [%g, %g] uT: scale W^-1 so that "
-                          "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT)
-    cli_sensors.add_location_options(cal, "the reference field B (replacing --field-ut); "
-                                          "the expected inclination is printed beside the "
-                                          "measured dip")
-    cal.add_argument("--no-refine", action="store_true",
-                     help="skip the geometric (Levenberg-Marquardt) refinement")
+        [
+            "ecompass simulate --frame ned --n 300 --orientations uniform --hard-iron-ut 40,-25,60 "
+            "-o sim.csv",
+            "ecompass calibrate sim.csv -o cal.json",
+            "ecompass calibrate --model 7 --field-ut 50.2 --format c sim.csv > ec_cal.h",
+            "ecompass calibrate --format ardupilot log.csv",
+            "ecompass calibrate --location 52.2,0.12 --date 2026-06-01 log.csv -o cal.json",
+        ],
+        frame=False,
+    )
+    cal.add_argument(
+        "--model",
+        default="auto",
+        choices=["auto", "4", "7", "10", "eye", "diag", "sym"],
+        help="4 (MATLAB's eye): V and B; 7 (diag): plus diagonal W^-1; 10 (sym): "
+        "plus symmetric W^-1; auto: the highest that passes acceptance (default). "
+        "A forced 4 or 7 passes the same checks, model_too_simple included",
+    )
+    cal.add_argument(
+        "--field-ut",
+        type=number(*REFERENCE_FIELD_RANGE_UT),
+        metavar="B",
+        help="reference field strength in [%g, %g] uT: scale W^-1 so that "
+        "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT,
+    )
+    cli_sensors.add_location_options(
+        cal,
+        "the reference field B (replacing --field-ut); "
+        "the expected inclination is printed beside the "
+        "measured dip",
+    )
+    cal.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="skip the geometric (Levenberg-Marquardt) refinement",
+    )
     counts_options(cal, "; used only for counts", log=True)
     log_options(cal)
-    cal.add_argument("--no-aided", action="store_true",
-                     help="ignore the accelerometer columns (by default, when accel_* columns "
-                          "are present, the fit is aided by the dip angle)")
-    cal.add_argument("--fit-rotation", action="store_true",
-                     help="aided: also fit the rotation between the accelerometer and "
-                          "magnetometer frames (accel_to_mag_rotation)")
-    cal.add_argument("--static-window", type=integer(0, MAX_STATIC_WINDOW), default=None,
-                     metavar="K",
-                     help="aided: a sample is static only if the accelerometer is steady over "
-                          f"2K+1 samples, K <= {MAX_STATIC_WINDOW}; 0: the magnitude test alone "
-                          "(default: 3 when the rows are consecutive samples, else 0)")
-    cal.add_argument("--frame", type=str.lower, choices=["ned", "android", "win8"], default="ned",
-                     help="aided: only the sign of dip_deg (the inclination in ned and win8)")
-    cal.add_argument("--format", default="json", choices=list(FORMATS),
-                     help="json (default), a C header, or the conventions of x-io Fusion, "
-                          "MATLAB magcal or ArduPilot")
-    cal.add_argument("--sensor", choices=["mag", "accel"], default="mag",
-                     help="accel: fit the accelerometer's offset, scale and cross-axis to the "
-                          "static rows of a log (accel_* columns), or offset and scale to the "
-                          "six-pose file of 'hal solve' (a pose column; raw values divided by "
-                          "--counts-per-g); --model 7 or 10 (auto by default); --format json, "
-                          "c, fusion or ardupilot (matlab has no place for it) (default mag)")
-    cal.add_argument("--accel-calibration", metavar="ACC.json",
-                     help="aided: apply this accelerometer calibration first")
-    cal.add_argument("--force", action="store_true",
-                     help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
-                          "that was not accepted (marked NOT ACCEPTED in its first line); apply "
-                          "an --accel-calibration whose JSON says it was not accepted")
-    cal.add_argument("--live", action="store_true",
-                     help="calibrate as the samples arrive (online engine; docs/live.md)")
-    cal.add_argument("--until-accepted", action="store_true",
-                     help="--live: stop at the first accepted calibration")
-    cal.add_argument("--timeout-s", type=number(0.0, 86400.0, lo_open=True), default=None,
-                     metavar="T", help="--live: the first sample must come within T s; with "
-                                       "--until-accepted, give up after T s")
-    cal.add_argument("--send", choices=["motioncal"],
-                     help="--live --serial: send the accepted calibration to the board in "
-                          "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo")
+    cal.add_argument(
+        "--no-aided",
+        action="store_true",
+        help="ignore the accelerometer columns (by default, when accel_* columns "
+        "are present, the fit is aided by the dip angle)",
+    )
+    cal.add_argument(
+        "--fit-rotation",
+        action="store_true",
+        help="aided: also fit the rotation between the accelerometer and "
+        "magnetometer frames (accel_to_mag_rotation)",
+    )
+    cal.add_argument(
+        "--static-window",
+        type=integer(0, MAX_STATIC_WINDOW),
+        default=None,
+        metavar="K",
+        help="aided: a sample is static only if the accelerometer is steady over "
+        f"2K+1 samples, K <= {MAX_STATIC_WINDOW}; 0: the magnitude test alone "
+        "(default: 3 when the rows are consecutive samples, else 0)",
+    )
+    cal.add_argument(
+        "--frame",
+        type=str.lower,
+        choices=["ned", "android", "win8"],
+        default="ned",
+        help="aided: only the sign of dip_deg (the inclination in ned and win8)",
+    )
+    cal.add_argument(
+        "--format",
+        default="json",
+        choices=list(FORMATS),
+        help="json (default), a C header, or the conventions of x-io Fusion, "
+        "MATLAB magcal or ArduPilot",
+    )
+    cal.add_argument(
+        "--sensor",
+        choices=["mag", "accel"],
+        default="mag",
+        help="accel: fit the accelerometer's offset, scale and cross-axis to the "
+        "static rows of a log (accel_* columns), or offset and scale to the "
+        "six-pose file of 'hal solve' (a pose column; raw values divided by "
+        "--counts-per-g); --model 7 or 10 (auto by default); --format json, "
+        "c, fusion or ardupilot (matlab has no place for it) (default mag)",
+    )
+    cal.add_argument(
+        "--accel-calibration",
+        metavar="ACC.json",
+        help="aided: apply this accelerometer calibration first",
+    )
+    cal.add_argument(
+        "--force",
+        action="store_true",
+        help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
+        "that was not accepted (marked NOT ACCEPTED in its first line); apply "
+        "an --accel-calibration whose JSON says it was not accepted",
+    )
+    cal.add_argument(
+        "--live",
+        action="store_true",
+        help="calibrate as the samples arrive (online engine; docs/live.md)",
+    )
+    cal.add_argument(
+        "--until-accepted",
+        action="store_true",
+        help="--live: stop at the first accepted calibration",
+    )
+    cal.add_argument(
+        "--timeout-s",
+        type=number(0.0, 86400.0, lo_open=True),
+        default=None,
+        metavar="T",
+        help="--live: the first sample must come within T s; with "
+        "--until-accepted, give up after T s",
+    )
+    cal.add_argument(
+        "--send",
+        choices=["motioncal"],
+        help="--live --serial: send the accepted calibration to the board in "
+        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo",
+    )
     io_options(cal, "IN.csv", stream=True)
     cal.set_defaults(run=_run_calibrate)
 
@@ -98,11 +169,13 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
     if reference is not None:
         if args.live:
-            raise InputError("--location: not with --live (the online engine takes no "
-                             "reference field)")
+            raise InputError(
+                "--location: not with --live (the online engine takes no reference field)"
+            )
         args.field_ut = reference.field_ut
     if args.live:
         from ecompass.live_calibrate import calibrate_live
+
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
         return calibrate_live(args)
@@ -114,22 +187,34 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         return _run_calibrate_accel(args)
     if args.accel_calibration is not None:
         from ecompass.accelcal import as_accel_calibration
-        args.accel_calibration = as_accel_calibration(args.accel_calibration,
-                                                      "--accel-calibration")
+
+        args.accel_calibration = as_accel_calibration(args.accel_calibration, "--accel-calibration")
         if args.accel_calibration.accepted is False and not args.force:
-            print("ecompass: --accel-calibration: the calibration was not accepted (its JSON "
-                  "says why); --force applies it", file=sys.stderr)
+            print(
+                "ecompass: --accel-calibration: the calibration was not accepted (its JSON "
+                "says why); --force applies it",
+                file=sys.stderr,
+            )
             return EXIT_FAIL
     log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
-    result = calibrate(log.mag, accel=log.accel,
-                       model=args.model,
-                       field_ut=args.field_ut, refine=not args.no_refine,
-                       saturated=log.saturated, fit_rotation=args.fit_rotation,
-                       frame=args.frame, static_window=args.static_window,
-                       accel_calibration=args.accel_calibration)
+    result = calibrate(
+        log.mag,
+        accel=log.accel,
+        model=args.model,
+        field_ut=args.field_ut,
+        refine=not args.no_refine,
+        saturated=log.saturated,
+        fit_rotation=args.fit_rotation,
+        frame=args.frame,
+        static_window=args.static_window,
+        accel_calibration=args.accel_calibration,
+    )
     if reference is not None:
-        measured = (f"; measured dip {result.dip_deg:.2f} deg" if result.aided and
-                    result.dip_deg is not None and math.isfinite(result.dip_deg) else "")
+        measured = (
+            f"; measured dip {result.dip_deg:.2f} deg"
+            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
+            else ""
+        )
         say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
     return _emit_calibration(args, result)
 
@@ -144,14 +229,17 @@ def _run_calibrate_accel(args) -> int:
 
     check_accel_format(args.format)  # before reading anything
     if args.model not in _ACCEL_MODELS:
-        raise InputError(f"--model {args.model}: the accelerometer fits models 7 and 10 "
-                         "(auto: 10 when accepted, else 7)")
+        raise InputError(
+            f"--model {args.model}: the accelerometer fits models 7 and 10 "
+            "(auto: 10 when accepted, else 7)"
+        )
     source = "<stdin>" if args.input == "-" else args.input
     text = read_text(args.input)
     if "pose" in pose_header(source, text)[1]:  # the six-pose file of 'hal solve'
         if args.model != "auto":
-            raise InputError(f"--model {args.model}: six poses give offset and per-axis scale "
-                             "(model 6) only")
+            raise InputError(
+                f"--model {args.model}: six poses give offset and per-axis scale (model 6) only"
+            )
         poses, styles = read_poses(source, text, ("accel",))
         if styles["accel"] == "float":  # accel_*_g: already in g
             if args.counts_per_g is not None:
@@ -162,8 +250,9 @@ def _run_calibrate_accel(args) -> int:
         result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = read_log(args, ("accel",), text=text)
-        result = calibrate_accel(log.accel, static_window=args.static_window,
-                                 model=_ACCEL_MODELS[args.model])
+        result = calibrate_accel(
+            log.accel, static_window=args.static_window, model=_ACCEL_MODELS[args.model]
+        )
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
         say(args, f"ecompass: no accelerometer calibration written: {verdict}")
@@ -172,8 +261,11 @@ def _run_calibrate_accel(args) -> int:
         return EXIT_FAIL
     emit(args, export(result, args.format))
     if (args.output is not None and args.output != "-") or not result.accepted:
-        say(args, f"ecompass: accelerometer model {result.model}, {verdict}; fit error "
-                   f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %")
+        say(
+            args,
+            f"ecompass: accelerometer model {result.model}, {verdict}; fit error "
+            f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %",
+        )
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
@@ -182,8 +274,11 @@ def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
     without --force: JSON carries its verdict, a header would not be read."""
     if accepted or args.format == "json" or args.force:
         return False
-    say(args, f"ecompass: no {args.format} export written: model {model} {verdict} "
-               "(--force writes it marked NOT ACCEPTED)")
+    say(
+        args,
+        f"ecompass: no {args.format} export written: model {model} {verdict} "
+        "(--force writes it marked NOT ACCEPTED)",
+    )
     return True
 
 
@@ -198,19 +293,32 @@ def _emit_calibration(args, result) -> int:
         return EXIT_FAIL
     emit(args, export(result, args.format))
     if (args.output is not None and args.output != "-") or not result.accepted:
-        dropped = (f"; {result.n_dropped} row{'' if result.n_dropped == 1 else 's'} dropped "
-                   "(non-finite in float32, or saturated)" if result.n_dropped else "")
-        say(args, f"ecompass: model {result.model}, {verdict}; fit error "
-                   f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %, heading "
-                   f"sigma {result.heading_sigma_deg:.2f} deg{dropped}")
+        dropped = (
+            f"; {result.n_dropped} row{'' if result.n_dropped == 1 else 's'} dropped "
+            "(non-finite in float32, or saturated)"
+            if result.n_dropped
+            else ""
+        )
+        say(
+            args,
+            f"ecompass: model {result.model}, {verdict}; fit error "
+            f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %, heading "
+            f"sigma {result.heading_sigma_deg:.2f} deg{dropped}",
+        )
         for line in result.advice:
             say(args, f"ecompass: {line}")
         if result.candidates:
             best = result.candidates[0]
             if best["reasons"]:
-                say(args, f"ecompass: closest to acceptance: model {best['model']} "
-                           f"({'; '.join(best['advice'])})")
+                say(
+                    args,
+                    f"ecompass: closest to acceptance: model {best['model']} "
+                    f"({'; '.join(best['advice'])})",
+                )
             else:  # a forced model refused, beside one that passes
-                say(args, f"ecompass: closest to acceptance: model {best['model']}, "
-                           f"accepted on these samples (--model {best['model']})")
+                say(
+                    args,
+                    f"ecompass: closest to acceptance: model {best['model']}, "
+                    f"accepted on these samples (--model {best['model']})",
+                )
     return EXIT_OK if result.accepted else EXIT_FAIL

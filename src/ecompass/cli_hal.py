@@ -1,11 +1,23 @@
 """The ``hal solve`` and ``hal detect`` commands, their options beside
 their runs (the guided ``solve --live`` in ecompass.live_hal)."""
+
 from __future__ import annotations
 
 import argparse
 
-from ecompass.cli_common import (EXIT_FAIL, EXIT_OK, Parser, command, counts_options, emit,
-                                 frame_hemisphere, io_options, log_options, read_log, say)
+from ecompass.cli_common import (
+    EXIT_FAIL,
+    EXIT_OK,
+    Parser,
+    command,
+    counts_options,
+    emit,
+    frame_hemisphere,
+    io_options,
+    log_options,
+    read_log,
+    say,
+)
 from ecompass.cli_types import number
 from ecompass.csvio import read_text
 from ecompass.errors import InputError
@@ -15,14 +27,18 @@ from ecompass.poses import read_poses
 def add_hal(sub) -> None:
     """The ``hal`` command and its actions ``solve`` and ``detect``."""
     hal_cmd = sub.add_parser(
-        "hal", help="HAL axis mapping: solve it from six poses, or detect a mismatch",
+        "hal",
+        help="HAL axis mapping: solve it from six poses, or detect a mismatch",
         description="Map raw sensor channels onto the product's NED, Android or Windows 8 "
-                    "axes (note section 4). A mapping is three signed channels: entry i "
-                    "names the sensor channel that gives product axis i, e.g. +y,-x,+z.")
+        "axes (note section 4). A mapping is three signed channels: entry i "
+        "names the sensor channel that gives product axis i, e.g. +y,-x,+z.",
+    )
     hal_sub = hal_cmd.add_subparsers(dest="hal_command", metavar="ACTION", parser_class=Parser)
     hal_sub.required = True
     solve = command(
-        hal_sub, "solve", "mappings of both sensors from the six-pose procedure",
+        hal_sub,
+        "solve",
+        "mappings of both sensors from the six-pose procedure",
         "Solve both sensors' mappings from readings in six poses: x_down, x_up, y_down, "
         "y_up, z_down, z_up (one product axis straight down or up; for the magnetometer a "
         "pose and its opposite differ by a 180 deg turn about the horizontal north axis, "
@@ -32,33 +48,52 @@ def add_hal(sub) -> None:
         "Exit 0 when both mappings are proper, 1 when one is a mirror (flagged), 2 when a "
         "pose looks wrong (named) or one axis's poses look swapped (every candidate pair "
         "named: the six poses cannot tell which; --live asks for one more pose).",
-        ["ecompass hal solve --frame ned poses.csv",
-         "ecompass simulate --frame ned --motion six-pose --accel-hal +y,-x,+z -o six.csv && "
-         "ecompass hal solve --frame ned six.csv",
-         "ecompass hal solve --frame android --hemisphere south --format c poses.csv > hal.h"])
-    solve.add_argument("--hemisphere", choices=["north", "south"], default="north",
-                       help="where the poses were taken (the field points up in the south)")
+        [
+            "ecompass hal solve --frame ned poses.csv",
+            "ecompass simulate --frame ned --motion six-pose --accel-hal +y,-x,+z -o six.csv && "
+            "ecompass hal solve --frame ned six.csv",
+            "ecompass hal solve --frame android --hemisphere south --format c poses.csv > hal.h",
+        ],
+    )
+    solve.add_argument(
+        "--hemisphere",
+        choices=["north", "south"],
+        default="north",
+        help="where the poses were taken (the field points up in the south)",
+    )
     solve.add_argument("--format", choices=["json", "c"], default="json")
-    solve.add_argument("--live", action="store_true",
-                       help="guided: record the six poses from a streaming source, one at a "
-                            "time (docs/live.md)")
-    solve.add_argument("--timeout-s", type=number(0.0, 86400.0, lo_open=True), default=None,
-                       metavar="T", help="--live: each pose must be recorded within T s of "
-                                         "its prompt (else exit 2, naming the pose and why)")
+    solve.add_argument(
+        "--live",
+        action="store_true",
+        help="guided: record the six poses from a streaming source, one at a time (docs/live.md)",
+    )
+    solve.add_argument(
+        "--timeout-s",
+        type=number(0.0, 86400.0, lo_open=True),
+        default=None,
+        metavar="T",
+        help="--live: each pose must be recorded within T s of "
+        "its prompt (else exit 2, naming the pose and why)",
+    )
     counts_options(solve, "; --live only", log=True)
     io_options(solve, "POSES.csv", stream=True)
     solve.set_defaults(run=_run_hal_solve)
     detect = command(
-        hal_sub, "detect", "the magnetometer's mapping relative to the accelerometer",
+        hal_sub,
+        "detect",
+        "the magnetometer's mapping relative to the accelerometer",
         "From a free-motion log, find the proper mapping of the magnetometer onto the "
         "accelerometer's axes under which the angle between gravity and the calibrated "
         "field is constant (it is the dip): the check for 'my heading is 180 deg off'. "
         "Columns accel_x,accel_y,accel_z,mag_x,mag_y,mag_z (raw), or the project's "
         "accel_*_g/mag_*_ut or *_counts. Exit 0 when determined (runner-up spread at "
         "least 2x the best), 1 otherwise.",
-        ["ecompass hal detect log.csv",
-         "ecompass hal detect --frame ned --hemisphere north log.csv   # names a mirror"],
-        frame=False)
+        [
+            "ecompass hal detect log.csv",
+            "ecompass hal detect --frame ned --hemisphere north log.csv   # names a mirror",
+        ],
+        frame=False,
+    )
     detect.add_argument("--format", choices=["json", "c"], default="json")
     frame_hemisphere(detect)
     counts_options(detect, "; used only for counts", log=True)
@@ -70,6 +105,7 @@ def add_hal(sub) -> None:
 def _run_hal_solve(args: argparse.Namespace) -> int:
     if args.live:
         from ecompass.live_hal import solve_live
+
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
         return _emit_hal(args, solve_live(args))
@@ -114,7 +150,10 @@ def _run_hal_detect(args: argparse.Namespace) -> int:
     if result["mag"] is None and args.format == "c":  # nothing to write: no mapping was found
         say(args, f"ecompass: hal detect: undetermined: {result['reason']}")
         return EXIT_FAIL
-    out = (hal.to_c("EC_MAG_TO_ACCEL_HAL", result["mag"]) if args.format == "c"
-           else json.dumps(result, indent=2, allow_nan=False) + "\n")
+    out = (
+        hal.to_c("EC_MAG_TO_ACCEL_HAL", result["mag"])
+        if args.format == "c"
+        else json.dumps(result, indent=2, allow_nan=False) + "\n"
+    )
     emit(args, out)
     return EXIT_OK if result["determined"] and result.get("proper") is not False else EXIT_FAIL

@@ -1,5 +1,6 @@
 """argparse value types shared by the CLI's modules (cli.py, cli_sensors.py):
 each refuses in one line naming what it expected; NaN is never a value."""
+
 from __future__ import annotations
 
 import argparse
@@ -17,7 +18,9 @@ def floats(text: str, count: int, option: str) -> List[float]:
     try:
         values = [float(p) if ascii_number(p) else float("") for p in parts]
     except ValueError:
-        raise InputError(f"{option}: expected {count} comma-separated numbers, got {text!r}") from None
+        raise InputError(
+            f"{option}: expected {count} comma-separated numbers, got {text!r}"
+        ) from None
     if len(values) != count:
         raise InputError(f"{option}: expected {count} comma-separated numbers, got {len(values)}")
     if not all(map(math.isfinite, values)):
@@ -27,12 +30,15 @@ def floats(text: str, count: int, option: str) -> List[float]:
 
 def number_list(count: int):
     """argparse type: ``count`` comma-separated finite numbers."""
+
     def parse(text: str) -> List[float]:
         try:
             return floats(text, count, "value")
         except InputError:
             raise argparse.ArgumentTypeError(
-                f"expected {count} comma-separated finite numbers, got {text!r}") from None
+                f"expected {count} comma-separated finite numbers, got {text!r}"
+            ) from None
+
     parse.__name__ = f"{count} numbers"
     return parse
 
@@ -40,6 +46,7 @@ def number_list(count: int):
 def integer(lo: int, hi: int):
     """argparse type: an integer in [lo, hi] (the C core takes fixed-width
     integers: out of range would wrap)."""
+
     def parse(text: str) -> int:
         try:
             value = int(text.strip(), 10) if ascii_number(text) else None
@@ -48,6 +55,7 @@ def integer(lo: int, hi: int):
         if value is None or not lo <= value <= hi:
             raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text!r}")
         return value
+
     parse.__name__ = "integer"
     return parse
 
@@ -56,6 +64,7 @@ def number(lo: float, hi: float, lo_open: bool = False, what: str = ""):
     """argparse type: a number in [lo, hi], or (lo, hi] with ``lo_open``;
     NaN never, infinity only where hi is. ``what`` replaces the range in
     the message."""
+
     def parse(text: str) -> float:
         try:
             value = float(text) if ascii_number(text) else math.nan
@@ -66,6 +75,7 @@ def number(lo: float, hi: float, lo_open: bool = False, what: str = ""):
             need = what or f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
             raise argparse.ArgumentTypeError(f"expected {need}, got {text!r}")
         return value
+
     parse.__name__ = "number"
     return parse
 

@@ -14,6 +14,7 @@ Example
 >>> [round(float(x), 3) for x in (att.roll_deg[0], att.pitch_deg[0], att.heading_deg[0])]
 [10.0, -20.0, 135.0]
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -29,10 +30,13 @@ from ecompass.errors import InputError
 from ecompass.frames import frame_code
 
 #: Per-sample status codes (ec_compass_status) and their names.
-_STATUS_CODES = {"ok": _core.EC_COMPASS_OK, "free_fall": _core.EC_COMPASS_FREE_FALL,
-                 "no_field": _core.EC_COMPASS_NO_FIELD,
-                 "field_parallel": _core.EC_COMPASS_FIELD_PARALLEL,
-                 "nonfinite": _core.EC_COMPASS_NONFINITE}
+_STATUS_CODES = {
+    "ok": _core.EC_COMPASS_OK,
+    "free_fall": _core.EC_COMPASS_FREE_FALL,
+    "no_field": _core.EC_COMPASS_NO_FIELD,
+    "field_parallel": _core.EC_COMPASS_FIELD_PARALLEL,
+    "nonfinite": _core.EC_COMPASS_NONFINITE,
+}
 #: Names indexed by the status code.
 STATUS_NAMES = tuple(sorted(_STATUS_CODES, key=_STATUS_CODES.get))
 
@@ -97,12 +101,17 @@ def _wrap360(x: np.ndarray) -> np.ndarray:
     return np.where(r >= 360.0, np.float32(0.0), r)
 
 
-def attitude(frame: str, accel: ArrayLike, mag: ArrayLike, *,
-             calibration: CalibrationLike = None,
-             declination_deg: Optional[float] = None,
-             counts_per_g: Optional[float] = None,
-             counts_per_ut: Optional[float] = None,
-             accel_calibration=None) -> Attitude:
+def attitude(
+    frame: str,
+    accel: ArrayLike,
+    mag: ArrayLike,
+    *,
+    calibration: CalibrationLike = None,
+    declination_deg: Optional[float] = None,
+    counts_per_g: Optional[float] = None,
+    counts_per_ut: Optional[float] = None,
+    accel_calibration=None,
+) -> Attitude:
     """Solve the eCompass for (3,) or (n, 3) readings.
 
     Parameters
@@ -133,6 +142,7 @@ def attitude(frame: str, accel: ArrayLike, mag: ArrayLike, *,
         raise InputError(f"accel and mag differ in shape: {a.shape} vs {m.shape}")
     if accel_calibration is not None:
         from ecompass.accelcal import as_accel_calibration
+
         acal = as_accel_calibration(accel_calibration)
         a = np.ascontiguousarray(acal.apply(a), dtype=np.float32)
     cal = as_calibration(calibration)
@@ -145,8 +155,9 @@ def attitude(frame: str, accel: ArrayLike, mag: ArrayLike, *,
     rot = np.empty((n, 3, 3), np.float32)
     quat = np.empty((n, 4), np.float32)
     status = np.empty(n, np.uint8)
-    st = _core.compass_batch(code, a, m, None if cal is None else cal.as_record(),
-                             *outs, rot, quat, status).status
+    st = _core.compass_batch(
+        code, a, m, None if cal is None else cal.as_record(), *outs, rot, quat, status
+    ).status
     if st:
         raise InputError(f"calibration: {_core.status_str(st)}")
     true_heading = None
@@ -154,18 +165,30 @@ def attitude(frame: str, accel: ArrayLike, mag: ArrayLike, *,
         true_heading = _wrap360(outs[3] + np.float32(declination_deg))
     single = np.ndim(accel) == 1
     pick = (lambda x: x[0]) if single else (lambda x: x)
-    return Attitude(frame=frame.lower(), roll_deg=pick(outs[0]), pitch_deg=pick(outs[1]),
-                    yaw_deg=pick(outs[2]), heading_deg=pick(outs[3]),
-                    inclination_deg=pick(outs[4]), field_ut=pick(outs[5]),
-                    rotation=pick(rot), quaternion=pick(quat), status=pick(status),
-                    true_heading_deg=None if true_heading is None else pick(true_heading))
+    return Attitude(
+        frame=frame.lower(),
+        roll_deg=pick(outs[0]),
+        pitch_deg=pick(outs[1]),
+        yaw_deg=pick(outs[2]),
+        heading_deg=pick(outs[3]),
+        inclination_deg=pick(outs[4]),
+        field_ut=pick(outs[5]),
+        rotation=pick(rot),
+        quaternion=pick(quat),
+        status=pick(status),
+        true_heading_deg=None if true_heading is None else pick(true_heading),
+    )
 
 
-def heading(frame: str, accel: ArrayLike, mag: ArrayLike, *,
-            calibration: CalibrationLike = None,
-            counts_per_g: Optional[float] = None,
-            counts_per_ut: Optional[float] = None
-            ) -> Tuple[Float32Out, Union[np.uint8, NDArray[np.uint8]]]:
+def heading(
+    frame: str,
+    accel: ArrayLike,
+    mag: ArrayLike,
+    *,
+    calibration: CalibrationLike = None,
+    counts_per_g: Optional[float] = None,
+    counts_per_ut: Optional[float] = None,
+) -> Tuple[Float32Out, Union[np.uint8, NDArray[np.uint8]]]:
     """The compass heading alone (``ec_compass_heading``), for (3,) or (n, 3)
     readings: ``attitude(...).heading_deg`` within 1e-4 deg, without R, the
     quaternion and the other angles.
@@ -190,8 +213,9 @@ def heading(frame: str, accel: ArrayLike, mag: ArrayLike, *,
     return out, status
 
 
-def tilt(frame: str, accel: ArrayLike, *, counts_per_g: Optional[float] = None
-         ) -> Tuple[Float32Out, Float32Out, Union[np.uint8, NDArray[np.uint8]]]:
+def tilt(
+    frame: str, accel: ArrayLike, *, counts_per_g: Optional[float] = None
+) -> Tuple[Float32Out, Float32Out, Union[np.uint8, NDArray[np.uint8]]]:
     """Accelerometer-only roll and pitch (heading unknown).
 
     Returns ``(roll_deg, pitch_deg, status)`` for (3,) or (n, 3) input; NaN

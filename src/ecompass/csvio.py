@@ -4,6 +4,7 @@ Every command reads and writes these snake_case columns with a unit suffix.
 Writers never leave a half-written file: they write a temporary file in the
 destination folder and rename it into place.
 """
+
 from __future__ import annotations
 
 import io
@@ -25,11 +26,22 @@ from ecompass.fields import split_fields
 
 #: Columns written by ``ecompass simulate``, in order.
 SIM_COLUMNS = (
-    "roll_deg", "pitch_deg", "yaw_deg", "heading_deg",
-    "accel_x_g", "accel_y_g", "accel_z_g",
-    "mag_x_ut", "mag_y_ut", "mag_z_ut",
-    "accel_x_counts", "accel_y_counts", "accel_z_counts",
-    "mag_x_counts", "mag_y_counts", "mag_z_counts",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "heading_deg",
+    "accel_x_g",
+    "accel_y_g",
+    "accel_z_g",
+    "mag_x_ut",
+    "mag_y_ut",
+    "mag_z_ut",
+    "accel_x_counts",
+    "accel_y_counts",
+    "accel_z_counts",
+    "mag_x_counts",
+    "mag_y_counts",
+    "mag_z_counts",
     "saturated",
 )
 
@@ -47,9 +59,13 @@ def _format_rows(columns: Sequence[np.ndarray], fmt: str) -> str:
     return "".join([fmt % row + "\n" for row in rows])
 
 
-def write_csv(dest: Union[PathLike, TextIO, None], header: Sequence[str],
-              columns: Sequence[np.ndarray], formats: Sequence[str],
-              progress: Progress = None) -> None:
+def write_csv(
+    dest: Union[PathLike, TextIO, None],
+    header: Sequence[str],
+    columns: Sequence[np.ndarray],
+    formats: Sequence[str],
+    progress: Progress = None,
+) -> None:
     """Write equal-length 1-D arrays as CSV with a header line.
 
     ``dest`` is a path (written atomically), an open text stream, or None for
@@ -83,9 +99,23 @@ def write_csv(dest: Union[PathLike, TextIO, None], header: Sequence[str],
 #: the process as it would have. SIGINT raises KeyboardInterrupt (Python's
 #: own handler), which the same cleanup sees; SIGPIPE and SIGXFSZ are
 #: ignored by Python (a write then fails: exit 2).
-_CLEANUP_SIGNALS = tuple(getattr(signal, name) for name in (
-    "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGVTALRM",
-    "SIGPROF", "SIGXCPU", "SIGIO", "SIGPWR") if hasattr(signal, name))
+_CLEANUP_SIGNALS = tuple(
+    getattr(signal, name)
+    for name in (
+        "SIGTERM",
+        "SIGHUP",
+        "SIGQUIT",
+        "SIGUSR1",
+        "SIGUSR2",
+        "SIGALRM",
+        "SIGVTALRM",
+        "SIGPROF",
+        "SIGXCPU",
+        "SIGIO",
+        "SIGPWR",
+    )
+    if hasattr(signal, name)
+)
 
 
 class _Terminated(BaseException):
@@ -188,9 +218,12 @@ def write_output(dest: PathLike, emit: Callable[[TextIO], None]) -> None:
             # replacing it would go around its permissions: refused as by the shell
             raise InputError(f"{path}: cannot write (Permission denied)")
         if st is None or stat.S_ISREG(st.st_mode):
-            return atomic_write(Path(os.path.realpath(path)), emit,
-                                mode=None if st is None else stat.S_IMODE(st.st_mode),
-                                name=path)
+            return atomic_write(
+                Path(os.path.realpath(path)),
+                emit,
+                mode=None if st is None else stat.S_IMODE(st.st_mode),
+                name=path,
+            )
         return _write_direct(path, emit)
     except OSError as exc:
         raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
@@ -201,8 +234,12 @@ def _write_direct(path: str, emit: Callable[[TextIO], None]) -> None:
         emit(out)
 
 
-def atomic_write(path: Path, emit: Callable[[TextIO], None], mode: Optional[int] = None,
-                 name: Optional[str] = None) -> None:
+def atomic_write(
+    path: Path,
+    emit: Callable[[TextIO], None],
+    mode: Optional[int] = None,
+    name: Optional[str] = None,
+) -> None:
     """Run ``emit`` on a temporary file beside ``path``, then rename it over
     ``path``; on any error, and on a terminating signal (_CLEANUP_SIGNALS),
     the temporary file is removed and ``path`` is left as it was. The new
@@ -227,14 +264,18 @@ def atomic_write(path: Path, emit: Callable[[TextIO], None], mode: Optional[int]
             while fd < 0:
                 tmp = _tmp_name(path)
                 try:
-                    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL
-                                 | getattr(os, "O_CLOEXEC", 0), 0o600)
+                    fd = os.open(
+                        tmp,
+                        os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0),
+                        0o600,
+                    )
                 except FileExistsError:  # not ours (a 1 in 2**128 draw): another name
                     tmp = None
                 except OSError as exc:
                     tmp = None
-                    raise InputError(f"{name}: cannot write in {folder} "
-                                     f"({exc.strerror or exc})") from None
+                    raise InputError(
+                        f"{name}: cannot write in {folder} ({exc.strerror or exc})"
+                    ) from None
             with os.fdopen(fd, "w", newline="") as out:
                 emit(out)
             if mode is None:
@@ -329,7 +370,9 @@ def check_unique_names(path: PathLike, names: Sequence[str]) -> None:
     seen: dict = {}
     for i, name in enumerate(names, start=1):
         if name and name in seen:
-            raise InputError(f"{path}: column {name!r} appears twice (columns {seen[name]} and {i})")
+            raise InputError(
+                f"{path}: column {name!r} appears twice (columns {seen[name]} and {i})"
+            )
         seen[name] = i
 
 
@@ -412,13 +455,15 @@ def _read_stream(name: str, stream, decoder) -> str:
         data = stream.read(_READ_CHUNK)
         total += len(data or b"")
         if total > MAX_INPUT_BYTES:
-            raise InputError(f"{name}: larger than {size_text(MAX_INPUT_BYTES)}, the bound of a "
-                             "whole-file read (heading --follow streams a longer log)")
+            raise InputError(
+                f"{name}: larger than {size_text(MAX_INPUT_BYTES)}, the bound of a "
+                "whole-file read (heading --follow streams a longer log)"
+            )
         carried = decoder.getstate()[0]  # a multibyte character cut by the chunk
         try:
             piece = decoder.decode(data or b"", final=not data)
         except UnicodeDecodeError as exc:
-            done = "".join(parts) + (carried + data)[:exc.start].decode("utf-8", "replace")
+            done = "".join(parts) + (carried + data)[: exc.start].decode("utf-8", "replace")
             raise InputError(not_text_message(name, line_of(done, len(done)), False)) from None
         if "\x00" in piece:
             done = "".join(parts) + piece
@@ -441,9 +486,12 @@ def _universal_newlines(text: str) -> str:
     return text
 
 
-def read_columns(path: PathLike, required: Iterable[str],
-                 optional: Iterable[str] = (), text: Optional[str] = None
-                 ) -> Mapping[str, np.ndarray]:
+def read_columns(
+    path: PathLike,
+    required: Iterable[str],
+    optional: Iterable[str] = (),
+    text: Optional[str] = None,
+) -> Mapping[str, np.ndarray]:
     """Read named numeric columns of a CSV file with a header line.
 
     Returns float64 arrays keyed by name for every required column and every
@@ -460,17 +508,24 @@ def read_columns(path: PathLike, required: Iterable[str],
     index = {name: i for i, name in enumerate(header)}
     missing = [name for name in required if name not in index]
     if missing:
-        raise InputError(f"{path}: missing column {missing[0]!r}"
-                         + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""))
+        raise InputError(
+            f"{path}: missing column {missing[0]!r}"
+            + (f" (and {len(missing) - 1} more)" if len(missing) > 1 else "")
+        )
     names = required + [name for name in optional if name in index]
     if not names:
         return {}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # "input contained no data"
-            data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1,
-                              usecols=[index[name] for name in names],
-                              dtype=np.float64, ndmin=2)
+            data = np.loadtxt(
+                io.StringIO(text),
+                delimiter=",",
+                skiprows=1,
+                usecols=[index[name] for name in names],
+                dtype=np.float64,
+                ndmin=2,
+            )
     except ValueError as exc:
         raise InputError(f"{path}: {exc}".replace("row ", "data row ")) from None
     return {name: data[:, k] for k, name in enumerate(names)}

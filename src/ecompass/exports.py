@@ -24,6 +24,7 @@ MotionCal's packet (``ecompass.motioncal``) has three accelerometer slots,
 an offset in units its firmware defines and no scale: no place for K, so
 ``--send`` keeps MotionCal's zeros there.
 """
+
 from __future__ import annotations
 
 from typing import Callable, Dict
@@ -58,8 +59,10 @@ def _c_figure(x: float) -> str:
 
 def _c_header(title: str, guard: str, include: str, body: str) -> str:
     """A C header: its title comment, include guard and the core's header."""
-    return (f"/* {title} */\n#ifndef {guard}\n#define {guard}\n\n"
-            f"#include \"ecompass/{include}\"\n\n{body}\n#endif\n")
+    return (
+        f"/* {title} */\n#ifndef {guard}\n#define {guard}\n\n"
+        f'#include "ecompass/{include}"\n\n{body}\n#endif\n'
+    )
 
 
 def to_c(cal) -> str:
@@ -67,30 +70,36 @@ def to_c(cal) -> str:
     rows = _c_rows(w)
     return _c_header(
         "Magnetic calibration from ecompass calibrate: Bc = W^-1 (Bp - V).",
-        "ECOMPASS_CALIBRATION_CONSTANTS_H", "compass.h",
+        "ECOMPASS_CALIBRATION_CONSTANTS_H",
+        "compass.h",
         f"/* model {cal.model}, B = {_f(cal.field_ut)} uT, fit error {_f(cal.fit_error_pct)} %, "
         f"coverage {_f(cal.coverage_pct)} %, accepted {str(bool(cal.accepted)).lower()} */\n"
         f"#define EC_CAL_FIELD_UT {c_float_literal(cal.field_ut)}\n"
         "static const ec_calibration EC_CAL = {\n"
         f"    {{{', '.join(c_float_literal(x) for x in v)}}},\n"
-        f"    {{{{\n    {rows}}}}}\n}};\n")
+        f"    {{{{\n    {rows}}}}}\n}};\n",
+    )
 
 
 def to_fusion(cal) -> str:
     v, w = cal.hard_iron_ut, cal.inv_soft_iron
     flat = ", ".join(c_float_literal(x) for x in w.reshape(9))
-    return ("/* x-io Fusion: calibrated = FusionModelMagnetic(m, softIronMatrix, hardIronOffset)"
-            " = S (m - h) */\n"
-            f"const FusionMatrix softIronMatrix = {{{flat}}};\n"
-            f"const FusionVector hardIronOffset = {{{', '.join(c_float_literal(x) for x in v)}}};\n")
+    return (
+        "/* x-io Fusion: calibrated = FusionModelMagnetic(m, softIronMatrix, hardIronOffset)"
+        " = S (m - h) */\n"
+        f"const FusionMatrix softIronMatrix = {{{flat}}};\n"
+        f"const FusionVector hardIronOffset = {{{', '.join(c_float_literal(x) for x in v)}}};\n"
+    )
 
 
 def to_matlab(cal) -> str:
     a = cal.inv_soft_iron.T
     rows = "; ".join(" ".join(_f(x) for x in row) for row in a)
-    return ("% MATLAB magcal convention: C = (D - b) * A, D and b row vectors (uT)\n"
-            f"A = [{rows}];\n"
-            f"b = [{' '.join(_f(x) for x in cal.hard_iron_ut)}];\n")
+    return (
+        "% MATLAB magcal convention: C = (D - b) * A, D and b row vectors (uT)\n"
+        f"A = [{rows}];\n"
+        f"b = [{' '.join(_f(x) for x in cal.hard_iron_ut)}];\n"
+    )
 
 
 def to_ardupilot(cal) -> str:
@@ -100,10 +109,16 @@ def to_ardupilot(cal) -> str:
     ofs = -10.0 * cal.hard_iron_ut  # mGauss, added before S
     lines = [f"COMPASS_OFS_{a} {_f(o)}" for a, o in zip("XYZ", ofs)]
     lines += [f"COMPASS_DIA_{a} {_f(s[k, k])}" for k, a in enumerate("XYZ")]
-    lines += [f"COMPASS_ODI_X {_f(s[0, 1])}", f"COMPASS_ODI_Y {_f(s[0, 2])}",
-              f"COMPASS_ODI_Z {_f(s[1, 2])}"]
-    return ("# ArduPilot AP_Compass: calibrated = S (m + OFS), milligauss (1 uT = 10 mGauss)\n"
-            + "\n".join(lines) + "\n")
+    lines += [
+        f"COMPASS_ODI_X {_f(s[0, 1])}",
+        f"COMPASS_ODI_Y {_f(s[0, 2])}",
+        f"COMPASS_ODI_Z {_f(s[1, 2])}",
+    ]
+    return (
+        "# ArduPilot AP_Compass: calibrated = S (m + OFS), milligauss (1 uT = 10 mGauss)\n"
+        + "\n".join(lines)
+        + "\n"
+    )
 
 
 #: ArduPilot's GRAVITY_MSS: its accelerometer offsets are in m/s^2.
@@ -113,6 +128,7 @@ GRAVITY_MSS = 9.80665
 def _reason_bits(reasons) -> int:
     from ecompass import _core
     from ecompass.accelcal import REASON_BITS
+
     names = {_core.accelcal_reason_str(b): b for b in REASON_BITS}
     bits = 0
     for r in reasons:
@@ -125,7 +141,8 @@ def accel_to_c(cal) -> str:
     rows = _c_rows(k)
     return _c_header(
         "Accelerometer calibration from ecompass calibrate --sensor accel: a = K (r - b), g.",
-        "ECOMPASS_ACCEL_CALIBRATION_CONSTANTS_H", "accelcal.h",
+        "ECOMPASS_ACCEL_CALIBRATION_CONSTANTS_H",
+        "accelcal.h",
         f"/* model {cal.model}, fit error {_f(cal.fit_error_pct)} %, coverage "
         f"{_f(cal.coverage_pct)} %, accepted {str(bool(cal.accepted)).lower()} */\n"
         "static const ec_accelcal_result EC_ACCEL_CAL = {\n"
@@ -136,7 +153,8 @@ def accel_to_c(cal) -> str:
         f"{int(cal.n_samples)}u, {_reason_bits(cal.reasons)}u\n}};\n\n"
         "/* The same numbers as plain arrays: b (g) and K (row by row). */\n"
         f"static const float EC_ACCEL_OFFSET_G[3] = {{{', '.join(c_float_literal(x) for x in b)}}};\n"
-        f"static const float EC_ACCEL_GAIN[3][3] = {{\n    {rows}}};\n")
+        f"static const float EC_ACCEL_GAIN[3][3] = {{\n    {rows}}};\n",
+    )
 
 
 def accel_to_fusion(cal) -> str:
@@ -144,12 +162,14 @@ def accel_to_fusion(cal) -> str:
     s = np.diag(k).copy()
     m = k / s[None, :]  # K = M diag(s): Fusion scales first, then mixes
     flat = ", ".join(c_float_literal(x) for x in m.reshape(9))
-    return ("/* x-io Fusion: calibrated accelerometer (g) = FusionCalibrationInertial(a, "
-            "accelerometerMisalignment, accelerometerSensitivity, accelerometerOffset)"
-            " = M (s o (a - o)), a in the axes and signs the calibration was fitted to */\n"
-            f"const FusionMatrix accelerometerMisalignment = {{{flat}}};\n"
-            f"const FusionVector accelerometerSensitivity = {{{', '.join(c_float_literal(x) for x in s)}}};\n"
-            f"const FusionVector accelerometerOffset = {{{', '.join(c_float_literal(x) for x in cal.offset_g)}}};\n")
+    return (
+        "/* x-io Fusion: calibrated accelerometer (g) = FusionCalibrationInertial(a, "
+        "accelerometerMisalignment, accelerometerSensitivity, accelerometerOffset)"
+        " = M (s o (a - o)), a in the axes and signs the calibration was fitted to */\n"
+        f"const FusionMatrix accelerometerMisalignment = {{{flat}}};\n"
+        f"const FusionVector accelerometerSensitivity = {{{', '.join(c_float_literal(x) for x in s)}}};\n"
+        f"const FusionVector accelerometerOffset = {{{', '.join(c_float_literal(x) for x in cal.offset_g)}}};\n"
+    )
 
 
 def accel_to_ardupilot(cal) -> str:
@@ -157,14 +177,18 @@ def accel_to_ardupilot(cal) -> str:
     off = k - np.diag(np.diag(k))
     cross = float(np.max(np.abs(off) / np.abs(np.diag(k))[:, None]))
     if cross > 1e-6:
-        raise InputError(f"--format ardupilot: INS_ACCSCAL holds a per-axis scale only; this "
-                         f"model {cal.model} fit has cross-axis terms up to {100 * cross:.2g} % "
-                         "(fit --model 7, or use json, c or fusion)")
+        raise InputError(
+            f"--format ardupilot: INS_ACCSCAL holds a per-axis scale only; this "
+            f"model {cal.model} fit has cross-axis terms up to {100 * cross:.2g} % "
+            "(fit --model 7, or use json, c or fusion)"
+        )
     lines = [f"INS_ACCOFFS_{a} {_f(GRAVITY_MSS * o)}" for a, o in zip("XYZ", cal.offset_g)]
     lines += [f"INS_ACCSCAL_{a} {_f(k[i, i])}" for i, a in enumerate("XYZ")]
-    return ("# ArduPilot AP_InertialSensor: calibrated = INS_ACCSCAL * (a - INS_ACCOFFS), m/s^2, "
-            "a the sensor's specific force in its sensor frame (negate INS_ACCOFFS if the "
-            "fitted readings were sign-flipped)\n" + "\n".join(lines) + "\n")
+    return (
+        "# ArduPilot AP_InertialSensor: calibrated = INS_ACCSCAL * (a - INS_ACCOFFS), m/s^2, "
+        "a the sensor's specific force in its sensor frame (negate INS_ACCOFFS if the "
+        "fitted readings were sign-flipped)\n" + "\n".join(lines) + "\n"
+    )
 
 
 ACCEL_FORMATS: Dict[str, Callable] = {
@@ -176,7 +200,7 @@ ACCEL_FORMATS: Dict[str, Callable] = {
 #: Formats whose tool has no place for an accelerometer calibration: why.
 NO_ACCEL_PLACE = {
     "matlab": "MATLAB's magcal (A, b) is a magnetometer calibration and MATLAB has no "
-              "accelerometer counterpart to fill (use json, c, fusion or ardupilot)",
+    "accelerometer counterpart to fill (use json, c, fusion or ardupilot)",
 }
 
 
@@ -190,16 +214,21 @@ FORMATS: Dict[str, Callable] = {
 
 
 #: How each format starts a comment line (JSON carries "accepted" itself).
-_COMMENT = {"c": ("/* ", " */"), "fusion": ("/* ", " */"), "matlab": ("% ", ""),
-            "ardupilot": ("# ", "")}
+_COMMENT = {
+    "c": ("/* ", " */"),
+    "fusion": ("/* ", " */"),
+    "matlab": ("% ", ""),
+    "ardupilot": ("# ", ""),
+}
 
 
 def check_accel_format(fmt: str) -> None:
     """InputError naming ``fmt`` and why, when its tool has no place for an
     accelerometer calibration."""
     if fmt in NO_ACCEL_PLACE:
-        raise InputError(f"--format {fmt}: no place for an accelerometer calibration: "
-                         f"{NO_ACCEL_PLACE[fmt]}")
+        raise InputError(
+            f"--format {fmt}: no place for an accelerometer calibration: {NO_ACCEL_PLACE[fmt]}"
+        )
 
 
 def export(cal, fmt: str) -> str:
@@ -212,9 +241,11 @@ def export(cal, fmt: str) -> str:
         raise InputError(f"format: unknown {fmt!r:.40} (expected {', '.join(FORMATS)})")
     from ecompass.accelcal import AccelCalibration
     from ecompass.magcal import CalibrationResult
+
     if not isinstance(cal, (AccelCalibration, CalibrationResult)):
-        raise InputError(f"cal: expected a CalibrationResult or an AccelCalibration, "
-                         f"got {type(cal).__name__}")
+        raise InputError(
+            f"cal: expected a CalibrationResult or an AccelCalibration, got {type(cal).__name__}"
+        )
     accel = hasattr(cal, "offset_g")
     numbers = (cal.offset_g, cal.gain) if accel else (cal.hard_iron_ut, cal.inv_soft_iron)
     if not all(np.all(np.isfinite(x)) for x in numbers):
@@ -224,6 +255,8 @@ def export(cal, fmt: str) -> str:
     text = (ACCEL_FORMATS if accel else FORMATS)[fmt](cal)
     if fmt in _COMMENT and not getattr(cal, "accepted", True):
         start, end = _COMMENT[fmt]
-        text = (f"{start}NOT ACCEPTED ({', '.join(cal.reasons)}): do not use without "
-                f"checking{end}\n" + text)
+        text = (
+            f"{start}NOT ACCEPTED ({', '.join(cal.reasons)}): do not use without "
+            f"checking{end}\n" + text
+        )
     return text

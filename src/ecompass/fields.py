@@ -3,6 +3,7 @@ CSV files (csvio) and of the log reader (logs). Delimiters comma, semicolon,
 tab or runs of blanks; RFC 4180 quoting (a quoted field may hold the
 delimiter, '#' and doubled quotes, not a line end); '#' comments outside
 quotes."""
+
 from __future__ import annotations
 
 import re
@@ -14,14 +15,18 @@ from ecompass.errors import InputError
 _QUOTED = r'"((?:[^"]|"")*)"'
 #: One field and what ends it, per delimiter: blanks around a field are
 #: trimmed (as unquoted fields are), so the blanks exclude the delimiter.
-_FIELD = {d: re.compile(r"[%s]*(?:%s[%s]*|([^\"%s]*))(%s|$)"
-                        % (blanks, _QUOTED, blanks, re.escape(d), re.escape(d)))
-          for d, blanks in ((",", " \t"), (";", " \t"), ("\t", " "))}
+_FIELD = {
+    d: re.compile(
+        r"[%s]*(?:%s[%s]*|([^\"%s]*))(%s|$)" % (blanks, _QUOTED, blanks, re.escape(d), re.escape(d))
+    )
+    for d, blanks in ((",", " \t"), (";", " \t"), ("\t", " "))
+}
 _FIELD[None] = re.compile(r'(?:%s|([^\s"]+))(\s+|$)' % _QUOTED)
 
 
-def split_fields(line: str, delimiter: Optional[str], source: str = "",
-                 number: int = 0) -> List[str]:
+def split_fields(
+    line: str, delimiter: Optional[str], source: str = "", number: int = 0
+) -> List[str]:
     """The fields of a line, trimmed; RFC 4180 quoting is read (a quoted
     field may hold the delimiter, '#' and doubled quotes). ``source`` and
     ``number`` name the line in the message of a malformed quote."""
@@ -40,9 +45,11 @@ def _split_quoted(line: str, delimiter: Optional[str], where: str) -> List[str]:
     while True:
         m = pattern.match(text, pos)
         if m is None:
-            what = ("a quote is not closed (a quoted field spanning lines is not read)"
-                    if text.count('"') % 2 else
-                    "a quote inside an unquoted field, or text after a closing quote")
+            what = (
+                "a quote is not closed (a quoted field spanning lines is not read)"
+                if text.count('"') % 2
+                else "a quote inside an unquoted field, or text after a closing quote"
+            )
             raise InputError(f"{where}: {what}")
         quoted, plain, end = m.group(1), m.group(2), m.group(3)
         out.append(quoted.replace('""', '"') if quoted is not None else plain.strip())
@@ -64,7 +71,7 @@ def strip_comment(line: str) -> str:
     if '"' in line:
         for m in re.finditer("#", line):
             if line.count('"', 0, m.start()) % 2 == 0:
-                return line[:m.start()]
+                return line[: m.start()]
         return line
     return line[:cut]
 

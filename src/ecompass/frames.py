@@ -6,14 +6,18 @@
 | android | E, N, U    | +1 g on z       | Rx(pitch) Ry(roll) Rz(yaw), anticlockwise | roll [-90,90) pitch [-180,180) yaw [0,360) | yaw |
 | win8    | E, N, U    | -1 g on z       | Ry(roll) Rx(pitch) Rz(yaw)     | roll [-90,90) pitch [-180,180) yaw [0,360) | 360 - yaw |
 """
+
 from __future__ import annotations
 
 from ecompass import _core
 from ecompass.errors import InputError
 
 #: Frame names and their C enum values (ec_frame; the note's NED/ANDROID/WIN8).
-FRAME_CODES = {"ned": _core.EC_FRAME_NED, "android": _core.EC_FRAME_ANDROID,
-               "win8": _core.EC_FRAME_WIN8}
+FRAME_CODES = {
+    "ned": _core.EC_FRAME_NED,
+    "android": _core.EC_FRAME_ANDROID,
+    "win8": _core.EC_FRAME_WIN8,
+}
 
 #: Half-open Euler ranges of the simulation, (lo, hi) in degrees (Table 1).
 EULER_RANGES_DEG = {

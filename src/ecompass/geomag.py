@@ -9,6 +9,7 @@ line. The model is valid from 2025.0 to 2030.0 and from -1 to 850 km above
 the WGS 84 ellipsoid; dates outside still compute (the secular variation
 extrapolated) but warn with :class:`ModelValidityWarning`.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -36,13 +37,14 @@ class ModelValidityWarning(UserWarning):
 @dataclass(frozen=True)
 class GeoField:
     """The main field at a place and date (WMM2025)."""
-    field_ut: float          # total intensity F
-    inclination_deg: float   # I, positive down (northern hemisphere)
-    declination_deg: float   # D, east positive
+
+    field_ut: float  # total intensity F
+    inclination_deg: float  # I, positive down (northern hemisphere)
+    declination_deg: float  # D, east positive
     ned_ut: Tuple[float, float, float]  # (X north, Y east, Z down)
-    horizontal_ut: float     # H
+    horizontal_ut: float  # H
     decimal_year: float
-    valid: bool              # date inside the model's validity
+    valid: bool  # date inside the model's validity
 
 
 _MODEL_CACHE: list = []  # one loaded coefficient set per process (loading parses the file)
@@ -53,7 +55,9 @@ def _model():
         try:
             from pygeomag import GeoMag
         except ImportError:
-            raise InputError(f"the geomagnetic model needs pygeomag: {install_hint('geo')}") from None
+            raise InputError(
+                f"the geomagnetic model needs pygeomag: {install_hint('geo')}"
+            ) from None
         _MODEL_CACHE.append(GeoMag(coefficients_file="wmm/WMM_2025.COF"))
     return _MODEL_CACHE[0]
 
@@ -97,21 +101,24 @@ def decimal_year(date: DateLike) -> float:
         except OverflowError:  # an int beyond float
             raise InputError(f"{where}, got an integer beyond a float") from None
     if not (math.isfinite(year) and MIN_YEAR <= year < MAX_YEAR + 1):
-        raise InputError(f"{where}, got "
-                         f"{date.isoformat() if isinstance(date, _dt.date) else repr(date):.40}")
+        raise InputError(
+            f"{where}, got {date.isoformat() if isinstance(date, _dt.date) else repr(date):.40}"
+        )
     return year
 
 
 def coordinate(value, lo, hi, name, unit):
     from ecompass._arrays import real_scalar
+
     x = real_scalar(value, name)  # strings, complex, bools and 10**400 refused by name
     if not (math.isfinite(x) and lo <= x <= hi):
         raise InputError(f"{name}: must lie in [{lo:g}, {hi:g}] {unit}, got {value!r}")
     return x
 
 
-def geomag(lat_deg: float, lon_deg: float, *, alt_km: float = 0.0,
-           date: DateLike = None) -> GeoField:
+def geomag(
+    lat_deg: float, lon_deg: float, *, alt_km: float = 0.0, date: DateLike = None
+) -> GeoField:
     """WMM2025 field at geodetic latitude/longitude (deg), height above the
     WGS 84 ellipsoid (km) and date (YYYY-MM-DD, datetime.date, decimal year;
     None = today). Warns (ModelValidityWarning) outside 2025.0-2030.0.
@@ -126,13 +133,24 @@ def geomag(lat_deg: float, lon_deg: float, *, alt_km: float = 0.0,
     year = decimal_year(date)
     valid = VALID_FROM <= year <= VALID_UNTIL
     if not valid:
-        warnings.warn(f"{year:.3f} is outside {MODEL}'s validity ({VALID_FROM:g}-{VALID_UNTIL:g}): "
-                      "the field is extrapolated", ModelValidityWarning, stacklevel=2)
-    r = _model().calculate(lat, lon if lon <= 180.0 else lon - 360.0, alt, year,
-                           allow_date_outside_lifespan=True)
-    return GeoField(field_ut=r.f / 1000.0, inclination_deg=r.i, declination_deg=r.d,
-                    ned_ut=(r.x / 1000.0, r.y / 1000.0, r.z / 1000.0),
-                    horizontal_ut=r.h / 1000.0, decimal_year=year, valid=valid)
+        warnings.warn(
+            f"{year:.3f} is outside {MODEL}'s validity ({VALID_FROM:g}-{VALID_UNTIL:g}): "
+            "the field is extrapolated",
+            ModelValidityWarning,
+            stacklevel=2,
+        )
+    r = _model().calculate(
+        lat, lon if lon <= 180.0 else lon - 360.0, alt, year, allow_date_outside_lifespan=True
+    )
+    return GeoField(
+        field_ut=r.f / 1000.0,
+        inclination_deg=r.i,
+        declination_deg=r.d,
+        ned_ut=(r.x / 1000.0, r.y / 1000.0, r.z / 1000.0),
+        horizontal_ut=r.h / 1000.0,
+        decimal_year=year,
+        valid=valid,
+    )
 
 
 def parse_location(text: str) -> Tuple[float, float, float]:
@@ -150,8 +168,11 @@ def parse_location(text: str) -> Tuple[float, float, float]:
 
     lat = text_coord(parts[0], -90.0, 90.0, "--location latitude", "deg")
     lon = text_coord(parts[1], -180.0, 360.0, "--location longitude", "deg")
-    alt = text_coord(parts[2], MIN_ALT_KM, MAX_ALT_KM, "--location altitude", "km") \
-        if len(parts) == 3 else 0.0
+    alt = (
+        text_coord(parts[2], MIN_ALT_KM, MAX_ALT_KM, "--location altitude", "km")
+        if len(parts) == 3
+        else 0.0
+    )
     return lat, lon, alt
 
 

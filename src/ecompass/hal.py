@@ -13,6 +13,7 @@ Example
 >>> hal.is_proper(["+y", "-x", "+z"]), hal.is_proper(["+y", "+x", "+z"])
 (True, False)
 """
+
 from __future__ import annotations
 
 from typing import Any, Dict, List, Mapping, Sequence, Tuple, Union
@@ -32,8 +33,7 @@ POSES = _core.HAL_POSES
 _PROBLEMS = {
     _core.EC_HAL_PROBLEM_POSE_PAIR: "its reading does not agree with the opposite pose",
     _core.EC_HAL_PROBLEM_CHANNEL_TWICE: "it reads the same sensor channel as another axis's poses",
-    _core.EC_HAL_PROBLEM_CHANGE_SIZE:
-        "the change between it and its opposite pose is far from the other axes'",
+    _core.EC_HAL_PROBLEM_CHANGE_SIZE: "the change between it and its opposite pose is far from the other axes'",
     _core.EC_HAL_PROBLEM_CROSS_TALK: "other channels change too much between opposite poses",
 }
 MapLike = Union[str, Sequence[str]]
@@ -47,7 +47,9 @@ def parse_map(value: MapLike, name: str = "mapping") -> Tuple[int, int, int, int
     try:
         parts = value.replace(" ", "").split(",") if isinstance(value, str) else list(value)
     except TypeError:
-        raise InputError(f"{name}: expected 3 signed channels like +y,-x,+z, got {value!r}") from None
+        raise InputError(
+            f"{name}: expected 3 signed channels like +y,-x,+z, got {value!r}"
+        ) from None
     if len(parts) != 3:
         raise InputError(f"{name}: expected 3 signed channels like +y,-x,+z, got {value!r}")
     ch, sg = [], []
@@ -74,16 +76,20 @@ def is_proper(mapping: MapLike) -> bool:
     return bool(_core.hal_check(parse_map(mapping)).proper)
 
 
-def apply(mapping: MapLike, data: ArrayLike, inverse: bool = False
-          ) -> Union[NDArray[np.int16], NDArray[np.float32]]:
+def apply(
+    mapping: MapLike, data: ArrayLike, inverse: bool = False
+) -> Union[NDArray[np.int16], NDArray[np.float32]]:
     """Product-axis readings from (n, 3) sensor readings (int16 counts
     saturate: -(-32768) is 32767); ``inverse`` maps product to sensor."""
     t = parse_map(mapping)
     arr = real_array(data, "data", dtype=None)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise InputError(f"data: expected shape (3,) or (n, 3), got {arr.shape}")
-    a = (np.ascontiguousarray(arr.reshape(-1, 3)) if arr.dtype == np.int16
-         else as_float32(real_array(arr, "data").reshape(-1, 3)))
+    a = (
+        np.ascontiguousarray(arr.reshape(-1, 3))
+        if arr.dtype == np.int16
+        else as_float32(real_array(arr, "data").reshape(-1, 3))
+    )
     out = np.empty_like(a)
     _core.hal_apply(t, bool(inverse), a, out)
     return out.reshape(arr.shape)
@@ -117,8 +123,9 @@ def down_sign(frame: str) -> float:
     return _expected_signs(frame, "north")[0]
 
 
-def solve(frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
-          ) -> Dict[str, Any]:
+def solve(
+    frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
+) -> Dict[str, Any]:
     """Mappings of both sensors from the six poses.
 
     ``poses`` maps each of POSES to (accel_x, accel_y, accel_z, mag_x,
@@ -149,8 +156,11 @@ def solve(frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "n
         if sol.status:
             raise InputError(f"{sensor}: {_core.status_str(sol.status)}")
         if not sol.ok and sol.problem != _core.EC_HAL_PROBLEM_NONE:
-            pose = f"pose {POSES[sol.bad_pose]!r} looks" if 0 <= sol.bad_pose < len(POSES) \
+            pose = (
+                f"pose {POSES[sol.bad_pose]!r} looks"
+                if 0 <= sol.bad_pose < len(POSES)
                 else "the poses look"
+            )
             why = _PROBLEMS.get(sol.problem, f"problem {sol.problem}")
             raise InputError(f"{sensor}: {pose} wrong: {why}")
         if not _valid_map(sol.map):
@@ -180,8 +190,13 @@ class SwappedLabels(InputError):
     ``sensors`` names the sensors the relabelling changes; ``result`` is
     the solve as read."""
 
-    def __init__(self, message: str, candidates: List[Dict[str, Any]], sensors: Sequence[str],
-                 result: Dict[str, Any]):
+    def __init__(
+        self,
+        message: str,
+        candidates: List[Dict[str, Any]],
+        sensors: Sequence[str],
+        result: Dict[str, Any],
+    ):
         super().__init__(message)
         self.candidates, self.sensors, self.result = candidates, tuple(sensors), result
 
@@ -198,13 +213,18 @@ def swap_candidates(result: Dict[str, Any], sensors: Sequence[str]) -> List[Dict
     return out
 
 
-def relabelled(result: Dict[str, Any], candidate: Mapping[str, Any],
-               sensors: Sequence[str]) -> Dict[str, Any]:
+def relabelled(
+    result: Dict[str, Any], candidate: Mapping[str, Any], sensors: Sequence[str]
+) -> Dict[str, Any]:
     """The solve with one axis's down and up poses relabelled (``candidate``
     from swap_candidates): its mappings, and that axis's change negated."""
     i = AXES.index(candidate["axis"])
-    out = {"accel": list(candidate["accel"]), "mag": list(candidate["mag"]),
-           "proper": {}, "checks": {}}
+    out = {
+        "accel": list(candidate["accel"]),
+        "mag": list(candidate["mag"]),
+        "proper": {},
+        "checks": {},
+    }
     for sensor in ("accel", "mag"):
         out["proper"][sensor] = is_proper(out[sensor])
         checks = dict(result["checks"][sensor])
@@ -220,16 +240,22 @@ def relabelled(result: Dict[str, Any], candidate: Mapping[str, Any],
 def _candidate_text(candidates: List[Dict[str, Any]], sensors: Sequence[str]) -> str:
     return "; ".join(
         f"relabelling {c['axis']}_down and {c['axis']}_up gives "
-        + ", ".join(f"{s} {','.join(c[s])}" for s in sensors) for c in candidates)
+        + ", ".join(f"{s} {','.join(c[s])}" for s in sensors)
+        for c in candidates
+    )
 
 
 def _swap_advice(sensors: Sequence[str]) -> str:
     """What to do: check the labels, or (when the accelerometer's mapping is
     among those in doubt) let the live session's tilted pose tell."""
-    live = (", or use hal solve --live, which asks for one more pose that tells them apart"
-            if "accel" in sensors else "")
-    return ("; the three differ by 180 deg turns: check which pair was swapped and solve "
-            f"again{live}")
+    live = (
+        ", or use hal solve --live, which asks for one more pose that tells them apart"
+        if "accel" in sensors
+        else ""
+    )
+    return (
+        f"; the three differ by 180 deg turns: check which pair was swapped and solve again{live}"
+    )
 
 
 def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
@@ -252,15 +278,22 @@ def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
                     f"{bad}: its mapping {','.join(result[bad])} is a mirror that differs from "
                     f"the {good}'s only in the sign of {AXES[i]}: one axis's down and up poses "
                     f"look swapped in its readings, and the six poses cannot tell which: "
-                    f"{_candidate_text(candidates, [bad])}{_swap_advice([bad])}", candidates,
-                    [bad], result)
+                    f"{_candidate_text(candidates, [bad])}{_swap_advice([bad])}",
+                    candidates,
+                    [bad],
+                    result,
+                )
         return  # a mirror on its own: flagged (exit 1)
     candidates = swap_candidates(result, ["accel", "mag"])
     raise SwappedLabels(
         f"both mappings are mirrors (accel {','.join(result['accel'])}, mag "
         f"{','.join(result['mag'])}): one axis's down and up poses look swapped, and the six "
         f"poses cannot tell which: {_candidate_text(candidates, ['accel', 'mag'])}"
-        f"{_swap_advice(['accel', 'mag'])}", candidates, ["accel", "mag"], result)
+        f"{_swap_advice(['accel', 'mag'])}",
+        candidates,
+        ["accel", "mag"],
+        result,
+    )
 
 
 def negate_mapping(mapping: Sequence[str]) -> List[str]:
@@ -297,9 +330,14 @@ def _calibrate_for_detect(a: np.ndarray, b: np.ndarray):
     return calibrate(b), "magnetometer-only"
 
 
-def detect(accel: ArrayLike, mag_ut: ArrayLike,
-           calibration: CalibrationLike = None, *, frame: str = None,
-           hemisphere: str = None) -> Dict[str, Any]:
+def detect(
+    accel: ArrayLike,
+    mag_ut: ArrayLike,
+    calibration: CalibrationLike = None,
+    *,
+    frame: str = None,
+    hemisphere: str = None,
+) -> Dict[str, Any]:
     """The magnetometer's mapping relative to the accelerometer, from a
     free-motion log: the proper mapping under which the angle between gravity
     and the calibrated field is most nearly constant. Calibrates the
@@ -327,12 +365,17 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
     a = as_float32(real_array(accel, "accel"))
     b = as_float32(real_array(mag_ut, "mag_ut"))
     if a.ndim != 2 or a.shape[1] != 3 or b.shape != a.shape:
-        raise InputError(f"accel and mag must be (n, 3) arrays of one length, got {a.shape}, {b.shape}")
+        raise InputError(
+            f"accel and mag must be (n, 3) arrays of one length, got {a.shape}, {b.shape}"
+        )
     n_in = a.shape[0]
     keep = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
     a, b = a[keep], b[keep]
-    signs = None if frame is None and hemisphere is None else \
-        _expected_signs(frame or "", hemisphere or "")
+    signs = (
+        None
+        if frame is None and hemisphere is None
+        else _expected_signs(frame or "", hemisphere or "")
+    )
     kind = "given"
     if calibration is not None:
         cal = as_calibration(calibration)
@@ -350,11 +393,22 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
     det = _core.hal_detect(as_float32(au[use]), as_float32(bu[use]))
     t, best, second = det.map, det.best_deg, det.second_deg
     accepted = getattr(cal, "accepted", None) is not False  # None: no verdict given
-    counts = {"calibration_accepted": accepted, "calibration": kind,
-              "n_used": int(use.sum()), "n_dropped": int(n_in - use.sum())}
+    counts = {
+        "calibration_accepted": accepted,
+        "calibration": kind,
+        "n_used": int(use.sum()),
+        "n_dropped": int(n_in - use.sum()),
+    }
     if det.status == _core.EC_ERR_UNDETERMINED:  # a log that hardly turns: no answer, not an error
-        return {"mag": None, "spread_deg": None, "runner_up_deg": None, "margin": None,
-                "determined": False, "reason": _core.status_str(det.status), **counts}
+        return {
+            "mag": None,
+            "spread_deg": None,
+            "runner_up_deg": None,
+            "margin": None,
+            "determined": False,
+            "reason": _core.status_str(det.status),
+            **counts,
+        }
     if det.status:
         raise InputError(f"detect: {_core.status_str(det.status)} ({int(use.sum())} usable rows)")
     if not (_valid_map(t) and np.isfinite(best) and np.isfinite(second)):
@@ -373,8 +427,11 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
             mapping, proper = negate_mapping(mapping), False
     reason = None
     if not accepted:
-        reason = "the calibration was not accepted (" + ", ".join(
-            getattr(cal, "reasons", []) or ["?"]) + "): the angle cannot be trusted"
+        reason = (
+            "the calibration was not accepted ("
+            + ", ".join(getattr(cal, "reasons", []) or ["?"])
+            + "): the angle cannot be trusted"
+        )
     elif margin is None and best == 0 and second < MIN_RUNNER_UP_DEG:
         reason = "every mapping fits: the field never turns relative to gravity"
     elif margin is not None and not np.isfinite(margin):
@@ -384,14 +441,22 @@ def detect(accel: ArrayLike, mag_ut: ArrayLike,
     elif second < MIN_RUNNER_UP_DEG:
         reason = "every mapping fits: the field never turns relative to gravity"
     determined = reason is None
-    out = {"mag": mapping if accepted else None, "proper": proper,
-           "spread_deg": float(best), "runner_up_deg": float(second),
-           "margin": margin, "determined": determined, **counts}
+    out = {
+        "mag": mapping if accepted else None,
+        "proper": proper,
+        "spread_deg": float(best),
+        "runner_up_deg": float(second),
+        "margin": margin,
+        "determined": determined,
+        **counts,
+    }
     if alternative is not None:
         out["mirror_alternative"] = alternative
     if proper is False and mapping == ["-x", "-y", "-z"]:
-        out["note"] = ("every axis negated: more likely the log's accelerometer convention is not "
-                       "the frame's (gravity- vs acceleration-positive; see ecompass inspect)")
+        out["note"] = (
+            "every axis negated: more likely the log's accelerometer convention is not "
+            "the frame's (gravity- vs acceleration-positive; see ecompass inspect)"
+        )
     if not accepted:
         out["candidate"] = mapping
     if reason:
@@ -408,26 +473,47 @@ def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> Dict[
     from ecompass.calibration import Calibration
 
     why = ", ".join(getattr(cal, "reasons", []) or ["no fit"])
-    out = {"mag": None, "spread_deg": None, "runner_up_deg": None, "margin": None,
-           "determined": False, "calibration_accepted": False, "calibration": kind,
-           "n_used": 0, "n_dropped": n_dropped}
+    out = {
+        "mag": None,
+        "spread_deg": None,
+        "runner_up_deg": None,
+        "margin": None,
+        "determined": False,
+        "calibration_accepted": False,
+        "calibration": kind,
+        "n_used": 0,
+        "n_dropped": n_dropped,
+    }
     try:
-        raw = detect(a, b, Calibration(hard_iron_ut=np.zeros(3), inv_soft_iron=np.eye(3)),
-                     frame=frame, hemisphere=hemisphere)
+        raw = detect(
+            a,
+            b,
+            Calibration(hard_iron_ut=np.zeros(3), inv_soft_iron=np.eye(3)),
+            frame=frame,
+            hemisphere=hemisphere,
+        )
     except InputError:
         raw = {"determined": False}
     if raw.get("determined"):
         m = ",".join(raw["mag"])
-        out.update(candidate=raw["mag"], uncalibrated={
-            k: raw.get(k) for k in ("mag", "proper", "spread_deg", "runner_up_deg", "margin")})
-        out["reason"] = (f"no calibration fits these readings ({why}: too few field directions, "
-                         f"or a constant magnetometer); with none applied {m} fits best "
-                         + (f"(margin {raw['margin']:.1f}x)" if raw.get("margin") else "")
-                         + ", which holds if the magnetometer is calibrated already")
+        out.update(
+            candidate=raw["mag"],
+            uncalibrated={
+                k: raw.get(k) for k in ("mag", "proper", "spread_deg", "runner_up_deg", "margin")
+            },
+        )
+        out["reason"] = (
+            f"no calibration fits these readings ({why}: too few field directions, "
+            f"or a constant magnetometer); with none applied {m} fits best "
+            + (f"(margin {raw['margin']:.1f}x)" if raw.get("margin") else "")
+            + ", which holds if the magnetometer is calibrated already"
+        )
     else:
-        out["reason"] = (f"no calibration fits these readings ({why}: too few field directions, "
-                         "or a constant magnetometer), and with none applied no mapping stands "
-                         "out")
+        out["reason"] = (
+            f"no calibration fits these readings ({why}: too few field directions, "
+            "or a constant magnetometer), and with none applied no mapping stands "
+            "out"
+        )
     return out
 
 
@@ -441,8 +527,12 @@ def _unit_rows(x: np.ndarray) -> np.ndarray:
 
 def _valid_map(t) -> bool:
     """True for a 6-tuple the core filled in: channels 0..2 once each, signs +-1."""
-    return (isinstance(t, tuple) and len(t) == 6 and sorted(t[:3]) == [0, 1, 2]
-            and all(s in (-1, 1) for s in t[3:]))
+    return (
+        isinstance(t, tuple)
+        and len(t) == 6
+        and sorted(t[:3]) == [0, 1, 2]
+        and all(s in (-1, 1) for s in t[3:])
+    )
 
 
 def to_c(name: str, mapping: MapLike) -> str:
@@ -450,7 +540,9 @@ def to_c(name: str, mapping: MapLike) -> str:
     t = parse_map(mapping)
     m = format_map(t)
     lines = "\n".join(f" *   product {AXES[i]} = {m[i][0]}sensor {m[i][1]}" for i in range(3))
-    return (f"/* {name}: product[i] = sign[i] * sensor[channel[i]]"
-            f"{'' if _core.hal_check(t).proper else ' (IMPROPER: a mirror)'}\n{lines}\n */\n"
-            f"static const ec_hal_map {name} = {{{{{t[0]}, {t[1]}, {t[2]}}}, "
-            f"{{{t[3]}, {t[4]}, {t[5]}}}}};\n")
+    return (
+        f"/* {name}: product[i] = sign[i] * sensor[channel[i]]"
+        f"{'' if _core.hal_check(t).proper else ' (IMPROPER: a mirror)'}\n{lines}\n */\n"
+        f"static const ec_hal_map {name} = {{{{{t[0]}, {t[1]}, {t[2]}}}, "
+        f"{{{t[3]}, {t[4]}, {t[5]}}}}};\n"
+    )

@@ -1,6 +1,7 @@
 """The project's JSON text: standard indented JSON, every non-finite float
 as null (JSON has no NaN), each vector and matrix row on one line so that a
 calibration file reads like the note's equations."""
+
 from __future__ import annotations
 
 import json
@@ -14,8 +15,11 @@ def json_text(d: Dict[str, object]) -> str:
     """Standard indented JSON (non-finite floats as null) with each vector
     and matrix row on one line."""
     text = json.dumps(json_safe(d), indent=2, allow_nan=False)
-    flat = re.sub(r"\[\s+([^\[\]{}]*?)\s+\]",
-                  lambda m: "[" + ", ".join(p.strip() for p in m.group(1).split(",")) + "]", text)
+    flat = re.sub(
+        r"\[\s+([^\[\]{}]*?)\s+\]",
+        lambda m: "[" + ", ".join(p.strip() for p in m.group(1).split(",")) + "]",
+        text,
+    )
     return flat + "\n"
 
 

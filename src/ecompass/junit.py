@@ -30,6 +30,7 @@ has none). Every name is escaped as on the terminal (ecompass.text), so no
 scenario name can put a character XML 1.0 forbids into the file; the file
 is ASCII (other characters as references).
 """
+
 from __future__ import annotations
 
 import datetime
@@ -65,8 +66,13 @@ def _figures(r: ScenarioResult) -> List[str]:
 
 
 def _testcase(parent: ET.Element, suite: str, r: ScenarioResult) -> None:
-    case = ET.SubElement(parent, "testcase", name=printable(r.name),
-                         classname=f"{suite}.{printable(r.frame)}", time=_seconds(r.time_s))
+    case = ET.SubElement(
+        parent,
+        "testcase",
+        name=printable(r.name),
+        classname=f"{suite}.{printable(r.frame)}",
+        time=_seconds(r.time_s),
+    )
     if r.passed:
         return
     lines = [printable(f) for f in r.failures]
@@ -81,28 +87,38 @@ def _testcase(parent: ET.Element, suite: str, r: ScenarioResult) -> None:
 
 def properties(rep: ValidationReport) -> List[tuple]:
     """(name, value) of the run: what a CI record needs to tell two runs apart."""
-    out = [("ecompass_version", rep.ecompass_version), ("suite", rep.suite_name),
-           ("suite_sha256", rep.suite_sha256),
-           ("algorithm.ecompass", rep.algorithms.get("ecompass", "")),
-           ("algorithm.calibration", rep.algorithms.get("calibration", ""))]
+    out = [
+        ("ecompass_version", rep.ecompass_version),
+        ("suite", rep.suite_name),
+        ("suite_sha256", rep.suite_sha256),
+        ("algorithm.ecompass", rep.algorithms.get("ecompass", "")),
+        ("algorithm.calibration", rep.algorithms.get("calibration", "")),
+    ]
     for key, value in rep.selection.items():
-        out.append((f"selection.{key}",
-                    " ".join(value) if isinstance(value, list) else str(value)))
+        out.append((f"selection.{key}", " ".join(value) if isinstance(value, list) else str(value)))
     return [(k, printable(v)) for k, v in out]
 
 
 def junit_xml(rep: ValidationReport) -> str:
     """The report as a JUnit XML document (see the module docstring)."""
     from ecompass.report import text_table
+
     suite = printable(rep.suite_name) or "suite"
     errors = sum(1 for r in rep.results if not r.passed and not r.metrics)
     root = ET.Element("testsuites")
-    ts = ET.SubElement(root, "testsuite", name=suite, package=suite, id="0",
-                       timestamp=datetime.datetime.now(datetime.timezone.utc)
-                       .strftime("%Y-%m-%dT%H:%M:%S"),
-                       hostname=printable(socket.gethostname()) or "localhost",
-                       tests=str(len(rep.results)), failures=str(rep.n_failed - errors),
-                       errors=str(errors), time=_seconds(sum(r.time_s for r in rep.results)))
+    ts = ET.SubElement(
+        root,
+        "testsuite",
+        name=suite,
+        package=suite,
+        id="0",
+        timestamp=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S"),
+        hostname=printable(socket.gethostname()) or "localhost",
+        tests=str(len(rep.results)),
+        failures=str(rep.n_failed - errors),
+        errors=str(errors),
+        time=_seconds(sum(r.time_s for r in rep.results)),
+    )
     props = ET.SubElement(ts, "properties")
     for name, value in properties(rep):
         ET.SubElement(props, "property", name=name, value=value)

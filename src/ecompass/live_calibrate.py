@@ -2,6 +2,7 @@
 firmware's C code) fed sample by sample, with a display on a terminal, one
 JSON line per new calibration off one, and the result sent back to the
 board in MotionCal's packet (docs/live.md)."""
+
 from __future__ import annotations
 
 import collections
@@ -24,8 +25,14 @@ from ecompass.text import printable
 MAP_BANDS, MAP_SECTORS = _core.EC_MAGCAL_COVERAGE_BANDS, _core.EC_MAGCAL_COVERAGE_SECTORS
 #: Samples kept for the display's figures (dip spread, coverage).
 KEEP = 4000
-_DIRECTIONS = {(0, 1): "+x", (0, -1): "-x", (1, 1): "+y", (1, -1): "-y", (2, 1): "+z",
-               (2, -1): "-z"}
+_DIRECTIONS = {
+    (0, 1): "+x",
+    (0, -1): "-x",
+    (1, 1): "+y",
+    (1, -1): "-y",
+    (2, 1): "+z",
+    (2, -1): "-z",
+}
 
 
 class Session:
@@ -68,6 +75,7 @@ class Session:
         decides when coverage suffices; its 256-sample buffer and float32
         fits are a firmware's budget, the host keeps up to KEEP samples."""
         from ecompass.magcal import calibrate
+
         if not self.mag:
             return None
         accel = None
@@ -113,14 +121,18 @@ class Session:
         static test and dip figures (ecompass.dip_figures); None without
         enough static samples for the figure to mean anything."""
         from ecompass.magcal import MIN_STATIC, dip_figures
+
         if self.best is None:
             return None
         pairs = [(a, m) for a, m in zip(self.accel, self.mag) if a is not None]
         if len(pairs) < MIN_STATIC:
             return None
         try:
-            dip = dip_figures(np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs]),
-                              calibration=self.best)
+            dip = dip_figures(
+                np.array([p[0] for p in pairs]),
+                np.array([p[1] for p in pairs]),
+                calibration=self.best,
+            )
         except InputError:  # no static sample
             return None
         return dip["dip_std_deg"] if dip["n_static"] >= MIN_STATIC else None
@@ -146,6 +158,7 @@ class Session:
 
 def _json_line(result) -> str:
     from ecompass.jsontext import json_safe  # NaN/inf -> null at every depth
+
     return json.dumps(json_safe(result.to_dict()), separators=(",", ":"), allow_nan=False)
 
 
@@ -163,13 +176,17 @@ def _render(session: Session, parser: LineParser, source_name: str):
     filled = session.coverage()
     rows = []
     for band in range(MAP_BANDS - 1, -1, -1):
-        cells = filled[band * MAP_SECTORS:(band + 1) * MAP_SECTORS]
+        cells = filled[band * MAP_SECTORS : (band + 1) * MAP_SECTORS]
         rows.append("".join("#" if c else "." for c in cells))
     t.add_row("coverage", f"{int(filled.sum())}/{filled.size} regions\n" + "\n".join(rows))
     r = session.best
     if r is not None:
-        t.add_row("model", f"{r.model} elements, V = "
-                  + ", ".join(f"{v:.1f}" for v in r.hard_iron_ut) + f" uT, B = {r.field_ut:.1f} uT")
+        t.add_row(
+            "model",
+            f"{r.model} elements, V = "
+            + ", ".join(f"{v:.1f}" for v in r.hard_iron_ut)
+            + f" uT, B = {r.field_ut:.1f} uT",
+        )
         t.add_row("fit error", f"{r.fit_error_pct:.2f} %")
         sigma = r.heading_sigma_deg
         t.add_row("heading sigma", "unknown" if sigma is None else f"{sigma:.2f} deg")
@@ -180,10 +197,16 @@ def _render(session: Session, parser: LineParser, source_name: str):
         why = ", ".join(st["last_reasons"]) or "collecting"
         t.add_row("accepted", Text(f"not yet: {why}", style="yellow"))
     miss = session.missing()
-    t.add_row("next", "keep turning: the field has not pointed along " + ", ".join(miss)
-              if miss else "coverage complete: hold on while it fits, or Ctrl-C to finish")
+    t.add_row(
+        "next",
+        "keep turning: the field has not pointed along " + ", ".join(miss)
+        if miss
+        else "coverage complete: hold on while it fits, or Ctrl-C to finish",
+    )
     if session.echo_ok is not None:
-        t.add_row("board echo", "matches" if session.echo_ok else f"MISMATCH: {session.echo_problem}")
+        t.add_row(
+            "board echo", "matches" if session.echo_ok else f"MISMATCH: {session.echo_problem}"
+        )
     return Panel(t, title="ecompass calibrate --live")
 
 
@@ -196,33 +219,42 @@ def calibrate_live(args) -> int:
     if args.send is not None and args.serial is None:
         raise InputError("--send motioncal: needs --serial PORT (a file cannot take a packet)")
     if args.sensor != "mag":  # the online engine is the magnetometer's
-        raise InputError(f"--live: --sensor {args.sensor}: the live session calibrates the "
-                         "magnetometer; fit the accelerometer from a log (calibrate --sensor "
-                         "accel LOG)")
+        raise InputError(
+            f"--live: --sensor {args.sensor}: the live session calibrates the "
+            "magnetometer; fit the accelerometer from a log (calibrate --sensor "
+            "accel LOG)"
+        )
     if args.output not in (None, "-"):
         from ecompass.csvio import check_output
+
         check_output(args.output)  # now, not after a whole session
     tty = sys.stdout.isatty()
     live_display = None
     if tty:
         from ecompass.sources import require
+
         require("rich")
     source = open_source(args.input, args.serial, args.baud)
     session = Session(OnlineCalibrator(capacity=256))
-    parser = command_parser(args, source.name, ("mag",), () if args.no_aided else ("accel",),
-                     on_line=session.echo)
+    parser = command_parser(
+        args, source.name, ("mag",), () if args.no_aided else ("accel",), on_line=session.echo
+    )
     ended = "end of input"
     try:
         if tty:
             from rich.console import Console
             from rich.live import Live
+
             live_display = Live(console=Console(), refresh_per_second=4, transient=False)
             live_display.start()
         last_draw = 0.0
         for chunk in source.chunks(0.05):
             now = time.monotonic()
-            if session.first_sample is None and args.timeout_s is not None and \
-                    now - session.started > args.timeout_s:
+            if (
+                session.first_sample is None
+                and args.timeout_s is not None
+                and now - session.started > args.timeout_s
+            ):
                 if not parser.decided and parser.line_no:
                     raise InputError(parser.unknown_format_message())
                 raise InputError(f"{source.name}: no sample within --timeout-s {args.timeout_s:g}")
@@ -231,8 +263,9 @@ def calibrate_live(args) -> int:
                     if args.send == "motioncal":
                         r = session.best
                         source.write(motioncal.packet(r.hard_iron_ut, r.field_ut, r.inv_soft_iron))
-                        session.sent = motioncal.expected_echo(r.hard_iron_ut, r.field_ut,
-                                                               r.inv_soft_iron)
+                        session.sent = motioncal.expected_echo(
+                            r.hard_iron_ut, r.field_ut, r.inv_soft_iron
+                        )
                         session.echo_ok, session.echo_seen = None, set()
                     if not tty and not write_stdout(_json_line(session.best) + "\n"):
                         ended = "standard output closed"  # the reader has what it wanted
@@ -241,12 +274,18 @@ def calibrate_live(args) -> int:
             if live_display is not None and now - last_draw > 0.25:
                 live_display.update(_render(session, parser, source.name))
                 last_draw = now
-            if args.until_accepted and session.best is not None and (
-                    args.send is None or session.echo_ok is not None):
+            if (
+                args.until_accepted
+                and session.best is not None
+                and (args.send is None or session.echo_ok is not None)
+            ):
                 ended = "accepted"
                 break
-            if args.until_accepted and args.timeout_s is not None and \
-                    now - session.started > args.timeout_s:
+            if (
+                args.until_accepted
+                and args.timeout_s is not None
+                and now - session.started > args.timeout_s
+            ):
                 ended = f"--timeout-s {args.timeout_s:g} passed"
                 break
         else:
@@ -269,25 +308,42 @@ def calibrate_live(args) -> int:
     counts = parser.counts()
     best = session.best
     if best is None:
-        print(printable(f"ecompass: {source.name}: {ended}; {counts}; no calibration accepted "
-                        f"({', '.join(session.engine.state['last_reasons']) or 'too few samples'}); "
-                        "nothing written"), file=sys.stderr)
+        print(
+            printable(
+                f"ecompass: {source.name}: {ended}; {counts}; no calibration accepted "
+                f"({', '.join(session.engine.state['last_reasons']) or 'too few samples'}); "
+                "nothing written"
+            ),
+            file=sys.stderr,
+        )
         return 1
     text = export(best, args.format)
     if args.output is not None and args.output != "-":
         from ecompass.csvio import write_output
+
         write_output(args.output, lambda f: f.write(text))
     elif tty or args.output == "-":
         write_stdout(text)
     sigma = best.heading_sigma_deg
-    print(printable(f"ecompass: {source.name}: {ended}; {counts}; model {best.model} accepted, "
-                    f"fit error {best.fit_error_pct:.2f} %, heading sigma "
-                    f"{'unknown' if sigma is None else f'{sigma:.2f} deg'}"), file=sys.stderr)
+    print(
+        printable(
+            f"ecompass: {source.name}: {ended}; {counts}; model {best.model} accepted, "
+            f"fit error {best.fit_error_pct:.2f} %, heading sigma "
+            f"{'unknown' if sigma is None else f'{sigma:.2f} deg'}"
+        ),
+        file=sys.stderr,
+    )
     if args.send is not None:
         if session.echo_ok is False:
-            print(f"ecompass: the board's echo differs from what was sent: "
-                  f"{session.echo_problem}", file=sys.stderr)
+            print(
+                f"ecompass: the board's echo differs from what was sent: {session.echo_problem}",
+                file=sys.stderr,
+            )
             return 1
-        print("ecompass: the board echoed the calibration back" if session.echo_ok else
-              "ecompass: sent; the board did not echo it (Cal1:/Cal2:)", file=sys.stderr)
+        print(
+            "ecompass: the board echoed the calibration back"
+            if session.echo_ok
+            else "ecompass: sent; the board did not echo it (Cal1:/Cal2:)",
+            file=sys.stderr,
+        )
     return 0

@@ -2,6 +2,7 @@
 recorded when the accelerometer has been steady and reads like the pose
 asked for; one more, tilted pose tells apart the candidates the six leave
 open (docs/live.md)."""
+
 from __future__ import annotations
 
 import sys
@@ -30,10 +31,14 @@ def _pose_prompt(pose: str) -> str:
     axis, way = pose.split("_")
     north = _NORTH_AXIS[axis]
     if way == "down":
-        return (f"pose {pose}: point the product's {axis} axis straight down and its {north} "
-                "axis north, then hold still")
-    return (f"pose {pose}: turn 180 deg about the north axis ({north} stays north, {axis} "
-            "points straight up), then hold still")
+        return (
+            f"pose {pose}: point the product's {axis} axis straight down and its {north} "
+            "axis north, then hold still"
+        )
+    return (
+        f"pose {pose}: turn 180 deg about the north axis ({north} stays north, {axis} "
+        "points straight up), then hold still"
+    )
 
 
 class _PoseState:
@@ -57,10 +62,11 @@ def _steady_windows(source, parser, args, state: _PoseState):
     for chunk in source.chunks(0.05):
         if args.timeout_s is not None and time.monotonic() - state.prompted > args.timeout_s:
             if not state.seen:
-                raise InputError(f"{source.name}: no sample within --timeout-s "
-                                 f"{args.timeout_s:g}")
-            raise InputError(f"{source.name}: {state.name} not recorded within "
-                             f"--timeout-s {args.timeout_s:g} ({state.why_not})")
+                raise InputError(f"{source.name}: no sample within --timeout-s {args.timeout_s:g}")
+            raise InputError(
+                f"{source.name}: {state.name} not recorded within "
+                f"--timeout-s {args.timeout_s:g} ({state.why_not})"
+            )
         for s in parser.feed(chunk):
             row = np.r_[s.accel, s.mag]
             if not np.all(np.isfinite(row)):
@@ -89,8 +95,10 @@ def _steady_windows(source, parser, args, state: _PoseState):
 #: reads on two axes and each candidate predicts another pair of signs.
 #: Each of the two must carry at least this share of |a| (sin 20 deg).
 TILT_SHARE = 0.34
-_TILT_PROMPT = ("one more pose tells which pair was swapped: tilt the product so that its x and "
-                "z axes both point about 45 deg below horizontal (y horizontal), then hold still")
+_TILT_PROMPT = (
+    "one more pose tells which pair was swapped: tilt the product so that its x and "
+    "z axes both point about 45 deg below horizontal (y horizontal), then hold still"
+)
 
 
 def solve_live(args) -> dict:
@@ -114,8 +122,12 @@ class _GuidedSession:
 
         args = self.args
         source = open_source(args.input, args.serial, args.baud)
-        parser = LineParser(source.name, need=("accel", "mag"), counts_per_g=args.counts_per_g,
-                            counts_per_ut=args.counts_per_ut)
+        parser = LineParser(
+            source.name,
+            need=("accel", "mag"),
+            counts_per_g=args.counts_per_g,
+            counts_per_ut=args.counts_per_ut,
+        )
         state = _PoseState(f"pose {hal.POSES[0]}")
         try:
             windows = _steady_windows(source, parser, args, state)
@@ -132,9 +144,12 @@ class _GuidedSession:
 
     def _ended(self, name: str) -> InputError:
         from ecompass.hal import POSES
+
         missing = ", ".join(p for p in POSES if p not in self.recorded)
-        return InputError(f"{name}: input ended after {len(self.recorded)} of {len(POSES)} "
-                          f"poses (missing {missing})")
+        return InputError(
+            f"{name}: input ended after {len(self.recorded)} of {len(POSES)} "
+            f"poses (missing {missing})"
+        )
 
     def _six(self, windows, state: _PoseState) -> Optional[dict]:
         from ecompass.hal import POSES
@@ -185,8 +200,10 @@ class _GuidedSession:
         if "accel" not in swap.sensors:
             raise swap  # only the magnetometer's pair: a tilt cannot tell
         down = hal.down_sign(self.args.frame)
-        _prompt(f"the six poses cannot tell which axis's down and up poses were swapped "
-                f"(candidates: {', '.join(c['axis'] for c in candidates)}); {_TILT_PROMPT}")
+        _prompt(
+            f"the six poses cannot tell which axis's down and up poses were swapped "
+            f"(candidates: {', '.join(c['axis'] for c in candidates)}); {_TILT_PROMPT}"
+        )
         state.next("the tilted pose")
         for mean in windows:
             a = mean[0:3]
@@ -202,8 +219,10 @@ class _GuidedSession:
                 state.why_not = f"refused: {why}"
                 continue
             c = hits[0]
-            _prompt(f"tilted pose recorded: poses {c['axis']}_down and {c['axis']}_up were "
-                    "swapped (relabelled)")
+            _prompt(
+                f"tilted pose recorded: poses {c['axis']}_down and {c['axis']}_up were "
+                "swapped (relabelled)"
+            )
             return hal.relabelled(swap.result, c, swap.sensors)
         parser.check_decided(name)
         raise InputError(f"{name}: input ended before the tilted pose; {swap}")

@@ -1,5 +1,6 @@
 """``heading`` on a stream, one output row per input row, written and
 flushed as the input arrives (docs/live.md)."""
+
 from __future__ import annotations
 
 import sys
@@ -29,10 +30,30 @@ def stream_heading(args, declination_deg=None, status_names=None) -> int:
     started = False
     try:
         for chunk in source.chunks():
-            started = _heading_rows(out, parser.feed(chunk), parser, names, started, cal, acal,
-                                    args.frame, declination_deg, status_names)
-        started = _heading_rows(out, parser.finish(), parser, names, started, cal, acal,
-                                args.frame, declination_deg, status_names)
+            started = _heading_rows(
+                out,
+                parser.feed(chunk),
+                parser,
+                names,
+                started,
+                cal,
+                acal,
+                args.frame,
+                declination_deg,
+                status_names,
+            )
+        started = _heading_rows(
+            out,
+            parser.finish(),
+            parser,
+            names,
+            started,
+            cal,
+            acal,
+            args.frame,
+            declination_deg,
+            status_names,
+        )
     except BrokenPipeError:  # the reader has what it wanted; a bad row already read still counts
         parser._raise_deferred()
         raise
@@ -51,12 +72,18 @@ def _heading_header(parser, names, declination_deg) -> List[str]:
     """heading's output columns: the time as named, the angles, the true
     heading with a declination, the status."""
     from ecompass.csvio import csv_field
-    return (([csv_field(parser.time_name)] if parser.time_name else []) + names
-            + (["true_heading_deg"] if declination_deg is not None else []) + ["status"])
+
+    return (
+        ([csv_field(parser.time_name)] if parser.time_name else [])
+        + names
+        + (["true_heading_deg"] if declination_deg is not None else [])
+        + ["status"]
+    )
 
 
-def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
-                  declination_deg, status_names=None) -> bool:
+def _heading_rows(
+    out, samples, parser, names, started, cal, acal, frame, declination_deg, status_names=None
+) -> bool:
     """The rows of the samples that arrived together, solved in one call."""
     from ecompass.compass import STATUS_NAMES, attitude
     from ecompass.csvio import FLOAT32_FMT
@@ -64,9 +91,14 @@ def _heading_rows(out, samples, parser, names, started, cal, acal, frame,
     if not samples:
         return started
     status_names = status_names or STATUS_NAMES
-    att = attitude(frame, np.array([s.accel for s in samples]),
-                   np.array([s.mag for s in samples]), calibration=cal,
-                   declination_deg=declination_deg, accel_calibration=acal)
+    att = attitude(
+        frame,
+        np.array([s.accel for s in samples]),
+        np.array([s.mag for s in samples]),
+        calibration=cal,
+        declination_deg=declination_deg,
+        accel_calibration=acal,
+    )
     cols = names + (["true_heading_deg"] if att.true_heading_deg is not None else [])
     if not started:
         out.write(",".join(_heading_header(parser, names, declination_deg)) + "\n")

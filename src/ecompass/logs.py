@@ -23,6 +23,7 @@ Recognised:
 - MotionCal's serial lines ``Raw:ax,ay,az,gx,gy,gz,mx,my,mz`` (int16
   counts) mixed with any other output, which is skipped and counted.
 """
+
 from __future__ import annotations
 
 import re
@@ -49,11 +50,30 @@ INT16_MIN, INT16_MAX = -32768, 32767
 ACCEL_UNITS = {"g": 1.0, "m/s2": 1.0 / STANDARD_GRAVITY, "mg": 1e-3}
 MAG_UNITS = {"ut": 1.0, "nt": 1e-3, "mgauss": 0.1, "gauss": 100.0}
 _ALIASES = {
-    "accel": {"g": "g", "gs": "g", "m/s2": "m/s2", "m/s/s": "m/s2", "ms-2": "m/s2",
-              "mps2": "m/s2", "ms2": "m/s2", "mg": "mg", "millig": "mg"},
-    "mag": {"ut": "ut", "microtesla": "ut", "nt": "nt", "nanotesla": "nt", "mg": "mgauss",
-            "mgauss": "mgauss", "mga": "mgauss", "milligauss": "mgauss", "g": "gauss",
-            "gauss": "gauss", "ga": "gauss"},
+    "accel": {
+        "g": "g",
+        "gs": "g",
+        "m/s2": "m/s2",
+        "m/s/s": "m/s2",
+        "ms-2": "m/s2",
+        "mps2": "m/s2",
+        "ms2": "m/s2",
+        "mg": "mg",
+        "millig": "mg",
+    },
+    "mag": {
+        "ut": "ut",
+        "microtesla": "ut",
+        "nt": "nt",
+        "nanotesla": "nt",
+        "mg": "mgauss",
+        "mgauss": "mgauss",
+        "mga": "mgauss",
+        "milligauss": "mgauss",
+        "g": "gauss",
+        "gauss": "gauss",
+        "ga": "gauss",
+    },
 }
 _COUNTS = {"counts", "count", "raw", "lsb", "adc"}
 #: Time units, to seconds.
@@ -65,8 +85,9 @@ _SENSOR_RE = {
 }
 _TIME_RE = re.compile(r"^(time|timestamp|t|ts|elapsed)$")
 _UNIT_IN_BRACKETS = re.compile(r"^(.*?)\s*[\(\[]\s*([^\)\]]*?)\s*[\)\]]\s*$")
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf|infinity)$",
-                     re.IGNORECASE)
+_NUMBER = re.compile(
+    r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(nan|inf|infinity)$", re.IGNORECASE
+)
 _LINE_END = re.compile(r"\r\n|\r|\n")
 DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab", None: "whitespace"}
 
@@ -87,8 +108,7 @@ def parse_unit(sensor: str, text: str) -> str:
         return "counts"
     canon = _ALIASES[sensor].get(key)
     if canon is None:
-        known = "g, m/s2, mg, counts" if sensor == "accel" else \
-            "uT, nT, mGauss, gauss, counts"
+        known = "g, m/s2, mg, counts" if sensor == "accel" else "uT, nT, mGauss, gauss, counts"
         raise InputError(f"unknown {sensor} unit {text!r} (known: {known})")
     return canon
 
@@ -155,18 +175,22 @@ class Log:
         """One line: what was recognised, in which unit, what was skipped."""
         parts = []
         if self.raw_lines:
-            parts.append(f"{self.n_rows} Raw: lines, {self.n_skipped} other lines skipped"
-                         + (f", {self.n_malformed} malformed Raw: lines skipped"
-                            if self.n_malformed else ""))
+            parts.append(
+                f"{self.n_rows} Raw: lines, {self.n_skipped} other lines skipped"
+                + (f", {self.n_malformed} malformed Raw: lines skipped" if self.n_malformed else "")
+            )
         else:
-            parts.append(f"{self.n_rows} rows, {self.delimiter}-delimited, "
-                         + ("header" if self.header else "no header"))
+            parts.append(
+                f"{self.n_rows} rows, {self.delimiter}-delimited, "
+                + ("header" if self.header else "no header")
+            )
         for sensor in SENSORS:
             r = self.recognised.get(sensor)
             if r:
                 mapped = f", mapped {','.join(r['hal'])}" if r.get("hal") else ""
-                parts.append(f"{sensor} {','.join(r['columns'])} in {r['label']} "
-                             f"({r['from']}){mapped}")
+                parts.append(
+                    f"{sensor} {','.join(r['columns'])} in {r['label']} ({r['from']}){mapped}"
+                )
         if self.time_name is not None:
             parts.append(f"time {self.time_name}")
         if self.n_empty:
@@ -209,11 +233,19 @@ def _data_lines(text: str):
     return out, comments
 
 
-def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
-             optional: Sequence[str] = (), columns: Optional[Mapping[str, str]] = None,
-             accel_unit: Optional[str] = None, mag_unit: Optional[str] = None,
-             counts_per_g: Optional[float] = None, counts_per_ut: Optional[float] = None,
-             allow_unknown_units: bool = False) -> Log:
+def read_log(
+    source: str,
+    text: str,
+    *,
+    need: Sequence[str] = ("accel", "mag"),
+    optional: Sequence[str] = (),
+    columns: Optional[Mapping[str, str]] = None,
+    accel_unit: Optional[str] = None,
+    mag_unit: Optional[str] = None,
+    counts_per_g: Optional[float] = None,
+    counts_per_ut: Optional[float] = None,
+    allow_unknown_units: bool = False,
+) -> Log:
     """Read a log's accelerometer and magnetometer (and time) columns.
 
     ``need`` sensors must be present, ``optional`` ones are read when they
@@ -232,9 +264,18 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         # the first line decides, as for a stream: a CSV header (or row) the
         # reader takes makes a CSV log, whose Raw: lines are rows of the wrong width
         try:
-            read_log(source, lines[0][1], need=need, optional=optional, columns=columns,
-                     accel_unit=accel_unit, mag_unit=mag_unit, counts_per_g=counts_per_g,
-                     counts_per_ut=counts_per_ut, allow_unknown_units=allow_unknown_units)
+            read_log(
+                source,
+                lines[0][1],
+                need=need,
+                optional=optional,
+                columns=columns,
+                accel_unit=accel_unit,
+                mag_unit=mag_unit,
+                counts_per_g=counts_per_g,
+                counts_per_ut=counts_per_ut,
+                allow_unknown_units=allow_unknown_units,
+            )
             raw = False
         except InputError:
             pass
@@ -253,10 +294,18 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         check_unique_names(source, names)
     body = lines[1:] if has_header else lines
     picked = _pick_columns(source, names if has_header else None, width, columns, need, optional)
-    log = Log(source=source, n_rows=len(body), delimiter=DELIMITERS[delimiter],
-              header=has_header, n_comments=comments)
-    log.plain_schema = has_header and not columns and all(
-        _is_schema_name(names[i]) for cols in picked.values() for i, _ in cols)
+    log = Log(
+        source=source,
+        n_rows=len(body),
+        delimiter=DELIMITERS[delimiter],
+        header=has_header,
+        n_comments=comments,
+    )
+    log.plain_schema = (
+        has_header
+        and not columns
+        and all(_is_schema_name(names[i]) for cols in picked.values() for i, _ in cols)
+    )
     # Parse only the used columns, keeping the file's line numbers.
     used = sorted({i for cols in picked.values() for i, _ in cols})
     values = np.full((len(body), width), np.nan)
@@ -270,8 +319,10 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
         plain = ascii_number(line)  # else each used cell is checked
         if len(fields) != width:
             hint = " (a decimal comma?)" if len(fields) > width and delimiter == "," else ""
-            raise InputError(f"{source}: line {number}: {len(fields)} fields, the "
-                             f"{'header' if has_header else 'first line'} has {width}{hint}")
+            raise InputError(
+                f"{source}: line {number}: {len(fields)} fields, the "
+                f"{'header' if has_header else 'first line'} has {width}{hint}"
+            )
         for i in used:
             f = fields[i]
             if i == time_index:
@@ -283,17 +334,18 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
                 values[r, i] = float(f) if plain or ascii_number(f) else float("")
             except ValueError:
                 label = f" ({names[i]!r})" if has_header else ""
-                raise InputError(f"{source}: line {number}, column {i + 1}{label}: not a "
-                                 f"number: {f!r}") from None
+                raise InputError(
+                    f"{source}: line {number}, column {i + 1}{label}: not a number: {f!r}"
+                ) from None
     log.lines = numbers
     log.n_empty = int(empty.sum())
     if has_header and "saturated" in names:  # the project schema's flag column
         k = names.index("saturated")
-        flags = [split_fields(line, delimiter, source, number)[k]
-                 for number, line in body]
+        flags = [split_fields(line, delimiter, source, number)[k] for number, line in body]
         try:
-            log.saturated = np.array([float((f or "0") if ascii_number(f) else "") != 0
-                                      for f in flags], dtype=bool)
+            log.saturated = np.array(
+                [float((f or "0") if ascii_number(f) else "") != 0 for f in flags], dtype=bool
+            )
         except ValueError:
             raise InputError(f"{source}: column {k + 1} ('saturated'): not a number") from None
     if time_index is not None:
@@ -307,10 +359,19 @@ def read_log(source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
             continue
         idx = [i for i, _ in picked[sensor]]
         header_units = {u for _, u in picked[sensor]}
-        _convert(log, source, sensor, values[:, idx], [names[i] if has_header else f"#{i + 1}"
-                                                       for i in idx],
-                 header_units, units[sensor], counts_per_g, counts_per_ut, allow_unknown_units,
-                 schema_counts=log.plain_schema)
+        _convert(
+            log,
+            source,
+            sensor,
+            values[:, idx],
+            [names[i] if has_header else f"#{i + 1}" for i in idx],
+            header_units,
+            units[sensor],
+            counts_per_g,
+            counts_per_ut,
+            allow_unknown_units,
+            schema_counts=log.plain_schema,
+        )
     return log
 
 
@@ -348,21 +409,27 @@ def _pick_columns(source, names, width, columns, need, optional):
                     cands = phys
             if len(cands) > 1:
                 listed = " and ".join(f"{names[i]!r} (column {i + 1})" for i, _ in cands)
-                raise InputError(f"{source}: ambiguous columns for {key}: {listed}; choose one "
-                                 f"with --columns {key}=NAME")
+                raise InputError(
+                    f"{source}: ambiguous columns for {key}: {listed}; choose one "
+                    f"with --columns {key}=NAME"
+                )
             if cands:
                 cols.append(cands[0])
         if len(cols) == 3:
             picked[sensor] = cols
         elif sensor in need:
             if names is None:
-                raise InputError(f"{source}: no header line: name the columns by position, "
-                                 f"e.g. --columns {sensor}_x=1,{sensor}_y=2,{sensor}_z=3")
+                raise InputError(
+                    f"{source}: no header line: name the columns by position, "
+                    f"e.g. --columns {sensor}_x=1,{sensor}_y=2,{sensor}_z=3"
+                )
             have = _listed(names)
             unit = "g" if sensor == "accel" else "ut"
-            raise InputError(f"{source}: missing columns {sensor}_x_{unit},{sensor}_y_{unit},"
-                             f"{sensor}_z_{unit}: no {sensor} x, y, z recognised among {have} "
-                             f"(name them with --columns {sensor}_x=NAME,...)")
+            raise InputError(
+                f"{source}: missing columns {sensor}_x_{unit},{sensor}_y_{unit},"
+                f"{sensor}_z_{unit}: no {sensor} x, y, z recognised among {have} "
+                f"(name them with --columns {sensor}_x=NAME,...)"
+            )
     if "time" in explicit:
         i = explicit["time"]
         picked["time"] = [(i, recognise(names[i])[2] if names and recognise(names[i]) else None)]
@@ -370,8 +437,10 @@ def _pick_columns(source, names, width, columns, need, optional):
         cands = found[("time", "")]
         if len(cands) > 1:
             listed = " and ".join(f"{names[i]!r} (column {i + 1})" for i, _ in cands)
-            raise InputError(f"{source}: ambiguous columns for time: {listed}; choose one with "
-                             "--columns time=NAME")
+            raise InputError(
+                f"{source}: ambiguous columns for time: {listed}; choose one with "
+                "--columns time=NAME"
+            )
         picked["time"] = cands
     seen: Dict[int, str] = {}
     for role, cols in picked.items():
@@ -404,10 +473,13 @@ def _column_index(source, names, width, key, value) -> int:
             return i - 1
         raise InputError(f"--columns: {key}={value}: {source} has {width} columns")
     if names is None:
-        raise InputError(f"--columns: {key}={value}: {source} has no header line: name its "
-                         "columns by position (1, 2, ...)")
-    raise InputError(f"--columns: {key}={value}: {source} has no column {value!r} (columns: "
-                     f"{_listed(names)})")
+        raise InputError(
+            f"--columns: {key}={value}: {source} has no header line: name its "
+            "columns by position (1, 2, ...)"
+        )
+    raise InputError(
+        f"--columns: {key}={value}: {source} has no column {value!r} (columns: {_listed(names)})"
+    )
 
 
 def _label(sensor: str, unit: str, scale: Optional[float]) -> str:
@@ -417,8 +489,19 @@ def _label(sensor: str, unit: str, scale: Optional[float]) -> str:
     return shown
 
 
-def _convert(log, source, sensor, values, col_names, header_units, option_unit,
-             counts_per_g, counts_per_ut, allow_unknown, schema_counts=False):
+def _convert(
+    log,
+    source,
+    sensor,
+    values,
+    col_names,
+    header_units,
+    option_unit,
+    counts_per_g,
+    counts_per_ut,
+    allow_unknown,
+    schema_counts=False,
+):
     stated = set()
     for u in header_units:
         if u is None:
@@ -432,8 +515,10 @@ def _convert(log, source, sensor, values, col_names, header_units, option_unit,
     header_unit = stated.pop() if stated else None
     option = "--accel-unit" if sensor == "accel" else "--mag-unit"
     if header_unit and option_unit and header_unit != option_unit:
-        raise InputError(f"{option} {option_unit}: the header of {source} says "
-                         f"{header_unit} ({','.join(col_names)})")
+        raise InputError(
+            f"{option} {option_unit}: the header of {source} says "
+            f"{header_unit} ({','.join(col_names)})"
+        )
     unit = header_unit or option_unit
     origin = "header" if header_unit else option
     rec = {"columns": col_names, "unit": unit, "from": origin}
@@ -443,17 +528,20 @@ def _convert(log, source, sensor, values, col_names, header_units, option_unit,
             rec.update(label="an unstated unit", unit=None, **{"from": f"say it with {option}"})
             log.raw[sensor] = values
             return
-        known = "g, m/s2, mg or counts" if sensor == "accel" else \
-            "uT, nT, mGauss, gauss or counts"
-        raise InputError(f"{source}: the header does not state the unit of "
-                         f"{','.join(col_names)}: give {option} ({known})")
+        known = "g, m/s2, mg or counts" if sensor == "accel" else "uT, nT, mGauss, gauss or counts"
+        raise InputError(
+            f"{source}: the header does not state the unit of "
+            f"{','.join(col_names)}: give {option} ({known})"
+        )
     if unit == "counts":
         default = COUNTS_PER_G if sensor == "accel" else COUNTS_PER_UT
         given = counts_per_g if sensor == "accel" else counts_per_ut
         scale = given if given is not None else default
         if given is None:
-            rec["from"] += (f", {default:g} per {'g' if sensor == 'accel' else 'uT'} by default: "
-                            f"--counts-per-{'g' if sensor == 'accel' else 'ut'}")
+            rec["from"] += (
+                f", {default:g} per {'g' if sensor == 'accel' else 'uT'} by default: "
+                f"--counts-per-{'g' if sensor == 'accel' else 'ut'}"
+            )
         lo_hi = (values <= INT16_MIN) | (values >= INT16_MAX)
         sat = np.any(lo_hi, axis=1)
         log.saturated = sat if log.saturated is None else (log.saturated | sat)
@@ -505,8 +593,10 @@ def parse_raw_line(line: str) -> Optional[List[int]]:
 
 def raw_scales(counts_per_g, counts_per_ut):
     """The counts per g and per uT of Raw: lines: the given ones or MotionCal's."""
-    return (counts_per_g if counts_per_g is not None else RAW_COUNTS_PER_G,
-            counts_per_ut if counts_per_ut is not None else RAW_COUNTS_PER_UT)
+    return (
+        counts_per_g if counts_per_g is not None else RAW_COUNTS_PER_G,
+        counts_per_ut if counts_per_ut is not None else RAW_COUNTS_PER_UT,
+    )
 
 
 def raw_counts(data: np.ndarray, counts_per_g: float, counts_per_ut: float):
@@ -520,8 +610,10 @@ def raw_counts(data: np.ndarray, counts_per_g: float, counts_per_ut: float):
 def _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns) -> Log:
     """MotionCal's ``Raw:`` lines: nine int16 counts, accel, gyro, mag."""
     if columns:
-        raise InputError(f"--columns: {source} holds Raw: lines, whose fields are fixed "
-                         "(ax,ay,az,gx,gy,gz,mx,my,mz)")
+        raise InputError(
+            f"--columns: {source} holds Raw: lines, whose fields are fixed "
+            "(ax,ay,az,gx,gy,gz,mx,my,mz)"
+        )
     for sensor, u in units.items():
         if u not in (None, "counts"):
             option = "--accel-unit" if sensor == "accel" else "--mag-unit"
@@ -539,17 +631,32 @@ def _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns) 
         rows.append(vals)
         numbers.append(number)
     data = np.array(rows, dtype=np.float64).reshape(-1, 9)
-    log = Log(source=source, n_rows=len(rows), raw_lines=True, delimiter="comma",
-              n_skipped=skipped, n_malformed=malformed, lines=np.array(numbers, np.int64),
-              plain_schema=False)
+    log = Log(
+        source=source,
+        n_rows=len(rows),
+        raw_lines=True,
+        delimiter="comma",
+        n_skipped=skipped,
+        n_malformed=malformed,
+        lines=np.array(numbers, np.int64),
+        plain_schema=False,
+    )
     g, u = raw_scales(counts_per_g, counts_per_ut)
     log.accel, log.mag, log.saturated = raw_counts(data, g, u)
     fields = "MotionCal's default" if counts_per_g is None else "--counts-per-g"
-    log.recognised["accel"] = {"columns": ["Raw:ax", "ay", "az"], "unit": "counts",
-                               "label": f"counts, {g:g} per g", "from": fields}
+    log.recognised["accel"] = {
+        "columns": ["Raw:ax", "ay", "az"],
+        "unit": "counts",
+        "label": f"counts, {g:g} per g",
+        "from": fields,
+    }
     fields = "MotionCal's default" if counts_per_ut is None else "--counts-per-ut"
-    log.recognised["mag"] = {"columns": ["Raw:mx", "my", "mz"], "unit": "counts",
-                             "label": f"counts, {u:g} per uT", "from": fields}
+    log.recognised["mag"] = {
+        "columns": ["Raw:mx", "my", "mz"],
+        "unit": "counts",
+        "label": f"counts, {u:g} per uT",
+        "from": fields,
+    }
     return log
 
 
@@ -584,13 +691,28 @@ class ReadOptions:
     accel_hal: Optional[HalSpec] = None
     mag_hal: Optional[HalSpec] = None
 
-    def read(self, source: str, text: str, *, need: Sequence[str] = ("accel", "mag"),
-             optional: Sequence[str] = (), allow_unknown_units: bool = False) -> Log:
+    def read(
+        self,
+        source: str,
+        text: str,
+        *,
+        need: Sequence[str] = ("accel", "mag"),
+        optional: Sequence[str] = (),
+        allow_unknown_units: bool = False,
+    ) -> Log:
         """``read_log`` of ``text`` with these options (the HAL not applied)."""
-        return read_log(source, text, need=need, optional=optional, columns=self.columns,
-                        accel_unit=self.accel_unit, mag_unit=self.mag_unit,
-                        counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
-                        allow_unknown_units=allow_unknown_units)
+        return read_log(
+            source,
+            text,
+            need=need,
+            optional=optional,
+            columns=self.columns,
+            accel_unit=self.accel_unit,
+            mag_unit=self.mag_unit,
+            counts_per_g=self.counts_per_g,
+            counts_per_ut=self.counts_per_ut,
+            allow_unknown_units=allow_unknown_units,
+        )
 
 
 def command_options(args: Any) -> ReadOptions:
@@ -598,9 +720,15 @@ def command_options(args: Any) -> ReadOptions:
     accel_unit, mag_unit, counts_per_g, counts_per_ut, accel_hal, mag_hal
     and hal) as the reader takes them."""
     accel_hal, mag_hal = resolve_hal(args.accel_hal, args.mag_hal, args.hal)
-    return ReadOptions(columns=parse_columns(args.columns), accel_unit=args.accel_unit,
-                       mag_unit=args.mag_unit, counts_per_g=args.counts_per_g,
-                       counts_per_ut=args.counts_per_ut, accel_hal=accel_hal, mag_hal=mag_hal)
+    return ReadOptions(
+        columns=parse_columns(args.columns),
+        accel_unit=args.accel_unit,
+        mag_unit=args.mag_unit,
+        counts_per_g=args.counts_per_g,
+        counts_per_ut=args.counts_per_ut,
+        accel_hal=accel_hal,
+        mag_hal=mag_hal,
+    )
 
 
 def load_hal(path: str) -> Tuple[List[str], List[str]]:
@@ -611,8 +739,9 @@ def load_hal(path: str) -> Tuple[List[str], List[str]]:
 
     doc = read_json_object(path)
     if not all(isinstance(doc.get(k), list) for k in SENSORS):
-        raise InputError(f"{path}: expected the JSON of 'ecompass hal solve' (with \"accel\" "
-                         "and \"mag\" mappings)")
+        raise InputError(
+            f'{path}: expected the JSON of \'ecompass hal solve\' (with "accel" and "mag" mappings)'
+        )
     for k in SENSORS:  # here, or apply_hal would name --accel-hal/--mag-hal
         hal.parse_map(doc[k], f"{path}: {k!r}")
     return doc["accel"], doc["mag"]
@@ -623,8 +752,10 @@ def apply_hal(log: Log, accel_hal=None, mag_hal=None) -> None:
     before anything else reads them."""
     from ecompass import hal
 
-    for sensor, mapping, option in (("accel", accel_hal, "--accel-hal"),
-                                    ("mag", mag_hal, "--mag-hal")):
+    for sensor, mapping, option in (
+        ("accel", accel_hal, "--accel-hal"),
+        ("mag", mag_hal, "--mag-hal"),
+    ):
         if mapping is None:
             continue
         parsed = hal.parse_map(mapping, option)  # names the option in a message
@@ -637,6 +768,16 @@ def apply_hal(log: Log, accel_hal=None, mag_hal=None) -> None:
         log.plain_schema = False
 
 
-__all__ = ["Log", "read_log", "parse_columns", "parse_unit", "recognise",
-           "COUNTS_PER_G", "COUNTS_PER_UT", "RAW_COUNTS_PER_G",
-           "RAW_COUNTS_PER_UT", "apply_hal", "load_hal"]
+__all__ = [
+    "Log",
+    "read_log",
+    "parse_columns",
+    "parse_unit",
+    "recognise",
+    "COUNTS_PER_G",
+    "COUNTS_PER_UT",
+    "RAW_COUNTS_PER_G",
+    "RAW_COUNTS_PER_UT",
+    "apply_hal",
+    "load_hal",
+]

@@ -14,6 +14,7 @@ Example
 >>> cal.model, cal.accepted, [round(float(v)) for v in cal.hard_iron_ut]
 (10, True, [40, -25, 60])
 """
+
 from __future__ import annotations
 
 import numbers
@@ -25,8 +26,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ecompass import _core, magcal_advice
-from ecompass._arrays import (as_float32, real_array, real_scalar, sensor_array, static_flags,
-                              static_window_arg)
+from ecompass._arrays import (
+    as_float32,
+    real_array,
+    real_scalar,
+    sensor_array,
+    static_flags,
+    static_window_arg,
+)
 from ecompass.calibration import Calibration, CalibrationLike
 from ecompass.csvio import write_output
 from ecompass.errors import InputError
@@ -37,15 +44,24 @@ from ecompass.jsontext import json_text
 #: The core adds EC_MAGCAL_MODEL_TOO_SIMPLE to every 4- or 7-element fit,
 #: forced or chosen, from the 10-element fit of the same samples
 #: (ec_magcal_check_model).
-REASON_BITS = [_core.EC_MAGCAL_TOO_FEW_SAMPLES, _core.EC_MAGCAL_LOW_COVERAGE,
-                _core.EC_MAGCAL_FIELD_RANGE, _core.EC_MAGCAL_FIT_ERROR,
-                _core.EC_MAGCAL_SOFT_IRON, _core.EC_MAGCAL_FIT_FAILED,
-                _core.EC_MAGCAL_UNCERTAIN, _core.EC_MAGCAL_MODEL_TOO_SIMPLE]
+REASON_BITS = [
+    _core.EC_MAGCAL_TOO_FEW_SAMPLES,
+    _core.EC_MAGCAL_LOW_COVERAGE,
+    _core.EC_MAGCAL_FIELD_RANGE,
+    _core.EC_MAGCAL_FIT_ERROR,
+    _core.EC_MAGCAL_SOFT_IRON,
+    _core.EC_MAGCAL_FIT_FAILED,
+    _core.EC_MAGCAL_UNCERTAIN,
+    _core.EC_MAGCAL_MODEL_TOO_SIMPLE,
+]
 SATURATED_LIMIT = 0.05
 MODELS = (_core.EC_MAGCAL_MODEL_4, _core.EC_MAGCAL_MODEL_7, _core.EC_MAGCAL_MODEL_10)
 #: MATLAB magcal's fitkind names for the models.
-MODEL_ALIASES = {"eye": _core.EC_MAGCAL_MODEL_4, "diag": _core.EC_MAGCAL_MODEL_7,
-                 "sym": _core.EC_MAGCAL_MODEL_10}
+MODEL_ALIASES = {
+    "eye": _core.EC_MAGCAL_MODEL_4,
+    "diag": _core.EC_MAGCAL_MODEL_7,
+    "sym": _core.EC_MAGCAL_MODEL_10,
+}
 # The C core's EC_MAGCAL_LIMITS_DEFAULT: the reference field's range, and
 # the static samples the aided path needs (MIN_STATIC).
 _LIMITS = _core.magcal_default_limits()
@@ -96,7 +112,9 @@ class CalibrationResult(Calibration):
     @property
     def usable(self) -> bool:
         """True when V and W^-1 are finite numbers (a failed fit's are NaN)."""
-        return bool(np.all(np.isfinite(self.hard_iron_ut)) and np.all(np.isfinite(self.inv_soft_iron)))
+        return bool(
+            np.all(np.isfinite(self.hard_iron_ut)) and np.all(np.isfinite(self.inv_soft_iron))
+        )
 
     @property
     def advice(self) -> List[str]:
@@ -109,32 +127,61 @@ class CalibrationResult(Calibration):
         return (b - self.hard_iron_ut) @ self.inv_soft_iron.T
 
     def to_dict(self) -> Dict[str, object]:
-        return {
-            "model": self.model,
-            "hard_iron_ut": [float(v) for v in self.hard_iron_ut],
-            "inv_soft_iron": [[float(v) for v in row] for row in self.inv_soft_iron],
-            "field_ut": float(self.field_ut),
-            "fitted_field_ut": float(self.fitted_field_ut),
-            "fit_error_pct": float(self.fit_error_pct),
-            # None: a figure nobody measured (a restored online calibration)
-            **{k: None if getattr(self, k) is None else float(getattr(self, k)) for k in (
-                "coverage_pct", "field_spread_pct", "wobble_pct", "hard_iron_sigma_ut",
-                "soft_iron_sigma", "heading_sigma_deg")},
-            "n_samples": int(self.n_samples),
-            "n_dropped": int(self.n_dropped),
-            "refined": bool(self.refined),
-            "accepted": bool(self.accepted),
-            "reasons": list(self.reasons),
-        } | ({} if self.dip_std_deg is None else {
-            "aided": bool(self.aided), "dip_deg": float(self.dip_deg),
-            "dip_std_deg": float(self.dip_std_deg), "raw_dip_std_deg": float(self.raw_dip_std_deg),
-            "n_static": int(self.n_static)}) | ({} if self.dip_bound_deg is None else {
-            "dip_bound_deg": float(self.dip_bound_deg)}) | ({} if self.fallback_reason is None else {
-            "aided": False, "fallback_reason": self.fallback_reason,
-            "n_static": int(self.n_static or 0)}) | ({} if self.accel_to_mag_rotation is None else {
-            "accel_to_mag_rotation": np.asarray(self.accel_to_mag_rotation).tolist()}) | (
-            {} if self.accepted else {"advice": self.advice}) | (
-            {} if self.candidates is None else {"candidates": self.candidates})
+        return (
+            {
+                "model": self.model,
+                "hard_iron_ut": [float(v) for v in self.hard_iron_ut],
+                "inv_soft_iron": [[float(v) for v in row] for row in self.inv_soft_iron],
+                "field_ut": float(self.field_ut),
+                "fitted_field_ut": float(self.fitted_field_ut),
+                "fit_error_pct": float(self.fit_error_pct),
+                # None: a figure nobody measured (a restored online calibration)
+                **{
+                    k: None if getattr(self, k) is None else float(getattr(self, k))
+                    for k in (
+                        "coverage_pct",
+                        "field_spread_pct",
+                        "wobble_pct",
+                        "hard_iron_sigma_ut",
+                        "soft_iron_sigma",
+                        "heading_sigma_deg",
+                    )
+                },
+                "n_samples": int(self.n_samples),
+                "n_dropped": int(self.n_dropped),
+                "refined": bool(self.refined),
+                "accepted": bool(self.accepted),
+                "reasons": list(self.reasons),
+            }
+            | (
+                {}
+                if self.dip_std_deg is None
+                else {
+                    "aided": bool(self.aided),
+                    "dip_deg": float(self.dip_deg),
+                    "dip_std_deg": float(self.dip_std_deg),
+                    "raw_dip_std_deg": float(self.raw_dip_std_deg),
+                    "n_static": int(self.n_static),
+                }
+            )
+            | ({} if self.dip_bound_deg is None else {"dip_bound_deg": float(self.dip_bound_deg)})
+            | (
+                {}
+                if self.fallback_reason is None
+                else {
+                    "aided": False,
+                    "fallback_reason": self.fallback_reason,
+                    "n_static": int(self.n_static or 0),
+                }
+            )
+            | (
+                {}
+                if self.accel_to_mag_rotation is None
+                else {"accel_to_mag_rotation": np.asarray(self.accel_to_mag_rotation).tolist()}
+            )
+            | ({} if self.accepted else {"advice": self.advice})
+            | ({} if self.candidates is None else {"candidates": self.candidates})
+        )
 
     def to_json(self) -> str:
         """Indented standard JSON (a figure that is NaN or infinite is
@@ -155,12 +202,11 @@ def _closest(results: List["CalibrationResult"]) -> List[Dict[str, object]]:
     """The candidates, closest to acceptance first: a usable fit before a
     failed one, then fewest reasons, then the higher model."""
     order = sorted(results, key=lambda r: (not r.usable, len(r.reasons), -r.model))
-    return [{"model": int(r.model), "reasons": list(r.reasons), "advice": r.advice}
-            for r in order]
+    return [{"model": int(r.model), "reasons": list(r.reasons), "advice": r.advice} for r in order]
 
 
 def parse_model(model: Union[str, int]) -> Union[str, int]:
-    """"auto", or the model 4, 7 or 10 from a number or MATLAB's fitkind name
+    """ "auto", or the model 4, 7 or 10 from a number or MATLAB's fitkind name
     ("eye", "diag", "sym").
 
     >>> parse_model("diag"), parse_model(10), parse_model("AUTO")
@@ -173,8 +219,12 @@ def parse_model(model: Union[str, int]) -> Union[str, int]:
         if name in MODEL_ALIASES:
             return MODEL_ALIASES[name]
     try:  # a number names a model only when it is a whole one: never 7.5 or 7+0j
-        m = int(model) if isinstance(model, (str, numbers.Integral)) or (
-            isinstance(model, float) and model.is_integer()) else -1
+        m = (
+            int(model)
+            if isinstance(model, (str, numbers.Integral))
+            or (isinstance(model, float) and model.is_integer())
+            else -1
+        )
     except (TypeError, ValueError, OverflowError):
         m = -1
     if m not in MODELS or isinstance(model, bool):
@@ -186,14 +236,21 @@ def _reason_names(why: int) -> List[str]:
     return [_core.magcal_reason_str(bit) for bit in REASON_BITS if why & bit]
 
 
-def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
-              model: Union[str, int] = "auto",
-              field_ut: Optional[float] = None, refine: bool = True,
-              counts_per_ut: Optional[float] = None, saturated: Optional[ArrayLike] = None,
-              fit_rotation: bool = False,
-              aided: bool = True, frame: str = "ned",
-              static_window: Optional[int] = None,
-              accel_calibration=None) -> CalibrationResult:
+def calibrate(
+    mag_ut: ArrayLike,
+    *,
+    accel: Optional[ArrayLike] = None,
+    model: Union[str, int] = "auto",
+    field_ut: Optional[float] = None,
+    refine: bool = True,
+    counts_per_ut: Optional[float] = None,
+    saturated: Optional[ArrayLike] = None,
+    fit_rotation: bool = False,
+    aided: bool = True,
+    frame: str = "ned",
+    static_window: Optional[int] = None,
+    accel_calibration=None,
+) -> CalibrationResult:
     """Fit a hard/soft-iron calibration to magnetometer samples.
 
     Parameters
@@ -268,6 +325,7 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
             raise InputError(f"accel: expected shape {b.shape}, got {acc.shape}")
         if accel_calibration is not None:
             from ecompass.accelcal import as_accel_calibration
+
             acc = as_float32(as_accel_calibration(accel_calibration).apply(acc))
         keep &= np.all(np.isfinite(acc), axis=1)
         if b.shape[0] and not keep.any():
@@ -292,23 +350,35 @@ def calibrate(mag_ut: ArrayLike, *, accel: Optional[ArrayLike] = None,
             raise InputError(f"mag_ut: {b_used.shape[0]} usable samples; a 4-element fit needs 4")
     else:
         if b_used.shape[0] < m:
-            raise InputError(f"mag_ut: {b_used.shape[0]} usable samples; a {m}-element fit needs {m}")
+            raise InputError(
+                f"mag_ut: {b_used.shape[0]} usable samples; a {m}-element fit needs {m}"
+            )
         candidates = [m]
     saturated_reason = ["saturated_samples"] if n_sat > SATURATED_LIMIT * b.shape[0] else []
     fit = lambda models: _calibrate_mag(  # noqa: E731
-        b_used, models, ref, refine, n_dropped, saturated_reason)
+        b_used, models, ref, refine, n_dropped, saturated_reason
+    )
     if acc_used is not None:
         static, info = static_flags(acc_used, static_window)
         if info.n_static >= MIN_STATIC:
             fit = lambda models: _calibrate_aided(  # noqa: E731
-                b_used, acc_used, static, info, models, ref, n_dropped, saturated_reason,
-                bool(fit_rotation), -1.0 if frame == "android" else 1.0)
+                b_used,
+                acc_used,
+                static,
+                info,
+                models,
+                ref,
+                n_dropped,
+                saturated_reason,
+                bool(fit_rotation),
+                -1.0 if frame == "android" else 1.0,
+            )
         else:
             # Too few static samples for a dip figure to mean anything: judge
             # by the magnetometer-only rules, and say so.
             fit = lambda models, mag=fit: replace(  # noqa: E731
-                mag(models), fallback_reason="too_few_static_samples",
-                n_static=int(info.n_static))
+                mag(models), fallback_reason="too_few_static_samples", n_static=int(info.n_static)
+            )
     res = fit(candidates)
     if m != "auto" and "model_too_simple" in res.reasons:
         # A forced model the data show too simple: the forced numbers stay
@@ -349,20 +419,36 @@ def _result(fit, figures, reasons, n_samples, n_dropped, **aided) -> Calibration
     fields = dict(
         hard_iron_ut=np.array(fit.hard_iron_ut),
         inv_soft_iron=np.array(fit.inv_soft_iron).reshape(3, 3),
-        model=fit.model, field_ut=fit.field_ut, fitted_field_ut=fit.fitted_field_ut,
-        fit_error_pct=fit.fit_error_pct, coverage_pct=figures.coverage_pct,
-        field_spread_pct=figures.field_spread_pct, wobble_pct=figures.wobble_pct,
-        hard_iron_sigma_ut=figures.hard_iron_sigma_ut, soft_iron_sigma=figures.soft_iron_sigma,
-        heading_sigma_deg=figures.heading_sigma_deg, n_samples=int(n_samples),
-        n_dropped=n_dropped, refined=bool(fit.refined), accepted=not reasons, reasons=reasons)
+        model=fit.model,
+        field_ut=fit.field_ut,
+        fitted_field_ut=fit.fitted_field_ut,
+        fit_error_pct=fit.fit_error_pct,
+        coverage_pct=figures.coverage_pct,
+        field_spread_pct=figures.field_spread_pct,
+        wobble_pct=figures.wobble_pct,
+        hard_iron_sigma_ut=figures.hard_iron_sigma_ut,
+        soft_iron_sigma=figures.soft_iron_sigma,
+        heading_sigma_deg=figures.heading_sigma_deg,
+        n_samples=int(n_samples),
+        n_dropped=n_dropped,
+        refined=bool(fit.refined),
+        accepted=not reasons,
+        reasons=reasons,
+    )
     fields.update(aided)
     return CalibrationResult(**fields)
 
 
 def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
-    return CalibrationResult(hard_iron_ut=np.full(3, np.nan), inv_soft_iron=np.full((3, 3), np.nan),
-                             model=model, n_samples=n, n_dropped=n_dropped, accepted=False,
-                             reasons=["fit_failed"])
+    return CalibrationResult(
+        hard_iron_ut=np.full(3, np.nan),
+        inv_soft_iron=np.full((3, 3), np.nan),
+        model=model,
+        n_samples=n,
+        n_dropped=n_dropped,
+        accepted=False,
+        reasons=["fit_failed"],
+    )
 
 
 #: The static dip spread a calibration may reach, deg (the C core's
@@ -370,11 +456,17 @@ def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
 MAX_DIP_STD_DEG = float(_core.AIDED_MAX_DIP_STD_DEG)
 #: The aided verdict's reason bits in the order they are reported; the
 #: Python-side "saturated_samples" goes before fit_failed.
-_AIDED_REASON_BITS = [_core.EC_MAGCAL_TOO_FEW_SAMPLES, _core.EC_MAGCAL_LOW_COVERAGE,
-                      _core.EC_MAGCAL_FIELD_RANGE, _core.EC_MAGCAL_FIT_ERROR,
-                      _core.EC_MAGCAL_SOFT_IRON, _core.EC_MAGCAL_MODEL_TOO_SIMPLE,
-                      _core.EC_MAGCAL_UNCERTAIN, _core.EC_AIDED_DIP_SPREAD_INCREASED,
-                      _core.EC_AIDED_DIP_SPREAD_TOO_HIGH]
+_AIDED_REASON_BITS = [
+    _core.EC_MAGCAL_TOO_FEW_SAMPLES,
+    _core.EC_MAGCAL_LOW_COVERAGE,
+    _core.EC_MAGCAL_FIELD_RANGE,
+    _core.EC_MAGCAL_FIT_ERROR,
+    _core.EC_MAGCAL_SOFT_IRON,
+    _core.EC_MAGCAL_MODEL_TOO_SIMPLE,
+    _core.EC_MAGCAL_UNCERTAIN,
+    _core.EC_AIDED_DIP_SPREAD_INCREASED,
+    _core.EC_AIDED_DIP_SPREAD_TOO_HIGH,
+]
 #: Fewer static samples than this and the dip figure is not trusted: the
 #: verdict falls back to the magnetometer-only rules (the 10-element
 #: model's minimum sample count).
@@ -385,8 +477,9 @@ MIN_STATIC = int(_MIN_SAMPLES[_core.EC_MAGCAL_MODEL_10])
 AIDED_MAX_SAMPLES = 3000
 
 
-def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated_reason,
-                     fit_rotation, dip_sign) -> CalibrationResult:
+def _calibrate_aided(
+    b, acc, static, info, candidates, ref, n_dropped, saturated_reason, fit_rotation, dip_sign
+) -> CalibrationResult:
     """The accelerometer-aided path of calibrate(): each candidate model is
     fitted with the dip constraint and judged by the core's aided verdict
     (ec_aided_reasons: the aided sigma, the static dip spread against the
@@ -410,23 +503,39 @@ def _calibrate_aided(b, acc, static, info, candidates, ref, n_dropped, saturated
         reasons += saturated_reason
         if out.reasons & _core.EC_MAGCAL_FIT_FAILED:
             reasons.append("fit_failed")
-        results.append(_result(
-            fit, out.figures, reasons, b.shape[0], n_dropped,
-            heading_sigma_deg=out.heading_sigma_deg,
-            refined=bool(out.aided),  # the aided fit reports whether it was kept
-            accel_to_mag_rotation=np.array(out.accel_to_mag_rotation).reshape(3, 3)
-            if fit_rotation else None,
-            aided=bool(out.aided), dip_deg=dip_sign * dip.dip_deg, dip_std_deg=dip.dip_std_deg,
-            raw_dip_std_deg=out.raw_dip.dip_std_deg, n_static=int(dip.n_static),
-            dip_bound_deg=out.dip_bound_deg))
+        results.append(
+            _result(
+                fit,
+                out.figures,
+                reasons,
+                b.shape[0],
+                n_dropped,
+                heading_sigma_deg=out.heading_sigma_deg,
+                refined=bool(out.aided),  # the aided fit reports whether it was kept
+                accel_to_mag_rotation=np.array(out.accel_to_mag_rotation).reshape(3, 3)
+                if fit_rotation
+                else None,
+                aided=bool(out.aided),
+                dip_deg=dip_sign * dip.dip_deg,
+                dip_std_deg=dip.dip_std_deg,
+                raw_dip_std_deg=out.raw_dip.dip_std_deg,
+                n_static=int(dip.n_static),
+                dip_bound_deg=out.dip_bound_deg,
+            )
+        )
     accepted = [r for r in results if r.accepted]
     if accepted:
         return min(accepted, key=lambda r: r.dip_std_deg)
     return _refused(results)
 
 
-def dip_figures(accel: ArrayLike, mag_ut: ArrayLike, *, calibration: CalibrationLike = None,
-                static_window: Optional[int] = None) -> Dict[str, float]:
+def dip_figures(
+    accel: ArrayLike,
+    mag_ut: ArrayLike,
+    *,
+    calibration: CalibrationLike = None,
+    static_window: Optional[int] = None,
+) -> Dict[str, float]:
     """The truth-free quality figure of a log with accelerometer columns:
     the dip angle between gravity and the (calibrated) field over the static
     samples, and its spread. A correct calibration makes the spread small;
@@ -445,5 +554,8 @@ def dip_figures(accel: ArrayLike, mag_ut: ArrayLike, *, calibration: Calibration
     out = _core.dip_figures(a, b, static, None if cal is None else cal.as_record(), None)
     if out.status:
         raise InputError("accel: no static samples (|a| near its median and steady)")
-    return {"dip_deg": float(out.dip_deg), "dip_std_deg": float(out.dip_std_deg),
-            "n_static": int(out.n_static)}
+    return {
+        "dip_deg": float(out.dip_deg),
+        "dip_std_deg": float(out.dip_std_deg),
+        "n_static": int(out.n_static),
+    }

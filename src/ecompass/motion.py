@@ -22,6 +22,7 @@ so tilt stays below 74 deg, slow yaw, hand tremor of 0.2 deg at 8-12 Hz),
 never upside down). docs/simulation.md and motion.h give every formula and
 draw; tests/vectors/gen_motion.py is an independent reference.
 """
+
 from __future__ import annotations
 
 import math
@@ -36,47 +37,62 @@ from ecompass.frames import FRAME_CODES, frame_code
 KINDS = _core.MOTION_KINDS
 MAX_SAMPLES = 10_000_000
 
+
 @dataclass(frozen=True)
 class Trajectory:
     kind: str
     frame: str
     seed: int
     odr_hz: float
-    t_s: np.ndarray          # (n,)
-    roll_deg: np.ndarray     # (n,) the frame's angles
+    t_s: np.ndarray  # (n,)
+    roll_deg: np.ndarray  # (n,) the frame's angles
     pitch_deg: np.ndarray
     yaw_deg: np.ndarray
-    rate_dps: np.ndarray     # (n, 3) body angular rate, deg/s
-    rotation: np.ndarray     # (n, 3, 3) R_k, reference -> body
+    rate_dps: np.ndarray  # (n, 3) body angular rate, deg/s
+    rotation: np.ndarray  # (n, 3, 3) R_k, reference -> body
 
     def __len__(self) -> int:
         return self.t_s.size
 
 
-def samples(kind: str, duration_s: float, odr_hz: float, hold_s: float = 3.0,
-            max_samples: int = MAX_SAMPLES) -> int:
+def samples(
+    kind: str, duration_s: float, odr_hz: float, hold_s: float = 3.0, max_samples: int = MAX_SAMPLES
+) -> int:
     """The number of samples of a trajectory (checked numbers), or InputError
     when it is too short for its kind (six-pose: 6 (hold_s + 1) s) or longer
     than ``max_samples`` (the caller's limit)."""
     if not (odr_hz <= _core.EC_MOTION_MAX_RATE_HZ and hold_s <= _core.EC_MOTION_MAX_HOLD_S):
-        raise InputError(f"motion: odr_hz must be at most {_core.EC_MOTION_MAX_RATE_HZ:g} Hz and "
-                         f"hold_s at most {_core.EC_MOTION_MAX_HOLD_S:g} s")
+        raise InputError(
+            f"motion: odr_hz must be at most {_core.EC_MOTION_MAX_RATE_HZ:g} Hz and "
+            f"hold_s at most {_core.EC_MOTION_MAX_HOLD_S:g} s"
+        )
     if not math.isfinite(duration_s * odr_hz):  # the product overflows
-        raise InputError(f"motion: {duration_s:g} s at {odr_hz:g} Hz is too many samples, at "
-                         f"most {max_samples}")
+        raise InputError(
+            f"motion: {duration_s:g} s at {odr_hz:g} Hz is too many samples, at most {max_samples}"
+        )
     n = int(math.floor(duration_s * odr_hz)) + 1
     need = 2 if kind != "six-pose" else int(math.ceil(6 * (hold_s + 1) * odr_hz))
     if n < need:
-        raise InputError(f"motion: {duration_s:g} s at {odr_hz:g} Hz is {n} samples, too short for "
-                         f"{kind} (needs {need})")
+        raise InputError(
+            f"motion: {duration_s:g} s at {odr_hz:g} Hz is {n} samples, too short for "
+            f"{kind} (needs {need})"
+        )
     if n > max_samples:
-        raise InputError(f"motion: {duration_s:g} s at {odr_hz:g} Hz is {n} samples, at most "
-                         f"{max_samples}")
+        raise InputError(
+            f"motion: {duration_s:g} s at {odr_hz:g} Hz is {n} samples, at most {max_samples}"
+        )
     return n
 
 
-def trajectory(kind: str, *, duration_s: float, odr_hz: float, seed: int = 0,
-               frame: str = "ned", hold_s: float = 3.0) -> Trajectory:
+def trajectory(
+    kind: str,
+    *,
+    duration_s: float,
+    odr_hz: float,
+    seed: int = 0,
+    frame: str = "ned",
+    hold_s: float = 3.0,
+) -> Trajectory:
     """A seeded trajectory of ``kind`` (see KINDS) at ``odr_hz`` for ``duration_s``."""
     kind = str(kind).lower()
     if kind not in KINDS:
@@ -92,18 +108,39 @@ def trajectory(kind: str, *, duration_s: float, odr_hz: float, seed: int = 0,
     n = samples(kind, duration_s, odr_hz, hold_s)
     n_core = np.float32(odr_hz), np.float32(hold_s)
     if not (n_core[0] > 0 and n_core[1] > 0):  # below float32's range
-        raise InputError(f"motion: odr_hz and hold_s must be at least {np.finfo(np.float32).tiny:g}")
+        raise InputError(
+            f"motion: odr_hz and hold_s must be at least {np.finfo(np.float32).tiny:g}"
+        )
     roll, pitch, yaw = (np.empty(n, np.float32) for _ in range(3))
     rate, rot = np.empty((n, 3), np.float32), np.empty((n, 3, 3), np.float32)
-    status = _core.motion_trajectory(KINDS.index(kind), frame_code(frame), n, float(n_core[0]),
-                                     float(n_core[1]), int(seed), roll, pitch, yaw, rate, rot)
+    status = _core.motion_trajectory(
+        KINDS.index(kind),
+        frame_code(frame),
+        n,
+        float(n_core[0]),
+        float(n_core[1]),
+        int(seed),
+        roll,
+        pitch,
+        yaw,
+        rate,
+        rot,
+    )
     if status:
         raise InputError(f"motion: {_core.status_str(status)}")
     t = np.arange(n) / float(odr_hz)
-    return Trajectory(kind=kind, frame=frame, seed=int(seed), odr_hz=float(odr_hz), t_s=t,
-                      roll_deg=roll.astype(float), pitch_deg=pitch.astype(float),
-                      yaw_deg=yaw.astype(float), rate_dps=rate.astype(float),
-                      rotation=rot.astype(float))
+    return Trajectory(
+        kind=kind,
+        frame=frame,
+        seed=int(seed),
+        odr_hz=float(odr_hz),
+        t_s=t,
+        roll_deg=roll.astype(float),
+        pitch_deg=pitch.astype(float),
+        yaw_deg=yaw.astype(float),
+        rate_dps=rate.astype(float),
+        rotation=rot.astype(float),
+    )
 
 
 #: Bits of the ``disturbed`` column.
@@ -125,6 +162,7 @@ class Disturbance:
         a motor switching on) from start_s to the end.
     Flagged wherever the disturbance is nonzero.
     """
+
     kind: str
     start_s: float
     vector: tuple
@@ -141,8 +179,12 @@ class Disturbance:
         if v.size != 3 or not np.all(np.isfinite(v)) or np.max(np.abs(v)) > 1e4:
             raise InputError(f"disturbance {self.kind}: vector must be 3 finite numbers within 1e4")
         for name, x in (("start_s", self.start_s), ("duration_s", self.duration_s)):
-            if isinstance(x, bool) or not (isinstance(x, (int, float)) and math.isfinite(x) and x >= 0):
-                raise InputError(f"disturbance {self.kind}: {name} must be finite and >= 0, got {x!r}")
+            if isinstance(x, bool) or not (
+                isinstance(x, (int, float)) and math.isfinite(x) and x >= 0
+            ):
+                raise InputError(
+                    f"disturbance {self.kind}: {name} must be finite and >= 0, got {x!r}"
+                )
         return v
 
 
@@ -174,6 +216,7 @@ def _disturbances(tr: Trajectory, items):
             target += add.astype(np.float32)
             flags |= np.where(w != 0, bit, 0).astype(np.uint8)
         return flags
+
     return apply
 
 
@@ -207,6 +250,12 @@ def simulate(tr: Trajectory, disturbances=(), **kwargs):
     from ecompass.simulation import simulate as _simulate
 
     hook = _disturbances(tr, disturbances) if disturbances else None
-    sim = _simulate(tr.frame, roll_deg=tr.roll_deg, pitch_deg=tr.pitch_deg, yaw_deg=tr.yaw_deg,
-                    _disturb=hook, **kwargs)
+    sim = _simulate(
+        tr.frame,
+        roll_deg=tr.roll_deg,
+        pitch_deg=tr.pitch_deg,
+        yaw_deg=tr.yaw_deg,
+        _disturb=hook,
+        **kwargs,
+    )
     return replace(sim, t_s=tr.t_s, pose=pose_labels(tr) if tr.kind == "six-pose" else None)

@@ -1,6 +1,7 @@
 """MotionCal's calibration packet (68 bytes, CRC-16/MODBUS) and the check
 of the board's ``Cal1:``/``Cal2:`` echo (docs/references.md section 8),
 so firmware that already stores MotionCal's packet takes ours unchanged."""
+
 from __future__ import annotations
 
 import struct
@@ -28,8 +29,12 @@ def packet(hard_iron_ut: Sequence[float], field_ut: float, inv_soft_iron) -> byt
     """The 68-byte packet: signature, accel and gyro offsets (0), V, B and
     the six distinct entries of the symmetric W^-1, then the CRC."""
     w = np.asarray(inv_soft_iron, dtype=np.float64).reshape(3, 3)
-    values = [0.0] * 6 + [float(v) for v in hard_iron_ut] + [float(field_ut)] + [
-        w[0, 0], w[1, 1], w[2, 2], w[0, 1], w[0, 2], w[1, 2]]
+    values = (
+        [0.0] * 6
+        + [float(v) for v in hard_iron_ut]
+        + [float(field_ut)]
+        + [w[0, 0], w[1, 1], w[2, 2], w[0, 1], w[0, 2], w[1, 2]]
+    )
     body = SIGNATURE + struct.pack("<16f", *values)
     return body + struct.pack("<H", crc16(body))
 
@@ -50,7 +55,7 @@ def parse_echo(line: str) -> Optional[tuple]:
     for tag, count in (("Cal1:", 10), ("Cal2:", 9)):
         if text.startswith(tag):
             try:
-                vals = [float(f) for f in text[len(tag):].split(",")]
+                vals = [float(f) for f in text[len(tag) :].split(",")]
             except ValueError:
                 return None
             return (tag[:-1], vals) if len(vals) == count else None
@@ -62,6 +67,9 @@ def echo_mismatch(tag: str, got: List[float], want: List[float]) -> Optional[str
     infinity never matches: the test is "within", which NaN fails)."""
     if len(got) != len(want):
         return f"{tag}: {len(got)} values, expected {len(want)}"
-    bad = [f"{tag}[{i}] {g:g} != {w:g}" for i, (g, w) in enumerate(zip(got, want))
-           if not abs(g - w) <= ECHO_TOLERANCE * max(1.0, abs(w))]
+    bad = [
+        f"{tag}[{i}] {g:g} != {w:g}"
+        for i, (g, w) in enumerate(zip(got, want))
+        if not abs(g - w) <= ECHO_TOLERANCE * max(1.0, abs(w))
+    ]
     return ", ".join(bad) if bad else None

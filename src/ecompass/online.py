@@ -12,6 +12,7 @@ True
 >>> cal.result.hard_iron_ut.round(1), cal.state["state"]
 (array([ 40., -20.,  30.]), 'collecting')
 """
+
 from __future__ import annotations
 
 import numbers
@@ -94,18 +95,22 @@ class OnlineCalibrator(_core.OnlineEngine):
     with ``to_bytes``/``restore``.
     """
 
-    def __init__(self, capacity: int = _DEFAULT["capacity"], *,
-                 slice_samples: int = _DEFAULT["slice_samples"],
-                 min_samples=_DEFAULT["min_samples"],
-                 fit_interval: int = _DEFAULT["fit_interval"],
-                 min_distance_ut: float = _DEFAULT["min_distance_ut"],
-                 age_pct_per_day: float = _DEFAULT["age_pct_per_day"],
-                 update_rate_hz: float = _DEFAULT["update_rate_hz"],
-                 change_window: int = _DEFAULT["change_window"],
-                 change_misfit_pct: float = _DEFAULT["change_misfit_pct"],
-                 static_tol_g: float = _DEFAULT["static_tol_g"],
-                 static_max_std_g: float = _DEFAULT["static_max_std_g"],
-                 max_dip_std_deg: float = _DEFAULT["max_dip_std_deg"]):
+    def __init__(
+        self,
+        capacity: int = _DEFAULT["capacity"],
+        *,
+        slice_samples: int = _DEFAULT["slice_samples"],
+        min_samples=_DEFAULT["min_samples"],
+        fit_interval: int = _DEFAULT["fit_interval"],
+        min_distance_ut: float = _DEFAULT["min_distance_ut"],
+        age_pct_per_day: float = _DEFAULT["age_pct_per_day"],
+        update_rate_hz: float = _DEFAULT["update_rate_hz"],
+        change_window: int = _DEFAULT["change_window"],
+        change_misfit_pct: float = _DEFAULT["change_misfit_pct"],
+        static_tol_g: float = _DEFAULT["static_tol_g"],
+        static_max_std_g: float = _DEFAULT["static_max_std_g"],
+        max_dip_std_deg: float = _DEFAULT["max_dip_std_deg"],
+    ):
         try:
             mins = tuple(min_samples)
         except TypeError:
@@ -113,19 +118,22 @@ class OnlineCalibrator(_core.OnlineEngine):
         if len(mins) != 3:
             raise InputError("min_samples: expected 3 integers (4, 7, 10 elements)")
         # the record of ONLINE_CONFIG_DEFAULT's fields, by name (range checks in C)
-        super().__init__({
-            "capacity": _integer("capacity", capacity),
-            "slice_samples": _integer("slice_samples", slice_samples),
-            "min_samples": tuple(_integer(f"min_samples[{k}]", v) for k, v in enumerate(mins)),
-            "change_window": _integer("change_window", change_window),
-            "fit_interval": _integer("fit_interval", fit_interval),
-            "min_distance_ut": _real("min_distance_ut", min_distance_ut),
-            "age_pct_per_day": _real("age_pct_per_day", age_pct_per_day),
-            "update_rate_hz": _real("update_rate_hz", update_rate_hz),
-            "change_misfit_pct": _real("change_misfit_pct", change_misfit_pct),
-            "static_tol_g": _real("static_tol_g", static_tol_g),
-            "static_max_std_g": _real("static_max_std_g", static_max_std_g),
-            "max_dip_std_deg": _real("max_dip_std_deg", max_dip_std_deg)})
+        super().__init__(
+            {
+                "capacity": _integer("capacity", capacity),
+                "slice_samples": _integer("slice_samples", slice_samples),
+                "min_samples": tuple(_integer(f"min_samples[{k}]", v) for k, v in enumerate(mins)),
+                "change_window": _integer("change_window", change_window),
+                "fit_interval": _integer("fit_interval", fit_interval),
+                "min_distance_ut": _real("min_distance_ut", min_distance_ut),
+                "age_pct_per_day": _real("age_pct_per_day", age_pct_per_day),
+                "update_rate_hz": _real("update_rate_hz", update_rate_hz),
+                "change_misfit_pct": _real("change_misfit_pct", change_misfit_pct),
+                "static_tol_g": _real("static_tol_g", static_tol_g),
+                "static_max_std_g": _real("static_max_std_g", static_max_std_g),
+                "max_dip_std_deg": _real("max_dip_std_deg", max_dip_std_deg),
+            }
+        )
         self.events = np.zeros(0, np.uint8)
 
     def __copy__(self):
@@ -136,6 +144,7 @@ class OnlineCalibrator(_core.OnlineEngine):
 
     def __deepcopy__(self, memo):
         import copy
+
         new = super().__deepcopy__(memo)
         memo[id(self)] = new
         for key, value in self.__dict__.items():  # a subclass's attributes too
@@ -188,16 +197,26 @@ class OnlineCalibrator(_core.OnlineEngine):
 
         def figure(v):  # NaN: not measured (an aided fit's centre and soft-iron sigmas)
             return float(v) if known and not np.isnan(v) else None
+
         return CalibrationResult(
             hard_iron_ut=np.array(info.hard_iron_ut),
-            inv_soft_iron=np.array(info.inv_soft_iron).reshape(3, 3), model=info.model,
-            field_ut=info.field_ut, fitted_field_ut=info.fitted_field_ut,
-            fit_error_pct=info.fit_error_pct, coverage_pct=figure(info.coverage_pct),
-            field_spread_pct=figure(info.field_spread_pct), wobble_pct=figure(info.wobble_pct),
+            inv_soft_iron=np.array(info.inv_soft_iron).reshape(3, 3),
+            model=info.model,
+            field_ut=info.field_ut,
+            fitted_field_ut=info.fitted_field_ut,
+            fit_error_pct=info.fit_error_pct,
+            coverage_pct=figure(info.coverage_pct),
+            field_spread_pct=figure(info.field_spread_pct),
+            wobble_pct=figure(info.wobble_pct),
             hard_iron_sigma_ut=figure(info.hard_iron_sigma_ut),
             soft_iron_sigma=figure(info.soft_iron_sigma),
-            heading_sigma_deg=figure(info.heading_sigma_deg), n_samples=int(info.n_stored),
-            refined=bool(info.refined), accepted=True, reasons=[], aided=bool(info.aided))
+            heading_sigma_deg=figure(info.heading_sigma_deg),
+            n_samples=int(info.n_stored),
+            refined=bool(info.refined),
+            accepted=True,
+            reasons=[],
+            aided=bool(info.aided),
+        )
 
     @property
     def state(self) -> dict:
@@ -206,18 +225,23 @@ class OnlineCalibrator(_core.OnlineEngine):
         why = info.last_reasons
         return {
             "state": "fitting" if info.fitting else "collecting",
-            "n_stored": int(info.n_stored), "n_updates": int(info.n_updates),
-            "calibrated": bool(info.calibrated), "stale": bool(info.stale),
+            "n_stored": int(info.n_stored),
+            "n_updates": int(info.n_updates),
+            "calibrated": bool(info.calibrated),
+            "stale": bool(info.stale),
             "aged_error_pct": float(info.aged_error_pct),
             "last_model": int(info.last_model),
-            "last_reasons": [_core.magcal_reason_str(bit)
-                             for bit in REASON_BITS if why & bit]
+            "last_reasons": [_core.magcal_reason_str(bit) for bit in REASON_BITS if why & bit]
             + (["not_better_than_current"] if why & _core.EC_ONLINE_NOT_BETTER else [])
-            + [_core.aided_reason_str(bit) for bit in (_core.EC_AIDED_DIP_SPREAD_INCREASED,
-                                                        _core.EC_AIDED_DIP_SPREAD_TOO_HIGH)
-               if why & bit],
-            "last_aided": bool(info.last_aided), "n_static": int(info.n_static),
-            "n_accepted": int(info.n_accepted), "n_rejected": int(info.n_rejected),
+            + [
+                _core.aided_reason_str(bit)
+                for bit in (_core.EC_AIDED_DIP_SPREAD_INCREASED, _core.EC_AIDED_DIP_SPREAD_TOO_HIGH)
+                if why & bit
+            ],
+            "last_aided": bool(info.last_aided),
+            "n_static": int(info.n_static),
+            "n_accepted": int(info.n_accepted),
+            "n_rejected": int(info.n_rejected),
             "n_resets": int(info.n_resets),
         }
 

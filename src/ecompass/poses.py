@@ -1,5 +1,6 @@
 """Reading a six-pose file (``hal solve``, ``calibrate --sensor accel``):
 a pose column and each sensor's x, y, z, averaged per pose."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -10,8 +11,10 @@ from ecompass.errors import InputError
 
 #: A six-pose file's columns per sensor, in the order looked for: raw
 #: channels (any consistent unit), the project's floats, its counts.
-_POSE_COLUMNS = {"accel": ("accel_{}", "accel_{}_g", "accel_{}_counts"),
-                 "mag": ("mag_{}", "mag_{}_ut", "mag_{}_counts")}
+_POSE_COLUMNS = {
+    "accel": ("accel_{}", "accel_{}_g", "accel_{}_counts"),
+    "mag": ("mag_{}", "mag_{}_ut", "mag_{}_counts"),
+}
 
 
 def pose_header(source: str, text: str):
@@ -59,34 +62,41 @@ def read_poses(source: str, text: str, sensors: Sequence[str]):
                 break
         else:
             raw = [_POSE_COLUMNS[sensor][0].format(a) for a in "xyz"]
-            raise InputError(f"{source}: missing column {next(n for n in raw if n not in header)!r}")
+            raise InputError(
+                f"{source}: missing column {next(n for n in raw if n not in header)!r}"
+            )
     index = {name: i for i, name in enumerate(header)}
     width, want = len(header), [index[c] for c in columns]
     rows: dict = {}
-    for i, line in enumerate(text.lstrip("\ufeff").split("\n")[head + 1:], start=head + 2):
+    for i, line in enumerate(text.lstrip("\ufeff").split("\n")[head + 1 :], start=head + 2):
         body = line.split("#", 1)[0]
         if not body.strip():
             continue
         fields = body.split(",")
         if len(fields) != width:
             hint = " (a decimal comma?)" if len(fields) > width else ""
-            raise InputError(f"{source}: line {i}: {len(fields)} fields, the header has "
-                             f"{width}{hint}")
+            raise InputError(
+                f"{source}: line {i}: {len(fields)} fields, the header has {width}{hint}"
+            )
         pose = _cell(fields[index["pose"]])
         if not pose:
             continue
         if pose not in POSES:
             shown = pose if len(pose) <= 40 else pose[:37] + "..."
-            raise InputError(f"{source}: line {i}: unknown pose {shown!r} "
-                             f"(expected {', '.join(POSES)})")
+            raise InputError(
+                f"{source}: line {i}: unknown pose {shown!r} (expected {', '.join(POSES)})"
+            )
         try:
             cells = [_cell(fields[k]) for k in want]
-            rows.setdefault(pose, []).append([float(c) if ascii_number(c) else float("")
-                                              for c in cells])
+            rows.setdefault(pose, []).append(
+                [float(c) if ascii_number(c) else float("") for c in cells]
+            )
         except ValueError:
             raise InputError(f"{source}: line {i}: non-numeric value") from None
     absent = [p for p in POSES if p not in rows]
     if absent:
         raise InputError(f"{source}: missing pose {absent[0]!r} (need {', '.join(POSES)})")
-    with np.errstate(over="ignore", invalid="ignore"):  # inf: refused by the solvers, naming the pose
+    with np.errstate(
+        over="ignore", invalid="ignore"
+    ):  # inf: refused by the solvers, naming the pose
         return {p: np.mean(np.array(rows[p]), axis=0) for p in POSES}, styles

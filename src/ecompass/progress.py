@@ -2,6 +2,7 @@
 
 Silent when stderr is not a terminal, so logs and CI output stay clean.
 """
+
 from __future__ import annotations
 
 import sys
@@ -12,8 +13,13 @@ from typing import Optional, TextIO
 class Progress:
     """Callable as ``progress(done, total)``; draws after the first second."""
 
-    def __init__(self, label: str, stream: Optional[TextIO] = None,
-                 delay_s: float = 1.0, enabled: Optional[bool] = None):
+    def __init__(
+        self,
+        label: str,
+        stream: Optional[TextIO] = None,
+        delay_s: float = 1.0,
+        enabled: Optional[bool] = None,
+    ):
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = self.stream.isatty() if enabled is None else enabled

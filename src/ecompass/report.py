@@ -1,5 +1,6 @@
 """Formatting a validation report: a terminal table, and a self-contained
 HTML file with the plots embedded as PNG (matplotlib, Agg backend)."""
+
 from __future__ import annotations
 
 import base64
@@ -30,11 +31,16 @@ def _other(r) -> str:
     if not m:
         return ""
     if r.kind == "calibration":
-        dip = (f", dip std {_f(m['raw_dip_std_deg'])} -> {_f(m['dip_std_deg'])}"
-               if "dip_std_deg" in m else "")
-        return (f"dV {_f(m.get('hard_iron_error_ut'))} uT, soft {_f(m.get('soft_iron_error'))}, "
-                f"{'accepted' if m.get('accepted') else 'rejected'} "
-                f"({m.get('motion') or m.get('coverage')}){dip}")
+        dip = (
+            f", dip std {_f(m['raw_dip_std_deg'])} -> {_f(m['dip_std_deg'])}"
+            if "dip_std_deg" in m
+            else ""
+        )
+        return (
+            f"dV {_f(m.get('hard_iron_error_ut'))} uT, soft {_f(m.get('soft_iron_error'))}, "
+            f"{'accepted' if m.get('accepted') else 'rejected'} "
+            f"({m.get('motion') or m.get('coverage')}){dip}"
+        )
     parts = []
     if "roll_rms_deg" in m:
         parts.append(f"roll {_f(m['roll_rms_deg'])}")
@@ -45,7 +51,9 @@ def _other(r) -> str:
     if m.get("false_flags"):
         parts.append(f"{m['false_flags']} false flags")
     if "expected_heading_rms_deg" in m:  # measured against what the noise alone implies
-        parts.append(f"expected {_f(m['expected_heading_rms_deg'])} (x{_f(m['heading_rms_ratio'])})")
+        parts.append(
+            f"expected {_f(m['expected_heading_rms_deg'])} (x{_f(m['heading_rms_ratio'])})"
+        )
     if "disturbed" in m:
         parts.append(f"disturbed {m['disturbed']} (hdg RMS {_f(m['disturbed_heading_rms_deg'])})")
     return ", ".join(parts)
@@ -54,8 +62,16 @@ def _other(r) -> str:
 def _cells(r) -> tuple:
     """One scenario's row, as text, for the table and the HTML report."""
     m = r.metrics
-    return (r.name, r.kind, r.frame, _f(m.get("heading_rms_deg")), _f(m.get("heading_p99_deg")),
-            _f(m.get("heading_max_deg")), _other(r), "PASS" if r.passed else "FAIL")
+    return (
+        r.name,
+        r.kind,
+        r.frame,
+        _f(m.get("heading_rms_deg")),
+        _f(m.get("heading_p99_deg")),
+        _f(m.get("heading_max_deg")),
+        _other(r),
+        "PASS" if r.passed else "FAIL",
+    )
 
 
 def text_table(rep: ValidationReport) -> str:
@@ -63,9 +79,13 @@ def text_table(rep: ValidationReport) -> str:
     rows = [("scenario", "kind", "frame", "hdg RMS", "hdg p99", "hdg max", "details", "result")]
     rows += [tuple(map(printable, _cells(r))) for r in rep.results]
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    lines = [printable(f"ecompass validate: {len(rep.results)} scenarios (eCompass: "
-                       f"{rep.algorithms['ecompass']}; calibration: "
-                       f"{rep.algorithms['calibration']}); heading errors in deg")]
+    lines = [
+        printable(
+            f"ecompass validate: {len(rep.results)} scenarios (eCompass: "
+            f"{rep.algorithms['ecompass']}; calibration: "
+            f"{rep.algorithms['calibration']}); heading errors in deg"
+        )
+    ]
     for row in rows:
         lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
     fails = rep.failures
@@ -79,6 +99,7 @@ def text_table(rep: ValidationReport) -> str:
 
 # ---- HTML ---------------------------------------------------------------------------
 
+
 def _plot_text(name: str) -> str:
     """A name as matplotlib draws it literally: '$' would start mathtext (and
     a name like 'a$^{$' fail to parse)."""
@@ -89,12 +110,14 @@ def _png(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     import matplotlib.pyplot as plt
+
     plt.close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _figures(rep: ValidationReport) -> List[tuple]:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -106,8 +129,9 @@ def _figures(rep: ValidationReport) -> List[tuple]:
         fig, ax = plt.subplots(1, 2, figsize=(10, 3.2))
         for r in res:
             p = r.plot
-            ax[0].plot(p["true_heading_deg"], p["heading_error_deg"], ".", ms=2,
-                       label=_plot_text(r.name))
+            ax[0].plot(
+                p["true_heading_deg"], p["heading_error_deg"], ".", ms=2, label=_plot_text(r.name)
+            )
             ax[1].plot(p["tilt_deg"], p["heading_error_deg"], ".", ms=2)
         ax[0].set_xlabel("true heading (deg)")
         ax[1].set_xlabel("tilt (deg)")
@@ -125,7 +149,9 @@ def _figures(rep: ValidationReport) -> List[tuple]:
         t = np.linspace(0, 2 * np.pi, 200)
         for k, (i, j) in enumerate(((0, 1), (0, 2), (1, 2))):
             ax[k].plot(p["raw_ut"][:, i], p["raw_ut"][:, j], ".", ms=2, label="raw")
-            ax[k].plot(p["calibrated_ut"][:, i], p["calibrated_ut"][:, j], ".", ms=2, label="calibrated")
+            ax[k].plot(
+                p["calibrated_ut"][:, i], p["calibrated_ut"][:, j], ".", ms=2, label="calibrated"
+            )
             if np.all(np.isfinite(p["inv_soft_iron"])) and np.isfinite(b):
                 # the fitted ellipsoid's section through V: b = V + W B u on |u| = 1
                 w = np.linalg.inv(p["inv_soft_iron"])
@@ -142,19 +168,26 @@ def _figures(rep: ValidationReport) -> List[tuple]:
         ax[3].hist(res[np.isfinite(res)], bins=40)
         ax[3].set_xlabel("|Bc| - B (uT)")
         ax[3].set_title("residuals", fontsize=9)
-        fig.suptitle(f"{_plot_text(r.name)}: {'accepted' if r.metrics.get('accepted') else 'rejected'}, "
-                     f"heading RMS {_f(r.metrics.get('heading_rms_deg'))} deg")
+        fig.suptitle(
+            f"{_plot_text(r.name)}: {'accepted' if r.metrics.get('accepted') else 'rejected'}, "
+            f"heading RMS {_f(r.metrics.get('heading_rms_deg'))} deg"
+        )
         figs.append((f"Magnetometer clouds and residuals: {r.name}", _png(fig)))
     return figs
 
 
 def html_report(rep: ValidationReport) -> str:
-    rows = [f"<tr class='{'pass' if r.passed else 'fail'}'>"
-            + "".join(f"<td>{html.escape(c)}</td>" for c in _cells(r)) + "</tr>"
-            for r in rep.results]
+    rows = [
+        f"<tr class='{'pass' if r.passed else 'fail'}'>"
+        + "".join(f"<td>{html.escape(c)}</td>" for c in _cells(r))
+        + "</tr>"
+        for r in rep.results
+    ]
     fails = "".join(f"<li>{html.escape(f)}</li>" for f in rep.failures) or "<li>none</li>"
-    figs = "".join(f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' src='{src}'>"
-                   for title, src in _figures(rep))
+    figs = "".join(
+        f"<h2>{html.escape(title)}</h2><img alt='{html.escape(title)}' src='{src}'>"
+        for title, src in _figures(rep)
+    )
     n_fail = rep.n_failed
     verdict = "PASS" if rep.passed else "FAIL"
     return f"""<!DOCTYPE html>
@@ -166,17 +199,17 @@ td, th {{ border: 1px solid #ccc; padding: 3px 8px; text-align: left; }}
 tr.pass td:last-child {{ color: #176b27; font-weight: bold; }}
 tr.fail td {{ background: #fde8e8; }} tr.fail td:last-child {{ color: #a11; font-weight: bold; }}
 img {{ max-width: 100%; border: 1px solid #eee; margin-bottom: 1em; }}
-.verdict {{ font-size: 1.4em; font-weight: bold; color: {'#176b27' if rep.passed else '#a11'}; }}
+.verdict {{ font-size: 1.4em; font-weight: bold; color: {"#176b27" if rep.passed else "#a11"}; }}
 </style></head><body>
 <h1>ecompass validation</h1>
 <p class="verdict" id="verdict">{verdict}: {len(rep.results) - n_fail} passed, {n_fail} failed</p>
-<p>eCompass: {html.escape(rep.algorithms['ecompass'])}; calibration:
-{html.escape(rep.algorithms['calibration'])}. Heading errors in degrees.</p>
+<p>eCompass: {html.escape(rep.algorithms["ecompass"])}; calibration:
+{html.escape(rep.algorithms["calibration"])}. Heading errors in degrees.</p>
 <p id="provenance">ecompass {html.escape(rep.ecompass_version)}; suite
 {html.escape(printable(rep.suite_name))}, SHA-256 {html.escape(rep.suite_sha256)}.</p>
 <table><tr><th>scenario</th><th>kind</th><th>frame</th><th>heading RMS</th><th>p99</th>
 <th>max</th><th>details</th><th>result</th></tr>
-{''.join(rows)}</table>
+{"".join(rows)}</table>
 <h2>Failures</h2><ul>{fails}</ul>
 {figs}
 <script>

@@ -18,6 +18,7 @@ Python 3.10) lists scenarios::
 
 Fields and defaults are those of :class:`Scenario`.
 """
+
 from __future__ import annotations
 
 import datetime
@@ -51,11 +52,11 @@ class Scenario:
     """One validation scenario (units in the names)."""
 
     name: str
-    kind: str = "ecompass"            # "ecompass" or "calibration"
+    kind: str = "ecompass"  # "ecompass" or "calibration"
     frame: str = "ned"
-    orientations: str = "uniform"     # ecompass: one of ORIENTATIONS
-    coverage: str = "full"            # calibration: one of COVERAGES
-    n: int = 2000                     # ecompass samples, or calibration samples
+    orientations: str = "uniform"  # ecompass: one of ORIENTATIONS
+    coverage: str = "full"  # calibration: one of COVERAGES
+    n: int = 2000  # ecompass samples, or calibration samples
     seed: int = 1
     field_ut: float = _SIM["field_ut"]  # EC_SIM_CONFIG_DEFAULT's, read from C
     inclination_deg: float = _SIM["inclination_deg"]
@@ -65,20 +66,20 @@ class Scenario:
     mag_noise_ut: float = _SIM["mag_noise_ut"]
     counts_per_g: float = _SIM["counts_per_g"]
     counts_per_ut: float = _SIM["counts_per_ut"]
-    degenerate: int = 0               # ecompass: rows of free fall / no field / NaN appended
-    expect: str = "accept"            # calibration: accept, reject or any
+    degenerate: int = 0  # ecompass: rows of free fall / no field / NaN appended
+    expect: str = "accept"  # calibration: accept, reject or any
     tags: Tuple[str, ...] = field(default_factory=tuple)
     # Realistic sensors and world (docs/validation.md, realistic scenarios)
-    preset: Optional[str] = None        # NAME[:RANGE] of both sensors (ecompass presets)
+    preset: Optional[str] = None  # NAME[:RANGE] of both sensors (ecompass presets)
     accel_preset: Optional[str] = None  # NAME[:RANGE], accelerometer only
-    mag_preset: Optional[str] = None    # NAME[:RANGE], magnetometer only
-    odr_hz: float = 100.0               # output data rate: the presets' noise, the motion
-    motion: Optional[str] = None        # a trajectory (ecompass.motion.KINDS) instead of
-    duration_s: float = 60.0            # orientations / coverage; n is then its length
-    hold_s: float = 3.0                 # six-pose: seconds per pose
-    disturbances: Tuple[Disturbance, ...] = ()   # with motion
+    mag_preset: Optional[str] = None  # NAME[:RANGE], magnetometer only
+    odr_hz: float = 100.0  # output data rate: the presets' noise, the motion
+    motion: Optional[str] = None  # a trajectory (ecompass.motion.KINDS) instead of
+    duration_s: float = 60.0  # orientations / coverage; n is then its length
+    hold_s: float = 3.0  # six-pose: seconds per pose
+    disturbances: Tuple[Disturbance, ...] = ()  # with motion
     location: Optional[Tuple[float, ...]] = None  # (lat, lon[, alt_km]): WMM2025's B and dip
-    date: Optional[str] = None          # YYYY-MM-DD of the location's field (None: today)
+    date: Optional[str] = None  # YYYY-MM-DD of the location's field (None: today)
     thresholds: Tuple[Tuple[str, float], ...] = ()  # this scenario's bounds, over the run's
 
     def check(self) -> "Scenario":
@@ -98,11 +99,17 @@ class Scenario:
         from dataclasses import replace
 
         from ecompass import motion, presets
+
         out = {}
         odr_hz = _positive(self.odr_hz, "odr_hz", where)  # names the scenario itself
         try:
-            kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset, odr_hz,
-                                         names=("preset", "accel_preset", "mag_preset"))
+            kw = presets.simulate_kwargs(
+                self.preset,
+                self.accel_preset,
+                self.mag_preset,
+                odr_hz,
+                names=("preset", "accel_preset", "mag_preset"),
+            )
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
         for key in ("counts_per_g", "counts_per_ut"):
@@ -113,7 +120,9 @@ class Scenario:
                 out[key] = kw[key]
         if self.motion is not None:
             if self.motion not in motion.KINDS:
-                raise InputError(f"{where}: motion must be one of {motion.KINDS}, got {self.motion!r}")
+                raise InputError(
+                    f"{where}: motion must be one of {motion.KINDS}, got {self.motion!r}"
+                )
             duration_s = _positive(self.duration_s, "duration_s", where)
             hold_s = _positive(self.hold_s, "hold_s", where)
             try:
@@ -121,11 +130,14 @@ class Scenario:
             except InputError as exc:
                 raise InputError(f"{where}: {exc}") from None
             if n < 10:
-                raise InputError(f"{where}: motion of {n} samples: duration_s x odr_hz must give "
-                                 f"10 to {MAX_N}")
+                raise InputError(
+                    f"{where}: motion of {n} samples: duration_s x odr_hz must give 10 to {MAX_N}"
+                )
         for k, d in enumerate(self.disturbances):
             if not isinstance(d, Disturbance):
-                raise InputError(f"{where}: disturbances[{k}] must be an ecompass.motion.Disturbance")
+                raise InputError(
+                    f"{where}: disturbances[{k}] must be an ecompass.motion.Disturbance"
+                )
             try:
                 d.check()
             except InputError as exc:
@@ -166,17 +178,28 @@ class Scenario:
         for key, lo, hi in (("n", 10, MAX_N), ("degenerate", 0, MAX_N), ("seed", 0, MAX_SEED)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise InputError(f"{where}: {key} must be an integer in [{lo}, {hi}], got {value!r}")
-        if not isinstance(self.hard_iron_ut, (tuple, list, np.ndarray)) or \
-                len(self.hard_iron_ut) != 3:
+                raise InputError(
+                    f"{where}: {key} must be an integer in [{lo}, {hi}], got {value!r}"
+                )
+        if (
+            not isinstance(self.hard_iron_ut, (tuple, list, np.ndarray))
+            or len(self.hard_iron_ut) != 3
+        ):
             raise InputError(f"{where}: hard_iron_ut needs 3 numbers")
         # The simulation's own rules for the field, the irons, scales and noise.
         from ecompass.simulation import check_status, sim_params
+
         try:
-            params = sim_params(field_ut=self.field_ut, inclination_deg=self.inclination_deg,
-                             hard_iron_ut=self.hard_iron_ut, soft_iron=self.soft_iron,
-                             counts_per_g=self.counts_per_g, counts_per_ut=self.counts_per_ut,
-                             accel_noise_g=self.accel_noise_g, mag_noise_ut=self.mag_noise_ut)
+            params = sim_params(
+                field_ut=self.field_ut,
+                inclination_deg=self.inclination_deg,
+                hard_iron_ut=self.hard_iron_ut,
+                soft_iron=self.soft_iron,
+                counts_per_g=self.counts_per_g,
+                counts_per_ut=self.counts_per_ut,
+                accel_noise_g=self.accel_noise_g,
+                mag_noise_ut=self.mag_noise_ut,
+            )
             check_status(_core.check_config(FRAME_CODES[self.frame], params))
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
@@ -192,6 +215,7 @@ class Scenario:
     def sensor_models(self) -> dict:
         """accel_sensor / mag_sensor of the presets, for simulate() (empty without)."""
         from ecompass import presets
+
         kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset, self.odr_hz)
         return {k: v for k, v in kw.items() if k.endswith("_sensor")}
 
@@ -201,6 +225,7 @@ def _field_at(loc: tuple, date):
     """WMM2025 at a scenario's place, once per place and date (a suite is
     checked when loaded and again when run: one validity warning, not two)."""
     from ecompass.geomag import geomag
+
     return geomag(*loc[:2], alt_km=loc[2] if len(loc) == 3 else 0.0, date=date)
 
 
@@ -227,11 +252,11 @@ class Thresholds:
     max_heading_rms_deg: float = 0.5
     max_heading_p99_deg: float = 1.5
     max_heading_max_deg: float = 5.0
-    max_tilt_rms_deg: float = 0.5          # roll and pitch, when reported
-    max_inclination_rms_deg: float = 0.5   # when reported
-    max_false_flags: int = 0               # valid samples reported degenerate
+    max_tilt_rms_deg: float = 0.5  # roll and pitch, when reported
+    max_inclination_rms_deg: float = 0.5  # when reported
+    max_false_flags: int = 0  # valid samples reported degenerate
     min_degenerate_flagged_pct: float = 100.0
-    max_cal_heading_rms_deg: float = 1.0   # heading RMS an accepted calibration leaves
+    max_cal_heading_rms_deg: float = 1.0  # heading RMS an accepted calibration leaves
     max_hard_iron_error_ut: float = 1.0
     max_soft_iron_error: float = 0.02
     false_accept_heading_deg: float = 2.0  # accepted with more than this: a false accept
@@ -241,7 +266,6 @@ class Thresholds:
         # the suite's rule for each bound (a count an integer, *_pct in
         # [0, 100], inf no bound): refused here, by name, not in a comparison
         check_thresholds(vars(self).items(), "Thresholds")
-
 
 
 def check_thresholds(pairs, where: str) -> None:
@@ -256,12 +280,24 @@ def check_thresholds(pairs, where: str) -> None:
         if key not in known:
             raise InputError(f"{where}: unknown threshold {key!r} (known: {', '.join(known)})")
         count = isinstance(known[key], int)
-        ok = _number(value) and not math.isnan(value) and value >= 0 and (
-            not count or (isinstance(value, int) or (math.isfinite(value) and value == int(value)))
-        ) and not (key.endswith("_pct") and value > 100)
+        ok = (
+            _number(value)
+            and not math.isnan(value)
+            and value >= 0
+            and (
+                not count
+                or (isinstance(value, int) or (math.isfinite(value) and value == int(value)))
+            )
+            and not (key.endswith("_pct") and value > 100)
+        )
         if not ok:
-            need = ("an integer >= 0" if count else "a number in [0, 100]" if key.endswith("_pct")
-                    else "a number >= 0 (inf: no bound)")
+            need = (
+                "an integer >= 0"
+                if count
+                else "a number in [0, 100]"
+                if key.endswith("_pct")
+                else "a number >= 0 (inf: no bound)"
+            )
             raise InputError(f"{where}: thresholds.{key} must be {need}, got {value!r}")
 
 
@@ -281,8 +317,14 @@ def default_suite() -> List[Scenario]:
             Scenario(f"{f}-uniform", frame=f, orientations="uniform", seed=12),
             # noisy data in ordinary use (tilt up to 60 deg): near gimbal lock and the
             # Windows 8 branch cut noise makes the heading itself ill-defined
-            Scenario(f"{f}-tilt60-noisy", frame=f, orientations="tilt60", accel_noise_g=0.002,
-                     mag_noise_ut=0.1, seed=13),
+            Scenario(
+                f"{f}-tilt60-noisy",
+                frame=f,
+                orientations="tilt60",
+                accel_noise_g=0.002,
+                mag_noise_ut=0.1,
+                seed=13,
+            ),
             Scenario(f"{f}-gimbal-band", frame=f, orientations="gimbal_band", n=500, seed=14),
             Scenario(f"{f}-upside-down", frame=f, orientations="upside_down", n=500, seed=15),
             Scenario(f"{f}-south", frame=f, inclination_deg=-65.0, field_ut=58.0, seed=16),
@@ -290,22 +332,66 @@ def default_suite() -> List[Scenario]:
         ]
     s += [
         Scenario("cal-none-full", kind="calibration", n=300, mag_noise_ut=0.3, seed=21),
-        Scenario("cal-hard-full", kind="calibration", n=300, hard_iron_ut=(120.0, -80.0, 60.0),
-                 mag_noise_ut=0.3, seed=22),
-        Scenario("cal-hard-soft-full", kind="calibration", n=300,
-                 hard_iron_ut=(-310.0, 420.0, 95.0), soft_iron=_soft(), mag_noise_ut=0.3, seed=23),
-        Scenario("cal-hard-soft-full-android", kind="calibration", frame="android", n=300,
-                 hard_iron_ut=(40.0, 55.0, -30.0), soft_iron=_soft((0.85, 1.1, 1.0)),
-                 mag_noise_ut=0.3, seed=24),
-        Scenario("cal-hard-soft-full-win8-south", kind="calibration", frame="win8", n=300,
-                 inclination_deg=-55.0, hard_iron_ut=(200.0, 0.0, -150.0), soft_iron=_soft(),
-                 mag_noise_ut=0.3, seed=25),
-        Scenario("cal-hard-soft-cap60", kind="calibration", coverage="cap60", n=300,
-                 hard_iron_ut=(150.0, -60.0, 20.0), soft_iron=_soft(), mag_noise_ut=0.3,
-                 expect="any", seed=26),
-        Scenario("cal-hard-soft-flat", kind="calibration", coverage="flat", n=300,
-                 hard_iron_ut=(150.0, -60.0, 20.0), soft_iron=_soft(), mag_noise_ut=0.3,
-                 expect="reject", seed=27),
+        Scenario(
+            "cal-hard-full",
+            kind="calibration",
+            n=300,
+            hard_iron_ut=(120.0, -80.0, 60.0),
+            mag_noise_ut=0.3,
+            seed=22,
+        ),
+        Scenario(
+            "cal-hard-soft-full",
+            kind="calibration",
+            n=300,
+            hard_iron_ut=(-310.0, 420.0, 95.0),
+            soft_iron=_soft(),
+            mag_noise_ut=0.3,
+            seed=23,
+        ),
+        Scenario(
+            "cal-hard-soft-full-android",
+            kind="calibration",
+            frame="android",
+            n=300,
+            hard_iron_ut=(40.0, 55.0, -30.0),
+            soft_iron=_soft((0.85, 1.1, 1.0)),
+            mag_noise_ut=0.3,
+            seed=24,
+        ),
+        Scenario(
+            "cal-hard-soft-full-win8-south",
+            kind="calibration",
+            frame="win8",
+            n=300,
+            inclination_deg=-55.0,
+            hard_iron_ut=(200.0, 0.0, -150.0),
+            soft_iron=_soft(),
+            mag_noise_ut=0.3,
+            seed=25,
+        ),
+        Scenario(
+            "cal-hard-soft-cap60",
+            kind="calibration",
+            coverage="cap60",
+            n=300,
+            hard_iron_ut=(150.0, -60.0, 20.0),
+            soft_iron=_soft(),
+            mag_noise_ut=0.3,
+            expect="any",
+            seed=26,
+        ),
+        Scenario(
+            "cal-hard-soft-flat",
+            kind="calibration",
+            coverage="flat",
+            n=300,
+            hard_iron_ut=(150.0, -60.0, 20.0),
+            soft_iron=_soft(),
+            mag_noise_ut=0.3,
+            expect="reject",
+            seed=27,
+        ),
     ]
     return [x.check() for x in s + realistic_band()]
 
@@ -325,39 +411,87 @@ PLACES_DATE = "2026-06-01"
 #: Bounds of the realistic band: relative to what the datasheet noise alone
 #: implies (the issue's 1.5), and absolute ones loose enough for that noise
 #: at up to 74 deg of tilt (the heading's sensitivity grows with tan tilt).
-_REALISTIC_BOUNDS = (("max_heading_rms_ratio", 1.5), ("max_heading_rms_deg", 3.0),
-                     ("max_heading_p99_deg", 10.0), ("max_heading_max_deg", 20.0),
-                     ("max_inclination_rms_deg", 2.0))
+_REALISTIC_BOUNDS = (
+    ("max_heading_rms_ratio", 1.5),
+    ("max_heading_rms_deg", 3.0),
+    ("max_heading_p99_deg", 10.0),
+    ("max_heading_max_deg", 20.0),
+    ("max_inclination_rms_deg", 2.0),
+)
 
 
 def realistic_band() -> List[Scenario]:
     """Datasheet presets on handheld and vehicle motion in three places and
     every frame, one drive with disturbances, and a calibration on the dance."""
+
     def at(place):
         _, f, i = PLACES[place]
         return dict(field_ut=f, inclination_deg=i, tags=("realistic", place))
-    drive = (Disturbance("linear", 15.0, (-0.3, 0.0, 0.0), duration_s=3.0),   # braking
-             Disturbance("linear", 40.0, (0.2, 0.05, 0.0), duration_s=5.0),   # pulling away
-             Disturbance("transient", 60.0, (0.0, 15.0, 5.0), duration_s=4.0),  # a passing car
-             Disturbance("hard-iron-step", 100.0, (3.0, -2.0, 1.0)))          # a fan motor on
+
+    drive = (
+        Disturbance("linear", 15.0, (-0.3, 0.0, 0.0), duration_s=3.0),  # braking
+        Disturbance("linear", 40.0, (0.2, 0.05, 0.0), duration_s=5.0),  # pulling away
+        Disturbance("transient", 60.0, (0.0, 15.0, 5.0), duration_s=4.0),  # a passing car
+        Disturbance("hard-iron-step", 100.0, (3.0, -2.0, 1.0)),
+    )  # a fan motor on
     return [
-        Scenario("real-handheld-fxos8700cq-cambridge", preset="fxos8700cq", motion="handheld",
-                 duration_s=60.0, odr_hz=50.0, seed=31, thresholds=_REALISTIC_BOUNDS,
-                 **at("cambridge")),
-        Scenario("real-handheld-mpu6050-ak8963-boulder", frame="win8", accel_preset="mpu6050:2g",
-                 mag_preset="ak8963:16bit", motion="handheld", duration_s=60.0, odr_hz=100.0,
-                 seed=32, thresholds=_REALISTIC_BOUNDS, **at("boulder")),
-        Scenario("real-handheld-mpu6050-lis3mdl-capetown", frame="android",
-                 accel_preset="mpu6050:2g", mag_preset="lis3mdl:4ga", motion="handheld",
-                 duration_s=60.0, odr_hz=100.0, seed=35, thresholds=_REALISTIC_BOUNDS,
-                 **at("capetown")),
-        Scenario("real-vehicle-fxos8700cq-capetown-disturbed", preset="fxos8700cq",
-                 motion="vehicle", duration_s=120.0, odr_hz=20.0, seed=33, disturbances=drive,
-                 thresholds=_REALISTIC_BOUNDS, **at("capetown")),
-        Scenario("real-cal-dance-fxos8700cq-cambridge", kind="calibration", preset="fxos8700cq",
-                 motion="calibration-dance", duration_s=60.0, odr_hz=20.0, seed=34,
-                 hard_iron_ut=(35.0, -60.0, 20.0), soft_iron=_soft((1.06, 0.95, 1.0)),
-                 **at("cambridge")),
+        Scenario(
+            "real-handheld-fxos8700cq-cambridge",
+            preset="fxos8700cq",
+            motion="handheld",
+            duration_s=60.0,
+            odr_hz=50.0,
+            seed=31,
+            thresholds=_REALISTIC_BOUNDS,
+            **at("cambridge"),
+        ),
+        Scenario(
+            "real-handheld-mpu6050-ak8963-boulder",
+            frame="win8",
+            accel_preset="mpu6050:2g",
+            mag_preset="ak8963:16bit",
+            motion="handheld",
+            duration_s=60.0,
+            odr_hz=100.0,
+            seed=32,
+            thresholds=_REALISTIC_BOUNDS,
+            **at("boulder"),
+        ),
+        Scenario(
+            "real-handheld-mpu6050-lis3mdl-capetown",
+            frame="android",
+            accel_preset="mpu6050:2g",
+            mag_preset="lis3mdl:4ga",
+            motion="handheld",
+            duration_s=60.0,
+            odr_hz=100.0,
+            seed=35,
+            thresholds=_REALISTIC_BOUNDS,
+            **at("capetown"),
+        ),
+        Scenario(
+            "real-vehicle-fxos8700cq-capetown-disturbed",
+            preset="fxos8700cq",
+            motion="vehicle",
+            duration_s=120.0,
+            odr_hz=20.0,
+            seed=33,
+            disturbances=drive,
+            thresholds=_REALISTIC_BOUNDS,
+            **at("capetown"),
+        ),
+        Scenario(
+            "real-cal-dance-fxos8700cq-cambridge",
+            kind="calibration",
+            preset="fxos8700cq",
+            motion="calibration-dance",
+            duration_s=60.0,
+            odr_hz=20.0,
+            seed=34,
+            hard_iron_ut=(35.0, -60.0, 20.0),
+            soft_iron=_soft((1.06, 0.95, 1.0)),
+            **at("cambridge"),
+        ),
     ]
 
 
@@ -382,8 +516,10 @@ def _number(value) -> bool:
 def _field_value(key: str, value, where: str):
     """A TOML value as the Scenario field ``key`` holds it, or InputError
     naming the field and the type it needs."""
+
     def bad(need: str):
         return InputError(f"{where}: {key} must be {need}, got {value!r}")
+
     if key in _STRINGS:
         if not isinstance(value, str) or (key == "name" and not value):
             raise bad("a non-empty string" if key == "name" else "a string")
@@ -423,8 +559,11 @@ def _field_value(key: str, value, where: str):
             raise bad("a list of 3 numbers")
         return tuple(float(v) for v in value)
     if key == "soft_iron":
-        if not (isinstance(value, list) and len(value) == 3 and all(
-                isinstance(r, list) and len(r) == 3 and all(map(_number, r)) for r in value)):
+        if not (
+            isinstance(value, list)
+            and len(value) == 3
+            and all(isinstance(r, list) and len(r) == 3 and all(map(_number, r)) for r in value)
+        ):
             raise bad("3 rows of 3 numbers")
         return tuple(tuple(float(v) for v in r) for r in value)
     if not _number(value):
@@ -447,11 +586,18 @@ def _disturbance(table, where: str) -> Disturbance:
     for key in ("start_s", "duration_s"):
         if not _number(data[key]):
             raise InputError(f"{where}: {key} must be a number, got {data[key]!r}")
-    if not (isinstance(data["vector"], list) and len(data["vector"]) == 3
-            and all(map(_number, data["vector"]))):
+    if not (
+        isinstance(data["vector"], list)
+        and len(data["vector"]) == 3
+        and all(map(_number, data["vector"]))
+    ):
         raise InputError(f"{where}: vector must be a list of 3 numbers, got {data['vector']!r}")
-    d = Disturbance(data["kind"], float(data["start_s"]), tuple(float(v) for v in data["vector"]),
-                    duration_s=float(data["duration_s"]))
+    d = Disturbance(
+        data["kind"],
+        float(data["start_s"]),
+        tuple(float(v) for v in data["vector"]),
+        duration_s=float(data["duration_s"]),
+    )
     try:
         d.check()
     except InputError as exc:
@@ -459,8 +605,9 @@ def _disturbance(table, where: str) -> Disturbance:
     return d
 
 
-def _from_table(table, defaults: dict, path, index: int,
-                base: Optional[Scenario] = None) -> Scenario:
+def _from_table(
+    table, defaults: dict, path, index: int, base: Optional[Scenario] = None
+) -> Scenario:
     """A [[scenario]] table as a Scenario: built from the Scenario defaults
     and ``defaults``, or, with ``base`` (a built-in scenario of the same
     name, under ``extends``), ``base`` with the fields the table gives
@@ -476,9 +623,12 @@ def _from_table(table, defaults: dict, path, index: int,
     if "name" not in data:
         raise InputError(f"{where}: every scenario needs a name")
     data = {key: _field_value(key, value, where) for key, value in data.items()}
-    for given, replaced in (("location", ("field_ut", "inclination_deg")),
-                            ("preset", ("counts_per_g", "counts_per_ut")),
-                            ("accel_preset", ("counts_per_g",)), ("mag_preset", ("counts_per_ut",))):
+    for given, replaced in (
+        ("location", ("field_ut", "inclination_deg")),
+        ("preset", ("counts_per_g", "counts_per_ut")),
+        ("accel_preset", ("counts_per_g",)),
+        ("mag_preset", ("counts_per_ut",)),
+    ):
         both = [k for k in replaced if given in data and k in data]
         if both:
             raise InputError(f"{where}: give {given} or {both[0]}, not both")
@@ -486,8 +636,11 @@ def _from_table(table, defaults: dict, path, index: int,
         if base is None:
             return Scenario(**data).check()
         if "thresholds" in data:
-            data["thresholds"] = tuple({**dict(base.thresholds), **dict(data["thresholds"])}.items())
+            data["thresholds"] = tuple(
+                {**dict(base.thresholds), **dict(data["thresholds"])}.items()
+            )
         from dataclasses import replace
+
         return replace(base, **data).check()
     except InputError as exc:  # check() names the scenario; add the file
         raise InputError(f"{path}: {exc}") from None
@@ -510,6 +663,7 @@ def load_suite(path) -> List[Scenario]:
         except ImportError:  # installed without its dependencies
             raise InputError("suite files need tomli on Python 3.10 (pip install tomli)") from None
     from ecompass.csvio import read_text
+
     text = read_text(path).removeprefix("\ufeff")  # a BOM, as the CSV reader allows
     try:
         doc = tomllib.loads(text)
@@ -524,8 +678,9 @@ def load_suite(path) -> List[Scenario]:
         raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(SUITE_KEYS)})")
     extends = doc.get("extends")
     if extends is not None and extends not in EXTENDABLE:
-        raise InputError(f"{path}: extends must be \"default\" (the built-in suite), "
-                         f"got {extends!r:.80}")
+        raise InputError(
+            f'{path}: extends must be "default" (the built-in suite), got {extends!r:.80}'
+        )
     base = default_suite() if extends is not None else []
     tables = doc.get("scenario", [])
     if not isinstance(tables, list) or not (tables or base):
@@ -554,13 +709,17 @@ def load_suite(path) -> List[Scenario]:
         raise InputError(f"{path}: scenario names must be unique")
     if suite_bounds:  # under each scenario's own bounds
         from dataclasses import replace
-        suite = [replace(s, thresholds=tuple({**suite_bounds, **dict(s.thresholds)}.items()))
-                 for s in suite]
+
+        suite = [
+            replace(s, thresholds=tuple({**suite_bounds, **dict(s.thresholds)}.items()))
+            for s in suite
+        ]
     return suite
 
 
-def select(suite: Sequence[Scenario], patterns: Sequence[str] = (),
-           tags: Sequence[str] = ()) -> List[Scenario]:
+def select(
+    suite: Sequence[Scenario], patterns: Sequence[str] = (), tags: Sequence[str] = ()
+) -> List[Scenario]:
     """The scenarios whose name matches one of ``patterns`` (fnmatch globs,
     case-sensitive: ``*``, ``?``, ``[seq]``) and that carry one of ``tags``
     (Scenario.all_tags); an empty list selects everything. A pattern or a tag
@@ -568,6 +727,7 @@ def select(suite: Sequence[Scenario], patterns: Sequence[str] = (),
     names closest to it (a typo must not pass as an empty run)."""
     import difflib
     import fnmatch
+
     for kind, wanted in (("patterns", patterns), ("tags", tags)):
         if isinstance(wanted, (str, bytes)) or not all(isinstance(w, str) for w in wanted):
             raise InputError(f"select: {kind} must be a list of strings, got {wanted!r:.80}")
@@ -575,20 +735,29 @@ def select(suite: Sequence[Scenario], patterns: Sequence[str] = (),
     for pattern in patterns:
         if not any(fnmatch.fnmatchcase(n, pattern) for n in names):
             close = difflib.get_close_matches(pattern, names, n=5, cutoff=0.4)
-            raise InputError(f"--select {pattern!r}: matches no scenario"
-                             + (f" (closest: {', '.join(close)})" if close else
-                                f" (the suite has {len(names)} scenarios, e.g. "
-                                f"{', '.join(names[:3])})"))
+            raise InputError(
+                f"--select {pattern!r}: matches no scenario"
+                + (
+                    f" (closest: {', '.join(close)})"
+                    if close
+                    else f" (the suite has {len(names)} scenarios, e.g. {', '.join(names[:3])})"
+                )
+            )
     known = sorted({t for s in suite for t in s.all_tags})
     for tag in tags:
         if tag not in known:
             close = difflib.get_close_matches(tag, known, n=5, cutoff=0.4)
-            raise InputError(f"--tag {tag!r}: no scenario carries it "
-                             f"({'closest: ' + ', '.join(close) + '; ' if close else ''}"
-                             f"tags: {', '.join(known)})")
-    return [s for s in suite
-            if (not patterns or any(fnmatch.fnmatchcase(s.name, p) for p in patterns))
-            and (not tags or any(t in s.all_tags for t in tags))]
+            raise InputError(
+                f"--tag {tag!r}: no scenario carries it "
+                f"({'closest: ' + ', '.join(close) + '; ' if close else ''}"
+                f"tags: {', '.join(known)})"
+            )
+    return [
+        s
+        for s in suite
+        if (not patterns or any(fnmatch.fnmatchcase(s.name, p) for p in patterns))
+        and (not tags or any(t in s.all_tags for t in tags))
+    ]
 
 
 def canonical(suite: Sequence[Scenario]) -> str:
@@ -597,6 +766,7 @@ def canonical(suite: Sequence[Scenario]) -> str:
     whichever way they were written, thresholds sorted by name and tags
     sorted; so two files that give the same suite give the same text."""
     import json
+
     float_fields = {f.name for f in fields(Scenario) if isinstance(f.default, float)}
 
     def value(key, v):
@@ -605,9 +775,15 @@ def canonical(suite: Sequence[Scenario]) -> str:
         if key == "tags":
             return sorted(set(v))
         if key == "disturbances":
-            return [{"kind": d.kind, "start_s": float(d.start_s),
-                     "vector": [float(x) for x in d.vector],
-                     "duration_s": float(d.duration_s)} for d in v]
+            return [
+                {
+                    "kind": d.kind,
+                    "start_s": float(d.start_s),
+                    "vector": [float(x) for x in d.vector],
+                    "duration_s": float(d.duration_s),
+                }
+                for d in v
+            ]
         if key in float_fields:
             return float(v)
         if isinstance(v, (tuple, list, np.ndarray)):
@@ -617,6 +793,7 @@ def canonical(suite: Sequence[Scenario]) -> str:
         if key == "" and _number(v):  # inside a vector or a matrix
             return float(v)
         return v
+
     doc = [{f.name: value(f.name, getattr(s, f.name)) for f in fields(Scenario)} for s in suite]
     return json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
@@ -624,4 +801,5 @@ def canonical(suite: Sequence[Scenario]) -> str:
 def suite_sha256(suite: Sequence[Scenario]) -> str:
     """SHA-256 (hex) of the suite's canonical JSON (:func:`canonical`)."""
     import hashlib
+
     return hashlib.sha256(canonical(suite).encode("utf-8")).hexdigest()

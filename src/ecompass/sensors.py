@@ -15,6 +15,7 @@ Noise density d (units/sqrt(Hz), one-sided) at output data rate f has RMS
 d * sqrt(f / 2) (white noise over the Nyquist band). A bias walk of
 q units/sqrt(s) steps by q / sqrt(f) per sample.
 """
+
 from __future__ import annotations
 
 import math
@@ -28,8 +29,9 @@ from ecompass.errors import InputError
 
 _ERRORS = {
     _core.EC_ERR_NOISE: "noise and bias walk must be finite and >= 0",
-    _core.EC_ERR_CONFIG: ("bias, scale error (> -1), misalignment, lsb and range (>= 0) "
-                          "must be finite and within 1e6"),
+    _core.EC_ERR_CONFIG: (
+        "bias, scale error (> -1), misalignment, lsb and range (>= 0) must be finite and within 1e6"
+    ),
 }
 
 #: EC_SENSOR_IDEAL by field name: the one source of SensorModel's defaults.
@@ -50,6 +52,7 @@ class SensorModel:
     range : full scale +-range (0: none)
     odr_hz : output data rate, Hz (for the density and walk)
     """
+
     bias: Sequence[float] = _IDEAL["bias"]
     scale_error: Sequence[float] = _IDEAL["scale_error"]
     misalignment: Optional[Sequence[Sequence[float]]] = None
@@ -65,6 +68,7 @@ class SensorModel:
         by name here rather than failing later inside a computation; values
         are range-checked where they are used (params())."""
         from ecompass._arrays import real_array, real_scalar
+
         for what in ("noise_rms", "bias_walk", "lsb", "range", "noise_density", "odr_hz"):
             v = getattr(self, what)
             if v is not None or what in ("noise_rms", "bias_walk", "lsb", "range"):
@@ -75,8 +79,9 @@ class SensorModel:
                 real_array(v, f"SensorModel.{what}", kinds="iuf")
         # given but unused is still checked: never a silent NaN
         if self.odr_hz is not None and not (math.isfinite(self.odr_hz) and self.odr_hz > 0):
-            raise InputError(f"SensorModel.odr_hz: must be a finite rate > 0 Hz, "
-                             f"got {self.odr_hz!r}")
+            raise InputError(
+                f"SensorModel.odr_hz: must be a finite rate > 0 Hz, got {self.odr_hz!r}"
+            )
 
     def rms(self) -> float:
         """The white-noise RMS per axis, from the RMS or the density."""
@@ -119,8 +124,9 @@ class SensorModel:
                 raise InputError(f"{label(what)}: expected 3 numbers, got {len(v)}")
             vec += [num(x, what) for x in v]
         if min(vec[3:6]) <= -1:
-            raise InputError(f"{label('scale_error')}: each must be > -1 (gain 1 + s > 0), "
-                             f"got {vec[3:6]}")
+            raise InputError(
+                f"{label('scale_error')}: each must be > -1 (gain 1 + s > 0), got {vec[3:6]}"
+            )
         mis = _IDEAL["misalignment"] if self.misalignment is None else self.misalignment
         m = list(np.reshape(np.asarray(mis, dtype=object), -1))
         if len(m) != 9:
@@ -131,8 +137,15 @@ class SensorModel:
         vec += [num(self.rms(), "noise"), step, num(self.lsb, "lsb"), num(self.range, "range")]
         with np.errstate(over="ignore"):
             p = np.asarray(vec, dtype=np.float64).astype(np.float32)
-        record = {"bias": p[0:3], "scale_error": p[3:6], "misalignment": p[6:15],
-                  "noise_rms": p[15], "bias_walk": p[16], "lsb": p[17], "range": p[18]}
+        record = {
+            "bias": p[0:3],
+            "scale_error": p[3:6],
+            "misalignment": p[6:15],
+            "noise_rms": p[15],
+            "bias_walk": p[16],
+            "lsb": p[17],
+            "range": p[18],
+        }
         st = _core.sensor_check(record)
         if st:
             raise InputError(f"{name}: {_ERRORS.get(st, _core.status_str(st))}")
@@ -150,9 +163,14 @@ def is_ideal(model: Optional[SensorModel], name: str) -> bool:
     return all(np.array_equal(mine[k], ideal[k]) for k in ideal)
 
 
-def apply(accel_model: Optional[SensorModel], mag_model: Optional[SensorModel],
-          seed: Optional[int], accel: np.ndarray, mag: np.ndarray,
-          clipped: np.ndarray) -> None:
+def apply(
+    accel_model: Optional[SensorModel],
+    mag_model: Optional[SensorModel],
+    seed: Optional[int],
+    accel: np.ndarray,
+    mag: np.ndarray,
+    clipped: np.ndarray,
+) -> None:
     """Apply both models in place (C core); ``clipped`` gains 1 where a range was hit."""
     pa = (accel_model or IDEAL).params("accel_sensor")
     pm = (mag_model or IDEAL).params("mag_sensor")

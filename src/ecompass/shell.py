@@ -7,6 +7,7 @@ The command runs in a process group of its own (a new session on POSIX),
 and the whole group is killed when it times out, floods its output or
 finishes: nothing it started outlives the run.
 """
+
 from __future__ import annotations
 
 import os
@@ -70,7 +71,7 @@ class _Reader(threading.Thread):
                 self.data += chunk
                 if len(self.data) > self.limit:
                     if self.tail:
-                        del self.data[:len(self.data) - self.limit]
+                        del self.data[: len(self.data) - self.limit]
                     else:
                         self.overflow = True
                         _kill_group(self.proc)
@@ -91,15 +92,27 @@ def _feed(pipe, data: bytes) -> None:
             pass
 
 
-def run_checked(cmd: str, what: str, timeout_s: float, env: Optional[Mapping[str, str]] = None,
-                stdin: bytes = b"", max_output_bytes: int = MAX_OUTPUT_BYTES) -> bytes:
+def run_checked(
+    cmd: str,
+    what: str,
+    timeout_s: float,
+    env: Optional[Mapping[str, str]] = None,
+    stdin: bytes = b"",
+    max_output_bytes: int = MAX_OUTPUT_BYTES,
+) -> bytes:
     """The stdout of ``cmd``; AlgorithmError when it times out, prints more
     than ``max_output_bytes`` or exits nonzero (with the last line of its
     stderr, else of its stdout)."""
     try:
-        proc = subprocess.Popen(cmd, shell=True, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, env=dict(os.environ, **(env or {})),
-                                start_new_session=os.name == "posix")
+        proc = subprocess.Popen(
+            cmd,
+            shell=True,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=dict(os.environ, **(env or {})),
+            start_new_session=os.name == "posix",
+        )
     except OSError as exc:
         raise AlgorithmError(f"{what} could not start ({exc}): {cmd}") from None
     out = _Reader(proc.stdout, max_output_bytes, False, proc)
@@ -129,13 +142,15 @@ def run_checked(cmd: str, what: str, timeout_s: float, env: Optional[Mapping[str
         except subprocess.TimeoutExpired:  # unkillable (uninterruptible I/O): leave it
             pass
     if out.overflow:
-        raise AlgorithmError(f"malformed output: {what} printed more than "
-                             f"{max_output_bytes / 2**20:g} MiB: {cmd}")
+        raise AlgorithmError(
+            f"malformed output: {what} printed more than {max_output_bytes / 2**20:g} MiB: {cmd}"
+        )
     if timed_out:
         raise AlgorithmError(f"{what} timed out after {timeout_s:g} s: {cmd}")
     if proc.returncode != 0:
         lines = [bytes(b).decode("utf-8", errors="replace") for b in (err.data, out.data)]
-        tail = (lines[0].strip().splitlines() or lines[1].strip().splitlines()
-                or ["(no output)"])[-1]
+        tail = (lines[0].strip().splitlines() or lines[1].strip().splitlines() or ["(no output)"])[
+            -1
+        ]
         raise CommandFailed(f"{what} exited with status {proc.returncode}: {tail}", proc.returncode)
     return bytes(out.data)

@@ -22,6 +22,7 @@ Example
 >>> float(flat.heading_deg[0]), flat.accel_g[0].tolist() == [0.0, 0.0, -1.0]
 (270.0, True)
 """
+
 from __future__ import annotations
 
 import secrets
@@ -91,12 +92,14 @@ class Simulation:
         """The CSV schema's columns as 1-D arrays, in schema order (``t_s``
         first when the simulation has time)."""
         cols = {} if self.t_s is None else {"t_s": self.t_s}
-        cols.update({
-            "roll_deg": self.roll_deg,
-            "pitch_deg": self.pitch_deg,
-            "yaw_deg": self.yaw_deg,
-            "heading_deg": self.heading_deg,
-        })
+        cols.update(
+            {
+                "roll_deg": self.roll_deg,
+                "pitch_deg": self.pitch_deg,
+                "yaw_deg": self.yaw_deg,
+                "heading_deg": self.heading_deg,
+            }
+        )
         for k, axis in enumerate("xyz"):
             cols[f"accel_{axis}_g"] = self.accel_g[:, k]
         for k, axis in enumerate("xyz"):
@@ -112,8 +115,11 @@ class Simulation:
             cols["pose"] = self.pose
         return cols
 
-    def to_csv(self, dest: Union[PathLike, TextIO, None] = None,
-               progress: Optional[Callable[[int, int], None]] = None) -> None:
+    def to_csv(
+        self,
+        dest: Union[PathLike, TextIO, None] = None,
+        progress: Optional[Callable[[int, int], None]] = None,
+    ) -> None:
         """Write the project's CSV schema to a path (atomically), a text
         stream, or standard output when ``dest`` is None."""
         cols = self.columns()
@@ -121,8 +127,12 @@ class Simulation:
         flags = ("disturbed",) if self.disturbed is not None else ()
         labels = ("pose",) if self.pose is not None else ()
         names = timed + SIM_COLUMNS + flags + labels
-        formats = (["%.9g"] * len(timed) + [FLOAT32_FMT] * 10 + ["%d"] * (7 + len(flags))
-                   + ["%s"] * len(labels))
+        formats = (
+            ["%.9g"] * len(timed)
+            + [FLOAT32_FMT] * 10
+            + ["%d"] * (7 + len(flags))
+            + ["%s"] * len(labels)
+        )
         write_csv(dest, names, [cols[name] for name in names], formats, progress)
 
 
@@ -158,8 +168,10 @@ def _angles(value, name: str) -> np.ndarray:
     arr = arr.reshape(-1)
     bad = np.flatnonzero(~(np.abs(arr) <= MAX_ABS_ANGLE_DEG))
     if bad.size:
-        raise InputError(f"{name}[{bad[0]}] = {float(arr[bad[0]])!r}: angles must be finite "
-                         f"and within +-{MAX_ABS_ANGLE_DEG:g} deg")
+        raise InputError(
+            f"{name}[{bad[0]}] = {float(arr[bad[0]])!r}: angles must be finite "
+            f"and within +-{MAX_ABS_ANGLE_DEG:g} deg"
+        )
     return arr.astype(np.float32)
 
 
@@ -175,10 +187,17 @@ def _seed(seed) -> int:
 
 
 def _outputs(n: int):
-    return (np.empty(n, np.float32), np.empty(n, np.float32), np.empty(n, np.float32),
-            np.empty(n, np.float32), np.empty((n, 3), np.float32),
-            np.empty((n, 3), np.float32), np.empty((n, 3), np.int16),
-            np.empty((n, 3), np.int16), np.empty(n, np.uint8))
+    return (
+        np.empty(n, np.float32),
+        np.empty(n, np.float32),
+        np.empty(n, np.float32),
+        np.empty(n, np.float32),
+        np.empty((n, 3), np.float32),
+        np.empty((n, 3), np.float32),
+        np.empty((n, 3), np.int16),
+        np.empty((n, 3), np.int16),
+        np.empty(n, np.uint8),
+    )
 
 
 def check_status(status: int) -> None:
@@ -186,22 +205,30 @@ def check_status(status: int) -> None:
         raise InputError(_CONFIG_ERRORS.get(status, _core.status_str(status)))
 
 
-def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
-             roll_deg: Optional[ArrayLike] = None, pitch_deg: Optional[ArrayLike] = None,
-             yaw_deg: Optional[ArrayLike] = None,
-             orientations: str = "euler", field_ut: float = _DEFAULT["field_ut"],
-             inclination_deg: float = _DEFAULT["inclination_deg"],
-             hard_iron_ut: ArrayLike = _DEFAULT["hard_iron_ut"],
-             soft_iron: Optional[ArrayLike] = None,
-             counts_per_g: float = _DEFAULT["counts_per_g"],
-             counts_per_ut: float = _DEFAULT["counts_per_ut"],
-             accel_noise_g: float = _DEFAULT["accel_noise_g"],
-             mag_noise_ut: float = _DEFAULT["mag_noise_ut"],
-             accel_hal: Optional[hal.MapLike] = None, mag_hal: Optional[hal.MapLike] = None,
-             accel_sensor: Optional[sensors.SensorModel] = None,
-             mag_sensor: Optional[sensors.SensorModel] = None,
-             _disturb: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None,
-             progress: Optional[Callable[[int, int], None]] = None) -> Simulation:
+def simulate(
+    frame: str,
+    *,
+    n: Optional[int] = None,
+    seed: Optional[int] = None,
+    roll_deg: Optional[ArrayLike] = None,
+    pitch_deg: Optional[ArrayLike] = None,
+    yaw_deg: Optional[ArrayLike] = None,
+    orientations: str = "euler",
+    field_ut: float = _DEFAULT["field_ut"],
+    inclination_deg: float = _DEFAULT["inclination_deg"],
+    hard_iron_ut: ArrayLike = _DEFAULT["hard_iron_ut"],
+    soft_iron: Optional[ArrayLike] = None,
+    counts_per_g: float = _DEFAULT["counts_per_g"],
+    counts_per_ut: float = _DEFAULT["counts_per_ut"],
+    accel_noise_g: float = _DEFAULT["accel_noise_g"],
+    mag_noise_ut: float = _DEFAULT["mag_noise_ut"],
+    accel_hal: Optional[hal.MapLike] = None,
+    mag_hal: Optional[hal.MapLike] = None,
+    accel_sensor: Optional[sensors.SensorModel] = None,
+    mag_sensor: Optional[sensors.SensorModel] = None,
+    _disturb: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None,
+    progress: Optional[Callable[[int, int], None]] = None,
+) -> Simulation:
     """Simulate accelerometer and magnetometer readings in ``frame``.
 
     Parameters
@@ -256,16 +283,25 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
         non-finite value, singular W, n with angles, and so on.
     """
     code = frame_code(frame)
-    maps = [None if m is None else hal.parse_map(m, name)
-            for m, name in ((accel_hal, "accel_hal"), (mag_hal, "mag_hal"))]
-    params = sim_params(field_ut=field_ut, inclination_deg=inclination_deg,
-                     hard_iron_ut=hard_iron_ut, soft_iron=soft_iron, counts_per_g=counts_per_g,
-                     counts_per_ut=counts_per_ut, accel_noise_g=accel_noise_g,
-                     mag_noise_ut=mag_noise_ut)
+    maps = [
+        None if m is None else hal.parse_map(m, name)
+        for m, name in ((accel_hal, "accel_hal"), (mag_hal, "mag_hal"))
+    ]
+    params = sim_params(
+        field_ut=field_ut,
+        inclination_deg=inclination_deg,
+        hard_iron_ut=hard_iron_ut,
+        soft_iron=soft_iron,
+        counts_per_g=counts_per_g,
+        counts_per_ut=counts_per_ut,
+        accel_noise_g=accel_noise_g,
+        mag_noise_ut=mag_noise_ut,
+    )
     check_status(_core.check_config(code, params))
     # checked before anything is drawn; ideal models skip the stage (bit-identical)
-    real = not (sensors.is_ideal(accel_sensor, "accel_sensor") &
-                sensors.is_ideal(mag_sensor, "mag_sensor"))
+    real = not (
+        sensors.is_ideal(accel_sensor, "accel_sensor") & sensors.is_ideal(mag_sensor, "mag_sensor")
+    )
     accel_sensor = accel_sensor or sensors.IDEAL
     mag_sensor = mag_sensor or sensors.IDEAL
     given = [a is not None for a in (roll_deg, pitch_deg, yaw_deg)]
@@ -278,12 +314,15 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
     if any(given):
         if not all(given):
             raise InputError("roll_deg, pitch_deg and yaw_deg must be given together")
-        roll, pitch, yaw = (_angles(a, name) for a, name in
-                            ((roll_deg, "roll_deg"), (pitch_deg, "pitch_deg"),
-                             (yaw_deg, "yaw_deg")))
+        roll, pitch, yaw = (
+            _angles(a, name)
+            for a, name in ((roll_deg, "roll_deg"), (pitch_deg, "pitch_deg"), (yaw_deg, "yaw_deg"))
+        )
         if not roll.size == pitch.size == yaw.size:
-            raise InputError(f"roll_deg, pitch_deg and yaw_deg differ in length "
-                             f"({roll.size}, {pitch.size}, {yaw.size})")
+            raise InputError(
+                f"roll_deg, pitch_deg and yaw_deg differ in length "
+                f"({roll.size}, {pitch.size}, {yaw.size})"
+            )
         if roll.size > MAX_N:
             raise InputError(f"roll_deg: at most {MAX_N} samples per call, got {roll.size}")
         seed_used = _seed(seed) if noisy else (None if seed is None else _seed(seed))
@@ -292,9 +331,13 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
             state = np.empty(8, np.uint32)
             _core.rng_seed(seed_used, state)
         outs = _outputs(roll.size)
-        _run_chunks(roll.size, progress, lambda a, b: _core.sim_angles(
-            code, state, params, roll[a:b], pitch[a:b], yaw[a:b],
-            *(o[a:b] for o in outs)))
+        _run_chunks(
+            roll.size,
+            progress,
+            lambda a, b: _core.sim_angles(
+                code, state, params, roll[a:b], pitch[a:b], yaw[a:b], *(o[a:b] for o in outs)
+            ),
+        )
         mode = None
     else:
         if n is None:
@@ -309,8 +352,13 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
         state = np.empty(8, np.uint32)
         _core.rng_seed(seed_used, state)
         outs = _outputs(n)
-        _run_chunks(n, progress, lambda a, b: _core.sim_random(
-            code, mode_code, b - a, state, params, *(o[a:b] for o in outs)))
+        _run_chunks(
+            n,
+            progress,
+            lambda a, b: _core.sim_random(
+                code, mode_code, b - a, state, params, *(o[a:b] for o in outs)
+            ),
+        )
         mode = orientations.lower()
     roll_o, pitch_o, yaw_o, heading, accel, mag, acc_c, mag_c, sat = outs
     # ecompass.motion's disturbances: physical, so before the sensor errors
@@ -328,12 +376,26 @@ def simulate(frame: str, *, n: Optional[int] = None, seed: Optional[int] = None,
         accel, acc_c = (hal.apply(accel_hal, x, inverse=True) for x in (accel, acc_c))
     if maps[1] is not None:
         mag, mag_c = (hal.apply(mag_hal, x, inverse=True) for x in (mag, mag_c))
-    info.update(accel_hal=None if maps[0] is None else hal.format_map(maps[0]),
-                mag_hal=None if maps[1] is None else hal.format_map(maps[1]))
-    return Simulation(frame=frame.lower(), roll_deg=roll_o, pitch_deg=pitch_o,
-                      yaw_deg=yaw_o, heading_deg=heading, accel_g=accel, mag_ut=mag,
-                      accel_counts=acc_c, mag_counts=mag_c, saturated=sat.view(bool),
-                      seed=seed_used, orientations=mode, params=info, disturbed=disturbed)
+    info.update(
+        accel_hal=None if maps[0] is None else hal.format_map(maps[0]),
+        mag_hal=None if maps[1] is None else hal.format_map(maps[1]),
+    )
+    return Simulation(
+        frame=frame.lower(),
+        roll_deg=roll_o,
+        pitch_deg=pitch_o,
+        yaw_deg=yaw_o,
+        heading_deg=heading,
+        accel_g=accel,
+        mag_ut=mag,
+        accel_counts=acc_c,
+        mag_counts=mag_c,
+        saturated=sat.view(bool),
+        seed=seed_used,
+        orientations=mode,
+        params=info,
+        disturbed=disturbed,
+    )
 
 
 def _run_chunks(n: int, progress, call) -> None:

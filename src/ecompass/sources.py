@@ -10,6 +10,7 @@ lines that do not parse are skipped and counted, never a crash (a port cuts
 lines); ``strict`` (a file or a pipe) refuses what the whole-file reader
 refuses, with its message. A line is at most MAX_LINE_BYTES.
 """
+
 from __future__ import annotations
 
 import errno
@@ -45,6 +46,7 @@ def require(module: str):
     """Import an optional dependency of the live commands, or one line
     naming the extra."""
     import importlib
+
     try:
         return importlib.import_module(module)
     except ImportError:
@@ -111,10 +113,14 @@ class Source:
         """True once the descriptor is readable; False after ``timeout_s``
         (None: only True), waiting in slices of at most WAIT_SLICE_S."""
         import time
+
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
-            left = WAIT_SLICE_S if deadline is None else \
-                min(WAIT_SLICE_S, max(0.0, deadline - time.monotonic()))
+            left = (
+                WAIT_SLICE_S
+                if deadline is None
+                else min(WAIT_SLICE_S, max(0.0, deadline - time.monotonic()))
+            )
             ready, _, _ = select.select([self.fd], [], [], left)
             if ready:
                 return True
@@ -123,6 +129,7 @@ class Source:
 
     def _read_port(self, timeout_s):
         import time
+
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
             try:
@@ -150,15 +157,15 @@ def _first_line(exc: BaseException) -> str:
     return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
-def open_source(path: Optional[str], serial_port: Optional[str] = None,
-                baud: int = 115200) -> Source:
+def open_source(
+    path: Optional[str], serial_port: Optional[str] = None, baud: int = 115200
+) -> Source:
     """The source of a streaming command: ``--serial PORT`` (pyserial, the
     port opened exclusively: a busy port is refused), ``-`` or a file."""
     if serial_port is not None:
         serial = require("serial")
         try:
-            port = serial.Serial(serial_port, baudrate=baud, timeout=WAIT_SLICE_S,
-                                 exclusive=True)
+            port = serial.Serial(serial_port, baudrate=baud, timeout=WAIT_SLICE_S, exclusive=True)
         except (serial.SerialException, OSError, ValueError) as exc:
             text = _first_line(exc)
             # pyserial's exclusive open: flock refused, or the kernel's EBUSY
@@ -181,13 +188,23 @@ class LineParser:
     """Samples from lines as they arrive, in any style the log reader
     knows; counters of what was skipped."""
 
-    def __init__(self, source: str, *, need: Sequence[str] = ("accel", "mag"),
-                 optional: Sequence[str] = (), columns: Optional[Mapping[str, str]] = None,
-                 accel_unit: Optional[str] = None, mag_unit: Optional[str] = None,
-                 counts_per_g: Optional[float] = None, counts_per_ut: Optional[float] = None,
-                 accel_hal: Optional[logs.HalSpec] = None, mag_hal: Optional[logs.HalSpec] = None,
-                 options: Optional[logs.ReadOptions] = None,
-                 on_line: Optional[Callable[[str], None]] = None, strict: bool = False):
+    def __init__(
+        self,
+        source: str,
+        *,
+        need: Sequence[str] = ("accel", "mag"),
+        optional: Sequence[str] = (),
+        columns: Optional[Mapping[str, str]] = None,
+        accel_unit: Optional[str] = None,
+        mag_unit: Optional[str] = None,
+        counts_per_g: Optional[float] = None,
+        counts_per_ut: Optional[float] = None,
+        accel_hal: Optional[logs.HalSpec] = None,
+        mag_hal: Optional[logs.HalSpec] = None,
+        options: Optional[logs.ReadOptions] = None,
+        on_line: Optional[Callable[[str], None]] = None,
+        strict: bool = False,
+    ):
         """``options`` (a command's, logs.command_options) or the reader's
         keywords one by one; not both."""
         self.source = source
@@ -195,12 +212,18 @@ class LineParser:
         self.strict = strict
         self.on_line = on_line  # sees every complete text line (the Cal1:/Cal2: echo)
         if options is None:
-            options = logs.ReadOptions(columns=columns or {}, accel_unit=accel_unit,
-                                       mag_unit=mag_unit, counts_per_g=counts_per_g,
-                                       counts_per_ut=counts_per_ut, accel_hal=accel_hal,
-                                       mag_hal=mag_hal)
-        elif (columns, accel_unit, mag_unit, counts_per_g, counts_per_ut, accel_hal,
-              mag_hal) != (None,) * 7:
+            options = logs.ReadOptions(
+                columns=columns or {},
+                accel_unit=accel_unit,
+                mag_unit=mag_unit,
+                counts_per_g=counts_per_g,
+                counts_per_ut=counts_per_ut,
+                accel_hal=accel_hal,
+                mag_hal=mag_hal,
+            )
+        elif (columns, accel_unit, mag_unit, counts_per_g, counts_per_ut, accel_hal, mag_hal) != (
+            None,
+        ) * 7:
             raise TypeError("LineParser: give options or the reader's keywords, not both")
         self.options = options
         self.need, self.optional = need, optional
@@ -260,8 +283,10 @@ class LineParser:
         return out
 
     def _too_long(self, line: int) -> str:
-        return (f"{self.source}: line {line}: longer than {size_text(MAX_LINE_BYTES)}: not a "
-                "log line (binary data, or a wrong --baud)")
+        return (
+            f"{self.source}: line {line}: longer than {size_text(MAX_LINE_BYTES)}: not a "
+            "log line (binary data, or a wrong --baud)"
+        )
 
     def _raise_deferred(self) -> None:
         if self._deferred is not None:
@@ -274,8 +299,9 @@ class LineParser:
         so a bad line is skipped and counted alone."""
         if self.mode == "raw":
             return self._parse_raw(pending)
-        text = "\n".join(([self.header] if self.header is not None else [])
-                         + [body for _, body in pending])
+        text = "\n".join(
+            ([self.header] if self.header is not None else []) + [body for _, body in pending]
+        )
         try:
             log = self._read(text)
         except InputError:
@@ -345,9 +371,11 @@ class LineParser:
             raise self._first_error or InputError(self.unknown_format_message())
 
     def unknown_format_message(self) -> str:
-        return (f"{self.source}: unknown line format: no Raw: line and no recognised header in "
-                f"the first {self._undecided} lines (a wrong --baud gives garbage; "
-                "docs/logs.md lists the styles)")
+        return (
+            f"{self.source}: unknown line format: no Raw: line and no recognised header in "
+            f"the first {self._undecided} lines (a wrong --baud gives garbage; "
+            "docs/logs.md lists the styles)"
+        )
 
     @property
     def decided(self) -> bool:
@@ -359,8 +387,11 @@ class LineParser:
         if not self.decided:
             if self._first_error is not None:
                 raise self._first_error
-            raise InputError(f"{source_name}: no data (empty, or only comments)"
-                             if not self._undecided else self.unknown_format_message())
+            raise InputError(
+                f"{source_name}: no data (empty, or only comments)"
+                if not self._undecided
+                else self.unknown_format_message()
+            )
 
     def _decide(self, body: str) -> Optional[Sample]:
         if body.strip().startswith("Raw:"):
@@ -411,8 +442,11 @@ class LineParser:
         except InputError:
             if self.strict:  # again with the stream's own line numbers, for the message
                 h = self.header_line or 0
-                padded = ("\n" * (h - 1) + self.header + "\n" * (self.line_no - h)
-                          if self.header is not None else "\n" * (self.line_no - 1)) + body
+                padded = (
+                    "\n" * (h - 1) + self.header + "\n" * (self.line_no - h)
+                    if self.header is not None
+                    else "\n" * (self.line_no - 1)
+                ) + body
                 self._read(padded)
                 raise
             self.n_malformed += 1
@@ -441,8 +475,14 @@ class LineParser:
             return []
         g, u = logs.raw_scales(self.options.counts_per_g, self.options.counts_per_ut)
         accel, mag, saturated = logs.raw_counts(np.array(rows, dtype=np.float64), g, u)
-        log = logs.Log(source=self.source, n_rows=len(rows), accel=accel, mag=mag,
-                       saturated=saturated, raw_lines=True)
+        log = logs.Log(
+            source=self.source,
+            n_rows=len(rows),
+            accel=accel,
+            mag=mag,
+            saturated=saturated,
+            raw_lines=True,
+        )
         return self._samples(log, numbers)
 
     def _samples(self, log, numbers: Sequence[int]) -> List[Sample]:
@@ -463,9 +503,13 @@ class LineParser:
             mag = np.full(3, np.nan)  # dropped by the engines as non-finite
         else:
             mag = None if log.mag is None else log.mag[i]
-        return Sample(accel=None if log.accel is None else log.accel[i], mag=mag,
-                      time_text=None if log.time_text is None else log.time_text[i],
-                      line=self.line_no, saturated=saturated)
+        return Sample(
+            accel=None if log.accel is None else log.accel[i],
+            mag=mag,
+            time_text=None if log.time_text is None else log.time_text[i],
+            line=self.line_no,
+            saturated=saturated,
+        )
 
     def counts(self) -> str:
         parts = [f"{self.n_rows} rows"]

@@ -1,5 +1,6 @@
 """A command's standard output: written and flushed at once, and a pipe
 the reader closed (``| head``) taken as the reader's choice, not an error."""
+
 from __future__ import annotations
 
 import os

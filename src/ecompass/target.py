@@ -10,6 +10,7 @@ writes its results to another; a runner starts it as
 (the default runner is cmake/m4f/run.sh: QEMU with semihosting; --target-cmd
 names yours, e.g. a debug-probe script with semihosting enabled).
 """
+
 from __future__ import annotations
 
 import os
@@ -28,9 +29,19 @@ from ecompass.errors import AlgorithmError, InputError
 from ecompass.shell import run_checked
 
 TARGETS = ("m4f",)
-M4F_CFLAGS = ("-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16",
-              "-Os", "-ffunction-sections", "-fdata-sections", "-fno-math-errno",
-              "-fno-trapping-math", "-ffp-contract=off")
+M4F_CFLAGS = (
+    "-std=c99",
+    "-mcpu=cortex-m4",
+    "-mthumb",
+    "-mfloat-abi=hard",
+    "-mfpu=fpv4-sp-d16",
+    "-Os",
+    "-ffunction-sections",
+    "-fdata-sections",
+    "-fno-math-errno",
+    "-fno-trapping-math",
+    "-ffp-contract=off",
+)
 BLOCK = 256  # samples per output block, as validate_main.c
 
 
@@ -53,26 +64,39 @@ def source_root(source: Optional[str] = None) -> Path:
     (--source DIR) or ECOMPASS_SOURCE_DIR when given, else this package's
     own (_own_trees). Never a tree found from the working directory: a
     directory the user merely stands in must not choose the code that runs."""
-    given, what = ((source, "--source") if source is not None else
-                   (os.environ.get("ECOMPASS_SOURCE_DIR"), "ECOMPASS_SOURCE_DIR"))
+    given, what = (
+        (source, "--source")
+        if source is not None
+        else (os.environ.get("ECOMPASS_SOURCE_DIR"), "ECOMPASS_SOURCE_DIR")
+    )
     if given:
         root = Path(given)
         if not _is_tree(root):
-            raise InputError(f"{what}: {given} is not an ecompass source tree "
-                             "(no cmake/m4f/m4f.ld and c/src)")
+            raise InputError(
+                f"{what}: {given} is not an ecompass source tree (no cmake/m4f/m4f.ld and c/src)"
+            )
         return root.resolve()
     for root in _own_trees():
         if _is_tree(root):
             return root
-    raise InputError("--target m4f: this installation holds no target sources "
-                     "(ecompass/_target): give --source DIR, an ecompass checkout")
+    raise InputError(
+        "--target m4f: this installation holds no target sources "
+        "(ecompass/_target): give --source DIR, an ecompass checkout"
+    )
 
 
 def _sources(root: Path):
     m4f = root / "cmake" / "m4f"
-    sources = sorted((root / "c" / "src").glob("*.c")) + [m4f / "startup.c", m4f / "validate_main.c"]
-    deps = sources + sorted((root / "c" / "include" / "ecompass").glob("*.h")) + \
-        sorted((root / "c" / "src").glob("*.h")) + [m4f / "m4f.ld"]
+    sources = sorted((root / "c" / "src").glob("*.c")) + [
+        m4f / "startup.c",
+        m4f / "validate_main.c",
+    ]
+    deps = (
+        sources
+        + sorted((root / "c" / "include" / "ecompass").glob("*.h"))
+        + sorted((root / "c" / "src").glob("*.h"))
+        + [m4f / "m4f.ld"]
+    )
     return sources, deps
 
 
@@ -81,6 +105,7 @@ def _cache_dir(root: Path, gcc: str) -> Path:
     cache (XDG_CACHE_HOME or ~/.cache), keyed by the compiler, the flags and
     every source's bytes; a temporary directory when there is none."""
     import hashlib
+
     h = hashlib.sha256("\0".join([os.path.realpath(gcc), *M4F_CFLAGS]).encode())
     for path in _sources(root)[1]:
         h.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
@@ -91,6 +116,7 @@ def _cache_dir(root: Path, gcc: str) -> Path:
         return out
     except (OSError, RuntimeError):  # no home, or not writable
         import atexit
+
         out = Path(tempfile.mkdtemp(prefix="ecompass-m4f-"))
         atexit.register(shutil.rmtree, out, True)
         return out
@@ -102,8 +128,10 @@ def build_image(root: Path, out_dir: Optional[Path] = None) -> Path:
     Nothing is written into ``root``."""
     gcc = shutil.which("arm-none-eabi-gcc")
     if gcc is None:
-        raise InputError("--target m4f: arm-none-eabi-gcc not found (apt-get install "
-                         "gcc-arm-none-eabi libnewlib-arm-none-eabi)")
+        raise InputError(
+            "--target m4f: arm-none-eabi-gcc not found (apt-get install "
+            "gcc-arm-none-eabi libnewlib-arm-none-eabi)"
+        )
     m4f = root / "cmake" / "m4f"
     sources, _ = _sources(root)
     cached = out_dir is None
@@ -113,9 +141,21 @@ def build_image(root: Path, out_dir: Optional[Path] = None) -> Path:
         return elf
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = out_dir / f"validate.elf.{os.getpid()}.tmp"
-    cmd = [gcc, *M4F_CFLAGS, f"-I{root / 'c' / 'include'}", *map(str, sources), "-nostartfiles",
-           "--specs=nano.specs", "--specs=rdimon.specs", "-T", str(m4f / "m4f.ld"),
-           "-Wl,--gc-sections", "-lm", "-o", str(tmp)]
+    cmd = [
+        gcc,
+        *M4F_CFLAGS,
+        f"-I{root / 'c' / 'include'}",
+        *map(str, sources),
+        "-nostartfiles",
+        "--specs=nano.specs",
+        "--specs=rdimon.specs",
+        "-T",
+        str(m4f / "m4f.ld"),
+        "-Wl,--gc-sections",
+        "-lm",
+        "-o",
+        str(tmp),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         tmp.unlink(missing_ok=True)
@@ -134,8 +174,8 @@ def _read_results(data: bytes, n: int):
         need = 17 * k
         if len(data) - pos < need:
             raise ValueError(f"{done} of {n} samples in the output")
-        res[done:done + k] = np.frombuffer(data, "<f4", 4 * k, pos).reshape(k, 4)
-        status[done:done + k] = np.frombuffer(data, np.uint8, k, pos + 16 * k)
+        res[done : done + k] = np.frombuffer(data, "<f4", 4 * k, pos).reshape(k, 4)
+        status[done : done + k] = np.frombuffer(data, np.uint8, k, pos + 16 * k)
         pos += need
         done += k
     if pos != len(data):
@@ -143,9 +183,13 @@ def _read_results(data: bytes, n: int):
     return res, status
 
 
-def target_ecompass(target: Optional[str] = "m4f", target_cmd: Optional[str] = None,
-                    image: Optional[str] = None, timeout_s: float = 30.0,
-                    source: Optional[str] = None) -> Callable:
+def target_ecompass(
+    target: Optional[str] = "m4f",
+    target_cmd: Optional[str] = None,
+    image: Optional[str] = None,
+    timeout_s: float = 30.0,
+    source: Optional[str] = None,
+) -> Callable:
     """An eCompass for validate() that runs on the target: ``run(frame,
     accel_g, mag_ut)`` writes the samples, runs the image and reads back
     heading, roll, pitch, inclination and status. The image and run.sh come
@@ -162,8 +206,10 @@ def target_ecompass(target: Optional[str] = "m4f", target_cmd: Optional[str] = N
             raise InputError(f"--target-image: no file {image}")
     if target_cmd is None:
         if shutil.which("qemu-system-arm") is None:
-            raise InputError("--target m4f: qemu-system-arm not found (apt-get install "
-                             "qemu-system-arm), or name your runner with --target-cmd")
+            raise InputError(
+                "--target m4f: qemu-system-arm not found (apt-get install "
+                "qemu-system-arm), or name your runner with --target-cmd"
+            )
         root = root or source_root(source)
         runner = "bash " + shlex.quote(str(root / "cmake" / "m4f" / "run.sh"))
     else:
@@ -178,16 +224,24 @@ def target_ecompass(target: Optional[str] = "m4f", target_cmd: Optional[str] = N
             np.ascontiguousarray(np.hstack([accel, mag]), "<f4").tofile(fin)
             cmd = " ".join([runner, *map(shlex.quote, (str(elf), frame, str(fin), str(fout)))])
             # QEMU's own bound first (run.sh), the shell's 10 s later
-            run_checked(cmd, "target run", timeout_s + 10,
-                        env={"ECOMPASS_QEMU_TIMEOUT": f"{max(1, int(timeout_s))}"})
+            run_checked(
+                cmd,
+                "target run",
+                timeout_s + 10,
+                env={"ECOMPASS_QEMU_TIMEOUT": f"{max(1, int(timeout_s))}"},
+            )
             try:
                 res, status = _read_results(fout.read_bytes() if fout.exists() else b"", n)
             except ValueError as exc:
                 raise AlgorithmError(f"malformed target output: {exc}") from None
-        names = np.array([STATUS_NAMES[s] if s < len(STATUS_NAMES) else f"status_{s}"
-                          for s in status], dtype=object)
-        cols = {k: (res[:, i] if np.isfinite(res[:, i]).any() else None)
-                for i, k in enumerate(("heading_deg", "roll_deg", "pitch_deg", "inclination_deg"))}
+        names = np.array(
+            [STATUS_NAMES[s] if s < len(STATUS_NAMES) else f"status_{s}" for s in status],
+            dtype=object,
+        )
+        cols = {
+            k: (res[:, i] if np.isfinite(res[:, i]).any() else None)
+            for i, k in enumerate(("heading_deg", "roll_deg", "pitch_deg", "inclination_deg"))
+        }
         cols["heading_deg"] = res[:, 0]
         return SimpleNamespace(**cols, status=status.astype(np.int64), status_names=names)
 

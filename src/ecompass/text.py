@@ -8,6 +8,7 @@ printed before; CR and LF split one message into several; bidirectional
 overrides reorder what is shown. Each such character is printed as a
 Python-style escape instead, so the line shows what the name holds.
 """
+
 from __future__ import annotations
 
 import unicodedata
@@ -24,8 +25,13 @@ def _escape(c: str) -> str:
     if c in _NAMED:
         return _NAMED[c]
     code = ord(c)
-    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000 \
+    return (
+        f"\\x{code:02x}"
+        if code < 0x100
+        else f"\\u{code:04x}"
+        if code < 0x10000
         else f"\\U{code:08x}"
+    )
 
 
 def printable(text: str) -> str:
@@ -34,8 +40,9 @@ def printable(text: str) -> str:
     text = str(text)
     if text.isprintable():  # the common case, and fast (the space counts as printable)
         return text
-    return "".join(_escape(c) if unicodedata.category(c) in _ESCAPED_CATEGORIES else c
-                   for c in text)
+    return "".join(
+        _escape(c) if unicodedata.category(c) in _ESCAPED_CATEGORIES else c for c in text
+    )
 
 
 def printable_lines(text: str) -> str:

@@ -11,6 +11,7 @@ magnetometer readings and score the returned V and W^-1, and the heading RMS
 they leave on 1000 independent orientations (noise-free, exact tilt, our
 eCompass).
 """
+
 from __future__ import annotations
 
 import json
@@ -53,7 +54,7 @@ class ValidationReport:
     thresholds: Thresholds
     algorithms: Dict[str, str]
     suite_name: str = "default"
-    suite_sha256: str = ""           # scenarios.suite_sha256 of the whole suite, before selection
+    suite_sha256: str = ""  # scenarios.suite_sha256 of the whole suite, before selection
     ecompass_version: str = ""
     selection: Dict[str, object] = field(default_factory=dict)  # select, tags, frame, kinds given
 
@@ -70,15 +71,28 @@ class ValidationReport:
         return [f"{r.name}: {f}" for r in self.results for f in r.failures]
 
     def to_dict(self) -> dict:
-        return {"passed": self.passed, "ecompass_version": self.ecompass_version,
-                "suite": self.suite_name, "suite_sha256": self.suite_sha256,
-                "selection": self.selection, "algorithms": self.algorithms,
-                "thresholds": asdict(self.thresholds),
-                "scenarios": [{"name": r.name, "kind": r.kind, "frame": r.frame,
-                               "passed": r.passed, "failures": r.failures,
-                               "time_s": r.time_s, "metrics": r.metrics,
-                               **({"thresholds": r.thresholds} if r.thresholds else {})}
-                              for r in self.results]}
+        return {
+            "passed": self.passed,
+            "ecompass_version": self.ecompass_version,
+            "suite": self.suite_name,
+            "suite_sha256": self.suite_sha256,
+            "selection": self.selection,
+            "algorithms": self.algorithms,
+            "thresholds": asdict(self.thresholds),
+            "scenarios": [
+                {
+                    "name": r.name,
+                    "kind": r.kind,
+                    "frame": r.frame,
+                    "passed": r.passed,
+                    "failures": r.failures,
+                    "time_s": r.time_s,
+                    "metrics": r.metrics,
+                    **({"thresholds": r.thresholds} if r.thresholds else {}),
+                }
+                for r in self.results
+            ],
+        }
 
     def to_json(self) -> str:
         return json.dumps(_jsonable(self.to_dict()), indent=2) + "\n"
@@ -100,6 +114,7 @@ def _jsonable(x):
 
 # ---- the algorithms: ours, Python callables, external commands -------------------
 
+
 def ours_ecompass(frame: str, accel_g: ArrayLike, mag_ut: ArrayLike) -> Attitude:
     return attitude(frame, accel_g, mag_ut)
 
@@ -119,7 +134,9 @@ MAX_TIMEOUT_S = 86400.0
 
 def check_timeout(timeout_s) -> float:
     """The per-run timeout as a float in (0, MAX_TIMEOUT_S]."""
-    if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float, np.integer, np.floating)):
+    if isinstance(timeout_s, bool) or not isinstance(
+        timeout_s, (int, float, np.integer, np.floating)
+    ):
         raise InputError(f"timeout_s: expected a number, got {timeout_s!r}")
     t = float(timeout_s)
     if not 0 < t <= MAX_TIMEOUT_S:  # NaN fails too
@@ -133,12 +150,14 @@ def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: dict)
     (126, 127) is a misconfigured command line (InputError, exit 2), not an
     algorithm failing every scenario."""
     try:
-        out = run_checked(cmd, "command", timeout_s, env={"ECOMPASS_FRAME": frame},
-                          stdin=text.encode())
+        out = run_checked(
+            cmd, "command", timeout_s, env={"ECOMPASS_FRAME": frame}, stdin=text.encode()
+        )
     except CommandFailed as exc:
         if exc.status in CANNOT_RUN and not state.get("ran"):
-            raise InputError(f"{state['option']}: {exc} (the command could not run at its "
-                             "first scenario)") from None
+            raise InputError(
+                f"{state['option']}: {exc} (the command could not run at its first scenario)"
+            ) from None
         raise
     state["ran"] = True
     try:
@@ -151,6 +170,7 @@ def _xyz_csv(blocks) -> str:
     """CSV text of (sensor, unit, (n, 3) array, format) blocks as the
     project's columns sensor_x_unit, sensor_y_unit, sensor_z_unit."""
     import io
+
     names, cols, fmts = [], [], []
     for sensor, unit, data, fmt in blocks:
         names += [f"{sensor}_{a}_{unit}" for a in "xyz"]
@@ -170,6 +190,7 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
 
     def run(frame, accel_g, mag_ut, counts=None):
         import io
+
         blocks = [("accel", "g", accel_g, FLOAT32_FMT), ("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
             blocks += [("accel", "counts", counts[0], "%d"), ("mag", "counts", counts[1], "%d")]
@@ -179,23 +200,32 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
         except InputError as exc:
             raise AlgorithmError(f"malformed output: {exc}") from None
         if len(got["heading_deg"]) != len(accel_g):
-            raise AlgorithmError(f"malformed output: {len(got['heading_deg'])} rows for "
-                                 f"{len(accel_g)} inputs")
+            raise AlgorithmError(
+                f"malformed output: {len(got['heading_deg'])} rows for {len(accel_g)} inputs"
+            )
         header = read_header("<output>", out)
         status = None
         if "status" in header:
             # the rows the numbers were read from: np.loadtxt's rules for both
             # (blank and '#' comment lines skipped, a '#' ends a row)
             import warnings
+
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")  # "input contained no data", "line N"
-                    words = np.loadtxt(io.StringIO(out), dtype=str, delimiter=",", skiprows=1,
-                                       usecols=[header.index("status")], ndmin=1)
+                    words = np.loadtxt(
+                        io.StringIO(out),
+                        dtype=str,
+                        delimiter=",",
+                        skiprows=1,
+                        usecols=[header.index("status")],
+                        ndmin=1,
+                    )
             except ValueError as exc:
                 raise AlgorithmError(f"malformed output: status: {exc}") from None
             status = np.array([0 if w.strip() in ("ok", "") else 1 for w in words], np.int64)
         return dict(got, status=status)
+
     run.__name__ = f"command: {cmd}"
     return run
 
@@ -222,17 +252,22 @@ def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
             raise AlgorithmError("malformed output: JSON nested too deeply") from None
         accepted, field_ut = data.get("accepted"), data.get("field_ut")
         if not (accepted is None or isinstance(accepted, bool)):
-            raise AlgorithmError(f"malformed output: accepted must be true or false, got {accepted!r}")
-        if not (field_ut is None or (isinstance(field_ut, (int, float))
-                                     and not isinstance(field_ut, bool))):
+            raise AlgorithmError(
+                f"malformed output: accepted must be true or false, got {accepted!r}"
+            )
+        if not (
+            field_ut is None
+            or (isinstance(field_ut, (int, float)) and not isinstance(field_ut, bool))
+        ):
             raise AlgorithmError(f"malformed output: field_ut must be a number, got {field_ut!r}")
-        return {"hard_iron_ut": v, "inv_soft_iron": w, "accepted": accepted,
-                "field_ut": field_ut}
+        return {"hard_iron_ut": v, "inv_soft_iron": w, "accepted": accepted, "field_ut": field_ut}
+
     run.__name__ = f"command: {cmd}"
     return run
 
 
 # ---- scenario data ------------------------------------------------------------------
+
 
 def _band_angles(s: Scenario, rng: np.random.Generator):
     n = s.n
@@ -260,14 +295,28 @@ def _band_angles(s: Scenario, rng: np.random.Generator):
 def _simulate(s: Scenario, **angles):
     """The scenario's readings: its motion (with its disturbances), the given
     angles, or its orientations; with its presets' sensor models."""
-    kw = dict(field_ut=s.field_ut, inclination_deg=s.inclination_deg, hard_iron_ut=s.hard_iron_ut,
-              soft_iron=None if s.soft_iron is None else np.array(s.soft_iron),
-              counts_per_g=s.counts_per_g, counts_per_ut=s.counts_per_ut,
-              accel_noise_g=s.accel_noise_g, mag_noise_ut=s.mag_noise_ut, **s.sensor_models())
+    kw = dict(
+        field_ut=s.field_ut,
+        inclination_deg=s.inclination_deg,
+        hard_iron_ut=s.hard_iron_ut,
+        soft_iron=None if s.soft_iron is None else np.array(s.soft_iron),
+        counts_per_g=s.counts_per_g,
+        counts_per_ut=s.counts_per_ut,
+        accel_noise_g=s.accel_noise_g,
+        mag_noise_ut=s.mag_noise_ut,
+        **s.sensor_models(),
+    )
     if s.motion is not None:
         from ecompass import motion
-        tr = motion.trajectory(s.motion, duration_s=s.duration_s, odr_hz=s.odr_hz, seed=s.seed,
-                               frame=s.frame, hold_s=s.hold_s)
+
+        tr = motion.trajectory(
+            s.motion,
+            duration_s=s.duration_s,
+            odr_hz=s.odr_hz,
+            seed=s.seed,
+            frame=s.frame,
+            hold_s=s.hold_s,
+        )
         return motion.simulate(tr, s.disturbances, seed=s.seed, **kw)
     if angles:
         return simulate(s.frame, seed=s.seed, **angles, **kw)
@@ -300,8 +349,10 @@ def _binned_rms(values, err, edges):
 
 # ---- scoring ------------------------------------------------------------------------
 
-def ecompass_inputs(s: Scenario, n: Optional[int] = None
-                    ) -> Tuple[Simulation, NDArray[np.float32], NDArray[np.float32]]:
+
+def ecompass_inputs(
+    s: Scenario, n: Optional[int] = None
+) -> Tuple[Simulation, NDArray[np.float32], NDArray[np.float32]]:
     """An eCompass scenario's simulation and what the algorithm sees: the
     accelerometer (g) and the magnetometer with the true calibration removed
     (uT), float32; with n, only the first n samples (the simulation itself is
@@ -327,25 +378,44 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     sim, accel, mag = ecompass_inputs(s)
     n_bad = s.degenerate
     if n_bad:  # free fall, no field, NaN, in turn
-        bad_a = np.tile(np.array([[0, 0, 0], [0, 0, 1], [np.nan, 0, 1]], np.float32), (n_bad, 1))[:n_bad]
-        bad_m = np.tile(np.array([[30, 0, 40], [0, 0, 0], [30, 0, 40]], np.float32), (n_bad, 1))[:n_bad]
+        bad_a = np.tile(np.array([[0, 0, 0], [0, 0, 1], [np.nan, 0, 1]], np.float32), (n_bad, 1))[
+            :n_bad
+        ]
+        bad_m = np.tile(np.array([[30, 0, 40], [0, 0, 0], [30, 0, 40]], np.float32), (n_bad, 1))[
+            :n_bad
+        ]
         accel, mag = np.vstack([accel, bad_a]), np.vstack([mag, bad_m])
     counts = (to_counts(accel, s.counts_per_g), to_counts(mag, s.counts_per_ut))
     try:
-        out = algo(s.frame, accel, mag, counts=counts) if _takes_counts(algo) else algo(s.frame, accel, mag)
+        out = (
+            algo(s.frame, accel, mag, counts=counts)
+            if _takes_counts(algo)
+            else algo(s.frame, accel, mag)
+        )
     except AlgorithmError as exc:
         return ScenarioResult(s.name, s.kind, s.frame, False, [str(exc)], {})
     heading = np.asarray(_get(out, "heading_deg"), np.float64).reshape(-1)
     if heading.shape[0] != accel.shape[0]:
-        return ScenarioResult(s.name, s.kind, s.frame, False,
-                              [f"malformed output: {heading.shape[0]} headings for {accel.shape[0]} inputs"], {})
+        return ScenarioResult(
+            s.name,
+            s.kind,
+            s.frame,
+            False,
+            [f"malformed output: {heading.shape[0]} headings for {accel.shape[0]} inputs"],
+            {},
+        )
     flagged = ~np.isfinite(heading)
     for name in ("status", "roll_deg", "pitch_deg", "inclination_deg"):
         val = _get(out, name)
         if val is not None and np.size(val) != accel.shape[0]:
-            return ScenarioResult(s.name, s.kind, s.frame, False,
-                                  [f"malformed output: {np.size(val)} {name} for "
-                                   f"{accel.shape[0]} inputs"], {})
+            return ScenarioResult(
+                s.name,
+                s.kind,
+                s.frame,
+                False,
+                [f"malformed output: {np.size(val)} {name} for {accel.shape[0]} inputs"],
+                {},
+            )
     status = _get(out, "status")
     if status is not None:
         flagged |= np.asarray(status).reshape(-1) != 0
@@ -357,10 +427,12 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     ok = ~reg & ~dist
     err_h = _wrap(heading[:n] - sim.heading_deg)[ok]
     m: Dict[str, object] = {
-        "n": n, "heading_rms_deg": _rms(err_h),
+        "n": n,
+        "heading_rms_deg": _rms(err_h),
         "heading_p99_deg": float(np.percentile(err_h, 99)) if err_h.size else float("nan"),
         "heading_max_deg": float(err_h.max()) if err_h.size else float("nan"),
-        "false_flags": int((reg & ~dist).sum()), "degenerate": int(n_bad),
+        "false_flags": int((reg & ~dist).sum()),
+        "degenerate": int(n_bad),
         "degenerate_flagged": int(inj.sum()),
     }
     if sim.disturbed is not None:
@@ -377,12 +449,17 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     incl = _get(out, "inclination_deg")
     if incl is not None:
         m["inclination_rms_deg"] = _rms((np.asarray(incl, np.float64)[:n] - s.inclination_deg)[ok])
-    tilt = np.degrees(np.arccos(np.clip(G_SIGN[s.frame] * sim.accel_g[:, 2].astype(np.float64), -1, 1)))
-    m["heading_rms_by_tilt_deg"] = {"edges": list(TILT_BINS_DEG),
-                                    "rms": _binned_rms(tilt[ok], err_h, TILT_BINS_DEG)}
-    m["heading_rms_by_heading_deg"] = {"edges": list(HEADING_BINS_DEG),
-                                       "rms": _binned_rms(sim.heading_deg[ok].astype(float), err_h,
-                                                          HEADING_BINS_DEG)}
+    tilt = np.degrees(
+        np.arccos(np.clip(G_SIGN[s.frame] * sim.accel_g[:, 2].astype(np.float64), -1, 1))
+    )
+    m["heading_rms_by_tilt_deg"] = {
+        "edges": list(TILT_BINS_DEG),
+        "rms": _binned_rms(tilt[ok], err_h, TILT_BINS_DEG),
+    }
+    m["heading_rms_by_heading_deg"] = {
+        "edges": list(HEADING_BINS_DEG),
+        "rms": _binned_rms(sim.heading_deg[ok].astype(float), err_h, HEADING_BINS_DEG),
+    }
     expected = _expected_from_noise(s, sim, ok)
     if expected is not None:
         m["expected_heading_rms_deg"] = expected
@@ -397,10 +474,15 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     _bound(fails, m, "inclination_rms_deg", th.max_inclination_rms_deg)
     _bound(fails, m, "false_flags", th.max_false_flags)
     if n_bad and 100.0 * m["degenerate_flagged"] / n_bad < th.min_degenerate_flagged_pct:
-        fails.append(f"degenerate_flagged = {m['degenerate_flagged']} of {n_bad} "
-                     f"(min {th.min_degenerate_flagged_pct:g} %)")
-    plot = {"true_heading_deg": sim.heading_deg[ok], "tilt_deg": tilt[ok], "heading_error_deg":
-            ((heading[:n] - sim.heading_deg + 180.0) % 360.0 - 180.0)[ok]}
+        fails.append(
+            f"degenerate_flagged = {m['degenerate_flagged']} of {n_bad} "
+            f"(min {th.min_degenerate_flagged_pct:g} %)"
+        )
+    plot = {
+        "true_heading_deg": sim.heading_deg[ok],
+        "tilt_deg": tilt[ok],
+        "heading_error_deg": ((heading[:n] - sim.heading_deg + 180.0) % 360.0 - 180.0)[ok],
+    }
     return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
 
 
@@ -412,9 +494,16 @@ def _expected_from_noise(s: Scenario, sim, ok):
     sigma_a, sigma_m = white_noise(s)
     if not (sigma_a > 0 or sigma_m > 0) or not ok.any():
         return None
-    per = expected_per_sample_deg(s.frame, sim.accel_g[ok], sim.heading_deg[ok], sigma_a, sigma_m,
-                                  field_ut=s.field_ut, inclination_deg=s.inclination_deg)
-    return float(np.sqrt(np.mean(per ** 2)))
+    per = expected_per_sample_deg(
+        s.frame,
+        sim.accel_g[ok],
+        sim.heading_deg[ok],
+        sigma_a,
+        sigma_m,
+        field_ut=s.field_ut,
+        inclination_deg=s.inclination_deg,
+    )
+    return float(np.sqrt(np.mean(per**2)))
 
 
 def white_noise(s: Scenario) -> Tuple[float, float]:
@@ -422,11 +511,13 @@ def white_noise(s: Scenario) -> Tuple[float, float]:
     the scenario's own sigmas, its presets' densities at odr_hz and their
     quantisation (LSB^2 / 12), independent, so their variances add."""
     out = []
-    for own, model in ((s.accel_noise_g, s.sensor_models().get("accel_sensor")),
-                       (s.mag_noise_ut, s.sensor_models().get("mag_sensor"))):
-        var = own ** 2
+    for own, model in (
+        (s.accel_noise_g, s.sensor_models().get("accel_sensor")),
+        (s.mag_noise_ut, s.sensor_models().get("mag_sensor")),
+    ):
+        var = own**2
         if model is not None:
-            var += model.rms() ** 2 + model.lsb ** 2 / 12.0
+            var += model.rms() ** 2 + model.lsb**2 / 12.0
         out.append(float(np.sqrt(var)))
     return out[0], out[1]
 
@@ -449,6 +540,7 @@ def _get(out, name):
 
 def _takes(fn, name: str) -> bool:
     import inspect
+
     try:
         return name in inspect.signature(fn).parameters
     except (TypeError, ValueError):
@@ -463,8 +555,14 @@ def _coverage_angles(s: Scenario, rng: np.random.Generator):
     n = s.n
     if s.coverage == "flat":
         return np.zeros(n), np.zeros(n), rng.uniform(0, 360, n)
-    pool = simulate(s.frame, n=max(40 * n, 4000), seed=s.seed + 1000, orientations="uniform",
-                    field_ut=1.0, inclination_deg=s.inclination_deg)
+    pool = simulate(
+        s.frame,
+        n=max(40 * n, 4000),
+        seed=s.seed + 1000,
+        orientations="uniform",
+        field_ut=1.0,
+        inclination_deg=s.inclination_deg,
+    )
     if s.coverage == "full":
         idx = np.arange(n)
     else:  # field directions within a cap of this half-angle about the device z axis
@@ -479,8 +577,16 @@ def heading_rms_with(s: Scenario, v_est: ArrayLike, winv_est: ArrayLike, n: int 
     orientations of the scenario's board, noise-free, exact tilt; samples
     the eCompass cannot solve count as 180 deg; 1 deg from gimbal lock excluded."""
     v, w = _truth_calibration(s)
-    sim = simulate(s.frame, n=n, seed=s.seed + 7, orientations="uniform", field_ut=s.field_ut,
-                   inclination_deg=s.inclination_deg, hard_iron_ut=v, soft_iron=w)
+    sim = simulate(
+        s.frame,
+        n=n,
+        seed=s.seed + 7,
+        orientations="uniform",
+        field_ut=s.field_ut,
+        inclination_deg=s.inclination_deg,
+        hard_iron_ut=v,
+        soft_iron=w,
+    )
     v_est = np.asarray(v_est, float).reshape(3)
     winv_est = np.asarray(winv_est, float).reshape(3, 3)
     if not (np.all(np.isfinite(v_est)) and np.all(np.isfinite(winv_est))):
@@ -526,11 +632,20 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
     p_mat = wi_est @ w_true
     with np.errstate(all="ignore"):
         det = np.linalg.det(p_mat) if np.all(np.isfinite(p_mat)) else float("nan")
-    soft_err = float(np.linalg.norm(p_mat / np.cbrt(det) - np.eye(3))) if np.isfinite(det) and det > 0 else float("inf")
+    soft_err = (
+        float(np.linalg.norm(p_mat / np.cbrt(det) - np.eye(3)))
+        if np.isfinite(det) and det > 0
+        else float("inf")
+    )
     m: Dict[str, object] = {
-        "n": len(sim), "coverage": s.coverage, "expect": s.expect, "accepted": accepted,
+        "n": len(sim),
+        "coverage": s.coverage,
+        "expect": s.expect,
+        "accepted": accepted,
         **({"motion": s.motion} if s.motion else {}),
-        "hard_iron_error_ut": float(np.linalg.norm(v_est - v_true)) if np.all(np.isfinite(v_est)) else float("inf"),
+        "hard_iron_error_ut": float(np.linalg.norm(v_est - v_true))
+        if np.all(np.isfinite(v_est))
+        else float("inf"),
         "soft_iron_error": soft_err,
         "heading_rms_deg": heading_rms_with(s, v_est, wi_est),
     }
@@ -545,15 +660,23 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
     # the truth-free figure beside the truth: the static dip spread, raw and
     # calibrated, against the heading RMS uncalibrated and calibrated
     from ecompass.magcal import dip_figures
+
     acc, mag, window = sim.accel_g, sim.mag_ut, None
     if sim.t_s is not None:  # a trajectory moves all the time, with no linear acceleration
         keep = np.ones(len(sim), bool) if sim.disturbed is None else sim.disturbed == 0
         acc, mag, window = acc[keep], mag[keep], 0  # but the flagged: the magnitude test
     try:
         raw = dip_figures(acc, mag, static_window=window)
-        cald = (dip_figures(acc, mag, static_window=window,
-                            calibration={"hard_iron_ut": v_est, "inv_soft_iron": wi_est})
-                if np.all(np.isfinite(v_est)) and np.all(np.isfinite(wi_est)) else None)
+        cald = (
+            dip_figures(
+                acc,
+                mag,
+                static_window=window,
+                calibration={"hard_iron_ut": v_est, "inv_soft_iron": wi_est},
+            )
+            if np.all(np.isfinite(v_est)) and np.all(np.isfinite(wi_est))
+            else None
+        )
     except InputError:
         raw = cald = None
     if raw is not None and cald is not None:
@@ -565,12 +688,15 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
         # of heading) would mean the truth-free figure misleads.
         d_dip = cald["dip_std_deg"] - raw["dip_std_deg"]
         d_hdg = m["heading_rms_deg"] - uncal
-        m["dip_agrees_with_truth"] = not ((d_dip < -0.05 and d_hdg > 0.2) or
-                                          (d_dip > 0.05 and d_hdg < -0.2))
+        m["dip_agrees_with_truth"] = not (
+            (d_dip < -0.05 and d_hdg > 0.2) or (d_dip > 0.05 and d_hdg < -0.2)
+        )
     fails = []
     if m["false_accept"]:
-        fails.append(f"false accept: accepted with heading_rms_deg = {m['heading_rms_deg']:.3g} "
-                     f"(> {th.false_accept_heading_deg:g})")
+        fails.append(
+            f"false accept: accepted with heading_rms_deg = {m['heading_rms_deg']:.3g} "
+            f"(> {th.false_accept_heading_deg:g})"
+        )
     if s.expect == "reject" and accepted:
         fails.append("accepted a calibration this coverage cannot support")
     if s.expect == "accept":
@@ -582,39 +708,58 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
             _bound(fails, m, "hard_iron_error_ut", th.max_hard_iron_error_ut)
             _bound(fails, m, "soft_iron_error", th.max_soft_iron_error)
     bc = (sim.mag_ut.astype(np.float64) - v_est) @ wi_est.T
-    plot = {"raw_ut": sim.mag_ut.astype(np.float64), "calibrated_ut": bc,
-            "hard_iron_ut": v_est, "inv_soft_iron": wi_est,
-            "field_ut": np.array([float(b_est) if b_est is not None else np.median(np.linalg.norm(bc, axis=1))])}
+    plot = {
+        "raw_ut": sim.mag_ut.astype(np.float64),
+        "calibrated_ut": bc,
+        "hard_iron_ut": v_est,
+        "inv_soft_iron": wi_est,
+        "field_ut": np.array(
+            [float(b_est) if b_est is not None else np.median(np.linalg.norm(bc, axis=1))]
+        ),
+    }
     return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
 
 
 def _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds) -> None:
     """validate()'s arguments of the wrong kind, each refused by name."""
-    for name, fn in (("ecompass", ecompass), ("calibration", calibration),
-                     ("progress", progress)):
+    for name, fn in (("ecompass", ecompass), ("calibration", calibration), ("progress", progress)):
         if fn is not None and not callable(fn):
             raise InputError(f"{name}: expected a callable, got {type(fn).__name__}")
     if thresholds is not None and not isinstance(thresholds, Thresholds):
         raise InputError(f"thresholds: expected a Thresholds, got {type(thresholds).__name__}")
     from ecompass.frames import FRAME_CODES
+
     if frame is not None and (not isinstance(frame, str) or frame not in FRAME_CODES):
         raise InputError(f"frame: expected one of {', '.join(FRAME_CODES)}, got {frame!r:.40}")
-    if isinstance(kinds, str) or not isinstance(kinds, (list, tuple)) or \
-            not all(k in ("ecompass", "calibration") for k in kinds):
-        raise InputError(f"kinds: expected a list of 'ecompass' and 'calibration', "
-                         f"got {kinds!r:.40}")
-    if suite is not None and (isinstance(suite, (str, bytes)) or not isinstance(suite, Sequence)
-                              or not all(isinstance(s, Scenario) for s in suite)):
+    if (
+        isinstance(kinds, str)
+        or not isinstance(kinds, (list, tuple))
+        or not all(k in ("ecompass", "calibration") for k in kinds)
+    ):
+        raise InputError(
+            f"kinds: expected a list of 'ecompass' and 'calibration', got {kinds!r:.40}"
+        )
+    if suite is not None and (
+        isinstance(suite, (str, bytes))
+        or not isinstance(suite, Sequence)
+        or not all(isinstance(s, Scenario) for s in suite)
+    ):
         raise InputError("suite: expected a list of Scenario (load_suite reads a file)")
 
 
-def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Callable] = None,
-             suite: Optional[Sequence[Scenario]] = None, frame: Optional[str] = None,
-             thresholds: Optional[Thresholds] = None,
-             progress: Optional[Callable[[int, int], None]] = None,
-             kinds: Sequence[str] = ("ecompass", "calibration"),
-             select: Sequence[str] = (), tags: Sequence[str] = (),
-             suite_name: Optional[str] = None) -> ValidationReport:
+def validate(
+    *,
+    ecompass: Optional[Callable] = None,
+    calibration: Optional[Callable] = None,
+    suite: Optional[Sequence[Scenario]] = None,
+    frame: Optional[str] = None,
+    thresholds: Optional[Thresholds] = None,
+    progress: Optional[Callable[[int, int], None]] = None,
+    kinds: Sequence[str] = ("ecompass", "calibration"),
+    select: Sequence[str] = (),
+    tags: Sequence[str] = (),
+    suite_name: Optional[str] = None,
+) -> ValidationReport:
     """Run a suite (the default suite unless given) and score it.
 
     ``ecompass(frame, accel_g, mag_ut) -> object or dict`` with
@@ -637,12 +782,18 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     # not dropped into "no scenarios to run"
     scen = [s.check() for s in (suite if suite is not None else default_suite())]
     from ecompass.scenarios import select as select_scenarios, suite_sha256
+
     sha = suite_sha256(scen)
-    chosen = [s for s in select_scenarios(scen, select, tags)
-              if (frame is None or s.frame == frame) and s.kind in kinds]
+    chosen = [
+        s
+        for s in select_scenarios(scen, select, tags)
+        if (frame is None or s.frame == frame) and s.kind in kinds
+    ]
     if not chosen:
         given = [f"frame {frame!r}"] if frame else []
-        given += [f"kinds {', '.join(kinds)}"] if tuple(kinds) != ("ecompass", "calibration") else []
+        given += (
+            [f"kinds {', '.join(kinds)}"] if tuple(kinds) != ("ecompass", "calibration") else []
+        )
         given += [f"--select {' '.join(select)}"] if select else []
         given += [f"--tag {' '.join(tags)}"] if tags else []
         raise InputError("no scenarios to run" + (f" for {' and '.join(given)}" if given else ""))
@@ -653,21 +804,33 @@ def validate(*, ecompass: Optional[Callable] = None, calibration: Optional[Calla
     for i, s in enumerate(scen):
         t0_s = time.perf_counter()
         th_s = replace(th, **dict(s.thresholds))  # the scenario's own bounds win
-        r = (_score_ecompass(s, ec, th_s) if s.kind == "ecompass"
-             else _score_calibration(s, cal, th_s))
+        r = (
+            _score_ecompass(s, ec, th_s)
+            if s.kind == "ecompass"
+            else _score_calibration(s, cal, th_s)
+        )
         r.thresholds = dict(s.thresholds)
         r.time_s = time.perf_counter() - t0_s
         results.append(r)
         if progress:
             progress(i + 1, len(scen))
-    names = {"ecompass": getattr(ec, "__name__", str(ec)),
-             "calibration": getattr(cal, "__name__", str(cal))}
+    names = {
+        "ecompass": getattr(ec, "__name__", str(ec)),
+        "calibration": getattr(cal, "__name__", str(cal)),
+    }
     import ecompass
+
     selection = {k: list(v) for k, v in (("select", select), ("tags", tags)) if v}
     if frame is not None:
         selection["frame"] = frame
     if tuple(kinds) != ("ecompass", "calibration"):
         selection["kinds"] = list(kinds)
-    return ValidationReport(results, th, names, suite_name=suite_name or
-                            ("default" if suite is None else "suite"), suite_sha256=sha,
-                            ecompass_version=ecompass.__version__, selection=selection)
+    return ValidationReport(
+        results,
+        th,
+        names,
+        suite_name=suite_name or ("default" if suite is None else "suite"),
+        suite_sha256=sha,
+        ecompass_version=ecompass.__version__,
+        selection=selection,
+    )

@@ -1,4 +1,5 @@
 """A scenario as a C header of const test vectors for firmware unit tests."""
+
 from __future__ import annotations
 
 import re
@@ -27,8 +28,10 @@ def c_comment_text(text: str) -> str:
     """``text`` safe inside a C block comment: printable ASCII kept, any
     other character as \\uXXXX, and '*/' and '/*' broken by a backslash, so
     the comment can neither end early nor nest (-Wcomment)."""
-    out = "".join(c if " " <= c <= "~" else
-                  f"\\u{ord(c):04x}" if ord(c) < 0x10000 else f"\\U{ord(c):08x}" for c in text)
+    out = "".join(
+        c if " " <= c <= "~" else f"\\u{ord(c):04x}" if ord(c) < 0x10000 else f"\\U{ord(c):08x}"
+        for c in text
+    )
     return out.replace("*/", "*\\/").replace("/*", "/\\*")
 
 
@@ -53,8 +56,11 @@ def export_header(s: Scenario, n: int) -> str:
     att = attitude(s.frame, accel, mag)
     ident = c_identifier(s.name)
     frame = {"ned": "EC_FRAME_NED", "android": "EC_FRAME_ANDROID", "win8": "EC_FRAME_WIN8"}[s.frame]
-    where = (f"orientations {s.orientations}" if s.motion is None else
-             f"motion {s.motion} at {s.odr_hz:g} Hz")
+    where = (
+        f"orientations {s.orientations}"
+        if s.motion is None
+        else f"motion {s.motion} at {s.odr_hz:g} Hz"
+    )
     parts = [p for p in (s.preset, s.accel_preset, s.mag_preset) if p]
     if parts:  # the datasheet noise, LSB and range act on top of the sigmas below
         where += f", preset {'+'.join(parts)}"

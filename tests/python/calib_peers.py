@@ -16,6 +16,7 @@ symmetric with det W^-1 = 1, and the field strength B in uT, so that
 ``|W^-1 (Bp - V)| ~ B``. A fit that cannot produce such a triple raises
 ``ValueError`` (the benchmark counts that as a failure).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -38,6 +39,7 @@ TILT_MAX_DEG = {"handheld": 75.0, "vehicle": 15.0}
 # --------------------------------------------------------------------------
 # Small linear-algebra helpers
 # --------------------------------------------------------------------------
+
 
 def _sym_from6(p: np.ndarray) -> np.ndarray:
     """Symmetric 3x3 from (m11, m22, m33, m12, m13, m23)."""
@@ -87,6 +89,7 @@ def _as_samples(mag_ut, minimum: int) -> np.ndarray:
 # Peer 0: the 4-element linear sphere fit (start value only)
 # --------------------------------------------------------------------------
 
+
 def sphere_fit(mag_ut) -> Fit:
     """Linear least-squares sphere: |Bp - V|^2 = B^2 is linear in
     (V, B^2 - |V|^2): Bp.Bp = 2 Bp.V + (B^2 - V.V) (NXP AN4246;
@@ -104,6 +107,7 @@ def sphere_fit(mag_ut) -> Fit:
 # --------------------------------------------------------------------------
 # Peer 1: the textbook algebraic ellipsoid fit ("right-hand side = 1")
 # --------------------------------------------------------------------------
+
 
 def textbook_ellipsoid_fit(mag_ut) -> Fit:
     """Unconstrained algebraic ellipsoid fit with the constant normalised to 1.
@@ -137,8 +141,9 @@ def textbook_ellipsoid_fit(mag_ut) -> Fit:
     """
     b = _as_samples(mag_ut, 9)
     x, y, z = b.T
-    design = np.column_stack([x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z,
-                              2 * x, 2 * y, 2 * z])
+    design = np.column_stack(
+        [x * x, y * y, z * z, 2 * x * y, 2 * x * z, 2 * y * z, 2 * x, 2 * y, 2 * z]
+    )
     p, *_ = np.linalg.lstsq(design, np.ones(len(b)), rcond=None)
     if not np.all(np.isfinite(p)):
         raise ValueError("textbook fit: non-finite coefficients")
@@ -161,6 +166,7 @@ def textbook_ellipsoid_fit(mag_ut) -> Fit:
 # --------------------------------------------------------------------------
 # Peer 2: geometric (orthogonal-in-the-calibrated-space) least squares
 # --------------------------------------------------------------------------
+
 
 def _geo_residuals(p: np.ndarray, b: np.ndarray) -> np.ndarray:
     ell = _sym_from6(p[:6])
@@ -224,15 +230,17 @@ def scipy_geometric_fit(mag_ut, x0=None, method: str = "lm") -> Fit:
         p0 = np.concatenate([_sym6(winv0 / b0), v0])
     elif isinstance(x0, (tuple, list)) and len(x0) == 3:
         v0, winv0, b0 = x0
-        p0 = np.concatenate([_sym6(np.asarray(winv0, np.float64) / float(b0)),
-                             np.asarray(v0, np.float64)])
+        p0 = np.concatenate(
+            [_sym6(np.asarray(winv0, np.float64) / float(b0)), np.asarray(v0, np.float64)]
+        )
     else:
         p0 = np.asarray(x0, dtype=np.float64).reshape(9)
     if not np.all(np.isfinite(p0)):
         raise ValueError("geometric fit: non-finite start")
     meth = method if len(b) >= 9 else "trf"
-    res = least_squares(_geo_residuals, p0, jac=_geo_jacobian, args=(b,), method=meth,
-                        x_scale="jac")
+    res = least_squares(
+        _geo_residuals, p0, jac=_geo_jacobian, args=(b,), method=meth, x_scale="jac"
+    )
     p = res.x
     if not np.all(np.isfinite(p)):
         raise ValueError("geometric fit: non-finite solution")
@@ -248,6 +256,7 @@ def scipy_geometric_fit(mag_ut, x0=None, method: str = "lm") -> Fit:
 # Peer 2b: the companion software's 10-element eigen fit, any normalisation
 # --------------------------------------------------------------------------
 
+
 def eigen_fit10(mag_ut, centre, scale: float, cross_factor: float = 1.0) -> Fit:
     """The 10-element algebraic fit of docs/references.md section 2 for a
     given normalisation: the monomials x^2 y^2 z^2 xy xz yz (times
@@ -260,8 +269,20 @@ def eigen_fit10(mag_ut, centre, scale: float, cross_factor: float = 1.0) -> Fit:
     centre = np.asarray(centre, np.float64)
     p = (b - centre) / scale
     x, y, z = p.T
-    d = np.column_stack([x * x, y * y, z * z, cross_factor * x * y, cross_factor * x * z,
-                         cross_factor * y * z, x, y, z, np.ones(len(p))])
+    d = np.column_stack(
+        [
+            x * x,
+            y * y,
+            z * z,
+            cross_factor * x * y,
+            cross_factor * x * z,
+            cross_factor * y * z,
+            x,
+            y,
+            z,
+            np.ones(len(p)),
+        ]
+    )
     q = np.linalg.svd(d, full_matrices=False)[2][-1]
     a = _sym_from6(np.concatenate([q[:3], cross_factor * q[3:6] / 2]))
     g, h = q[6:9], q[9]
@@ -287,6 +308,7 @@ def companion_fit10(mag_ut) -> Fit:
 # --------------------------------------------------------------------------
 # Peer 3: the PyPI ``magcal`` 1.0.1 package
 # --------------------------------------------------------------------------
+
 
 def magcal_fit(mag_ut) -> Fit:
     """Adapter for PyPI ``magcal`` (1.0.1, ``magcal.core.MagnetometerCalibrator``).
@@ -331,12 +353,14 @@ def magcal_fit(mag_ut) -> Fit:
 # Scenarios on top of ecompass.simulate
 # --------------------------------------------------------------------------
 
+
 def _seed(rng: np.random.Generator) -> int:
-    return int(rng.integers(0, 2 ** 63))
+    return int(rng.integers(0, 2**63))
 
 
-def random_distortion(rng: np.random.Generator, v_max_ut: float, w_scale: float = 0.3,
-                      w_offdiag: float = 0.1) -> Tuple[np.ndarray, np.ndarray]:
+def random_distortion(
+    rng: np.random.Generator, v_max_ut: float, w_scale: float = 0.3, w_offdiag: float = 0.1
+) -> Tuple[np.ndarray, np.ndarray]:
     """A random hard iron V (uT) and symmetric soft iron W.
 
     V: direction uniform on the sphere (normalised Gaussian), |V| uniform in
@@ -367,15 +391,27 @@ def random_distortion(rng: np.random.Generator, v_max_ut: float, w_scale: float 
 def _unit_sim(frame: str, n: int, rng, inclination_deg: float):
     """Haar-uniform orientations with B = 1, V = 0, W = I: mag_ut is the
     noise-free body-frame field direction and accel_g the gravity reading."""
-    return ecompass.simulate(frame, n=n, seed=_seed(rng), orientations="uniform",
-                             field_ut=1.0, inclination_deg=inclination_deg)
+    return ecompass.simulate(
+        frame,
+        n=n,
+        seed=_seed(rng),
+        orientations="uniform",
+        field_ut=1.0,
+        inclination_deg=inclination_deg,
+    )
 
 
 def reference_axes(frame: str = "ned", inclination_deg: float = 50.0):
     """(field direction, gravity reading) in the device frame at
     roll = pitch = yaw = 0: the fixed axes of the caps and of the tilt."""
-    s = ecompass.simulate(frame, roll_deg=0.0, pitch_deg=0.0, yaw_deg=0.0, field_ut=1.0,
-                          inclination_deg=inclination_deg)
+    s = ecompass.simulate(
+        frame,
+        roll_deg=0.0,
+        pitch_deg=0.0,
+        yaw_deg=0.0,
+        field_ut=1.0,
+        inclination_deg=inclination_deg,
+    )
     f = s.mag_ut[0].astype(np.float64)
     g = s.accel_g[0].astype(np.float64)
     return f / np.linalg.norm(f), g / np.linalg.norm(g)
@@ -392,8 +428,14 @@ def field_angle_deg(frame, roll, pitch, yaw, inclination_deg: float = 50.0, axis
     orientation and the cap axis (default: the field at the zero pose)."""
     if axis is None:
         axis = reference_axes(frame, inclination_deg)[0]
-    s = ecompass.simulate(frame, roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw, field_ut=1.0,
-                          inclination_deg=inclination_deg)
+    s = ecompass.simulate(
+        frame,
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        field_ut=1.0,
+        inclination_deg=inclination_deg,
+    )
     return _angle_deg(s.mag_ut, np.asarray(axis, np.float64))
 
 
@@ -418,8 +460,15 @@ def _rejection(frame, n, rng, inclination_deg, accept_fraction, predicate):
     return ang[:, 0].copy(), ang[:, 1].copy(), ang[:, 2].copy()
 
 
-def orientations(kind: str, n: int, rng: np.random.Generator, frame: str = "ned", *,
-                 inclination_deg: float = 50.0, axis: Optional[Sequence[float]] = None):
+def orientations(
+    kind: str,
+    n: int,
+    rng: np.random.Generator,
+    frame: str = "ned",
+    *,
+    inclination_deg: float = 50.0,
+    axis: Optional[Sequence[float]] = None,
+):
     """(roll, pitch, yaw) arrays (deg, float64 holding float32 values) of n
     orientations of the given kind, in ``frame``'s Euler convention.
 
@@ -444,18 +493,25 @@ def orientations(kind: str, n: int, rng: np.random.Generator, frame: str = "ned"
         raise ValueError("n must be >= 0")
     if kind == "full":
         s = _unit_sim(frame, n, rng, inclination_deg)
-        return (s.roll_deg.astype(np.float64), s.pitch_deg.astype(np.float64),
-                s.yaw_deg.astype(np.float64))
+        return (
+            s.roll_deg.astype(np.float64),
+            s.pitch_deg.astype(np.float64),
+            s.yaw_deg.astype(np.float64),
+        )
     if kind == "flat":
         yaw = rng.uniform(0.0, 360.0, n).astype(np.float32).astype(np.float64)
         return np.zeros(n), np.zeros(n), yaw
     if kind in CAP_HALF_ANGLE_DEG:
         half = CAP_HALF_ANGLE_DEG[kind]
-        ax = reference_axes(frame, inclination_deg)[0] if axis is None else \
-            np.asarray(axis, np.float64) / np.linalg.norm(axis)
+        ax = (
+            reference_axes(frame, inclination_deg)[0]
+            if axis is None
+            else np.asarray(axis, np.float64) / np.linalg.norm(axis)
+        )
         frac = (1.0 - np.cos(np.radians(half))) / 2.0
-        return _rejection(frame, n, rng, inclination_deg, frac,
-                          lambda s: _angle_deg(s.mag_ut, ax) <= half)
+        return _rejection(
+            frame, n, rng, inclination_deg, frac, lambda s: _angle_deg(s.mag_ut, ax) <= half
+        )
     if kind in TILT_MAX_DEG:
         tmax = TILT_MAX_DEG[kind]
         g0 = reference_axes(frame, inclination_deg)[1]
@@ -473,9 +529,9 @@ def orientations(kind: str, n: int, rng: np.random.Generator, frame: str = "ned"
 class Scenario:
     """One simulated calibration data set and its truth."""
 
-    mag_ut: np.ndarray        # (n, 3) float64 (float32 values from the simulator)
+    mag_ut: np.ndarray  # (n, 3) float64 (float32 values from the simulator)
     hard_iron_ut: np.ndarray  # V, (3,)
-    soft_iron: np.ndarray     # W, (3, 3) symmetric
+    soft_iron: np.ndarray  # W, (3, 3) symmetric
     field_ut: float
     inclination_deg: float
     frame: str
@@ -483,26 +539,53 @@ class Scenario:
     accel_g: Optional[np.ndarray] = None  # (n, 3) the accelerometer readings taken with them
 
 
-def scenario(kind: str, n: int, rng: np.random.Generator, *, v_max_ut: float,
-             noise_ut: float = 0.0, frame: str = "ned", field_ut: float = 50.0,
-             inclination_deg: float = 50.0, w_scale: float = 0.3,
-             w_offdiag: float = 0.1, accel_noise_g: float = 0.005) -> Scenario:
+def scenario(
+    kind: str,
+    n: int,
+    rng: np.random.Generator,
+    *,
+    v_max_ut: float,
+    noise_ut: float = 0.0,
+    frame: str = "ned",
+    field_ut: float = 50.0,
+    inclination_deg: float = 50.0,
+    w_scale: float = 0.3,
+    w_offdiag: float = 0.1,
+    accel_noise_g: float = 0.005,
+) -> Scenario:
     """Draw a distortion, n orientations of ``kind`` and simulate Bp = W R B_r + V
     plus white noise (sigma ``noise_ut`` per axis)."""
     v, w = random_distortion(rng, v_max_ut, w_scale, w_offdiag)
     roll, pitch, yaw = orientations(kind, n, rng, frame, inclination_deg=inclination_deg)
-    s = ecompass.simulate(frame, roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw, seed=_seed(rng),
-                          field_ut=field_ut, inclination_deg=inclination_deg,
-                          hard_iron_ut=v, soft_iron=w, mag_noise_ut=noise_ut,
-                          accel_noise_g=accel_noise_g)
-    return Scenario(mag_ut=s.mag_ut.astype(np.float64), hard_iron_ut=v, soft_iron=w,
-                    field_ut=field_ut, inclination_deg=inclination_deg, frame=frame, kind=kind,
-                    accel_g=s.accel_g.astype(np.float64))
+    s = ecompass.simulate(
+        frame,
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        seed=_seed(rng),
+        field_ut=field_ut,
+        inclination_deg=inclination_deg,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=noise_ut,
+        accel_noise_g=accel_noise_g,
+    )
+    return Scenario(
+        mag_ut=s.mag_ut.astype(np.float64),
+        hard_iron_ut=v,
+        soft_iron=w,
+        field_ut=field_ut,
+        inclination_deg=inclination_deg,
+        frame=frame,
+        kind=kind,
+        accel_g=s.accel_g.astype(np.float64),
+    )
 
 
 # --------------------------------------------------------------------------
 # Error measures
 # --------------------------------------------------------------------------
+
 
 def wrap_deg(d) -> np.ndarray:
     """|d| wrapped to [0, 180]."""
@@ -518,17 +601,33 @@ def _away_from_gimbal_lock(frame: str, roll, pitch, margin_deg: float = 1.0) -> 
     return np.abs(mid - 90.0) > margin_deg
 
 
-def heading_errors_deg(frame, v_true, w_true, v_est, winv_est, rng, n: int = 1000,
-                       field_ut: float = 50.0, inclination_deg: float = 50.0) -> np.ndarray:
+def heading_errors_deg(
+    frame,
+    v_true,
+    w_true,
+    v_est,
+    winv_est,
+    rng,
+    n: int = 1000,
+    field_ut: float = 50.0,
+    inclination_deg: float = 50.0,
+) -> np.ndarray:
     """Per-sample wrapped heading errors (deg) of an estimated calibration
     on n independent Haar orientations (noise-free, exact tilt), samples
     within 1 deg of gimbal lock removed. Samples the eCompass cannot solve
     with the estimated calibration (status != ok) count as 180 deg."""
     v_est = np.asarray(v_est, np.float64).reshape(3)
     winv_est = np.asarray(winv_est, np.float64).reshape(3, 3)
-    s = ecompass.simulate(frame, n=n, seed=_seed(rng), orientations="uniform",
-                          field_ut=field_ut, inclination_deg=inclination_deg,
-                          hard_iron_ut=v_true, soft_iron=w_true)
+    s = ecompass.simulate(
+        frame,
+        n=n,
+        seed=_seed(rng),
+        orientations="uniform",
+        field_ut=field_ut,
+        inclination_deg=inclination_deg,
+        hard_iron_ut=v_true,
+        soft_iron=w_true,
+    )
     keep = _away_from_gimbal_lock(frame, s.roll_deg, s.pitch_deg)
     if not (np.all(np.isfinite(v_est)) and np.all(np.isfinite(winv_est))):
         return np.full(int(keep.sum()), 180.0)
@@ -540,14 +639,24 @@ def heading_errors_deg(frame, v_true, w_true, v_est, winv_est, rng, n: int = 100
     return err[keep]
 
 
-def heading_rms_deg(frame, V_true, W_true, V_est, Winv_est, rng, n: int = 1000,
-                    field_ut: float = 50.0, inclination_deg: float = 50.0) -> float:
+def heading_rms_deg(
+    frame,
+    V_true,
+    W_true,
+    V_est,
+    Winv_est,
+    rng,
+    n: int = 1000,
+    field_ut: float = 50.0,
+    inclination_deg: float = 50.0,
+) -> float:
     """RMS heading error (deg) of the estimated calibration (V_est, Winv_est)
     when the TRUE distortion is (V_true, W_true): see
     :func:`heading_errors_deg`. Compared with the simulation's own
     ``heading_deg`` (its convention, e.g. 360 - psi in Windows 8)."""
-    e = heading_errors_deg(frame, V_true, W_true, V_est, Winv_est, rng, n, field_ut,
-                           inclination_deg)
+    e = heading_errors_deg(
+        frame, V_true, W_true, V_est, Winv_est, rng, n, field_ut, inclination_deg
+    )
     return float(np.sqrt(np.mean(e * e)))
 
 

@@ -2,6 +2,7 @@
 error, so no NumPy warning can reach a user unseen; and the contract every
 run keeps (docs/cli.md): no traceback, exit 0, 1 or 2, and a refusal is one
 ``ecompass: error:`` line."""
+
 import warnings
 
 from ecompass.cli import main

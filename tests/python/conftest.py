@@ -33,7 +33,8 @@ def pytest_configure(config):
         "markers",
         "needs_cc(*compilers): the test runs a C compiler (default cc); skipped, naming it, "
         "where one is not on PATH, as in make test's wheel venvs (scripts/wheels.py), so make "
-        "test runs these in .venv with -m needs_cc")
+        "test runs these in .venv with -m needs_cc",
+    )
 
 
 def pytest_collection_modifyitems(config, items):
@@ -43,8 +44,9 @@ def pytest_collection_modifyitems(config, items):
             continue
         missing = [cc for cc in (mark.args or ("cc",)) if shutil.which(cc) is None]
         if missing:
-            item.add_marker(pytest.mark.skip(
-                reason=f"needs the C compiler {', '.join(missing)}, not on PATH"))
+            item.add_marker(
+                pytest.mark.skip(reason=f"needs the C compiler {', '.join(missing)}, not on PATH")
+            )
 
 
 @pytest.fixture

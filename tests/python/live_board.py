@@ -14,6 +14,7 @@ ecompass.motioncal), then echoes Cal1:/Cal2: as MotionCal's sketches do.
         [--split] [--packet-out P] [--log-out J] [--corrupt K] [--bad-echo]
         [--linger S] [--script FILE]
 """
+
 import argparse
 import json
 import os
@@ -43,23 +44,35 @@ SIX_POSE_HOLD_S, SIX_POSE_HZ = 2.0, 50.0
 
 
 def board_samples(n, seed, motion="uniform", frame="ned", accel_hal=None, mag_hal=None):
-    noise = dict(hard_iron_ut=HARD_IRON, soft_iron=SOFT_IRON, mag_noise_ut=0.3,
-                 accel_noise_g=0.002)
+    noise = dict(hard_iron_ut=HARD_IRON, soft_iron=SOFT_IRON, mag_noise_ut=0.3, accel_noise_g=0.002)
     if motion == "uniform":
         return ecompass.simulate("ned", n=n, seed=seed, orientations="uniform", **noise)
     from ecompass import motion as trajectories
+
     if motion == "six-pose":  # the note's procedure on a board mounted with these mappings
-        tr = trajectories.trajectory("six-pose", frame=frame, hold_s=SIX_POSE_HOLD_S,
-                                     odr_hz=SIX_POSE_HZ, duration_s=n / SIX_POSE_HZ, seed=seed)
-        return trajectories.simulate(tr, seed=seed, accel_hal=accel_hal, mag_hal=mag_hal,
-                                     **noise)
-    tr = trajectories.trajectory("calibration-dance", duration_s=DANCE_S, odr_hz=DANCE_HZ,
-                                 seed=seed)
+        tr = trajectories.trajectory(
+            "six-pose",
+            frame=frame,
+            hold_s=SIX_POSE_HOLD_S,
+            odr_hz=SIX_POSE_HZ,
+            duration_s=n / SIX_POSE_HZ,
+            seed=seed,
+        )
+        return trajectories.simulate(tr, seed=seed, accel_hal=accel_hal, mag_hal=mag_hal, **noise)
+    tr = trajectories.trajectory(
+        "calibration-dance", duration_s=DANCE_S, odr_hz=DANCE_HZ, seed=seed
+    )
     there_and_back = [np.r_[x, x[::-1]][:n] for x in (tr.roll_deg, tr.pitch_deg, tr.yaw_deg)]
     if there_and_back[0].size < n:
         raise SystemExit(f"the dance has {there_and_back[0].size} samples, not {n}")
-    return ecompass.simulate("ned", roll_deg=there_and_back[0], pitch_deg=there_and_back[1],
-                             yaw_deg=there_and_back[2], seed=seed, **noise)
+    return ecompass.simulate(
+        "ned",
+        roll_deg=there_and_back[0],
+        pitch_deg=there_and_back[1],
+        yaw_deg=there_and_back[2],
+        seed=seed,
+        **noise,
+    )
 
 
 def crc16_modbus(data):
@@ -77,7 +90,7 @@ def crc16_modbus(data):
 def decode(packet):
     """(V, B, W^-1 as 3x3 lists, crc_ok) of a 68-byte packet."""
     assert len(packet) == 68 and packet[0] == 117 and packet[1] == 84
-    f = [struct.unpack("<f", packet[2 + 4 * i:6 + 4 * i])[0] for i in range(16)]
+    f = [struct.unpack("<f", packet[2 + 4 * i : 6 + 4 * i])[0] for i in range(16)]
     crc = packet[66] | (packet[67] << 8)
     v, b = f[6:9], f[9]
     d0, d1, d2, o01, o02, o12 = f[10:16]
@@ -102,17 +115,26 @@ def main():
     p.add_argument("--bad-echo", action="store_true")
     p.add_argument("--linger", type=float, default=0.0, help="s to stay after the last line")
     p.add_argument("--garbage", action="store_true", help="a wrong baud rate: random bytes")
-    p.add_argument("--wait-go", action="store_true",
-                   help="start when stdin says go (the host has opened the port)")
+    p.add_argument(
+        "--wait-go",
+        action="store_true",
+        help="start when stdin says go (the host has opened the port)",
+    )
     p.add_argument("--motion", choices=["uniform", "dance", "six-pose"], default="uniform")
     p.add_argument("--frame", default="ned", help="six-pose: the frame of the procedure")
     p.add_argument("--accel-hal", help="six-pose: the accelerometer's mounting (a mapping)")
     p.add_argument("--mag-hal", help="six-pose: the magnetometer's mounting")
-    p.add_argument("--split", action="store_true",
-                   help="each line in two writes 2 ms apart, as a UART delivers it")
-    p.add_argument("--log-out", help="JSON: the start and each line's send time "
-                                     "(time.monotonic, s; line i waits for t0 + i / rate) and "
-                                     "the lines sent when the packet arrived")
+    p.add_argument(
+        "--split",
+        action="store_true",
+        help="each line in two writes 2 ms apart, as a UART delivers it",
+    )
+    p.add_argument(
+        "--log-out",
+        help="JSON: the start and each line's send time "
+        "(time.monotonic, s; line i waits for t0 + i / rate) and "
+        "the lines sent when the packet arrived",
+    )
     p.add_argument("--script", help="send this file's lines (N: how many, 0 = all)")
     args = p.parse_args()
     if args.wait_go:
@@ -121,10 +143,11 @@ def main():
     if args.script:
         with open(args.script, newline="") as f:
             script = f.read().splitlines(keepends=True)
-        lines = script[:args.n] if args.n else script
+        lines = script[: args.n] if args.n else script
     else:
-        sim = board_samples(args.n, args.seed, args.motion, args.frame, args.accel_hal,
-                            args.mag_hal)
+        sim = board_samples(
+            args.n, args.seed, args.motion, args.frame, args.accel_hal, args.mag_hal
+        )
         lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut)]
     sent_s = []
     packet_after = None
@@ -142,7 +165,7 @@ def main():
                 return
         k = received.find(bytes((117, 84)))
         if k >= 0 and len(received) >= k + 68:
-            pkt, received = received[k:k + 68], received[k + 68:]
+            pkt, received = received[k : k + 68], received[k + 68 :]
             if packet_after is None:
                 packet_after = len(sent_s)
             if args.packet_out:
@@ -153,8 +176,10 @@ def main():
                 if args.bad_echo:
                     v = [v[0] + 1.0] + v[1:]
                 echo = "Cal1:0,0,0,0,0,0,%s,%s\r\nCal2:%s\r\n" % (
-                    ",".join("%.4f" % x for x in v), "%.4f" % b,
-                    ",".join("%.5f" % x for row in w for x in row))
+                    ",".join("%.4f" % x for x in v),
+                    "%.4f" % b,
+                    ",".join("%.5f" % x for row in w for x in row),
+                )
                 send(echo.encode())
 
     def wait_until(deadline):
@@ -179,7 +204,7 @@ def main():
             try:
                 if not w:
                     raise OSError("the host stopped reading")
-                data = data[os.write(fd, data):]
+                data = data[os.write(fd, data) :]
             except OSError:
                 finish()
                 os._exit(0)
@@ -193,9 +218,9 @@ def main():
             line = line[: len(line) // 2] + ("\r\n" if i % 2 else "\x07#!,@@\r\n")
         data = line.encode()
         if args.split:
-            send(data[:len(data) // 2])
+            send(data[: len(data) // 2])
             time.sleep(0.002)
-            data = data[len(data) // 2:]
+            data = data[len(data) // 2 :]
         send(data)
         sent_s.append(time.monotonic())
         wait_until(t0 + (i + 1) * period)

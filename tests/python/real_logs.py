@@ -1,4 +1,5 @@
 """The recorded logs of tests/data/real, shared by the tests that read them."""
+
 import pathlib
 
 import numpy as np

@@ -1,5 +1,6 @@
 """Independent float64 reference for the tests: rotations composed from the
 passive elementary rotations of Table 1, never from the code under test."""
+
 import numpy as np
 
 G_SIGN = {"ned": 1.0, "android": 1.0, "win8": -1.0}
@@ -24,7 +25,9 @@ def rotation(frame: str, roll, pitch, yaw) -> np.ndarray:
     if frame == "ned":
         return _elem(0, roll) @ _elem(1, pitch) @ _elem(2, yaw)
     if frame == "android":  # anticlockwise: transposed elementary rotations
-        return _elem(0, -np.asarray(pitch)) @ _elem(1, -np.asarray(roll)) @ _elem(2, -np.asarray(yaw))
+        return (
+            _elem(0, -np.asarray(pitch)) @ _elem(1, -np.asarray(roll)) @ _elem(2, -np.asarray(yaw))
+        )
     if frame == "win8":
         return _elem(1, roll) @ _elem(0, pitch) @ _elem(2, yaw)
     raise ValueError(frame)

@@ -2,6 +2,7 @@
 the tilted pose, for the tests of hal solve, its live session and the log
 readers. Angles come from the device axes in earth coordinates (SciPy's
 rotations), independently of the code under test."""
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -40,9 +41,11 @@ def axes_angles(frame, axes):
     """The frame's (roll, pitch, yaw) of a device whose axes (rows) are
     given in earth coordinates."""
     r = axes  # rows: device axes in earth coordinates -> R earth->device
-    seq, order, signs = {"ned": ("ZYX", (2, 1, 0), (1, 1, 1)),
-                         "android": ("ZYX", (2, 0, 1), (-1, -1, -1)),
-                         "win8": ("ZXY", (2, 1, 0), (1, 1, 1))}[frame]
+    seq, order, signs = {
+        "ned": ("ZYX", (2, 1, 0), (1, 1, 1)),
+        "android": ("ZYX", (2, 0, 1), (-1, -1, -1)),
+        "win8": ("ZXY", (2, 1, 0), (1, 1, 1)),
+    }[frame]
     with _quiet():
         e = Rotation.from_matrix(r.T).as_euler(seq, degrees=True)
     yaw, mid, outer = e * signs
@@ -54,6 +57,7 @@ def axes_angles(frame, axes):
 class _quiet:
     def __enter__(self):
         import warnings
+
         self._w = warnings.catch_warnings()
         self._w.__enter__()
         warnings.simplefilter("ignore")
@@ -66,10 +70,18 @@ def pose_readings(frame, accel_map, mag_map, incl, seed, tilt=False):
     """{pose: raw counts (accel, mag)} of the six poses (and "tilt": the
     tilted pose, when ``tilt``) of a board with these mappings."""
     names = list(hal.POSES) + (["tilt"] if tilt else [])
-    angles = np.array([tilt_angles(frame) if p == "tilt" else pose_angles(frame, p)
-                       for p in names])
-    sim = ecompass.simulate(frame, roll_deg=angles[:, 0], pitch_deg=angles[:, 1],
-                            yaw_deg=angles[:, 2], inclination_deg=incl,
-                            hard_iron_ut=(300, -250, 180), accel_noise_g=0.01,
-                            mag_noise_ut=0.5, seed=seed, accel_hal=accel_map, mag_hal=mag_map)
+    angles = np.array([tilt_angles(frame) if p == "tilt" else pose_angles(frame, p) for p in names])
+    sim = ecompass.simulate(
+        frame,
+        roll_deg=angles[:, 0],
+        pitch_deg=angles[:, 1],
+        yaw_deg=angles[:, 2],
+        inclination_deg=incl,
+        hard_iron_ut=(300, -250, 180),
+        accel_noise_g=0.01,
+        mag_noise_ut=0.5,
+        seed=seed,
+        accel_hal=accel_map,
+        mag_hal=mag_map,
+    )
     return {p: np.r_[sim.accel_counts[i], sim.mag_counts[i]] for i, p in enumerate(names)}

@@ -1,6 +1,7 @@
 """Accelerometer calibration (issue 13, section 3): the C core's
 ec_accelcal through ecompass.calibrate_accel and the CLI, and what it
 changes for the aided fit and the heading. Truths come from the simulation."""
+
 import json
 
 import numpy as np
@@ -36,8 +37,9 @@ def test_accelerometer_errors_are_recovered_to_a_tenth():
     for seed in range(4):
         a, b = _board(rng)
         # a static session: 1000 poses (20 s at 50 Hz), 0.005 g of noise
-        sim = ecompass.simulate("ned", n=1000, seed=seed, orientations="uniform",
-                                accel_noise_g=0.005)
+        sim = ecompass.simulate(
+            "ned", n=1000, seed=seed, orientations="uniform", accel_noise_g=0.005
+        )
         cal = ecompass.calibrate_accel(sim.accel_g.astype(float) @ a.T + b)
         assert cal.accepted and cal.model == 10, cal.reasons
         ka = cal.gain @ a  # the identity when K undoes A
@@ -79,21 +81,30 @@ def test_calibrated_accelerometer_recovers_the_mounting_rotation():
         v, w = random_distortion(rng, 200.0)
         m = Rotation.from_rotvec(rng.normal(size=3) / np.sqrt(3) * np.radians(3.0)).as_matrix()
         r, p, y = orientations("handheld", 400, rng, "ned")
-        sim = ecompass.simulate("ned", roll_deg=r, pitch_deg=p, yaw_deg=y, seed=seed,
-                                mag_noise_ut=0.3, accel_noise_g=0.005)
+        sim = ecompass.simulate(
+            "ned",
+            roll_deg=r,
+            pitch_deg=p,
+            yaw_deg=y,
+            seed=seed,
+            mag_noise_ut=0.3,
+            accel_noise_g=0.005,
+        )
         raw = (sim.mag_ut.astype(float) @ m) @ w.T + v
         a, b = _board(rng)
         acc = sim.accel_g.astype(float) @ a.T + b
-        session = ecompass.simulate("ned", n=300, seed=100 + seed, orientations="uniform",
-                                    accel_noise_g=0.005)
+        session = ecompass.simulate(
+            "ned", n=300, seed=100 + seed, orientations="uniform", accel_noise_g=0.005
+        )
         from_session = ecompass.calibrate_accel(session.accel_g.astype(float) @ a.T + b)
         from_poses = ecompass.calibrate_accel(poses=_six_poses(a, b))
         assert from_session.accepted and from_poses.accepted
 
         def rotation_error(**kw):
             cal = ecompass.calibrate(raw, accel=acc, model=10, fit_rotation=True, **kw)
-            return np.degrees(np.linalg.norm(
-                Rotation.from_matrix(cal.accel_to_mag_rotation @ m.T).as_rotvec()))
+            return np.degrees(
+                np.linalg.norm(Rotation.from_matrix(cal.accel_to_mag_rotation @ m.T).as_rotvec())
+            )
 
         assert rotation_error() > 1.0
         assert rotation_error(accel_calibration=from_session) <= 0.3
@@ -119,16 +130,41 @@ def test_heading_takes_the_accelerometer_calibration(tmp_path, capsys):
     # the CLI: calibrate --sensor accel, then heading --accel-calibration
     session_csv, log_csv, acc_json = tmp_path / "s.csv", tmp_path / "log.csv", tmp_path / "acc.json"
     cols = "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut"
-    np.savetxt(session_csv, np.column_stack([session.accel_g.astype(float) @ a.T + b,
-                                             session.mag_ut]), delimiter=",", header=cols,
-               comments="", fmt="%.9g")
-    np.savetxt(log_csv, np.column_stack([acc, test.mag_ut]), delimiter=",", header=cols,
-               comments="", fmt="%.9g")
-    assert main(["calibrate", "--sensor", "accel", "--static-window", "0", str(session_csv),
-                 "-o", str(acc_json)]) == 0
+    np.savetxt(
+        session_csv,
+        np.column_stack([session.accel_g.astype(float) @ a.T + b, session.mag_ut]),
+        delimiter=",",
+        header=cols,
+        comments="",
+        fmt="%.9g",
+    )
+    np.savetxt(
+        log_csv,
+        np.column_stack([acc, test.mag_ut]),
+        delimiter=",",
+        header=cols,
+        comments="",
+        fmt="%.9g",
+    )
+    assert (
+        main(
+            [
+                "calibrate",
+                "--sensor",
+                "accel",
+                "--static-window",
+                "0",
+                str(session_csv),
+                "-o",
+                str(acc_json),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
-    assert main(["heading", "--frame", "ned", "--accel-calibration", str(acc_json),
-                 str(log_csv)]) == 0
+    assert (
+        main(["heading", "--frame", "ned", "--accel-calibration", str(acc_json), str(log_csv)]) == 0
+    )
     rows = [line.split(",") for line in capsys.readouterr().out.splitlines()[1:]]
     heading = np.array([float(r[3]) for r in rows])
     d = (heading - test.heading_deg + 180) % 360 - 180
@@ -136,16 +172,19 @@ def test_heading_takes_the_accelerometer_calibration(tmp_path, capsys):
 
 
 def test_a_failed_accelerometer_fit_writes_nothing(tmp_path, capsys):
-    flat = np.column_stack([np.cos(np.linspace(0, 6, 300)), np.sin(np.linspace(0, 6, 300)),
-                            np.zeros(300)])
+    flat = np.column_stack(
+        [np.cos(np.linspace(0, 6, 300)), np.sin(np.linspace(0, 6, 300)), np.zeros(300)]
+    )
     cal = ecompass.calibrate_accel(flat, static_window=0)
     assert not cal.accepted and "fit_failed" in cal.reasons and not cal.usable
     json.loads(cal.to_json(), parse_constant=lambda t: pytest.fail(f"non-standard {t}"))
     path = tmp_path / "flat.csv"
     np.savetxt(path, flat, delimiter=",", header="accel_x_g,accel_y_g,accel_z_g", comments="")
     out = tmp_path / "acc.json"
-    assert main(["calibrate", "--sensor", "accel", "--static-window", "0", str(path),
-                 "-o", str(out)]) == 1
+    assert (
+        main(["calibrate", "--sensor", "accel", "--static-window", "0", str(path), "-o", str(out)])
+        == 1
+    )
     assert not out.exists() and "no accelerometer calibration written" in capsys.readouterr().err
     with pytest.raises(ecompass.InputError):
         cal.save(out)
@@ -158,6 +197,7 @@ def test_a_failed_accelerometer_fit_writes_nothing(tmp_path, capsys):
 import re  # noqa: E402
 
 import c_header  # noqa: E402
+
 COLS = "accel_x_g,accel_y_g,accel_z_g"
 
 
@@ -168,12 +208,23 @@ def _session_csv(tmp_path, a, b, n=600, seed=11, tilt_deg=None):
         sim = ecompass.simulate("ned", n=n, seed=seed, orientations="uniform", accel_noise_g=0.002)
     else:
         rng = np.random.default_rng(seed)
-        sim = ecompass.simulate("ned", roll_deg=rng.uniform(-tilt_deg, tilt_deg, n),
-                                pitch_deg=rng.uniform(-tilt_deg, tilt_deg, n),
-                                yaw_deg=rng.uniform(-180, 180, n), seed=seed, accel_noise_g=0.002)
+        sim = ecompass.simulate(
+            "ned",
+            roll_deg=rng.uniform(-tilt_deg, tilt_deg, n),
+            pitch_deg=rng.uniform(-tilt_deg, tilt_deg, n),
+            yaw_deg=rng.uniform(-180, 180, n),
+            seed=seed,
+            accel_noise_g=0.002,
+        )
     path = tmp_path / "session.csv"
-    np.savetxt(path, sim.accel_g.astype(float) @ a.T + b, delimiter=",", header=COLS,
-               comments="", fmt="%.9g")
+    np.savetxt(
+        path,
+        sim.accel_g.astype(float) @ a.T + b,
+        delimiter=",",
+        header=COLS,
+        comments="",
+        fmt="%.9g",
+    )
     return path
 
 
@@ -185,16 +236,21 @@ def _run(args, capsys):
 def _c_values(header, tmp_path):
     """Compile a program that includes the exported header and prints every
     number the compiler read from it: the C compiler is the parser."""
-    lines = c_header.printed(header, (
-        '  printf("%d %u %u\\n", (int)EC_ACCEL_CAL.model, (unsigned)EC_ACCEL_CAL.n_samples,'
-        ' (unsigned)EC_ACCEL_CAL.reasons);\n'
-        '  printf("%.9g %.9g %.9g\\n", EC_ACCEL_CAL.offset.x, EC_ACCEL_CAL.offset.y,'
-        ' EC_ACCEL_CAL.offset.z);\n'
-        '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++) printf("%.9g ", EC_ACCEL_CAL.gain.m[i][j]);\n'
-        '  printf("\\n");\n'
-        '  for (i = 0; i < 3; i++) printf("%.9g ", EC_ACCEL_OFFSET_G[i]);\n  printf("\\n");\n'
-        '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++) printf("%.9g ", EC_ACCEL_GAIN[i][j]);\n'
-        '  printf("\\n");'), tmp_path)
+    lines = c_header.printed(
+        header,
+        (
+            '  printf("%d %u %u\\n", (int)EC_ACCEL_CAL.model, (unsigned)EC_ACCEL_CAL.n_samples,'
+            " (unsigned)EC_ACCEL_CAL.reasons);\n"
+            '  printf("%.9g %.9g %.9g\\n", EC_ACCEL_CAL.offset.x, EC_ACCEL_CAL.offset.y,'
+            " EC_ACCEL_CAL.offset.z);\n"
+            '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++) printf("%.9g ", EC_ACCEL_CAL.gain.m[i][j]);\n'
+            '  printf("\\n");\n'
+            '  for (i = 0; i < 3; i++) printf("%.9g ", EC_ACCEL_OFFSET_G[i]);\n  printf("\\n");\n'
+            '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++) printf("%.9g ", EC_ACCEL_GAIN[i][j]);\n'
+            '  printf("\\n");'
+        ),
+        tmp_path,
+    )
     model, n, reasons = (int(x) for x in lines[0].split())
     nums = [np.array([float(x) for x in ln.split()]) for ln in lines[1:]]
     return model, n, reasons, nums[0], nums[1].reshape(3, 3), nums[2], nums[3].reshape(3, 3)
@@ -210,10 +266,40 @@ def test_accel_c_header_compiles_and_holds_the_calibration(tmp_path, capsys):
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b)
     out_json, out_h = tmp_path / "acc.json", tmp_path / "acc.h"
-    assert _run(["calibrate", "--sensor", "accel", "--static-window", "0", str(log),
-                 "-o", str(out_json)], capsys)[0] == 0
-    assert _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--format", "c",
-                 str(log), "-o", str(out_h)], capsys)[0] == 0
+    assert (
+        _run(
+            [
+                "calibrate",
+                "--sensor",
+                "accel",
+                "--static-window",
+                "0",
+                str(log),
+                "-o",
+                str(out_json),
+            ],
+            capsys,
+        )[0]
+        == 0
+    )
+    assert (
+        _run(
+            [
+                "calibrate",
+                "--sensor",
+                "accel",
+                "--static-window",
+                "0",
+                "--format",
+                "c",
+                str(log),
+                "-o",
+                str(out_h),
+            ],
+            capsys,
+        )[0]
+        == 0
+    )
     model, n, reasons, off, gain, off_arr, gain_arr = _c_values(out_h, tmp_path)
     ref = json.loads(out_json.read_text())
     assert model == ref["model"] == 10 and n == ref["n_samples"] and reasons == 0
@@ -228,8 +314,24 @@ def test_accel_fusion_export_applies_as_fusion_does(tmp_path, capsys):
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b)
     out = tmp_path / "acc_fusion.h"
-    assert _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--format", "fusion",
-                 str(log), "-o", str(out)], capsys)[0] == 0
+    assert (
+        _run(
+            [
+                "calibrate",
+                "--sensor",
+                "accel",
+                "--static-window",
+                "0",
+                "--format",
+                "fusion",
+                str(log),
+                "-o",
+                str(out),
+            ],
+            capsys,
+        )[0]
+        == 0
+    )
     text = out.read_text()
 
     def initialiser(name):
@@ -248,10 +350,29 @@ def test_accel_ardupilot_export_per_axis_and_cross_axis_refused(tmp_path, capsys
     a, b = np.diag([1.03, 0.97, 1.02]), np.array([0.03, -0.03, 0.02])
     log = _session_csv(tmp_path, a, b)
     out = tmp_path / "acc.parm"
-    assert _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--model", "7",
-                 "--format", "ardupilot", str(log), "-o", str(out)], capsys)[0] == 0
-    params = dict(line.split() for line in out.read_text().splitlines()
-                  if line and not line.startswith("#"))
+    assert (
+        _run(
+            [
+                "calibrate",
+                "--sensor",
+                "accel",
+                "--static-window",
+                "0",
+                "--model",
+                "7",
+                "--format",
+                "ardupilot",
+                str(log),
+                "-o",
+                str(out),
+            ],
+            capsys,
+        )[0]
+        == 0
+    )
+    params = dict(
+        line.split() for line in out.read_text().splitlines() if line and not line.startswith("#")
+    )
     assert set(params) == {f"INS_ACC{k}_{a}" for k in ("OFFS", "SCAL") for a in "XYZ"}
     offs = np.array([float(params[f"INS_ACCOFFS_{a}"]) for a in "XYZ"])
     scal = np.array([float(params[f"INS_ACCSCAL_{a}"]) for a in "XYZ"])
@@ -260,20 +381,59 @@ def test_accel_ardupilot_export_per_axis_and_cross_axis_refused(tmp_path, capsys
     np.testing.assert_allclose(scal, 1 / np.diag(a), atol=0.003)
     # six poses (model 6): offset and scale exact, the natural ArduPilot calibration
     poses = tmp_path / "poses.csv"
-    poses.write_text("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\n" + "".join(
-        f"{p},{r[0]:.4f},{r[1]:.4f},{r[2]:.4f},10,20,30\n"
-        for p, r in _six_poses(a, b, 4096.0).items()))
+    poses.write_text(
+        "pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\n"
+        + "".join(
+            f"{p},{r[0]:.4f},{r[1]:.4f},{r[2]:.4f},10,20,30\n"
+            for p, r in _six_poses(a, b, 4096.0).items()
+        )
+    )
     out6 = tmp_path / "acc6.parm"
-    assert _run(["calibrate", "--sensor", "accel", "--format", "ardupilot", str(poses),
-                 "-o", str(out6)], capsys)[0] == 0
-    p6 = {k: float(v) for k, v in (line.split() for line in out6.read_text().splitlines()
-                                   if line and not line.startswith("#"))}
+    assert (
+        _run(
+            [
+                "calibrate",
+                "--sensor",
+                "accel",
+                "--format",
+                "ardupilot",
+                str(poses),
+                "-o",
+                str(out6),
+            ],
+            capsys,
+        )[0]
+        == 0
+    )
+    p6 = {
+        k: float(v)
+        for k, v in (
+            line.split()
+            for line in out6.read_text().splitlines()
+            if line and not line.startswith("#")
+        )
+    }
     np.testing.assert_allclose([p6[f"INS_ACCOFFS_{a}"] for a in "XYZ"], 9.80665 * b, atol=1e-4)
     np.testing.assert_allclose([p6[f"INS_ACCSCAL_{a}"] for a in "XYZ"], 1 / np.diag(a), rtol=1e-5)
     # model 10 has cross-axis terms ArduPilot has no parameter for: refused, nothing written
     out10 = tmp_path / "acc10.parm"
-    code, err = _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--model", "10",
-                      "--format", "ardupilot", str(log), "-o", str(out10)], capsys)
+    code, err = _run(
+        [
+            "calibrate",
+            "--sensor",
+            "accel",
+            "--static-window",
+            "0",
+            "--model",
+            "10",
+            "--format",
+            "ardupilot",
+            str(log),
+            "-o",
+            str(out10),
+        ],
+        capsys,
+    )
     assert code == 2 and not out10.exists()
     assert len(err.strip().splitlines()) == 1 and "ardupilot" in err and "cross-axis" in err
 
@@ -282,8 +442,9 @@ def test_accel_matlab_export_refused_naming_the_format(tmp_path, capsys):
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b)
     out = tmp_path / "acc.m"
-    code, err = _run(["calibrate", "--sensor", "accel", "--format", "matlab", str(log),
-                      "-o", str(out)], capsys)
+    code, err = _run(
+        ["calibrate", "--sensor", "accel", "--format", "matlab", str(log), "-o", str(out)], capsys
+    )
     assert code == 2 and not out.exists()
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "--format matlab" in lines[0] and "magnetometer" in lines[0]
@@ -294,13 +455,43 @@ def test_unaccepted_accel_export_refused_without_force_marked_with_it(tmp_path, 
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b, tilt_deg=30.0)  # a cap: too little coverage
     out = tmp_path / "acc.h"
-    code, err = _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--format", "c",
-                      str(log), "-o", str(out)], capsys)
+    code, err = _run(
+        [
+            "calibrate",
+            "--sensor",
+            "accel",
+            "--static-window",
+            "0",
+            "--format",
+            "c",
+            str(log),
+            "-o",
+            str(out),
+        ],
+        capsys,
+    )
     assert code == 1 and not out.exists() and "--force" in err, err
     for fmt in ("c", "fusion"):
         path = tmp_path / f"acc.{fmt}"
-        assert _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--format", fmt,
-                     "--force", str(log), "-o", str(path)], capsys)[0] == 1
+        assert (
+            _run(
+                [
+                    "calibrate",
+                    "--sensor",
+                    "accel",
+                    "--static-window",
+                    "0",
+                    "--format",
+                    fmt,
+                    "--force",
+                    str(log),
+                    "-o",
+                    str(path),
+                ],
+                capsys,
+            )[0]
+            == 1
+        )
         first = path.read_text().splitlines()[0]
         assert "NOT ACCEPTED" in first and "insufficient_coverage" in first
     # the header still compiles; its reasons field carries the coverage bit
@@ -315,14 +506,17 @@ def test_accel_model_option_refuses_what_it_cannot_fit(tmp_path, capsys, model, 
     a, b = _board_truth()
     if poses:
         path = tmp_path / "poses.csv"
-        rows = [f"{p},{r[0]:.4f},{r[1]:.4f},{r[2]:.4f},10,20,30"
-                for p, r in _six_poses(a, b, 4096.0).items()]
+        rows = [
+            f"{p},{r[0]:.4f},{r[1]:.4f},{r[2]:.4f},10,20,30"
+            for p, r in _six_poses(a, b, 4096.0).items()
+        ]
         path.write_text("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\n" + "\n".join(rows) + "\n")
     else:
         path = _session_csv(tmp_path, a, b)
     out = tmp_path / "acc.json"
-    code, err = _run(["calibrate", "--sensor", "accel", "--model", model, str(path),
-                      "-o", str(out)], capsys)
+    code, err = _run(
+        ["calibrate", "--sensor", "accel", "--model", model, str(path), "-o", str(out)], capsys
+    )
     assert code == 2 and not out.exists()
     assert len(err.strip().splitlines()) == 1 and f"--model {model}" in err, err
 
@@ -331,21 +525,37 @@ def test_accel_model_7_leaves_the_cross_axis_out(tmp_path, capsys):
     a, b = _board_truth()
     log = _session_csv(tmp_path, a, b)
     out = tmp_path / "acc.json"
-    assert _run(["calibrate", "--sensor", "accel", "--static-window", "0", "--model", "diag",
-                 str(log), "-o", str(out)], capsys)[0] in (0, 1)
+    assert _run(
+        [
+            "calibrate",
+            "--sensor",
+            "accel",
+            "--static-window",
+            "0",
+            "--model",
+            "diag",
+            str(log),
+            "-o",
+            str(out),
+        ],
+        capsys,
+    )[0] in (0, 1)
     gain = np.array(json.loads(out.read_text())["gain"])
     assert json.loads(out.read_text())["model"] == 7
     assert np.all(gain[~np.eye(3, dtype=bool)] == 0)  # per-axis scale only
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    (dict(counts_per_g="x"), "counts_per_g"),          # was a TypeError from np.isfinite
-    (dict(counts_per_g=[1.0, 2.0]), "counts_per_g"),
-    (dict(counts_per_g=0.0), "counts_per_g"),
-    (dict(accel=np.ones((40, 3)) * 1j), "complex"),
-    (dict(accel=[["a", "b", "c"]] * 40), "accel"),
-    (dict(accel=np.ones((40, 4))), "shape"),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(counts_per_g="x"), "counts_per_g"),  # was a TypeError from np.isfinite
+        (dict(counts_per_g=[1.0, 2.0]), "counts_per_g"),
+        (dict(counts_per_g=0.0), "counts_per_g"),
+        (dict(accel=np.ones((40, 3)) * 1j), "complex"),
+        (dict(accel=[["a", "b", "c"]] * 40), "accel"),
+        (dict(accel=np.ones((40, 4))), "shape"),
+    ],
+)
 def test_calibrate_accel_refuses_bad_arguments_by_name(kwargs, words):
     """The accelerometer calibration reads its arrays with the
     magnetometer's reader (magcal.sensor_array): every refusal an
@@ -362,8 +572,9 @@ def _regions(v):
     sectors of 36 deg) that the directions of the rows of v reach."""
     u = np.asarray(v, np.float64) / np.linalg.norm(v, axis=1, keepdims=True)
     band = np.clip(np.floor((u[:, 2] + 1.0) * 5.0), 0, 9).astype(int)
-    sector = np.clip(np.floor((np.degrees(np.arctan2(u[:, 1], u[:, 0])) + 180.0) / 36.0),
-                     0, 9).astype(int)
+    sector = np.clip(
+        np.floor((np.degrees(np.arctan2(u[:, 1], u[:, 0])) + 180.0) / 36.0), 0, 9
+    ).astype(int)
     return len(set((10 * band + sector).tolist()))
 
 
@@ -371,8 +582,14 @@ def test_coverage_counts_the_gravity_directions_as_measured():
     # A board that never moves, every row static: its readings reach one or
     # two regions, whatever a fit to its noise makes of them.
     n = 400
-    sim = ecompass.simulate("ned", roll_deg=np.full(n, 20.0), pitch_deg=np.full(n, 10.0),
-                            yaw_deg=np.zeros(n), accel_noise_g=0.002, seed=4)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=np.full(n, 20.0),
+        pitch_deg=np.full(n, 10.0),
+        yaw_deg=np.zeros(n),
+        accel_noise_g=0.002,
+        seed=4,
+    )
     cal = ecompass.calibrate_accel(sim.accel_g, static_window=0)
     assert cal.n_samples == n and not cal.accepted
     assert cal.coverage_pct == _regions(sim.accel_g) <= 2
@@ -381,6 +598,7 @@ def test_coverage_counts_the_gravity_directions_as_measured():
 
 def test_coverage_of_a_flat_turn_is_its_few_gravity_directions():
     from real_logs import CK_FLAT_PAN, ck_rows
+
     acc, _ = ck_rows()
     pan = acc[CK_FLAT_PAN]
     cal = ecompass.calibrate_accel(pan)
@@ -395,10 +613,16 @@ def test_magnetometer_coverage_counts_the_field_directions_about_the_hard_iron()
     rng = np.random.default_rng(1)
     n = 400
     hard = np.array([40.0, -25.0, 60.0])
-    sim = ecompass.simulate("ned", roll_deg=rng.normal(0, 3, n), pitch_deg=rng.normal(0, 3, n),
-                            yaw_deg=np.linspace(0, 720, n), hard_iron_ut=tuple(hard),
-                            soft_iron=(1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1), mag_noise_ut=0.3,
-                            seed=3)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=rng.normal(0, 3, n),
+        pitch_deg=rng.normal(0, 3, n),
+        yaw_deg=np.linspace(0, 720, n),
+        hard_iron_ut=tuple(hard),
+        soft_iron=(1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1),
+        mag_noise_ut=0.3,
+        seed=3,
+    )
     truth = _regions(sim.mag_ut - hard)
     assert truth <= 25
     for model in (4, 7, 10):

@@ -1,5 +1,6 @@
 """Accelerometer-aided calibration against the issue's requirements, with
 heading errors from the independent helpers of calib_peers.py."""
+
 import json
 
 import numpy as np
@@ -15,13 +16,24 @@ def _scene(kind, seed, n=300, noise=0.3, accel_noise=0.005, v_max=300.0):
     rng = np.random.default_rng(seed)
     v, w = random_distortion(rng, v_max)
     r, p, y = orientations(kind, n, rng, "ned")
-    sim = ecompass.simulate("ned", roll_deg=r, pitch_deg=p, yaw_deg=y, hard_iron_ut=v, soft_iron=w,
-                            mag_noise_ut=noise, accel_noise_g=accel_noise, seed=seed)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=r,
+        pitch_deg=p,
+        yaw_deg=y,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=noise,
+        accel_noise_g=accel_noise,
+        seed=seed,
+    )
     return sim, v, w
 
 
 def _h(v, w, cal):
-    return heading_rms_deg("ned", v, w, cal.hard_iron_ut, cal.inv_soft_iron, np.random.default_rng(0))
+    return heading_rms_deg(
+        "ned", v, w, cal.hard_iron_ut, cal.inv_soft_iron, np.random.default_rng(0)
+    )
 
 
 def test_cap60_halves_the_heading_error_and_handheld_is_within_half_a_degree():
@@ -59,11 +71,24 @@ def test_already_calibrated_data_with_real_imperfections_come_back_unharmed():
         v = rng.normal(0, 0.3, 3)
         w = np.eye(3) + np.diag(rng.uniform(-0.005, 0.005, 3))
         r, p, y = orientations("handheld", 400, rng, "ned")
-        sim = ecompass.simulate("ned", roll_deg=r, pitch_deg=p, yaw_deg=y, hard_iron_ut=v,
-                                soft_iron=w, mag_noise_ut=0.3, accel_noise_g=0.005, seed=seed)
-        acc = sim.accel_g.astype(float) * (1 + rng.uniform(-0.01, 0.01, 3)) + rng.uniform(-0.01, 0.01, 3)
+        sim = ecompass.simulate(
+            "ned",
+            roll_deg=r,
+            pitch_deg=p,
+            yaw_deg=y,
+            hard_iron_ut=v,
+            soft_iron=w,
+            mag_noise_ut=0.3,
+            accel_noise_g=0.005,
+            seed=seed,
+        )
+        acc = sim.accel_g.astype(float) * (1 + rng.uniform(-0.01, 0.01, 3)) + rng.uniform(
+            -0.01, 0.01, 3
+        )
         burst = rng.uniform(size=400) < 0.15
-        acc[burst] += rng.normal(size=(burst.sum(), 3)) / np.sqrt(3) * rng.uniform(0, 0.3, (burst.sum(), 1))
+        acc[burst] += (
+            rng.normal(size=(burst.sum(), 3)) / np.sqrt(3) * rng.uniform(0, 0.3, (burst.sum(), 1))
+        )
         mag = sim.mag_ut.astype(float) * (1 + 0.015 * np.sin(np.linspace(0, np.pi, 400)))[:, None]
         cal = ecompass.calibrate(mag, accel=acc, model="auto")
         if not cal.accepted:
@@ -80,11 +105,14 @@ def test_mounting_rotation_is_recovered_and_its_heading_error_disappears():
     for seed in range(3):
         v, w = random_distortion(rng, 200.0)
         m = Rotation.from_rotvec(rng.normal(size=3) / np.sqrt(3) * np.radians(3.0)).as_matrix()
-        sim = ecompass.simulate("ned", n=300, seed=seed, orientations="uniform", mag_noise_ut=0.3,
-                                accel_noise_g=0.005)
+        sim = ecompass.simulate(
+            "ned", n=300, seed=seed, orientations="uniform", mag_noise_ut=0.3, accel_noise_g=0.005
+        )
         raw = (sim.mag_ut.astype(float) @ m) @ w.T + v  # the magnetometer mounted turned by m^T
         cal = ecompass.calibrate(raw, accel=sim.accel_g, model=10, fit_rotation=True)
-        err = np.degrees(np.linalg.norm(Rotation.from_matrix(cal.accel_to_mag_rotation @ m.T).as_rotvec()))
+        err = np.degrees(
+            np.linalg.norm(Rotation.from_matrix(cal.accel_to_mag_rotation @ m.T).as_rotvec())
+        )
         assert err <= 0.3
         test = ecompass.simulate("ned", n=500, seed=99, orientations="uniform")
         raw_t = (test.mag_ut.astype(float) @ m) @ w.T + v

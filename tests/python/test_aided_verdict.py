@@ -9,6 +9,7 @@ sample (a buffer larger than the set, a duplicate distance far below the
 noise, the first round only once all are stored). The engine's static
 test needs 5 accelerometer samples, so its first 4 are not static: 196 of
 200 against the offline 200."""
+
 import numpy as np
 import pytest
 
@@ -24,10 +25,17 @@ def _cap_poses(seed, tilt_deg):
     pool = ecompass.simulate("ned", n=20000, seed=seed, orientations="uniform", field_ut=1.0)
     keep = np.flatnonzero(pool.mag_ut[:, 2] >= 0.5)[:N]
     assert keep.size == N
-    sim = ecompass.simulate("ned", roll_deg=pool.roll_deg[keep], pitch_deg=pool.pitch_deg[keep],
-                            yaw_deg=pool.yaw_deg[keep], hard_iron_ut=(150, -60, 20),
-                            soft_iron=[[1.1, 0.05, 0], [0.05, 0.95, 0], [0, 0, 1.0]],
-                            mag_noise_ut=0.2, accel_noise_g=0.002, seed=seed + 1)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=pool.roll_deg[keep],
+        pitch_deg=pool.pitch_deg[keep],
+        yaw_deg=pool.yaw_deg[keep],
+        hard_iron_ut=(150, -60, 20),
+        soft_iron=[[1.1, 0.05, 0], [0.05, 0.95, 0], [0, 0, 1.0]],
+        mag_noise_ut=0.2,
+        accel_noise_g=0.002,
+        seed=seed + 1,
+    )
     t = np.radians(tilt_deg)
     q = np.array([[1, 0, 0], [0, np.cos(t), -np.sin(t)], [0, np.sin(t), np.cos(t)]])
     return sim.mag_ut.astype(np.float32), (sim.accel_g @ q.T).astype(np.float32)
@@ -43,8 +51,12 @@ def _online_verdict(mag, acc):
         event = int(engine.events[0])
         if event in (_core.ONLINE_ACCEPTED, _core.ONLINE_REJECTED):
             st = engine.state
-            return event == _core.ONLINE_ACCEPTED, st["last_reasons"], st["last_aided"], \
-                st["n_stored"]
+            return (
+                event == _core.ONLINE_ACCEPTED,
+                st["last_reasons"],
+                st["last_aided"],
+                st["n_stored"],
+            )
     pytest.fail("the engine decided nothing")
 
 

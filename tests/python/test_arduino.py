@@ -5,6 +5,7 @@ tests/arduino/stub (its Serial reads standard input and writes standard
 output): MotionCal's Raw: lines, the calibration packet adopted and echoed,
 a corrupt packet refused. scripts/arduino_check.sh builds the same for
 Cortex-M4F (make test-arduino)."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -25,10 +26,29 @@ ROOT = Path(__file__).resolve().parent.parent.parent
 STUB = ROOT / "tests" / "arduino" / "stub"
 
 # The 1.5 format's fields (arduino.github.io/arduino-cli library-specification)
-FIELDS = ("name", "version", "author", "maintainer", "sentence", "paragraph", "category",
-          "url", "architectures", "includes")
-CATEGORIES = {"Display", "Communication", "Signal Input/Output", "Sensors", "Device Control",
-              "Timing", "Data Storage", "Data Processing", "Other"}
+FIELDS = (
+    "name",
+    "version",
+    "author",
+    "maintainer",
+    "sentence",
+    "paragraph",
+    "category",
+    "url",
+    "architectures",
+    "includes",
+)
+CATEGORIES = {
+    "Display",
+    "Communication",
+    "Signal Input/Output",
+    "Sensors",
+    "Device Control",
+    "Timing",
+    "Data Storage",
+    "Data Processing",
+    "Other",
+}
 
 
 def _load_script():
@@ -129,6 +149,7 @@ def test_assembling_again_replaces_the_folder(assembled, tmp_path):
 
 # ---- the example sketch on the host --------------------------------------
 
+
 @pytest.fixture(scope="module")
 def sketch(assembled, tmp_path_factory):
     cc, cxx = shutil.which("cc"), shutil.which("c++")
@@ -139,21 +160,49 @@ def sketch(assembled, tmp_path_factory):
     objs = []
     for c in sorted((lib / "src").glob("*.c")):
         o = work / (c.stem + ".o")
-        subprocess.run([cc, "-std=gnu11", "-O1", "-I", str(lib / "src"), "-c", str(c), "-o", str(o)],
-                       check=True, timeout=600)
+        subprocess.run(
+            [cc, "-std=gnu11", "-O1", "-I", str(lib / "src"), "-c", str(c), "-o", str(o)],
+            check=True,
+            timeout=600,
+        )
         objs.append(str(o))
     ino = lib / "examples" / "MotionCalOnline" / "MotionCalOnline.ino"
     exe = work / "sketch"
-    subprocess.run([cxx, "-std=gnu++17", "-O1", "-Wall", "-Wextra", "-Werror", "-I", str(lib / "src"),
-                    "-I", str(STUB), "-x", "c++", "-include", "Arduino.h", str(ino),
-                    str(STUB / "Arduino.cpp"), "-x", "none", *objs, "-lm", "-o", str(exe)],
-                   check=True, timeout=600)
+    subprocess.run(
+        [
+            cxx,
+            "-std=gnu++17",
+            "-O1",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-I",
+            str(lib / "src"),
+            "-I",
+            str(STUB),
+            "-x",
+            "c++",
+            "-include",
+            "Arduino.h",
+            str(ino),
+            str(STUB / "Arduino.cpp"),
+            "-x",
+            "none",
+            *objs,
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+        timeout=600,
+    )
     return exe
 
 
 def _run(exe: Path, stdin: bytes, run_ms: int) -> list:
-    out = subprocess.run([str(exe), str(run_ms)], input=stdin, capture_output=True,
-                         check=True, timeout=120).stdout
+    out = subprocess.run(
+        [str(exe), str(run_ms)], input=stdin, capture_output=True, check=True, timeout=120
+    ).stdout
     assert out.endswith(b"\r\n")
     return out.decode("ascii").split("\r\n")[:-1]
 
@@ -168,7 +217,9 @@ def test_sketch_prints_raw_lines_at_motioncals_scales(sketch):
     raw = [ln for ln in lines if ln.startswith("Raw:")]
     assert len(raw) == 50  # 50 Hz for one second
     # MotionCal: 8192 counts/g, 16 counts per deg/s, 10 counts/uT (docs/references.md 8)
-    want = [round(a * 8192) for a in STUB_ACCEL_G] + [0, 0, 0] + [round(m * 10) for m in STUB_MAG_UT]
+    want = (
+        [round(a * 8192) for a in STUB_ACCEL_G] + [0, 0, 0] + [round(m * 10) for m in STUB_MAG_UT]
+    )
     assert all(ln == "Raw:" + ",".join(str(v) for v in want) for ln in raw)
     assert not [ln for ln in lines if ln.startswith("Cal")]
     assert "# heading 0.0 deg, uncalibrated" in lines
@@ -207,7 +258,9 @@ def test_sketch_refuses_a_corrupt_packet_and_takes_the_next(sketch):
     assert lines.count("# calibration packet refused: CRC mismatch") == 1
     echoes = [motioncal.parse_echo(ln) for ln in lines if ln.startswith("Cal")]
     assert [e[0] for e in echoes] == ["Cal1", "Cal2"]
-    assert motioncal.echo_mismatch("Cal1", echoes[0][1], motioncal.expected_echo(v, b, w)[0]) is None
+    assert (
+        motioncal.echo_mismatch("Cal1", echoes[0][1], motioncal.expected_echo(v, b, w)[0]) is None
+    )
     assert [ln for ln in lines if ln.startswith("# heading")][0].endswith("4-element calibration")
 
 

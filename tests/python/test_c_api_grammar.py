@@ -5,6 +5,7 @@
     limits, state and outputs, caller storage
 
 The checker reads the headers' text; it does not compile anything."""
+
 import pathlib
 import re
 
@@ -16,8 +17,13 @@ SUBJECT_TYPES = {"ec_online", "ec_magcal_job", "ec_aided_job", "ec_rng", "ec_sim
 SELECTOR_TYPES = {"ec_frame", "ec_magcal_model", "ec_motion_kind", "ec_orient_mode"}
 CONFIG_TYPES = {"ec_sim_config", "ec_online_config"}
 # Applied to the data: a calibration, a HAL map, a sensor model.
-APPLIED_TYPES = {"ec_calibration", "ec_magcal_result", "ec_accelcal_result", "ec_hal_map",
-                 "ec_sensor_model"}
+APPLIED_TYPES = {
+    "ec_calibration",
+    "ec_magcal_result",
+    "ec_accelcal_result",
+    "ec_hal_map",
+    "ec_sensor_model",
+}
 # Bounds the result is judged against.
 LIMIT_TYPES = {"ec_magcal_limits", "ec_accelcal_limits", "ec_aided_bounds"}
 # Element types of data arrays.
@@ -27,8 +33,11 @@ SCALAR_TYPES = {"float", "int16_t", "uint8_t", "uint16_t", "uint32_t", "int32_t"
 class Param:
     def __init__(self, text):
         self.text = " ".join(text.split())
-        m = re.fullmatch(r"(?P<type>[\w\s]+?)\s*(?P<stars>[*\s]*?)\s*(?P<name>\w+)"
-                         r"\s*(?P<dims>(?:\[[^\]]*\])*)", self.text)
+        m = re.fullmatch(
+            r"(?P<type>[\w\s]+?)\s*(?P<stars>[*\s]*?)\s*(?P<name>\w+)"
+            r"\s*(?P<dims>(?:\[[^\]]*\])*)",
+            self.text,
+        )
         assert m, self.text
         words = m.group("type").split()
         self.const = "const" in words
@@ -39,14 +48,16 @@ class Param:
         self.scalar_array = self.pointer and self.base in SCALAR_TYPES
 
     def is_count(self):
-        return (not self.pointer and
-                ((self.base == "size_t" and (self.name == "n" or self.name.endswith("_bytes")))
-                 or (self.base == "uint32_t" and self.name == "n")))
+        return not self.pointer and (
+            (self.base == "size_t" and (self.name == "n" or self.name.endswith("_bytes")))
+            or (self.base == "uint32_t" and self.name == "n")
+        )
 
     def is_selector(self):
-        return ((not self.pointer and (self.base in SELECTOR_TYPES or
-                                       (self.name == "model" and self.base == "int32_t")))
-                or (self.pointer and self.const and self.base in CONFIG_TYPES))
+        return (
+            not self.pointer
+            and (self.base in SELECTOR_TYPES or (self.name == "model" and self.base == "int32_t"))
+        ) or (self.pointer and self.const and self.base in CONFIG_TYPES)
 
 
 def prototypes(include_dir):
@@ -68,12 +79,18 @@ def violations(include_dir):
     """One line for each parameter out of the order docs/python-c-contract.md states."""
     bad = []
     for name, params in prototypes(include_dir).items():
+
         def say(i, rule):
             bad.append(f"{name}: {params[i].text}: {rule}")
 
-        subject = (bool(params) and params[0].pointer and
-                   (params[0].base in SUBJECT_TYPES or
-                    (params[0].base == "void" and params[0].name == "ctx")))
+        subject = (
+            bool(params)
+            and params[0].pointer
+            and (
+                params[0].base in SUBJECT_TYPES
+                or (params[0].base == "void" and params[0].name == "ctx")
+            )
+        )
         counts = {i for i, p in enumerate(params) if p.is_count()}
         # data: the scalar arrays right before a count (they share it), as inputs or in place
         data = set()
@@ -82,8 +99,7 @@ def violations(include_dir):
             while j >= (1 if subject else 0) and params[j].scalar_array and j not in counts:
                 data.add(j)
                 j -= 1
-        inputs = {i for i, p in enumerate(params)
-                  if (p.scalar_array and p.const) or i in data}
+        inputs = {i for i, p in enumerate(params) if (p.scalar_array and p.const) or i in data}
 
         def is_output(i):
             p = params[i]
@@ -96,16 +112,21 @@ def violations(include_dir):
                 if i - 1 not in data and inputs:
                     say(i, "a count follows the array it sizes")
             if p.is_selector():
-                if any(not (j == 0 and subject) and not params[j].is_selector()
-                       for j in range(i)):
+                if any(not (j == 0 and subject) and not params[j].is_selector() for j in range(i)):
                     say(i, "a selector comes before the data (after the subject only)")
             if p.pointer and p.const and p.base in APPLIED_TYPES:
                 if any(j in data for j in range(i + 1, len(params))):
                     say(i, "what is applied comes after the data it is applied to")
             if p.pointer and p.const and p.base in LIMIT_TYPES:
-                if any(not (q.is_count() or is_output(j) or
-                            (q.pointer and q.const and q.base in LIMIT_TYPES))
-                       for j, q in enumerate(params) if j > i):
+                if any(
+                    not (
+                        q.is_count()
+                        or is_output(j)
+                        or (q.pointer and q.const and q.base in LIMIT_TYPES)
+                    )
+                    for j, q in enumerate(params)
+                    if j > i
+                ):
                     say(i, "limits come after every input")
             if p.const and p.scalar_array and not p.sized and i not in data:
                 if any(c < i for c in counts):
@@ -125,11 +146,24 @@ def test_every_public_prototype_is_read():
     found = prototypes(INCLUDE)
     # a parser that lost the prototypes would pass every rule
     assert len(found) >= 80, len(found)
-    for name in ("ec_compass_batch", "ec_magcal_fit", "ec_online_init", "ec_hal_detect",
-                 "ec_sensor_apply", "ec_aided_fit", "ec_motion_trajectory"):
+    for name in (
+        "ec_compass_batch",
+        "ec_magcal_fit",
+        "ec_online_init",
+        "ec_hal_detect",
+        "ec_sensor_apply",
+        "ec_aided_fit",
+        "ec_motion_trajectory",
+    ):
         assert name in found, name
     assert [p.name for p in found["ec_magcal_fit"]] == [
-        "model", "mag_ut", "n", "field_ut", "refine", "out"]
+        "model",
+        "mag_ut",
+        "n",
+        "field_ut",
+        "refine",
+        "out",
+    ]
 
 
 def test_every_public_function_follows_one_argument_order():
@@ -138,19 +172,23 @@ def test_every_public_function_follows_one_argument_order():
 
 def test_the_checker_refuses_each_rule_broken(tmp_path):
     header = tmp_path / "bad.h"
-    header.write_text("\n".join([
-        "ec_status ec_bad_count(const ec_hal_map *map, size_t n, const float *in, float *out);",
-        "ec_status ec_bad_selector(const float *mag_ut, size_t n, int32_t model, uint32_t *why);",
-        "ec_status ec_bad_applied(const ec_magcal_result *fit, const float *mag_ut, size_t n,"
-        " float *out);",
-        "float ec_bad_limits(const ec_aided_bounds *bounds, float noise, float gravity);",
-        "ec_status ec_bad_storage(ec_online *dst, void *storage, size_t storage_bytes,"
-        " const ec_online *src);",
-        "ec_status ec_bad_output(const float *a, size_t n, float *out, float gain);",
-        "ec_status ec_bad_shared(const float *a, size_t n, const float *b, float *out);",
-        "ec_status ec_good(ec_frame frame, const float *a, const float *b, size_t n,"
-        " const ec_calibration *cal, const ec_compass_out *out, size_t *n_ok);",
-    ]))
+    header.write_text(
+        "\n".join(
+            [
+                "ec_status ec_bad_count(const ec_hal_map *map, size_t n, const float *in, float *out);",
+                "ec_status ec_bad_selector(const float *mag_ut, size_t n, int32_t model, uint32_t *why);",
+                "ec_status ec_bad_applied(const ec_magcal_result *fit, const float *mag_ut, size_t n,"
+                " float *out);",
+                "float ec_bad_limits(const ec_aided_bounds *bounds, float noise, float gravity);",
+                "ec_status ec_bad_storage(ec_online *dst, void *storage, size_t storage_bytes,"
+                " const ec_online *src);",
+                "ec_status ec_bad_output(const float *a, size_t n, float *out, float gain);",
+                "ec_status ec_bad_shared(const float *a, size_t n, const float *b, float *out);",
+                "ec_status ec_good(ec_frame frame, const float *a, const float *b, size_t n,"
+                " const ec_calibration *cal, const ec_compass_out *out, size_t *n_ok);",
+            ]
+        )
+    )
     got = violations(tmp_path)
     for name in ("count", "selector", "applied", "limits", "storage", "output", "shared"):
         assert any(line.startswith(f"ec_bad_{name}:") for line in got), (name, got)

@@ -1,6 +1,7 @@
 """Self-test of the calibration peers and scenario helpers (calib_peers.py):
 they must be right on easy data and able to fail, before they judge
 ``ecompass.calibrate``."""
+
 import numpy as np
 import pytest
 
@@ -17,13 +18,23 @@ def _data(v, w, n=400, seed=3, kind="full", noise=0.0):
     rng = np.random.default_rng(seed)
     roll, pitch, yaw = cp.orientations(kind, n, rng)
     import ecompass
-    s = ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw, seed=1,
-                          hard_iron_ut=v, soft_iron=w, mag_noise_ut=noise)
+
+    s = ecompass.simulate(
+        "ned",
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        seed=1,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=noise,
+    )
     return s.mag_ut.astype(np.float64)
 
 
-@pytest.mark.parametrize("fit", [cp.textbook_ellipsoid_fit, cp.scipy_geometric_fit,
-                                 cp.companion_fit10])
+@pytest.mark.parametrize(
+    "fit", [cp.textbook_ellipsoid_fit, cp.scipy_geometric_fit, cp.companion_fit10]
+)
 @pytest.mark.parametrize("v, w", CASES)
 def test_peers_exact_on_noise_free_full_sphere(fit, v, w):
     v = np.array(v, np.float32).astype(np.float64)

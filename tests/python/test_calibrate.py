@@ -1,14 +1,22 @@
 """Magnetic calibration through the Python API: accuracy against the
 simulation's truth and against independent peers (calib_peers.py), the
 acceptance verdicts, the documented limits, and bad input."""
+
 import json
 
 import numpy as np
 import pytest
 
 import ecompass
-from calib_peers import (companion_fit10, eigen_fit10, heading_rms_deg, random_distortion,
-                         scenario, scipy_geometric_fit, textbook_ellipsoid_fit)
+from calib_peers import (
+    companion_fit10,
+    eigen_fit10,
+    heading_rms_deg,
+    random_distortion,
+    scenario,
+    scipy_geometric_fit,
+    textbook_ellipsoid_fit,
+)
 from ecompass import InputError
 
 
@@ -23,10 +31,12 @@ def test_noise_free_recovery(model, seed):
     """300 Haar orientations, |V| up to 500 uT, W within +-30 % scale and 0.1
     off-diagonal (diagonal for 7, identity for 4): V to 0.01 uT, W^-1 to 1e-4."""
     rng = np.random.default_rng(seed)
-    v, w = random_distortion(rng, 500.0, w_scale=0.0 if model == 4 else 0.3,
-                             w_offdiag=0.1 if model == 10 else 0.0)
-    sim = ecompass.simulate("ned", n=300, seed=seed, orientations="uniform",
-                            hard_iron_ut=v, soft_iron=w)
+    v, w = random_distortion(
+        rng, 500.0, w_scale=0.0 if model == 4 else 0.3, w_offdiag=0.1 if model == 10 else 0.0
+    )
+    sim = ecompass.simulate(
+        "ned", n=300, seed=seed, orientations="uniform", hard_iron_ut=v, soft_iron=w
+    )
     cal = ecompass.calibrate(sim.mag_ut, model=model)
     assert cal.model == model and cal.accepted, cal.reasons
     assert np.abs(cal.hard_iron_ut - v).max() <= 0.01
@@ -35,8 +45,14 @@ def test_noise_free_recovery(model, seed):
 
 
 def test_reference_field_scales_w_inverse():
-    sim = ecompass.simulate("android", n=300, seed=4, orientations="uniform",
-                            hard_iron_ut=(20, 30, -40), soft_iron=np.diag([1.2, 0.9, 1.0]))
+    sim = ecompass.simulate(
+        "android",
+        n=300,
+        seed=4,
+        orientations="uniform",
+        hard_iron_ut=(20, 30, -40),
+        soft_iron=np.diag([1.2, 0.9, 1.0]),
+    )
     cal = ecompass.calibrate(sim.mag_ut, field_ut=47.0)
     np.testing.assert_allclose(np.linalg.norm(cal.apply(sim.mag_ut), axis=1), 47.0, rtol=2e-5)
     assert cal.field_ut == 47.0 and abs(cal.fitted_field_ut - 50 * np.cbrt(1.08)) < 1e-3
@@ -53,14 +69,29 @@ def test_noisy_heading_no_worse_than_textbook_or_scipy():
         cal = ecompass.calibrate(sc.mag_ut, model=10)
         eval_rng = np.random.default_rng(int(rng.integers(1 << 31)))
         kw = dict(frame="ned", V_true=sc.hard_iron_ut, W_true=sc.soft_iron)
-        ours += heading_rms_deg(V_est=cal.hard_iron_ut, Winv_est=cal.inv_soft_iron,
-                                rng=np.random.default_rng(eval_rng.integers(1 << 31)), **kw) ** 2
+        ours += (
+            heading_rms_deg(
+                V_est=cal.hard_iron_ut,
+                Winv_est=cal.inv_soft_iron,
+                rng=np.random.default_rng(eval_rng.integers(1 << 31)),
+                **kw,
+            )
+            ** 2
+        )
         v, wi, _ = textbook_ellipsoid_fit(sc.mag_ut)
-        textbook += heading_rms_deg(V_est=v, Winv_est=wi,
-                                    rng=np.random.default_rng(eval_rng.integers(1 << 31)), **kw) ** 2
+        textbook += (
+            heading_rms_deg(
+                V_est=v, Winv_est=wi, rng=np.random.default_rng(eval_rng.integers(1 << 31)), **kw
+            )
+            ** 2
+        )
         v, wi, _ = scipy_geometric_fit(sc.mag_ut)
-        geometric += heading_rms_deg(V_est=v, Winv_est=wi,
-                                     rng=np.random.default_rng(eval_rng.integers(1 << 31)), **kw) ** 2
+        geometric += (
+            heading_rms_deg(
+                V_est=v, Winv_est=wi, rng=np.random.default_rng(eval_rng.integers(1 << 31)), **kw
+            )
+            ** 2
+        )
     ours, textbook, geometric = (np.sqrt(x / 8) for x in (ours, textbook, geometric))
     assert ours <= 1.02 * min(textbook, geometric), (ours, textbook, geometric)
 
@@ -77,15 +108,35 @@ def test_cap60_no_worse_than_textbook_and_never_collapses():
         assert np.linalg.norm(cal.hard_iron_ut - sc.hard_iron_ut) < 0.5 * 50
         eig = np.linalg.eigvalsh(cal.inv_soft_iron)
         assert eig.min() > 0.3 and eig.max() < 3.0
-        assert not cal.accepted or heading_rms_deg(
-            "ned", sc.hard_iron_ut, sc.soft_iron, cal.hard_iron_ut, cal.inv_soft_iron,
-            np.random.default_rng(1)) <= 2.0
-        ours.append(heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, cal.hard_iron_ut,
-                                    cal.inv_soft_iron, np.random.default_rng(2)))
+        assert (
+            not cal.accepted
+            or heading_rms_deg(
+                "ned",
+                sc.hard_iron_ut,
+                sc.soft_iron,
+                cal.hard_iron_ut,
+                cal.inv_soft_iron,
+                np.random.default_rng(1),
+            )
+            <= 2.0
+        )
+        ours.append(
+            heading_rms_deg(
+                "ned",
+                sc.hard_iron_ut,
+                sc.soft_iron,
+                cal.hard_iron_ut,
+                cal.inv_soft_iron,
+                np.random.default_rng(2),
+            )
+        )
         try:
             v, wi, _ = textbook_ellipsoid_fit(sc.mag_ut)
-            textbook.append(heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, v, wi,
-                                            np.random.default_rng(2)))
+            textbook.append(
+                heading_rms_deg(
+                    "ned", sc.hard_iron_ut, sc.soft_iron, v, wi, np.random.default_rng(2)
+                )
+            )
         except ValueError:
             textbook.append(90.0)
     assert np.sqrt(np.mean(np.square(ours))) <= np.sqrt(np.mean(np.square(textbook)))
@@ -109,16 +160,23 @@ def test_rotational_soft_iron_is_unobservable():
     rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
     s_mat = np.diag([1.1, 0.95, 1.0])
     w = rz @ s_mat
-    sim = ecompass.simulate("ned", n=300, seed=3, orientations="uniform", hard_iron_ut=(30, 0, 0),
-                            soft_iron=w)
+    sim = ecompass.simulate(
+        "ned", n=300, seed=3, orientations="uniform", hard_iron_ut=(30, 0, 0), soft_iron=w
+    )
     cal = ecompass.calibrate(sim.mag_ut, model=10)
     assert cal.accepted  # it looks perfect ...
     assert cal.fit_error_pct < 0.01
-    flat = ecompass.simulate("ned", roll_deg=np.zeros(360), pitch_deg=np.zeros(360),
-                             yaw_deg=np.arange(360.0), hard_iron_ut=(30, 0, 0), soft_iron=w)
+    flat = ecompass.simulate(
+        "ned",
+        roll_deg=np.zeros(360),
+        pitch_deg=np.zeros(360),
+        yaw_deg=np.arange(360.0),
+        hard_iron_ut=(30, 0, 0),
+        soft_iron=w,
+    )
     att = ecompass.attitude("ned", flat.accel_g, flat.mag_ut, calibration=cal)
     err = (att.heading_deg - flat.heading_deg + 180) % 360 - 180
-    assert abs(np.sqrt(np.mean(err ** 2)) - 5.0) < 0.5  # ... and leaves the rotation
+    assert abs(np.sqrt(np.mean(err**2)) - 5.0) < 0.5  # ... and leaves the rotation
 
 
 def test_nan_rows_dropped_saturated_rows_dropped_and_counted():
@@ -135,22 +193,44 @@ def test_nan_rows_dropped_saturated_rows_dropped_and_counted():
 
 
 def test_auto_prefers_the_highest_model_that_passes():
-    sim = ecompass.simulate("ned", n=300, seed=8, orientations="uniform",
-                            hard_iron_ut=(50, -60, 70), soft_iron=[[1.2, 0.08, 0], [0.08, 0.9, 0], [0, 0, 1]])
+    sim = ecompass.simulate(
+        "ned",
+        n=300,
+        seed=8,
+        orientations="uniform",
+        hard_iron_ut=(50, -60, 70),
+        soft_iron=[[1.2, 0.08, 0], [0.08, 0.9, 0], [0, 0, 1]],
+    )
     assert ecompass.calibrate(sim.mag_ut).model == 10
     few = ecompass.calibrate(sim.mag_ut[:25])  # 10 needs 30 samples, 7 needs 70 % coverage
     assert few.model in (10, 7, 4) and not few.accepted
 
 
 def test_json_round_trip_and_heading_uses_it(tmp_path):
-    sim = ecompass.simulate("win8", n=300, seed=1, orientations="uniform", hard_iron_ut=(5, 6, 7),
-                            soft_iron=np.diag([1.1, 1.0, 0.9]))
+    sim = ecompass.simulate(
+        "win8",
+        n=300,
+        seed=1,
+        orientations="uniform",
+        hard_iron_ut=(5, 6, 7),
+        soft_iron=np.diag([1.1, 1.0, 0.9]),
+    )
     cal = ecompass.calibrate(sim.mag_ut)
     path = tmp_path / "cal.json"
     cal.save(path)
     data = json.loads(path.read_text())
-    for key in ("model", "hard_iron_ut", "inv_soft_iron", "field_ut", "fit_error_pct",
-                "coverage_pct", "n_samples", "n_dropped", "accepted", "reasons"):
+    for key in (
+        "model",
+        "hard_iron_ut",
+        "inv_soft_iron",
+        "field_ut",
+        "fit_error_pct",
+        "coverage_pct",
+        "n_samples",
+        "n_dropped",
+        "accepted",
+        "reasons",
+    ):
         assert key in data
     loaded = ecompass.load_calibration(path)
     np.testing.assert_array_equal(loaded.inv_soft_iron, cal.inv_soft_iron)
@@ -160,8 +240,14 @@ def test_json_round_trip_and_heading_uses_it(tmp_path):
 
 
 def _raw(seed=3):
-    sim = ecompass.simulate("ned", n=300, seed=seed, orientations="uniform",
-                            hard_iron_ut=(120, -40, 75), soft_iron=[[1.1, 0.05, 0.02], [0.05, 0.9, 0.0], [0.02, 0.0, 1.05]])
+    sim = ecompass.simulate(
+        "ned",
+        n=300,
+        seed=seed,
+        orientations="uniform",
+        hard_iron_ut=(120, -40, 75),
+        soft_iron=[[1.1, 0.05, 0.02], [0.05, 0.9, 0.0], [0.02, 0.0, 1.05]],
+    )
     return sim.mag_ut.astype(np.float64), ecompass.calibrate(sim.mag_ut)
 
 
@@ -185,28 +271,38 @@ def test_export_matlab_formula():
 
 def test_export_ardupilot_formula():
     raw, cal = _raw()
-    params = dict(line.split() for line in ecompass.export(cal, "ardupilot").splitlines()
-                  if line and not line.startswith("#"))
+    params = dict(
+        line.split()
+        for line in ecompass.export(cal, "ardupilot").splitlines()
+        if line and not line.startswith("#")
+    )
     p = {k: float(v) for k, v in params.items()}
     ofs = np.array([p["COMPASS_OFS_X"], p["COMPASS_OFS_Y"], p["COMPASS_OFS_Z"]])
-    s = np.array([[p["COMPASS_DIA_X"], p["COMPASS_ODI_X"], p["COMPASS_ODI_Y"]],
-                  [p["COMPASS_ODI_X"], p["COMPASS_DIA_Y"], p["COMPASS_ODI_Z"]],
-                  [p["COMPASS_ODI_Y"], p["COMPASS_ODI_Z"], p["COMPASS_DIA_Z"]]])
+    s = np.array(
+        [
+            [p["COMPASS_DIA_X"], p["COMPASS_ODI_X"], p["COMPASS_ODI_Y"]],
+            [p["COMPASS_ODI_X"], p["COMPASS_DIA_Y"], p["COMPASS_ODI_Z"]],
+            [p["COMPASS_ODI_Y"], p["COMPASS_ODI_Z"], p["COMPASS_DIA_Z"]],
+        ]
+    )
     mgauss = raw * 10.0  # 1 uT = 10 mGauss; offsets are added before S
     np.testing.assert_allclose((mgauss + ofs) @ s.T / 10.0, cal.apply(raw), atol=1e-3)
 
 
-@pytest.mark.parametrize("kwargs, fragment", [
-    (dict(mag_ut=np.zeros((10, 2))), "shape"),
-    (dict(mag_ut=np.full((10, 3), np.nan)), "no usable rows"),
-    (dict(mag_ut=np.ones((8, 3)), model=10), "needs 10"),
-    (dict(mag_ut=np.ones((3, 3))), "needs 4"),
-    (dict(mag_ut=np.ones((30, 3)), model=5), "model"),
-    (dict(mag_ut=np.ones((30, 3)), model="nine"), "model"),
-    (dict(mag_ut=np.ones((30, 3)), field_ut=-1), "field_ut"),
-    (dict(mag_ut=np.ones((30, 3)), field_ut="x"), "field_ut"),
-    (dict(mag_ut=np.ones((30, 3)), saturated=np.zeros(3, bool)), "saturated"),
-])
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        (dict(mag_ut=np.zeros((10, 2))), "shape"),
+        (dict(mag_ut=np.full((10, 3), np.nan)), "no usable rows"),
+        (dict(mag_ut=np.ones((8, 3)), model=10), "needs 10"),
+        (dict(mag_ut=np.ones((3, 3))), "needs 4"),
+        (dict(mag_ut=np.ones((30, 3)), model=5), "model"),
+        (dict(mag_ut=np.ones((30, 3)), model="nine"), "model"),
+        (dict(mag_ut=np.ones((30, 3)), field_ut=-1), "field_ut"),
+        (dict(mag_ut=np.ones((30, 3)), field_ut="x"), "field_ut"),
+        (dict(mag_ut=np.ones((30, 3)), saturated=np.zeros(3, bool)), "saturated"),
+    ],
+)
 def test_bad_input(kwargs, fragment):
     with pytest.raises(InputError) as info:
         ecompass.calibrate(**kwargs)
@@ -221,6 +317,7 @@ def test_degenerate_data_is_a_failed_fit_not_a_number():
 
 # ---- partial coverage: the 10-element fit against other normalisations ----
 
+
 def _normalisations(b):
     """The companion software's (centre on the first sample, 1 / 50 uT,
     monomials 2xy 2xz 2yz) and the mean-centred ones at 1, 0.5, 0.25 and 0.1
@@ -232,13 +329,21 @@ def _normalisations(b):
         yield lambda k=k: eigen_fit10(b, centre, k * rms)
 
 
-@pytest.mark.parametrize("kind, n, noise", [
-    ("cap60", 50, 0.3),     # issue 13's N = 50 cap: 3.04 deg, the best of them (0.25 of the RMS radius)
-    ("vehicle", 300, 1.0),   # 14.8 deg before, now 10.5, the best (0.1 of the RMS radius)
-    # the geometric refinement ran on these 70-76 % coverage sets and cost
-    # them ~2x (0.50 deg against the companion's 0.33); it now stands only
-    # where it shows a collapse (EC_MAGCAL_REFINE_MIN_COVERAGE_10_PCT)
-    ("handheld", 1000, 1.0)])
+@pytest.mark.parametrize(
+    "kind, n, noise",
+    [
+        (
+            "cap60",
+            50,
+            0.3,
+        ),  # issue 13's N = 50 cap: 3.04 deg, the best of them (0.25 of the RMS radius)
+        ("vehicle", 300, 1.0),  # 14.8 deg before, now 10.5, the best (0.1 of the RMS radius)
+        # the geometric refinement ran on these 70-76 % coverage sets and cost
+        # them ~2x (0.50 deg against the companion's 0.33); it now stands only
+        # where it shows a collapse (EC_MAGCAL_REFINE_MIN_COVERAGE_10_PCT)
+        ("handheld", 1000, 1.0),
+    ],
+)
 def test_ten_element_fit_as_good_as_the_best_normalisation(kind, n, noise):
     """Partial coverage, |V| <= 500 uT, 40 seeds: the median heading RMS of
     the 10-element fit is within 5 % of the best of the normalisations of the
@@ -250,11 +355,13 @@ def test_ten_element_fit_as_good_as_the_best_normalisation(kind, n, noise):
     for trial in range(40):
         rng = np.random.default_rng(900 + trial)
         sc = scenario(kind, n, rng, v_max_ut=500.0, noise_ut=noise)
-        seed = int(rng.integers(0, 2 ** 63))
+        seed = int(rng.integers(0, 2**63))
 
         def h(v, winv):
-            return heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, v, winv,
-                                   np.random.default_rng(seed))
+            return heading_rms_deg(
+                "ned", sc.hard_iron_ut, sc.soft_iron, v, winv, np.random.default_rng(seed)
+            )
+
         cal = ecompass.calibrate(sc.mag_ut.astype(np.float32), model=10)
         ours.append(h(cal.hard_iron_ut, cal.inv_soft_iron))
         row = []
@@ -270,18 +377,25 @@ def test_ten_element_fit_as_good_as_the_best_normalisation(kind, n, noise):
 
 # ---- a forced lower model is checked against the 10-element fit ----
 
+
 def _forced_trials(kind, trials, seed0, **w):
     """Seeded sets of N = 1000, noise U(0.3, 1) uT, |V| <= 500 uT, W from
     random_distortion(**w), with the seed of the independent heading check."""
     for trial in range(trials):
         rng = np.random.default_rng([seed0, trial])
         sc = scenario(kind, 1000, rng, v_max_ut=500.0, noise_ut=float(rng.uniform(0.3, 1.0)), **w)
-        yield trial, sc, int(rng.integers(0, 2 ** 63))
+        yield trial, sc, int(rng.integers(0, 2**63))
 
 
 def _heading(sc, cal, seed):
-    return heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, cal.hard_iron_ut,
-                           cal.inv_soft_iron, np.random.default_rng(seed))
+    return heading_rms_deg(
+        "ned",
+        sc.hard_iron_ut,
+        sc.soft_iron,
+        cal.hard_iron_ut,
+        cal.inv_soft_iron,
+        np.random.default_rng(seed),
+    )
 
 
 @pytest.mark.parametrize("aided", [False, True])
@@ -296,8 +410,9 @@ def test_forced_lower_model_never_a_false_accept_on_handheld(model, aided):
     2 deg on independent orientations; now none."""
     false_accepts = []
     for trial, sc, seed in _forced_trials("handheld", 40, 1313, w_scale=0.1, w_offdiag=0.05):
-        cal = ecompass.calibrate(sc.mag_ut.astype(np.float32), model=model,
-                                 accel=sc.accel_g if aided else None)
+        cal = ecompass.calibrate(
+            sc.mag_ut.astype(np.float32), model=model, accel=sc.accel_g if aided else None
+        )
         assert cal.model == model  # the forced model's numbers, accepted or not
         if cal.accepted and _heading(sc, cal, seed) > 2.0:
             false_accepts.append(trial)
@@ -315,10 +430,12 @@ def test_forced_right_lower_model_is_not_too_simple(model, kind, aided):
     and every such fit that is good (heading RMS <= 1 deg) and covers the
     model's 70 % is accepted (400 seeds per cell measured: at most 3 of 400
     hand-held ones refused, all for coverage under 70 %, before and after)."""
-    for trial, sc, seed in _forced_trials(kind, 25, 1414, w_scale=0.0 if model == 4 else 0.3,
-                                          w_offdiag=0.0):
-        cal = ecompass.calibrate(sc.mag_ut.astype(np.float32), model=model,
-                                 accel=sc.accel_g if aided else None)
+    for trial, sc, seed in _forced_trials(
+        kind, 25, 1414, w_scale=0.0 if model == 4 else 0.3, w_offdiag=0.0
+    ):
+        cal = ecompass.calibrate(
+            sc.mag_ut.astype(np.float32), model=model, accel=sc.accel_g if aided else None
+        )
         assert "model_too_simple" not in cal.reasons, (trial, cal.fit_error_pct)
         if _heading(sc, cal, seed) <= 1.0 and cal.coverage_pct >= 70.0:
             assert cal.accepted, (trial, cal.reasons)

@@ -1,4 +1,5 @@
 """The CLI in-process (main(argv)), and the C example against it."""
+
 import json
 import os
 import pathlib
@@ -21,14 +22,29 @@ def run(argv, capsys):
 
 
 def test_simulate_to_stdout_matches_the_api(capsys):
-    code, out, err = run(["simulate", "--frame", "android", "--n", "50", "--seed", "3",
-                          "--orientations", "uniform", "--hard-iron-ut", "-10,20,-30.5"], capsys)
+    code, out, err = run(
+        [
+            "simulate",
+            "--frame",
+            "android",
+            "--n",
+            "50",
+            "--seed",
+            "3",
+            "--orientations",
+            "uniform",
+            "--hard-iron-ut",
+            "-10,20,-30.5",
+        ],
+        capsys,
+    )
     assert code == 0 and err == ""
     lines = out.splitlines()
     assert lines[0] == ",".join(ecompass.SIM_COLUMNS)
     assert len(lines) == 51
-    sim = ecompass.simulate("android", n=50, seed=3, orientations="uniform",
-                            hard_iron_ut=(-10, 20, -30.5))
+    sim = ecompass.simulate(
+        "android", n=50, seed=3, orientations="uniform", hard_iron_ut=(-10, 20, -30.5)
+    )
     data = np.loadtxt(lines[1:], delimiter=",")
     # %.9g round-trips float32 exactly.
     np.testing.assert_array_equal(data[:, 7:10].astype(np.float32), sim.mag_ut)
@@ -37,13 +53,29 @@ def test_simulate_to_stdout_matches_the_api(capsys):
 
 def test_file_output_round_trips_through_the_reader(tmp_path, capsys):
     out = tmp_path / "sim.csv"
-    code, _, err = run(["simulate", "--frame", "win8", "--n", "1000", "--seed", "5",
-                        "--soft-iron", "1.1,0.05,0,0.05,0.9,0,0,0,1", "--mag-noise-ut", "0.3",
-                        "-o", str(out)], capsys)
+    code, _, err = run(
+        [
+            "simulate",
+            "--frame",
+            "win8",
+            "--n",
+            "1000",
+            "--seed",
+            "5",
+            "--soft-iron",
+            "1.1,0.05,0,0.05,0.9,0,0,0,1",
+            "--mag-noise-ut",
+            "0.3",
+            "-o",
+            str(out),
+        ],
+        capsys,
+    )
     assert code == 0 and err == ""
     cols = read_columns(out, ecompass.SIM_COLUMNS)
-    sim = ecompass.simulate("win8", n=1000, seed=5, mag_noise_ut=0.3,
-                            soft_iron=[1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1])
+    sim = ecompass.simulate(
+        "win8", n=1000, seed=5, mag_noise_ut=0.3, soft_iron=[1.1, 0.05, 0, 0.05, 0.9, 0, 0, 0, 1]
+    )
     for name, values in sim.columns().items():
         np.testing.assert_array_equal(cols[name].astype(values.dtype), values, err_msg=name)
     assert [p.name for p in tmp_path.iterdir()] == ["sim.csv"]  # no temp file left
@@ -87,9 +119,15 @@ def test_bad_input_one_line_exit_2_no_file(argv, fragment, tmp_path, capsys):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("command, scale", [
-    ("heading", ["--counts-per-g", "0"]), ("heading", ["--counts-per-ut", "-10"]),
-    ("calibrate", ["--counts-per-ut", "0"]), ("calibrate", ["--counts-per-g", "nan"])])
+@pytest.mark.parametrize(
+    "command, scale",
+    [
+        ("heading", ["--counts-per-g", "0"]),
+        ("heading", ["--counts-per-ut", "-10"]),
+        ("calibrate", ["--counts-per-ut", "0"]),
+        ("calibrate", ["--counts-per-g", "nan"]),
+    ],
+)
 def test_bad_counts_scale_is_refused_not_defaulted(command, scale, tmp_path, capsys):
     # A counts-only log: the scale is what turns it into g and uT, so 0 must
     # not silently become the default (it did, through `or 4096.0`).
@@ -106,21 +144,25 @@ def test_bad_counts_scale_is_refused_not_defaulted(command, scale, tmp_path, cap
     assert not out.exists()
 
 
-@pytest.mark.parametrize("content, fragment", [
-    ("", "empty file"),
-    ("roll_deg,pitch_deg\n1,2\n", "missing column 'yaw_deg'"),
-    ("roll_deg,pitch_deg,yaw_deg\n", "no data rows"),
-    ("roll_deg,pitch_deg,yaw_deg\n1,2,3\n4,x,6\n", "x"),
-    ("roll_deg,pitch_deg,yaw_deg\n1,2,3\n4,5\n", "line 3: 2 fields"),
-    ("roll_deg,pitch_deg,yaw_deg\n1,nan,3\n", "pitch_deg[0]"),
-])
+@pytest.mark.parametrize(
+    "content, fragment",
+    [
+        ("", "empty file"),
+        ("roll_deg,pitch_deg\n1,2\n", "missing column 'yaw_deg'"),
+        ("roll_deg,pitch_deg,yaw_deg\n", "no data rows"),
+        ("roll_deg,pitch_deg,yaw_deg\n1,2,3\n4,x,6\n", "x"),
+        ("roll_deg,pitch_deg,yaw_deg\n1,2,3\n4,5\n", "line 3: 2 fields"),
+        ("roll_deg,pitch_deg,yaw_deg\n1,nan,3\n", "pitch_deg[0]"),
+    ],
+)
 def test_bad_angles_file(content, fragment, tmp_path, capsys):
     angles = tmp_path / "a.csv"
     angles.write_text(content)
     out = tmp_path / "out.csv"
     out.write_text("precious")
-    code, stdout, err = run(["simulate", "--frame", "ned", "--angles", str(angles),
-                             "-o", str(out)], capsys)
+    code, stdout, err = run(
+        ["simulate", "--frame", "ned", "--angles", str(angles), "-o", str(out)], capsys
+    )
     assert code == 2 and stdout == ""
     assert len(err.strip().splitlines()) == 1 and fragment in err, err
     assert out.read_text() == "precious"  # an existing file is never clobbered on error
@@ -128,7 +170,9 @@ def test_bad_angles_file(content, fragment, tmp_path, capsys):
 
 
 def test_missing_angles_file(tmp_path, capsys):
-    code, _, err = run(["simulate", "--frame", "ned", "--angles", str(tmp_path / "nope.csv")], capsys)
+    code, _, err = run(
+        ["simulate", "--frame", "ned", "--angles", str(tmp_path / "nope.csv")], capsys
+    )
     assert code == 2 and "no such file" in err
 
 
@@ -148,10 +192,12 @@ C_BUILD = os.environ.get("ECOMPASS_C_BUILD")
 def test_c_and_python_give_identical_output(frame, mode, capsys):
     """Same seed, same bytes: the CMake-built C library and the Python extension."""
     exe = ROOT / C_BUILD / "examples" / "c" / "simulate_demo"
-    c_out = subprocess.run([str(exe), "300", "77", frame, mode], check=True,
-                           capture_output=True, text=True).stdout
-    code, py_out, _ = run(["simulate", "--frame", frame, "--n", "300", "--seed", "77",
-                           "--orientations", mode], capsys)
+    c_out = subprocess.run(
+        [str(exe), "300", "77", frame, mode], check=True, capture_output=True, text=True
+    ).stdout
+    code, py_out, _ = run(
+        ["simulate", "--frame", frame, "--n", "300", "--seed", "77", "--orientations", mode], capsys
+    )
     assert code == 0
     assert c_out == py_out
 
@@ -182,13 +228,32 @@ def test_heading_from_counts_with_calibration_and_declination(tmp_path, capsys):
     counts = tmp_path / "counts.csv"
     cols = sim.columns()
     names = [n for n in ecompass.SIM_COLUMNS if n.endswith("_counts")]
-    np.savetxt(counts, np.column_stack([cols[n] for n in names]), fmt="%d", delimiter=",",
-               header=",".join(names), comments="")
+    np.savetxt(
+        counts,
+        np.column_stack([cols[n] for n in names]),
+        fmt="%d",
+        delimiter=",",
+        header=",".join(names),
+        comments="",
+    )
     cal = tmp_path / "cal.json"
     cal.write_text(json.dumps({"hard_iron_ut": v, "inv_soft_iron": np.linalg.inv(w).tolist()}))
     out = tmp_path / "out.csv"
-    code, _, err = run(["heading", "--frame", "win8", "--calibration", str(cal),
-                        "--declination-deg", "7.5", str(counts), "-o", str(out)], capsys)
+    code, _, err = run(
+        [
+            "heading",
+            "--frame",
+            "win8",
+            "--calibration",
+            str(cal),
+            "--declination-deg",
+            "7.5",
+            str(counts),
+            "-o",
+            str(out),
+        ],
+        capsys,
+    )
     assert code == 0 and err == ""
     got = read_columns(out, ["heading_deg", "true_heading_deg"])
     d = np.abs(got["heading_deg"] - sim.heading_deg) % 360
@@ -199,8 +264,10 @@ def test_heading_from_counts_with_calibration_and_declination(tmp_path, capsys):
 
 def test_heading_marks_bad_rows(tmp_path, capsys):
     path = tmp_path / "in.csv"
-    path.write_text("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n"
-                    "0,0,1,30,0,40\n0,0,0,30,0,40\nnan,0,1,30,0,40\n0,0,1,0,0,40\n")
+    path.write_text(
+        "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n"
+        "0,0,1,30,0,40\n0,0,0,30,0,40\nnan,0,1,30,0,40\n0,0,1,0,0,40\n"
+    )
     code, out, _ = run(["heading", "--frame", "ned", str(path)], capsys)
     assert code == 0
     rows = [line.split(",") for line in out.splitlines()[1:]]
@@ -209,14 +276,27 @@ def test_heading_marks_bad_rows(tmp_path, capsys):
     assert all(v == "nan" for r in rows[1:] for v in r[:-1])
 
 
-@pytest.mark.parametrize("content, extra, fragment", [
-    ("accel_x_g,accel_y_g,mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3,4,5\n", [], "missing columns accel_x_g"),
-    ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3,4,5,x\n", [], "x"),
-    ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,1,0,1\n",
-     ["--calibration", "CAL"], "not valid JSON"),
-    ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,1,0,1\n",
-     ["--declination-deg", "400"], "declination"),
-])
+@pytest.mark.parametrize(
+    "content, extra, fragment",
+    [
+        (
+            "accel_x_g,accel_y_g,mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3,4,5\n",
+            [],
+            "missing columns accel_x_g",
+        ),
+        ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3,4,5,x\n", [], "x"),
+        (
+            "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,1,0,1\n",
+            ["--calibration", "CAL"],
+            "not valid JSON",
+        ),
+        (
+            "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,1,0,1\n",
+            ["--declination-deg", "400"],
+            "declination",
+        ),
+    ],
+)
 def test_heading_bad_input(content, extra, fragment, tmp_path, capsys):
     path = tmp_path / "in.csv"
     path.write_text(content)
@@ -247,15 +327,23 @@ def test_calibrate_writes_json_and_exit_0_when_accepted(tmp_path, capsys):
     assert data["accepted"] and data["aided"] and data["n_samples"] == 300
     np.testing.assert_allclose(data["hard_iron_ut"], [40, -25, 60], atol=0.3)
     # the heading command applies it
-    code, stdout, _ = run(["heading", "--frame", "ned", "--calibration", str(out), str(path)], capsys)
+    code, stdout, _ = run(
+        ["heading", "--frame", "ned", "--calibration", str(out), str(path)], capsys
+    )
     assert code == 0 and all(line.endswith(",ok") for line in stdout.splitlines()[1:])
 
 
 def test_calibrate_exit_1_when_not_accepted_and_reasons_given(tmp_path, capsys):
     path = tmp_path / "flat.csv"
-    ecompass.simulate("ned", roll_deg=np.zeros(200), pitch_deg=np.zeros(200),
-                      yaw_deg=np.linspace(0, 359, 200), hard_iron_ut=(30, 0, 0),
-                      mag_noise_ut=0.3, seed=1).to_csv(path)
+    ecompass.simulate(
+        "ned",
+        roll_deg=np.zeros(200),
+        pitch_deg=np.zeros(200),
+        yaw_deg=np.linspace(0, 359, 200),
+        hard_iron_ut=(30, 0, 0),
+        mag_noise_ut=0.3,
+        seed=1,
+    ).to_csv(path)
     code, stdout, _ = run(["calibrate", str(path)], capsys)
     assert code == 1
     data = json.loads(stdout)
@@ -272,8 +360,12 @@ def test_calibrate_counts_and_formats(tmp_path, capsys):
     code, stdout, _ = run(["calibrate", "--model", "4", str(counts)], capsys)
     assert code == 0
     assert abs(json.loads(stdout)["hard_iron_ut"][0] - 100) < 0.1  # 0.1 uT counts
-    for fmt, marker in [("c", "ec_calibration EC_CAL"), ("fusion", "softIronMatrix"),
-                        ("matlab", "A = ["), ("ardupilot", "COMPASS_OFS_X")]:
+    for fmt, marker in [
+        ("c", "ec_calibration EC_CAL"),
+        ("fusion", "softIronMatrix"),
+        ("matlab", "A = ["),
+        ("ardupilot", "COMPASS_OFS_X"),
+    ]:
         code, stdout, _ = run(["calibrate", "--format", fmt, str(path)], capsys)
         assert code == 0 and marker in stdout, fmt
 
@@ -285,27 +377,46 @@ def test_c_header_export_compiles_and_calibrates(tmp_path, capsys):
     header = tmp_path / "ec_cal.h"
     assert run(["calibrate", "--format", "c", str(path), "-o", str(header)], capsys)[0] == 0
     prog = tmp_path / "use.c"
-    prog.write_text('#include <stdio.h>\n#include "ec_cal.h"\n'
-                    "int main(void) {\n"
-                    "    ec_vec3 a = {0.0f, 0.0f, 1.0f}, m = {40.0f + 32.139f, -25.0f, 60.0f + 38.302f};\n"
-                    "    ec_attitude att;\n"
-                    "    if (ec_compass_solve(EC_FRAME_NED, a, m, &EC_CAL, &att) != EC_COMPASS_OK) return 1;\n"
-                    '    printf("%.3f\\n", (double)att.heading_deg);\n    return 0;\n}\n')
+    prog.write_text(
+        '#include <stdio.h>\n#include "ec_cal.h"\n'
+        "int main(void) {\n"
+        "    ec_vec3 a = {0.0f, 0.0f, 1.0f}, m = {40.0f + 32.139f, -25.0f, 60.0f + 38.302f};\n"
+        "    ec_attitude att;\n"
+        "    if (ec_compass_solve(EC_FRAME_NED, a, m, &EC_CAL, &att) != EC_COMPASS_OK) return 1;\n"
+        '    printf("%.3f\\n", (double)att.heading_deg);\n    return 0;\n}\n'
+    )
     exe = tmp_path / "use"
     lib = ROOT / C_BUILD / "libecompass.a"
-    subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", f"-I{ROOT / 'c' / 'include'}",
-                    f"-I{tmp_path}", str(prog), str(lib), "-lm", "-o", str(exe)], check=True)
+    subprocess.run(
+        [
+            "cc",
+            "-std=c99",
+            "-Wall",
+            "-Werror",
+            f"-I{ROOT / 'c' / 'include'}",
+            f"-I{tmp_path}",
+            str(prog),
+            str(lib),
+            "-lm",
+            "-o",
+            str(exe),
+        ],
+        check=True,
+    )
     heading = float(subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout)
     assert min(heading, 360 - heading) < 0.05  # flat, facing north
 
 
-@pytest.mark.parametrize("content, extra, fragment", [
-    ("mag_x_ut,mag_y_ut\n1,2\n", [], "missing columns mag_x_ut"),
-    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--model", "10"], "needs 10"),
-    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--model", "5"], "--model"),
-    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,x\n", [], "x"),
-    ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--format", "xml"], "--format"),
-])
+@pytest.mark.parametrize(
+    "content, extra, fragment",
+    [
+        ("mag_x_ut,mag_y_ut\n1,2\n", [], "missing columns mag_x_ut"),
+        ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--model", "10"], "needs 10"),
+        ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--model", "5"], "--model"),
+        ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,x\n", [], "x"),
+        ("mag_x_ut,mag_y_ut,mag_z_ut\n1,2,3\n", ["--format", "xml"], "--format"),
+    ],
+)
 def test_calibrate_bad_input(content, extra, fragment, tmp_path, capsys):
     path = tmp_path / "in.csv"
     path.write_text(content)
@@ -325,27 +436,49 @@ def test_calibrate_refuses_a_forced_model_the_data_show_too_simple(tmp_path, cap
     the reason named, the forced numbers in the JSON with model 10 beside
     them, and no firmware export without --force."""
     from calib_peers import heading_rms_deg, scenario
-    sc = scenario("handheld", 1000, np.random.default_rng([77, 2]), v_max_ut=300.0,
-                  noise_ut=0.5, w_scale=0.1, w_offdiag=0.05)
+
+    sc = scenario(
+        "handheld",
+        1000,
+        np.random.default_rng([77, 2]),
+        v_max_ut=300.0,
+        noise_ut=0.5,
+        w_scale=0.1,
+        w_offdiag=0.05,
+    )
     log = tmp_path / "handheld.csv"
     rows = np.column_stack([sc.accel_g, sc.mag_ut])
-    log.write_text("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n" +
-                   "".join(",".join(f"{x:.9g}" for x in r) + "\n" for r in rows))
+    log.write_text(
+        "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n"
+        + "".join(",".join(f"{x:.9g}" for x in r) + "\n" for r in rows)
+    )
     for extra in ([], ["--no-aided"]):
         code, out, err = run(["calibrate", "--model", "7", *extra, str(log)], capsys)
         data = json.loads(out)
         assert code == 1 and data["model"] == 7 and not data["accepted"]
         assert "model_too_simple" in data["reasons"]
         assert [c["model"] for c in data["candidates"]][0] == 10
-        assert heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, data["hard_iron_ut"],
-                               data["inv_soft_iron"], np.random.default_rng(1)) > 2.0
+        assert (
+            heading_rms_deg(
+                "ned",
+                sc.hard_iron_ut,
+                sc.soft_iron,
+                data["hard_iron_ut"],
+                data["inv_soft_iron"],
+                np.random.default_rng(1),
+            )
+            > 2.0
+        )
         assert any("model_too_simple" in line for line in err.splitlines())
         assert "closest to acceptance: model 10" in err
     header = tmp_path / "ec_cal.h"
-    code, out, err = run(["calibrate", "--model", "7", "--format", "c", "-o", str(header),
-                          str(log)], capsys)
+    code, out, err = run(
+        ["calibrate", "--model", "7", "--format", "c", "-o", str(header), str(log)], capsys
+    )
     assert code == 1 and not header.exists() and out == ""
     assert len(err.splitlines()) == 1 and "model_too_simple" in err
-    code, _, err = run(["calibrate", "--model", "7", "--format", "c", "--force", "-o",
-                        str(header), str(log)], capsys)
+    code, _, err = run(
+        ["calibrate", "--model", "7", "--format", "c", "--force", "-o", str(header), str(log)],
+        capsys,
+    )
     assert code == 1 and "NOT ACCEPTED (model_too_simple)" in header.read_text()

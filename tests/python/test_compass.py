@@ -1,5 +1,6 @@
 """The eCompass: round trips from the simulation, and cross-checks against
 implementations no one here wrote (SciPy's align_vectors, x-io Fusion)."""
+
 import json
 
 import numpy as np
@@ -36,14 +37,18 @@ def singular_margin_deg(frame, roll, pitch):
 @pytest.mark.parametrize("mode", ["euler", "uniform"])
 def test_round_trip(frame, mode):
     v, w = (250, -80, 40), [[1.2, 0.05, 0], [0.05, 0.85, 0.03], [0, 0.03, 1.0]]
-    sim = ecompass.simulate(frame, n=50000, seed=6, orientations=mode, inclination_deg=-58,
-                            hard_iron_ut=v, soft_iron=w)
+    sim = ecompass.simulate(
+        frame, n=50000, seed=6, orientations=mode, inclination_deg=-58, hard_iron_ut=v, soft_iron=w
+    )
     cal = {"hard_iron_ut": v, "inv_soft_iron": np.linalg.inv(w)}
     att = ecompass.attitude(frame, sim.accel_g, sim.mag_ut, calibration=cal)
     assert att.ok.all()
     truth = rotation(frame, sim.roll_deg, sim.pitch_deg, sim.yaw_deg)
     assert geodesic_deg(att.rotation, truth).max() <= 0.01
-    assert geodesic_deg(Rotation.from_quat(att.quaternion, scalar_first=True).as_matrix(), truth).max() <= 0.01
+    assert (
+        geodesic_deg(Rotation.from_quat(att.quaternion, scalar_first=True).as_matrix(), truth).max()
+        <= 0.01
+    )
     assert (att.quaternion[:, 0] >= 0).all()
     np.testing.assert_allclose(att.inclination_deg, -58, atol=0.01)
     np.testing.assert_allclose(att.field_ut, 50, rtol=2e-5)
@@ -74,19 +79,25 @@ def test_output_ranges(frame):
 def test_agrees_with_scipy_align_vectors_on_noisy_data(frame):
     """align_vectors with an infinite weight on gravity is the same estimator
     (gravity exact, the field fixes the rest), written independently."""
-    sim = ecompass.simulate(frame, n=300, seed=2, orientations="uniform",
-                            accel_noise_g=0.01, mag_noise_ut=0.5)
+    sim = ecompass.simulate(
+        frame, n=300, seed=2, orientations="uniform", accel_noise_g=0.01, mag_noise_ut=0.5
+    )
     att = ecompass.attitude(frame, sim.accel_g, sim.mag_ut)
     g_sign = -1.0 if frame == "win8" else 1.0
     down_earth = np.array([0, 0, g_sign])
     d = np.radians(50.0)
-    b_earth = (np.array([np.cos(d), 0, np.sin(d)]) if frame == "ned"
-               else np.array([0, np.cos(d), -np.sin(d)]))
+    b_earth = (
+        np.array([np.cos(d), 0, np.sin(d)])
+        if frame == "ned"
+        else np.array([0, np.cos(d), -np.sin(d)])
+    )
     worst = 0.0
     for i in range(len(sim)):
         rot, _ = Rotation.align_vectors(
             np.vstack([sim.accel_g[i], sim.mag_ut[i]]).astype(np.float64),
-            np.vstack([down_earth, b_earth]), weights=[np.inf, 1.0])
+            np.vstack([down_earth, b_earth]),
+            weights=[np.inf, 1.0],
+        )
         worst = max(worst, geodesic_deg(att.rotation[i], rot.as_matrix()))
     assert worst <= 0.01
 
@@ -111,21 +122,40 @@ def test_agrees_with_x_io_fusion(frame):
     imufusion = pytest.importorskip("imufusion")  # only this test needs Fusion
     if frame == "win8":
         rng = np.random.default_rng(3)
-        sim = ecompass.simulate(frame, roll_deg=np.zeros(2000), pitch_deg=rng.uniform(-180, 180, 2000),
-                                yaw_deg=rng.uniform(0, 360, 2000))
+        sim = ecompass.simulate(
+            frame,
+            roll_deg=np.zeros(2000),
+            pitch_deg=rng.uniform(-180, 180, 2000),
+            yaw_deg=rng.uniform(0, 360, 2000),
+        )
     else:
-        sim = ecompass.simulate(frame, n=2000, seed=3, orientations="uniform",
-                                accel_noise_g=0.005, mag_noise_ut=0.3)
+        sim = ecompass.simulate(
+            frame, n=2000, seed=3, orientations="uniform", accel_noise_g=0.005, mag_noise_ut=0.3
+        )
     att = ecompass.attitude(frame, sim.accel_g, sim.mag_ut)
     convention_name, accel_sign, heading_sign = FUSION_MAP[frame]
     convention = getattr(imufusion, convention_name)
-    fusion = np.array([imufusion.compass(accel_sign * sim.accel_g[i].astype(np.float64),
-                                         sim.mag_ut[i].astype(np.float64), convention)
-                       for i in range(len(sim))])
+    fusion = np.array(
+        [
+            imufusion.compass(
+                accel_sign * sim.accel_g[i].astype(np.float64),
+                sim.mag_ut[i].astype(np.float64),
+                convention,
+            )
+            for i in range(len(sim))
+        ]
+    )
     far = singular_margin_deg(frame, att.roll_deg, att.pitch_deg) > 1.0
     if frame == "win8":  # roll 0: away from gimbal lock (pitch +-90) only
-        far = 90 - np.abs(np.where(np.abs(att.pitch_deg) > 90, 180 - np.abs(att.pitch_deg),
-                                   np.abs(att.pitch_deg))) > 1.0
+        far = (
+            90
+            - np.abs(
+                np.where(
+                    np.abs(att.pitch_deg) > 90, 180 - np.abs(att.pitch_deg), np.abs(att.pitch_deg)
+                )
+            )
+            > 1.0
+        )
         # Table 1: rho = 360 - psi, and Fusion's ENU yaw is -psi there too.
     err = wrap_diff(att.heading_deg[far], np.mod(heading_sign * fusion[far], 360))
     assert far.sum() > 1500
@@ -163,10 +193,18 @@ def test_euler_angles_agree_with_scipy(frame):
 
 def test_degenerate_samples_get_status_and_nan_and_do_not_spoil_others():
     accel = np.array([[0, 0, 1], [0, 0, 0], [0, 0, 1], [0, 0, 1], [np.nan, 0, 1], [0, 0, 1]], float)
-    mag = np.array([[30, 0, 40], [30, 0, 40], [0, 0, 0], [0, 0, 45], [30, 0, 40], [30, 5, np.inf]], float)
+    mag = np.array(
+        [[30, 0, 40], [30, 0, 40], [0, 0, 0], [0, 0, 45], [30, 0, 40], [30, 5, np.inf]], float
+    )
     att = ecompass.attitude("ned", accel, mag)
-    assert list(att.status_names) == ["ok", "free_fall", "no_field", "field_parallel",
-                                      "nonfinite", "nonfinite"]
+    assert list(att.status_names) == [
+        "ok",
+        "free_fall",
+        "no_field",
+        "field_parallel",
+        "nonfinite",
+        "nonfinite",
+    ]
     assert att.ok[0] and att.heading_deg[0] == 0
     bad = ~att.ok
     for name in ("roll_deg", "pitch_deg", "yaw_deg", "heading_deg", "inclination_deg", "field_ut"):
@@ -177,7 +215,10 @@ def test_degenerate_samples_get_status_and_nan_and_do_not_spoil_others():
 @pytest.mark.parametrize("frame", FRAMES)
 def test_heading_only_equals_the_full_solve(frame):
     sim = ecompass.simulate(frame, n=3000, seed=8, orientations="uniform", mag_noise_ut=0.3)
-    cal = {"hard_iron_ut": [5.0, -3.0, 2.0], "inv_soft_iron": [[1.1, 0.02, 0], [0.02, 0.9, 0], [0, 0, 1]]}
+    cal = {
+        "hard_iron_ut": [5.0, -3.0, 2.0],
+        "inv_soft_iron": [[1.1, 0.02, 0], [0.02, 0.9, 0], [0, 0, 1]],
+    }
     for c in (None, cal):
         att = ecompass.attitude(frame, sim.accel_g, sim.mag_ut, calibration=c)
         h, status = ecompass.heading(frame, sim.accel_g, sim.mag_ut, calibration=c)
@@ -185,7 +226,9 @@ def test_heading_only_equals_the_full_solve(frame):
         assert wrap_diff(h, att.heading_deg).max() <= 1e-4
         assert ((h >= 0) & (h < 360)).all()
     accel = np.array([[0, 0, 1], [0, 0, 0], [0, 0, 1], [0, 0, 1], [np.nan, 0, 1], [0, 0, 1]], float)
-    mag = np.array([[30, 0, 40], [30, 0, 40], [0, 0, 0], [0, 0, 45], [30, 0, 40], [30, 5, np.inf]], float)
+    mag = np.array(
+        [[30, 0, 40], [30, 0, 40], [0, 0, 0], [0, 0, 45], [30, 0, 40], [30, 5, np.inf]], float
+    )
     h, status = ecompass.heading(frame, accel, mag)
     assert list(status) == list(ecompass.attitude(frame, accel, mag).status) == [0, 1, 2, 3, 4, 4]
     assert np.isfinite(h[0]) and np.isnan(h[1:]).all()
@@ -198,8 +241,9 @@ def test_single_sample_gives_scalars_and_counts_match_floats():
     one = ecompass.attitude("win8", sim.accel_g[0], sim.mag_ut[0])
     assert np.ndim(one.heading_deg) == 0 and one.rotation.shape == (3, 3)
     assert one.quaternion.shape == (4,)
-    counts = ecompass.attitude("win8", sim.accel_counts, sim.mag_counts,
-                               counts_per_g=4096, counts_per_ut=10)
+    counts = ecompass.attitude(
+        "win8", sim.accel_counts, sim.mag_counts, counts_per_g=4096, counts_per_ut=10
+    )
     floats = ecompass.attitude("win8", sim.accel_counts / 4096.0, sim.mag_counts / 10.0)
     np.testing.assert_array_equal(counts.rotation, floats.rotation)
     # Quantisation to 0.1 uT and 1/4096 g leaves a small heading error.
@@ -210,10 +254,14 @@ def test_calibration_from_json_and_declination(tmp_path):
     v, w = np.array([40.0, -25.0, 60.0]), np.diag([1.3, 0.9, 1.1])
     sim = ecompass.simulate("ned", n=100, seed=5, hard_iron_ut=v, soft_iron=w)
     path = tmp_path / "cal.json"
-    path.write_text(json.dumps({"hard_iron_ut": v.tolist(),
-                                "inv_soft_iron": np.linalg.inv(w).tolist(), "model": 7}))
-    att = ecompass.attitude("ned", sim.accel_g, sim.mag_ut, calibration=str(path),
-                            declination_deg=-12.5)
+    path.write_text(
+        json.dumps(
+            {"hard_iron_ut": v.tolist(), "inv_soft_iron": np.linalg.inv(w).tolist(), "model": 7}
+        )
+    )
+    att = ecompass.attitude(
+        "ned", sim.accel_g, sim.mag_ut, calibration=str(path), declination_deg=-12.5
+    )
     assert wrap_diff(att.heading_deg, sim.heading_deg).max() < 0.01
     expect = np.mod(att.heading_deg.astype(np.float64) - 12.5, 360)
     assert wrap_diff(att.true_heading_deg, expect).max() < 1e-4
@@ -232,17 +280,44 @@ def test_tilt_only():
     assert np.isnan(r) and np.isnan(p) and ecompass.STATUS_NAMES[s] == "free_fall"
 
 
-@pytest.mark.parametrize("kwargs, fragment", [
-    (dict(frame="xyz", accel=[0, 0, 1], mag=[1, 0, 1]), "unknown frame"),
-    (dict(frame="ned", accel=[0, 1], mag=[1, 0, 1]), "accel: expected shape"),
-    (dict(frame="ned", accel=[[0, 0, 1]] * 2, mag=[[1, 0, 1]] * 3), "differ in shape"),
-    (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], calibration={"hard_iron_ut": [0, 0, 0]}), "inv_soft_iron"),
-    (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], calibration={"hard_iron_ut": [0, 0], "inv_soft_iron": np.eye(3)}), "hard_iron_ut"),
-    (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], calibration={"hard_iron_ut": [0, 0, 0], "inv_soft_iron": np.zeros((3, 3))}), "singular"),
-    (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], calibration="/nonexistent.json"), "no such file"),
-    (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], declination_deg="east"), "declination"),
-    (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], counts_per_g=0), "counts"),
-])
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        (dict(frame="xyz", accel=[0, 0, 1], mag=[1, 0, 1]), "unknown frame"),
+        (dict(frame="ned", accel=[0, 1], mag=[1, 0, 1]), "accel: expected shape"),
+        (dict(frame="ned", accel=[[0, 0, 1]] * 2, mag=[[1, 0, 1]] * 3), "differ in shape"),
+        (
+            dict(
+                frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], calibration={"hard_iron_ut": [0, 0, 0]}
+            ),
+            "inv_soft_iron",
+        ),
+        (
+            dict(
+                frame="ned",
+                accel=[0, 0, 1],
+                mag=[1, 0, 1],
+                calibration={"hard_iron_ut": [0, 0], "inv_soft_iron": np.eye(3)},
+            ),
+            "hard_iron_ut",
+        ),
+        (
+            dict(
+                frame="ned",
+                accel=[0, 0, 1],
+                mag=[1, 0, 1],
+                calibration={"hard_iron_ut": [0, 0, 0], "inv_soft_iron": np.zeros((3, 3))},
+            ),
+            "singular",
+        ),
+        (
+            dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], calibration="/nonexistent.json"),
+            "no such file",
+        ),
+        (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], declination_deg="east"), "declination"),
+        (dict(frame="ned", accel=[0, 0, 1], mag=[1, 0, 1], counts_per_g=0), "counts"),
+    ],
+)
 def test_bad_input(kwargs, fragment):
     frame = kwargs.pop("frame")
     with pytest.raises(InputError) as info:

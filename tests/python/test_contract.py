@@ -1,6 +1,7 @@
 """The Python<->C contract (docs/python-c-contract.md): the extension exports
 every C constant under its C name with the header's value, returns named
 records, and the Python layer accepts MATLAB's fitkind names."""
+
 import json
 import pathlib
 import re
@@ -47,20 +48,23 @@ def test_status_codes_are_dense_and_named():
     text = (INCLUDE / "status.h").read_text()
     count = int(re.search(r"#define EC_STATUS_COUNT (\d+)", text).group(1))
     assert _core.EC_STATUS_COUNT == count
-    codes = sorted(v for k, v in _header_enumerators().items()
-                   if k.startswith(("EC_OK", "EC_ERR_")))
+    codes = sorted(
+        v for k, v in _header_enumerators().items() if k.startswith(("EC_OK", "EC_ERR_"))
+    )
     assert codes == list(range(count))
     assert all(_core.status_str(c) != _core.status_str(count) for c in codes)
 
 
 def test_limits_are_exported_as_floats():
-    for name, header in (("EC_SIM_MAX_ABS_ANGLE_DEG", "sim.h"),
-                         ("EC_MAGCAL_REFINE_MIN_COVERAGE_PCT", "magcal.h"),
-                         ("EC_COMPASS_MIN_ACCEL_G", "compass.h"),
-                         ("EC_COMPASS_MIN_FIELD_UT", "compass.h"),
-                         ("EC_COMPASS_MIN_HORIZONTAL", "compass.h"),
-                         ("EC_AIDED_STATIC_TOL_G", "aided.h"),
-                         ("EC_AIDED_STATIC_MAX_STD_G", "aided.h")):
+    for name, header in (
+        ("EC_SIM_MAX_ABS_ANGLE_DEG", "sim.h"),
+        ("EC_MAGCAL_REFINE_MIN_COVERAGE_PCT", "magcal.h"),
+        ("EC_COMPASS_MIN_ACCEL_G", "compass.h"),
+        ("EC_COMPASS_MIN_FIELD_UT", "compass.h"),
+        ("EC_COMPASS_MIN_HORIZONTAL", "compass.h"),
+        ("EC_AIDED_STATIC_TOL_G", "aided.h"),
+        ("EC_AIDED_STATIC_MAX_STD_G", "aided.h"),
+    ):
         text = (INCLUDE / header).read_text()
         literal = re.search(rf"#define {name} ([0-9.e+-]+)f", text).group(1)
         assert getattr(_core, name) == pytest.approx(float(literal), rel=1e-7), name
@@ -68,8 +72,9 @@ def test_limits_are_exported_as_floats():
 
 def test_results_are_named_records():
     sim = ecompass.simulate("ned", n=200, seed=2, orientations="uniform", hard_iron_ut=(10, 0, 0))
-    out = _core.magcal_calibrate(_core.EC_MAGCAL_MODEL_10, np.ascontiguousarray(sim.mag_ut),
-                                 0.0, True)
+    out = _core.magcal_calibrate(
+        _core.EC_MAGCAL_MODEL_10, np.ascontiguousarray(sim.mag_ut), 0.0, True
+    )
     assert out.status == _core.EC_OK and out.fit.model == 10
     assert len(out.fit.hard_iron_ut) == 3 and len(out.fit.inv_soft_iron) == 9
     assert out.fit.hard_iron_ut[0] == pytest.approx(10, abs=1e-3)
@@ -90,11 +95,13 @@ def test_a_failed_call_names_only_its_status():
     assert out.status == _core.EC_ERR_TOO_FEW and out.fit is None and out.figures is None
 
 
-@pytest.mark.parametrize("alias, model", [("eye", 4), ("diag", 7), ("sym", 10),
-                                          ("EYE", 4), ("Diag", 7)])
+@pytest.mark.parametrize(
+    "alias, model", [("eye", 4), ("diag", 7), ("sym", 10), ("EYE", 4), ("Diag", 7)]
+)
 def test_matlab_fitkind_names_are_aliases(alias, model):
-    sim = ecompass.simulate("ned", n=300, seed=3, orientations="uniform",
-                            hard_iron_ut=(20, -10, 5), mag_noise_ut=0.2)
+    sim = ecompass.simulate(
+        "ned", n=300, seed=3, orientations="uniform", hard_iron_ut=(20, -10, 5), mag_noise_ut=0.2
+    )
     by_alias = ecompass.calibrate(sim.mag_ut, model=alias)
     by_number = ecompass.calibrate(sim.mag_ut, model=model)
     assert by_alias.model == model
@@ -109,8 +116,9 @@ def test_unknown_model_names_are_refused(bad):
 
 def test_cli_model_aliases(tmp_path, capsys):
     path = tmp_path / "sim.csv"
-    ecompass.simulate("ned", n=300, seed=4, orientations="uniform",
-                      hard_iron_ut=(40, -25, 60)).to_csv(path)
+    ecompass.simulate(
+        "ned", n=300, seed=4, orientations="uniform", hard_iron_ut=(40, -25, 60)
+    ).to_csv(path)
     results = {}
     for model in ("diag", "7"):
         assert main(["calibrate", "--model", model, str(path)]) == 0
@@ -127,18 +135,21 @@ def test_the_package_is_typed():
     import typing
 
     assert importlib.resources.files("ecompass").joinpath("py.typed").is_file()
-    public = {"compass": ("attitude", "tilt", "Attitude"),
-              "magcal": ("calibrate", "dip_figures", "parse_model", "CalibrationResult"),
-              "calibration": ("as_calibration", "load_calibration", "Calibration"),
-              "hal": ("parse_map", "format_map", "is_proper", "apply", "solve", "detect", "to_c"),
-              "simulation": ("simulate", "Simulation"),
-              "validate": ("validate", "to_counts", "ecompass_inputs", "heading_rms_with")}
+    public = {
+        "compass": ("attitude", "tilt", "Attitude"),
+        "magcal": ("calibrate", "dip_figures", "parse_model", "CalibrationResult"),
+        "calibration": ("as_calibration", "load_calibration", "Calibration"),
+        "hal": ("parse_map", "format_map", "is_proper", "apply", "solve", "detect", "to_c"),
+        "simulation": ("simulate", "Simulation"),
+        "validate": ("validate", "to_counts", "ecompass_inputs", "heading_rms_with"),
+    }
     for module, names in public.items():
         mod = importlib.import_module(f"ecompass.{module}")
         for name in names:
             hints = typing.get_type_hints(getattr(mod, name))  # every annotation resolves
             assert hints, f"{module}.{name} has no type hints"
     from numpy.typing import ArrayLike
+
     assert typing.get_type_hints(ecompass.attitude)["accel"] == ArrayLike
     assert typing.get_type_hints(ecompass.calibrate)["mag_ut"] == ArrayLike
 
@@ -150,14 +161,18 @@ def test_every_reference_citation_resolves():
     assert sections == {str(k) for k in range(1, 10)}
     cited, stale, old_name = [], [], "REFERENCES" + ".md"  # split: this file is scanned too
     for path in root.rglob("*"):
-        if any(part in (".git", ".venv", "build") for part in path.parts) or \
-                path.suffix not in (".c", ".h", ".py", ".md", ".toml", ".txt") or path.is_dir():
+        if (
+            any(part in (".git", ".venv", "build") for part in path.parts)
+            or path.suffix not in (".c", ".h", ".py", ".md", ".toml", ".txt")
+            or path.is_dir()
+        ):
             continue
         text = path.read_text(encoding="utf-8", errors="replace")
         if old_name in text:
             stale.append(str(path))
-        cited += [(str(path), n) for n in
-                  re.findall(r"references\.md(?:\s+section\s+|\s*§)(\d+)", text)]
+        cited += [
+            (str(path), n) for n in re.findall(r"references\.md(?:\s+section\s+|\s*§)(\d+)", text)
+        ]
     assert not stale, f"cite docs/references.md, not {old_name}: {stale}"
     assert len(cited) >= 10
     assert all(n in sections for _, n in cited), cited
@@ -171,25 +186,45 @@ def _doc_names(header, function):
     return re.findall(r'"([^"]+)"', doc.group(1))
 
 
-@pytest.mark.parametrize("table, count, header, function, first", [
-    ("MOTION_KINDS", "EC_MOTION_KIND_COUNT", "motion.h", "ec_motion_kind_str", "EC_MOTION_STATIC"),
-    ("ONLINE_EVENTS", "EC_ONLINE_EVENT_COUNT", "online.h", "ec_online_event_str", "EC_ONLINE_NONE"),
-    ("HAL_POSES", "EC_HAL_POSE_COUNT", "hal.h", "ec_hal_pose_str", "EC_HAL_X_DOWN"),
-])
+@pytest.mark.parametrize(
+    "table, count, header, function, first",
+    [
+        (
+            "MOTION_KINDS",
+            "EC_MOTION_KIND_COUNT",
+            "motion.h",
+            "ec_motion_kind_str",
+            "EC_MOTION_STATIC",
+        ),
+        (
+            "ONLINE_EVENTS",
+            "EC_ONLINE_EVENT_COUNT",
+            "online.h",
+            "ec_online_event_str",
+            "EC_ONLINE_NONE",
+        ),
+        ("HAL_POSES", "EC_HAL_POSE_COUNT", "hal.h", "ec_hal_pose_str", "EC_HAL_X_DOWN"),
+    ],
+)
 def test_enum_names_come_from_c_indexed_by_code(table, count, header, function, first):
     names = getattr(_core, table)
     assert isinstance(names, tuple) and len(names) == getattr(_core, count)
     assert getattr(_core, first) == 0
-    assert list(names) == _doc_names(header, function)[:len(names)]
+    assert list(names) == _doc_names(header, function)[: len(names)]
     # the header counts its enumerators: one past the largest code
-    codes = [v for k, v in _header_enumerators().items()
-             if k.startswith(first.rsplit("_", 1)[0] if "HAL" not in first else "EC_HAL_")
-             and "PROBLEM" not in k and v >= 0]
+    codes = [
+        v
+        for k, v in _header_enumerators().items()
+        if k.startswith(first.rsplit("_", 1)[0] if "HAL" not in first else "EC_HAL_")
+        and "PROBLEM" not in k
+        and v >= 0
+    ]
     assert max(codes) + 1 == len(names)
 
 
 def test_python_keeps_no_copy_of_the_c_name_tables():
     from ecompass import accelcal, hal, motion, online
+
     assert motion.KINDS is _core.MOTION_KINDS
     assert online.EVENTS is _core.ONLINE_EVENTS
     assert hal.POSES is _core.HAL_POSES and accelcal.POSES is _core.HAL_POSES
@@ -226,24 +261,27 @@ def test_record_defaults_are_the_c_initialisers():
     online = _c_initialiser("online.c", "EC_ONLINE_CONFIG_DEFAULT")
     online["max_dip_std_deg"] = online["aided"][:1]  # ec_aided_bounds' first field
     for field, value in _core.ONLINE_CONFIG_DEFAULT.items():
-        assert np.float32(_as_numbers(value)).tolist() == \
-            np.float32(online[field]).tolist(), field
+        assert np.float32(_as_numbers(value)).tolist() == np.float32(online[field]).tolist(), field
 
 
 def test_python_defaults_are_read_from_c():
     import dataclasses
     import inspect
     from ecompass.sensors import SensorModel
+
     params = inspect.signature(ecompass.OnlineCalibrator).parameters
     for field, value in _core.ONLINE_CONFIG_DEFAULT.items():
-        assert np.float32(_as_numbers(params[field].default)).tolist() == \
-            np.float32(_as_numbers(value)).tolist(), field
+        assert (
+            np.float32(_as_numbers(params[field].default)).tolist()
+            == np.float32(_as_numbers(value)).tolist()
+        ), field
     assert params["static_tol_g"].default == 0.05  # shown as online.c writes it
     params = inspect.signature(ecompass.simulate).parameters
     for field, value in _core.SIM_CONFIG_DEFAULT.items():
         if field != "soft_iron":  # None: the default, identity
             assert _as_numbers(params[field].default) == _as_numbers(value), field
     from ecompass.scenarios import Scenario
+
     fields = {f.name: f.default for f in dataclasses.fields(Scenario)}
     for field, value in _core.SIM_CONFIG_DEFAULT.items():
         if field != "soft_iron":
@@ -256,6 +294,7 @@ def test_python_defaults_are_read_from_c():
 
 def test_no_input_crosses_by_position_or_repeats_a_default():
     import runpy
+
     script = runpy.run_path(str(INCLUDE.parents[2] / "scripts" / "boundary_count.py"))
     positional, keyword, slots = script["glue_counts"]()
     assert slots == 0  # no parameter vector read by index
@@ -283,8 +322,10 @@ def test_input_records_are_read_by_name_and_refuse_unknown_fields():
     with pytest.raises(ValueError, match="soft_iron must be 9 numbers"):
         _core.check_config(_core.EC_FRAME_NED, dict(_core.SIM_CONFIG_DEFAULT, soft_iron=(1.0,)))
     # a value beyond float32 becomes inf, as NumPy's cast makes it: refused by the check
-    assert _core.check_config(_core.EC_FRAME_NED, dict(_core.SIM_CONFIG_DEFAULT,
-                                                       field_ut=1e39)) == _core.EC_ERR_FIELD
+    assert (
+        _core.check_config(_core.EC_FRAME_NED, dict(_core.SIM_CONFIG_DEFAULT, field_ut=1e39))
+        == _core.EC_ERR_FIELD
+    )
     assert _core.sensor_check(dict(_core.SENSOR_IDEAL)) == _core.EC_OK
     assert _core.sensor_check(dict(_core.SENSOR_IDEAL, noise_rms=-1.0)) == _core.EC_ERR_NOISE
     with pytest.raises(ValueError, match="unknown field 'noise'"):
@@ -294,14 +335,17 @@ def test_input_records_are_read_by_name_and_refuse_unknown_fields():
 
 
 def test_a_fit_record_goes_back_as_it_came():
-    sim = ecompass.simulate("ned", n=400, seed=5, orientations="uniform",
-                            hard_iron_ut=(30, -10, 20), mag_noise_ut=0.3)
+    sim = ecompass.simulate(
+        "ned", n=400, seed=5, orientations="uniform", hard_iron_ut=(30, -10, 20), mag_noise_ut=0.3
+    )
     mag = np.ascontiguousarray(sim.mag_ut, np.float32)
     out = _core.magcal_calibrate(_core.EC_MAGCAL_MODEL_10, mag, 0.0, True)
     assert out.status == _core.EC_OK
     again = _core.magcal_quality(mag, out.fit)  # the record itself, no flattening
     assert again.status == _core.EC_OK
     assert again.figures == out.figures and again.reasons == out.reasons
-    as_dict = {name: getattr(out.fit, name) for name in
-               ("model", "hard_iron_ut", "inv_soft_iron", "field_ut", "fitted_field_ut")}
+    as_dict = {
+        name: getattr(out.fit, name)
+        for name in ("model", "hard_iron_ut", "inv_soft_iron", "field_ut", "fitted_field_ut")
+    }
     assert _core.magcal_quality(mag, as_dict).figures == out.figures

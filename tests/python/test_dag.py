@@ -4,6 +4,7 @@ maintainer cannot read, test or move one unit without the other; the layer
 order is written in c/src/magcal_internal.h and docs/maintainers.md; the
 graphs are scripts/module_map.py's. The test modules, too, import shared
 helper modules, never each other."""
+
 from __future__ import annotations
 
 import ast
@@ -22,8 +23,10 @@ def test_the_cycle_finder_finds_a_cycle_and_passes_a_dag():
 
 def test_the_c_graph_sees_a_call_into_another_unit(tmp_path):
     (tmp_path / "low.c").write_text("int ec_low(void)\n{\n    return 1; /* ec_high() */\n}\n")
-    (tmp_path / "high.c").write_text('int ec_high(void)\n{\n    return ec_low() + 1;\n}\n'
-                                     'static int ec_local(void) { return ec_high(); }\n')
+    (tmp_path / "high.c").write_text(
+        "int ec_high(void)\n{\n    return ec_low() + 1;\n}\n"
+        "static int ec_local(void) { return ec_high(); }\n"
+    )
     assert c_unit_graph(tmp_path) == {"low": set(), "high": {"low"}}
 
 
@@ -36,7 +39,9 @@ def test_c_units_call_each_other_in_one_direction():
 
 def test_the_python_graph_sees_local_and_relative_imports(tmp_path):
     (tmp_path / "a.py").write_text("def f():\n    from ecompass.b import g\n    return g\n")
-    (tmp_path / "b.py").write_text("from . import c\nfrom ecompass.c import _hidden\nimport numpy\n")
+    (tmp_path / "b.py").write_text(
+        "from . import c\nfrom ecompass.c import _hidden\nimport numpy\n"
+    )
     (tmp_path / "c.py").write_text("import ecompass.a\n_hidden = 1\n")
     graph, private = python_module_graph(tmp_path)
     assert graph == {"a": {"b"}, "b": {"c"}, "c": {"a"}}

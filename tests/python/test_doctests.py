@@ -2,6 +2,7 @@
 
 doctest runs on the installed modules (pytest's --doctest-modules would
 import src/ecompass, which has no compiled _core)."""
+
 import doctest
 import importlib
 import pkgutil
@@ -10,8 +11,9 @@ import pytest
 
 import ecompass
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(ecompass.__path__)
-                 if m.name not in ("__main__", "_core"))
+MODULES = sorted(
+    m.name for m in pkgutil.iter_modules(ecompass.__path__) if m.name not in ("__main__", "_core")
+)
 #: Modules whose docstrings carry examples: each must keep at least one.
 WITH_EXAMPLES = {"compass", "hal", "magcal", "online", "simulation"}
 

@@ -8,6 +8,7 @@ an existing output file left as it was. Commands run in-process through
 an "internal error", exit 70); a subprocess only where a signal, a pipe or
 the real standard output is the point.
 """
+
 import json
 import os
 import pathlib
@@ -36,8 +37,13 @@ POSE_HEADER = "pose," + RAW_HEADER
 
 
 def cli_subprocess(args, **kw):
-    return subprocess.run([sys.executable, "-W", "error", "-m", "ecompass", *map(str, args)],
-                          capture_output=True, text=True, timeout=120, **kw)
+    return subprocess.run(
+        [sys.executable, "-W", "error", "-m", "ecompass", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kw,
+    )
 
 
 def _sim_csv(path, n=300, seed=3, **kw):
@@ -58,10 +64,12 @@ def _with_cell(src, dst, line, column, value):
 
 # ---- defect 2: one line, not a traceback; resource-hungry requests refused ----------
 
+
 def test_output_naming_a_directory_is_refused(tmp_path, capsys):
     (tmp_path / "keep").write_text(PRECIOUS)
-    assert_refused(run(["simulate", "--frame", "ned", "--n", 5, "-o", tmp_path], capsys),
-                   "is a directory")
+    assert_refused(
+        run(["simulate", "--frame", "ned", "--n", 5, "-o", tmp_path], capsys), "is a directory"
+    )
     assert [p.name for p in tmp_path.iterdir()] == ["keep"]
 
 
@@ -78,8 +86,11 @@ def _unwritable_dirs(tmp_path):
 def test_output_where_nothing_can_be_written(tmp_path, capsys):
     for folder in _unwritable_dirs(tmp_path):
         target = folder / "ecompass-fault-test.csv"
-        assert_refused(run(["simulate", "--frame", "ned", "--n", 5, "-o", target], capsys),
-                       str(target), "cannot write")
+        assert_refused(
+            run(["simulate", "--frame", "ned", "--n", 5, "-o", target], capsys),
+            str(target),
+            "cannot write",
+        )
         assert not target.exists()
 
 
@@ -89,21 +100,26 @@ def test_output_in_an_immutable_folder(tmp_path, capsys):
     if subprocess.run(["chattr", "+i", str(folder)], capture_output=True).returncode != 0:
         pytest.skip("chattr +i not supported here")
     try:
-        assert_refused(run(["simulate", "--frame", "ned", "--n", 5, "-o", folder / "x.csv"],
-                           capsys), "cannot write")
+        assert_refused(
+            run(["simulate", "--frame", "ned", "--n", 5, "-o", folder / "x.csv"], capsys),
+            "cannot write",
+        )
     finally:
         subprocess.run(["chattr", "-i", str(folder)])
     assert list(folder.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv, fragment", [
-    (["simulate", "--frame", "ned", "--n", "10000000000000"], "--n"),        # was MemoryError
-    (["simulate", "--frame", "ned", "--n", "9223372036854775808"], "--n"),   # was ValueError
-    (["simulate", "--frame", "ned", "--n", "10000001"], "10000000"),         # the limit, named
-    (["export-vectors", "--scenario", "ned-euler", "--n", "100000000"], "--n"),  # ran > 3 min
-    (["validate", "--timeout-s", "nan", "--ecompass-cmd", "cat"], "--timeout-s"),
-    (["validate", "--timeout-s", "inf", "--ecompass-cmd", "cat"], "--timeout-s"),
-])
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["simulate", "--frame", "ned", "--n", "10000000000000"], "--n"),  # was MemoryError
+        (["simulate", "--frame", "ned", "--n", "9223372036854775808"], "--n"),  # was ValueError
+        (["simulate", "--frame", "ned", "--n", "10000001"], "10000000"),  # the limit, named
+        (["export-vectors", "--scenario", "ned-euler", "--n", "100000000"], "--n"),  # ran > 3 min
+        (["validate", "--timeout-s", "nan", "--ecompass-cmd", "cat"], "--timeout-s"),
+        (["validate", "--timeout-s", "inf", "--ecompass-cmd", "cat"], "--timeout-s"),
+    ],
+)
 def test_huge_or_meaningless_numbers_refused_up_front(argv, fragment, capsys):
     start = time.monotonic()
     assert_refused(run(argv, capsys), fragment)
@@ -119,24 +135,28 @@ def _suite(tmp_path, body):
 SCENARIO = '[[scenario]]\nname = "s"\nkind = "ecompass"\nn = 20\n'
 
 
-@pytest.mark.parametrize("body, fragment", [
-    ('[[scenario]]\nname = "s"\nhard_iron_ut = 5\n', "hard_iron_ut"),
-    ('[[scenario]]\nname = "s"\ntags = 5\n', "tags"),
-    ('[[scenario]]\nname = 5\n', "name"),
-    ('defaults = 5\n[[scenario]]\nname = "s"\n', "defaults"),
-    ('[[scenario]]\nname = "s"\ndegenerate = -5\n', "degenerate"),
-    ('[[scenario]]\nname = "s"\nsoft_iron = [[1, 0, 0], [0, 1], [0, 0, 1]]\n', "soft_iron"),
-    ('[[scenario]]\nname = "s"\nsoft_iron = [[1, 0, 0], [0, 0, 0], [0, 0, 1]]\n', "soft_iron"),
-    ('[[scenario]]\nname = "s"\nfield_ut = "strong"\n', "field_ut"),
-    ('[[scenario]]\nname = "s"\nfield_ut = -50\n', "field_ut"),
-    ('[[scenario]]\nname = "s"\nseed = -1\n', "seed"),
-    ('[[scenario]]\nname = "s"\nn = 2000000000\n', "n must be"),   # was OOM-killed at 23.7 GB
-    ('[[scenario]]\nname = "s"\nn = 20\ndegenerate = 2000000000\n', "degenerate"),
-    ('scenario = [1, 2]\n', "table"),
-])
+@pytest.mark.parametrize(
+    "body, fragment",
+    [
+        ('[[scenario]]\nname = "s"\nhard_iron_ut = 5\n', "hard_iron_ut"),
+        ('[[scenario]]\nname = "s"\ntags = 5\n', "tags"),
+        ("[[scenario]]\nname = 5\n", "name"),
+        ('defaults = 5\n[[scenario]]\nname = "s"\n', "defaults"),
+        ('[[scenario]]\nname = "s"\ndegenerate = -5\n', "degenerate"),
+        ('[[scenario]]\nname = "s"\nsoft_iron = [[1, 0, 0], [0, 1], [0, 0, 1]]\n', "soft_iron"),
+        ('[[scenario]]\nname = "s"\nsoft_iron = [[1, 0, 0], [0, 0, 0], [0, 0, 1]]\n', "soft_iron"),
+        ('[[scenario]]\nname = "s"\nfield_ut = "strong"\n', "field_ut"),
+        ('[[scenario]]\nname = "s"\nfield_ut = -50\n', "field_ut"),
+        ('[[scenario]]\nname = "s"\nseed = -1\n', "seed"),
+        ('[[scenario]]\nname = "s"\nn = 2000000000\n', "n must be"),  # was OOM-killed at 23.7 GB
+        ('[[scenario]]\nname = "s"\nn = 20\ndegenerate = 2000000000\n', "degenerate"),
+        ("scenario = [1, 2]\n", "table"),
+    ],
+)
 def test_suite_fields_of_wrong_type_or_range(body, fragment, tmp_path, capsys):
-    assert_refused(run(["validate", "--suite", _suite(tmp_path, body)], capsys),
-                   "suite.toml", fragment)
+    assert_refused(
+        run(["validate", "--suite", _suite(tmp_path, body)], capsys), "suite.toml", fragment
+    )
 
 
 @pytest.mark.parametrize("option", ["--calibration", "--accel-calibration"])
@@ -145,25 +165,31 @@ def test_calibration_json_nested_too_deep(option, tmp_path, capsys):
     cal.write_text("[" * 100_000 + "]" * 100_000)
     log = tmp_path / "in.csv"
     log.write_text(AXES_HEADER + "\n0,0,1,30,0,40\n")
-    assert_refused(run(["heading", "--frame", "ned", option, cal, log], capsys),
-                   "deep.json", "nested")
+    assert_refused(
+        run(["heading", "--frame", "ned", option, cal, log], capsys), "deep.json", "nested"
+    )
 
 
 NOT_UTF8 = "import sys; sys.stdin.read(); sys.stdout.buffer.write({!r})"
 
 
-@pytest.mark.parametrize("option, kind, payload", [
-    ("--ecompass-cmd", "ecompass", b"heading_deg\n\xff\xfe\n"),
-    ("--calibration-cmd", "calibration", b'{"hard_iron_ut": [0, 0, 0], "x": "\xff"}'),
-    ("--calibration-cmd", "calibration", b"[" * 100_000 + b"]" * 100_000),
-])
-def test_external_command_printing_garbage_fails_its_scenario(option, kind, payload, tmp_path,
-                                                              capsys):
+@pytest.mark.parametrize(
+    "option, kind, payload",
+    [
+        ("--ecompass-cmd", "ecompass", b"heading_deg\n\xff\xfe\n"),
+        ("--calibration-cmd", "calibration", b'{"hard_iron_ut": [0, 0, 0], "x": "\xff"}'),
+        ("--calibration-cmd", "calibration", b"[" * 100_000 + b"]" * 100_000),
+    ],
+)
+def test_external_command_printing_garbage_fails_its_scenario(
+    option, kind, payload, tmp_path, capsys
+):
     script = tmp_path / "algo.py"
     script.write_text(NOT_UTF8.format(payload))
     suite = _suite(tmp_path, f'[[scenario]]\nname = "s"\nkind = "{kind}"\nn = 20\n')
-    code, out, err = run(["validate", "--suite", suite, "--json", option,
-                          f"{sys.executable} {script}"], capsys)
+    code, out, err = run(
+        ["validate", "--suite", suite, "--json", option, f"{sys.executable} {script}"], capsys
+    )
     assert_contract(code, err)
     assert code == 1
     failure = json.loads(out)["scenarios"][0]["failures"][0]
@@ -171,6 +197,7 @@ def test_external_command_printing_garbage_fails_its_scenario(option, kind, payl
 
 
 # ---- defect 3: the output path is written, not replaced ------------------------------
+
 
 def test_output_through_a_symlink_keeps_the_link(tmp_path, capsys):
     target = tmp_path / "real.csv"
@@ -184,8 +211,12 @@ def test_output_through_a_symlink_keeps_the_link(tmp_path, capsys):
     dangling.symlink_to(tmp_path / "new.csv")
     assert run(["simulate", "--frame", "ned", "--n", 3, "-o", dangling], capsys)[0] == 0
     assert dangling.is_symlink() and (tmp_path / "new.csv").read_text().startswith("roll_deg,")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling.csv", "link.csv", "new.csv",
-                                                          "real.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "dangling.csv",
+        "link.csv",
+        "new.csv",
+        "real.csv",
+    ]
 
 
 def test_output_dash_is_standard_output_and_empty_is_refused(tmp_path, capsys, monkeypatch):
@@ -226,8 +257,9 @@ def test_output_to_character_devices_writes_through(tmp_path, capsys):
     _char_device(null, 3)
     _char_device(full, 7)
     assert run(["simulate", "--frame", "ned", "--n", 3, "-o", null], capsys)[0] == 0
-    assert_refused(run(["calibrate", _sim_csv(tmp_path / "sim.csv"), "-o", full], capsys),
-                   "No space left")
+    assert_refused(
+        run(["calibrate", _sim_csv(tmp_path / "sim.csv"), "-o", full], capsys), "No space left"
+    )
     for dev in (null, full):
         assert stat.S_ISCHR(os.lstat(dev).st_mode), dev
     assert sorted(p.name for p in tmp_path.iterdir()) == ["full", "null", "sim.csv"]
@@ -239,9 +271,26 @@ def test_output_to_standard_output_by_name(name, tmp_path):
     out = tmp_path / "captured.csv"
     with open(out, "w") as f:
         inode = os.fstat(f.fileno()).st_ino
-        proc = subprocess.run([sys.executable, "-W", "error", "-m", "ecompass", "simulate",
-                               "--frame", "ned", "--n", "3", "-o", name], stdout=f,
-                              stderr=subprocess.PIPE, text=True, timeout=60)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-W",
+                "error",
+                "-m",
+                "ecompass",
+                "simulate",
+                "--frame",
+                "ned",
+                "--n",
+                "3",
+                "-o",
+                name,
+            ],
+            stdout=f,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=60,
+        )
     assert proc.returncode == 0 and proc.stderr == ""
     assert os.stat(out).st_ino == inode and len(out.read_text().splitlines()) == 4
     assert os.path.islink("/dev/stdout")
@@ -251,8 +300,22 @@ def test_output_to_standard_output_by_name(name, tmp_path):
 def test_signal_during_the_write_leaves_no_temporary_file(sig, tmp_path):
     out = tmp_path / "out.csv"
     out.write_text(PRECIOUS)
-    proc = subprocess.Popen([sys.executable, "-m", "ecompass", "simulate", "--frame", "ned",
-                             "--n", "3000000", "-o", str(out)], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "ecompass",
+            "simulate",
+            "--frame",
+            "ned",
+            "--n",
+            "3000000",
+            "-o",
+            str(out),
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while not any(p.name.endswith(".tmp") for p in tmp_path.iterdir()):
@@ -269,8 +332,14 @@ def test_signal_during_the_write_leaves_no_temporary_file(sig, tmp_path):
 
 
 #: Asynchronous signals whose default action ends the process.
-ENDING_SIGNALS = [signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1,
-                  signal.SIGUSR2, signal.SIGALRM]
+ENDING_SIGNALS = [
+    signal.SIGTERM,
+    signal.SIGHUP,
+    signal.SIGQUIT,
+    signal.SIGUSR1,
+    signal.SIGUSR2,
+    signal.SIGALRM,
+]
 
 # Runs the CLI with os.open wrapped: once the temporary file exists, and
 # before its descriptor is returned, another thread sends the process a
@@ -295,6 +364,7 @@ sys.exit(main(sys.argv[2:]))
 
 def _no_core_dump():
     import resource
+
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
 
 
@@ -302,9 +372,25 @@ def _no_core_dump():
 def test_signal_handled_as_the_temporary_file_is_created_removes_it(sig, tmp_path):
     out = tmp_path / "out.csv"
     out.write_text(PRECIOUS)
-    proc = subprocess.run([sys.executable, "-c", _SIGNAL_AT_CREATION, str(int(sig)), "simulate",
-                           "--frame", "ned", "--n", "10", "-o", str(out)],
-                          capture_output=True, text=True, timeout=120, preexec_fn=_no_core_dump)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            _SIGNAL_AT_CREATION,
+            str(int(sig)),
+            "simulate",
+            "--frame",
+            "ned",
+            "--n",
+            "10",
+            "-o",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=_no_core_dump,
+    )
     assert proc.returncode == -sig, proc.stderr
     assert "Traceback" not in proc.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
@@ -319,9 +405,21 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
     signal: the load fell): each run ends by the signal or succeeds,
     and leaves the old file or the complete new one, never a temporary file."""
     import random
+
     rng = random.Random(20261222)  # replayable draws
-    argv = [sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n", "30000",
-            "--seed", "5", "-o"]
+    argv = [
+        sys.executable,
+        "-m",
+        "ecompass",
+        "simulate",
+        "--frame",
+        "ned",
+        "--n",
+        "30000",
+        "--seed",
+        "5",
+        "-o",
+    ]
     reference = tmp_path / "reference.csv"
     start = time.monotonic()
     subprocess.run(argv + [str(reference)], check=True, timeout=300)
@@ -334,8 +432,9 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
     for trial in range(2 * len(ENDING_SIGNALS)):
         sig = ENDING_SIGNALS[trial % len(ENDING_SIGNALS)]
         out.write_text(PRECIOUS)
-        proc = subprocess.Popen(argv + [str(out)], stderr=subprocess.PIPE, text=True,
-                                preexec_fn=_no_core_dump)
+        proc = subprocess.Popen(
+            argv + [str(out)], stderr=subprocess.PIPE, text=True, preexec_fn=_no_core_dump
+        )
         delay_s = rng.uniform(0.0, 1.2 * took_s)
         time.sleep(delay_s)
         proc.send_signal(sig)
@@ -352,8 +451,10 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
 
 # ---- defect 4: ragged rows, duplicated columns, complex input -----------------------
 
-@pytest.mark.parametrize("command", [["heading", "--frame", "ned"], ["calibrate"],
-                                     ["hal", "detect"]])
+
+@pytest.mark.parametrize(
+    "command", [["heading", "--frame", "ned"], ["calibrate"], ["hal", "detect"]]
+)
 def test_decimal_comma_row_is_refused_with_its_line(command, tmp_path, capsys):
     src = _sim_csv(tmp_path / "sim.csv")
     lines = src.read_text().splitlines()
@@ -396,8 +497,9 @@ COMPLEX_CALLS = {
     "mag": lambda: ecompass.attitude("ned", A, M * Z),
     "declination_deg": lambda: ecompass.attitude("ned", A, M, declination_deg=Z),
     "counts per unit": lambda: ecompass.attitude("ned", A, M, counts_per_ut=Z),
-    "hard_iron_ut": lambda: ecompass.attitude("ned", A, M, calibration={
-        "hard_iron_ut": [Z, 0, 0], "inv_soft_iron": np.eye(3)}),
+    "hard_iron_ut": lambda: ecompass.attitude(
+        "ned", A, M, calibration={"hard_iron_ut": [Z, 0, 0], "inv_soft_iron": np.eye(3)}
+    ),
     "accel ": lambda: ecompass.tilt("ned", A * Z),
     "mag_ut": lambda: ecompass.calibrate(M + 1j),
     " accel": lambda: ecompass.calibrate(M, accel=A * Z),
@@ -425,6 +527,7 @@ def test_complex_input_refused_naming_the_argument(argument):
 
 # ---- defect 7: beyond float32 is non-finite, like inf and NaN ------------------------
 
+
 @pytest.mark.parametrize("value", ["1e39", "-3.5e38"])
 def test_beyond_float32_dropped_like_inf_in_calibrate(value, tmp_path, capsys):
     src = _sim_csv(tmp_path / "sim.csv", hard_iron_ut=(20, 30, -10))
@@ -439,13 +542,26 @@ def test_beyond_float32_dropped_like_inf_in_calibrate(value, tmp_path, capsys):
 
 
 def test_beyond_float32_in_hal_detect_and_heading_like_inf(tmp_path, capsys):
-    sim = ecompass.simulate("ned", n=400, seed=5, orientations="uniform", hard_iron_ut=(50, 0, 0),
-                            mag_hal=["-y", "+x", "+z"], accel_hal=["+x", "+y", "+z"])
+    sim = ecompass.simulate(
+        "ned",
+        n=400,
+        seed=5,
+        orientations="uniform",
+        hard_iron_ut=(50, 0, 0),
+        mag_hal=["-y", "+x", "+z"],
+        accel_hal=["+x", "+y", "+z"],
+    )
     base = tmp_path / "log.csv"
     names = [f"{s}_{a}_counts" for s in ("accel", "mag") for a in "xyz"]
     cols = sim.columns()
-    np.savetxt(base, np.column_stack([cols[n] for n in names]), fmt="%d", delimiter=",",
-               header=RAW_HEADER, comments="")
+    np.savetxt(
+        base,
+        np.column_stack([cols[n] for n in names]),
+        fmt="%d",
+        delimiter=",",
+        header=RAW_HEADER,
+        comments="",
+    )
     results = []
     for bad in ("1e39", "inf"):
         path = _with_cell(base, tmp_path / f"d{bad}.csv", 9, "mag_z", bad)
@@ -466,9 +582,14 @@ def test_beyond_float32_in_hal_detect_and_heading_like_inf(tmp_path, capsys):
 
 @pytest.mark.parametrize("bad", ["1e39", "inf", "nan"])
 def test_beyond_float32_in_hal_solve_refused_like_inf(bad, tmp_path, capsys):
-    rows = {"x_down": (1, 0, 0, 5, 1, 1), "x_up": (-1, 0, 0, -5, 1, 1),
-            "y_down": (0, 1, 0, 1, 5, 1), "y_up": (0, -1, 0, 1, -5, 1),
-            "z_down": (0, 0, 1, 1, 1, 5), "z_up": (0, 0, -1, 1, 1, -5)}
+    rows = {
+        "x_down": (1, 0, 0, 5, 1, 1),
+        "x_up": (-1, 0, 0, -5, 1, 1),
+        "y_down": (0, 1, 0, 1, 5, 1),
+        "y_up": (0, -1, 0, 1, -5, 1),
+        "z_down": (0, 0, 1, 1, 1, 5),
+        "z_up": (0, 0, -1, 1, 1, -5),
+    }
     lines = [POSE_HEADER] + [p + "," + ",".join(map(str, v)) for p, v in rows.items()]
     lines[3] = lines[3].replace(",1,", f",{bad},", 1)  # a y_down reading
     path = tmp_path / "poses.csv"
@@ -484,6 +605,7 @@ def test_no_warning_reaches_stderr_of_a_real_process(tmp_path):
 
 
 # ---- defect 8: every number range-checked before the core ----------------------------
+
 
 def _log(tmp_path):
     return _sim_csv(tmp_path / "sim.csv", n=60)
@@ -509,8 +631,9 @@ BAD_OPTIONS = [
 ]
 
 
-@pytest.mark.parametrize("argv, option, values", BAD_OPTIONS,
-                         ids=[f"{a[0]}{o}" for a, o, _ in BAD_OPTIONS])
+@pytest.mark.parametrize(
+    "argv, option, values", BAD_OPTIONS, ids=[f"{a[0]}{o}" for a, o, _ in BAD_OPTIONS]
+)
 def test_numeric_options_range_checked(argv, option, values, tmp_path, capsys):
     log = _log(tmp_path)
     argv = [str(log) if a == "LOG" else a for a in argv]
@@ -522,6 +645,7 @@ def test_limits_hold_in_the_api_too():
     from ecompass.scenarios import Scenario
     from ecompass.validate import validate
     from ecompass.vectors import export_header
+
     start = time.monotonic()
     with pytest.raises(InputError, match="n must be"):
         validate(suite=[Scenario("huge", n=2_000_000_000)])
@@ -542,8 +666,14 @@ def test_tiny_counts_scale_overflows_quietly(command, scale, tmp_path, capsys):
     sim = ecompass.simulate("ned", n=40, seed=2, orientations="uniform")
     log = tmp_path / "counts.csv"
     names = [f"{s}_{a}_counts" for s in ("accel", "mag") for a in "xyz"]
-    np.savetxt(log, np.column_stack([sim.accel_counts, sim.mag_counts]), fmt="%d",
-               delimiter=",", header=",".join(names), comments="")
+    np.savetxt(
+        log,
+        np.column_stack([sim.accel_counts, sim.mag_counts]),
+        fmt="%d",
+        delimiter=",",
+        header=",".join(names),
+        comments="",
+    )
     code, out, err = run(command + [f"{scale}=1e-300", log], capsys)
     assert_contract(code, err)
     if command[0] == "heading":
@@ -554,6 +684,7 @@ def test_tiny_counts_scale_overflows_quietly(command, scale, tmp_path, capsys):
 
 def test_static_window_range_in_the_api():
     from ecompass._arrays import MAX_STATIC_WINDOW
+
     for bad in (-1, 2**32 + 3, 1.0, 2.5, True, MAX_STATIC_WINDOW + 1):
         with pytest.raises(InputError, match="static_window"):
             ecompass.calibrate(M, accel=A, static_window=bad)
@@ -567,13 +698,20 @@ def test_static_window_range_in_the_api():
 
 # ---- defect 5: hal detect never claims success on garbage ---------------------------
 
+
 def test_hal_detect_constant_magnetometer_is_not_a_success(tmp_path, capsys):
     rng = np.random.default_rng(1)
-    acc = np.column_stack([rng.normal(0, 0.3, 200), rng.normal(0, 0.3, 200),
-                           1 + rng.normal(0, 0.3, 200)])
+    acc = np.column_stack(
+        [rng.normal(0, 0.3, 200), rng.normal(0, 0.3, 200), 1 + rng.normal(0, 0.3, 200)]
+    )
     path = tmp_path / "const.csv"
-    np.savetxt(path, np.column_stack([acc, np.tile([30.0, 0, 40], (200, 1))]), delimiter=",",
-               header=RAW_HEADER, comments="")
+    np.savetxt(
+        path,
+        np.column_stack([acc, np.tile([30.0, 0, 40], (200, 1))]),
+        delimiter=",",
+        header=RAW_HEADER,
+        comments="",
+    )
     code, out, err = run(["hal", "detect", path], capsys)
     assert_contract(code, err)
     assert code == 1 and not json.loads(out)["determined"] and json.loads(out)["mag"] is None
@@ -595,8 +733,9 @@ def test_hal_detect_two_zero_spreads_are_undetermined():
     # The field never changes direction relative to gravity: every mapping fits.
     acc = np.tile([0.0, 0.0, 1.0], (50, 1))
     mag = np.tile([20.0, 0.0, 40.0], (50, 1))
-    result = hal.detect(acc, mag, calibration={"hard_iron_ut": [0, 0, 0],
-                                               "inv_soft_iron": np.eye(3)})
+    result = hal.detect(
+        acc, mag, calibration={"hard_iron_ut": [0, 0, 0], "inv_soft_iron": np.eye(3)}
+    )
     assert not result["determined"] and result["mag"] is None and result["margin"] is None
 
 
@@ -618,9 +757,11 @@ def test_hal_detect_on_a_still_log_is_exit_1_with_strict_json(tmp_path, capsys):
 
 # ---- the last-resort guard, interrupts, pipes -----------------------------------------
 
+
 def test_an_unexpected_exception_is_one_line_and_exit_70(monkeypatch, capsys):
     def boom(*args, **kwargs):
         raise RuntimeError("synthetic\nfailure")
+
     monkeypatch.setattr("ecompass.cli_simulate.simulate", boom)
     code, out, err = run(["simulate", "--frame", "ned", "--n", 3], capsys)
     assert code == 70 and out == ""
@@ -630,6 +771,7 @@ def test_an_unexpected_exception_is_one_line_and_exit_70(monkeypatch, capsys):
 def test_keyboard_interrupt_is_one_line_and_exit_130(monkeypatch, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
+
     monkeypatch.setattr("ecompass.cli_simulate.simulate", interrupted)
     code, out, err = run(["simulate", "--frame", "ned", "--n", 3], capsys)
     assert code == 130 and err == "ecompass: interrupted\n"
@@ -638,13 +780,17 @@ def test_keyboard_interrupt_is_one_line_and_exit_130(monkeypatch, capsys):
 def test_memory_error_is_one_line(monkeypatch, capsys):
     def hungry(*args, **kwargs):
         raise MemoryError
+
     monkeypatch.setattr("ecompass.cli_simulate.simulate", hungry)
     assert_refused(run(["simulate", "--frame", "ned", "--n", 3], capsys), "memory")
 
 
 def test_closed_pipe_is_quiet():
-    proc = subprocess.Popen([sys.executable, "-m", "ecompass", "simulate", "--frame", "ned",
-                             "--n", "200000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n", "200000"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     proc.stdout.readline()
     proc.stdout.close()
     err = proc.stderr.read()
@@ -654,9 +800,23 @@ def test_closed_pipe_is_quiet():
 def _ecompass_in(cwd, argv, redirect="", **kw):
     """The CLI as a shell runs it, with a redirection such as '<&-' or '>&-'
     (descriptors closed as a daemon or a cron job may start)."""
-    return subprocess.run(["sh", "-c", f'exec "$@" {redirect}', "sh", sys.executable, "-m",
-                           "ecompass", *map(str, argv)], cwd=cwd, capture_output=True,
-                          text=True, timeout=120, **kw)
+    return subprocess.run(
+        [
+            "sh",
+            "-c",
+            f'exec "$@" {redirect}',
+            "sh",
+            sys.executable,
+            "-m",
+            "ecompass",
+            *map(str, argv),
+        ],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kw,
+    )
 
 
 def _failing_cases(tmp_path):
@@ -666,12 +826,15 @@ def _failing_cases(tmp_path):
     ragged = tmp_path / "ragged.csv"
     ragged.write_text(_sim_csv(tmp_path / "sim.csv").read_text() + "1,2,3\n")
     suite = tmp_path / "suite.toml"
-    suite.write_text('[[scenario]]\nname = "s"\nkind = "ecompass"\nframe = "ned"\nn = 50\n'
-                     'accel_noise_g = 0.01\n')
-    return [(["validate", "--suite", suite, "--max-heading-rms-deg", "0"], 1),
-            (["inspect", one], 1),
-            (["heading", "--frame", "ned", "--follow", ragged], 2),
-            (["simulate", "--frame", "ned", "--n", 100000], 0)]
+    suite.write_text(
+        '[[scenario]]\nname = "s"\nkind = "ecompass"\nframe = "ned"\nn = 50\naccel_noise_g = 0.01\n'
+    )
+    return [
+        (["validate", "--suite", suite, "--max-heading-rms-deg", "0"], 1),
+        (["inspect", one], 1),
+        (["heading", "--frame", "ned", "--follow", ragged], 2),
+        (["simulate", "--frame", "ned", "--n", 100000], 0),
+    ]
 
 
 def test_a_closed_output_pipe_keeps_the_verdicts_status(tmp_path):
@@ -679,15 +842,25 @@ def test_a_closed_output_pipe_keeps_the_verdicts_status(tmp_path):
     wanted, ``| grep -q``): the status is the one the same command gives
     with its output read to the end, and nothing is printed."""
     for argv, verdict in _failing_cases(tmp_path):
-        read_all = subprocess.run([sys.executable, "-m", "ecompass", *map(str, argv)],
-                                  cwd=tmp_path, capture_output=True, text=True, timeout=120)
+        read_all = subprocess.run(
+            [sys.executable, "-m", "ecompass", *map(str, argv)],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert read_all.returncode == verdict, read_all.stderr
         reader, writer = os.pipe()
         os.close(reader)
         try:
-            closed = subprocess.run([sys.executable, "-m", "ecompass", *map(str, argv)],
-                                    cwd=tmp_path, stdout=writer, stderr=subprocess.PIPE,
-                                    text=True, timeout=120)
+            closed = subprocess.run(
+                [sys.executable, "-m", "ecompass", *map(str, argv)],
+                cwd=tmp_path,
+                stdout=writer,
+                stderr=subprocess.PIPE,
+                text=True,
+                timeout=120,
+            )
         finally:
             os.close(writer)
         assert closed.returncode == verdict, (argv, closed.stderr)
@@ -695,25 +868,39 @@ def test_a_closed_output_pipe_keeps_the_verdicts_status(tmp_path):
         assert closed.stderr == read_all.stderr, argv
 
 
-CLOSED_STDIN_FORMS = [["heading", "--frame", "ned", "-"], ["calibrate", "-"],
-                      ["calibrate", "--live", "-"], ["simulate", "--frame", "ned", "--angles", "-"],
-                      ["hal", "solve", "--frame", "ned", "-"],
-                      ["hal", "solve", "--live", "--frame", "ned", "-"], ["inspect", "-"]]
-CLOSED_STDOUT_FORMS = [["simulate", "--frame", "ned", "--n", 10], ["heading", "--frame", "ned",
-                                                                    "sim.csv"],
-                       ["heading", "--frame", "ned", "--follow", "sim.csv"],
-                       ["validate", "--only", "ecompass", "--frame", "ned"],
-                       ["calibrate", "--live", "sim.csv"], ["presets"]]
+CLOSED_STDIN_FORMS = [
+    ["heading", "--frame", "ned", "-"],
+    ["calibrate", "-"],
+    ["calibrate", "--live", "-"],
+    ["simulate", "--frame", "ned", "--angles", "-"],
+    ["hal", "solve", "--frame", "ned", "-"],
+    ["hal", "solve", "--live", "--frame", "ned", "-"],
+    ["inspect", "-"],
+]
+CLOSED_STDOUT_FORMS = [
+    ["simulate", "--frame", "ned", "--n", 10],
+    ["heading", "--frame", "ned", "sim.csv"],
+    ["heading", "--frame", "ned", "--follow", "sim.csv"],
+    ["validate", "--only", "ecompass", "--frame", "ned"],
+    ["calibrate", "--live", "sim.csv"],
+    ["presets"],
+]
 
 
-@pytest.mark.parametrize("argv, redirect, stream", [(a, "<&-", "input") for a in CLOSED_STDIN_FORMS]
-                         + [(a, ">&-", "output") for a in CLOSED_STDOUT_FORMS])
+@pytest.mark.parametrize(
+    "argv, redirect, stream",
+    [(a, "<&-", "input") for a in CLOSED_STDIN_FORMS]
+    + [(a, ">&-", "output") for a in CLOSED_STDOUT_FORMS],
+)
 def test_a_closed_standard_stream_is_one_line_and_exit_2(argv, redirect, stream, tmp_path):
     _sim_csv(tmp_path / "sim.csv")
     done = _ecompass_in(tmp_path, argv, redirect)
     assert done.returncode == 2, done.stderr
-    assert done.stderr.splitlines() == [done.stderr.strip()] and \
-        done.stderr.startswith("ecompass: error: ") and f"standard {stream} is closed" in done.stderr
+    assert (
+        done.stderr.splitlines() == [done.stderr.strip()]
+        and done.stderr.startswith("ecompass: error: ")
+        and f"standard {stream} is closed" in done.stderr
+    )
     # with stderr closed too: the same status, and nothing anywhere
     quiet = _ecompass_in(tmp_path, argv, redirect + " 2>&-")
     assert quiet.returncode == 2 and quiet.stdout == "" and quiet.stderr == ""
@@ -746,15 +933,29 @@ def test_validate_report_with_an_empty_name_is_refused_before_the_run(capsys):
     assert out == ""  # refused up front: no scenario ran
 
 
-@pytest.mark.parametrize("target, fragment", [("folder", "is a directory"),
-                                              ("missing/cal.json", "does not exist")])
+@pytest.mark.parametrize(
+    "target, fragment", [("folder", "is a directory"), ("missing/cal.json", "does not exist")]
+)
 def test_calibrate_live_checks_its_output_before_the_session(target, fragment, tmp_path):
     """The check comes before any sample is read: with a source that never
     ends (a pipe kept open) the command still ends, refusing the path."""
     (tmp_path / "folder").mkdir()
-    proc = subprocess.Popen([sys.executable, "-m", "ecompass", "calibrate", "--live", "-", "-o",
-                             str(tmp_path / target)], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "ecompass",
+            "calibrate",
+            "--live",
+            "-",
+            "-o",
+            str(tmp_path / target),
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         code = proc.wait(timeout=120)  # a hang guard: the source stays open
     finally:
@@ -771,38 +972,73 @@ def test_output_through_proc_cwd_is_replaced_atomically(tmp_path):
     out = tmp_path / "out.csv"
     out.write_text(PRECIOUS)
     inode = out.stat().st_ino
-    done = subprocess.run([sys.executable, "-m", "ecompass", "simulate", "--frame", "ned", "--n",
-                           "5", "-o", "/proc/self/cwd/out.csv"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ecompass",
+            "simulate",
+            "--frame",
+            "ned",
+            "--n",
+            "5",
+            "-o",
+            "/proc/self/cwd/out.csv",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert out.stat().st_ino != inode and len(out.read_text().splitlines()) == 6
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
     # a signal as the temporary file appears leaves the old file whole
     out.write_text(PRECIOUS)
-    killed = subprocess.run([sys.executable, "-c", _SIGNAL_AT_CREATION, str(int(signal.SIGTERM)),
-                             "simulate", "--frame", "ned", "--n", "5", "-o",
-                             "/proc/self/cwd/out.csv"], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=120)
+    killed = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            _SIGNAL_AT_CREATION,
+            str(int(signal.SIGTERM)),
+            "simulate",
+            "--frame",
+            "ned",
+            "--n",
+            "5",
+            "-o",
+            "/proc/self/cwd/out.csv",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert killed.returncode == -signal.SIGTERM, killed.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["out.csv"] and out.read_text() == PRECIOUS
 
 
-@pytest.mark.parametrize("user, owner, mode, shell_writes", [
-    ("nobody", "nobody", 0o444, False),  # the user's own read-only file
-    ("nobody", "root", 0o644, False),    # another user's file in the user's folder
-    ("nobody", "nobody", 0o644, True),
-    ("nobody", "root", 0o666, True),     # another's, writable by all
-    ("root", "nobody", 0o444, True)])    # root passes permission bits, in the shell too
-def test_output_is_refused_exactly_where_the_shells_redirection_is(user, owner, mode,
-                                                                  shell_writes):
+@pytest.mark.parametrize(
+    "user, owner, mode, shell_writes",
+    [
+        ("nobody", "nobody", 0o444, False),  # the user's own read-only file
+        ("nobody", "root", 0o644, False),  # another user's file in the user's folder
+        ("nobody", "nobody", 0o644, True),
+        ("nobody", "root", 0o666, True),  # another's, writable by all
+        ("root", "nobody", 0o444, True),
+    ],
+)  # root passes permission bits, in the shell too
+def test_output_is_refused_exactly_where_the_shells_redirection_is(user, owner, mode, shell_writes):
     """The shell is the oracle: ': > FILE' run as the same user on a twin
     file decides whether -o FILE may replace it."""
     import pwd
     import shutil
+
     if os.geteuid() != 0 or not shutil.which("setpriv"):
         pytest.skip("needs root and setpriv to act as another user")
-    as_user = [] if user == "root" else ["setpriv", "--reuid=nobody", "--regid=nogroup",
-                                         "--clear-groups"]
+    as_user = (
+        [] if user == "root" else ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups"]
+    )
     folder = pathlib.Path(tempfile.mkdtemp(prefix="ecompass-perm-"))
     try:
         nobody = pwd.getpwnam("nobody")
@@ -814,18 +1050,39 @@ def test_output_is_refused_exactly_where_the_shells_redirection_is(user, owner, 
             uid = 0 if owner == "root" else nobody.pw_uid
             os.chown(f, uid, 0 if owner == "root" else nobody.pw_gid)
             os.chmod(f, mode)
-        shell = subprocess.run(as_user + ["sh", "-c", ': > "$1"', "sh", str(folder / "shell.csv")],
-                               capture_output=True, text=True, timeout=60)
+        shell = subprocess.run(
+            as_user + ["sh", "-c", ': > "$1"', "sh", str(folder / "shell.csv")],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert (shell.returncode == 0) == shell_writes, shell.stderr
-        ours = subprocess.run(as_user + [sys.executable, "-m", "ecompass", "simulate", "--frame",
-                                         "ned", "--n", "5", "-o", str(folder / "ours.csv")],
-                              cwd=folder, capture_output=True, text=True, timeout=120)
+        ours = subprocess.run(
+            as_user
+            + [
+                sys.executable,
+                "-m",
+                "ecompass",
+                "simulate",
+                "--frame",
+                "ned",
+                "--n",
+                "5",
+                "-o",
+                str(folder / "ours.csv"),
+            ],
+            cwd=folder,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         if shell_writes:
             assert ours.returncode == 0, ours.stderr
             assert len((folder / "ours.csv").read_text().splitlines()) == 6
         else:
             assert ours.returncode == 2 and ours.stderr.splitlines() == [
-                f"ecompass: error: {folder / 'ours.csv'}: cannot write (Permission denied)"]
+                f"ecompass: error: {folder / 'ours.csv'}: cannot write (Permission denied)"
+            ]
             assert (folder / "ours.csv").read_text() == PRECIOUS
         assert sorted(p.name for p in folder.iterdir()) == ["ours.csv", "shell.csv"]
     finally:
@@ -836,28 +1093,65 @@ def test_output_is_refused_exactly_where_the_shells_redirection_is(user, owner, 
 
 # Mostly numbers (a file must parse to reach the algorithms), some not.
 GOOD_CELLS = st.floats(-100, 100).map(lambda v: f"{v:.6g}")
-ODD_CELLS = st.sampled_from(["0", "1e39", "-1e39", "3.4e38", "1e-45", "nan", "inf", "-inf",
-                             "1e30", "-1e30", "1e20", "4096", "32767", "-32768"])
-BAD_CELLS = st.sampled_from(["1,5", "", " ", "x", "1+2j", "0x10", "1e", "--", "#", "1_0",
-                             "\xff", "9" * 400])
+ODD_CELLS = st.sampled_from(
+    [
+        "0",
+        "1e39",
+        "-1e39",
+        "3.4e38",
+        "1e-45",
+        "nan",
+        "inf",
+        "-inf",
+        "1e30",
+        "-1e30",
+        "1e20",
+        "4096",
+        "32767",
+        "-32768",
+    ]
+)
+BAD_CELLS = st.sampled_from(
+    ["1,5", "", " ", "x", "1+2j", "0x10", "1e", "--", "#", "1_0", "\xff", "9" * 400]
+)
 CELLS = st.one_of(GOOD_CELLS, GOOD_CELLS, GOOD_CELLS, ODD_CELLS, ODD_CELLS, BAD_CELLS)
 POSE_CELLS = st.sampled_from(["x_down", "x_up", "y_down", "y_up", "z_down", "z_up", "q", ""])
-HEADERS = {"heading": AXES_HEADER, "calibrate": AXES_HEADER, "calibrate4": "mag_x_ut,mag_y_ut,mag_z_ut",
-           "detect": RAW_HEADER, "solve": POSE_HEADER, "inspect": "ax,ay,az,mx,my,mz",
-           "xio": "Time (s),Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),"
-                  "Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)"}
-OTHER_HEADERS = st.sampled_from([AXES_HEADER + ",saturated", "mag_x_ut,mag_x_ut,mag_z_ut",
-                                 "accel_x_counts,accel_y_counts,accel_z_counts,mag_x_counts,"
-                                 "mag_y_counts,mag_z_counts", "", "a,b", "\ufeff" + AXES_HEADER,
-                                 # other styles (docs/logs.md): ambiguous, unit-less, odd units
-                                 "ax,acc_x,ay,az,mx,my,mz", "Raw:1,2,3,4,5,6,7,8,9", "1,2,3",
-                                 "ax (furlong),ay,az,mx,my,mz", "AccX [mg],AccY [mg],AccZ [mg],"
-                                 "MagX [nT],MagY [nT],MagZ [nT]", "t,ax,ay,az,mx,my,mz"])
-COMMANDS = {"heading": ["heading", "--frame", "ned"], "calibrate": ["calibrate"],
-            "calibrate4": ["calibrate", "--model", "4"], "detect": ["hal", "detect"],
-            "solve": ["hal", "solve", "--frame", "ned"],
-            "inspect": ["inspect", "--accel-unit", "g", "--mag-unit", "uT"],
-            "xio": ["heading", "--frame", "android", "--accel-hal", "-y,+x,+z"]}
+HEADERS = {
+    "heading": AXES_HEADER,
+    "calibrate": AXES_HEADER,
+    "calibrate4": "mag_x_ut,mag_y_ut,mag_z_ut",
+    "detect": RAW_HEADER,
+    "solve": POSE_HEADER,
+    "inspect": "ax,ay,az,mx,my,mz",
+    "xio": "Time (s),Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),"
+    "Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)",
+}
+OTHER_HEADERS = st.sampled_from(
+    [
+        AXES_HEADER + ",saturated",
+        "mag_x_ut,mag_x_ut,mag_z_ut",
+        "accel_x_counts,accel_y_counts,accel_z_counts,mag_x_counts,mag_y_counts,mag_z_counts",
+        "",
+        "a,b",
+        "\ufeff" + AXES_HEADER,
+        # other styles (docs/logs.md): ambiguous, unit-less, odd units
+        "ax,acc_x,ay,az,mx,my,mz",
+        "Raw:1,2,3,4,5,6,7,8,9",
+        "1,2,3",
+        "ax (furlong),ay,az,mx,my,mz",
+        "AccX [mg],AccY [mg],AccZ [mg],MagX [nT],MagY [nT],MagZ [nT]",
+        "t,ax,ay,az,mx,my,mz",
+    ]
+)
+COMMANDS = {
+    "heading": ["heading", "--frame", "ned"],
+    "calibrate": ["calibrate"],
+    "calibrate4": ["calibrate", "--model", "4"],
+    "detect": ["hal", "detect"],
+    "solve": ["hal", "solve", "--frame", "ned"],
+    "inspect": ["inspect", "--accel-unit", "g", "--mag-unit", "uT"],
+    "xio": ["heading", "--frame", "android", "--accel-hal", "-y,+x,+z"],
+}
 
 
 @st.composite
@@ -896,8 +1190,12 @@ def csv_texts(draw, command):
     return raw
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=300,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(picks=st.data())
 def test_generated_csv(picks, capsys):
     command = picks.draw(st.sampled_from(sorted(COMMANDS)))
@@ -906,59 +1204,182 @@ def test_generated_csv(picks, capsys):
 
 
 OPTION_VALUES = st.one_of(
-    st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e39", "4294967299", str(2**64),
-                     "9223372036854775808", "1.5", "", "x", "1e-400", "1e-300", "1e300", "-0", "1_0", "0x1",
-                     "1+2j", " 3", "1,2,3", "-1,2,3", "1,2", "+y,-x,+z", "+x,+x,+z",
-                     # reading options: units, --columns maps, mappings
-                     "g", "mg", "m/s2", "counts", "gauss", "uT", "furlong", "mag_x=1",
-                     "mag_x=mag_x_ut,mag_y=9", "accel_x=accel_y_g", "time=1", "=", "mag_q=1",
-                     "-x,-y,-z", "north", "south",
-                     "52.2,0.1", "91,0", "-90,0,900", "2026-13-01", "2031-01-01",
-                     "fxos8700cq:4g", "lis3mdl:3ga", "mpu6050", "0,-1,0", "vehicle"]),
-    st.integers(-2**70, 2**70).map(str),
-    st.integers(-2**33, 2**33).map(str),
+    st.sampled_from(
+        [
+            "nan",
+            "inf",
+            "-inf",
+            "-1",
+            "0",
+            "1e39",
+            "4294967299",
+            str(2**64),
+            "9223372036854775808",
+            "1.5",
+            "",
+            "x",
+            "1e-400",
+            "1e-300",
+            "1e300",
+            "-0",
+            "1_0",
+            "0x1",
+            "1+2j",
+            " 3",
+            "1,2,3",
+            "-1,2,3",
+            "1,2",
+            "+y,-x,+z",
+            "+x,+x,+z",
+            # reading options: units, --columns maps, mappings
+            "g",
+            "mg",
+            "m/s2",
+            "counts",
+            "gauss",
+            "uT",
+            "furlong",
+            "mag_x=1",
+            "mag_x=mag_x_ut,mag_y=9",
+            "accel_x=accel_y_g",
+            "time=1",
+            "=",
+            "mag_q=1",
+            "-x,-y,-z",
+            "north",
+            "south",
+            "52.2,0.1",
+            "91,0",
+            "-90,0,900",
+            "2026-13-01",
+            "2031-01-01",
+            "fxos8700cq:4g",
+            "lis3mdl:3ga",
+            "mpu6050",
+            "0,-1,0",
+            "vehicle",
+        ]
+    ),
+    st.integers(-(2**70), 2**70).map(str),
+    st.integers(-(2**33), 2**33).map(str),
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
-    st.text(max_size=8))
+    st.text(max_size=8),
+)
 OPTIONS = {
-    "simulate": ["--n", "--seed", "--field-ut", "--inclination-deg", "--hard-iron-ut",
-                 "--soft-iron", "--counts-per-g", "--counts-per-ut", "--accel-noise-g",
-                 "--mag-noise-ut", "--accel-hal", "--mag-hal", "--orientations",
-                 # issue 15: sensor errors, presets, the place and date
-                 "--accel-noise-density", "--mag-bias-ut", "--accel-scale-error",
-                 "--mag-range-ut", "--accel-lsb-g", "--odr-hz", "--preset", "--mag-preset",
-                 "--location", "--date", "--motion", "--duration-s"],
-    "heading": ["--declination-deg", "--counts-per-g", "--counts-per-ut", "--frame", "--columns",
-                "--accel-unit", "--mag-unit", "--accel-hal", "--mag-hal", "--hal",
-                "--location", "--date"],
-    "calibrate": ["--static-window", "--field-ut", "--counts-per-ut", "--counts-per-g",
-                  "--model", "--frame", "--columns", "--accel-unit", "--mag-unit", "--mag-hal"],
-    "inspect": ["--frame", "--hemisphere", "--inclination-deg", "--columns", "--accel-unit",
-                "--mag-unit", "--accel-hal", "--mag-hal", "--hal", "--counts-per-ut"],
+    "simulate": [
+        "--n",
+        "--seed",
+        "--field-ut",
+        "--inclination-deg",
+        "--hard-iron-ut",
+        "--soft-iron",
+        "--counts-per-g",
+        "--counts-per-ut",
+        "--accel-noise-g",
+        "--mag-noise-ut",
+        "--accel-hal",
+        "--mag-hal",
+        "--orientations",
+        # issue 15: sensor errors, presets, the place and date
+        "--accel-noise-density",
+        "--mag-bias-ut",
+        "--accel-scale-error",
+        "--mag-range-ut",
+        "--accel-lsb-g",
+        "--odr-hz",
+        "--preset",
+        "--mag-preset",
+        "--location",
+        "--date",
+        "--motion",
+        "--duration-s",
+    ],
+    "heading": [
+        "--declination-deg",
+        "--counts-per-g",
+        "--counts-per-ut",
+        "--frame",
+        "--columns",
+        "--accel-unit",
+        "--mag-unit",
+        "--accel-hal",
+        "--mag-hal",
+        "--hal",
+        "--location",
+        "--date",
+    ],
+    "calibrate": [
+        "--static-window",
+        "--field-ut",
+        "--counts-per-ut",
+        "--counts-per-g",
+        "--model",
+        "--frame",
+        "--columns",
+        "--accel-unit",
+        "--mag-unit",
+        "--mag-hal",
+    ],
+    "inspect": [
+        "--frame",
+        "--hemisphere",
+        "--inclination-deg",
+        "--columns",
+        "--accel-unit",
+        "--mag-unit",
+        "--accel-hal",
+        "--mag-hal",
+        "--hal",
+        "--counts-per-ut",
+    ],
     "export-vectors": ["--n", "--scenario"],
-    "validate": ["--timeout-s", "--max-heading-rms-deg", "--max-false-flags",
-                 "--min-degenerate-flagged-pct", "--max-soft-iron-error", "--only", "--frame"],
+    "validate": [
+        "--timeout-s",
+        "--max-heading-rms-deg",
+        "--max-false-flags",
+        "--min-degenerate-flagged-pct",
+        "--max-soft-iron-error",
+        "--only",
+        "--frame",
+    ],
 }
-TINY_SUITE = ('[[scenario]]\nname = "e"\nn = 10\ndegenerate = 3\n'
-              '[[scenario]]\nname = "c"\nkind = "calibration"\nn = 12\n').encode()
+TINY_SUITE = (
+    '[[scenario]]\nname = "e"\nn = 10\ndegenerate = 3\n'
+    '[[scenario]]\nname = "c"\nkind = "calibration"\nn = 12\n'
+).encode()
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=300,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(command=st.sampled_from(sorted(OPTIONS)), picks=st.data())
 def test_generated_option_values(command, picks, capsys):
-    options = picks.draw(st.lists(st.sampled_from(OPTIONS[command]), min_size=1, max_size=3,
-                                  unique=True))
+    options = picks.draw(
+        st.lists(st.sampled_from(OPTIONS[command]), min_size=1, max_size=3, unique=True)
+    )
     extra = [f"{o}={picks.draw(OPTION_VALUES)}" for o in options]
-    base = {"simulate": ["simulate", "--frame", "ned", "--n", "20"],
-            "heading": ["heading", "--frame", "ned", "LOG"],
-            "calibrate": ["calibrate", "LOG"],
-            "inspect": ["inspect", "LOG"],
-            "export-vectors": ["export-vectors", "--scenario", "ned-euler", "--n", "3"],
-            "validate": ["validate", "--suite", "LOG", "--json"]}[command]
-    good = (f"{AXES_HEADER}\n" + "\n".join(
-        ",".join(f"{v:.6g}" for v in row) for row in np.column_stack([A, M])) + "\n").encode()
-    check_generated(lambda src: [str(src) if a == "LOG" else a for a in base] + extra, capsys,
-                    TINY_SUITE if command == "validate" else good, output=command != "validate")
+    base = {
+        "simulate": ["simulate", "--frame", "ned", "--n", "20"],
+        "heading": ["heading", "--frame", "ned", "LOG"],
+        "calibrate": ["calibrate", "LOG"],
+        "inspect": ["inspect", "LOG"],
+        "export-vectors": ["export-vectors", "--scenario", "ned-euler", "--n", "3"],
+        "validate": ["validate", "--suite", "LOG", "--json"],
+    }[command]
+    good = (
+        f"{AXES_HEADER}\n"
+        + "\n".join(",".join(f"{v:.6g}" for v in row) for row in np.column_stack([A, M]))
+        + "\n"
+    ).encode()
+    check_generated(
+        lambda src: [str(src) if a == "LOG" else a for a in base] + extra,
+        capsys,
+        TINY_SUITE if command == "validate" else good,
+        output=command != "validate",
+    )
 
 
 _small = st.floats(-2, 2)
@@ -967,22 +1388,47 @@ VALID_FIELDS = {
     "frame": st.sampled_from(["ned", "android", "win8"]),
     "orientations": st.sampled_from(["euler", "uniform", "gimbal_band", "upside_down", "tilt60"]),
     "coverage": st.sampled_from(["full", "cap90", "cap60", "cap30", "flat"]),
-    "seed": st.integers(0, 1000), "field_ut": st.floats(1, 100),
-    "inclination_deg": st.floats(-90, 90), "accel_noise_g": st.floats(0, 0.1),
-    "mag_noise_ut": st.floats(0, 2), "counts_per_g": st.floats(1, 1e4),
-    "counts_per_ut": st.floats(0.1, 100), "expect": st.sampled_from(["accept", "reject", "any"]),
+    "seed": st.integers(0, 1000),
+    "field_ut": st.floats(1, 100),
+    "inclination_deg": st.floats(-90, 90),
+    "accel_noise_g": st.floats(0, 0.1),
+    "mag_noise_ut": st.floats(0, 2),
+    "counts_per_g": st.floats(1, 1e4),
+    "counts_per_ut": st.floats(0.1, 100),
+    "expect": st.sampled_from(["accept", "reject", "any"]),
     "hard_iron_ut": st.lists(st.floats(-500, 500), min_size=3, max_size=3),
     "soft_iron": st.lists(st.lists(_small, min_size=3, max_size=3), min_size=3, max_size=3),
     "tags": st.lists(st.text(max_size=4), max_size=2),
 }
-SCENARIO_FIELDS = ["kind", "frame", "orientations", "coverage", "n", "seed", "field_ut",
-                   "inclination_deg", "hard_iron_ut", "soft_iron", "accel_noise_g",
-                   "mag_noise_ut", "counts_per_g", "counts_per_ut", "degenerate", "expect",
-                   "tags", "name", "bogus"]
+SCENARIO_FIELDS = [
+    "kind",
+    "frame",
+    "orientations",
+    "coverage",
+    "n",
+    "seed",
+    "field_ut",
+    "inclination_deg",
+    "hard_iron_ut",
+    "soft_iron",
+    "accel_noise_g",
+    "mag_noise_ut",
+    "counts_per_g",
+    "counts_per_ut",
+    "degenerate",
+    "expect",
+    "tags",
+    "name",
+    "bogus",
+]
 
 
-@settings(max_examples=120, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@settings(
+    max_examples=120,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 @given(picks=st.data(), defaults=st.one_of(st.none(), st.none(), TOML_VALUES))
 def test_generated_suites(picks, defaults, capsys):
     """A one-scenario suite: mostly valid fields, one to three drawn from
@@ -1000,31 +1446,57 @@ def test_generated_suites(picks, defaults, capsys):
     lines += ["[[scenario]]", "n = 20"] if "n" not in fields else ["[[scenario]]"]
     lines += [f"{k} = {toml(v)}" for k, v in fields.items()]
     text = "\n".join(lines) + "\n"
-    check_generated(lambda src: ["validate", "--suite", str(src), "--json"], capsys,
-                    text.encode(), output=False)
+    check_generated(
+        lambda src: ["validate", "--suite", str(src), "--json"], capsys, text.encode(), output=False
+    )
 
 
-EXTREME = st.sampled_from([0.0, 1.0, -1.0, 50.0, 1e-45, 1e20, 3e38, 3.4e38, 1e39, -1e39, 1e300,
-                           float("inf"), float("-inf"), float("nan")])
-ROWS = st.integers(0, 24).flatmap(lambda n: st.lists(
-    st.lists(st.one_of(st.floats(-100, 100), EXTREME), min_size=3, max_size=3),
-    min_size=n, max_size=n))
+EXTREME = st.sampled_from(
+    [
+        0.0,
+        1.0,
+        -1.0,
+        50.0,
+        1e-45,
+        1e20,
+        3e38,
+        3.4e38,
+        1e39,
+        -1e39,
+        1e300,
+        float("inf"),
+        float("-inf"),
+        float("nan"),
+    ]
+)
+ROWS = st.integers(0, 24).flatmap(
+    lambda n: st.lists(
+        st.lists(st.one_of(st.floats(-100, 100), EXTREME), min_size=3, max_size=3),
+        min_size=n,
+        max_size=n,
+    )
+)
 
 
 @settings(max_examples=150, deadline=None, derandomize=True)
-@given(accel=ROWS, mag=ROWS, which=st.sampled_from(["attitude", "tilt", "calibrate", "aided",
-                                                     "detect", "dip"]))
+@given(
+    accel=ROWS,
+    mag=ROWS,
+    which=st.sampled_from(["attitude", "tilt", "calibrate", "aided", "detect", "dip"]),
+)
 def test_generated_arrays_into_the_api(accel, mag, which):
     """The Python entry points on extreme arrays: a result or InputError,
     never another exception or a warning."""
     a = np.array(accel, dtype=float).reshape(-1, 3)
     m = np.array(mag, dtype=float).reshape(-1, 3)
-    calls = {"attitude": lambda: ecompass.attitude("ned", a, m),
-             "tilt": lambda: ecompass.tilt("ned", a),
-             "calibrate": lambda: ecompass.calibrate(m),
-             "aided": lambda: ecompass.calibrate(m, accel=a),
-             "detect": lambda: hal.detect(a, m),
-             "dip": lambda: ecompass.magcal.dip_figures(a, m)}
+    calls = {
+        "attitude": lambda: ecompass.attitude("ned", a, m),
+        "tilt": lambda: ecompass.tilt("ned", a),
+        "calibrate": lambda: ecompass.calibrate(m),
+        "aided": lambda: ecompass.calibrate(m, accel=a),
+        "detect": lambda: hal.detect(a, m),
+        "dip": lambda: ecompass.magcal.dip_figures(a, m),
+    }
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         try:

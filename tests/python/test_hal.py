@@ -1,6 +1,7 @@
 """HAL axis mapping: the six-pose procedure on simulated misaligned boards
 (every proper mapping, every frame, both hemispheres, with noise and a large
 hard iron), mislabelled poses, mirrors, and detection from a free-motion log."""
+
 import json
 
 import numpy as np
@@ -22,7 +23,9 @@ def test_pose_angles_put_the_axis_vertical():
             sim = ecompass.simulate(frame, roll_deg=r, pitch_deg=p, yaw_deg=y)
             a = "xyz".index(pose[0])
             g = 1.0 if frame != "android" else -1.0  # reading on an axis pointing down
-            assert sim.accel_g[0][a] == pytest.approx(g * (1 if pose.endswith("down") else -1), abs=1e-5)
+            assert sim.accel_g[0][a] == pytest.approx(
+                g * (1 if pose.endswith("down") else -1), abs=1e-5
+            )
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -64,14 +67,22 @@ def test_a_mislabelled_pose_is_refused_and_named(wrong):
 def test_saturating_negation():
     out = hal.apply(["-x", "-y", "+z"], np.array([[-32768, 32767, -32768]], np.int16))
     assert out.tolist() == [[32767, -32767, -32768]]
-    np.testing.assert_array_equal(hal.apply(["+z", "-x", "+y"], np.array([[1.5, 2, 3]], np.float32)),
-                                  [[3, -1.5, 2]])
+    np.testing.assert_array_equal(
+        hal.apply(["+z", "-x", "+y"], np.array([[1.5, 2, 3]], np.float32)), [[3, -1.5, 2]]
+    )
 
 
 @pytest.mark.parametrize("relative", [["+x", "+y", "+z"], ["-y", "+x", "+z"], ["+z", "-y", "+x"]])
 def test_detect_finds_the_relative_mapping(relative):
-    sim = ecompass.simulate("ned", n=600, seed=3, orientations="uniform",
-                            hard_iron_ut=(80, -40, 120), mag_noise_ut=0.3, accel_noise_g=0.005)
+    sim = ecompass.simulate(
+        "ned",
+        n=600,
+        seed=3,
+        orientations="uniform",
+        hard_iron_ut=(80, -40, 120),
+        mag_noise_ut=0.3,
+        accel_noise_g=0.005,
+    )
     mag_raw = hal.apply(relative, sim.mag_ut, inverse=True)  # the magnetometer mounted turned
     result = hal.detect(sim.accel_g, mag_raw)
     assert result["mag"] == relative and result["determined"] and result["margin"] > 2
@@ -79,8 +90,9 @@ def test_detect_finds_the_relative_mapping(relative):
 
 def test_detect_takes_a_calibration_in_any_form(tmp_path):
     # The truth (V, W = I) as a mapping and as a JSON file, like attitude().
-    sim = ecompass.simulate("ned", n=400, seed=5, orientations="uniform",
-                            hard_iron_ut=(30, -20, 50), mag_noise_ut=0.2)
+    sim = ecompass.simulate(
+        "ned", n=400, seed=5, orientations="uniform", hard_iron_ut=(30, -20, 50), mag_noise_ut=0.2
+    )
     relative = ["-y", "+x", "+z"]
     mag_raw = hal.apply(relative, sim.mag_ut, inverse=True)
     v_raw = hal.apply(relative, np.array([[30.0, -20.0, 50.0]]), inverse=True)[0]
@@ -108,29 +120,73 @@ def test_cli_solve_and_c_output(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["accel"] == ["+y", "-x", "+z"] and out["mag"] == ["-x", "-y", "+z"]
     assert main(["hal", "solve", "--frame", "android", "--format", "c", str(path)]) == 0
-    assert "static const ec_hal_map EC_ACCEL_HAL = {{1, 0, 2}, {1, -1, 1}};" in capsys.readouterr().out
+    assert (
+        "static const ec_hal_map EC_ACCEL_HAL = {{1, 0, 2}, {1, -1, 1}};" in capsys.readouterr().out
+    )
 
 
 def test_cli_detect(tmp_path, capsys):
-    sim = ecompass.simulate("ned", n=500, seed=5, orientations="uniform", hard_iron_ut=(50, 0, 0),
-                            mag_hal=["-y", "+x", "+z"], accel_hal=["+x", "+y", "+z"])
+    sim = ecompass.simulate(
+        "ned",
+        n=500,
+        seed=5,
+        orientations="uniform",
+        hard_iron_ut=(50, 0, 0),
+        mag_hal=["-y", "+x", "+z"],
+        accel_hal=["+x", "+y", "+z"],
+    )
     path = tmp_path / "log.csv"
     cols = sim.columns()
-    names = ["accel_x_counts", "accel_y_counts", "accel_z_counts", "mag_x_counts",
-             "mag_y_counts", "mag_z_counts"]
-    np.savetxt(path, np.column_stack([cols[n] for n in names]), fmt="%d", delimiter=",",
-               header="accel_x,accel_y,accel_z,mag_x,mag_y,mag_z", comments="")
+    names = [
+        "accel_x_counts",
+        "accel_y_counts",
+        "accel_z_counts",
+        "mag_x_counts",
+        "mag_y_counts",
+        "mag_z_counts",
+    ]
+    np.savetxt(
+        path,
+        np.column_stack([cols[n] for n in names]),
+        fmt="%d",
+        delimiter=",",
+        header="accel_x,accel_y,accel_z,mag_x,mag_y,mag_z",
+        comments="",
+    )
     assert main(["hal", "detect", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["mag"] == ["-y", "+x", "+z"]
 
 
-@pytest.mark.parametrize("content, argv, fragment", [
-    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,0,0,1,0,0\n", ["--frame", "ned"], "missing pose 'x_up'"),
-    ("pose,accel_x,accel_y,accel_z,mag_x\nx_down,1,0,0,1\n", ["--frame", "ned"], "missing column 'mag_y'"),
-    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,a,0,1,0,0\n", ["--frame", "ned"], "non-numeric"),
-    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nsideways,1,0,0,1,0,0\n", ["--frame", "ned"], "unknown pose"),
-    ("pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,0,0,1,0,0\n", ["--frame", "enu"], "--frame"),
-])
+@pytest.mark.parametrize(
+    "content, argv, fragment",
+    [
+        (
+            "pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,0,0,1,0,0\n",
+            ["--frame", "ned"],
+            "missing pose 'x_up'",
+        ),
+        (
+            "pose,accel_x,accel_y,accel_z,mag_x\nx_down,1,0,0,1\n",
+            ["--frame", "ned"],
+            "missing column 'mag_y'",
+        ),
+        (
+            "pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,a,0,1,0,0\n",
+            ["--frame", "ned"],
+            "non-numeric",
+        ),
+        (
+            "pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nsideways,1,0,0,1,0,0\n",
+            ["--frame", "ned"],
+            "unknown pose",
+        ),
+        (
+            "pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z\nx_down,1,0,0,1,0,0\n",
+            ["--frame", "enu"],
+            "--frame",
+        ),
+    ],
+)
 def test_cli_bad_input(content, argv, fragment, tmp_path, capsys):
     path = tmp_path / "p.csv"
     path.write_text(content)
@@ -170,8 +226,11 @@ def _run_pose_file(tmp_path, lines, command):
     """(exit status, path) of hal solve or calibrate --sensor accel on the lines."""
     path = tmp_path / "poses.csv"
     path.write_text("\n".join(lines) + "\n")
-    argv = (["hal", "solve", "--frame", "ned"] if command == "hal"
-            else ["calibrate", "--sensor", "accel"])
+    argv = (
+        ["hal", "solve", "--frame", "ned"]
+        if command == "hal"
+        else ["calibrate", "--sensor", "accel"]
+    )
     return main(argv + [str(path)]), path
 
 
@@ -189,22 +248,31 @@ def test_six_pose_file_skips_comments_and_blank_lines(tmp_path, capsys, command)
 
 
 @pytest.mark.parametrize("command", ["hal", "accel"])
-@pytest.mark.parametrize("change, fragment", [
-    (lambda L: L.insert(3, "sideways,1,2,3,4,5,6"), "line 4: unknown pose 'sideways'"),
-    (lambda L: L.__setitem__(5, L[5].replace(",", ",x", 1)), "line 6: non-numeric value"),
-    (lambda L: L.__delitem__(slice(11, 13)), "missing pose 'z_up'"),
-    (lambda L: L.__setitem__(0, L[0].replace("accel_y", "acc_y")), "missing column 'accel_y'"),
-], ids=["unknown_pose", "non_numeric", "missing_pose", "missing_column"])
-def test_six_pose_file_refusals_are_the_same_for_both_readers(tmp_path, capsys, command, change,
-                                                             fragment):
+@pytest.mark.parametrize(
+    "change, fragment",
+    [
+        (lambda L: L.insert(3, "sideways,1,2,3,4,5,6"), "line 4: unknown pose 'sideways'"),
+        (lambda L: L.__setitem__(5, L[5].replace(",", ",x", 1)), "line 6: non-numeric value"),
+        (lambda L: L.__delitem__(slice(11, 13)), "missing pose 'z_up'"),
+        (lambda L: L.__setitem__(0, L[0].replace("accel_y", "acc_y")), "missing column 'accel_y'"),
+    ],
+    ids=["unknown_pose", "non_numeric", "missing_pose", "missing_column"],
+)
+def test_six_pose_file_refusals_are_the_same_for_both_readers(
+    tmp_path, capsys, command, change, fragment
+):
     lines, _, _ = _pose_lines()
     change(lines)
     code, path = _run_pose_file(tmp_path, lines, command)
     assert code == 2
     out, err = capsys.readouterr()
     assert out == "" and err == f"ecompass: error: {path}: {fragment}" + (
-        f" (need {', '.join(hal.POSES)})\n" if "missing pose" in fragment else
-        f" (expected {', '.join(hal.POSES)})\n" if "unknown" in fragment else "\n")
+        f" (need {', '.join(hal.POSES)})\n"
+        if "missing pose" in fragment
+        else f" (expected {', '.join(hal.POSES)})\n"
+        if "unknown" in fragment
+        else "\n"
+    )
 
 
 def test_two_poses_that_read_the_same_are_refused():
@@ -223,8 +291,10 @@ def test_simulate_hal_option_in_cli(capsys):
 def _negated(mapping, axes):
     """The mapping with the entries of product ``axes`` negated (written
     here from the definition: entry i gives product axis i)."""
-    return [("-" if m[0] == "+" else "+") + m[1] if "xyz"[i] in axes else m
-            for i, m in enumerate(mapping)]
+    return [
+        ("-" if m[0] == "+" else "+") + m[1] if "xyz"[i] in axes else m
+        for i, m in enumerate(mapping)
+    ]
 
 
 def _swap_labels(poses, axis, cols=slice(0, 6)):
@@ -250,8 +320,10 @@ def test_one_swapped_pair_names_every_candidate_pair_and_its_mappings(swapped, t
         # relabelling `axis` undoes the swap of `swapped` in both sensors: the
         # truth with both entries negated (none when they are the same axis)
         flipped = {axis, swapped} if axis != swapped else set()
-        want = (f"relabelling {axis}_down and {axis}_up gives accel "
-                f"{','.join(_negated(accel_map, flipped))}, mag {','.join(_negated(mag_map, flipped))}")
+        want = (
+            f"relabelling {axis}_down and {axis}_up gives accel "
+            f"{','.join(_negated(accel_map, flipped))}, mag {','.join(_negated(mag_map, flipped))}"
+        )
         assert want in err, (want, err)
     with pytest.raises(hal.SwappedLabels) as info:
         hal.solve("ned", poses)
@@ -273,8 +345,10 @@ def test_one_sensor_swapped_pair_names_every_candidate_for_that_sensor(sensor, t
     assert err.startswith(f"ecompass: error: {sensor}:") and "cannot tell" in err, err
     for axis in "xyz":
         flipped = {axis, "z"} if axis != "z" else set()
-        assert (f"relabelling {axis}_down and {axis}_up gives {sensor} "
-                f"{','.join(_negated(same, flipped))}") in err, err
+        assert (
+            f"relabelling {axis}_down and {axis}_up gives {sensor} "
+            f"{','.join(_negated(same, flipped))}"
+        ) in err, err
 
 
 def _to_sensor(mapping, product):
@@ -287,8 +361,14 @@ def _to_sensor(mapping, product):
 
 
 def test_simulated_misaligned_board_reads_in_the_sensor_axes_in_every_column():
-    kw = dict(n=300, seed=5, orientations="uniform", hard_iron_ut=(30, -20, 10),
-              mag_noise_ut=0.3, accel_noise_g=0.003)
+    kw = dict(
+        n=300,
+        seed=5,
+        orientations="uniform",
+        hard_iron_ut=(30, -20, 10),
+        mag_noise_ut=0.3,
+        accel_noise_g=0.003,
+    )
     aligned = ecompass.simulate("ned", **kw)
     acc_map, mag_map = ["+z", "+x", "+y"], ["-y", "+x", "+z"]
     sim = ecompass.simulate("ned", accel_hal=acc_map, mag_hal=mag_map, **kw)
@@ -304,9 +384,30 @@ def test_simulate_mag_hal_csv_is_detected_and_undone_by_the_readers(tmp_path, ca
     """A simulated misaligned magnetometer: hal detect on the CSV as written
     names the mapping, and heading with the same --mag-hal gives the truth."""
     path = tmp_path / "mis.csv"
-    assert main(["simulate", "--frame", "ned", "--n", "500", "--orientations", "uniform",
-                 "--seed", "3", "--mag-hal", "-y,+x,+z", "--mag-noise-ut", "0.3",
-                 "--accel-noise-g", "0.003", "-o", str(path)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--frame",
+                "ned",
+                "--n",
+                "500",
+                "--orientations",
+                "uniform",
+                "--seed",
+                "3",
+                "--mag-hal",
+                "-y,+x,+z",
+                "--mag-noise-ut",
+                "0.3",
+                "--accel-noise-g",
+                "0.003",
+                "-o",
+                str(path),
+            ]
+        )
+        == 0
+    )
     capsys.readouterr()
     assert main(["hal", "detect", str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["mag"] == ["-y", "+x", "+z"]
@@ -321,15 +422,38 @@ def test_simulate_mag_hal_csv_is_detected_and_undone_by_the_readers(tmp_path, ca
         assert bool(np.percentile(err, 90) < 3.0) is close, np.percentile(err, 90)
 
 
-SIX_POSE_MAPS = {"ned": (["+y", "-x", "+z"], ["-x", "-y", "+z"]),
-                 "android": (["-z", "+x", "-y"], ["+y", "+z", "+x"]),
-                 "win8": (["+x", "-z", "+y"], ["-z", "-y", "-x"])}
+SIX_POSE_MAPS = {
+    "ned": (["+y", "-x", "+z"], ["-x", "-y", "+z"]),
+    "android": (["-z", "+x", "-y"], ["+y", "+z", "+x"]),
+    "win8": (["+x", "-z", "+y"], ["-z", "-y", "-x"]),
+}
 
 
 def _simulate_six_pose(path, frame, accel_map=None, mag_map=None, extra=()):
-    argv = ["simulate", "--frame", frame, "--motion", "six-pose", "--hold-s", "2",
-            "--duration-s", "20", "--odr-hz", "50", "--seed", "4", "--hard-iron-ut", "30,-20,40",
-            "--mag-noise-ut", "0.3", "--accel-noise-g", "0.003", *extra, "-o", str(path)]
+    argv = [
+        "simulate",
+        "--frame",
+        frame,
+        "--motion",
+        "six-pose",
+        "--hold-s",
+        "2",
+        "--duration-s",
+        "20",
+        "--odr-hz",
+        "50",
+        "--seed",
+        "4",
+        "--hard-iron-ut",
+        "30,-20,40",
+        "--mag-noise-ut",
+        "0.3",
+        "--accel-noise-g",
+        "0.003",
+        *extra,
+        "-o",
+        str(path),
+    ]
     if accel_map:
         argv += ["--accel-hal", ",".join(accel_map), "--mag-hal", ",".join(mag_map)]
     assert main(argv) == 0
@@ -356,6 +480,7 @@ def test_six_pose_labels_name_the_axis_that_points_down():
     """The pose column, checked against the gravity the simulated
     accelerometer reads: +1 g (gravity-positive) on the axis pointing down."""
     from ecompass import motion
+
     for frame in FRAMES:
         tr = motion.trajectory("six-pose", frame=frame, duration_s=14, odr_hz=25, hold_s=1.0)
         sim = motion.simulate(tr, seed=1)
@@ -377,8 +502,16 @@ def test_calibrate_accel_reads_a_simulated_six_pose_csv(tmp_path, capsys):
     the bias and scale error it was given (gain = 1 / (1 + s))."""
     bias, scale = np.array([0.03, -0.02, 0.01]), np.array([0.02, -0.01, 0.015])
     path = tmp_path / "six.csv"
-    _simulate_six_pose(path, "ned", extra=["--accel-bias-g", ",".join(map(str, bias)),
-                                           "--accel-scale-error", ",".join(map(str, scale))])
+    _simulate_six_pose(
+        path,
+        "ned",
+        extra=[
+            "--accel-bias-g",
+            ",".join(map(str, bias)),
+            "--accel-scale-error",
+            ",".join(map(str, scale)),
+        ],
+    )
     capsys.readouterr()
     assert main(["calibrate", "--sensor", "accel", str(path)]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -391,8 +524,9 @@ def test_cross_talk_without_a_pose_to_blame_reads_as_a_sentence():
     poses["x_up"][4] += 300.0  # the magnetometer's y changes with x's turn: cross-talk
     with pytest.raises(InputError) as info:
         hal.solve("ned", poses)
-    assert str(info.value) == ("mag: the poses look wrong: other channels change too much "
-                               "between opposite poses")
+    assert str(info.value) == (
+        "mag: the poses look wrong: other channels change too much between opposite poses"
+    )
 
 
 @pytest.mark.parametrize("command", ["hal", "accel"])
@@ -415,6 +549,7 @@ def test_six_pose_file_with_an_unbalanced_quote_names_the_line_only(tmp_path, ca
 
 def test_six_pose_file_quoted_cells_are_read():
     from ecompass.poses import read_poses
+
     lines, _, _ = _pose_lines()
     quoted = [lines[0]] + ['"{}",{}'.format(*ln.split(",", 1)) for ln in lines[1:]]
     plain = read_poses("<p>", "\n".join(lines), ("accel", "mag"))[0]

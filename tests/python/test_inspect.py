@@ -1,5 +1,6 @@
 """ecompass inspect (issue 12, section 3): each check can pass and fail,
 on simulated logs whose truth is known."""
+
 import json
 
 import numpy as np
@@ -33,13 +34,24 @@ def check(rep, name):
 
 
 def sphere(**kw):
-    return ecompass.simulate("ned", n=600, seed=3, orientations="uniform", mag_noise_ut=0.2,
-                             accel_noise_g=0.002, inclination_deg=60.0, **kw)
+    return ecompass.simulate(
+        "ned",
+        n=600,
+        seed=3,
+        orientations="uniform",
+        mag_noise_ut=0.2,
+        accel_noise_g=0.002,
+        inclination_deg=60.0,
+        **kw,
+    )
 
 
 def test_a_good_log_is_usable(tmp_path, capsys):
-    code, rep = inspect(log_file(tmp_path, sphere(hard_iron_ut=(40, -25, 60))), capsys,
-                        ["--frame", "ned", "--hemisphere", "north"])
+    code, rep = inspect(
+        log_file(tmp_path, sphere(hard_iron_ut=(40, -25, 60))),
+        capsys,
+        ["--frame", "ned", "--hemisphere", "north"],
+    )
     assert code == 0 and rep["usable"] and rep["next_step"].startswith("ready")
     assert rep["rows"] == 600 and rep["time"]["sample_rate_hz"] == pytest.approx(50.0)
     f = rep["figures"]
@@ -57,8 +69,15 @@ def test_an_already_calibrated_magnetometer_is_named(tmp_path, capsys):
 
 def test_low_coverage_recommends_turning_the_board(tmp_path, capsys):
     yaw = np.linspace(0, 360, 300)
-    sim = ecompass.simulate("ned", roll_deg=np.full(300, 5.0), pitch_deg=np.zeros(300), yaw_deg=yaw,
-                            hard_iron_ut=(30, 10, -20), mag_noise_ut=0.2, seed=1)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=np.full(300, 5.0),
+        pitch_deg=np.zeros(300),
+        yaw_deg=yaw,
+        hard_iron_ut=(30, 10, -20),
+        mag_noise_ut=0.2,
+        seed=1,
+    )
     code, rep = inspect(log_file(tmp_path, sim), capsys)
     assert code == 1 and not rep["usable"] and not check(rep, "calibration")
     assert rep["figures"]["coverage_pct"] < 50
@@ -79,7 +98,9 @@ def test_saturation_fails_its_check(tmp_path, capsys):
     counts[:60, 0] = 32767  # 10 % of the rows clipped
     path = tmp_path / "c.csv"
     rows = np.column_stack([sim.accel_g, counts])
-    path.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(",".join(f"{v:.7g}" for v in r) for r in rows))
+    path.write_text(
+        "ax,ay,az,mx,my,mz\n" + "\n".join(",".join(f"{v:.7g}" for v in r) for r in rows)
+    )
     code = main(["inspect", "--json", "--accel-unit", "g", "--mag-unit", "counts", str(path)])
     rep = json.loads(capsys.readouterr().out)
     assert code == 1 and not check(rep, "saturation") and rep["dropped"]["saturated"] == 60
@@ -89,8 +110,14 @@ def test_text_output_names_each_check(tmp_path, capsys):
     path = log_file(tmp_path, sphere(hard_iron_ut=(40, -25, 60)))
     assert main(["inspect", *UNITS, "--frame", "android", "--hemisphere", "north", str(path)]) == 1
     out = capsys.readouterr().out
-    for fragment in ("600 rows", "coverage", "static dip spread", "check convention: FAILED",
-                     "--frame ned", "next step: run: ecompass heading --frame android"):
+    for fragment in (
+        "600 rows",
+        "coverage",
+        "static dip spread",
+        "check convention: FAILED",
+        "--frame ned",
+        "next step: run: ecompass heading --frame android",
+    ):
         assert fragment in out, out
 
 
@@ -98,8 +125,10 @@ def test_inclination_gives_the_hemisphere_and_must_agree_with_it(tmp_path, capsy
     path = log_file(tmp_path, sphere())
     code, rep = inspect(path, capsys, ["--frame", "ned", "--inclination-deg", "-50"])
     assert code == 1 and not rep["convention"]["agrees"]  # a northern log called southern
-    assert main(["inspect", *UNITS, "--hemisphere", "north", "--inclination-deg", "-50",
-                 str(path)]) == 2
+    assert (
+        main(["inspect", *UNITS, "--hemisphere", "north", "--inclination-deg", "-50", str(path)])
+        == 2
+    )
 
 
 def test_real_log_is_usable_with_the_aided_calibration(capsys):
@@ -119,8 +148,13 @@ def test_real_log_is_usable_with_the_aided_calibration(capsys):
 def _ck_segment(tmp_path, rows, name):
     acc, mag = ck_rows()
     path = tmp_path / name
-    path.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
-        ",".join(f"{v:.9g}" for v in r) for r in np.column_stack([acc[rows], mag[rows]])) + "\n")
+    path.write_text(
+        "ax,ay,az,mx,my,mz\n"
+        + "\n".join(
+            ",".join(f"{v:.9g}" for v in r) for r in np.column_stack([acc[rows], mag[rows]])
+        )
+        + "\n"
+    )
     return path
 
 
@@ -132,7 +166,7 @@ def test_already_calibrated_needs_an_accepted_fit(tmp_path, capsys, rows):
     raw_hdg = ecompass.attitude("win8", acc[rows], mag[rows]).heading_deg
     cal_hdg = ecompass.attitude("win8", acc[rows], mag[rows], calibration=full).heading_deg
     moved = (np.asarray(cal_hdg) - np.asarray(raw_hdg) + 180.0) % 360.0 - 180.0
-    assert np.sqrt(np.mean(moved ** 2)) > 10.0  # the stretch is not calibrated
+    assert np.sqrt(np.mean(moved**2)) > 10.0  # the stretch is not calibrated
     path = _ck_segment(tmp_path, rows, "seg.csv")
     units = ["--accel-unit", "g", "--mag-unit", "gauss"]
     assert main(["inspect", "--json", *units, str(path)]) == 1
@@ -220,8 +254,9 @@ def test_a_refused_sphere_fit_names_its_coverage(capsys):
     assert code == 1 and not rep["accepted"]
     assert rep["model"] == 4 and "fit_failed" in rep["reasons"] and rep["coverage_pct"] < 70
     assert "insufficient_coverage" in rep["reasons"]
-    assert all("insufficient_coverage" in r["reasons"] for r in rep["candidates"]
-               if r["model"] in (4, 7))
+    assert all(
+        "insufficient_coverage" in r["reasons"] for r in rep["candidates"] if r["model"] in (4, 7)
+    )
 
 
 def test_hal_detect_without_a_fit_gives_the_uncalibrated_candidate(capsys):
@@ -252,28 +287,49 @@ def _few_usable_rows(tmp_path):
     header.write_text("ax,ay,az,mx,my,mz\n")
     rows = np.column_stack([sphere().accel_g[:20], np.full((20, 3), np.nan)])
     nan_mag = tmp_path / "nan_mag.csv"
-    nan_mag.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(",".join(f"{v:.6g}" for v in r)
-                                                         for r in rows) + "\n")
+    nan_mag.write_text(
+        "ax,ay,az,mx,my,mz\n" + "\n".join(",".join(f"{v:.6g}" for v in r) for r in rows) + "\n"
+    )
     s = sphere()
     zero = tmp_path / "zero_acc.csv"
-    zero.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
-        ",".join(f"{v:.6g}" for v in (0.0, 0.0, 0.0, *m)) for m in s.mag_ut[:50]) + "\n")
+    zero.write_text(
+        "ax,ay,az,mx,my,mz\n"
+        + "\n".join(",".join(f"{v:.6g}" for v in (0.0, 0.0, 0.0, *m)) for m in s.mag_ut[:50])
+        + "\n"
+    )
     limits = tmp_path / "limits.csv"
-    limits.write_text("ax,ay,az,mx,my,mz\n" + "\n".join(
-        ",".join(str(v) for v in ((32767, -32768, 32767) * 2)) for _ in range(30)) + "\n")
+    limits.write_text(
+        "ax,ay,az,mx,my,mz\n"
+        + "\n".join(",".join(str(v) for v in ((32767, -32768, 32767) * 2)) for _ in range(30))
+        + "\n"
+    )
     raw = tmp_path / "raw.txt"
-    raw.write_text("".join(f"Raw:{10**30},{-10**30},{10**30},0,0,0,{10**30},1,2\r\n"
-                           for _ in range(30)))
+    raw.write_text(
+        "".join(f"Raw:{10**30},{-(10**30)},{10**30},0,0,0,{10**30},1,2\r\n" for _ in range(30))
+    )
     counts = ["--accel-unit", "counts", "--mag-unit", "counts"]
-    return [(one, []), (header, UNITS), (nan_mag, UNITS), (zero, UNITS), (limits, counts),
-            (raw, [])]
+    return [
+        (one, []),
+        (header, UNITS),
+        (nan_mag, UNITS),
+        (zero, UNITS),
+        (limits, counts),
+        (raw, []),
+    ]
 
 
-@pytest.mark.parametrize("where", [["--hemisphere", "north"], ["--inclination-deg", "60"],
-                                   ["--location", "52,0", "--date", "2026-06-01"]],
-                         ids=["hemisphere", "inclination", "location"])
+@pytest.mark.parametrize(
+    "where",
+    [
+        ["--hemisphere", "north"],
+        ["--inclination-deg", "60"],
+        ["--location", "52,0", "--date", "2026-06-01"],
+    ],
+    ids=["hemisphere", "inclination", "location"],
+)
 def test_a_frame_check_on_too_few_usable_rows_is_a_verdict_not_a_crash(tmp_path, capsys, where):
     from cli_run import assert_contract, run
+
     for path, extra in _few_usable_rows(tmp_path):
         code, out, err = run(["inspect", "--frame", "ned", *where, *extra, path], capsys)
         assert_contract(code, err)

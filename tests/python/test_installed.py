@@ -3,6 +3,7 @@ interpreter's site-packages, never the tree's src/, with exactly one
 extension, of the ABI setup.py builds for this interpreter. In make test's
 wheel venvs (scripts/wheels.py sets ECOMPASS_WHEEL_VENV=1) no C compiler is
 reachable: not on PATH, not as sysconfig's CC."""
+
 import os
 import re
 import shutil
@@ -20,7 +21,9 @@ WHEEL_VENV = os.environ.get("ECOMPASS_WHEEL_VENV") == "1"
 
 #: File names that are C compilers (cc, gcc-12, x86_64-linux-gnu-gcc,
 #: arm-none-eabi-gcc, clang-16, ...).
-COMPILER = re.compile(r"(cc|c89|c99|gcc|clang|tcc|icx|c\+\+|g\+\+|clang\+\+|[\w.+-]*-(gcc|cc|clang))(-?[\d.]+)?")
+COMPILER = re.compile(
+    r"(cc|c89|c99|gcc|clang|tcc|icx|c\+\+|g\+\+|clang\+\+|[\w.+-]*-(gcc|cc|clang))(-?[\d.]+)?"
+)
 
 
 def test_ecompass_is_imported_from_site_packages_not_the_source_tree():
@@ -36,7 +39,7 @@ def test_the_package_holds_one_extension_of_this_interpreters_abi():
     package = Path(ecompass.__file__).resolve().parent
     found = sorted(p.name for p in package.glob("_core.*") if p.suffix in (".so", ".pyd"))
     assert found == [Path(_core.__file__).name]
-    limited = (sys.version_info >= (3, 11) and not sysconfig.get_config_var("Py_GIL_DISABLED"))
+    limited = sys.version_info >= (3, 11) and not sysconfig.get_config_var("Py_GIL_DISABLED")
     if sys.platform == "win32":
         # the stable-ABI extension is _core.pyd; a version-specific one _core.cp31X-win_amd64.pyd
         assert (found[0] == "_core.pyd") == limited
@@ -46,9 +49,13 @@ def test_the_package_holds_one_extension_of_this_interpreters_abi():
 
 @pytest.mark.skipif(not WHEEL_VENV, reason="make test's wheel venvs only (ECOMPASS_WHEEL_VENV=1)")
 def test_no_c_compiler_is_reachable_in_the_wheel_venv():
-    on_path = sorted(f"{d}/{name}" for d in os.environ.get("PATH", "").split(os.pathsep) if d
-                     for name in (os.listdir(d) if os.path.isdir(d) else ())
-                     if COMPILER.fullmatch(name))
+    on_path = sorted(
+        f"{d}/{name}"
+        for d in os.environ.get("PATH", "").split(os.pathsep)
+        if d
+        for name in (os.listdir(d) if os.path.isdir(d) else ())
+        if COMPILER.fullmatch(name)
+    )
     assert on_path == []
     cc = (sysconfig.get_config_var("CC") or "").split()
     assert not cc or shutil.which(cc[0]) is None, f"sysconfig's CC {cc[0]} is reachable"
@@ -56,10 +63,13 @@ def test_no_c_compiler_is_reachable_in_the_wheel_venv():
         assert var not in os.environ, f"{var} is set"
 
 
-@pytest.mark.skipif(not (WHEEL_VENV and sys.platform.startswith("linux")),
-                    reason="make test's wheel venvs on Linux only (ECOMPASS_WHEEL_VENV=1)")
+@pytest.mark.skipif(
+    not (WHEEL_VENV and sys.platform.startswith("linux")),
+    reason="make test's wheel venvs on Linux only (ECOMPASS_WHEEL_VENV=1)",
+)
 def test_the_installed_wheel_is_a_repaired_manylinux_wheel_of_this_abi():
     from importlib.metadata import distribution
+
     wheel = distribution("ecompass").read_text("WHEEL") or ""
     tags = [line.split(":", 1)[1].strip() for line in wheel.splitlines() if line.startswith("Tag:")]
     assert tags, f"no Tag lines in WHEEL:\n{wheel}"

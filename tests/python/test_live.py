@@ -1,6 +1,7 @@
 """The live loop end to end: a simulated board (live_board.py) on a
 pseudo-terminal pair, ``calibrate --live --serial``, ``--send motioncal``,
 ``heading`` on a slow pipe, and the bad inputs of docs/live.md."""
+
 import fcntl
 import re
 import json
@@ -46,19 +47,38 @@ def _wait_open(pid, name, timeout=60.0):
     return False
 
 
-def run_live(tmp_path, n, cli_args, board_args=(), rate=1500, timeout=60,
-             command=("calibrate", "--live")):
+def run_live(
+    tmp_path, n, cli_args, board_args=(), rate=1500, timeout=60, command=("calibrate", "--live")
+):
     """(completed ecompass process, board packet path) of one session of
     ``command`` on the board's port."""
     master, slave = os.openpty()
     tty.setraw(slave)
     name = os.ttyname(slave)
-    proc = subprocess.Popen(ECOMPASS + [*command, "--serial", name] + cli_args,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        ECOMPASS + [*command, "--serial", name] + cli_args,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     packet = tmp_path / "packet.bin"
-    board = subprocess.Popen([sys.executable, str(HERE / "live_board.py"), str(master), str(n),
-                              "--rate", str(rate), "--packet-out", str(packet), "--wait-go",
-                              *board_args], pass_fds=[master], stdin=subprocess.PIPE, text=True)
+    board = subprocess.Popen(
+        [
+            sys.executable,
+            str(HERE / "live_board.py"),
+            str(master),
+            str(n),
+            "--rate",
+            str(rate),
+            "--packet-out",
+            str(packet),
+            "--wait-go",
+            *board_args,
+        ],
+        pass_fds=[master],
+        stdin=subprocess.PIPE,
+        text=True,
+    )
     os.close(master)
     opened = _wait_open(proc.pid, name)
     os.close(slave)
@@ -71,11 +91,17 @@ def run_live(tmp_path, n, cli_args, board_args=(), rate=1500, timeout=60,
 
 
 def heading_rms(cal, seed=99):
-    test = ecompass.simulate("ned", n=2000, seed=seed, orientations="uniform",
-                             hard_iron_ut=live_board.HARD_IRON, soft_iron=live_board.SOFT_IRON)
+    test = ecompass.simulate(
+        "ned",
+        n=2000,
+        seed=seed,
+        orientations="uniform",
+        hard_iron_ut=live_board.HARD_IRON,
+        soft_iron=live_board.SOFT_IRON,
+    )
     att = ecompass.attitude("ned", test.accel_g, test.mag_ut, calibration=cal)
     d = (np.asarray(att.heading_deg, float) - test.heading_deg + 180.0) % 360.0 - 180.0
-    return float(np.sqrt(np.mean(d ** 2)))
+    return float(np.sqrt(np.mean(d**2)))
 
 
 def board_counts(n, seed=1, motion="uniform"):
@@ -121,9 +147,23 @@ def test_a_100_hz_board_dancing_gets_its_calibration_and_goes_away(tmp_path):
     n, rate, k_bad = 500, 100.0, 40  # the dance down (4 s) and 1 s of the way back
     out, log = tmp_path / "cal.json", tmp_path / "board.json"
     t0 = time.monotonic()
-    done, packet = run_live(tmp_path, n, ["--send", "motioncal", "-o", str(out)],
-                            ["--motion", "dance", "--split", "--corrupt", str(k_bad),
-                             "--log-out", str(log), "--linger", "0.5"], rate=rate)
+    done, packet = run_live(
+        tmp_path,
+        n,
+        ["--send", "motioncal", "-o", str(out)],
+        [
+            "--motion",
+            "dance",
+            "--split",
+            "--corrupt",
+            str(k_bad),
+            "--log-out",
+            str(log),
+            "--linger",
+            "0.5",
+        ],
+        rate=rate,
+    )
     wall = time.monotonic() - t0
     assert done.returncode == 0, done.stderr
     bad = n // k_bad
@@ -147,27 +187,34 @@ def test_a_100_hz_board_dancing_gets_its_calibration_and_goes_away(tmp_path):
     one_shot = ecompass.calibrate(mag[good], accel=accel[good])
     assert one_shot.accepted
     rms_live, rms_one = heading_rms(live), heading_rms(one_shot)
-    print(f"board {measured_hz:.1f} lines/s, packet after {k} of {n} lines, wall {wall:.1f} s; "
-          f"heading RMS live {rms_live:.4f} deg, one-shot {rms_one:.4f} deg")
+    print(
+        f"board {measured_hz:.1f} lines/s, packet after {k} of {n} lines, wall {wall:.1f} s; "
+        f"heading RMS live {rms_live:.4f} deg, one-shot {rms_one:.4f} deg"
+    )
     assert rms_live <= 1.2 * rms_one
 
 
 def test_a_wrong_echo_is_reported(tmp_path):
     out = tmp_path / "cal.json"
-    done, packet = run_live(tmp_path, 3000, ["--until-accepted", "--timeout-s", "20",
-                                             "--send", "motioncal", "-o", str(out)],
-                            ["--linger", "2", "--bad-echo"])
+    done, packet = run_live(
+        tmp_path,
+        3000,
+        ["--until-accepted", "--timeout-s", "20", "--send", "motioncal", "-o", str(out)],
+        ["--linger", "2", "--bad-echo"],
+    )
     assert done.returncode == 1
     assert "echo differs" in done.stderr and "Cal1[0]" in done.stderr
 
 
 def test_corrupted_lines_are_skipped_and_counted(tmp_path):
     n, k = 1400, 7
-    done, _ = run_live(tmp_path, n, ["-o", str(tmp_path / "cal.json")],
-                       ["--corrupt", str(k), "--linger", "0.3"])
+    done, _ = run_live(
+        tmp_path, n, ["-o", str(tmp_path / "cal.json")], ["--corrupt", str(k), "--linger", "0.3"]
+    )
     bad = n // k
-    assert f"{n - bad} rows" in done.stderr and f"{bad} malformed lines skipped" in done.stderr, \
+    assert f"{n - bad} rows" in done.stderr and f"{bad} malformed lines skipped" in done.stderr, (
         done.stderr
+    )
 
 
 def test_board_gone_before_any_calibration_writes_nothing(tmp_path):
@@ -195,16 +242,23 @@ def test_garbage_from_a_wrong_baud_rate(tmp_path):
 
 def test_missing_and_busy_ports(tmp_path):
     out = tmp_path / "cal.json"
-    done = subprocess.run(ECOMPASS + ["calibrate", "--live", "--serial", str(tmp_path / "ttyX"),
-                                      "-o", str(out)], capture_output=True, text=True)
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--live", "--serial", str(tmp_path / "ttyX"), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
     _one_line_error(done, "ttyX", "cannot be opened")
     master, slave = os.openpty()
     name = os.ttyname(slave)
     holder = os.open(name, os.O_RDWR | os.O_NOCTTY)
     fcntl.flock(holder, fcntl.LOCK_EX | fcntl.LOCK_NB)  # what pyserial's exclusive open takes
     try:
-        done = subprocess.run(ECOMPASS + ["calibrate", "--live", "--serial", name, "-o", str(out)],
-                              capture_output=True, text=True, timeout=20)
+        done = subprocess.run(
+            ECOMPASS + ["calibrate", "--live", "--serial", name, "-o", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=20,
+        )
     finally:
         for fd in (holder, slave, master):
             os.close(fd)
@@ -217,9 +271,13 @@ def test_no_sample_within_the_timeout(tmp_path):
     name = os.ttyname(slave)
     out = tmp_path / "cal.json"
     try:
-        proc = subprocess.Popen(ECOMPASS + ["calibrate", "--live", "--serial", name,
-                                            "--timeout-s", "0.5", "-o", str(out)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            ECOMPASS
+            + ["calibrate", "--live", "--serial", name, "--timeout-s", "0.5", "-o", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         assert _wait_open(proc.pid, name)  # timed from here: the start-up is not the point
         t0 = time.monotonic()
         stdout, stderr = proc.communicate(timeout=60)
@@ -236,8 +294,9 @@ def test_unknown_line_format_in_a_file(tmp_path):
     log = tmp_path / "log.txt"
     log.write_text("".join(f"hello {i} world\n" for i in range(300)))
     out = tmp_path / "cal.json"
-    done = subprocess.run(ECOMPASS + ["calibrate", "--live", str(log), "-o", str(out)],
-                          capture_output=True, text=True)
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--live", str(log), "-o", str(out)], capture_output=True, text=True
+    )
     _one_line_error(done, "unknown line format")
     assert not out.exists()
 
@@ -247,14 +306,23 @@ def test_missing_extra_names_the_pip_command(tmp_path):
     fake.mkdir()
     (fake / "serial.py").write_text("raise ImportError('no serial here')\n")
     env = dict(os.environ, PYTHONPATH=str(fake) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    done = subprocess.run(ECOMPASS + ["calibrate", "--live", "--serial", "/dev/ttyUSB9"],
-                          capture_output=True, text=True, env=env)
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--live", "--serial", "/dev/ttyUSB9"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     _one_line_error(done, "pip install 'ecompass[live]'")
 
 
 def test_heading_on_a_slow_pipe_emits_each_row_within_100_ms():
-    proc = subprocess.Popen(ECOMPASS + ["heading", "--frame", "ned", "-"], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, text=True, bufsize=1)
+    proc = subprocess.Popen(
+        ECOMPASS + ["heading", "--frame", "ned", "-"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        bufsize=1,
+    )
     proc.stdin.write("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,0,-20,40\n")
     proc.stdin.flush()
     # the first row's wait includes the interpreter's start (0.3-0.5 s, more
@@ -287,8 +355,13 @@ def test_the_c_raw_board_calibrates_through_a_pipe(tmp_path):
     exe = HERE.parents[1] / C_BUILD / "examples" / "c" / "raw_board"
     board = subprocess.Popen([str(exe), "3000", "1"], stdout=subprocess.PIPE)
     out = tmp_path / "cal.json"
-    done = subprocess.run(ECOMPASS + ["calibrate", "--live", "-", "-o", str(out)],
-                          stdin=board.stdout, capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--live", "-", "-o", str(out)],
+        stdin=board.stdout,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     board.stdout.close()
     assert board.wait(timeout=10) == 0
     assert done.returncode == 0, done.stderr
@@ -305,27 +378,43 @@ def test_terminal_display_in_tmux(tmp_path):
     raw = tmp_path / "raw.txt"
     raw.write_text("".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)))
     sock = f"ecompass-live-{os.getpid()}"
-    cmd = f"{sys.executable} -m ecompass calibrate --live {raw} -o {tmp_path / 'cal.json'}; sleep 30"
-    subprocess.run(["tmux", "-L", sock, "new-session", "-d", "-x", "120", "-y", "50", cmd],
-                   check=True, env=dict(os.environ, TERM="xterm-256color"))
+    cmd = (
+        f"{sys.executable} -m ecompass calibrate --live {raw} -o {tmp_path / 'cal.json'}; sleep 30"
+    )
+    subprocess.run(
+        ["tmux", "-L", sock, "new-session", "-d", "-x", "120", "-y", "50", cmd],
+        check=True,
+        env=dict(os.environ, TERM="xterm-256color"),
+    )
     try:
         screen, end = "", time.monotonic() + 120  # a hang guard: it ends as the session does
         while time.monotonic() < end and "end of input" not in screen:
             time.sleep(0.3)
-            screen = subprocess.run(["tmux", "-L", sock, "capture-pane", "-p"],
-                                    capture_output=True, text=True).stdout
+            screen = subprocess.run(
+                ["tmux", "-L", sock, "capture-pane", "-p"], capture_output=True, text=True
+            ).stdout
     finally:
         subprocess.run(["tmux", "-L", sock, "kill-server"], capture_output=True)
     print(screen)
-    for word in ("ecompass calibrate --live", "samples kept", "coverage", "regions",
-                 "fit error", "heading sigma", "dip spread", "accepted", "yes", "next"):
+    for word in (
+        "ecompass calibrate --live",
+        "samples kept",
+        "coverage",
+        "regions",
+        "fit error",
+        "heading sigma",
+        "dip spread",
+        "accepted",
+        "yes",
+        "next",
+    ):
         assert word in screen, word
     import re
     from ecompass import _core
+
     # the coverage map: the core's regions, a row of sectors per band, # filled
     sectors, bands = _core.EC_MAGCAL_COVERAGE_SECTORS, _core.EC_MAGCAL_COVERAGE_BANDS
-    grid = [ln for ln in screen.splitlines()
-            if re.search(r"(^|\s)[#.]{%d}(\s|$)" % sectors, ln)]
+    grid = [ln for ln in screen.splitlines() if re.search(r"(^|\s)[#.]{%d}(\s|$)" % sectors, ln)]
     assert len(grid) == bands, screen
     assert f"/{sectors * bands} regions" in screen
 
@@ -334,14 +423,20 @@ def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
     """A scripted board for hal solve --live: each pose of ``order`` held
     for ``hold`` samples (fresh noise each), moving in between."""
     from six_poses import pose_readings
+
     lines = []
     for k, pose in enumerate(order):
         for i in range(hold):
-            r = pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i,
-                                       tilt=True)[pose]
+            r = pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i, tilt=True)[pose]
             lines.append("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % tuple(int(v) for v in r))
-        sim = ecompass.simulate("ned", n=move, seed=seed + k, orientations="uniform",
-                                accel_hal=accel_map, mag_hal=mag_map)
+        sim = ecompass.simulate(
+            "ned",
+            n=move,
+            seed=seed + k,
+            orientations="uniform",
+            accel_hal=accel_map,
+            mag_hal=mag_map,
+        )
         for a, m in zip(sim.accel_counts, sim.mag_counts):
             lines.append("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (*a, *m))
     path.write_text("".join(lines))
@@ -354,8 +449,12 @@ def _hal_solve_live(tmp_path, board):
     """hal solve --live on a scripted board: (the finished process, -o's path);
     the session must end with status 0."""
     out = tmp_path / "hal.json"
-    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
-                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     return done, out
 
@@ -411,8 +510,12 @@ def test_hal_solve_live_with_a_swapped_pair_and_no_tilt_names_the_candidates(tmp
     board = tmp_path / "board.txt"
     _hal_script(board, ["x_up", "x_down", "y_down", "y_up", "z_down", "z_up"], ACCEL_MAP, MAG_MAP)
     out = tmp_path / "hal.json"
-    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
-                                      "-o", str(out)], capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     errors = [ln for ln in done.stderr.splitlines() if ln.startswith("ecompass: error:")]
     assert done.returncode == 2 and len(errors) == 1, done.stderr
     assert "input ended before the tilted pose" in errors[0]
@@ -423,9 +526,22 @@ def test_hal_solve_live_with_a_swapped_pair_and_no_tilt_names_the_candidates(tmp
 def test_hal_solve_live_ends_early_naming_the_missing_poses(tmp_path):
     board = tmp_path / "board.txt"
     _hal_script(board, ["x_down", "x_up"], ACCEL_MAP, MAG_MAP)
-    done = subprocess.run(ECOMPASS + ["hal", "solve", "--live", "--frame", "ned", str(board),
-                                      "-o", str(tmp_path / "hal.json")],
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        ECOMPASS
+        + [
+            "hal",
+            "solve",
+            "--live",
+            "--frame",
+            "ned",
+            str(board),
+            "-o",
+            str(tmp_path / "hal.json"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 2 and "after 2 of 6 poses (missing y_down" in done.stderr
     assert not (tmp_path / "hal.json").exists()
 
@@ -434,11 +550,16 @@ def test_hal_solve_live_on_a_serial_port(tmp_path):
     """The scripted board on a pty at 200 lines/s: the same poses as from a
     file, recovered through --serial (the port closes after the sixth)."""
     script = tmp_path / "board.txt"
-    _hal_script(script, ["x_down", "x_up", "y_down", "y_up", "z_down", "z_up"], ACCEL_MAP,
-                MAG_MAP)
+    _hal_script(script, ["x_down", "x_up", "y_down", "y_up", "z_down", "z_up"], ACCEL_MAP, MAG_MAP)
     out = tmp_path / "hal.json"
-    done, _ = run_live(tmp_path, 0, ["--frame", "ned", "-o", str(out)],
-                       ["--script", str(script)], rate=200, command=("hal", "solve", "--live"))
+    done, _ = run_live(
+        tmp_path,
+        0,
+        ["--frame", "ned", "-o", str(out)],
+        ["--script", str(script)],
+        rate=200,
+        command=("hal", "solve", "--live"),
+    )
     assert done.returncode == 0, done.stderr
     assert "pose z_up recorded (6 of 6)" in done.stderr
     result = json.loads(out.read_text())
@@ -452,10 +573,21 @@ def test_hal_solve_live_on_a_simulated_six_pose_board(tmp_path, frame):
     the guided session records each pose and gives back its mappings."""
     accel_map, mag_map = ["-z", "+x", "-y"], ["+y", "+z", "+x"]
     out = tmp_path / "hal.json"
-    done, _ = run_live(tmp_path, 1000, ["--frame", frame, "-o", str(out)],
-                       ["--motion", "six-pose", "--frame", frame,
-                        "--accel-hal=" + ",".join(accel_map), "--mag-hal=" + ",".join(mag_map)],
-                       rate=500, command=("hal", "solve", "--live"))
+    done, _ = run_live(
+        tmp_path,
+        1000,
+        ["--frame", frame, "-o", str(out)],
+        [
+            "--motion",
+            "six-pose",
+            "--frame",
+            frame,
+            "--accel-hal=" + ",".join(accel_map),
+            "--mag-hal=" + ",".join(mag_map),
+        ],
+        rate=500,
+        command=("hal", "solve", "--live"),
+    )
     assert done.returncode == 0, done.stderr
     assert "pose z_up recorded (6 of 6)" in done.stderr and "refused" not in done.stderr
     result = json.loads(out.read_text())
@@ -464,14 +596,29 @@ def test_hal_solve_live_on_a_simulated_six_pose_board(tmp_path, frame):
 
 def _tilted_script(path, n=400):
     """A board held still 45 deg from every axis' vertical: no pose."""
-    sim = ecompass.simulate("ned", roll_deg=np.full(n, 45.0), pitch_deg=np.full(n, 30.0),
-                            yaw_deg=np.zeros(n), seed=5, accel_noise_g=0.002)
-    path.write_text("".join("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (*a, *m)
-                            for a, m in zip(sim.accel_counts, sim.mag_counts)))
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=np.full(n, 45.0),
+        pitch_deg=np.full(n, 30.0),
+        yaw_deg=np.zeros(n),
+        seed=5,
+        accel_noise_g=0.002,
+    )
+    path.write_text(
+        "".join(
+            "Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (*a, *m)
+            for a, m in zip(sim.accel_counts, sim.mag_counts)
+        )
+    )
 
 
-@pytest.mark.parametrize("board, why", [("moving", "the board was never still over 20 samples"),
-                                        ("tilted", "refused: no axis is vertical")])
+@pytest.mark.parametrize(
+    "board, why",
+    [
+        ("moving", "the board was never still over 20 samples"),
+        ("tilted", "refused: no axis is vertical"),
+    ],
+)
 def test_hal_solve_live_times_out_naming_the_pose(tmp_path, board, why):
     """--timeout-s: a board that never reaches the pose ends the session in
     one error line naming the pose and what kept it, exit 2, no file."""
@@ -483,26 +630,34 @@ def test_hal_solve_live_times_out_naming_the_pose(tmp_path, board, why):
         board_args = ["--script", str(script)]
     out = tmp_path / "hal.json"
     t0 = time.monotonic()
-    done, _ = run_live(tmp_path, 400, ["--frame", "ned", "--timeout-s", "1", "-o", str(out)],
-                       board_args, rate=200, command=("hal", "solve", "--live"))
+    done, _ = run_live(
+        tmp_path,
+        400,
+        ["--frame", "ned", "--timeout-s", "1", "-o", str(out)],
+        board_args,
+        rate=200,
+        command=("hal", "solve", "--live"),
+    )
     took = time.monotonic() - t0
     errors = [ln for ln in done.stderr.splitlines() if ln.startswith("ecompass: error:")]
     assert done.returncode == 2 and len(errors) == 1, done.stderr
     assert done.stderr.strip().splitlines()[-1] == errors[0] and "Traceback" not in done.stderr
-    assert "pose x_down not recorded within --timeout-s 1" in errors[0] and why in errors[0], \
+    assert "pose x_down not recorded within --timeout-s 1" in errors[0] and why in errors[0], (
         errors[0]
+    )
     assert not out.exists() and took < 6
 
 
 def test_line_parser_keeps_a_partial_line_and_skips_a_bad_row_alone():
     from ecompass.sources import LineParser
+
     p = LineParser("<test>", need=("accel", "mag"))
     head = b"accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\r\n"
-    assert p.feed(head + b"0,0,1,2") == []          # the row is not complete yet
+    assert p.feed(head + b"0,0,1,2") == []  # the row is not complete yet
     got = p.feed(b"0,0,40\n0,0,1,x,0,40\n0,0,1,0,20,40")  # completes it; a bad row; a partial one
     assert len(got) == 1 and got[0].mag.tolist() == [20.0, 0.0, 40.0] and got[0].line == 2
     assert p.n_malformed == 1
-    got = p.finish()                                   # end of input completes the last
+    got = p.finish()  # end of input completes the last
     assert len(got) == 1 and got[0].mag.tolist() == [0.0, 20.0, 40.0] and got[0].line == 4
 
 
@@ -510,10 +665,13 @@ def test_a_crlf_cut_between_chunks_is_one_line_end():
     """A pipe may deliver CR and LF in two reads: the LF made a line of its
     own, so every later line number (in samples and in errors) was one too high."""
     from ecompass.sources import LineParser
-    text = (b"accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\r\n0,0,1,20,0,40\r\n"
-            b"0,0,1,20,0,41\r\n0,0,1,20,0,4,2\r\n")  # a decimal comma on line 4
+
+    text = (
+        b"accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\r\n0,0,1,20,0,40\r\n"
+        b"0,0,1,20,0,41\r\n0,0,1,20,0,4,2\r\n"
+    )  # a decimal comma on line 4
     p = LineParser("<test>", need=("accel", "mag"), strict=True)
-    cut = text.index(b"\n", text.index(b"41"))   # after line 3's CR
+    cut = text.index(b"\n", text.index(b"41"))  # after line 3's CR
     got = p.feed(text[:cut]) + p.feed(b"") + p.feed(text[cut:])
     assert [s.line for s in got] == [2, 3]
     with pytest.raises(InputError, match="<test>: line 4: 7 fields"):
@@ -528,9 +686,10 @@ def test_raw_lines_read_alike_in_any_chunking(chunk):
     definition, an int16 limit marking the row saturated), whatever the
     chunks' boundaries."""
     from ecompass.sources import LineParser
+
     rng = np.random.default_rng(5)
     counts = rng.integers(-9000, 9000, (40, 9))
-    counts[7, 8] = 32767                                     # saturated: mag NaN
+    counts[7, 8] = 32767  # saturated: mag NaN
     lines, want = ["sketch v1"], []
     for k, c in enumerate(counts):
         lines.append("Raw:" + ",".join(map(str, c)))
@@ -538,15 +697,15 @@ def test_raw_lines_read_alike_in_any_chunking(chunk):
         if k % 9 == 3:
             lines.append("Raw:" + ",".join(map(str, c[:5])))  # cut by the port
         if k % 13 == 5:
-            lines.append("Uni:0.1,0.2,0.3")                    # other output
+            lines.append("Uni:0.1,0.2,0.3")  # other output
         if k % 17 == 2:
-            lines.append("Raw:1,2,3,4,x,6,7,8,9")              # garbled
+            lines.append("Raw:1,2,3,4,x,6,7,8,9")  # garbled
     data = ("\r\n".join(lines) + "\r\n").encode()
     p = LineParser("<test>", need=("accel", "mag"), accel_hal="+y,-x,+z", mag_hal="-z,+x,-y")
     got = []
     step = chunk or len(data)
     for i in range(0, len(data), step):
-        got += p.feed(data[i:i + step])
+        got += p.feed(data[i : i + step])
     got += p.finish()
     assert [s.line for s in got] == [line for line, _ in want]
     for s, (_, c) in zip(got, want):
@@ -557,7 +716,11 @@ def test_raw_lines_read_alike_in_any_chunking(chunk):
             assert np.all(np.isnan(s.mag))
         else:
             assert s.mag.tolist() == [-m[2], m[0], -m[1]]
-    assert (p.n_rows, p.n_skipped, p.n_malformed) == (40, 1 + 3, 5 + 3)  # the banner and Uni: lines; cut and garbled Raw:
+    assert (p.n_rows, p.n_skipped, p.n_malformed) == (
+        40,
+        1 + 3,
+        5 + 3,
+    )  # the banner and Uni: lines; cut and garbled Raw:
 
 
 @pytest.mark.parametrize("extra", [[], ["--location", "52.2,0.12", "--date", "2026-06-01"]])
@@ -567,40 +730,69 @@ def test_heading_through_a_pipe_equals_heading_of_the_file(tmp_path, extra):
     if extra:
         pytest.importorskip("pygeomag")
     sim = tmp_path / "sim.csv"
-    subprocess.run(ECOMPASS + ["simulate", "--frame", "ned", "--n", "3000", "-o", str(sim)],
-                   check=True)
-    whole = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", *extra, str(sim)],
-                           capture_output=True, check=True).stdout
+    subprocess.run(
+        ECOMPASS + ["simulate", "--frame", "ned", "--n", "3000", "-o", str(sim)], check=True
+    )
+    whole = subprocess.run(
+        ECOMPASS + ["heading", "--frame", "ned", *extra, str(sim)], capture_output=True, check=True
+    ).stdout
     with open(sim, "rb") as f:
-        piped = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", *extra, "--follow", "-"],
-                               stdin=f, capture_output=True, check=True).stdout
+        piped = subprocess.run(
+            ECOMPASS + ["heading", "--frame", "ned", *extra, "--follow", "-"],
+            stdin=f,
+            capture_output=True,
+            check=True,
+        ).stdout
     assert piped == whole
     assert (b"true_heading_deg" in whole.splitlines()[0]) == bool(extra)
 
 
 def test_streamed_heading_refuses_a_bad_row_naming_its_line():
-    text = ("accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,20,0,40\n"
-            "0,0,1,20,0,4,0\n0,0,1,20,0,40\n")  # a decimal comma on line 3
-    done = subprocess.run(ECOMPASS + ["heading", "--frame", "ned", "--follow", "-"], input=text,
-                          capture_output=True, text=True)
+    text = (
+        "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut\n0,0,1,20,0,40\n"
+        "0,0,1,20,0,4,0\n0,0,1,20,0,40\n"
+    )  # a decimal comma on line 3
+    done = subprocess.run(
+        ECOMPASS + ["heading", "--frame", "ned", "--follow", "-"],
+        input=text,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "ecompass: error: <stdin>: line 3: 7 fields, the header has 6 (a decimal comma?)"]
+        "ecompass: error: <stdin>: line 3: 7 fields, the header has 6 (a decimal comma?)"
+    ]
     assert len(done.stdout.splitlines()) == 2  # the header and the row before it, as they came
 
 
 def test_ctrl_c_ends_the_session_keeping_the_accepted_calibration(tmp_path):
     """SIGINT after the first JSON line: the best calibration is written, exit 0."""
     import signal
+
     master, slave = os.openpty()
     tty.setraw(slave)
     name = os.ttyname(slave)
     out = tmp_path / "cal.json"
-    proc = subprocess.Popen(ECOMPASS + ["calibrate", "--live", "--serial", name, "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    board = subprocess.Popen([sys.executable, str(HERE / "live_board.py"), str(master), "20000",
-                              "--rate", "500", "--wait-go"], pass_fds=[master],
-                             stdin=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        ECOMPASS + ["calibrate", "--live", "--serial", name, "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    board = subprocess.Popen(
+        [
+            sys.executable,
+            str(HERE / "live_board.py"),
+            str(master),
+            "20000",
+            "--rate",
+            "500",
+            "--wait-go",
+        ],
+        pass_fds=[master],
+        stdin=subprocess.PIPE,
+        text=True,
+    )
     os.close(master)
     try:
         assert _wait_open(proc.pid, name)
@@ -625,6 +817,7 @@ def _signal_another_thread(pid, sig) -> bool:
     Ctrl-C: the main thread's wait is then not interrupted. True when such
     a thread took it; without one, the process gets it (False)."""
     import ctypes
+
     libc = ctypes.CDLL(None, use_errno=True)
     others = sorted(int(t) for t in os.listdir(f"/proc/{pid}/task") if int(t) != pid)
     if others and hasattr(libc, "tgkill"):
@@ -637,24 +830,30 @@ def _signal_another_thread(pid, sig) -> bool:
 def _unread_bytes(fd) -> int:
     import array
     import termios
+
     n = array.array("i", [0])
     fcntl.ioctl(fd, termios.FIONREAD, n)
     return n[0]
 
 
-@pytest.mark.parametrize("command, source, code", [
-    (["heading", "--frame", "ned"], "pipe", 130),
-    (["heading", "--frame", "ned"], "serial", 130),
-    (["calibrate", "--live"], "pipe", 1),
-    (["calibrate", "--live"], "serial", 1),
-    (["hal", "solve", "--live", "--frame", "ned"], "pipe", 130),
-    (["hal", "solve", "--live", "--frame", "ned"], "serial", 130)])
+@pytest.mark.parametrize(
+    "command, source, code",
+    [
+        (["heading", "--frame", "ned"], "pipe", 130),
+        (["heading", "--frame", "ned"], "serial", 130),
+        (["calibrate", "--live"], "pipe", 1),
+        (["calibrate", "--live"], "serial", 1),
+        (["hal", "solve", "--live", "--frame", "ned"], "pipe", 130),
+        (["hal", "solve", "--live", "--frame", "ned"], "serial", 130),
+    ],
+)
 def test_ctrl_c_ends_a_waiting_live_command_within_1_s(command, source, code):
     """Ctrl-C taken by a thread other than the main one, while the command
     waits for a board that went quiet after 20 lines: it ends within 1 s
     (the bound holds with the machine at load 6), saying it was
     interrupted; calibrate --live with nothing accepted writes nothing."""
     import signal
+
     accel, mag = board_counts(20)
     lines = "".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)).encode()
     env = dict(os.environ, OPENBLAS_NUM_THREADS="2")  # a worker thread beside the main one
@@ -662,17 +861,27 @@ def test_ctrl_c_ends_a_waiting_live_command_within_1_s(command, source, code):
     try:
         if source == "pipe":
             read_end, write_end = os.pipe()
-            proc = subprocess.Popen(ECOMPASS + command + ["-"], stdin=read_end, env=env,
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            proc = subprocess.Popen(
+                ECOMPASS + command + ["-"],
+                stdin=read_end,
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
             os.close(read_end)
             os.write(write_end, lines)
             unread = lambda: _unread_bytes(write_end)  # noqa: E731
         else:
             master, slave = os.openpty()
             tty.setraw(slave)
-            proc = subprocess.Popen(ECOMPASS + command + ["--serial", os.ttyname(slave)],
-                                    env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                    text=True)
+            proc = subprocess.Popen(
+                ECOMPASS + command + ["--serial", os.ttyname(slave)],
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            )
             assert _wait_open(proc.pid, os.ttyname(slave), timeout=60)
             os.write(master, lines)
             unread = lambda: _unread_bytes(slave)  # noqa: E731
@@ -716,9 +925,13 @@ def test_a_closed_output_pipe_ends_the_session_keeping_the_calibration(tmp_path)
     reader, writer = os.pipe()
     os.close(reader)
     try:
-        done = subprocess.run(ECOMPASS + ["calibrate", "--live", str(_raw_file(tmp_path)), "-o",
-                                          str(out)], stdout=writer, stderr=subprocess.PIPE,
-                              text=True, timeout=120)
+        done = subprocess.run(
+            ECOMPASS + ["calibrate", "--live", str(_raw_file(tmp_path)), "-o", str(out)],
+            stdout=writer,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=120,
+        )
     finally:
         os.close(writer)
     assert done.returncode == 0, done.stderr
@@ -727,11 +940,16 @@ def test_a_closed_output_pipe_ends_the_session_keeping_the_calibration(tmp_path)
 
 
 def _c_calibration(header, tmp_path):
-    first, second = c_header.printed(header, (
-        '  printf("%.9g %.9g %.9g %.9g\\n", EC_CAL_FIELD_UT, EC_CAL.hard_iron_ut.x,'
-        ' EC_CAL.hard_iron_ut.y, EC_CAL.hard_iron_ut.z);\n'
-        '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++)'
-        ' printf("%.9g ", EC_CAL.inv_soft_iron.m[i][j]);'), tmp_path)
+    first, second = c_header.printed(
+        header,
+        (
+            '  printf("%.9g %.9g %.9g %.9g\\n", EC_CAL_FIELD_UT, EC_CAL.hard_iron_ut.x,'
+            " EC_CAL.hard_iron_ut.y, EC_CAL.hard_iron_ut.z);\n"
+            "  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++)"
+            ' printf("%.9g ", EC_CAL.inv_soft_iron.m[i][j]);'
+        ),
+        tmp_path,
+    )
     b, *v = (float(x) for x in first.split())
     return np.array(v), b, np.array([float(x) for x in second.split()]).reshape(3, 3)
 
@@ -755,18 +973,29 @@ def _read_matlab(path, tmp_path):
 
 
 def _read_ardupilot(path, tmp_path):
-    p = dict(line.split() for line in path.read_text().splitlines()
-             if line.strip() and not line.startswith("#"))
+    p = dict(
+        line.split()
+        for line in path.read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    )
     f = {k: float(x) for k, x in p.items()}
-    s = np.array([[f["COMPASS_DIA_X"], f["COMPASS_ODI_X"], f["COMPASS_ODI_Y"]],
-                  [f["COMPASS_ODI_X"], f["COMPASS_DIA_Y"], f["COMPASS_ODI_Z"]],
-                  [f["COMPASS_ODI_Y"], f["COMPASS_ODI_Z"], f["COMPASS_DIA_Z"]]])
+    s = np.array(
+        [
+            [f["COMPASS_DIA_X"], f["COMPASS_ODI_X"], f["COMPASS_ODI_Y"]],
+            [f["COMPASS_ODI_X"], f["COMPASS_DIA_Y"], f["COMPASS_ODI_Z"]],
+            [f["COMPASS_ODI_Y"], f["COMPASS_ODI_Z"], f["COMPASS_DIA_Z"]],
+        ]
+    )
     # ArduPilot: S (m + OFS) in milligauss (10 per uT), so OFS = -10 V
     return -np.array([f[f"COMPASS_OFS_{a}"] for a in "XYZ"]) / 10.0, None, s
 
 
-_READERS = {"c": _c_calibration, "fusion": _read_fusion, "matlab": _read_matlab,
-            "ardupilot": _read_ardupilot}
+_READERS = {
+    "c": _c_calibration,
+    "fusion": _read_fusion,
+    "matlab": _read_matlab,
+    "ardupilot": _read_ardupilot,
+}
 
 
 @pytest.mark.needs_cc
@@ -775,6 +1004,7 @@ def test_live_writes_every_calibrate_format(tmp_path, capsys):
     read back by the test's own parser (the C compiler for the header)."""
     from ecompass.cli import main
     from ecompass.exports import FORMATS
+
     assert set(FORMATS) == set(_READERS) | {"json"}  # a new format needs its reader here
     raw = _raw_file(tmp_path)
     ref_path = tmp_path / "cal.json"
@@ -799,8 +1029,11 @@ def test_live_refuses_the_accelerometer_sensor(tmp_path):
     silently a magnetometer calibration."""
     raw = _raw_file(tmp_path, 400)
     out = tmp_path / "acc.json"
-    done = subprocess.run(ECOMPASS + ["calibrate", "--live", "--sensor", "accel", str(raw),
-                                      "-o", str(out)], capture_output=True, text=True)
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--live", "--sensor", "accel", str(raw), "-o", str(out)],
+        capture_output=True,
+        text=True,
+    )
     _one_line_error(done, "--sensor accel")
     assert not out.exists()
 
@@ -819,8 +1052,17 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
     rng = np.random.default_rng(100)
     v, w = random_distortion(rng, 300.0)
     roll, pitch, yaw = handheld_walk(1500, rng)
-    sim = ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw, hard_iron_ut=v,
-                            soft_iron=w, mag_noise_ut=0.3, accel_noise_g=0.005, seed=0)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=0.3,
+        accel_noise_g=0.005,
+        seed=0,
+    )
     counts = {}
     for with_accel in (True, False):
         session = Session(ecompass.OnlineCalibrator(capacity=256))

@@ -2,6 +2,7 @@
 functions of known length, and the worst-case stack analysis
 (cmake/m4f/stack.py) on a graph of known answer and against the headers'
 bounds. Skipped without arm-none-eabi-gcc (and unicorn for the counter)."""
+
 import shutil
 import subprocess
 import sys
@@ -15,29 +16,58 @@ sys.path.insert(0, str(ROOT / "cmake" / "m4f"))
 import stack  # noqa: E402
 
 needs_arm = pytest.mark.needs_cc("arm-none-eabi-gcc")
-M4F = ["-std=c99", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Os",
-       "-ffunction-sections", "-fdata-sections", "-fno-math-errno", "-fno-trapping-math",
-       "-ffp-contract=off", f"-I{ROOT / 'c' / 'include'}"]
+M4F = [
+    "-std=c99",
+    "-mcpu=cortex-m4",
+    "-mthumb",
+    "-mfloat-abi=hard",
+    "-mfpu=fpv4-sp-d16",
+    "-Os",
+    "-ffunction-sections",
+    "-fdata-sections",
+    "-fno-math-errno",
+    "-fno-trapping-math",
+    "-ffp-contract=off",
+    f"-I{ROOT / 'c' / 'include'}",
+]
 
 
 @pytest.fixture(scope="module")
 def bench_elf(tmp_path_factory):
     out = tmp_path_factory.mktemp("m4f") / "bench_cost.elf"
-    subprocess.run(["arm-none-eabi-gcc", *M4F, *map(str, sorted((ROOT / "c" / "src").glob("*.c"))),
-                    str(ROOT / "bench" / "m4f" / "bench_cost.c"), "-nostartfiles",
-                    "--specs=nano.specs", "--specs=nosys.specs", "-T",
-                    str(ROOT / "bench" / "m4f" / "m4f_bench.ld"), "-Wl,--gc-sections", "-lm",
-                    "-o", str(out)], check=True)
+    subprocess.run(
+        [
+            "arm-none-eabi-gcc",
+            *M4F,
+            *map(str, sorted((ROOT / "c" / "src").glob("*.c"))),
+            str(ROOT / "bench" / "m4f" / "bench_cost.c"),
+            "-nostartfiles",
+            "--specs=nano.specs",
+            "--specs=nosys.specs",
+            "-T",
+            str(ROOT / "bench" / "m4f" / "m4f_bench.ld"),
+            "-Wl,--gc-sections",
+            "-lm",
+            "-o",
+            str(out),
+        ],
+        check=True,
+    )
     return out
 
 
 @needs_arm
-@pytest.mark.parametrize("case, fn, expected", [(12, "bench_known_22", 22), (13, "bench_known_48", 48)])
+@pytest.mark.parametrize(
+    "case, fn, expected", [(12, "bench_known_22", 22), (13, "bench_known_48", 48)]
+)
 def test_counter_on_functions_of_known_length(bench_elf, case, fn, expected):
     pytest.importorskip("unicorn")
     from m4f_count import count_calls
+
     # 22: movw; 10 x (subs, bne.w); bx lr. 48: push, bl, bl, pop + 2 x 22.
-    assert count_calls(bench_elf, "bench_main", case, "bench_case", {case: fn}) == {case: [expected]}
+    assert count_calls(bench_elf, "bench_main", case, "bench_case", {case: fn}) == {
+        case: [expected]
+    }
 
 
 #: x-io Fusion 1.3.3's FusionCompass on bench_cost.c's 200 samples, built the
@@ -53,9 +83,13 @@ def test_compass_calls_meet_the_cost_targets(bench_elf):
     sample no more than the solve plus the copies of its outputs."""
     pytest.importorskip("unicorn")
     from m4f_count import count_calls
+
     got = {}
-    for case, fn, per in ((1, "ec_compass_solve", 1), (14, "ec_compass_heading", 1),
-                          (2, "ec_compass_batch", 200)):
+    for case, fn, per in (
+        (1, "ec_compass_solve", 1),
+        (14, "ec_compass_heading", 1),
+        (2, "ec_compass_batch", 200),
+    ):
         calls = count_calls(bench_elf, "bench_main", case, "bench_case", {case: fn})[case]
         assert len(calls) == (200 if per == 1 else 1)
         got[fn] = sum(calls) / len(calls) / per
@@ -66,31 +100,52 @@ def test_compass_calls_meet_the_cost_targets(bench_elf):
 
 def test_thumb_widths():
     from m4f_count import _thumb_count
+
     # movs r0,#1 (16) ; movw r0,#10 (32: 0xf240) ; bx lr (16)
-    assert _thumb_count(bytes.fromhex("0120") + bytes.fromhex("40f20a00") + bytes.fromhex("7047")) == 3
+    assert (
+        _thumb_count(bytes.fromhex("0120") + bytes.fromhex("40f20a00") + bytes.fromhex("7047")) == 3
+    )
 
 
 def _ci(path, nodes, edges):
     lines = ['graph: { title: "x.c"']
-    lines += [f'node: {{ title: "{n}" label: "{n}\\nx.c:1:1\\n{b} bytes ({kind})" }}'
-              for n, b, kind in nodes]
+    lines += [
+        f'node: {{ title: "{n}" label: "{n}\\nx.c:1:1\\n{b} bytes ({kind})" }}'
+        for n, b, kind in nodes
+    ]
     lines += [f'edge: {{ sourcename: "{a}" targetname: "{b}" label: "x.c:2:2" }}' for a, b in edges]
     path.write_text("\n".join(lines) + "\n}\n")
 
 
 def test_stack_graph_known_answer(tmp_path):
-    _ci(tmp_path / "a.ci", [("ec_a", 16, "static"), ("x.c:helper", 32, "static"), ("ec_c", 8, "static"),
-                            ("ec_d", 4, "static")],
-        [("ec_a", "x.c:helper"), ("ec_a", "ec_c"), ("x.c:helper", "ec_d"), ("ec_c", "__indirect_call")])
+    _ci(
+        tmp_path / "a.ci",
+        [
+            ("ec_a", 16, "static"),
+            ("x.c:helper", 32, "static"),
+            ("ec_c", 8, "static"),
+            ("ec_d", 4, "static"),
+        ],
+        [
+            ("ec_a", "x.c:helper"),
+            ("ec_a", "ec_c"),
+            ("x.c:helper", "ec_d"),
+            ("ec_c", "__indirect_call"),
+        ],
+    )
     frames, edges = stack.read_graph(tmp_path)
     visit = stack.worst(frames, edges, {})
     assert visit("ec_a", [])[:2] == (16 + 32 + 4, ["ec_a", "helper", "ec_d"])
-    assert visit("ec_a", [])[2] is True          # the indirect call below ec_c is reported
+    assert visit("ec_a", [])[2] is True  # the indirect call below ec_c is reported
     assert visit("ec_c", []) == (8, ["ec_c"], True)
 
 
 def test_stack_refuses_recursion_and_dynamic(tmp_path):
-    _ci(tmp_path / "r.ci", [("ec_a", 8, "static"), ("ec_b", 8, "static")], [("ec_a", "ec_b"), ("ec_b", "ec_a")])
+    _ci(
+        tmp_path / "r.ci",
+        [("ec_a", 8, "static"), ("ec_b", 8, "static")],
+        [("ec_a", "ec_b"), ("ec_b", "ec_a")],
+    )
     frames, edges = stack.read_graph(tmp_path)
     with pytest.raises(stack.StackError, match="recursion"):
         stack.worst(frames, edges, {})("ec_a", [])
@@ -104,8 +159,19 @@ def test_header_bounds_checked_against_the_build(tmp_path, capsys):
     su = tmp_path / "su"
     su.mkdir()
     for c in (ROOT / "c" / "src").glob("*.c"):
-        subprocess.run(["arm-none-eabi-gcc", *M4F, "-fstack-usage", "-fcallgraph-info=su", "-c",
-                        str(c), "-o", str(su / (c.stem + ".o"))], check=True)
+        subprocess.run(
+            [
+                "arm-none-eabi-gcc",
+                *M4F,
+                "-fstack-usage",
+                "-fcallgraph-info=su",
+                "-c",
+                str(c),
+                "-o",
+                str(su / (c.stem + ".o")),
+            ],
+            check=True,
+        )
     headers = ROOT / "c" / "include" / "ecompass"
     assert stack.main([str(su), "--headers", str(headers), "--check"]) == 0
     out = capsys.readouterr()[0]
@@ -116,8 +182,11 @@ def test_header_bounds_checked_against_the_build(tmp_path, capsys):
     online = (low / "online.h").read_text()
     marker = online.split("/* Stack: <= ", 2)
     assert len(marker) == 3  # several bounds in online.h
-    text = online.replace(online[online.index("/* Stack: <= "):].split("\n", 1)[0],
-                          "/* Stack: <= 4 bytes on Cortex-M4F */", 1)
+    text = online.replace(
+        online[online.index("/* Stack: <= ") :].split("\n", 1)[0],
+        "/* Stack: <= 4 bytes on Cortex-M4F */",
+        1,
+    )
     (low / "online.h").write_text(text)
     assert stack.main([str(su), "--headers", str(low), "--check"]) == 1
     assert "EXCEEDS" in capsys.readouterr()[0]

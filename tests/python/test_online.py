@@ -1,6 +1,7 @@
 """The online calibration engine (C) through ecompass.OnlineCalibrator,
 against the issue's requirements, with heading errors measured by the
 independent helpers of calib_peers.py."""
+
 import warnings
 
 import numpy as np
@@ -28,9 +29,16 @@ def test_flat_turns_never_reach_a_10_element_calibration():
     v, w = random_distortion(rng, 300.0)
     engine = ecompass.OnlineCalibrator(capacity=256)
     yaw = np.cumsum(rng.normal(0, 2.0, 6000)) % 360
-    mag = ecompass.simulate("ned", roll_deg=np.zeros(6000), pitch_deg=np.zeros(6000),
-                            yaw_deg=yaw, hard_iron_ut=v, soft_iron=w, mag_noise_ut=0.5,
-                            seed=4).mag_ut
+    mag = ecompass.simulate(
+        "ned",
+        roll_deg=np.zeros(6000),
+        pitch_deg=np.zeros(6000),
+        yaw_deg=yaw,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=0.5,
+        seed=4,
+    ).mag_ut
     engine.update(mag)
     assert engine.state["n_stored"] > 20
     assert engine.result is None or engine.result.model != 10
@@ -55,9 +63,15 @@ def test_changed_environment_is_noticed_and_recalibrated(seed):
 
 
 def test_still_device_cannot_fill_the_buffer():
-    sim = ecompass.simulate("ned", roll_deg=np.full(2000, 10.0), pitch_deg=np.full(2000, 5.0),
-                            yaw_deg=np.full(2000, 40.0), hard_iron_ut=(100, 0, 0),
-                            mag_noise_ut=0.5, seed=1)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=np.full(2000, 10.0),
+        pitch_deg=np.full(2000, 5.0),
+        yaw_deg=np.full(2000, 40.0),
+        hard_iron_ut=(100, 0, 0),
+        mag_noise_ut=0.5,
+        seed=1,
+    )
     engine = ecompass.OnlineCalibrator(capacity=256)
     engine.update(sim.mag_ut)
     assert engine.state["n_stored"] <= 3 and engine.result is None
@@ -102,8 +116,9 @@ def test_bad_config_and_input():
         engine.update([[1, 2, 3]], t_s=[0.0, 1.0])
 
 
-@pytest.mark.skipif(not __import__("os").environ.get("ECOMPASS_C_BUILD"),
-                    reason="needs the CMake build (make test)")
+@pytest.mark.skipif(
+    not __import__("os").environ.get("ECOMPASS_C_BUILD"), reason="needs the CMake build (make test)"
+)
 def test_the_latency_benchmark_measures_what_the_python_engine_does():
     """bench/bench_online_latency.py's engine column is the update at which
     OnlineCalibrator first accepts on the same stream, and its zero-latency
@@ -113,12 +128,15 @@ def test_the_latency_benchmark_measures_what_the_python_engine_does():
     import os
     import pathlib
     import sys
+
     root = pathlib.Path(__file__).resolve().parents[2]
     sys.path.insert(0, str(root / "bench"))
     from bench_online_latency import firsts, streams
+
     mag = streams(4)
-    got = firsts(root / os.environ["ECOMPASS_C_BUILD"] / "bench" / "c" / "bench_online_latency",
-                 mag)
+    got = firsts(
+        root / os.environ["ECOMPASS_C_BUILD"] / "bench" / "c" / "bench_online_latency", mag
+    )
     for k in range(4):
         engine = ecompass.OnlineCalibrator(capacity=256)
         engine.update(mag[k])
@@ -127,9 +145,11 @@ def test_the_latency_benchmark_measures_what_the_python_engine_does():
         assert 0 < got[k, 1] <= first and got[k, 2] > 0
 
 
-@pytest.mark.skipif(not __import__("os").environ.get("ECOMPASS_C_BUILD")
-                    or not __import__("shutil").which("valgrind"),
-                    reason="needs the CMake build (make test) and valgrind")
+@pytest.mark.skipif(
+    not __import__("os").environ.get("ECOMPASS_C_BUILD")
+    or not __import__("shutil").which("valgrind"),
+    reason="needs the CMake build (make test) and valgrind",
+)
 def test_no_call_exceeds_the_documented_instruction_bound():
     """callgrind, one dump per call of ec_online_update / ec_online_step on
     the firmware example's stream (bench/bench_online.py)."""
@@ -137,9 +157,11 @@ def test_no_call_exceeds_the_documented_instruction_bound():
     import pathlib
     import subprocess
     import sys
+
     root = pathlib.Path(__file__).resolve().parents[2]
     sys.path.insert(0, str(root / "bench"))
     from bench_online import STEP_BOUND, UPDATE_BOUND, per_call
+
     exe = root / os.environ["ECOMPASS_C_BUILD"] / "bench" / "c" / "bench_online"
     for aided in (False, True):  # the hand-held stream's rounds run the aided fit
         costs = per_call(exe, 256, 24, aided)
@@ -182,8 +204,9 @@ def test_four_threads_on_one_engine_neither_crash_nor_lose_updates():
     whole under the engine's lock, so every sample is counted once. Run in a
     subprocess: the old engine segfaulted."""
     for _ in range(3):
-        run = subprocess.run([sys.executable, "-c", _THREADS], capture_output=True, text=True,
-                             timeout=120)
+        run = subprocess.run(
+            [sys.executable, "-c", _THREADS], capture_output=True, text=True, timeout=120
+        )
         assert run.returncode == 0, run.stderr[-2000:]
         n_updates, n_stored, n_accepted, n_true = (int(v) for v in run.stdout.split())
         assert n_updates == 4 * 150 * 40  # every finite sample in range is taken
@@ -207,10 +230,14 @@ def test_a_copy_is_an_independent_engine(how):
     (which goes on exactly as a twin that was never copied), and it keeps
     working after the original is gone."""
     import gc
+
     rng = np.random.default_rng(8)
     v, w = random_distortion(rng, 300.0)
-    first, second, other = stream(rng, 1500, v, w), stream(rng, 1500, v, w), \
-        stream(rng, 3000, v + 60.0, w)
+    first, second, other = (
+        stream(rng, 1500, v, w),
+        stream(rng, 1500, v, w),
+        stream(rng, 3000, v + 60.0, w),
+    )
     a, twin, copy_twin = (ecompass.OnlineCalibrator() for _ in range(3))
     for e in (a, twin, copy_twin):
         e.update(first)
@@ -236,58 +263,65 @@ def test_pickling_is_refused_with_the_way_to_persist():
             pickle.dumps(engine, protocol=protocol)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"fit_interval": -1}, "fit_interval"),
-    ({"fit_interval": 2 ** 32}, "fit_interval"),
-    ({"fit_interval": 0}, "fit_interval"),
-    ({"capacity": 4}, "capacity"),
-    ({"capacity": 5000}, "capacity"),
-    ({"capacity": 70000}, "capacity"),
-    ({"capacity": 256.0}, "capacity"),
-    ({"capacity": "256"}, "capacity"),
-    ({"capacity": True}, "capacity"),
-    ({"slice_samples": 0}, "slice_samples"),
-    ({"slice_samples": -24}, "slice_samples"),
-    ({"min_samples": (3, 80, 100)}, "min_samples"),
-    ({"min_samples": (40, 80, 300)}, "min_samples"),
-    ({"min_samples": (40, 80)}, "min_samples"),
-    ({"min_samples": (40, -80, 100)}, "min_samples[1]"),
-    ({"min_samples": 40}, "min_samples"),
-    ({"change_window": -1}, "change_window"),
-    ({"update_rate_hz": float("nan")}, "update_rate_hz"),
-    ({"update_rate_hz": float("inf")}, "update_rate_hz"),
-    ({"update_rate_hz": 1e39}, "update_rate_hz"),
-    ({"min_distance_ut": -1.0}, "min_distance_ut"),
-    ({"min_distance_ut": 1j}, "min_distance_ut"),
-    ({"age_pct_per_day": "1"}, "age_pct_per_day"),
-    ({"change_misfit_pct": 0.0}, "change_misfit_pct"),
-    ({"static_tol_g": 1.0}, "static_tol_g"),
-    ({"static_tol_g": 0.0}, "static_tol_g"),
-    ({"static_max_std_g": -0.01}, "static_max_std_g"),
-    ({"static_max_std_g": float("nan")}, "static_max_std_g"),
-    ({"max_dip_std_deg": 0.0}, "max_dip_std_deg"),
-    ({"max_dip_std_deg": "2"}, "max_dip_std_deg"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"fit_interval": -1}, "fit_interval"),
+        ({"fit_interval": 2**32}, "fit_interval"),
+        ({"fit_interval": 0}, "fit_interval"),
+        ({"capacity": 4}, "capacity"),
+        ({"capacity": 5000}, "capacity"),
+        ({"capacity": 70000}, "capacity"),
+        ({"capacity": 256.0}, "capacity"),
+        ({"capacity": "256"}, "capacity"),
+        ({"capacity": True}, "capacity"),
+        ({"slice_samples": 0}, "slice_samples"),
+        ({"slice_samples": -24}, "slice_samples"),
+        ({"min_samples": (3, 80, 100)}, "min_samples"),
+        ({"min_samples": (40, 80, 300)}, "min_samples"),
+        ({"min_samples": (40, 80)}, "min_samples"),
+        ({"min_samples": (40, -80, 100)}, "min_samples[1]"),
+        ({"min_samples": 40}, "min_samples"),
+        ({"change_window": -1}, "change_window"),
+        ({"update_rate_hz": float("nan")}, "update_rate_hz"),
+        ({"update_rate_hz": float("inf")}, "update_rate_hz"),
+        ({"update_rate_hz": 1e39}, "update_rate_hz"),
+        ({"min_distance_ut": -1.0}, "min_distance_ut"),
+        ({"min_distance_ut": 1j}, "min_distance_ut"),
+        ({"age_pct_per_day": "1"}, "age_pct_per_day"),
+        ({"change_misfit_pct": 0.0}, "change_misfit_pct"),
+        ({"static_tol_g": 1.0}, "static_tol_g"),
+        ({"static_tol_g": 0.0}, "static_tol_g"),
+        ({"static_max_std_g": -0.01}, "static_max_std_g"),
+        ({"static_max_std_g": float("nan")}, "static_max_std_g"),
+        ({"max_dip_std_deg": 0.0}, "max_dip_std_deg"),
+        ({"max_dip_std_deg": "2"}, "max_dip_std_deg"),
+    ],
+)
 def test_bad_config_is_refused_by_name(kwargs, name):
     with pytest.raises(InputError, match=name.replace("[", r"\[")):
         ecompass.OnlineCalibrator(**kwargs)
 
 
 def test_config_of_numpy_scalars_is_taken():
-    engine = ecompass.OnlineCalibrator(np.int64(128), fit_interval=np.uint32(50),
-                                       update_rate_hz=np.float32(50.0))
+    engine = ecompass.OnlineCalibrator(
+        np.int64(128), fit_interval=np.uint32(50), update_rate_hz=np.float32(50.0)
+    )
     assert engine.storage_bytes == 44 * 128  # EC_ONLINE_STORAGE_BYTES: 44 per sample
 
 
-@pytest.mark.parametrize("mag, what", [
-    (np.zeros((6, 4)), "shape"),
-    (np.zeros(6), "shape"),
-    (np.zeros((2, 3, 3)), "shape"),
-    (np.zeros((4, 3, 1)), "shape"),
-    ([[30 + 1j, 0, 40]], "complex"),
-    ([["30", "0", "40"]], "real numbers"),
-    (np.array([[30, 0, 40]], dtype=object), "real numbers"),
-])
+@pytest.mark.parametrize(
+    "mag, what",
+    [
+        (np.zeros((6, 4)), "shape"),
+        (np.zeros(6), "shape"),
+        (np.zeros((2, 3, 3)), "shape"),
+        (np.zeros((4, 3, 1)), "shape"),
+        ([[30 + 1j, 0, 40]], "complex"),
+        ([["30", "0", "40"]], "real numbers"),
+        (np.array([[30, 0, 40]], dtype=object), "real numbers"),
+    ],
+)
 def test_update_refuses_other_shapes_and_types_by_name(mag, what):
     engine = ecompass.OnlineCalibrator()
     with pytest.raises(InputError, match=f"mag_ut.*{what}"):
@@ -296,13 +330,16 @@ def test_update_refuses_other_shapes_and_types_by_name(mag, what):
 
 
 @pytest.mark.parametrize("arg", ["mag_ut", "accel_g", "t_s"])
-@pytest.mark.parametrize("bad, message", [
-    ([[30, 0, 40], [1, 2]], "expected numbers"),           # ragged: numpy's ValueError
-    ([[True, False, True]], "expected real numbers, got dtype bool"),
-    ([["30", "0", "40"]], "expected real numbers, got dtype <U2"),
-    ([[None, 0, 40]], "expected real numbers, got dtype object"),
-    ([[30 + 1j, 0, 40]], "complex values are not accepted"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ([[30, 0, 40], [1, 2]], "expected numbers"),  # ragged: numpy's ValueError
+        ([[True, False, True]], "expected real numbers, got dtype bool"),
+        ([["30", "0", "40"]], "expected real numbers, got dtype <U2"),
+        ([[None, 0, 40]], "expected real numbers, got dtype object"),
+        ([[30 + 1j, 0, 40]], "complex values are not accepted"),
+    ],
+)
 def test_every_sample_argument_names_itself_in_its_refusal(arg, bad, message):
     engine = ecompass.OnlineCalibrator()
     good = {"mag_ut": [[30, 0, 40]], "accel_g": [[0, 0, 1]], "t_s": [0.0]}
@@ -345,8 +382,11 @@ def test_samples_whose_squares_overflow_are_skipped():
 
 def _blob(v=(20.0, -10.0, 5.0), w=np.eye(3), b_ut=50.0, fitted_ut=50.0, err_pct=0.5, model=10):
     """The 76-byte layout of online.h, with zlib's CRC-32 (independent of the engine's)."""
-    body = b"ECMC" + bytes([1, 0, 76, 0, model, 0, 0, 0]) + struct.pack(
-        "<15f", *v, *np.ravel(w), b_ut, fitted_ut, err_pct)
+    body = (
+        b"ECMC"
+        + bytes([1, 0, 76, 0, model, 0, 0, 0])
+        + struct.pack("<15f", *v, *np.ravel(w), b_ut, fitted_ut, err_pct)
+    )
     return body + struct.pack("<I", zlib.crc32(body))
 
 
@@ -386,8 +426,14 @@ def test_a_restored_calibration_reports_unknown_figures_and_can_be_replaced():
     engine.restore(_blob(v=v, w=winv / k, b_ut=50.0 / k, fitted_ut=50.0 / k, err_pct=0.01))
     restored = engine.result
     assert restored.accepted and restored.fit_error_pct == pytest.approx(0.01)
-    for name in ("coverage_pct", "field_spread_pct", "wobble_pct", "hard_iron_sigma_ut",
-                 "soft_iron_sigma", "heading_sigma_deg"):
+    for name in (
+        "coverage_pct",
+        "field_spread_pct",
+        "wobble_pct",
+        "hard_iron_sigma_ut",
+        "soft_iron_sigma",
+        "heading_sigma_deg",
+    ):
         assert getattr(restored, name) is None, name
     assert restored.to_dict()["heading_sigma_deg"] is None
     assert engine.update(stream(rng, 3000, v, w))
@@ -399,12 +445,22 @@ def test_a_restored_calibration_reports_unknown_figures_and_can_be_replaced():
 
 # ---- issue 13: the accelerometer in the engine; the first calibration sooner ----
 
+
 def _handheld(seed):
     rng = np.random.default_rng(100 + seed)
     v, w = random_distortion(rng, 300.0)
     roll, pitch, yaw = handheld_walk(1500, rng)
-    sim = ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw, hard_iron_ut=v,
-                            soft_iron=w, mag_noise_ut=0.3, accel_noise_g=0.005, seed=seed)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=0.3,
+        accel_noise_g=0.005,
+        seed=seed,
+    )
     tilt = np.degrees(np.arccos(np.cos(np.radians(roll)) * np.cos(np.radians(pitch))))
     assert tilt.max() <= 75.0
     return rng, v, w, sim
@@ -420,8 +476,10 @@ def test_handheld_motion_with_the_accelerometer_is_calibrated_within_1500_sample
         engine = ecompass.OnlineCalibrator()
         engine.update(sim.mag_ut, accel_g=sim.accel_g)
         cal = engine.result
-        if cal is not None and heading_rms_deg("ned", v, w, cal.hard_iron_ut,
-                                               cal.inv_soft_iron, rng) <= 1.0:
+        if (
+            cal is not None
+            and heading_rms_deg("ned", v, w, cal.hard_iron_ut, cal.inv_soft_iron, rng) <= 1.0
+        ):
             good += 1
             aided += cal.aided
     assert good >= 19
@@ -453,9 +511,17 @@ def test_flat_turns_with_the_accelerometer_are_never_accepted():
         v, w = random_distortion(rng, 300.0)
         yaw = np.cumsum(rng.normal(0, 2.0, 6000)) % 360
         tilt = np.clip(np.cumsum(rng.normal(0, 0.1, (2, 6000)), axis=1), -5, 5)
-        sim = ecompass.simulate("ned", roll_deg=tilt[0], pitch_deg=tilt[1], yaw_deg=yaw,
-                                hard_iron_ut=v, soft_iron=w, mag_noise_ut=0.5,
-                                accel_noise_g=0.005, seed=seed)
+        sim = ecompass.simulate(
+            "ned",
+            roll_deg=tilt[0],
+            pitch_deg=tilt[1],
+            yaw_deg=yaw,
+            hard_iron_ut=v,
+            soft_iron=w,
+            mag_noise_ut=0.5,
+            accel_noise_g=0.005,
+            seed=seed,
+        )
         engine = ecompass.OnlineCalibrator()
         engine.update(sim.mag_ut, accel_g=sim.accel_g)
         assert engine.result is None or engine.result.model != 10 or not engine.result.aided
@@ -466,8 +532,16 @@ def test_a_moving_accelerometer_is_not_static():
     static; a non-finite accelerometer sample is no error."""
     rng = np.random.default_rng(9)
     roll, pitch, yaw = random_walk(600, rng)
-    sim = ecompass.simulate("ned", roll_deg=roll, pitch_deg=pitch, yaw_deg=yaw,
-                            hard_iron_ut=(50, 0, 0), mag_noise_ut=0.3, accel_noise_g=0.005, seed=9)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=roll,
+        pitch_deg=pitch,
+        yaw_deg=yaw,
+        hard_iron_ut=(50, 0, 0),
+        mag_noise_ut=0.3,
+        accel_noise_g=0.005,
+        seed=9,
+    )
     shaken = sim.accel_g * (1.0 + 0.1 * np.sin(np.arange(600) * 2.0))[:, None]
     engine = ecompass.OnlineCalibrator()
     engine.update(sim.mag_ut, accel_g=shaken)

@@ -1,5 +1,6 @@
 """Physical and statistical properties of the simulation, with expectations
 from first principles (reference.py) and SciPy's statistics."""
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -16,12 +17,26 @@ DOT_SIGN = {"ned": 1.0, "android": -1.0, "win8": 1.0}
 @pytest.mark.parametrize("frame", FRAMES)
 @pytest.mark.parametrize("mode", ["euler", "uniform"])
 def test_readings_match_independent_composition(frame, mode):
-    sim = ecompass.simulate(frame, n=20000, seed=11, orientations=mode,
-                            field_ut=48.0, inclination_deg=-35.0,
-                            hard_iron_ut=(100, -250, 40),
-                            soft_iron=[[1.2, 0.05, 0], [0.05, 0.8, 0.02], [0, 0.02, 1.0]])
-    accel, mag = readings(frame, sim.roll_deg, sim.pitch_deg, sim.yaw_deg, 48.0, -35.0,
-                          [[1.2, 0.05, 0], [0.05, 0.8, 0.02], [0, 0.02, 1.0]], (100, -250, 40))
+    sim = ecompass.simulate(
+        frame,
+        n=20000,
+        seed=11,
+        orientations=mode,
+        field_ut=48.0,
+        inclination_deg=-35.0,
+        hard_iron_ut=(100, -250, 40),
+        soft_iron=[[1.2, 0.05, 0], [0.05, 0.8, 0.02], [0, 0.02, 1.0]],
+    )
+    accel, mag = readings(
+        frame,
+        sim.roll_deg,
+        sim.pitch_deg,
+        sim.yaw_deg,
+        48.0,
+        -35.0,
+        [[1.2, 0.05, 0], [0.05, 0.8, 0.02], [0, 0.02, 1.0]],
+        (100, -250, 40),
+    )
     np.testing.assert_allclose(sim.accel_g, accel, rtol=0, atol=2e-6)
     np.testing.assert_allclose(sim.mag_ut, mag, rtol=0, atol=4e-6 * (48 * 1.25 + 250))
 
@@ -29,22 +44,26 @@ def test_readings_match_independent_composition(frame, mode):
 @pytest.mark.parametrize("frame", FRAMES)
 @pytest.mark.parametrize("incl", [50.0, -60.0, 0.0, 90.0])
 def test_norms_and_dip_invariant(frame, incl):
-    sim = ecompass.simulate(frame, n=5000, seed=2, orientations="uniform",
-                            field_ut=52.5, inclination_deg=incl)
+    sim = ecompass.simulate(
+        frame, n=5000, seed=2, orientations="uniform", field_ut=52.5, inclination_deg=incl
+    )
     a = sim.accel_g.astype(np.float64)
     m = sim.mag_ut.astype(np.float64)
     np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0, atol=1e-6)
     np.testing.assert_allclose(np.linalg.norm(m, axis=1), 52.5, atol=52.5 * 1e-6)
     dot = np.einsum("ij,ij->i", a, m)
-    np.testing.assert_allclose(dot, DOT_SIGN[frame] * 52.5 * np.sin(np.radians(incl)),
-                               atol=52.5 * 2e-6)
+    np.testing.assert_allclose(
+        dot, DOT_SIGN[frame] * 52.5 * np.sin(np.radians(incl)), atol=52.5 * 2e-6
+    )
 
 
 @pytest.mark.parametrize("frame", FRAMES)
 def test_rotation_is_proper_orthonormal(frame):
     sim = ecompass.simulate(frame, n=2000, seed=5, orientations="uniform")
     r = rotation(frame, sim.roll_deg, sim.pitch_deg, sim.yaw_deg)
-    np.testing.assert_allclose(r @ np.swapaxes(r, 1, 2), np.broadcast_to(np.eye(3), r.shape), atol=1e-12)
+    np.testing.assert_allclose(
+        r @ np.swapaxes(r, 1, 2), np.broadcast_to(np.eye(3), r.shape), atol=1e-12
+    )
     np.testing.assert_allclose(np.linalg.det(r), 1.0, atol=1e-12)
 
 

@@ -1,6 +1,7 @@
 """Calibration on real boards (issue 13): static detection adapted to the
 log, the verdict's fallback, and the two public logs of tests/data/real/
 (read with NumPy here; column recognition is issue 12's)."""
+
 import json
 from pathlib import Path
 
@@ -42,8 +43,17 @@ def _stream(seed, n_poses=40, hold=30, move=30, accel_noise=0.01, linear_g=0.06,
     rot = Rotation.concatenate(rots)
     r, p, y = (rot.as_euler("ZYX", degrees=True)[:, k] for k in (2, 1, 0))
     v, w = random_distortion(rng, v_max)
-    sim = ecompass.simulate("ned", roll_deg=r, pitch_deg=p, yaw_deg=y, hard_iron_ut=v,
-                            soft_iron=w, mag_noise_ut=0.3, accel_noise_g=accel_noise, seed=seed)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=r,
+        pitch_deg=p,
+        yaw_deg=y,
+        hard_iron_ut=v,
+        soft_iron=w,
+        mag_noise_ut=0.3,
+        accel_noise_g=accel_noise,
+        seed=seed,
+    )
     acc = sim.accel_g.astype(float)
     moving = np.array(moving)
     g_dir = acc[moving] / np.linalg.norm(acc[moving], axis=1, keepdims=True)
@@ -57,8 +67,9 @@ def _stream(seed, n_poses=40, hold=30, move=30, accel_noise=0.01, linear_g=0.06,
 
 
 def _h(v, w, cal):
-    return heading_rms_deg("ned", v, w, cal.hard_iron_ut, cal.inv_soft_iron,
-                           np.random.default_rng(0))
+    return heading_rms_deg(
+        "ned", v, w, cal.hard_iron_ut, cal.inv_soft_iron, np.random.default_rng(0)
+    )
 
 
 def test_noise_floor_and_order_are_measured_from_the_log():
@@ -79,7 +90,9 @@ def test_noise_floor_and_order_are_measured_from_the_log():
     info = _core.static_adapt(shuffled, st, _core.EC_AIDED_STATIC_WINDOW_AUTO)
     assert info.half_window == 0 and info.order_ratio > 0.5
     # an uncalibrated board reading 1.035 g at rest: the 1 g level is its own
-    info = _core.static_adapt((1.035 * acc).astype(np.float32), st, _core.EC_AIDED_STATIC_WINDOW_AUTO)
+    info = _core.static_adapt(
+        (1.035 * acc).astype(np.float32), st, _core.EC_AIDED_STATIC_WINDOW_AUTO
+    )
     assert info.gravity == pytest.approx(1.035, abs=0.01) and info.n_static > 0.5 * len(acc) / 2
 
 
@@ -131,8 +144,13 @@ def test_too_few_static_samples_falls_back_to_the_magnetometer_rules(tmp_path, c
         assert cal.accepted == plain.accepted and cal.model == plain.model
         np.testing.assert_array_equal(cal.hard_iron_ut, plain.hard_iron_ut)
     path = tmp_path / "log.csv"
-    np.savetxt(path, np.column_stack([acc, mag]), delimiter=",", comments="",
-               header="accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut")
+    np.savetxt(
+        path,
+        np.column_stack([acc, mag]),
+        delimiter=",",
+        comments="",
+        header="accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut",
+    )
     code = main(["calibrate", "--static-window", "3", str(path)])
     data = json.loads(capsys.readouterr().out)
     assert code == 0  # accepted by the magnetometer rules; never exit 2
@@ -143,10 +161,14 @@ def _ck_csv(tmp_path, with_accel=True):
     acc, mag = _ck_explorer()
     path = tmp_path / "ck.csv"
     cols = [mag] if not with_accel else [acc, mag]
-    names = (["accel_x_g", "accel_y_g", "accel_z_g"] if with_accel else []) + \
-        ["mag_x_ut", "mag_y_ut", "mag_z_ut"]
-    np.savetxt(path, np.column_stack(cols), delimiter=",", comments="", header=",".join(names),
-               fmt="%.9g")
+    names = (["accel_x_g", "accel_y_g", "accel_z_g"] if with_accel else []) + [
+        "mag_x_ut",
+        "mag_y_ut",
+        "mag_z_ut",
+    ]
+    np.savetxt(
+        path, np.column_stack(cols), delimiter=",", comments="", header=",".join(names), fmt="%.9g"
+    )
     return path
 
 
@@ -179,25 +201,41 @@ def test_magnetometer_only_real_log_is_accepted(tmp_path, capsys, counts_per_ut)
     assert cal.accepted and cal.model == 10, cal.reasons
     assert cal.fitted_field_ut == pytest.approx(174.0 / counts_per_ut, rel=0.01)
     path = tmp_path / "bazhin.csv"
-    np.savetxt(path, raw, delimiter=",", comments="", header="mag_x_counts,mag_y_counts,mag_z_counts",
-               fmt="%d")
+    np.savetxt(
+        path,
+        raw,
+        delimiter=",",
+        comments="",
+        header="mag_x_counts,mag_y_counts,mag_z_counts",
+        fmt="%d",
+    )
     assert main(["calibrate", "--counts-per-ut", str(counts_per_ut), str(path)]) == 0
     assert json.loads(capsys.readouterr().out)["accepted"]
 
 
 # ---- honest outputs (section 2) ----
 
+
 def _flat(noise=0.3, seed=1):
     yaw = np.linspace(0, 360, 200, endpoint=False)
-    return ecompass.simulate("ned", roll_deg=np.zeros(200), pitch_deg=np.zeros(200), yaw_deg=yaw,
-                             hard_iron_ut=(20, -10, 5), mag_noise_ut=noise,
-                             accel_noise_g=0.005 if noise else 0.0, seed=seed)
+    return ecompass.simulate(
+        "ned",
+        roll_deg=np.zeros(200),
+        pitch_deg=np.zeros(200),
+        yaw_deg=yaw,
+        hard_iron_ut=(20, -10, 5),
+        mag_noise_ut=noise,
+        accel_noise_g=0.005 if noise else 0.0,
+        seed=seed,
+    )
 
 
 def _strict(text):
     """json.loads that refuses NaN and Infinity, as JavaScript's JSON.parse does."""
+
     def bad(token):
         raise ValueError(f"non-standard JSON token {token}")
+
     return json.loads(text, parse_constant=bad)
 
 
@@ -217,7 +255,9 @@ def test_json_is_standard_and_a_failed_fit_writes_nothing(tmp_path, capsys):
     assert data["heading_sigma_deg"] is None and data["accepted"] is False
     # the candidates tried, closest to acceptance first
     assert [c["model"] for c in data["candidates"]][0] == 4
-    assert len(data["candidates"][0]["reasons"]) <= min(len(c["reasons"]) for c in data["candidates"])
+    assert len(data["candidates"][0]["reasons"]) <= min(
+        len(c["reasons"]) for c in data["candidates"]
+    )
     # noise-free plane: no fit at all
     path = tmp_path / "flat.csv"
     _flat(noise=0.0).to_csv(path)
@@ -238,20 +278,54 @@ def test_json_is_standard_and_a_failed_fit_writes_nothing(tmp_path, capsys):
 def test_exports_of_a_refused_fit_are_refused_or_marked(tmp_path, capsys):
     path = tmp_path / "flat.csv"
     _flat().to_csv(path)
-    for fmt, mark in (("c", "/* NOT ACCEPTED"), ("fusion", "/* NOT ACCEPTED"),
-                      ("matlab", "% NOT ACCEPTED"), ("ardupilot", "# NOT ACCEPTED")):
+    for fmt, mark in (
+        ("c", "/* NOT ACCEPTED"),
+        ("fusion", "/* NOT ACCEPTED"),
+        ("matlab", "% NOT ACCEPTED"),
+        ("ardupilot", "# NOT ACCEPTED"),
+    ):
         out = tmp_path / f"cal.{fmt}"
-        assert main(["calibrate", "--no-aided", "--model", "4", "--format", fmt, str(path),
-                     "-o", str(out)]) == 1
+        assert (
+            main(
+                [
+                    "calibrate",
+                    "--no-aided",
+                    "--model",
+                    "4",
+                    "--format",
+                    fmt,
+                    str(path),
+                    "-o",
+                    str(out),
+                ]
+            )
+            == 1
+        )
         assert not out.exists() and "--force" in capsys.readouterr().err
-        assert main(["calibrate", "--no-aided", "--model", "4", "--format", fmt, "--force",
-                     str(path), "-o", str(out)]) == 1
+        assert (
+            main(
+                [
+                    "calibrate",
+                    "--no-aided",
+                    "--model",
+                    "4",
+                    "--format",
+                    fmt,
+                    "--force",
+                    str(path),
+                    "-o",
+                    str(out),
+                ]
+            )
+            == 1
+        )
         first = out.read_text().splitlines()[0]
         assert first.startswith(mark) and "insufficient_coverage" in first
     # an accepted fit's export carries no mark
     good = tmp_path / "good.csv"
-    ecompass.simulate("ned", n=300, seed=1, orientations="uniform", hard_iron_ut=(40, -25, 60),
-                      mag_noise_ut=0.3).to_csv(good)
+    ecompass.simulate(
+        "ned", n=300, seed=1, orientations="uniform", hard_iron_ut=(40, -25, 60), mag_noise_ut=0.3
+    ).to_csv(good)
     assert main(["calibrate", "--format", "c", str(good)]) == 0
     assert "NOT ACCEPTED" not in capsys.readouterr().out
 
@@ -260,8 +334,10 @@ def test_reasons_come_with_advice_a_user_can_act_on(capsys, tmp_path):
     sim = _flat()
     cal = ecompass.calibrate(sim.mag_ut, model=4)
     assert cal.reasons[0] == "insufficient_coverage"
-    assert cal.advice[0] == (f"coverage {cal.coverage_pct:.0f} %: turn the board through more "
-                             "orientations, including upside down")
+    assert cal.advice[0] == (
+        f"coverage {cal.coverage_pct:.0f} %: turn the board through more "
+        "orientations, including upside down"
+    )
     assert _strict(cal.to_json())["advice"] == cal.advice
     path = tmp_path / "flat.csv"
     sim.to_csv(path)
@@ -272,12 +348,14 @@ def test_reasons_come_with_advice_a_user_can_act_on(capsys, tmp_path):
 
 # ---- partial coverage (section 4) ----
 
+
 def test_partial_coverage_fit_beats_the_companion_normalisation():
     """60 deg caps, N = 300, 0.3 uT, |V| <= 500 uT: the companion software's
     normalisation of the same eigen-problem gives a median heading RMS of
     1.6 deg (issue 13); the fit must be at least as good, also on the part
     of the sphere it never saw, and no worse on the full sphere."""
     import calib_peers as cp
+
     cap, full = [], []
     for trial in range(10):
         rng = np.random.default_rng(500 + trial)
@@ -290,20 +368,34 @@ def test_partial_coverage_fit_beats_the_companion_normalisation():
     assert np.median(full) <= 0.1  # docs/references.md: ~0.11 deg at N = 300
 
 
-@pytest.mark.parametrize("cov, cov_index, n, noise, vmax, trial", [
-    ("cap60", 2, 300, 1.0, 50.0, 5), ("cap60", 2, 300, 1.0, 50.0, 8),
-    ("cap60", 2, 300, 1.0, 500.0, 6), ("vehicle", 5, 100, 0.3, 500.0, 4),
-    ("vehicle", 5, 1000, 1.0, 50.0, 4)])
-def test_low_coverage_aided_fits_that_would_be_false_accepts_are_refused(cov, cov_index, n, noise,
-                                                                         vmax, trial):
+@pytest.mark.parametrize(
+    "cov, cov_index, n, noise, vmax, trial",
+    [
+        ("cap60", 2, 300, 1.0, 50.0, 5),
+        ("cap60", 2, 300, 1.0, 50.0, 8),
+        ("cap60", 2, 300, 1.0, 500.0, 6),
+        ("vehicle", 5, 100, 0.3, 500.0, 4),
+        ("vehicle", 5, 1000, 1.0, 50.0, 4),
+    ],
+)
+def test_low_coverage_aided_fits_that_would_be_false_accepts_are_refused(
+    cov, cov_index, n, noise, vmax, trial
+):
     """bench/bench_calibrate.py's cells where the aided fit's predicted sigma
     (0.70-0.98 deg) hid 2.2-3.6 deg of heading error: refused, or (should a
     future fit get them right) accepted only within 2 deg."""
     import calib_peers as cp
+
     ss = np.random.SeedSequence([2027, int(noise * 1000), n, cov_index, int(vmax), trial])
     rng, eval_seed = np.random.default_rng(ss.spawn(1)[0]), int(ss.generate_state(1)[0])
     sc = cp.scenario(cov, n, rng, v_max_ut=vmax, noise_ut=noise)
     cal = ecompass.calibrate(sc.mag_ut.astype(np.float32), accel=sc.accel_g, model=10)
-    h = cp.heading_rms_deg("ned", sc.hard_iron_ut, sc.soft_iron, cal.hard_iron_ut,
-                           cal.inv_soft_iron, np.random.default_rng(eval_seed))
+    h = cp.heading_rms_deg(
+        "ned",
+        sc.hard_iron_ut,
+        sc.soft_iron,
+        cal.hard_iron_ut,
+        cal.inv_soft_iron,
+        np.random.default_rng(eval_seed),
+    )
     assert not cal.accepted or h <= 2.0, (cal.heading_sigma_deg, h)

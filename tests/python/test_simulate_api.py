@@ -1,4 +1,5 @@
 """The Python API: shapes, dtypes, reproducibility, and bad input."""
+
 import numpy as np
 import pytest
 
@@ -48,8 +49,9 @@ def test_given_angles_are_echoed_and_scalar_gives_one_row():
 
 
 def test_saturation_is_flagged_not_wrapped():
-    sim = ecompass.simulate("ned", roll_deg=[0, 0], pitch_deg=[0, 0], yaw_deg=[0, 0],
-                            hard_iron_ut=(4000, -4000, 0))
+    sim = ecompass.simulate(
+        "ned", roll_deg=[0, 0], pitch_deg=[0, 0], yaw_deg=[0, 0], hard_iron_ut=(4000, -4000, 0)
+    )
     assert sim.saturated.all()
     assert (sim.mag_counts[:, 0] == 32767).all() and (sim.mag_counts[:, 1] == -32768).all()
     ok = ecompass.simulate("ned", n=100, seed=1)
@@ -61,37 +63,40 @@ def test_empty_batch():
     assert len(sim) == 0 and sim.mag_ut.shape == (0, 3)
 
 
-@pytest.mark.parametrize("kwargs, fragment", [
-    (dict(frame="enu", n=1), "unknown frame"),
-    (dict(frame="ned", n=1, orientations="haar"), "unknown mode"),
-    (dict(frame="ned"), "give n"),
-    (dict(frame="ned", n=-1), "n:"),
-    (dict(frame="ned", n=2.5), "n:"),
-    (dict(frame="ned", n=1, seed=-1), "seed"),
-    (dict(frame="ned", n=1, seed=2**64), "seed"),
-    (dict(frame="ned", n=1, seed=1.5), "seed"),
-    (dict(frame="ned", n=1, roll_deg=1, pitch_deg=1, yaw_deg=1), "not both"),
-    (dict(frame="ned", roll_deg=1, pitch_deg=1), "together"),
-    (dict(frame="ned", roll_deg=[1, 2], pitch_deg=[1], yaw_deg=[1, 2]), "differ in length"),
-    (dict(frame="ned", roll_deg=np.nan, pitch_deg=0, yaw_deg=0), "roll_deg[0]"),
-    (dict(frame="ned", roll_deg=0, pitch_deg=np.inf, yaw_deg=0), "pitch_deg[0]"),
-    (dict(frame="ned", roll_deg=0, pitch_deg=0, yaw_deg=[[1]]), "1-D"),
-    (dict(frame="ned", roll_deg=0, pitch_deg=0, yaw_deg="north"), "yaw_deg"),
-    (dict(frame="ned", n=1, field_ut=0), "field_ut"),
-    (dict(frame="ned", n=1, field_ut=np.nan), "field_ut"),
-    (dict(frame="ned", n=1, field_ut="x"), "field_ut"),
-    (dict(frame="ned", n=1, inclination_deg=90.5), "inclination_deg"),
-    (dict(frame="ned", n=1, hard_iron_ut=(1, 2)), "hard_iron_ut"),
-    (dict(frame="ned", n=1, hard_iron_ut=(1, 2, np.inf)), "hard_iron_ut"),
-    (dict(frame="ned", n=1, soft_iron=np.zeros((3, 3))), "soft_iron"),
-    (dict(frame="ned", n=1, soft_iron=[[1, 0, 0], [2, 0, 0], [0, 0, 1]]), "soft_iron"),
-    (dict(frame="ned", n=1, soft_iron=np.eye(2)), "soft_iron"),
-    (dict(frame="ned", n=1, counts_per_g=0), "counts_per_g"),
-    (dict(frame="ned", n=1, counts_per_ut=-10), "counts_per_ut"),
-    (dict(frame="ned", n=1, accel_noise_g=-1), "noise"),
-    (dict(frame="ned", n=1, mag_noise_ut=np.inf), "noise"),
-    (dict(frame="ned", n=1, field_ut=1e40), "field_ut"),
-])
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        (dict(frame="enu", n=1), "unknown frame"),
+        (dict(frame="ned", n=1, orientations="haar"), "unknown mode"),
+        (dict(frame="ned"), "give n"),
+        (dict(frame="ned", n=-1), "n:"),
+        (dict(frame="ned", n=2.5), "n:"),
+        (dict(frame="ned", n=1, seed=-1), "seed"),
+        (dict(frame="ned", n=1, seed=2**64), "seed"),
+        (dict(frame="ned", n=1, seed=1.5), "seed"),
+        (dict(frame="ned", n=1, roll_deg=1, pitch_deg=1, yaw_deg=1), "not both"),
+        (dict(frame="ned", roll_deg=1, pitch_deg=1), "together"),
+        (dict(frame="ned", roll_deg=[1, 2], pitch_deg=[1], yaw_deg=[1, 2]), "differ in length"),
+        (dict(frame="ned", roll_deg=np.nan, pitch_deg=0, yaw_deg=0), "roll_deg[0]"),
+        (dict(frame="ned", roll_deg=0, pitch_deg=np.inf, yaw_deg=0), "pitch_deg[0]"),
+        (dict(frame="ned", roll_deg=0, pitch_deg=0, yaw_deg=[[1]]), "1-D"),
+        (dict(frame="ned", roll_deg=0, pitch_deg=0, yaw_deg="north"), "yaw_deg"),
+        (dict(frame="ned", n=1, field_ut=0), "field_ut"),
+        (dict(frame="ned", n=1, field_ut=np.nan), "field_ut"),
+        (dict(frame="ned", n=1, field_ut="x"), "field_ut"),
+        (dict(frame="ned", n=1, inclination_deg=90.5), "inclination_deg"),
+        (dict(frame="ned", n=1, hard_iron_ut=(1, 2)), "hard_iron_ut"),
+        (dict(frame="ned", n=1, hard_iron_ut=(1, 2, np.inf)), "hard_iron_ut"),
+        (dict(frame="ned", n=1, soft_iron=np.zeros((3, 3))), "soft_iron"),
+        (dict(frame="ned", n=1, soft_iron=[[1, 0, 0], [2, 0, 0], [0, 0, 1]]), "soft_iron"),
+        (dict(frame="ned", n=1, soft_iron=np.eye(2)), "soft_iron"),
+        (dict(frame="ned", n=1, counts_per_g=0), "counts_per_g"),
+        (dict(frame="ned", n=1, counts_per_ut=-10), "counts_per_ut"),
+        (dict(frame="ned", n=1, accel_noise_g=-1), "noise"),
+        (dict(frame="ned", n=1, mag_noise_ut=np.inf), "noise"),
+        (dict(frame="ned", n=1, field_ut=1e40), "field_ut"),
+    ],
+)
 def test_bad_input_names_the_argument(kwargs, fragment):
     frame = kwargs.pop("frame")
     with pytest.raises(InputError, match=None) as info:

@@ -2,6 +2,7 @@
 interpreter but the one that runs the whole suite (scripts/wheels.py):
 import, simulate, heading, calibrate, validate and the CLI's exit statuses
 0, 1 and 2. Needs only NumPy and pytest; each check takes seconds."""
+
 import subprocess
 import sys
 import sysconfig
@@ -23,8 +24,9 @@ def cli():
 
 
 def run(*args, cwd):
-    return subprocess.run([*cli(), *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=TIMEOUT_S)
+    return subprocess.run(
+        [*cli(), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=TIMEOUT_S
+    )
 
 
 def test_the_version_is_the_version_file():
@@ -34,12 +36,23 @@ def test_the_version_is_the_version_file():
 def test_level_readings_hold_the_field_and_give_the_yaw_as_heading():
     yaw_deg = np.array([10.0, 100.0, 200.0, 300.0])
     b_ut, dip_deg = 50.0, 60.0
-    sim = ecompass.simulate("ned", roll_deg=np.zeros(4), pitch_deg=np.zeros(4), yaw_deg=yaw_deg,
-                            field_ut=b_ut, inclination_deg=dip_deg)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=np.zeros(4),
+        pitch_deg=np.zeros(4),
+        yaw_deg=yaw_deg,
+        field_ut=b_ut,
+        inclination_deg=dip_deg,
+    )
     # level in NED: the field's horizontal part turned by -yaw, z down
     h = b_ut * np.cos(np.radians(dip_deg))
-    expected = np.column_stack([h * np.cos(np.radians(yaw_deg)), -h * np.sin(np.radians(yaw_deg)),
-                                np.full(4, b_ut * np.sin(np.radians(dip_deg)))])
+    expected = np.column_stack(
+        [
+            h * np.cos(np.radians(yaw_deg)),
+            -h * np.sin(np.radians(yaw_deg)),
+            np.full(4, b_ut * np.sin(np.radians(dip_deg))),
+        ]
+    )
     np.testing.assert_allclose(sim.mag_ut, expected, atol=1e-4)
     heading_deg, status = ecompass.heading("ned", sim.accel_g, sim.mag_ut)
     assert (status == 0).all()
@@ -49,8 +62,9 @@ def test_level_readings_hold_the_field_and_give_the_yaw_as_heading():
 
 def test_calibrate_recovers_the_hard_iron():
     v_ut = np.array([30.0, -20.0, 10.0])
-    sim = ecompass.simulate("ned", n=500, seed=3, orientations="uniform", hard_iron_ut=v_ut,
-                            mag_noise_ut=0.1)
+    sim = ecompass.simulate(
+        "ned", n=500, seed=3, orientations="uniform", hard_iron_ut=v_ut, mag_noise_ut=0.1
+    )
     cal = ecompass.calibrate(sim.mag_ut)
     assert cal.accepted, cal.reasons
     assert np.abs(np.asarray(cal.hard_iron_ut) - v_ut).max() < 0.5
@@ -62,8 +76,20 @@ def test_the_default_suite_passes():
 
 
 def test_cli_exit_statuses(tmp_path):
-    ok = run("simulate", "--frame", "ned", "--n", "400", "--orientations", "uniform",
-             "--hard-iron-ut", "30,-20,10", "-o", "full.csv", cwd=tmp_path)
+    ok = run(
+        "simulate",
+        "--frame",
+        "ned",
+        "--n",
+        "400",
+        "--orientations",
+        "uniform",
+        "--hard-iron-ut",
+        "30,-20,10",
+        "-o",
+        "full.csv",
+        cwd=tmp_path,
+    )
     assert ok.returncode == 0, ok.stderr
     accepted = run("calibrate", "full.csv", "-o", "cal.json", cwd=tmp_path)
     assert accepted.returncode == 0, accepted.stderr

@@ -1,6 +1,7 @@
 """`ecompass validate --target m4f`: the eCompass scenarios on the emulated
 Cortex-M4F agree with the host, a user's runner is used, and a failing or
 malformed target run fails the scenario (skipped without QEMU or arm-gcc)."""
+
 import json
 import pathlib
 import subprocess
@@ -14,9 +15,10 @@ from ecompass.scenarios import default_suite
 from ecompass.validate import validate
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-pytestmark = [pytest.mark.needs_cc("arm-none-eabi-gcc"),
-              pytest.mark.skipif(shutil.which("qemu-system-arm") is None,
-                                 reason="needs qemu-system-arm")]
+pytestmark = [
+    pytest.mark.needs_cc("arm-none-eabi-gcc"),
+    pytest.mark.skipif(shutil.which("qemu-system-arm") is None, reason="needs qemu-system-arm"),
+]
 
 
 @pytest.fixture(scope="module")
@@ -43,13 +45,19 @@ def _script(path, body):
 
 def test_target_metrics_agree_with_the_host():
     from ecompass.target import target_ecompass
+
     suite = [s for s in default_suite() if s.frame == "win8"]
     host = validate(suite=suite, kinds=("ecompass",))
     m4f = validate(ecompass=target_ecompass("m4f", timeout_s=60), suite=suite, kinds=("ecompass",))
     assert m4f.passed and "Cortex-M4F" in m4f.algorithms["ecompass"]
     for h, t in zip(host.results, m4f.results):
-        for key in ("heading_rms_deg", "heading_max_deg", "roll_rms_deg", "pitch_rms_deg",
-                    "inclination_rms_deg"):
+        for key in (
+            "heading_rms_deg",
+            "heading_max_deg",
+            "roll_rms_deg",
+            "pitch_rms_deg",
+            "inclination_rms_deg",
+        ):
             # seeded_vectors.txt's angle tolerance, 1e-4 deg
             assert abs(h.metrics[key] - t.metrics[key]) <= 1e-4, (h.name, key)
         assert h.metrics["false_flags"] == t.metrics["false_flags"] == 0
@@ -67,13 +75,16 @@ def test_cli_prints_the_table(capsys):
 
 def test_users_runner_is_called(tmp_path, capsys):
     log = tmp_path / "calls.log"
-    runner = _script(tmp_path / "runner.sh",
-                     f'echo "$@" >> {log}\nexec {ROOT}/cmake/m4f/run.sh "$@"\n')
+    runner = _script(
+        tmp_path / "runner.sh", f'echo "$@" >> {log}\nexec {ROOT}/cmake/m4f/run.sh "$@"\n'
+    )
     code = main(["validate", "--target-cmd", str(runner), "--frame", "ned"])
     out, _ = capsys.readouterr()
     calls = log.read_text().splitlines()
     assert code == 0 and f"{_n('ned')} passed" in out
-    assert len(calls) == _n("ned") and all(c.split()[1] == "ned" and c.endswith("out.bin") for c in calls)
+    assert len(calls) == _n("ned") and all(
+        c.split()[1] == "ned" and c.endswith("out.bin") for c in calls
+    )
 
 
 def test_failing_runner_fails_every_scenario(tmp_path, capsys):
@@ -85,8 +96,10 @@ def test_failing_runner_fails_every_scenario(tmp_path, capsys):
 
 
 def test_truncated_output_is_malformed(tmp_path, capsys):
-    runner = _script(tmp_path / "short.sh",
-                     f'{ROOT}/cmake/m4f/run.sh "$@" || exit $?\nhead -c 100 "$4" > "$4.x" && mv "$4.x" "$4"\n')
+    runner = _script(
+        tmp_path / "short.sh",
+        f'{ROOT}/cmake/m4f/run.sh "$@" || exit $?\nhead -c 100 "$4" > "$4.x" && mv "$4.x" "$4"\n',
+    )
     code = main(["validate", "--target-cmd", str(runner), "--frame", "ned", "--json"])
     rep = json.loads(capsys.readouterr()[0])
     assert code == 1
@@ -119,15 +132,32 @@ int ec_target_solve(ec_frame frame, const float a[3], const float m[3], float ou
 
 def test_users_image_replaces_our_ecompass(tmp_path, capsys):
     from ecompass.target import M4F_CFLAGS
+
     user = tmp_path / "mine.c"
     user.write_text(USER_SOLVE)
     elf = tmp_path / "mine.elf"
     m4f = ROOT / "cmake" / "m4f"
-    subprocess.run(["arm-none-eabi-gcc", *M4F_CFLAGS, f"-I{ROOT / 'c' / 'include'}",
-                    *map(str, sorted((ROOT / "c" / "src").glob("*.c"))), str(m4f / "startup.c"),
-                    str(m4f / "validate_main.c"), str(user), "-nostartfiles", "--specs=nano.specs",
-                    "--specs=rdimon.specs", "-T", str(m4f / "m4f.ld"), "-Wl,--gc-sections", "-lm",
-                    "-o", str(elf)], check=True)
+    subprocess.run(
+        [
+            "arm-none-eabi-gcc",
+            *M4F_CFLAGS,
+            f"-I{ROOT / 'c' / 'include'}",
+            *map(str, sorted((ROOT / "c" / "src").glob("*.c"))),
+            str(m4f / "startup.c"),
+            str(m4f / "validate_main.c"),
+            str(user),
+            "-nostartfiles",
+            "--specs=nano.specs",
+            "--specs=rdimon.specs",
+            "-T",
+            str(m4f / "m4f.ld"),
+            "-Wl,--gc-sections",
+            "-lm",
+            "-o",
+            str(elf),
+        ],
+        check=True,
+    )
     code = main(["validate", "--target-image", str(elf), "--frame", "ned", "--json"])
     rep = json.loads(capsys.readouterr()[0])
     assert code == 1 and "mine.elf" in rep["algorithms"]["ecompass"]
@@ -146,20 +176,27 @@ def test_no_source_tree_is_a_usage_error(tmp_path, monkeypatch, capsys):
 
 def test_unknown_frame_argument_is_refused_by_the_image(tmp_path):
     from ecompass.target import build_image
+
     elf = build_image(ROOT, tmp_path)
-    proc = subprocess.run([str(ROOT / "cmake/m4f/run.sh"), str(elf), "north", "a", "b"],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [str(ROOT / "cmake/m4f/run.sh"), str(elf), "north", "a", "b"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and "unknown frame north" in proc.stdout + proc.stderr
 
 
-def test_the_installed_package_builds_its_own_sources_from_any_directory(tmp_path, monkeypatch,
-                                                                          capsys):
+def test_the_installed_package_builds_its_own_sources_from_any_directory(
+    tmp_path, monkeypatch, capsys
+):
     monkeypatch.delenv("ECOMPASS_SOURCE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     monkeypatch.chdir(tmp_path)
     suite = [s for s in default_suite() if s.name == "ned-euler"]
-    (tmp_path / "s.toml").write_text('[[scenario]]\nname = "ned-euler"\norientations = "euler"\n'
-                                     'seed = 11\n')
+    (tmp_path / "s.toml").write_text(
+        '[[scenario]]\nname = "ned-euler"\norientations = "euler"\nseed = 11\n'
+    )
     code = main(["validate", "--target", "m4f", "--suite", "s.toml"])
     out = capsys.readouterr()[0]
     assert suite and code == 0 and out.strip().endswith("1 passed, 0 failed"), out

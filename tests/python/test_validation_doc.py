@@ -1,6 +1,7 @@
 """docs/validation.md's examples, read from the page itself so that it cannot
 go stale: the external eCompass passes every eCompass scenario of its frame,
 answers the rows of its table, and the first example suite passes."""
+
 import csv
 import json
 import io
@@ -55,9 +56,11 @@ def example_rows():
 
 @pytest.mark.parametrize("frame", ["ned", "android", "win8"])
 def test_documented_external_ecompass_passes_every_ecompass_scenario_of_its_frame(
-        frame, triad, capsys):
-    code = main(["validate", "--only", "ecompass", "--frame", frame,
-                 "--ecompass-cmd", f"{PY} {triad}"])
+    frame, triad, capsys
+):
+    code = main(
+        ["validate", "--only", "ecompass", "--frame", frame, "--ecompass-cmd", f"{PY} {triad}"]
+    )
     out = capsys.readouterr().out
     n = sum(s.kind == "ecompass" and s.frame == frame for s in ecompass.default_suite())
     assert n >= 7
@@ -71,8 +74,14 @@ def test_documented_rows_give_the_documented_heading(triad):
     names = ["accel_x_g", "accel_y_g", "accel_z_g", "mag_x_ut", "mag_y_ut", "mag_z_ut"]
     for frame, pose, accel, mag, expected in rows:
         stdin = ",".join(names) + "\n" + ",".join(map(repr, accel + mag)) + "\n"
-        proc = subprocess.run([PY, str(triad)], input=stdin, capture_output=True, text=True,
-                              env=dict(os.environ, ECOMPASS_FRAME=frame), timeout=60)
+        proc = subprocess.run(
+            [PY, str(triad)],
+            input=stdin,
+            capture_output=True,
+            text=True,
+            env=dict(os.environ, ECOMPASS_FRAME=frame),
+            timeout=60,
+        )
         assert proc.returncode == 0, proc.stderr
         (got,) = list(csv.DictReader(io.StringIO(proc.stdout)))
         if expected.startswith("nan"):

@@ -1,5 +1,6 @@
 """The shared golden vectors (independent float64 generator) through the
 Python API: the same files the C tests read."""
+
 import numpy as np
 import pytest
 
@@ -14,9 +15,18 @@ def test_sim_vectors(vectors_dir):
     for row in rows:
         frame, x = row[0], np.array(row[1:], dtype=np.float64)
         w = x[8:17].reshape(3, 3)
-        sim = ecompass.simulate(frame, roll_deg=x[0], pitch_deg=x[1], yaw_deg=x[2],
-                                field_ut=x[3], inclination_deg=x[4], hard_iron_ut=x[5:8],
-                                soft_iron=w, counts_per_g=x[17], counts_per_ut=x[18])
+        sim = ecompass.simulate(
+            frame,
+            roll_deg=x[0],
+            pitch_deg=x[1],
+            yaw_deg=x[2],
+            field_ut=x[3],
+            inclination_deg=x[4],
+            hard_iron_ut=x[5:8],
+            soft_iron=w,
+            counts_per_g=x[17],
+            counts_per_ut=x[18],
+        )
         mag_tol = tol["mag_rel"] * (x[3] * np.abs(w).sum(axis=1).max() + np.abs(x[5:8]).max())
         np.testing.assert_allclose(sim.accel_g[0], x[28:31], rtol=0, atol=tol["accel_g"])
         np.testing.assert_allclose(sim.mag_ut[0], x[31:34], rtol=0, atol=mag_tol)
@@ -34,8 +44,14 @@ def test_sim_vectors(vectors_dir):
 def _blocks(rows):
     blocks = {}
     for row in rows:
-        key = (row[0], row[1], int(row[2]), float(row[14]), float(row[15]),
-               tuple(float(v) for v in row[16:19]))
+        key = (
+            row[0],
+            row[1],
+            int(row[2]),
+            float(row[14]),
+            float(row[15]),
+            tuple(float(v) for v in row[16:19]),
+        )
         blocks.setdefault(key, []).append(np.array(row[3:14], dtype=np.float64))
     return blocks
 
@@ -47,11 +63,23 @@ def test_seeded_vectors(vectors_dir):
     assert len(blocks) == 21
     for (frame, mode, seed, sa, sm, v), data in blocks.items():
         data = np.array(data)
-        sim = ecompass.simulate(frame, n=len(data), seed=seed, orientations=mode,
-                                accel_noise_g=sa, mag_noise_ut=sm, hard_iron_ut=v)
+        sim = ecompass.simulate(
+            frame,
+            n=len(data),
+            seed=seed,
+            orientations=mode,
+            accel_noise_g=sa,
+            mag_noise_ut=sm,
+            hard_iron_ut=v,
+        )
         assert np.all(data[:, 0] == np.arange(len(data)))
         for k, name in enumerate(["roll_deg", "pitch_deg", "yaw_deg"]):
-            assert np.max(wrap_diff(getattr(sim, name), data[:, 1 + k])) <= tol["angle_deg"], (frame, mode, seed, name)
+            assert np.max(wrap_diff(getattr(sim, name), data[:, 1 + k])) <= tol["angle_deg"], (
+                frame,
+                mode,
+                seed,
+                name,
+            )
         assert np.max(wrap_diff(sim.heading_deg, data[:, 4])) <= tol["heading_deg"]
         np.testing.assert_allclose(sim.accel_g, data[:, 5:8], rtol=0, atol=tol["accel_g"])
         np.testing.assert_allclose(sim.mag_ut, data[:, 8:11], rtol=0, atol=tol["mag_ut"])

@@ -1,5 +1,6 @@
 """One version: VERSION is what the installed package, the CLI and CMake's
 project (read by CMakeLists.txt) report."""
+
 import re
 import subprocess
 import sys
@@ -14,8 +15,9 @@ def test_one_version_everywhere(tmp_path):
     version = (ROOT / "VERSION").read_text().strip()
     assert re.fullmatch(r"\d+\.\d+\.\d+", version)
     assert ecompass.__version__ == version
-    out = subprocess.run([sys.executable, "-m", "ecompass", "--version"], capture_output=True,
-                         text=True, check=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "ecompass", "--version"], capture_output=True, text=True, check=True
+    ).stdout
     assert out.strip() == f"ecompass {version}"
     try:
         import tomllib

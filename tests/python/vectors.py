@@ -1,4 +1,5 @@
 """Parser of the golden vector files in tests/vectors (see its README)."""
+
 import pathlib
 
 
@@ -16,5 +17,6 @@ def read(path: pathlib.Path):
 
 def wrap_diff(a, b):
     import numpy as np
+
     d = np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float)) % 360.0
     return np.minimum(d, 360.0 - d)

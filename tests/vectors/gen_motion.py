@@ -13,6 +13,7 @@ integer phases agree exactly; everything else is float64.
 writes the golden rotations test_motion.c checks (seed 3, 50 Hz, 3000
 samples, hold 3 s).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -64,8 +65,10 @@ def axis_angle(a, theta_deg):
     s, c = math.sin(math.radians(theta_deg)), math.cos(math.radians(theta_deg))
     k = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
     kk = matmul(k, k)
-    return [[(1.0 if i == j else 0.0) + s * k[i][j] + (1 - c) * kk[i][j] for j in range(3)]
-            for i in range(3)]
+    return [
+        [(1.0 if i == j else 0.0) + s * k[i][j] + (1 - c) * kk[i][j] for j in range(3)]
+        for i in range(3)
+    ]
 
 
 def rotvec(m):
@@ -124,11 +127,11 @@ class Motion:
         x = f32(f / self.odr)
         x = x - math.floor(x)
         phase = self.rng.next() & 0xFFFFFF00
-        self.waves.append((phase, int(x * 2.0 ** 32)))
+        self.waves.append((phase, int(x * 2.0**32)))
 
     def wave_deg(self, i, k):
         phase, step = self.waves[i]
-        return 360.0 * (((phase + k * step) & M32) >> 8) * 2.0 ** -24
+        return 360.0 * (((phase + k * step) & M32) >> 8) * 2.0**-24
 
     def wave_sum(self, i0, amp, k):
         return amp / 3 * sum(math.sin(math.radians(self.wave_deg(i0 + j, k))) for j in range(3))
@@ -138,9 +141,11 @@ class Motion:
         if self.kind == "static":
             return euler(self.r0, self.p0, self.y0)
         if self.kind == "handheld":
-            return euler(self.wave_sum(0, 58, k) + self.wave_sum(3, 0.2, k),
-                         self.wave_sum(6, 58, k) + self.wave_sum(9, 0.2, k),
-                         self.y0 + self.wave_sum(12, 170, k) + self.wave_sum(15, 0.2, k))
+            return euler(
+                self.wave_sum(0, 58, k) + self.wave_sum(3, 0.2, k),
+                self.wave_sum(6, 58, k) + self.wave_sum(9, 0.2, k),
+                self.y0 + self.wave_sum(12, 170, k) + self.wave_sum(15, 0.2, k),
+            )
         if self.kind == "vehicle":
             seg = int(f32(t * f32(0.1)))
             while self.segment < seg:
@@ -157,8 +162,10 @@ class Motion:
             v = k / (self.n - 1)
             z = 0.99 - 1.98 * v
             az = 2880 * v + self.az0
-            tilt = axis_angle([-math.sin(math.radians(az)), math.cos(math.radians(az)), 0.0],
-                              math.degrees(math.acos(z)))
+            tilt = axis_angle(
+                [-math.sin(math.radians(az)), math.cos(math.radians(az)), 0.0],
+                math.degrees(math.acos(z)),
+            )
             return matmul(tilt, rz(self.wave_deg(0, k)))
         period = f32(self.hold + 1)
         j = min(int(f32(t / period)), 5)
@@ -172,9 +179,14 @@ class Motion:
     #: The note's six poses (4.2-4.3) as the body axes x, y, z in north,
     #: east, down: x down then up with y north, y and z down then up with x
     #: north (a pose and its opposite: a 180 deg turn about north).
-    SIX = [((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (1, 0, 0), (0, -1, 0)),
-           ((1, 0, 0), (0, 0, 1), (0, -1, 0)), ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
-           ((1, 0, 0), (0, 1, 0), (0, 0, 1)), ((1, 0, 0), (0, -1, 0), (0, 0, -1))]
+    SIX = [
+        ((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+        ((0, 0, -1), (1, 0, 0), (0, -1, 0)),
+        ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+        ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+        ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+        ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+    ]
 
     def six_pose(self, j):
         """R of pose j: rows are the body axes in the reference's coordinates
@@ -203,24 +215,33 @@ GOLDEN_SAMPLES = (0, 1, 163, 777, 1234, 2001, 2999)
 
 
 def header() -> str:
-    lines = ["/* Golden rotations of the trajectories (motion.h), from the independent",
-             " * float64 reference tests/vectors/gen_motion.py; do not edit. Seed "
-             f"{GOLDEN['seed']}, {GOLDEN['odr_hz']:g} Hz,",
-             f" * {GOLDEN['n']} samples, hold {GOLDEN['hold_s']:g} s; R_k row-major, by kind "
-             "(ec_motion_kind order). */",
-             "#ifndef ECOMPASS_TEST_MOTION_GOLDEN_H", "#define ECOMPASS_TEST_MOTION_GOLDEN_H", "",
-             f"#define GOLDEN_SEED {GOLDEN['seed']}u", f"#define GOLDEN_ODR_HZ {GOLDEN['odr_hz']:.1f}f",
-             f"#define GOLDEN_N {GOLDEN['n']}u", f"#define GOLDEN_HOLD_S {GOLDEN['hold_s']:.1f}f",
-             f"#define GOLDEN_SAMPLES {len(GOLDEN_SAMPLES)}",
-             "static const unsigned golden_k[GOLDEN_SAMPLES] = {"
-             + ", ".join(map(str, GOLDEN_SAMPLES)) + "};",
-             "static const double golden_rotation[5][GOLDEN_SAMPLES][9] = {"]
+    lines = [
+        "/* Golden rotations of the trajectories (motion.h), from the independent",
+        " * float64 reference tests/vectors/gen_motion.py; do not edit. Seed "
+        f"{GOLDEN['seed']}, {GOLDEN['odr_hz']:g} Hz,",
+        f" * {GOLDEN['n']} samples, hold {GOLDEN['hold_s']:g} s; R_k row-major, by kind "
+        "(ec_motion_kind order). */",
+        "#ifndef ECOMPASS_TEST_MOTION_GOLDEN_H",
+        "#define ECOMPASS_TEST_MOTION_GOLDEN_H",
+        "",
+        f"#define GOLDEN_SEED {GOLDEN['seed']}u",
+        f"#define GOLDEN_ODR_HZ {GOLDEN['odr_hz']:.1f}f",
+        f"#define GOLDEN_N {GOLDEN['n']}u",
+        f"#define GOLDEN_HOLD_S {GOLDEN['hold_s']:.1f}f",
+        f"#define GOLDEN_SAMPLES {len(GOLDEN_SAMPLES)}",
+        "static const unsigned golden_k[GOLDEN_SAMPLES] = {"
+        + ", ".join(map(str, GOLDEN_SAMPLES))
+        + "};",
+        "static const double golden_rotation[5][GOLDEN_SAMPLES][9] = {",
+    ]
     for kind in KINDS:
         m = Motion(kind, GOLDEN["n"], GOLDEN["odr_hz"], GOLDEN["hold_s"], GOLDEN["seed"])
         rots = m.rotations()
         lines.append(f"    {{ /* {kind} */")
         for k in GOLDEN_SAMPLES:
-            lines.append("        {" + ", ".join(f"{v:.12g}" for row in rots[k] for v in row) + "},")
+            lines.append(
+                "        {" + ", ".join(f"{v:.12g}" for row in rots[k] for v in row) + "},"
+            )
         lines.append("    },")
     lines += ["};", "", "#endif", ""]
     return "\n".join(lines)
@@ -228,8 +249,10 @@ def header() -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--header", default=str(pathlib.Path(__file__).resolve().parents[1]
-                                            / "c" / "motion_golden.h"))
+    ap.add_argument(
+        "--header",
+        default=str(pathlib.Path(__file__).resolve().parents[1] / "c" / "motion_golden.h"),
+    )
     args = ap.parse_args()
     pathlib.Path(args.header).write_text(header())
     return 0

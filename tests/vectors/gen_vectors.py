@@ -84,6 +84,7 @@ M64 = 0xFFFFFFFFFFFFFFFF
 # Small helpers
 # ---------------------------------------------------------------------------
 
+
 def f32(x):
     """Round a float64 to the nearest float32 and return it as float64."""
     return struct.unpack("<f", struct.pack("<f", x))[0]
@@ -121,10 +122,11 @@ def angle_diff(a, b):
 # 3x3 linear algebra (tuples of rows)
 # ---------------------------------------------------------------------------
 
+
 def matmul(a, b):
     return tuple(
-        tuple(sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3))
-        for i in range(3))
+        tuple(sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)) for i in range(3)
+    )
 
 
 def transpose(a):
@@ -144,9 +146,11 @@ def norm(v):
 
 
 def det3(a):
-    return (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+    return (
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+        - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    )
 
 
 IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -158,6 +162,7 @@ IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 # Passive elementary rotations: they map an earth-frame vector into the
 # frame rotated by angle a (radians) about x, y or z ("clockwise sense" of
 # the note).  The transpose is the anticlockwise rotation used by Android.
+
 
 def rot_x(a):
     c, s = math.cos(a), math.sin(a)
@@ -188,8 +193,7 @@ def frame_rotation(frame, roll_deg, pitch_deg, yaw_deg):
     if frame == "ned":
         return matmul(matmul(rot_x(phi), rot_y(the)), rot_z(psi))
     if frame == "android":
-        return matmul(matmul(transpose(rot_x(the)), transpose(rot_y(phi))),
-                      transpose(rot_z(psi)))
+        return matmul(matmul(transpose(rot_x(the)), transpose(rot_y(phi))), transpose(rot_z(psi)))
     if frame == "win8":
         return matmul(matmul(rot_y(phi), rot_x(the)), rot_z(psi))
     raise ValueError("unknown frame %r" % frame)
@@ -200,11 +204,11 @@ def reference_vectors(frame, field_ut, inclination_deg):
     face up, pointing to magnetic north (eq. 4-9)."""
     d = math.radians(inclination_deg)
     cd, sd = math.cos(d), math.sin(d)
-    if frame == "ned":          # eq. 4, 5 (eq. 5 says "g": it means uT)
+    if frame == "ned":  # eq. 4, 5 (eq. 5 says "g": it means uT)
         return (0.0, 0.0, 1.0), (field_ut * cd, 0.0, field_ut * sd)
-    if frame == "android":      # eq. 6, 7
+    if frame == "android":  # eq. 6, 7
         return (0.0, 0.0, 1.0), (0.0, field_ut * cd, -field_ut * sd)
-    if frame == "win8":         # eq. 8, 9
+    if frame == "win8":  # eq. 8, 9
         return (0.0, 0.0, -1.0), (0.0, field_ut * cd, -field_ut * sd)
     raise ValueError("unknown frame %r" % frame)
 
@@ -216,15 +220,14 @@ def heading_deg(frame, yaw_deg):
     return wrap360(yaw_deg)
 
 
-def simulate(frame, roll_deg, pitch_deg, yaw_deg, field_ut, inclination_deg,
-             W, V):
+def simulate(frame, roll_deg, pitch_deg, yaw_deg, field_ut, inclination_deg, W, V):
     """Noise-free readings.  Returns (R, accel_g, Bc_ut, mag_ut)."""
     R = frame_rotation(frame, roll_deg, pitch_deg, yaw_deg)
     G_r, B_r = reference_vectors(frame, field_ut, inclination_deg)
-    accel = matvec(R, G_r)                  # eq. 10, 12, 14
-    Bc = matvec(R, B_r)                     # eq. 16, 19, 22
+    accel = matvec(R, G_r)  # eq. 10, 12, 14
+    Bc = matvec(R, B_r)  # eq. 16, 19, 22
     WBc = matvec(W, Bc)
-    mag = tuple(WBc[i] + V[i] for i in range(3))   # eq. 25
+    mag = tuple(WBc[i] + V[i] for i in range(3))  # eq. 25
     return R, accel, Bc, mag
 
 
@@ -258,6 +261,7 @@ def near_tie(x):
 # ---------------------------------------------------------------------------
 # Random generators (project specification; see README.md)
 # ---------------------------------------------------------------------------
+
 
 class SplitMix64:
     """splitmix64: 64-bit state, used only to seed the xoshiro streams."""
@@ -300,7 +304,7 @@ class Xoshiro128Plus:
 
     def uniform(self):
         """u = (next >> 8) * 2^-24, in [0, 1)."""
-        return (self.next() >> 8) * 2.0 ** -24
+        return (self.next() >> 8) * 2.0**-24
 
 
 def lo32(x):
@@ -326,8 +330,8 @@ def gaussian6(noise):
     for _ in range(3):
         a = noise.next()
         b = noise.next()
-        u1 = ((a >> 8) + 1) * 2.0 ** -24     # (0, 1]: log is finite
-        u2 = (b >> 8) * 2.0 ** -24           # [0, 1)
+        u1 = ((a >> 8) + 1) * 2.0**-24  # (0, 1]: log is finite
+        u2 = (b >> 8) * 2.0**-24  # [0, 1)
         r = math.sqrt(-2.0 * math.log(u1))
         out.append(r * math.cos(2.0 * math.pi * u2))
         out.append(r * math.sin(2.0 * math.pi * u2))
@@ -336,12 +340,9 @@ def gaussian6(noise):
 
 # Euler-angle ranges (Table 1): (lo, span) so the range is [lo, lo + span).
 RANGES = {
-    "ned":     {"roll": (-180.0, 360.0), "pitch": (-90.0, 180.0),
-                "yaw": (0.0, 360.0)},
-    "android": {"roll": (-90.0, 180.0), "pitch": (-180.0, 360.0),
-                "yaw": (0.0, 360.0)},
-    "win8":    {"roll": (-90.0, 180.0), "pitch": (-180.0, 360.0),
-                "yaw": (0.0, 360.0)},
+    "ned": {"roll": (-180.0, 360.0), "pitch": (-90.0, 180.0), "yaw": (0.0, 360.0)},
+    "android": {"roll": (-90.0, 180.0), "pitch": (-180.0, 360.0), "yaw": (0.0, 360.0)},
+    "win8": {"roll": (-90.0, 180.0), "pitch": (-180.0, 360.0), "yaw": (0.0, 360.0)},
 }
 
 # Which angle is range-restricted (section 2.6).
@@ -383,6 +384,7 @@ def orientation_from_uniforms(frame, mode, u_roll, u_pitch, u_yaw):
 # Self-checks
 # ---------------------------------------------------------------------------
 
+
 def note_expanded(frame, phi_deg, the_deg, psi_deg, delta_deg):
     """The note's expanded eq. 1-3 (R), eq. 11/13/15 (accel, g) and
     eq. 18/21/24 (Bc per unit B), typed in ONLY for cross-checking."""
@@ -392,40 +394,58 @@ def note_expanded(frame, phi_deg, the_deg, psi_deg, delta_deg):
     cd = math.cos(math.radians(delta_deg))
     sd = math.sin(math.radians(delta_deg))
     if frame == "ned":
-        R = ((ct * cp, ct * sp, -st),                                 # eq. 1
-             (cp * st * sf - cf * sp, cf * cp + st * sf * sp, ct * sf),
-             (cf * cp * st + sf * sp, cf * st * sp - cp * sf, ct * cf))
-        g = (-st, ct * sf, ct * cf)                                   # eq. 11
-        b = (ct * cp * cd - st * sd,                                  # eq. 18
-             (cp * st * sf - cf * sp) * cd + ct * sf * sd,
-             (cp * st * cf + sf * sp) * cd + ct * cf * sd)
+        R = (
+            (ct * cp, ct * sp, -st),  # eq. 1
+            (cp * st * sf - cf * sp, cf * cp + st * sf * sp, ct * sf),
+            (cf * cp * st + sf * sp, cf * st * sp - cp * sf, ct * cf),
+        )
+        g = (-st, ct * sf, ct * cf)  # eq. 11
+        b = (
+            ct * cp * cd - st * sd,  # eq. 18
+            (cp * st * sf - cf * sp) * cd + ct * sf * sd,
+            (cp * st * cf + sf * sp) * cd + ct * cf * sd,
+        )
     elif frame == "android":
-        R = ((cf * cp, -cf * sp, sf),                                 # eq. 2
-             (ct * sp + cp * sf * st, cp * ct - sf * sp * st, -cf * st),
-             (-cp * ct * sf + sp * st, ct * sf * sp + cp * st, cf * ct))
-        g = (sf, -cf * st, cf * ct)                                   # eq. 13
-        b = (-sd * sf - cd * cf * sp,                                 # eq. 21
-             sd * cf * st + cd * (cp * ct - sf * sp * st),
-             -sd * cf * ct + cd * (ct * sf * sp + cp * st))
+        R = (
+            (cf * cp, -cf * sp, sf),  # eq. 2
+            (ct * sp + cp * sf * st, cp * ct - sf * sp * st, -cf * st),
+            (-cp * ct * sf + sp * st, ct * sf * sp + cp * st, cf * ct),
+        )
+        g = (sf, -cf * st, cf * ct)  # eq. 13
+        b = (
+            -sd * sf - cd * cf * sp,  # eq. 21
+            sd * cf * st + cd * (cp * ct - sf * sp * st),
+            -sd * cf * ct + cd * (ct * sf * sp + cp * st),
+        )
     else:
-        R = ((cf * cp - sf * st * sp, cf * sp + cp * sf * st, -sf * ct),  # 3
-             (-ct * sp, ct * cp, st),
-             (cp * sf + cf * sp * st, sf * sp - cf * cp * st, cf * ct))
-        g = (ct * sf, -st, -ct * cf)                                  # eq. 15
-        b = (ct * sf * sd + (cp * sf * st + cf * sp) * cd,            # eq. 24
-             ct * cp * cd - sd * st,
-             -cf * ct * sd + (sf * sp - cf * cp * st) * cd)
+        R = (
+            (cf * cp - sf * st * sp, cf * sp + cp * sf * st, -sf * ct),  # 3
+            (-ct * sp, ct * cp, st),
+            (cp * sf + cf * sp * st, sf * sp - cf * cp * st, cf * ct),
+        )
+        g = (ct * sf, -st, -ct * cf)  # eq. 15
+        b = (
+            ct * sf * sd + (cp * sf * st + cf * sp) * cd,  # eq. 24
+            ct * cp * cd - sd * st,
+            -cf * ct * sd + (sf * sp - cf * cp * st) * cd,
+        )
     return R, g, b
 
 
 def self_check_note():
     """Composed R and readings must match the note's expanded equations."""
-    angles = [(0.0, 0.0, 0.0), (10.0, 20.0, 30.0), (-123.4, 56.7, 289.0),
-              (75.0, -170.0, 12.5), (-89.0, 179.0, 359.0), (33.0, 89.9, 200.0)]
+    angles = [
+        (0.0, 0.0, 0.0),
+        (10.0, 20.0, 30.0),
+        (-123.4, 56.7, 289.0),
+        (75.0, -170.0, 12.5),
+        (-89.0, 179.0, 359.0),
+        (33.0, 89.9, 200.0),
+    ]
     deltas = [50.0, -60.0, 0.0, 89.0]
     worst = 0.0
     for frame in FRAMES:
-        for (r, p, y) in angles:
+        for r, p, y in angles:
             for d in deltas:
                 R = frame_rotation(frame, r, p, y)
                 G_r, B_r = reference_vectors(frame, 1.0, d)
@@ -433,12 +453,10 @@ def self_check_note():
                 acc = matvec(R, G_r)
                 bc = matvec(R, B_r)
                 for i in range(3):
-                    worst = max(worst, abs(acc[i] - gn[i]),
-                                abs(bc[i] - bn[i]))
+                    worst = max(worst, abs(acc[i] - gn[i]), abs(bc[i] - bn[i]))
                     for j in range(3):
                         worst = max(worst, abs(R[i][j] - Rn[i][j]))
-    assert worst < 1e-12, \
-        "composition disagrees with note eq. 1-24: %g" % worst
+    assert worst < 1e-12, "composition disagrees with note eq. 1-24: %g" % worst
     return worst
 
 
@@ -451,13 +469,26 @@ def self_check_rng():
     assert sm.next() == 0x6E789E6AA1B965F4
     sm = SplitMix64(1234567)
     assert [sm.next() for _ in range(5)] == [
-        6457827717110365317, 3203168211198807973, 9817491932198370423,
-        4593380528125082431, 16408922859458223821]
+        6457827717110365317,
+        3203168211198807973,
+        9817491932198370423,
+        4593380528125082431,
+        16408922859458223821,
+    ]
     # xoshiro128plus.c (Blackman & Vigna) with state {1, 2, 3, 4}.
     x = Xoshiro128Plus(1, 2, 3, 4)
     assert [x.next() for _ in range(10)] == [
-        5, 12295, 25178119, 27286542, 39879690, 1140358681, 3276312097,
-        4110231701, 399823256, 2144435200]
+        5,
+        12295,
+        25178119,
+        27286542,
+        39879690,
+        1140358681,
+        3276312097,
+        4110231701,
+        399823256,
+        2144435200,
+    ]
 
 
 def self_check_haar(n=20000):
@@ -478,8 +509,7 @@ def self_check_haar(n=20000):
                     acc_m[i][j] += R[i][j]
                     acc_s[i][j] += R[i][j] ** 2
         worst_m = max(abs(acc_m[i][j] / n) for i in range(3) for j in range(3))
-        worst_s = max(abs(acc_s[i][j] / n - 1.0 / 3.0)
-                      for i in range(3) for j in range(3))
+        worst_s = max(abs(acc_s[i][j] / n - 1.0 / 3.0) for i in range(3) for j in range(3))
         # 5 sigma: sd of mean ~ sqrt(1/3/n) = 0.004; of mean square ~ 0.002
         assert worst_m < 0.02 and worst_s < 0.012, (frame, worst_m, worst_s)
         report[frame] = (worst_m, worst_s)
@@ -495,7 +525,7 @@ def forward_axis_heading(frame, R):
       win8:    forward = device y (ENU earth axes)"""
     Rt = transpose(R)
     if frame == "ned":
-        ex = (Rt[0][0], Rt[1][0], Rt[2][0])      # earth coords of device x
+        ex = (Rt[0][0], Rt[1][0], Rt[2][0])  # earth coords of device x
         return wrap360(math.degrees(math.atan2(ex[1], ex[0])))  # atan2(E, N)
     if frame == "android":
         ex = (Rt[0][0], Rt[1][0], Rt[2][0])
@@ -507,6 +537,7 @@ def forward_axis_heading(frame, R):
 # Float32 model of a plausible implementation (each operation rounded to
 # float32).  Used only to confirm that the header tolerances and the
 # near_tie margin leave room for a float32 implementation.
+
 
 def f32_model(frame, roll, pitch, yaw, B, d, W, V, cpg, cput):
     k = f32(math.pi / 180.0)
@@ -554,9 +585,11 @@ def f32_model(frame, roll, pitch, yaw, B, d, W, V, cpg, cput):
         R = mm(mm(ey(cf, sf), ex(ct, st)), ez(cp, sp))
     cd, sd = ang(d)
     Bc, Bs = f32(B * cd), f32(B * sd)
-    G_r, B_r = {"ned": ((0, 0, 1), (Bc, 0, Bs)),
-                "android": ((0, 0, 1), (0, Bc, -Bs)),
-                "win8": ((0, 0, -1), (0, Bc, -Bs))}[frame]
+    G_r, B_r = {
+        "ned": ((0, 0, 1), (Bc, 0, Bs)),
+        "android": ((0, 0, 1), (0, Bc, -Bs)),
+        "win8": ((0, 0, -1), (0, Bc, -Bs)),
+    }[frame]
     acc = mv(R, G_r)
     wb = mv(W, mv(R, B_r))
     mag = [f32(wb[i] + V[i]) for i in range(3)]
@@ -586,10 +619,12 @@ def make_params(B, d, V, W, cpg, cput, kind):
     implementation sees exactly the same inputs."""
     return {
         "kind": kind,
-        "B": f32(B), "d": f32(d),
+        "B": f32(B),
+        "d": f32(d),
         "V": tuple(f32(v) for v in V),
         "W": tuple(tuple(f32(w) for w in row) for row in W),
-        "cpg": f32(cpg), "cput": f32(cput),
+        "cpg": f32(cpg),
+        "cput": f32(cput),
     }
 
 
@@ -629,13 +664,12 @@ class CasePicker:
     def sym_w(self):
         diag = [self.u(0.9, 1.1) for _ in range(3)]
         off = [self.u(-0.05, 0.05) for _ in range(3)]  # 01, 02, 12
-        return ((diag[0], off[0], off[1]),
-                (off[0], diag[1], off[2]),
-                (off[1], off[2], diag[2]))
+        return ((diag[0], off[0], off[1]), (off[0], diag[1], off[2]), (off[1], off[2], diag[2]))
 
     def nonsym_w(self):
-        return tuple(tuple(W_NONSYM[i][j] + self.u(-0.02, 0.02)
-                           for j in range(3)) for i in range(3))
+        return tuple(
+            tuple(W_NONSYM[i][j] + self.u(-0.02, 0.02) for j in range(3)) for i in range(3)
+        )
 
     def vec(self, a):
         return tuple(self.u(-a, a) for _ in range(3))
@@ -644,31 +678,48 @@ class CasePicker:
         if kind == "base":
             return P_BASE
         if kind == "south":
-            return make_params(self.u(25, 65), -60, (0, 0, 0), IDENTITY,
-                               4096, 10, kind)
+            return make_params(self.u(25, 65), -60, (0, 0, 0), IDENTITY, 4096, 10, kind)
         if kind == "field":
-            return make_params(self.u(25, 65), self.u(-80, 80), self.vec(500),
-                               self.sym_w(), self.pick((4096, 1024)),
-                               self.pick((10, 3.3)), kind)
+            return make_params(
+                self.u(25, 65),
+                self.u(-80, 80),
+                self.vec(500),
+                self.sym_w(),
+                self.pick((4096, 1024)),
+                self.pick((10, 3.3)),
+                kind,
+            )
         if kind == "nonsym_w":
-            return make_params(self.u(25, 65), self.u(-75, 75), self.vec(500),
-                               self.nonsym_w(), 4096, 10, kind)
+            return make_params(
+                self.u(25, 65), self.u(-75, 75), self.vec(500), self.nonsym_w(), 4096, 10, kind
+            )
         if kind == "low_res":
-            return make_params(self.u(25, 65), self.u(-80, 80), self.vec(200),
-                               IDENTITY, 1024, 3.3, kind)
+            return make_params(
+                self.u(25, 65), self.u(-80, 80), self.vec(200), IDENTITY, 1024, 3.3, kind
+            )
         if kind == "mag_sat":
-            V = tuple(self.pick((-1, 1)) * self.u(3000, 3400)
-                      for _ in range(3))
+            V = tuple(self.pick((-1, 1)) * self.u(3000, 3400) for _ in range(3))
             return make_params(50, 50, V, IDENTITY, 4096, 10, kind)
         if kind == "accel_sat":
-            return make_params(self.u(25, 65), self.u(-80, 80), (0, 0, 0),
-                               IDENTITY, 40000, 10, kind)
+            return make_params(
+                self.u(25, 65), self.u(-80, 80), (0, 0, 0), IDENTITY, 40000, 10, kind
+            )
         raise ValueError(kind)
 
 
 # Parameter kinds cycled over the random-angle rows (10 rows per cycle).
-RANDOM_KINDS = ("base", "field", "south", "base", "nonsym_w", "low_res",
-                "mag_sat", "base", "field", "accel_sat")
+RANDOM_KINDS = (
+    "base",
+    "field",
+    "south",
+    "base",
+    "nonsym_w",
+    "low_res",
+    "mag_sat",
+    "base",
+    "field",
+    "accel_sat",
+)
 
 
 def special_angle_cases(frame):
@@ -679,9 +730,9 @@ def special_angle_cases(frame):
     cases = []
 
     def triple(u, r, y):
-        if RESTRICTED[frame] == "pitch":   # ned: roll free, pitch restricted
+        if RESTRICTED[frame] == "pitch":  # ned: roll free, pitch restricted
             return (u, r, y)
-        return (r, u, y)                   # android/win8: roll restricted
+        return (r, u, y)  # android/win8: roll restricted
 
     for u in unres:
         for r in res:
@@ -696,10 +747,26 @@ def special_angle_cases(frame):
 def out_of_range_cases(frame):
     """Angles outside the Table 1 ranges: still valid physics."""
     if frame == "ned":
-        return [(0, 0, -30), (200, 10, 45), (-200, -20, 100), (30, 120, 10),
-                (15, -135, 250), (45, 30, 360), (10, 20, 400), (-10, 50, -0.5)]
-    return [(0, 0, -30), (100, 20, 45), (-135, 10, 200), (30, 200, 10),
-            (-20, -190, 300), (45, 60, 360), (10, 20, 400), (-10, 50, -0.5)]
+        return [
+            (0, 0, -30),
+            (200, 10, 45),
+            (-200, -20, 100),
+            (30, 120, 10),
+            (15, -135, 250),
+            (45, 30, 360),
+            (10, 20, 400),
+            (-10, 50, -0.5),
+        ]
+    return [
+        (0, 0, -30),
+        (100, 20, 45),
+        (-135, 10, 200),
+        (30, 200, 10),
+        (-20, -190, 300),
+        (45, 60, 360),
+        (10, 20, 400),
+        (-10, 50, -0.5),
+    ]
 
 
 def build_sim_cases():
@@ -720,8 +787,7 @@ def build_sim_cases():
             r = picker.angle(*rg["roll"])
             p = picker.angle(*rg["pitch"])
             y = picker.angle(*rg["yaw"])
-            cases.append((frame, r, p, y,
-                          picker.params(RANDOM_KINDS[i % len(RANDOM_KINDS)])))
+            cases.append((frame, r, p, y, picker.params(RANDOM_KINDS[i % len(RANDOM_KINDS)])))
         for i, (r, p, y) in enumerate(out_of_range_cases(frame)):
             params = P_BASE if i % 2 == 0 else FIXED_SETS[i % len(FIXED_SETS)]
             cases.append((frame, f32(r), f32(p), f32(y), params))
@@ -729,8 +795,7 @@ def build_sim_cases():
 
 
 def sim_row(frame, roll, pitch, yaw, P):
-    R, accel, Bc, mag = simulate(frame, roll, pitch, yaw, P["B"], P["d"],
-                                 P["W"], P["V"])
+    R, accel, Bc, mag = simulate(frame, roll, pitch, yaw, P["B"], P["d"], P["W"], P["V"])
     xs = [a * P["cpg"] for a in accel] + [m * P["cput"] for m in mag]
     counts, sat = [], False
     for x in xs:
@@ -739,43 +804,72 @@ def sim_row(frame, roll, pitch, yaw, P):
         sat = sat or s
     tie = any(near_tie(x) for x in xs)
     rho = heading_deg(frame, yaw)
-    fields = ([frame, roll, pitch, yaw, P["B"], P["d"]] + list(P["V"])
-              + [w for row in P["W"] for w in row] + [P["cpg"], P["cput"]]
-              + [e for row in R for e in row] + list(accel) + list(mag)
-              + counts + [1 if sat else 0, rho, 1 if tie else 0])
+    fields = (
+        [frame, roll, pitch, yaw, P["B"], P["d"]]
+        + list(P["V"])
+        + [w for row in P["W"] for w in row]
+        + [P["cpg"], P["cput"]]
+        + [e for row in R for e in row]
+        + list(accel)
+        + list(mag)
+        + counts
+        + [1 if sat else 0, rho, 1 if tie else 0]
+    )
     assert len(fields) == len(SIM_COLUMNS)
-    info = {"R": R, "accel": accel, "Bc": Bc, "mag": mag, "xs": xs,
-            "counts": counts, "sat": sat, "tie": tie, "rho": rho}
+    info = {
+        "R": R,
+        "accel": accel,
+        "Bc": Bc,
+        "mag": mag,
+        "xs": xs,
+        "counts": counts,
+        "sat": sat,
+        "tie": tie,
+        "rho": rho,
+    }
     return fields, info
 
 
 def check_sim(cases, rows):
     """Physics sanity checks on every generated row; returns a summary."""
-    summary = {"sign": {f: set() for f in FRAMES}, "mag_sat": 0,
-               "accel_sat": 0, "near_tie": 0, "saturated": 0,
-               "max_orth": 0.0, "max_det": 0.0, "max_unit": 0.0,
-               "max_field": 0.0, "max_dot": 0.0, "max_fwd": 0.0, "fwd_rows": 0,
-               "f32": {"rotation": 0.0, "accel_g": 0.0, "mag_rel": 0.0,
-                       "count_dev": 0.0, "count_mismatch_untied": 0}}
+    summary = {
+        "sign": {f: set() for f in FRAMES},
+        "mag_sat": 0,
+        "accel_sat": 0,
+        "near_tie": 0,
+        "saturated": 0,
+        "max_orth": 0.0,
+        "max_det": 0.0,
+        "max_unit": 0.0,
+        "max_field": 0.0,
+        "max_dot": 0.0,
+        "max_fwd": 0.0,
+        "fwd_rows": 0,
+        "f32": {
+            "rotation": 0.0,
+            "accel_g": 0.0,
+            "mag_rel": 0.0,
+            "count_dev": 0.0,
+            "count_mismatch_untied": 0,
+        },
+    }
     for (frame, roll, pitch, yaw, P), (_, info) in zip(cases, rows):
         R, accel, mag = info["R"], info["accel"], info["mag"]
         RRt = matmul(R, transpose(R))
-        summary["max_orth"] = max(summary["max_orth"], max(
-            abs(RRt[i][j] - IDENTITY[i][j])
-            for i in range(3) for j in range(3)))
+        summary["max_orth"] = max(
+            summary["max_orth"],
+            max(abs(RRt[i][j] - IDENTITY[i][j]) for i in range(3) for j in range(3)),
+        )
         summary["max_det"] = max(summary["max_det"], abs(det3(R) - 1.0))
         summary["max_unit"] = max(summary["max_unit"], abs(norm(accel) - 1.0))
         # |Bc| = B always; with W = I and V = 0 also |mag| = B and
         # accel . mag = G_r . B_r (rotations preserve dot products).
-        summary["max_field"] = max(summary["max_field"],
-                                   abs(norm(info["Bc"]) - P["B"]) / P["B"])
+        summary["max_field"] = max(summary["max_field"], abs(norm(info["Bc"]) - P["B"]) / P["B"])
         if P["W"] == IDENTITY and P["V"] == (0.0, 0.0, 0.0):
-            summary["max_field"] = max(summary["max_field"],
-                                       abs(norm(mag) - P["B"]) / P["B"])
+            summary["max_field"] = max(summary["max_field"], abs(norm(mag) - P["B"]) / P["B"])
             G_r, B_r = reference_vectors(frame, P["B"], P["d"])
             expect = dot(G_r, B_r)
-            summary["max_dot"] = max(summary["max_dot"],
-                                     abs(dot(accel, mag) - expect))
+            summary["max_dot"] = max(summary["max_dot"], abs(dot(accel, mag) - expect))
             bsd = P["B"] * math.sin(math.radians(P["d"]))
             if abs(bsd) > 1e-9:
                 summary["sign"][frame].add(round(dot(accel, mag) / bsd, 9))
@@ -792,8 +886,7 @@ def check_sim(cases, rows):
         if abs(c_tilt) > 0.05:
             fwd = forward_axis_heading(frame, R)
             expect = info["rho"] if c_tilt > 0 else wrap360(info["rho"] + 180)
-            summary["max_fwd"] = max(summary["max_fwd"],
-                                     abs(angle_diff(fwd, expect)))
+            summary["max_fwd"] = max(summary["max_fwd"], abs(angle_diff(fwd, expect)))
             summary["fwd_rows"] += 1
         # Saturation bookkeeping.
         asat = any(quantise(x)[1] for x in info["xs"][:3])
@@ -803,20 +896,18 @@ def check_sim(cases, rows):
         summary["saturated"] += info["sat"]
         summary["near_tie"] += info["tie"]
         # Float32 model: tolerances and the near_tie flag must cover it.
-        R32, a32, m32, x32 = f32_model(frame, roll, pitch, yaw, P["B"],
-                                       P["d"], P["W"], P["V"], P["cpg"],
-                                       P["cput"])
+        R32, a32, m32, x32 = f32_model(
+            frame, roll, pitch, yaw, P["B"], P["d"], P["W"], P["V"], P["cpg"], P["cput"]
+        )
         s = summary["f32"]
-        s["rotation"] = max(s["rotation"], max(
-            abs(R32[i][j] - R[i][j]) for i in range(3) for j in range(3)))
-        s["accel_g"] = max(s["accel_g"], max(
-            abs(a32[i] - accel[i]) for i in range(3)))
+        s["rotation"] = max(
+            s["rotation"], max(abs(R32[i][j] - R[i][j]) for i in range(3) for j in range(3))
+        )
+        s["accel_g"] = max(s["accel_g"], max(abs(a32[i] - accel[i]) for i in range(3)))
         wsum = max(sum(abs(w) for w in row) for row in P["W"])
         scale = P["B"] * wsum + max(abs(v) for v in P["V"])
-        s["mag_rel"] = max(s["mag_rel"], max(
-            abs(m32[i] - mag[i]) for i in range(3)) / scale)
-        s["count_dev"] = max(s["count_dev"], max(
-            abs(x32[i] - info["xs"][i]) for i in range(6)))
+        s["mag_rel"] = max(s["mag_rel"], max(abs(m32[i] - mag[i]) for i in range(3)) / scale)
+        s["count_dev"] = max(s["count_dev"], max(abs(x32[i] - info["xs"][i]) for i in range(6)))
         if not info["tie"] and [quantise(x)[0] for x in x32] != info["counts"]:
             s["count_mismatch_untied"] += 1
     tol = dict((k, float(v)) for k, v in SIM_TOLERANCES)
@@ -860,8 +951,7 @@ def write_sim(path, cases):
         "range [0, 360): compare with wrap-around",
         "counts: q(accel_g*counts_per_g), q(mag_ut*counts_per_ut), "
         "q = round half to even, clamp to [-32768, 32767]",
-        "saturated = 1 if any of the 6 rounded values was outside "
-        "[-32768, 32767] before clamping",
+        "saturated = 1 if any of the 6 rounded values was outside [-32768, 32767] before clamping",
         "near_tie = 1 if any of the 6 float64 value*scale lies within "
         "%g of a .5 boundary or of 32767.5/-32768.5" % NEAR_TIE_MARGIN,
         "inputs (angles, B, d, V, W, counts_per_*) are exactly representable "
@@ -871,11 +961,9 @@ def write_sim(path, cases):
         "angles outside the Table 1 ranges (yaw -30, roll 200, ...) are "
         "deliberate: valid physics, heading still from yaw",
         "observed accel.mag with W=I, V=0: ned %+d*B*sin(d), android "
-        "%+d*B*sin(d), win8 %+d*B*sin(d)"
-        % (signs["ned"], signs["android"], signs["win8"]),
+        "%+d*B*sin(d), win8 %+d*B*sin(d)" % (signs["ned"], signs["android"], signs["win8"]),
         "tolerances (compare |impl - golden| <= tol):",
-        "  rotation: per R entry; accel_g: per axis (g); heading_deg: "
-        "wrapped difference (deg)",
+        "  rotation: per R entry; accel_g: per axis (g); heading_deg: wrapped difference (deg)",
         "  mag_rel: absolute mag tolerance per axis (uT) = mag_rel * "
         "(field_ut * max_abs_row_sum(W) + max|V|)",
         "  counts: exact unless near_tie = 1, then +-1 (and the saturated "
@@ -897,7 +985,7 @@ def write_sim(path, cases):
 # rng_vectors.txt
 # ---------------------------------------------------------------------------
 
-RNG_SEEDS = (0, 1, 42, 2 ** 64 - 1, 0x123456789ABCDEF0)
+RNG_SEEDS = (0, 1, 42, 2**64 - 1, 0x123456789ABCDEF0)
 RNG_COUNT = 20
 
 
@@ -919,8 +1007,10 @@ def write_rng(path):
     for seed in RNG_SEEDS:
         sm = SplitMix64(seed)
         o = [sm.next() for _ in range(4)]
-        lines.append("# seed %d (0x%016X) splitmix64 o1..o4 = %s"
-                     % (seed, seed, " ".join("0x%016X" % v for v in o)))
+        lines.append(
+            "# seed %d (0x%016X) splitmix64 o1..o4 = %s"
+            % (seed, seed, " ".join("0x%016X" % v for v in o))
+        )
     lines.append("# columns seed stream index u32")
     n = 0
     for seed in RNG_SEEDS:
@@ -941,7 +1031,8 @@ def write_rng(path):
 SEEDED_COLUMNS = (
     "frame mode seed index roll_deg pitch_deg yaw_deg heading_deg "
     "accel_x_g accel_y_g accel_z_g mag_x_ut mag_y_ut mag_z_ut "
-    "accel_noise_g mag_noise_ut V0 V1 V2").split()
+    "accel_noise_g mag_noise_ut V0 V1 V2"
+).split()
 SEEDED_B = 50.0
 SEEDED_D = 50.0
 SEEDED_N = 50
@@ -956,19 +1047,21 @@ def seeded_block(frame, mode, seed, n, sigma_a, sigma_m, V):
         u_roll = orient.uniform()
         u_pitch = orient.uniform()
         u_yaw = orient.uniform()
-        roll, pitch, yaw = orientation_from_uniforms(frame, mode, u_roll,
-                                                     u_pitch, u_yaw)
-        _, accel, _, mag = simulate(frame, roll, pitch, yaw, SEEDED_B,
-                                    SEEDED_D, IDENTITY, V)
+        roll, pitch, yaw = orientation_from_uniforms(frame, mode, u_roll, u_pitch, u_yaw)
+        _, accel, _, mag = simulate(frame, roll, pitch, yaw, SEEDED_B, SEEDED_D, IDENTITY, V)
         accel, mag = list(accel), list(mag)
         if sigma_a > 0.0 or sigma_m > 0.0:
             nz = gaussian6(noise)
             for k in range(3):
                 accel[k] += sigma_a * nz[k]
                 mag[k] += sigma_m * nz[3 + k]
-        rows.append([frame, mode, seed, i, roll, pitch, yaw,
-                     heading_deg(frame, yaw)] + accel + mag
-                    + [sigma_a, sigma_m] + list(V))
+        rows.append(
+            [frame, mode, seed, i, roll, pitch, yaw, heading_deg(frame, yaw)]
+            + accel
+            + mag
+            + [sigma_a, sigma_m]
+            + list(V)
+        )
     return rows
 
 
@@ -990,19 +1083,24 @@ def write_seeded(path):
     for frame in FRAMES:
         for mode in ("euler", "uniform"):
             for seed in (1, 7, 123456789):
-                blocks.append(((frame, mode, seed, 0.0, 0.0),
-                               seeded_block(frame, mode, seed, SEEDED_N,
-                                            0.0, 0.0, (0.0, 0.0, 0.0))))
+                blocks.append(
+                    (
+                        (frame, mode, seed, 0.0, 0.0),
+                        seeded_block(frame, mode, seed, SEEDED_N, 0.0, 0.0, (0.0, 0.0, 0.0)),
+                    )
+                )
     noise_v = (10.0, -20.0, 30.0)
     for frame in FRAMES:
-        blocks.append(((frame, "euler", 5, 0.01, 0.5),
-                       seeded_block(frame, "euler", 5, SEEDED_N, 0.01, 0.5,
-                                    noise_v)))
+        blocks.append(
+            (
+                (frame, "euler", 5, 0.01, 0.5),
+                seeded_block(frame, "euler", 5, SEEDED_N, 0.01, 0.5, noise_v),
+            )
+        )
     lines = [
         "# seeded_vectors.txt: seeded orientation draws and readings",
         "# provenance: generated by %s (version %d), float64, pure Python; "
-        "independent of the implementation" % (GENERATOR_NAME,
-                                                GENERATOR_VERSION),
+        "independent of the implementation" % (GENERATOR_NAME, GENERATOR_VERSION),
         "# model: field_ut %g, inclination_deg %g, W = identity, V as in the "
         "V0 V1 V2 columns (uT)" % (SEEDED_B, SEEDED_D),
         "# streams: see rng_vectors.txt; per sample 3 orient uniforms "
@@ -1030,8 +1128,10 @@ def write_seeded(path):
     lines.append("# rows %d" % nrows)
     lines.append("# columns " + " ".join(SEEDED_COLUMNS))
     for (frame, mode, seed, sa, sm), rows in blocks:
-        lines.append("# block frame=%s mode=%s seed=%d accel_noise_g=%g "
-                     "mag_noise_ut=%g" % (frame, mode, seed, sa, sm))
+        lines.append(
+            "# block frame=%s mode=%s seed=%d accel_noise_g=%g "
+            "mag_noise_ut=%g" % (frame, mode, seed, sa, sm)
+        )
         for row in rows:
             check_seeded_row(row, sa > 0 or sm > 0)
             assert len(row) == len(SEEDED_COLUMNS)
@@ -1043,10 +1143,14 @@ def write_seeded(path):
 
 # ---------------------------------------------------------------------------
 
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--outdir", default=os.path.dirname(os.path.abspath(
-        __file__)), help="directory for the three vector files")
+    ap.add_argument(
+        "--outdir",
+        default=os.path.dirname(os.path.abspath(__file__)),
+        help="directory for the three vector files",
+    )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
 
@@ -1056,34 +1160,57 @@ def main(argv=None):
 
     os.makedirs(args.outdir, exist_ok=True)
     sim_lines, sim_rows, summary, signs = write_sim(
-        os.path.join(args.outdir, "sim_vectors.txt"), build_sim_cases())
-    rng_lines, rng_rows = write_rng(os.path.join(args.outdir,
-                                                 "rng_vectors.txt"))
-    sd_lines, sd_rows = write_seeded(os.path.join(args.outdir,
-                                                  "seeded_vectors.txt"))
+        os.path.join(args.outdir, "sim_vectors.txt"), build_sim_cases()
+    )
+    rng_lines, rng_rows = write_rng(os.path.join(args.outdir, "rng_vectors.txt"))
+    sd_lines, sd_rows = write_seeded(os.path.join(args.outdir, "seeded_vectors.txt"))
     if not args.quiet:
         p = sys.stdout.write
         p("self-check note eq. 1-24: max deviation %.3g\n" % note_err)
         p("self-check rng known answers: ok\n")
         for f in FRAMES:
-            p("self-check Haar %-7s: max |mean R| %.4f, max |mean R^2 - 1/3| "
-              "%.4f\n" % (f, haar[f][0], haar[f][1]))
-        p("sim_vectors.txt: %d lines, %d rows; saturated %d (mag %d, accel "
-          "%d); near_tie %d\n" % (sim_lines, sim_rows, summary["saturated"],
-                                  summary["mag_sat"], summary["accel_sat"],
-                                  summary["near_tie"]))
-        p("  max |RR^T-I| %.2g, |det-1| %.2g, ||a|-1| %.2g, rel ||B|-B| "
-          "%.2g, dot %.2g, fwd-axis heading %.2g deg (%d rows)\n"
-          % (summary["max_orth"], summary["max_det"], summary["max_unit"],
-             summary["max_field"], summary["max_dot"], summary["max_fwd"],
-             summary["fwd_rows"]))
+            p(
+                "self-check Haar %-7s: max |mean R| %.4f, max |mean R^2 - 1/3| "
+                "%.4f\n" % (f, haar[f][0], haar[f][1])
+            )
+        p(
+            "sim_vectors.txt: %d lines, %d rows; saturated %d (mag %d, accel "
+            "%d); near_tie %d\n"
+            % (
+                sim_lines,
+                sim_rows,
+                summary["saturated"],
+                summary["mag_sat"],
+                summary["accel_sat"],
+                summary["near_tie"],
+            )
+        )
+        p(
+            "  max |RR^T-I| %.2g, |det-1| %.2g, ||a|-1| %.2g, rel ||B|-B| "
+            "%.2g, dot %.2g, fwd-axis heading %.2g deg (%d rows)\n"
+            % (
+                summary["max_orth"],
+                summary["max_det"],
+                summary["max_unit"],
+                summary["max_field"],
+                summary["max_dot"],
+                summary["max_fwd"],
+                summary["fwd_rows"],
+            )
+        )
         s = summary["f32"]
-        p("  float32 model: rotation %.2g, accel %.2g g, mag_rel %.2g, "
-          "count deviation %.3g, untied count mismatches %d\n"
-          % (s["rotation"], s["accel_g"], s["mag_rel"], s["count_dev"],
-             s["count_mismatch_untied"]))
-        p("  accel.mag / (B sin d): %s\n" % ", ".join(
-            "%s %+d" % (f, signs[f]) for f in FRAMES))
+        p(
+            "  float32 model: rotation %.2g, accel %.2g g, mag_rel %.2g, "
+            "count deviation %.3g, untied count mismatches %d\n"
+            % (
+                s["rotation"],
+                s["accel_g"],
+                s["mag_rel"],
+                s["count_dev"],
+                s["count_mismatch_untied"],
+            )
+        )
+        p("  accel.mag / (B sin d): %s\n" % ", ".join("%s %+d" % (f, signs[f]) for f in FRAMES))
         p("rng_vectors.txt: %d lines, %d rows\n" % (rng_lines, rng_rows))
         p("seeded_vectors.txt: %d lines, %d rows\n" % (sd_lines, sd_rows))
     return 0
