@@ -34,17 +34,17 @@ import math
 import sys
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests" / "python"))
-from common import arm_text_bytes, best_of, callgrind_inclusive, machine  # noqa: E402
 import calib_peers as cp  # noqa: E402
+from common import arm_text_bytes, best_of, callgrind_inclusive, machine  # noqa: E402
 
 import ecompass  # noqa: E402
 from ecompass.progress import Progress  # noqa: E402

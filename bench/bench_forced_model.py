@@ -33,8 +33,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests" / "python"))
-from common import machine  # noqa: E402
 import calib_peers as cp  # noqa: E402
+from common import machine  # noqa: E402
 
 import ecompass  # noqa: E402
 

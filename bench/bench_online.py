@@ -22,7 +22,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import machine  # noqa: E402
 
-
 #: The bounds documented in c/include/ecompass/online.h (capacity 256, slice 24).
 UPDATE_BOUND, STEP_BOUND = 6000, 20000
 

@@ -9,8 +9,8 @@ import re
 import shutil
 import subprocess
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, List, Optional, Sequence
 
 
 def machine() -> str:
@@ -42,7 +42,7 @@ def best_of(fn: Callable[[], object], repeats: int) -> float:
     return best
 
 
-def callgrind_inclusive(argv: Sequence[str], symbol: str, tag: str) -> Optional[int]:
+def callgrind_inclusive(argv: Sequence[str], symbol: str, tag: str) -> int | None:
     """Inclusive x86 instructions of ``symbol`` in one run of ``argv`` under
     valgrind --tool=callgrind; None without valgrind, on a failed run or when
     the symbol is absent."""
@@ -72,7 +72,7 @@ def callgrind_inclusive(argv: Sequence[str], symbol: str, tag: str) -> Optional[
     return None
 
 
-def arm_text_bytes(build: Path, object_pattern: str) -> List[int]:
+def arm_text_bytes(build: Path, object_pattern: str) -> list[int]:
     """Cortex-M4F .text of the objects of build/libecompass.a whose name
     matches ``object_pattern`` (arm-none-eabi-size); [] when not built."""
     lib = build / "libecompass.a"

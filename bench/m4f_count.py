@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import struct
 import subprocess
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Dict, List, Mapping
 
 FLASH, RAM, RAM_SIZE = 0x0, 0x20000000, 0x400000
 HALT = 0x003FFFF0  # a return address no code occupies
 
 
-def symbols(elf: Path) -> Dict[str, int]:
+def symbols(elf: Path) -> dict[str, int]:
     """Function symbols of ``elf`` (arm-none-eabi-nm), Thumb bit cleared."""
     out = subprocess.run(
         ["arm-none-eabi-nm", str(elf)], check=True, capture_output=True, text=True
@@ -62,7 +62,7 @@ def count_calls(
     marker: str,
     measured: Mapping[int, str],
     limit: int = 2_000_000_000,
-) -> Dict[int, List[int]]:
+) -> dict[int, list[int]]:
     """Run ``entry(arg)``; after each ``marker(id)`` call, count every call of
     the function ``measured[id]``. Returns id -> instructions per call."""
     from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_MODE_MCLASS, UC_MODE_THUMB, Uc
@@ -84,8 +84,8 @@ def count_calls(
     uc.reg_write(a.UC_ARM_REG_R0, arg)
     mark = syms[marker]
     targets = {k: syms[v] for k, v in measured.items() if v in syms}
-    sizes: Dict[tuple, int] = {}
-    result: Dict[int, List[int]] = {k: [] for k in measured}
+    sizes: dict[tuple, int] = {}
+    result: dict[int, list[int]] = {k: [] for k in measured}
     st = {"case": None, "ret": None, "sp": None, "n": 0}
 
     def block(uc_, addr, size, _):

@@ -61,7 +61,6 @@ import textwrap
 import time
 from pathlib import Path
 
-
 ROOT = Path(__file__).resolve().parent.parent
 #: One command's bound: the slowest example (validate --target m4f) takes
 #: about 15 s unloaded; this holds at a load of 6 with a wide margin.

@@ -19,14 +19,13 @@ import ast
 import re
 import sys
 from pathlib import Path
-from typing import Dict, List, Optional, Set, Tuple
 
 ROOT = Path(__file__).resolve().parents[1]
 C_SRC = ROOT / "c" / "src"
 C_INCLUDE = ROOT / "c" / "include" / "ecompass"
 PACKAGE = ROOT / "src" / "ecompass"
 
-Graph = Dict[str, Set[str]]
+Graph = dict[str, set[str]]
 
 
 def _strip_c(text: str) -> str:
@@ -55,10 +54,10 @@ def c_unit_graph(src: Path = C_SRC) -> Graph:
     return graph
 
 
-def _imported_modules(node: ast.AST, modules: Set[str]) -> List[Tuple[str, Optional[str]]]:
+def _imported_modules(node: ast.AST, modules: set[str]) -> list[tuple[str, str | None]]:
     """(module of the package, name taken from it or None) of one import
     statement; anything outside the package is left out."""
-    out: List[Tuple[str, Optional[str]]] = []
+    out: list[tuple[str, str | None]] = []
     if isinstance(node, ast.Import):
         for alias in node.names:
             parts = alias.name.split(".")
@@ -79,12 +78,12 @@ def _imported_modules(node: ast.AST, modules: Set[str]) -> List[Tuple[str, Optio
     return [(m, name) for m, name in out if m in modules]
 
 
-def python_module_graph(package: Path = PACKAGE) -> Tuple[Graph, List[str]]:
+def python_module_graph(package: Path = PACKAGE) -> tuple[Graph, list[str]]:
     """module -> the package's modules it imports, and the private names one
     module takes from another ('module: other._name')."""
     modules = {p.stem for p in package.glob("*.py")}
     graph: Graph = {m: set() for m in modules}
-    private: List[str] = []
+    private: list[str] = []
     for path in sorted(package.glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             for other, name in _imported_modules(node, modules):
@@ -96,12 +95,12 @@ def python_module_graph(package: Path = PACKAGE) -> Tuple[Graph, List[str]]:
     return graph, private
 
 
-def find_cycle(graph: Graph) -> Optional[List[str]]:
+def find_cycle(graph: Graph) -> list[str] | None:
     """One cycle of the graph as a path [a, b, ..., a], or None (depth-first)."""
-    state: Dict[str, int] = {}  # 1 on the current path, 2 done
-    path: List[str] = []
+    state: dict[str, int] = {}  # 1 on the current path, 2 done
+    path: list[str] = []
 
-    def visit(node: str) -> Optional[List[str]]:
+    def visit(node: str) -> list[str] | None:
         state[node] = 1
         path.append(node)
         for nxt in sorted(graph.get(node, ())):
@@ -123,10 +122,10 @@ def find_cycle(graph: Graph) -> Optional[List[str]]:
     return None
 
 
-def layers(graph: Graph) -> Dict[str, int]:
+def layers(graph: Graph) -> dict[str, int]:
     """Each node's layer: 0 without uses, else 1 + the highest layer it uses
     (the graph must have no cycle)."""
-    out: Dict[str, int] = {}
+    out: dict[str, int] = {}
 
     def layer(node: str) -> int:
         if node not in out:
@@ -156,7 +155,7 @@ def _c_comment(path: Path) -> str:
     return _first_sentence(lead) if lead else "-"
 
 
-def _table(rows: List[Tuple[str, ...]], head: Tuple[str, ...]) -> str:
+def _table(rows: list[tuple[str, ...]], head: tuple[str, ...]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(" --- " for _ in head) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)

@@ -33,7 +33,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List, NamedTuple, Optional
+from typing import NamedTuple
 
 try:
     import tomllib
@@ -141,7 +141,7 @@ class Interp(NamedTuple):
         return "abi3" if self.minor >= 11 and not self.free_threaded else f"cp3{self.minor}"
 
 
-def probe(path: str) -> Optional[Interp]:
+def probe(path: str) -> Interp | None:
     code = (
         "import os, sys, sysconfig; print(os.path.realpath(sys.executable)); "
         "print(sys.version_info[1]); print(bool(sysconfig.get_config_var('Py_GIL_DISABLED')));"
@@ -173,10 +173,10 @@ def pyenv_root() -> Path:
     return Path.home() / ".pyenv"
 
 
-def interpreters(default: str) -> List[Interp]:
+def interpreters(default: str) -> list[Interp]:
     """The default interpreter first, then pyenv's newest 3.10-3.13 patch
     releases not already the same interpreter; the absent ones reported."""
-    found: List[Interp] = []
+    found: list[Interp] = []
     first = probe(shutil.which(default) or default)
     if first is None:
         sys.exit(f"wheels.py: {default} is not a CPython interpreter that runs")
@@ -208,7 +208,7 @@ def sdist(dist: Path) -> Path:
     return found[0]
 
 
-def clean_env(**extra: str) -> Dict[str, str]:
+def clean_env(**extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in COMPILER_ENV}
     env.update(extra)
     return env
@@ -221,7 +221,7 @@ def fresh_venv(it: Interp, where: Path) -> Path:
     return where / "bin" / "python"
 
 
-def run(argv: List[str], **kw) -> None:
+def run(argv: list[str], **kw) -> None:
     print("+", " ".join(map(str, argv)), flush=True)
     subprocess.run(list(map(str, argv)), check=True, **kw)
 
@@ -232,7 +232,7 @@ def build(args) -> int:
     raw = WORK / "raw"
     shutil.rmtree(raw, ignore_errors=True)
     raw.mkdir(parents=True)
-    builders: Dict[str, Interp] = {}
+    builders: dict[str, Interp] = {}
     for it in interpreters(args.python):
         builders.setdefault(it.abi, it)
     for abi, it in builders.items():
@@ -284,7 +284,7 @@ def compilerless_bin(where: Path, python: Path) -> Path:
     return where
 
 
-def requirements(extra: Optional[str]) -> List[str]:
+def requirements(extra: str | None) -> list[str]:
     """The package's dependencies (with their markers), and an extra's."""
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     reqs = list(project["dependencies"])

@@ -19,7 +19,6 @@ import re
 import subprocess
 import sys
 from pathlib import Path
-from typing import Dict, List, Optional, Set, Tuple
 
 NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
 EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
@@ -36,11 +35,11 @@ class StackError(Exception):
     pass
 
 
-def read_graph(ci_dir: Path) -> Tuple[Dict[str, Optional[int]], Dict[str, Set[str]]]:
+def read_graph(ci_dir: Path) -> tuple[dict[str, int | None], dict[str, set[str]]]:
     """Frame bytes per function (None: defined elsewhere or a library) and
     the call edges, merged over every .ci file under ci_dir."""
-    frames: Dict[str, Optional[int]] = {}
-    edges: Dict[str, Set[str]] = {}
+    frames: dict[str, int | None] = {}
+    edges: dict[str, set[str]] = {}
     files = sorted(ci_dir.rglob("*.ci"))
     if not files:
         raise StackError(f"no .ci files under {ci_dir} (compile with -fcallgraph-info=su)")
@@ -63,10 +62,10 @@ def read_graph(ci_dir: Path) -> Tuple[Dict[str, Optional[int]], Dict[str, Set[st
     return frames, edges
 
 
-_LIBS: List[str] = []
+_LIBS: list[str] = []
 
 
-def _disassemble(name: str, gcc: str = "arm-none-eabi-gcc") -> List[str]:
+def _disassemble(name: str, gcc: str = "arm-none-eabi-gcc") -> list[str]:
     if not _LIBS:
         _LIBS.extend(
             subprocess.run(
@@ -93,7 +92,7 @@ def _disassemble(name: str, gcc: str = "arm-none-eabi-gcc") -> List[str]:
     raise StackError(f"no code for {name} in {', '.join(_LIBS)}")
 
 
-def library_frame(name: str) -> Tuple[int, Set[str]]:
+def library_frame(name: str) -> tuple[int, set[str]]:
     """Own stack of a library function (newlib-nano for this core) from its
     code: pushes, vpushes and sp subtractions; and the functions it calls."""
     total, calls = 0, set()
@@ -116,11 +115,11 @@ def library_frame(name: str) -> Tuple[int, Set[str]]:
     return total, calls
 
 
-def worst(frames, edges, leaves: Dict[str, Tuple[int, Set[str]]]):
+def worst(frames, edges, leaves: dict[str, tuple[int, set[str]]]):
     """worst(f) -> (bytes, path, has_indirect) by depth-first search."""
-    memo: Dict[str, Tuple[int, List[str], bool]] = {}
+    memo: dict[str, tuple[int, list[str], bool]] = {}
 
-    def visit(f: str, stack: List[str]):
+    def visit(f: str, stack: list[str]):
         if f in memo:
             return memo[f]
         if f in stack:
@@ -150,7 +149,7 @@ def worst(frames, edges, leaves: Dict[str, Tuple[int, Set[str]]]):
     return visit
 
 
-def header_bounds(headers: Path) -> Tuple[Set[str], Dict[str, int]]:
+def header_bounds(headers: Path) -> tuple[set[str], dict[str, int]]:
     """The functions the headers declare, and the bounds their doc comments give."""
     declared, out = set(), {}
     for h in sorted(headers.glob("*.h")):

@@ -11,13 +11,13 @@ from ecompass.csvio import SIM_COLUMNS
 from ecompass.errors import InputError
 from ecompass.exports import export
 from ecompass.frames import EULER_RANGES_DEG, FRAME_CODES
+from ecompass.geomag import GeoField, geomag
 from ecompass.magcal import CalibrationResult, calibrate, dip_figures
 from ecompass.online import OnlineCalibrator
 from ecompass.scenarios import Scenario, Thresholds, default_suite, load_suite
-from ecompass.validate import ValidationReport, validate
-from ecompass.geomag import GeoField, geomag
 from ecompass.sensors import SensorModel
 from ecompass.simulation import Simulation, simulate
+from ecompass.validate import ValidationReport, validate
 
 try:  # the one version is the VERSION file, through the installed metadata
     from importlib.metadata import version as _dist_version

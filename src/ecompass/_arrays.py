@@ -10,8 +10,6 @@ non-finite exactly like inf.
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from ecompass import _core
@@ -100,7 +98,7 @@ def sensor_array(values, name: str, counts=None, counts_name: str = "") -> np.nd
     return as_float32(b)
 
 
-def static_window_arg(value) -> Optional[int]:
+def static_window_arg(value) -> int | None:
     """The half-window as an int in [0, MAX_STATIC_WINDOW], or None (decide
     from the data); the core takes a uint32: a negative or huge value would wrap."""
     if value is None:
@@ -112,7 +110,7 @@ def static_window_arg(value) -> Optional[int]:
     return int(value)
 
 
-def static_flags(acc: np.ndarray, static_window: Optional[int]):
+def static_flags(acc: np.ndarray, static_window: int | None):
     """Static flags (uint8) and the C core's StaticInfo of float32 (n, 3)
     accelerometer rows; static_window None decides from the data."""
     hw = static_window_arg(static_window)

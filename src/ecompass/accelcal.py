@@ -19,9 +19,10 @@ Example
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Union
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -53,7 +54,7 @@ class AccelCalibration:
     coverage_pct: float = float("nan")
     n_samples: int = 0
     accepted: bool = False
-    reasons: List[str] = field(default_factory=list)
+    reasons: list[str] = field(default_factory=list)
 
     @property
     def usable(self) -> bool:
@@ -63,7 +64,7 @@ class AccelCalibration:
         """Calibrated K (r - b) of (3,) or (n, 3) readings, g."""
         return (np.asarray(accel_g, dtype=np.float64) - self.offset_g) @ self.gain.T
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "sensor": "accel",
             "model": int(self.model),
@@ -82,7 +83,7 @@ class AccelCalibration:
 
         return json_text(self.to_dict())
 
-    def save(self, path: Union[str, Path]) -> None:
+    def save(self, path: str | Path) -> None:
         """Write the JSON atomically; raises InputError for a failed fit."""
         if not self.usable:
             raise InputError(
@@ -107,12 +108,12 @@ def _from_record(rec) -> AccelCalibration:
 
 
 def calibrate_accel(
-    accel: Optional[ArrayLike] = None,
+    accel: ArrayLike | None = None,
     *,
-    poses: Optional[Mapping[str, ArrayLike]] = None,
-    model: Union[str, int] = "auto",
-    static_window: Optional[int] = None,
-    counts_per_g: Optional[float] = None,
+    poses: Mapping[str, ArrayLike] | None = None,
+    model: str | int = "auto",
+    static_window: int | None = None,
+    counts_per_g: float | None = None,
 ) -> AccelCalibration:
     """Fit an accelerometer calibration.
 
@@ -186,7 +187,7 @@ def calibrate_accel(
     return results[0]
 
 
-def as_accel_calibration(obj, name: str = "accel_calibration") -> Optional[AccelCalibration]:
+def as_accel_calibration(obj, name: str = "accel_calibration") -> AccelCalibration | None:
     """An AccelCalibration from itself, a mapping with the JSON keys or a
     JSON path; None stays None."""
     if obj is None:

@@ -34,12 +34,11 @@ Windows 8 read -up (G_r points down), acceleration-positive Android +up.
 from __future__ import annotations
 
 import math
-from typing import Optional, Tuple
 
 import numpy as np
 
-from ecompass.geomag import coordinate  # a finite number in [lo, hi], or InputError
 from ecompass.errors import InputError
+from ecompass.geomag import coordinate  # a finite number in [lo, hi], or InputError
 
 
 def expected_heading_rms_deg(
@@ -49,7 +48,7 @@ def expected_heading_rms_deg(
     field_ut: float,
     inclination_deg: float,
     axis_elevation_deg: float = 0.0,
-    heading_deg: Optional[float] = None,
+    heading_deg: float | None = None,
 ) -> float:
     """RMS heading error (deg) from white sensor noise alone, to first order.
 
@@ -83,7 +82,7 @@ def expected_heading_rms_deg(
 _AXES = {"ned": (0, 0.0, -1.0), "win8": (1, 0.0, -1.0), "android": (0, 90.0, 1.0)}
 
 
-def heading_axis(frame: str, accel_g, heading_deg) -> Tuple[np.ndarray, np.ndarray]:
+def heading_axis(frame: str, accel_g, heading_deg) -> tuple[np.ndarray, np.ndarray]:
     """(elevation_deg, azimuth_deg) of the frame's heading axis for readings
     accel_g (n, 3) (noise-free, any scale) at headings heading_deg (n,)."""
     if frame not in _AXES:

@@ -11,9 +11,10 @@ Other keys are kept but not needed here.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Mapping, Optional, Union
+from typing import Any, Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,12 +30,12 @@ class Calibration:
     hard_iron_ut: NDArray[np.float64]
     inv_soft_iron: NDArray[np.float64]
     #: Q: rotation from the magnetometer's to the accelerometer's axes, or None
-    accel_to_mag_rotation: Optional[NDArray[np.float64]] = None
+    accel_to_mag_rotation: NDArray[np.float64] | None = None
     #: the fit's verdict when its source carried one ("accepted" in the
     #: JSON), else None; ``ecompass heading`` refuses False without --force
-    accepted: Optional[bool] = None
+    accepted: bool | None = None
 
-    def as_record(self) -> Dict[str, NDArray[np.float32]]:
+    def as_record(self) -> dict[str, NDArray[np.float32]]:
         """The C core's calibration record (docs/python-c-contract.md):
         ``hard_iron_ut`` V and ``inv_soft_iron`` W^-1 row-major as float32,
         or Q W^-1 when a mounting rotation Q was fitted (the calibrated
@@ -53,7 +54,7 @@ class Calibration:
         r = self.as_record()
         return np.concatenate([r["hard_iron_ut"], r["inv_soft_iron"]])
 
-    def to_dict(self) -> Dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         d = {
             "hard_iron_ut": self.hard_iron_ut.tolist(),
             "inv_soft_iron": self.inv_soft_iron.tolist(),
@@ -105,7 +106,7 @@ def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
 CalibrationLike = Union[None, Calibration, Mapping[str, Any], str, Path]
 
 
-def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Optional[Calibration]:
+def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Calibration | None:
     """A Calibration from a Calibration, a mapping with the JSON keys, an
     object with those attributes, or a path to a JSON file; None stays None."""
     if obj is None:
@@ -131,12 +132,12 @@ def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Optional[
     )
 
 
-def load_calibration(path: Union[str, Path]) -> Calibration:
+def load_calibration(path: str | Path) -> Calibration:
     """Read a calibration JSON file (the format ``ecompass calibrate`` writes)."""
     return _from_mapping(read_json_object(path), str(path))
 
 
-def read_json_object(path: Union[str, Path]) -> dict:
+def read_json_object(path: str | Path) -> dict:
     """A JSON file holding one object: bad JSON, a nesting too deep for the
     parser and anything but an object are each one clear InputError."""
     from ecompass.csvio import read_text

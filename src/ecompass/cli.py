@@ -17,7 +17,7 @@ import argparse
 import os
 import re
 import sys
-from typing import List, Optional, Sequence
+from collections.abc import Sequence
 
 from ecompass import (
     __version__,
@@ -47,10 +47,10 @@ _LIST_OPTIONS = (
 _NUMBER_LIST = re.compile(r"^-?[0-9.xyzXYZ]")
 
 
-def _join_negative_lists(argv: Sequence[str]) -> List[str]:
+def _join_negative_lists(argv: Sequence[str]) -> list[str]:
     """Let '--hard-iron-ut -1,2,3' mean '--hard-iron-ut=-1,2,3' (argparse
     would take '-1,2,3' for an option)."""
-    out: List[str] = []
+    out: list[str] = []
     i = 0
     while i < len(argv):
         arg = argv[i]
@@ -130,7 +130,7 @@ def _writes_stdout(args) -> bool:
     return getattr(args, "output", None) in (None, "-")
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ecompass`` command; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     stdin_closed, stdout_closed = _standard_streams()

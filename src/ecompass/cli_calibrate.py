@@ -9,6 +9,7 @@ import math
 import sys
 
 from ecompass import cli_sensors
+from ecompass._arrays import MAX_STATIC_WINDOW
 from ecompass.cli_common import (
     EXIT_FAIL,
     EXIT_OK,
@@ -25,7 +26,6 @@ from ecompass.csvio import read_text
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 from ecompass.logs import COUNTS_PER_G
-from ecompass._arrays import MAX_STATIC_WINDOW
 from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, calibrate
 from ecompass.poses import pose_header, read_poses
 

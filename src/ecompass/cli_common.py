@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 from ecompass.cli_types import integer, positive
 from ecompass.csvio import read_text
@@ -78,7 +78,7 @@ def log_options(cmd) -> None:
 
 
 def io_options(
-    cmd, input_metavar: Optional[str], output_metavar: str = "OUT", stream: bool = False
+    cmd, input_metavar: str | None, output_metavar: str = "OUT", stream: bool = False
 ) -> None:
     """The positional input ('-' = stdin) and -o/--output of a command;
     ``stream``: also --serial PORT --baud N (docs/live.md), the input then optional."""
@@ -148,7 +148,7 @@ def read_log(
     need,
     optional=(),
     allow_unknown_units=False,
-    text: Optional[str] = None,
+    text: str | None = None,
 ):
     """The input log read as docs/logs.md says, its HAL mappings applied;
     what was recognised is one stderr line unless it is the project's schema.

@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from typing import List, Optional
 
 from ecompass import cli_sensors
 from ecompass.cli_common import (
@@ -93,7 +92,7 @@ def _streaming(args) -> bool:
 UNACCEPTED_STATUS = "unaccepted_calibration"
 
 
-def _heading_status_names(args: argparse.Namespace) -> Optional[List[str]]:
+def _heading_status_names(args: argparse.Namespace) -> list[str] | None:
     """Load heading's calibrations into args and check their verdicts: the
     status names to write, or None (one line said why) when a calibration
     that was not accepted is given without --force."""

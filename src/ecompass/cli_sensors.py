@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Optional
 
 from ecompass import motion, presets
 from ecompass.cli_types import nonneg, number_list, positive
-from ecompass.geomag import MODEL, GeoField, cli_field
 from ecompass.errors import InputError, install_hint
+from ecompass.geomag import MODEL, GeoField, cli_field
 from ecompass.sensors import SensorModel
 
 # (option prefix, unit suffix of the option names, unit shown in help,
@@ -196,7 +195,7 @@ def add_location_options(parser: argparse.ArgumentParser, gives: str) -> None:
     )
 
 
-def reference_field(args: argparse.Namespace, option: str, dest: str) -> Optional[GeoField]:
+def reference_field(args: argparse.Namespace, option: str, dest: str) -> GeoField | None:
     """calibrate's and inspect's field of --location/--date, refused beside
     the option it replaces (``option``, parsed into ``dest``)."""
     field = cli_field(args.location, args.date, sys.stderr)
@@ -213,7 +212,7 @@ def describe(field: GeoField) -> str:
     )
 
 
-def declination(args: argparse.Namespace) -> Optional[float]:
+def declination(args: argparse.Namespace) -> float | None:
     """heading's declination: --declination-deg, or WMM2025's at --location."""
     field = cli_field(args.location, args.date, sys.stderr)
     if field is None:

@@ -6,13 +6,12 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import List
 
 from ecompass.csvio import ascii_number
 from ecompass.errors import InputError
 
 
-def floats(text: str, count: int, option: str) -> List[float]:
+def floats(text: str, count: int, option: str) -> list[float]:
     """``count`` comma-separated finite numbers of an option's text."""
     parts = [p for p in text.replace(" ", "").split(",")]
     try:
@@ -31,7 +30,7 @@ def floats(text: str, count: int, option: str) -> List[float]:
 def number_list(count: int):
     """argparse type: ``count`` comma-separated finite numbers."""
 
-    def parse(text: str) -> List[float]:
+    def parse(text: str) -> list[float]:
         try:
             return floats(text, count, "value")
         except InputError:

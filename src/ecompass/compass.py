@@ -18,7 +18,7 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Tuple, Union
+from typing import Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -64,11 +64,11 @@ class Attitude:
     field_ut: Float32Out
     rotation: NDArray[np.float32]
     quaternion: NDArray[np.float32]
-    status: Union[np.uint8, NDArray[np.uint8]]
-    true_heading_deg: Optional[Float32Out] = None
+    status: np.uint8 | NDArray[np.uint8]
+    true_heading_deg: Float32Out | None = None
 
     @property
-    def ok(self) -> Union[np.bool_, NDArray[np.bool_]]:
+    def ok(self) -> np.bool_ | NDArray[np.bool_]:
         """True where the sample was solved."""
         return self.status == _core.EC_COMPASS_OK
 
@@ -78,7 +78,7 @@ class Attitude:
         return np.asarray(STATUS_NAMES, dtype=object)[self.status]
 
 
-def _readings(value: ArrayLike, name: str, scale: Optional[float]) -> NDArray[np.float32]:
+def _readings(value: ArrayLike, name: str, scale: float | None) -> NDArray[np.float32]:
     """(n, 3) C-contiguous float32 in the physical unit; float32 input is
     used as it is (no copy), counts are divided by their scale."""
     arr = real_array(value, name, dtype=None)
@@ -107,9 +107,9 @@ def attitude(
     mag: ArrayLike,
     *,
     calibration: CalibrationLike = None,
-    declination_deg: Optional[float] = None,
-    counts_per_g: Optional[float] = None,
-    counts_per_ut: Optional[float] = None,
+    declination_deg: float | None = None,
+    counts_per_g: float | None = None,
+    counts_per_ut: float | None = None,
     accel_calibration=None,
 ) -> Attitude:
     """Solve the eCompass for (3,) or (n, 3) readings.
@@ -186,9 +186,9 @@ def heading(
     mag: ArrayLike,
     *,
     calibration: CalibrationLike = None,
-    counts_per_g: Optional[float] = None,
-    counts_per_ut: Optional[float] = None,
-) -> Tuple[Float32Out, Union[np.uint8, NDArray[np.uint8]]]:
+    counts_per_g: float | None = None,
+    counts_per_ut: float | None = None,
+) -> tuple[Float32Out, np.uint8 | NDArray[np.uint8]]:
     """The compass heading alone (``ec_compass_heading``), for (3,) or (n, 3)
     readings: ``attitude(...).heading_deg`` within 1e-4 deg, without R, the
     quaternion and the other angles.
@@ -214,8 +214,8 @@ def heading(
 
 
 def tilt(
-    frame: str, accel: ArrayLike, *, counts_per_g: Optional[float] = None
-) -> Tuple[Float32Out, Float32Out, Union[np.uint8, NDArray[np.uint8]]]:
+    frame: str, accel: ArrayLike, *, counts_per_g: float | None = None
+) -> tuple[Float32Out, Float32Out, np.uint8 | NDArray[np.uint8]]:
     """Accelerometer-only roll and pitch (heading unknown).
 
     Returns ``(roll_deg, pitch_deg, status)`` for (3,) or (n, 3) input; NaN

@@ -16,8 +16,9 @@ import stat
 import sys
 import threading
 import warnings
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Callable, Iterable, Mapping, Optional, Sequence, TextIO, Union
+from typing import Optional, TextIO, Union
 
 import numpy as np
 
@@ -60,7 +61,7 @@ def _format_rows(columns: Sequence[np.ndarray], fmt: str) -> str:
 
 
 def write_csv(
-    dest: Union[PathLike, TextIO, None],
+    dest: PathLike | TextIO | None,
     header: Sequence[str],
     columns: Sequence[np.ndarray],
     formats: Sequence[str],
@@ -237,8 +238,8 @@ def _write_direct(path: str, emit: Callable[[TextIO], None]) -> None:
 def atomic_write(
     path: Path,
     emit: Callable[[TextIO], None],
-    mode: Optional[int] = None,
-    name: Optional[str] = None,
+    mode: int | None = None,
+    name: str | None = None,
 ) -> None:
     """Run ``emit`` on a temporary file beside ``path``, then rename it over
     ``path``; on any error, and on a terminating signal (_CLEANUP_SIGNALS),
@@ -257,7 +258,7 @@ def atomic_write(
     if not folder.is_dir():
         raise InputError(f"{name}: folder {folder} does not exist")
     previous = _install_cleanup_handlers()  # before the file exists: no gap for a signal
-    tmp: Optional[Path] = None
+    tmp: Path | None = None
     try:
         try:
             fd = -1
@@ -297,7 +298,7 @@ def atomic_write(
         raise InputError(f"{name}: cannot write ({exc.strerror or exc})") from None
 
 
-def _remove(tmp: Optional[Path]) -> None:
+def _remove(tmp: Path | None) -> None:
     """Remove the temporary file, if it was created (and not yet renamed)."""
     if tmp is None:
         return
@@ -490,7 +491,7 @@ def read_columns(
     path: PathLike,
     required: Iterable[str],
     optional: Iterable[str] = (),
-    text: Optional[str] = None,
+    text: str | None = None,
 ) -> Mapping[str, np.ndarray]:
     """Read named numeric columns of a CSV file with a header line.
 

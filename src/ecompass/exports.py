@@ -27,7 +27,7 @@ an offset in units its firmware defines and no scale: no place for K, so
 
 from __future__ import annotations
 
-from typing import Callable, Dict
+from collections.abc import Callable
 
 import numpy as np
 
@@ -191,7 +191,7 @@ def accel_to_ardupilot(cal) -> str:
     )
 
 
-ACCEL_FORMATS: Dict[str, Callable] = {
+ACCEL_FORMATS: dict[str, Callable] = {
     "json": lambda cal: cal.to_json(),
     "c": accel_to_c,
     "fusion": accel_to_fusion,
@@ -204,7 +204,7 @@ NO_ACCEL_PLACE = {
 }
 
 
-FORMATS: Dict[str, Callable] = {
+FORMATS: dict[str, Callable] = {
     "json": lambda cal: cal.to_json(),
     "c": to_c,
     "fusion": to_fusion,

@@ -7,7 +7,6 @@ quotes."""
 from __future__ import annotations
 
 import re
-from typing import List, Optional
 
 from ecompass.errors import InputError
 
@@ -24,9 +23,7 @@ _FIELD = {
 _FIELD[None] = re.compile(r'(?:%s|([^\s"]+))(\s+|$)' % _QUOTED)
 
 
-def split_fields(
-    line: str, delimiter: Optional[str], source: str = "", number: int = 0
-) -> List[str]:
+def split_fields(line: str, delimiter: str | None, source: str = "", number: int = 0) -> list[str]:
     """The fields of a line, trimmed; RFC 4180 quoting is read (a quoted
     field may hold the delimiter, '#' and doubled quotes). ``source`` and
     ``number`` name the line in the message of a malformed quote."""
@@ -37,10 +34,10 @@ def split_fields(
     return [f.strip() for f in line.split(delimiter)]
 
 
-def _split_quoted(line: str, delimiter: Optional[str], where: str) -> List[str]:
+def _split_quoted(line: str, delimiter: str | None, where: str) -> list[str]:
     pattern = _FIELD[delimiter]
     text = line.strip() if delimiter is None else line
-    out: List[str] = []
+    out: list[str] = []
     pos = 0
     while True:
         m = pattern.match(text, pos)
@@ -76,7 +73,7 @@ def strip_comment(line: str) -> str:
     return line[:cut]
 
 
-def detect_delimiter(line: str) -> Optional[str]:
+def detect_delimiter(line: str) -> str | None:
     """The first of ';', tab and ',' outside quotes, or None (runs of blanks)."""
     line = unquoted(line)
     for d in (";", "\t", ","):

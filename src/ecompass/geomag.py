@@ -19,7 +19,7 @@ import numbers
 import re
 import warnings
 from dataclasses import dataclass
-from typing import Optional, Tuple, Union
+from typing import Union
 
 from ecompass.errors import InputError, install_hint
 
@@ -41,7 +41,7 @@ class GeoField:
     field_ut: float  # total intensity F
     inclination_deg: float  # I, positive down (northern hemisphere)
     declination_deg: float  # D, east positive
-    ned_ut: Tuple[float, float, float]  # (X north, Y east, Z down)
+    ned_ut: tuple[float, float, float]  # (X north, Y east, Z down)
     horizontal_ut: float  # H
     decimal_year: float
     valid: bool  # date inside the model's validity
@@ -153,7 +153,7 @@ def geomag(
     )
 
 
-def parse_location(text: str) -> Tuple[float, float, float]:
+def parse_location(text: str) -> tuple[float, float, float]:
     """LAT,LON[,ALT_KM] of the CLI's --location."""
     parts = [p.strip() for p in text.split(",")]
     if len(parts) not in (2, 3):
@@ -176,7 +176,7 @@ def parse_location(text: str) -> Tuple[float, float, float]:
     return lat, lon, alt
 
 
-def cli_field(location: Optional[str], date: Optional[str], stderr) -> Optional[GeoField]:
+def cli_field(location: str | None, date: str | None, stderr) -> GeoField | None:
     """The field of --location/--date, a validity warning as one stderr line."""
     if location is None:
         if date is not None:

@@ -16,7 +16,8 @@ Example
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping, Sequence, Tuple, Union
+from collections.abc import Mapping, Sequence
+from typing import Any, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,7 +43,7 @@ MapLike = Union[str, Sequence[str]]
 MIN_RUNNER_UP_DEG = 1e-3
 
 
-def parse_map(value: MapLike, name: str = "mapping") -> Tuple[int, int, int, int, int, int]:
+def parse_map(value: MapLike, name: str = "mapping") -> tuple[int, int, int, int, int, int]:
     """The C core's 6-tuple (channels, signs) of a mapping like "+y,-x,+z"."""
     try:
         parts = value.replace(" ", "").split(",") if isinstance(value, str) else list(value)
@@ -66,7 +67,7 @@ def parse_map(value: MapLike, name: str = "mapping") -> Tuple[int, int, int, int
     return tuple(ch + sg)
 
 
-def format_map(t: Sequence[int]) -> List[str]:
+def format_map(t: Sequence[int]) -> list[str]:
     """["+y", "-x", "+z"] from the 6-tuple."""
     return [("+" if t[3 + i] > 0 else "-") + AXES[t[i]] for i in range(3)]
 
@@ -78,7 +79,7 @@ def is_proper(mapping: MapLike) -> bool:
 
 def apply(
     mapping: MapLike, data: ArrayLike, inverse: bool = False
-) -> Union[NDArray[np.int16], NDArray[np.float32]]:
+) -> NDArray[np.int16] | NDArray[np.float32]:
     """Product-axis readings from (n, 3) sensor readings (int16 counts
     saturate: -(-32768) is 32767); ``inverse`` maps product to sensor."""
     t = parse_map(mapping)
@@ -95,7 +96,7 @@ def apply(
     return out.reshape(arr.shape)
 
 
-def proper_mappings() -> List[List[str]]:
+def proper_mappings() -> list[list[str]]:
     """All 24 proper mappings."""
     out = []
     for c in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
@@ -125,7 +126,7 @@ def down_sign(frame: str) -> float:
 
 def solve(
     frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
-) -> Dict[str, Any]:
+) -> dict[str, Any]:
     """Mappings of both sensors from the six poses.
 
     ``poses`` maps each of POSES to (accel_x, accel_y, accel_z, mag_x,
@@ -176,7 +177,7 @@ def solve(
     return result
 
 
-def _flip(mapping: Sequence[str], i: int) -> List[str]:
+def _flip(mapping: Sequence[str], i: int) -> list[str]:
     out = list(mapping)
     out[i] = ("-" if out[i][0] == "+" else "+") + out[i][1]
     return out
@@ -193,15 +194,15 @@ class SwappedLabels(InputError):
     def __init__(
         self,
         message: str,
-        candidates: List[Dict[str, Any]],
+        candidates: list[dict[str, Any]],
         sensors: Sequence[str],
-        result: Dict[str, Any],
+        result: dict[str, Any],
     ):
         super().__init__(message)
         self.candidates, self.sensors, self.result = candidates, tuple(sensors), result
 
 
-def swap_candidates(result: Dict[str, Any], sensors: Sequence[str]) -> List[Dict[str, Any]]:
+def swap_candidates(result: dict[str, Any], sensors: Sequence[str]) -> list[dict[str, Any]]:
     """For each axis, the mappings that relabelling its down and up poses
     gives: that axis's entry negated in each of ``sensors``."""
     out = []
@@ -214,8 +215,8 @@ def swap_candidates(result: Dict[str, Any], sensors: Sequence[str]) -> List[Dict
 
 
 def relabelled(
-    result: Dict[str, Any], candidate: Mapping[str, Any], sensors: Sequence[str]
-) -> Dict[str, Any]:
+    result: dict[str, Any], candidate: Mapping[str, Any], sensors: Sequence[str]
+) -> dict[str, Any]:
     """The solve with one axis's down and up poses relabelled (``candidate``
     from swap_candidates): its mappings, and that axis's change negated."""
     i = AXES.index(candidate["axis"])
@@ -237,7 +238,7 @@ def relabelled(
     return out
 
 
-def _candidate_text(candidates: List[Dict[str, Any]], sensors: Sequence[str]) -> str:
+def _candidate_text(candidates: list[dict[str, Any]], sensors: Sequence[str]) -> str:
     return "; ".join(
         f"relabelling {c['axis']}_down and {c['axis']}_up gives "
         + ", ".join(f"{s} {','.join(c[s])}" for s in sensors)
@@ -258,7 +259,7 @@ def _swap_advice(sensors: Sequence[str]) -> str:
     )
 
 
-def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
+def _refuse_swapped_labels(result: dict[str, Any]) -> None:
     """Swapping the down and up labels of one axis's poses negates that
     axis's entry in the mapping of each sensor it affects: a mirror. Real
     sensors are right-handed, so a mirror points at the labels when (a) one
@@ -296,7 +297,7 @@ def _refuse_swapped_labels(result: Dict[str, Any]) -> None:
     )
 
 
-def negate_mapping(mapping: Sequence[str]) -> List[str]:
+def negate_mapping(mapping: Sequence[str]) -> list[str]:
     return [("-" if m[0] == "+" else "+") + m[1] for m in mapping]
 
 
@@ -337,7 +338,7 @@ def detect(
     *,
     frame: str = None,
     hemisphere: str = None,
-) -> Dict[str, Any]:
+) -> dict[str, Any]:
     """The magnetometer's mapping relative to the accelerometer, from a
     free-motion log: the proper mapping under which the angle between gravity
     and the calibrated field is most nearly constant. Calibrates the
@@ -464,7 +465,7 @@ def detect(
     return out
 
 
-def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> Dict[str, Any]:
+def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> dict[str, Any]:
     """No fit gave a calibration (too few field directions for any
     ellipsoid, or a constant magnetometer): not determined. The mapping the
     readings favour with none applied is given as the candidate: it is the

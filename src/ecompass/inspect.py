@@ -23,7 +23,7 @@ judgements are the checks below, each with its reason in docs/logs.md:
 from __future__ import annotations
 
 import warnings
-from typing import Any, Dict, List, Optional
+from typing import Any
 
 import numpy as np
 
@@ -72,12 +72,12 @@ def _remap(frame: str, az_median: float):
 def inspect(
     log: Log,
     *,
-    frame: Optional[str] = None,
-    hemisphere: Optional[str] = None,
+    frame: str | None = None,
+    hemisphere: str | None = None,
     command_input: str = "LOG",
     read_options: str = "",
-    expected: Optional[Any] = None,
-) -> Dict[str, Any]:
+    expected: Any | None = None,
+) -> dict[str, Any]:
     """The report of ``ecompass inspect`` as a dict (JSON-ready). Figures
     that cannot be computed (a constant or empty log) are None, never a
     NumPy warning. ``expected``: the field the place should have (an
@@ -91,13 +91,13 @@ def inspect(
     return report
 
 
-def _compare_expected(report: Dict[str, Any], expected) -> None:
+def _compare_expected(report: dict[str, Any], expected) -> None:
     """The 'expected field' check: the log's fitted |B| and calibrated
     static dip against the model's F and I."""
     f = report.get("figures", {})
     want_b, want_i = float(expected.field_ut), float(expected.inclination_deg)
     b, dip = f.get("field_ut"), f.get("dip_deg")
-    out: Dict[str, Any] = {
+    out: dict[str, Any] = {
         "field_ut": want_b,
         "inclination_deg": want_i,
         "declination_deg": _f(getattr(expected, "declination_deg", None)),
@@ -135,10 +135,10 @@ def _compare_expected(report: Dict[str, Any], expected) -> None:
 def _inspect(log, frame, hemisphere, command_input, read_options):
     from ecompass.magcal import calibrate, dip_figures
 
-    checks: List[Dict[str, Any]] = []
-    advice: List[tuple] = []  # (priority, text)
-    units: Dict[str, Any] = {}
-    arrays: Dict[str, Optional[np.ndarray]] = {"accel": log.accel, "mag": log.mag}
+    checks: list[dict[str, Any]] = []
+    advice: list[tuple] = []  # (priority, text)
+    units: dict[str, Any] = {}
+    arrays: dict[str, np.ndarray | None] = {"accel": log.accel, "mag": log.mag}
     suggested_opts = []
     for sensor in ("accel", "mag"):
         rec = log.recognised.get(sensor)
@@ -188,7 +188,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
             finite &= np.all(np.isfinite(as_float32(a)), axis=1)
     sat = log.saturated if log.saturated is not None else np.zeros(n, bool)
     keep = finite & ~sat
-    report: Dict[str, Any] = {
+    report: dict[str, Any] = {
         "file": log.source,
         "rows": n,
         "format": "Raw: lines"
@@ -223,7 +223,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
         return report
     b = mag[keep]
     a = acc[keep] if acc is not None else None
-    figures: Dict[str, Any] = {}
+    figures: dict[str, Any] = {}
     if a is not None:
         static = _static_rows(a)
         figures["static_pct"] = 100.0 * float(static.mean()) if a.shape[0] else 0.0
@@ -385,7 +385,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
 
 
 def _heading_command(
-    frame: Optional[str], calibration: Optional[str], read_options: str, command_input: str
+    frame: str | None, calibration: str | None, read_options: str, command_input: str
 ) -> str:
     """The heading command for this log: the frame given, else FRAME to
     fill in."""
@@ -396,7 +396,7 @@ def _heading_command(
     )
 
 
-def _f(x) -> Optional[float]:
+def _f(x) -> float | None:
     x = None if x is None else float(x)
     return x if x is not None and np.isfinite(x) else None
 
@@ -408,7 +408,7 @@ ACCEL_RANGE_G, FIELD_RANGE_UT = (0.7, 1.4), (20.0, 70.0)
 _RANGE_TEXT = {"accel": "0.7-1.4 g", "mag": "20-70 uT"}
 
 
-def _magnitude(sensor: str, raw: np.ndarray) -> Optional[float]:
+def _magnitude(sensor: str, raw: np.ndarray) -> float | None:
     """The median |a|, or for the magnetometer the median |B - mean| (hard
     iron moves the centre: the spread about the mean stands for |B|)."""
     finite = raw[np.all(np.isfinite(raw), axis=1)] if raw is not None else np.zeros((0, 3))
@@ -425,13 +425,13 @@ def _counts_range(m: float, sensor: str) -> tuple:
     return m / hi, m / lo
 
 
-def _suggest_units(sensor: str, raw: np.ndarray) -> List[Dict[str, Any]]:
+def _suggest_units(sensor: str, raw: np.ndarray) -> list[dict[str, Any]]:
     """Every unit that puts the log's magnitude where an Earth-bound sensor
     reads (ACCEL_RANGE_G, FIELD_RANGE_UT), and counts when the readings are
     int16 integers, with the scales that would: the data cannot tell these
     apart, so all are listed. Each: unit, option, factor (to g or uT, the
     figures use the first) and text."""
-    from ecompass.logs import ACCEL_UNITS, MAG_UNITS, INT16_MAX, INT16_MIN
+    from ecompass.logs import ACCEL_UNITS, INT16_MAX, INT16_MIN, MAG_UNITS
 
     m = _magnitude(sensor, raw)
     if m is None:
@@ -497,7 +497,7 @@ def _check_counts_scales(log: Log, checks, advice, a, b, cal) -> None:
     advice.append((0, "state the scale: " + "; ".join(found)))
 
 
-def _counts_scale_check(log: Log, sensor: str, magnitude: Optional[float]) -> Optional[str]:
+def _counts_scale_check(log: Log, sensor: str, magnitude: float | None) -> str | None:
     """When a sensor's counts were read at the default scale and put its
     magnitude (g or uT) outside where an Earth-bound sensor reads: what
     to say, naming the option and the scales that would fit."""
@@ -528,17 +528,17 @@ def _counts_scale_check(log: Log, sensor: str, magnitude: Optional[float]) -> Op
     )
 
 
-def _spread_pct(norms: np.ndarray) -> Optional[float]:
+def _spread_pct(norms: np.ndarray) -> float | None:
     norms = norms[np.isfinite(norms)]
     if norms.size < 2 or not norms.mean() > 0:
         return None
     return _f(100.0 * norms.std() / norms.mean())
 
 
-def _time_figures(log: Log) -> Optional[Dict[str, Any]]:
+def _time_figures(log: Log) -> dict[str, Any] | None:
     if log.time_name is None:
         return None
-    out: Dict[str, Any] = {"column": log.time_name, "sample_rate_hz": None}
+    out: dict[str, Any] = {"column": log.time_name, "sample_rate_hz": None}
     if log.time_s is not None:
         dt = np.diff(log.time_s[np.isfinite(log.time_s)])
         if dt.size and np.median(dt) > 0:
@@ -548,7 +548,7 @@ def _time_figures(log: Log) -> Optional[Dict[str, Any]]:
     return out
 
 
-def _already_calibrated(f: Dict[str, Any], cal) -> tuple:
+def _already_calibrated(f: dict[str, Any], cal) -> tuple:
     """(True, False or None, the reason). The raw figures mean something only
     beside an accepted fit's: a refused or failed fit's |B| and dip spreads
     can be anything (a rest or a flat turn fits a wrong ellipsoid as well
@@ -597,7 +597,7 @@ def _convention(a, b, cal, frame, hemisphere, log, command_input, read_options):
         cosines = np.sum(a * bc, axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(bc, axis=1))
     picked = cosines[rows & np.isfinite(cosines)]
     cos = float(np.median(picked)) if picked.size else float("nan")
-    out: Dict[str, Any] = {"median_angle_deg": _f(np.degrees(np.arccos(np.clip(cos, -1, 1))))}
+    out: dict[str, Any] = {"median_angle_deg": _f(np.degrees(np.arccos(np.clip(cos, -1, 1))))}
     if frame is not None and hemisphere is not None and not np.isfinite(cos):
         out.update(
             checked=True,
@@ -689,7 +689,7 @@ def _upside_down(out, a, frame, command_input, read_options) -> None:
     )
 
 
-def _axes(a, b, frame, hemisphere) -> Dict[str, Any]:
+def _axes(a, b, frame, hemisphere) -> dict[str, Any]:
     from ecompass import hal
 
     try:
@@ -721,7 +721,7 @@ def _axes(a, b, frame, hemisphere) -> Dict[str, Any]:
     return out
 
 
-def to_text(r: Dict[str, Any]) -> str:
+def to_text(r: dict[str, Any]) -> str:
     """The text form of the report."""
     lines = [f"{r['file']}: {r['rows']} rows ({r['format']})"]
     d, s = r["dropped"], r["skipped_lines"]

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import json
 import re
-from typing import Dict
 
 import numpy as np
 
 
-def json_text(d: Dict[str, object]) -> str:
+def json_text(d: dict[str, object]) -> str:
     """Standard indented JSON (non-finite floats as null) with each vector
     and matrix row on one line."""
     text = json.dumps(json_safe(d), indent=2, allow_nan=False)

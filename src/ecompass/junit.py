@@ -37,7 +37,6 @@ import datetime
 import re
 import socket
 import xml.etree.ElementTree as ET
-from typing import List
 
 from ecompass.text import printable
 from ecompass.validate import ScenarioResult, ValidationReport
@@ -52,7 +51,7 @@ def _seconds(t_s: float) -> str:
     return f"{max(float(t_s), 0.0):.3f}"
 
 
-def _figures(r: ScenarioResult) -> List[str]:
+def _figures(r: ScenarioResult) -> list[str]:
     """The scenario's scalar figures, one ``name = value`` a line."""
     out = []
     for key, value in r.metrics.items():
@@ -85,7 +84,7 @@ def _testcase(parent: ET.Element, suite: str, r: ScenarioResult) -> None:
     el.text = "\n".join(lines + [""] + _figures(r))
 
 
-def properties(rep: ValidationReport) -> List[tuple]:
+def properties(rep: ValidationReport) -> list[tuple]:
     """(name, value) of the run: what a CI record needs to tell two runs apart."""
     out = [
         ("ecompass_version", rep.ecompass_version),

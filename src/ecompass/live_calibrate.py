@@ -9,7 +9,6 @@ import collections
 import json
 import sys
 import time
-from typing import Deque, List, Optional
 
 import numpy as np
 
@@ -42,15 +41,15 @@ class Session:
     def __init__(self, engine):
         self.engine = engine
         # the last KEEP samples (a deque: dropping the oldest costs nothing)
-        self.mag: Deque[np.ndarray] = collections.deque(maxlen=KEEP)
-        self.accel: Deque[Optional[np.ndarray]] = collections.deque(maxlen=KEEP)
+        self.mag: collections.deque[np.ndarray] = collections.deque(maxlen=KEEP)
+        self.accel: collections.deque[np.ndarray | None] = collections.deque(maxlen=KEEP)
         self.best = None
         self.n_accepted = 0
         self.started = time.monotonic()
-        self.first_sample: Optional[float] = None
+        self.first_sample: float | None = None
         self.sent = None  # the expected (Cal1, Cal2) echo of the last packet sent
-        self.echo_ok: Optional[bool] = None
-        self.echo_problem: Optional[str] = None
+        self.echo_ok: bool | None = None
+        self.echo_problem: str | None = None
         self.echo_seen = set()
         self.refitted = False
 
@@ -104,7 +103,7 @@ class Session:
         r = np.arange(MAP_BANDS * MAP_SECTORS)
         return (np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)) & 1 == 1
 
-    def missing(self) -> List[str]:
+    def missing(self) -> list[str]:
         """The axis directions (of the calibrated field, in the sensor's
         frame) no recent sample came near."""
         d = self.directions()
@@ -116,7 +115,7 @@ class Session:
                 out.append(name)
         return out
 
-    def dip_spread_deg(self) -> Optional[float]:
+    def dip_spread_deg(self) -> float | None:
         """The static dip spread under the best calibration: the core's
         static test and dip figures (ecompass.dip_figures); None without
         enough static samples for the figure to mean anything."""
@@ -212,9 +211,9 @@ def _render(session: Session, parser: LineParser, source_name: str):
 
 def calibrate_live(args) -> int:
     """calibrate --live SOURCE: see docs/live.md."""
-    from ecompass.stdout import write_stdout
     from ecompass.exports import export
     from ecompass.online import OnlineCalibrator
+    from ecompass.stdout import write_stdout
 
     if args.send is not None and args.serial is None:
         raise InputError("--send motioncal: needs --serial PORT (a file cannot take a packet)")

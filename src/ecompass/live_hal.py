@@ -7,13 +7,11 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import List, Optional
 
 import numpy as np
 
 from ecompass.errors import InputError
 from ecompass.sources import LineParser, open_source
-
 
 #: Guided six poses: the window over which the accelerometer must be steady,
 #: its allowed spread (share of |a|), and how vertical the pose's axis must
@@ -57,7 +55,7 @@ def _steady_windows(source, parser, args, state: _PoseState):
     accelerometer has become steady after moving (STILL_WINDOW samples,
     spread at most STILL_SPREAD of |a|); ``state`` names what is awaited
     when --timeout-s passes."""
-    window: List[np.ndarray] = []
+    window: list[np.ndarray] = []
     armed = True  # False after a decision, until the board moves again
     for chunk in source.chunks(0.05):
         if args.timeout_s is not None and time.monotonic() - state.prompted > args.timeout_s:
@@ -151,7 +149,7 @@ class _GuidedSession:
             f"poses (missing {missing})"
         )
 
-    def _six(self, windows, state: _PoseState) -> Optional[dict]:
+    def _six(self, windows, state: _PoseState) -> dict | None:
         from ecompass.hal import POSES
 
         signature: dict = {}  # pose -> (channel, sign) of its dominant accelerometer channel

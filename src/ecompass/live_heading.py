@@ -4,7 +4,6 @@ flushed as the input arrives (docs/live.md)."""
 from __future__ import annotations
 
 import sys
-from typing import List
 
 import numpy as np
 
@@ -68,7 +67,7 @@ def stream_heading(args, declination_deg=None, status_names=None) -> int:
     return 0
 
 
-def _heading_header(parser, names, declination_deg) -> List[str]:
+def _heading_header(parser, names, declination_deg) -> list[str]:
     """heading's output columns: the time as named, the angles, the true
     heading with a declination, the status."""
     from ecompass.csvio import csv_field

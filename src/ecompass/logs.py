@@ -27,8 +27,9 @@ Recognised:
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Union
 
 import numpy as np
 
@@ -118,7 +119,7 @@ def _is_unit(text: str) -> bool:
     return key in _COUNTS or any(key in a for a in _ALIASES.values()) or key in _TIME_UNITS
 
 
-def recognise(name: str) -> Optional[Tuple[str, str, Optional[str]]]:
+def recognise(name: str) -> tuple[str, str, str | None] | None:
     """(role, axis, unit as written) of a column name, role 'accel', 'mag'
     or 'time' (axis ''), or None for a column this module does not use."""
     text = name.strip()
@@ -151,15 +152,15 @@ class Log:
 
     source: str
     n_rows: int
-    accel: Optional[np.ndarray] = None
-    mag: Optional[np.ndarray] = None
-    raw: Dict[str, np.ndarray] = field(default_factory=dict)
+    accel: np.ndarray | None = None
+    mag: np.ndarray | None = None
+    raw: dict[str, np.ndarray] = field(default_factory=dict)
     #: sensor -> {"columns": [...], "unit": "g", "from": "header"|"option"|...}
-    recognised: Dict[str, dict] = field(default_factory=dict)
-    time_name: Optional[str] = None
-    time_text: Optional[List[str]] = None
-    time_s: Optional[np.ndarray] = None
-    saturated: Optional[np.ndarray] = None
+    recognised: dict[str, dict] = field(default_factory=dict)
+    time_name: str | None = None
+    time_text: list[str] | None = None
+    time_s: np.ndarray | None = None
+    saturated: np.ndarray | None = None
     delimiter: str = "comma"
     header: bool = True
     raw_lines: bool = False
@@ -167,7 +168,7 @@ class Log:
     n_comments: int = 0
     n_skipped: int = 0
     n_malformed: int = 0
-    lines: Optional[np.ndarray] = None
+    lines: np.ndarray | None = None
     #: True when only the project's own column names were read
     plain_schema: bool = True
 
@@ -200,12 +201,12 @@ class Log:
         return f"{self.source}: " + "; ".join(parts)
 
 
-def parse_columns(text: Optional[str]) -> Dict[str, str]:
+def parse_columns(text: str | None) -> dict[str, str]:
     """``--columns accel_x=AccX,mag_x=3,...`` as {role_axis: name or position}."""
     if not text:
         return {}
     keys = [f"{s}_{a}" for s in SENSORS for a in AXES] + ["time"]
-    out: Dict[str, str] = {}
+    out: dict[str, str] = {}
     for part in text.split(","):
         key, sep, value = part.partition("=")
         key, value = key.strip().lower(), value.strip()
@@ -239,11 +240,11 @@ def read_log(
     *,
     need: Sequence[str] = ("accel", "mag"),
     optional: Sequence[str] = (),
-    columns: Optional[Mapping[str, str]] = None,
-    accel_unit: Optional[str] = None,
-    mag_unit: Optional[str] = None,
-    counts_per_g: Optional[float] = None,
-    counts_per_ut: Optional[float] = None,
+    columns: Mapping[str, str] | None = None,
+    accel_unit: str | None = None,
+    mag_unit: str | None = None,
+    counts_per_g: float | None = None,
+    counts_per_ut: float | None = None,
     allow_unknown_units: bool = False,
 ) -> Log:
     """Read a log's accelerometer and magnetometer (and time) columns.
@@ -309,7 +310,7 @@ def read_log(
     # Parse only the used columns, keeping the file's line numbers.
     used = sorted({i for cols in picked.values() for i, _ in cols})
     values = np.full((len(body), width), np.nan)
-    time_text: List[str] = []
+    time_text: list[str] = []
     time_index = picked["time"][0][0] if "time" in picked else None
     numbers = np.empty(len(body), dtype=np.int64)
     empty = np.zeros(len(body), dtype=bool)
@@ -383,8 +384,8 @@ def _is_schema_name(name: str) -> bool:
 def _pick_columns(source, names, width, columns, need, optional):
     """role -> [(index, unit as written or None)] for accel and mag (three
     each, x y z) and time (one)."""
-    picked: Dict[str, List[Tuple[int, Optional[str]]]] = {}
-    found: Dict[Tuple[str, str], List[Tuple[int, Optional[str]]]] = {}
+    picked: dict[str, list[tuple[int, str | None]]] = {}
+    found: dict[tuple[str, str], list[tuple[int, str | None]]] = {}
     if names is not None:
         for i, name in enumerate(names):
             hit = recognise(name)
@@ -442,7 +443,7 @@ def _pick_columns(source, names, width, columns, need, optional):
                 "--columns time=NAME"
             )
         picked["time"] = cands
-    seen: Dict[int, str] = {}
+    seen: dict[int, str] = {}
     for role, cols in picked.items():
         for k, (i, _) in enumerate(cols):
             key = role if role == "time" else f"{role}_{AXES[k]}"
@@ -482,7 +483,7 @@ def _column_index(source, names, width, key, value) -> int:
     )
 
 
-def _label(sensor: str, unit: str, scale: Optional[float]) -> str:
+def _label(sensor: str, unit: str, scale: float | None) -> str:
     if unit == "counts":
         return f"counts, {scale:g} per {'g' if sensor == 'accel' else 'uT'}"
     shown = {"ut": "uT", "nt": "nT", "mgauss": "mGauss"}.get(unit, unit)
@@ -561,7 +562,7 @@ def _convert(
 SATURATED = "saturated"
 
 
-def unsaturated_mag(mag: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndarray:
+def unsaturated_mag(mag: np.ndarray, saturated: np.ndarray | None) -> np.ndarray:
     """The magnetometer rows to solve: NaN where the row is saturated (the
     eCompass then gives NaN outputs there)."""
     if saturated is None or not saturated.any():
@@ -571,7 +572,7 @@ def unsaturated_mag(mag: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndar
     return out
 
 
-def heading_status(names: np.ndarray, saturated: Optional[np.ndarray]) -> np.ndarray:
+def heading_status(names: np.ndarray, saturated: np.ndarray | None) -> np.ndarray:
     """The status words of ``heading``'s rows: the eCompass's (``names``),
     ``saturated`` where the log flags the row."""
     if saturated is None or not saturated.any():
@@ -579,7 +580,7 @@ def heading_status(names: np.ndarray, saturated: Optional[np.ndarray]) -> np.nda
     return np.where(saturated, SATURATED, names).astype(object)
 
 
-def parse_raw_line(line: str) -> Optional[List[int]]:
+def parse_raw_line(line: str) -> list[int] | None:
     """The nine int16 counts of one ``Raw:`` line, or None when it is cut
     or garbled (streaming sources call this per line)."""
     if not ascii_number(line):
@@ -660,7 +661,7 @@ def _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns) 
     return log
 
 
-def resolve_hal(accel_hal, mag_hal, hal_path: Optional[str]):
+def resolve_hal(accel_hal, mag_hal, hal_path: str | None):
     """The (accel, mag) mappings of --accel-hal/--mag-hal, or of --hal's
     JSON file (hal solve's output); giving both kinds is refused."""
     if hal_path is None:
@@ -684,12 +685,12 @@ class ReadOptions:
     ``read_log``; the mappings are for ``apply_hal`` (or ``LineParser``)."""
 
     columns: Mapping[str, str] = field(default_factory=dict)
-    accel_unit: Optional[str] = None
-    mag_unit: Optional[str] = None
-    counts_per_g: Optional[float] = None
-    counts_per_ut: Optional[float] = None
-    accel_hal: Optional[HalSpec] = None
-    mag_hal: Optional[HalSpec] = None
+    accel_unit: str | None = None
+    mag_unit: str | None = None
+    counts_per_g: float | None = None
+    counts_per_ut: float | None = None
+    accel_hal: HalSpec | None = None
+    mag_hal: HalSpec | None = None
 
     def read(
         self,
@@ -731,7 +732,7 @@ def command_options(args: Any) -> ReadOptions:
     )
 
 
-def load_hal(path: str) -> Tuple[List[str], List[str]]:
+def load_hal(path: str) -> tuple[list[str], list[str]]:
     """(accel, mag) mappings from ``hal solve``'s JSON output; a bad file is
     one InputError naming it (and the mapping at fault)."""
     from ecompass import hal

@@ -20,7 +20,6 @@ from __future__ import annotations
 import numbers
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Dict, List, Optional, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -93,21 +92,21 @@ class CalibrationResult(Calibration):
     n_dropped: int = 0
     refined: bool = False
     accepted: bool = False
-    reasons: List[str] = field(default_factory=list)
+    reasons: list[str] = field(default_factory=list)
     #: accelerometer-aided figures (None without accelerometer data)
     aided: bool = False
-    dip_deg: Optional[float] = None
-    dip_std_deg: Optional[float] = None
-    raw_dip_std_deg: Optional[float] = None
-    n_static: Optional[int] = None
+    dip_deg: float | None = None
+    dip_std_deg: float | None = None
+    raw_dip_std_deg: float | None = None
+    n_static: int | None = None
     #: the dip spread this log's noise allows (the aided verdict's bound), deg
-    dip_bound_deg: Optional[float] = None
+    dip_bound_deg: float | None = None
     #: why the verdict used the magnetometer-only rules although accelerometer
     #: data were given ("too_few_static_samples"), else None
-    fallback_reason: Optional[str] = None
+    fallback_reason: str | None = None
     #: with model "auto" and nothing accepted: every model tried, closest to
     #: acceptance first, as {"model": m, "reasons": [...], "advice": [...]}
-    candidates: Optional[List[Dict[str, object]]] = None
+    candidates: list[dict[str, object]] | None = None
 
     @property
     def usable(self) -> bool:
@@ -117,7 +116,7 @@ class CalibrationResult(Calibration):
         )
 
     @property
-    def advice(self) -> List[str]:
+    def advice(self) -> list[str]:
         """What to do about each reason, in words a user can act on."""
         return [magcal_advice.advice(r, self) for r in self.reasons]
 
@@ -126,7 +125,7 @@ class CalibrationResult(Calibration):
         b = np.asarray(mag_ut, dtype=np.float64)
         return (b - self.hard_iron_ut) @ self.inv_soft_iron.T
 
-    def to_dict(self) -> Dict[str, object]:
+    def to_dict(self) -> dict[str, object]:
         return (
             {
                 "model": self.model,
@@ -189,7 +188,7 @@ class CalibrationResult(Calibration):
         row) on one line."""
         return json_text(self.to_dict())
 
-    def save(self, path: Union[str, Path]) -> None:
+    def save(self, path: str | Path) -> None:
         """Write the JSON atomically (what ``load_calibration`` reads).
         Raises InputError, writing nothing, for a fit with no numbers."""
         if not self.usable:
@@ -198,14 +197,14 @@ class CalibrationResult(Calibration):
         write_output(path, lambda out: out.write(text))
 
 
-def _closest(results: List["CalibrationResult"]) -> List[Dict[str, object]]:
+def _closest(results: list[CalibrationResult]) -> list[dict[str, object]]:
     """The candidates, closest to acceptance first: a usable fit before a
     failed one, then fewest reasons, then the higher model."""
     order = sorted(results, key=lambda r: (not r.usable, len(r.reasons), -r.model))
     return [{"model": int(r.model), "reasons": list(r.reasons), "advice": r.advice} for r in order]
 
 
-def parse_model(model: Union[str, int]) -> Union[str, int]:
+def parse_model(model: str | int) -> str | int:
     """ "auto", or the model 4, 7 or 10 from a number or MATLAB's fitkind name
     ("eye", "diag", "sym").
 
@@ -232,23 +231,23 @@ def parse_model(model: Union[str, int]) -> Union[str, int]:
     return m
 
 
-def _reason_names(why: int) -> List[str]:
+def _reason_names(why: int) -> list[str]:
     return [_core.magcal_reason_str(bit) for bit in REASON_BITS if why & bit]
 
 
 def calibrate(
     mag_ut: ArrayLike,
     *,
-    accel: Optional[ArrayLike] = None,
-    model: Union[str, int] = "auto",
-    field_ut: Optional[float] = None,
+    accel: ArrayLike | None = None,
+    model: str | int = "auto",
+    field_ut: float | None = None,
     refine: bool = True,
-    counts_per_ut: Optional[float] = None,
-    saturated: Optional[ArrayLike] = None,
+    counts_per_ut: float | None = None,
+    saturated: ArrayLike | None = None,
     fit_rotation: bool = False,
     aided: bool = True,
     frame: str = "ned",
-    static_window: Optional[int] = None,
+    static_window: int | None = None,
     accel_calibration=None,
 ) -> CalibrationResult:
     """Fit a hard/soft-iron calibration to magnetometer samples.
@@ -405,7 +404,7 @@ def _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason)
     return _refused(results)
 
 
-def _refused(results: List[CalibrationResult]) -> CalibrationResult:
+def _refused(results: list[CalibrationResult]) -> CalibrationResult:
     """The highest model's result when none was accepted; with several
     candidates it lists them all, closest to acceptance first."""
     if len(results) < 2:
@@ -534,8 +533,8 @@ def dip_figures(
     mag_ut: ArrayLike,
     *,
     calibration: CalibrationLike = None,
-    static_window: Optional[int] = None,
-) -> Dict[str, float]:
+    static_window: int | None = None,
+) -> dict[str, float]:
     """The truth-free quality figure of a log with accelerometer columns:
     the dip angle between gravity and the (calibrated) field over the static
     samples, and its spread. A correct calibration makes the spread small;

@@ -5,8 +5,6 @@ this module only writes text, it decides nothing."""
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from ecompass import _core
@@ -15,11 +13,11 @@ from ecompass import _core
 _LIMITS = _core.magcal_default_limits()
 
 
-def _num(x: Optional[float], unit: str, fmt: str = ".2f") -> str:
+def _num(x: float | None, unit: str, fmt: str = ".2f") -> str:
     return "unknown" if x is None or not np.isfinite(x) else f"{x:{fmt}}{unit}"
 
 
-def _pct(x: Optional[float]) -> str:
+def _pct(x: float | None) -> str:
     return _num(x, " %", ".0f")
 
 

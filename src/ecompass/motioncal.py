@@ -5,7 +5,7 @@ so firmware that already stores MotionCal's packet takes ours unchanged."""
 from __future__ import annotations
 
 import struct
-from typing import List, Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -49,7 +49,7 @@ def expected_echo(hard_iron_ut, field_ut, inv_soft_iron) -> tuple:
     return cal1, [f32(v) for v in sym]
 
 
-def parse_echo(line: str) -> Optional[tuple]:
+def parse_echo(line: str) -> tuple | None:
     """('Cal1', values) or ('Cal2', values) of an echo line, else None."""
     text = line.strip()
     for tag, count in (("Cal1:", 10), ("Cal2:", 9)):
@@ -62,7 +62,7 @@ def parse_echo(line: str) -> Optional[tuple]:
     return None
 
 
-def echo_mismatch(tag: str, got: List[float], want: List[float]) -> Optional[str]:
+def echo_mismatch(tag: str, got: list[float], want: list[float]) -> str | None:
     """None when the echo matches, else which entries differ (a NaN or an
     infinity never matches: the test is "within", which NaN fails)."""
     if len(got) != len(want):

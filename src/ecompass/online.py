@@ -16,7 +16,6 @@ True
 from __future__ import annotations
 
 import numbers
-from typing import Optional
 
 import numpy as np
 
@@ -180,7 +179,7 @@ class OnlineCalibrator(_core.OnlineEngine):
         return bool(np.any(events == _core.EC_ONLINE_ACCEPTED))
 
     @property
-    def result(self) -> Optional[CalibrationResult]:
+    def result(self) -> CalibrationResult | None:
         """The current calibration (None before the first), with its figures.
 
         After ``restore`` the engine has not measured the figures of the

@@ -3,11 +3,10 @@ a pose column and each sensor's x, y, z, averaged per pose."""
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from ecompass.csvio import ascii_number, check_unique_names
 from ecompass.errors import InputError
-
 
 #: A six-pose file's columns per sensor, in the order looked for: raw
 #: channels (any consistent unit), the project's floats, its counts.

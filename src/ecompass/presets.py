@@ -18,7 +18,6 @@ the error of one part (pass them as ``--*-bias-*`` / ``--*-scale-error``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Tuple
 
 from ecompass.errors import InputError
 from ecompass.sensors import SensorModel
@@ -28,12 +27,12 @@ from ecompass.sensors import SensorModel
 class Range:
     """One full-scale setting, in g (accelerometer) or uT (magnetometer)."""
 
-    full_scale: Optional[float]  # +- full scale
-    counts_per_unit: Optional[float]  # sensitivity, counts/g or counts/uT
-    noise_density: Optional[float]  # g/sqrt(Hz) or uT/sqrt(Hz)
-    offset_tol: Optional[Tuple[float, float, float]] = None  # zero-level tolerance per axis
-    scale_tol: Optional[float] = None  # sensitivity tolerance, fraction
-    cross_axis: Optional[float] = None  # cross-axis sensitivity, fraction
+    full_scale: float | None  # +- full scale
+    counts_per_unit: float | None  # sensitivity, counts/g or counts/uT
+    noise_density: float | None  # g/sqrt(Hz) or uT/sqrt(Hz)
+    offset_tol: tuple[float, float, float] | None = None  # zero-level tolerance per axis
+    scale_tol: float | None = None  # sensitivity tolerance, fraction
+    cross_axis: float | None = None  # cross-axis sensitivity, fraction
 
 
 @dataclass(frozen=True)
@@ -41,21 +40,21 @@ class Part:
     name: str
     maker: str
     source: str  # datasheet title, revision, table
-    accel: Dict[str, Range] = field(default_factory=dict)  # first = default range
-    mag: Dict[str, Range] = field(default_factory=dict)
+    accel: dict[str, Range] = field(default_factory=dict)  # first = default range
+    mag: dict[str, Range] = field(default_factory=dict)
 
 
 _G = 100.0  # uT per gauss
 _MG, _MGAUSS = 1e-3, 0.1  # g per mg, uT per mgauss
 
 
-def _per_lsb(table, suffix: str, fs_unit: float, lsb_unit: float) -> Dict[str, Range]:
+def _per_lsb(table, suffix: str, fs_unit: float, lsb_unit: float) -> dict[str, Range]:
     """Ranges from (full scale, size of an LSB) pairs as a datasheet or driver
     prints them, e.g. (2, 0.061) in g and mg/LSB."""
     return {f"{fs:g}{suffix}": Range(fs * fs_unit, 1 / (lsb * lsb_unit), None) for fs, lsb in table}
 
 
-PRESETS: Dict[str, Part] = {
+PRESETS: dict[str, Part] = {
     p.name: p
     for p in (
         Part(
@@ -191,10 +190,10 @@ PRESETS: Dict[str, Part] = {
 }
 
 #: Parts of the issue's list with no figure read from a source (left out, not invented).
-NOT_FOUND: Tuple[str, ...] = ()
+NOT_FOUND: tuple[str, ...] = ()
 
 
-def _lookup(spec: str, kind: Optional[str], option: str):
+def _lookup(spec: str, kind: str | None, option: str):
     name, _, rng = spec.strip().lower().partition(":")
     part = PRESETS.get(name)
     if part is None:
@@ -220,15 +219,15 @@ def _lookup(spec: str, kind: Optional[str], option: str):
 
 
 def simulate_kwargs(
-    preset: Optional[str] = None,
-    accel_preset: Optional[str] = None,
-    mag_preset: Optional[str] = None,
+    preset: str | None = None,
+    accel_preset: str | None = None,
+    mag_preset: str | None = None,
     odr_hz: float = 100.0,
-    names: Tuple[str, str, str] = ("--preset", "--accel-preset", "--mag-preset"),
+    names: tuple[str, str, str] = ("--preset", "--accel-preset", "--mag-preset"),
 ) -> dict:
     """counts_per_g / counts_per_ut and accel_sensor / mag_sensor for simulate();
     errors name the three presets as ``names`` (the CLI's options by default)."""
-    ranges: Dict[str, Range] = {}
+    ranges: dict[str, Range] = {}
     for spec, kind, option in zip(
         (preset, accel_preset, mag_preset), (None, "accel", "mag"), names
     ):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Optional, TextIO
+from typing import TextIO
 
 
 class Progress:
@@ -16,9 +16,9 @@ class Progress:
     def __init__(
         self,
         label: str,
-        stream: Optional[TextIO] = None,
+        stream: TextIO | None = None,
         delay_s: float = 1.0,
-        enabled: Optional[bool] = None,
+        enabled: bool | None = None,
     ):
         self.label = label
         self.stream = stream if stream is not None else sys.stderr

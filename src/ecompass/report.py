@@ -6,7 +6,6 @@ from __future__ import annotations
 import base64
 import html
 import io
-from typing import List
 
 import numpy as np
 
@@ -115,7 +114,7 @@ def _png(fig) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _figures(rep: ValidationReport) -> List[tuple]:
+def _figures(rep: ValidationReport) -> list[tuple]:
     import matplotlib
 
     matplotlib.use("Agg")

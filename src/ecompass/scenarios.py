@@ -25,8 +25,8 @@ import datetime
 import functools
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
-from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -60,29 +60,29 @@ class Scenario:
     seed: int = 1
     field_ut: float = _SIM["field_ut"]  # EC_SIM_CONFIG_DEFAULT's, read from C
     inclination_deg: float = _SIM["inclination_deg"]
-    hard_iron_ut: Tuple[float, float, float] = _SIM["hard_iron_ut"]
-    soft_iron: Optional[Tuple[Tuple[float, ...], ...]] = None
+    hard_iron_ut: tuple[float, float, float] = _SIM["hard_iron_ut"]
+    soft_iron: tuple[tuple[float, ...], ...] | None = None
     accel_noise_g: float = _SIM["accel_noise_g"]
     mag_noise_ut: float = _SIM["mag_noise_ut"]
     counts_per_g: float = _SIM["counts_per_g"]
     counts_per_ut: float = _SIM["counts_per_ut"]
     degenerate: int = 0  # ecompass: rows of free fall / no field / NaN appended
     expect: str = "accept"  # calibration: accept, reject or any
-    tags: Tuple[str, ...] = field(default_factory=tuple)
+    tags: tuple[str, ...] = field(default_factory=tuple)
     # Realistic sensors and world (docs/validation.md, realistic scenarios)
-    preset: Optional[str] = None  # NAME[:RANGE] of both sensors (ecompass presets)
-    accel_preset: Optional[str] = None  # NAME[:RANGE], accelerometer only
-    mag_preset: Optional[str] = None  # NAME[:RANGE], magnetometer only
+    preset: str | None = None  # NAME[:RANGE] of both sensors (ecompass presets)
+    accel_preset: str | None = None  # NAME[:RANGE], accelerometer only
+    mag_preset: str | None = None  # NAME[:RANGE], magnetometer only
     odr_hz: float = 100.0  # output data rate: the presets' noise, the motion
-    motion: Optional[str] = None  # a trajectory (ecompass.motion.KINDS) instead of
+    motion: str | None = None  # a trajectory (ecompass.motion.KINDS) instead of
     duration_s: float = 60.0  # orientations / coverage; n is then its length
     hold_s: float = 3.0  # six-pose: seconds per pose
-    disturbances: Tuple[Disturbance, ...] = ()  # with motion
-    location: Optional[Tuple[float, ...]] = None  # (lat, lon[, alt_km]): WMM2025's B and dip
-    date: Optional[str] = None  # YYYY-MM-DD of the location's field (None: today)
-    thresholds: Tuple[Tuple[str, float], ...] = ()  # this scenario's bounds, over the run's
+    disturbances: tuple[Disturbance, ...] = ()  # with motion
+    location: tuple[float, ...] | None = None  # (lat, lon[, alt_km]): WMM2025's B and dip
+    date: str | None = None  # YYYY-MM-DD of the location's field (None: today)
+    thresholds: tuple[tuple[str, float], ...] = ()  # this scenario's bounds, over the run's
 
-    def check(self) -> "Scenario":
+    def check(self) -> Scenario:
         """The scenario checked, its location and presets resolved: the
         returned copy holds WMM2025's field_ut and inclination_deg, and the
         presets' counts_per_g / counts_per_ut; InputError names the field."""
@@ -95,7 +95,7 @@ class Scenario:
         resolved._check_plain(where)
         return resolved
 
-    def _resolve(self, where: str) -> "Scenario":
+    def _resolve(self, where: str) -> Scenario:
         from dataclasses import replace
 
         from ecompass import motion, presets
@@ -205,7 +205,7 @@ class Scenario:
             raise InputError(f"{where}: {exc}") from None
 
     @property
-    def all_tags(self) -> Tuple[str, ...]:
+    def all_tags(self) -> tuple[str, ...]:
         """The tags ``--tag`` selects by: the scenario's kind and frame, then
         its own ``tags``."""
         out = [self.kind, self.frame]
@@ -229,7 +229,7 @@ def _field_at(loc: tuple, date):
     return geomag(*loc[:2], alt_km=loc[2] if len(loc) == 3 else 0.0, date=date)
 
 
-def _length(value) -> Optional[int]:
+def _length(value) -> int | None:
     """len() of a sequence (a tuple, list or array), None for anything else."""
     if isinstance(value, (str, bytes, dict)):
         return None
@@ -305,12 +305,12 @@ def _soft(scale=(1.2, 0.9, 1.05), off=(0.05, -0.03, 0.04)):
     return ((scale[0], off[0], off[1]), (off[0], scale[1], off[2]), (off[1], off[2], scale[2]))
 
 
-def default_suite() -> List[Scenario]:
+def default_suite() -> list[Scenario]:
     """Every frame; euler and uniform orientations; the near-gimbal-lock and
     upside-down bands; north and south; noise-free and noisy; degenerate
     rows; and calibrations with no distortion, hard iron, hard + soft iron
     (|V| up to 500 uT) on a full sphere, a 60 deg cap and a flat turn."""
-    s: List[Scenario] = []
+    s: list[Scenario] = []
     for f in ("ned", "android", "win8"):
         s += [
             Scenario(f"{f}-euler", frame=f, orientations="euler", seed=11),
@@ -420,7 +420,7 @@ _REALISTIC_BOUNDS = (
 )
 
 
-def realistic_band() -> List[Scenario]:
+def realistic_band() -> list[Scenario]:
     """Datasheet presets on handheld and vehicle motion in three places and
     every frame, one drive with disturbances, and a calibration on the dance."""
 
@@ -605,9 +605,7 @@ def _disturbance(table, where: str) -> Disturbance:
     return d
 
 
-def _from_table(
-    table, defaults: dict, path, index: int, base: Optional[Scenario] = None
-) -> Scenario:
+def _from_table(table, defaults: dict, path, index: int, base: Scenario | None = None) -> Scenario:
     """A [[scenario]] table as a Scenario: built from the Scenario defaults
     and ``defaults``, or, with ``base`` (a built-in scenario of the same
     name, under ``extends``), ``base`` with the fields the table gives
@@ -653,7 +651,7 @@ SUITE_KEYS = ("extends", "thresholds", "defaults", "scenario")
 EXTENDABLE = ("default",)
 
 
-def load_suite(path) -> List[Scenario]:
+def load_suite(path) -> list[Scenario]:
     """Scenarios from a TOML suite file (see the module docstring)."""
     if sys.version_info >= (3, 11):
         import tomllib
@@ -719,7 +717,7 @@ def load_suite(path) -> List[Scenario]:
 
 def select(
     suite: Sequence[Scenario], patterns: Sequence[str] = (), tags: Sequence[str] = ()
-) -> List[Scenario]:
+) -> list[Scenario]:
     """The scenarios whose name matches one of ``patterns`` (fnmatch globs,
     case-sensitive: ``*``, ``?``, ``[seq]``) and that carry one of ``tags``
     (Scenario.all_tags); an empty list selects everything. A pattern or a tag

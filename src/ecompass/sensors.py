@@ -19,8 +19,8 @@ q units/sqrt(s) steps by q / sqrt(f) per sample.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
 
 import numpy as np
 
@@ -55,13 +55,13 @@ class SensorModel:
 
     bias: Sequence[float] = _IDEAL["bias"]
     scale_error: Sequence[float] = _IDEAL["scale_error"]
-    misalignment: Optional[Sequence[Sequence[float]]] = None
+    misalignment: Sequence[Sequence[float]] | None = None
     noise_rms: float = _IDEAL["noise_rms"]
-    noise_density: Optional[float] = None
+    noise_density: float | None = None
     bias_walk: float = _IDEAL["bias_walk"]
     lsb: float = _IDEAL["lsb"]
     range: float = _IDEAL["range"]
-    odr_hz: Optional[float] = None
+    odr_hz: float | None = None
 
     def __post_init__(self):
         """Each field a real number (or numbers) of the right kind, refused
@@ -95,7 +95,7 @@ class SensorModel:
             raise InputError(f"{what} needs odr_hz, a finite rate > 0 Hz, got {f!r}")
         return float(f)
 
-    def params(self, name: str, label: Optional[Callable[[str], str]] = None) -> dict:
+    def params(self, name: str, label: Callable[[str], str] | None = None) -> dict:
         """The core's sensor record (ec_sensor_model by field name, the shape
         of _core.SENSOR_IDEAL: float32 scalars and flat float32 vectors),
         checked; errors name ``name``.field, or ``label(field)`` when given
@@ -155,7 +155,7 @@ class SensorModel:
 IDEAL = SensorModel()
 
 
-def is_ideal(model: Optional[SensorModel], name: str) -> bool:
+def is_ideal(model: SensorModel | None, name: str) -> bool:
     """True when applying ``model`` changes nothing (checked: errors name ``name``)."""
     if model is None:
         return True
@@ -164,9 +164,9 @@ def is_ideal(model: Optional[SensorModel], name: str) -> bool:
 
 
 def apply(
-    accel_model: Optional[SensorModel],
-    mag_model: Optional[SensorModel],
-    seed: Optional[int],
+    accel_model: SensorModel | None,
+    mag_model: SensorModel | None,
+    seed: int | None,
     accel: np.ndarray,
     mag: np.ndarray,
     clipped: np.ndarray,
@@ -184,7 +184,7 @@ def apply(
         raise InputError(_core.status_str(st))
 
 
-def stochastic(*models: Optional[SensorModel]) -> bool:
+def stochastic(*models: SensorModel | None) -> bool:
     """True when any model draws from the generator (noise or walk)."""
     return any(m is not None and (m.rms() > 0 or m.bias_walk > 0) for m in models)
 

@@ -15,7 +15,7 @@ import signal
 import subprocess
 import threading
 import time
-from typing import Mapping, Optional
+from collections.abc import Mapping
 
 from ecompass.errors import AlgorithmError
 
@@ -96,7 +96,7 @@ def run_checked(
     cmd: str,
     what: str,
     timeout_s: float,
-    env: Optional[Mapping[str, str]] = None,
+    env: Mapping[str, str] | None = None,
     stdin: bytes = b"",
     max_output_bytes: int = MAX_OUTPUT_BYTES,
 ) -> bytes:

@@ -26,15 +26,16 @@ Example
 from __future__ import annotations
 
 import secrets
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Dict, Optional, TextIO, Union
+from typing import TextIO
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ecompass import _core, hal, sensors
-from ecompass.csvio import FLOAT32_FMT, SIM_COLUMNS, PathLike, write_csv
 from ecompass._arrays import real_array, real_scalar
+from ecompass.csvio import FLOAT32_FMT, SIM_COLUMNS, PathLike, write_csv
 from ecompass.errors import InputError
 from ecompass.frames import frame_code, orientation_code
 
@@ -78,17 +79,17 @@ class Simulation:
     accel_counts: NDArray[np.int16]
     mag_counts: NDArray[np.int16]
     saturated: NDArray[np.bool_]
-    seed: Optional[int] = None
-    orientations: Optional[str] = None
+    seed: int | None = None
+    orientations: str | None = None
     params: dict = field(default_factory=dict)
-    t_s: Optional[NDArray[np.float64]] = None  # time, s, when the orientations are a trajectory
-    disturbed: Optional[NDArray[np.uint8]] = None  # ecompass.motion disturbance bits per sample
-    pose: Optional[NDArray[np.object_]] = None  # six-pose motion: "x_down" ... or "" (turning)
+    t_s: NDArray[np.float64] | None = None  # time, s, when the orientations are a trajectory
+    disturbed: NDArray[np.uint8] | None = None  # ecompass.motion disturbance bits per sample
+    pose: NDArray[np.object_] | None = None  # six-pose motion: "x_down" ... or "" (turning)
 
     def __len__(self) -> int:
         return int(self.roll_deg.shape[0])
 
-    def columns(self) -> Dict[str, NDArray[np.generic]]:
+    def columns(self) -> dict[str, NDArray[np.generic]]:
         """The CSV schema's columns as 1-D arrays, in schema order (``t_s``
         first when the simulation has time)."""
         cols = {} if self.t_s is None else {"t_s": self.t_s}
@@ -117,8 +118,8 @@ class Simulation:
 
     def to_csv(
         self,
-        dest: Union[PathLike, TextIO, None] = None,
-        progress: Optional[Callable[[int, int], None]] = None,
+        dest: PathLike | TextIO | None = None,
+        progress: Callable[[int, int], None] | None = None,
     ) -> None:
         """Write the project's CSV schema to a path (atomically), a text
         stream, or standard output when ``dest`` is None."""
@@ -208,26 +209,26 @@ def check_status(status: int) -> None:
 def simulate(
     frame: str,
     *,
-    n: Optional[int] = None,
-    seed: Optional[int] = None,
-    roll_deg: Optional[ArrayLike] = None,
-    pitch_deg: Optional[ArrayLike] = None,
-    yaw_deg: Optional[ArrayLike] = None,
+    n: int | None = None,
+    seed: int | None = None,
+    roll_deg: ArrayLike | None = None,
+    pitch_deg: ArrayLike | None = None,
+    yaw_deg: ArrayLike | None = None,
     orientations: str = "euler",
     field_ut: float = _DEFAULT["field_ut"],
     inclination_deg: float = _DEFAULT["inclination_deg"],
     hard_iron_ut: ArrayLike = _DEFAULT["hard_iron_ut"],
-    soft_iron: Optional[ArrayLike] = None,
+    soft_iron: ArrayLike | None = None,
     counts_per_g: float = _DEFAULT["counts_per_g"],
     counts_per_ut: float = _DEFAULT["counts_per_ut"],
     accel_noise_g: float = _DEFAULT["accel_noise_g"],
     mag_noise_ut: float = _DEFAULT["mag_noise_ut"],
-    accel_hal: Optional[hal.MapLike] = None,
-    mag_hal: Optional[hal.MapLike] = None,
-    accel_sensor: Optional[sensors.SensorModel] = None,
-    mag_sensor: Optional[sensors.SensorModel] = None,
-    _disturb: Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]] = None,
-    progress: Optional[Callable[[int, int], None]] = None,
+    accel_hal: hal.MapLike | None = None,
+    mag_hal: hal.MapLike | None = None,
+    accel_sensor: sensors.SensorModel | None = None,
+    mag_sensor: sensors.SensorModel | None = None,
+    _disturb: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Simulation:
     """Simulate accelerometer and magnetometer readings in ``frame``.
 

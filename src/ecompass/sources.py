@@ -17,8 +17,8 @@ import errno
 import os
 import re
 import select
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Callable, Iterator, List, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -58,9 +58,9 @@ class Sample:
     """One parsed row: accel in g (None when the log has none), mag in uT,
     the time as written (None without a time column), the line number."""
 
-    accel: Optional[np.ndarray]
-    mag: Optional[np.ndarray]
-    time_text: Optional[str]
+    accel: np.ndarray | None
+    mag: np.ndarray | None
+    time_text: str | None
     line: int
     #: flagged by the log (NaN mag then: the engines drop it)
     saturated: bool = False
@@ -69,7 +69,7 @@ class Sample:
 class Source:
     """Bytes from a file descriptor (a file or stdin) or a serial port."""
 
-    def __init__(self, name: str, fd: Optional[int] = None, port=None, close_fd: bool = False):
+    def __init__(self, name: str, fd: int | None = None, port=None, close_fd: bool = False):
         self.name, self.fd, self.port, self._close_fd = name, fd, port, close_fd
 
     def write(self, data: bytes) -> None:
@@ -81,7 +81,7 @@ class Source:
         except Exception as exc:  # pyserial's SerialException, OSError
             raise InputError(f"{self.name}: write failed ({_first_line(exc)})") from None
 
-    def chunks(self, timeout_s: Optional[float] = None) -> Iterator[bytes]:
+    def chunks(self, timeout_s: float | None = None) -> Iterator[bytes]:
         """Bytes as they arrive; b"" when ``timeout_s`` passed without any;
         ends at end of input (or the port closing: ``self.closed_by_peer``).
 
@@ -109,7 +109,7 @@ class Source:
                 return
             yield data
 
-    def _wait_readable(self, timeout_s: Optional[float]) -> bool:
+    def _wait_readable(self, timeout_s: float | None) -> bool:
         """True once the descriptor is readable; False after ``timeout_s``
         (None: only True), waiting in slices of at most WAIT_SLICE_S."""
         import time
@@ -157,9 +157,7 @@ def _first_line(exc: BaseException) -> str:
     return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
-def open_source(
-    path: Optional[str], serial_port: Optional[str] = None, baud: int = 115200
-) -> Source:
+def open_source(path: str | None, serial_port: str | None = None, baud: int = 115200) -> Source:
     """The source of a streaming command: ``--serial PORT`` (pyserial, the
     port opened exclusively: a busy port is refused), ``-`` or a file."""
     if serial_port is not None:
@@ -194,15 +192,15 @@ class LineParser:
         *,
         need: Sequence[str] = ("accel", "mag"),
         optional: Sequence[str] = (),
-        columns: Optional[Mapping[str, str]] = None,
-        accel_unit: Optional[str] = None,
-        mag_unit: Optional[str] = None,
-        counts_per_g: Optional[float] = None,
-        counts_per_ut: Optional[float] = None,
-        accel_hal: Optional[logs.HalSpec] = None,
-        mag_hal: Optional[logs.HalSpec] = None,
-        options: Optional[logs.ReadOptions] = None,
-        on_line: Optional[Callable[[str], None]] = None,
+        columns: Mapping[str, str] | None = None,
+        accel_unit: str | None = None,
+        mag_unit: str | None = None,
+        counts_per_g: float | None = None,
+        counts_per_ut: float | None = None,
+        accel_hal: logs.HalSpec | None = None,
+        mag_hal: logs.HalSpec | None = None,
+        options: logs.ReadOptions | None = None,
+        on_line: Callable[[str], None] | None = None,
         strict: bool = False,
     ):
         """``options`` (a command's, logs.command_options) or the reader's
@@ -228,22 +226,22 @@ class LineParser:
         self.options = options
         self.need, self.optional = need, optional
         self.hal = (options.accel_hal, options.mag_hal)
-        self.mode: Optional[str] = None  # "raw" or "csv" once decided
-        self.header: Optional[str] = None
-        self.header_line: Optional[int] = None
-        self._deferred: Optional[InputError] = None  # a strict error after a chunk's good rows
-        self.time_name: Optional[str] = None
+        self.mode: str | None = None  # "raw" or "csv" once decided
+        self.header: str | None = None
+        self.header_line: int | None = None
+        self._deferred: InputError | None = None  # a strict error after a chunk's good rows
+        self.time_name: str | None = None
         self._raw_checked = False  # the options, checked once by the log reader
-        self._partial: List[bytes] = []  # the pieces of an unfinished last line
+        self._partial: list[bytes] = []  # the pieces of an unfinished last line
         self._partial_len = 0
-        self._first_error: Optional[InputError] = None  # strict: why the first line failed
+        self._first_error: InputError | None = None  # strict: why the first line failed
         self._cr_end = False  # the data so far ended with CR: a LF next is its CRLF's
-        self._pending: Optional[List[tuple]] = None  # CSV rows of the chunk being fed
+        self._pending: list[tuple] | None = None  # CSV rows of the chunk being fed
         self.line_no = 0
         self.n_rows = self.n_skipped = self.n_malformed = 0
         self._undecided = 0
 
-    def feed(self, data: bytes) -> List[Sample]:
+    def feed(self, data: bytes) -> list[Sample]:
         """Samples of the complete lines in ``data`` (with what was kept)."""
         self._raise_deferred()
         if not data:
@@ -261,8 +259,8 @@ class LineParser:
         if tail:
             self._partial.append(tail)
             self._partial_len += len(tail)
-        out: List[Sample] = []
-        self._pending: List[tuple] = []
+        out: list[Sample] = []
+        self._pending: list[tuple] = []
         for raw in parts:
             self.line_no += 1
             try:
@@ -293,7 +291,7 @@ class LineParser:
             exc, self._deferred = self._deferred, None
             raise exc
 
-    def _parse_many(self, pending) -> List[Sample]:
+    def _parse_many(self, pending) -> list[Sample]:
         """The rows of one chunk read together (one Log, not one a line: a
         pipe delivers thousands at once); for CSV, any error: line by line,
         so a bad line is skipped and counted alone."""
@@ -322,7 +320,7 @@ class LineParser:
             return out
         return self._samples(log, [number for number, _ in pending])
 
-    def finish(self) -> List[Sample]:
+    def finish(self) -> list[Sample]:
         """At end of input: the partial last line, if it completes a row."""
         self._raise_deferred()
         if not self._partial:
@@ -333,7 +331,7 @@ class LineParser:
         s = self._line(rest)
         return [s] if s is not None else []
 
-    def _line(self, raw: bytes) -> Optional[Sample]:
+    def _line(self, raw: bytes) -> Sample | None:
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError:
@@ -393,7 +391,7 @@ class LineParser:
                 else self.unknown_format_message()
             )
 
-    def _decide(self, body: str) -> Optional[Sample]:
+    def _decide(self, body: str) -> Sample | None:
         if body.strip().startswith("Raw:"):
             self.mode = "raw"  # as in a file: other output before a Raw: line is skipped
             self._first_error = None
@@ -432,7 +430,7 @@ class LineParser:
             return numbered
         return exc
 
-    def _parse(self, body: str) -> Optional[Sample]:
+    def _parse(self, body: str) -> Sample | None:
         if self.mode == "raw":
             got = self._parse_raw([(self.line_no, body)])
             return got[0] if got else None
@@ -456,7 +454,7 @@ class LineParser:
             return None
         return self._sample(log, 0)
 
-    def _parse_raw(self, pending) -> List[Sample]:
+    def _parse_raw(self, pending) -> list[Sample]:
         """Raw: lines (line number, text), each parsed by the log reader's
         own line parser (a cut or garbled one skipped and counted), their
         counts scaled in one block: one Log for them all, not one a line."""
@@ -485,7 +483,7 @@ class LineParser:
         )
         return self._samples(log, numbers)
 
-    def _samples(self, log, numbers: Sequence[int]) -> List[Sample]:
+    def _samples(self, log, numbers: Sequence[int]) -> list[Sample]:
         """The samples of a Log of several lines, with their line numbers."""
         out = []
         for i, number in enumerate(numbers):

@@ -18,9 +18,9 @@ import shlex
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -59,7 +59,7 @@ def _own_trees():
         yield here.parents[2]
 
 
-def source_root(source: Optional[str] = None) -> Path:
+def source_root(source: str | None = None) -> Path:
     """The tree the image is built from and whose run.sh runs it: ``source``
     (--source DIR) or ECOMPASS_SOURCE_DIR when given, else this package's
     own (_own_trees). Never a tree found from the working directory: a
@@ -122,7 +122,7 @@ def _cache_dir(root: Path, gcc: str) -> Path:
         return out
 
 
-def build_image(root: Path, out_dir: Optional[Path] = None) -> Path:
+def build_image(root: Path, out_dir: Path | None = None) -> Path:
     """The validation image for Cortex-M4F built from ``root``: into
     ``out_dir``, or once per content into the user's cache (_cache_dir).
     Nothing is written into ``root``."""
@@ -184,11 +184,11 @@ def _read_results(data: bytes, n: int):
 
 
 def target_ecompass(
-    target: Optional[str] = "m4f",
-    target_cmd: Optional[str] = None,
-    image: Optional[str] = None,
+    target: str | None = "m4f",
+    target_cmd: str | None = None,
+    image: str | None = None,
     timeout_s: float = 30.0,
-    source: Optional[str] = None,
+    source: str | None = None,
 ) -> Callable:
     """An eCompass for validate() that runs on the target: ``run(frame,
     accel_g, mag_ut)`` writes the samples, runs the image and reads back

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,22 +41,22 @@ class ScenarioResult:
     kind: str
     frame: str
     passed: bool
-    failures: List[str]
-    metrics: Dict[str, object]
-    plot: Dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-    thresholds: Dict[str, float] = field(default_factory=dict)  # the scenario's own
+    failures: list[str]
+    metrics: dict[str, object]
+    plot: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    thresholds: dict[str, float] = field(default_factory=dict)  # the scenario's own
     time_s: float = 0.0  # wall time of its simulation, algorithm and scoring
 
 
 @dataclass
 class ValidationReport:
-    results: List[ScenarioResult]
+    results: list[ScenarioResult]
     thresholds: Thresholds
-    algorithms: Dict[str, str]
+    algorithms: dict[str, str]
     suite_name: str = "default"
     suite_sha256: str = ""  # scenarios.suite_sha256 of the whole suite, before selection
     ecompass_version: str = ""
-    selection: Dict[str, object] = field(default_factory=dict)  # select, tags, frame, kinds given
+    selection: dict[str, object] = field(default_factory=dict)  # select, tags, frame, kinds given
 
     @property
     def passed(self) -> bool:
@@ -67,7 +67,7 @@ class ValidationReport:
         return sum(not r.passed for r in self.results)
 
     @property
-    def failures(self) -> List[str]:
+    def failures(self) -> list[str]:
         return [f"{r.name}: {f}" for r in self.results for f in r.failures]
 
     def to_dict(self) -> dict:
@@ -119,7 +119,7 @@ def ours_ecompass(frame: str, accel_g: ArrayLike, mag_ut: ArrayLike) -> Attitude
     return attitude(frame, accel_g, mag_ut)
 
 
-def ours_calibration(mag_ut: ArrayLike, accel: Optional[ArrayLike] = None) -> CalibrationResult:
+def ours_calibration(mag_ut: ArrayLike, accel: ArrayLike | None = None) -> CalibrationResult:
     return calibrate(mag_ut, accel=accel)
 
 
@@ -351,8 +351,8 @@ def _binned_rms(values, err, edges):
 
 
 def ecompass_inputs(
-    s: Scenario, n: Optional[int] = None
-) -> Tuple[Simulation, NDArray[np.float32], NDArray[np.float32]]:
+    s: Scenario, n: int | None = None
+) -> tuple[Simulation, NDArray[np.float32], NDArray[np.float32]]:
     """An eCompass scenario's simulation and what the algorithm sees: the
     accelerometer (g) and the magnetometer with the true calibration removed
     (uT), float32; with n, only the first n samples (the simulation itself is
@@ -426,7 +426,7 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     dist = np.zeros(n, bool) if sim.disturbed is None else sim.disturbed != 0
     ok = ~reg & ~dist
     err_h = _wrap(heading[:n] - sim.heading_deg)[ok]
-    m: Dict[str, object] = {
+    m: dict[str, object] = {
         "n": n,
         "heading_rms_deg": _rms(err_h),
         "heading_p99_deg": float(np.percentile(err_h, 99)) if err_h.size else float("nan"),
@@ -506,7 +506,7 @@ def _expected_from_noise(s: Scenario, sim, ok):
     return float(np.sqrt(np.mean(per**2)))
 
 
-def white_noise(s: Scenario) -> Tuple[float, float]:
+def white_noise(s: Scenario) -> tuple[float, float]:
     """The white noise per axis of the readings the eCompass sees (g, uT):
     the scenario's own sigmas, its presets' densities at odr_hz and their
     quantisation (LSB^2 / 12), independent, so their variances add."""
@@ -637,7 +637,7 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
         if np.isfinite(det) and det > 0
         else float("inf")
     )
-    m: Dict[str, object] = {
+    m: dict[str, object] = {
         "n": len(sim),
         "coverage": s.coverage,
         "expect": s.expect,
@@ -749,16 +749,16 @@ def _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, 
 
 def validate(
     *,
-    ecompass: Optional[Callable] = None,
-    calibration: Optional[Callable] = None,
-    suite: Optional[Sequence[Scenario]] = None,
-    frame: Optional[str] = None,
-    thresholds: Optional[Thresholds] = None,
-    progress: Optional[Callable[[int, int], None]] = None,
+    ecompass: Callable | None = None,
+    calibration: Callable | None = None,
+    suite: Sequence[Scenario] | None = None,
+    frame: str | None = None,
+    thresholds: Thresholds | None = None,
+    progress: Callable[[int, int], None] | None = None,
     kinds: Sequence[str] = ("ecompass", "calibration"),
     select: Sequence[str] = (),
     tags: Sequence[str] = (),
-    suite_name: Optional[str] = None,
+    suite_name: str | None = None,
 ) -> ValidationReport:
     """Run a suite (the default suite unless given) and score it.
 
@@ -781,7 +781,8 @@ def validate(
     # every scenario checked before the filters: a bad kind or frame is named,
     # not dropped into "no scenarios to run"
     scen = [s.check() for s in (suite if suite is not None else default_suite())]
-    from ecompass.scenarios import select as select_scenarios, suite_sha256
+    from ecompass.scenarios import select as select_scenarios
+    from ecompass.scenarios import suite_sha256
 
     sha = suite_sha256(scen)
     chosen = [

@@ -19,14 +19,14 @@ symmetric with det W^-1 = 1, and the field strength B in uT, so that
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
 import ecompass
 
-Fit = Tuple[np.ndarray, np.ndarray, float]
+Fit = tuple[np.ndarray, np.ndarray, float]
 
 COVERAGES = ("full", "cap90", "cap60", "cap30", "flat", "handheld", "vehicle")
 #: Half-angle (deg) of the field-direction caps.
@@ -62,7 +62,7 @@ def _sqrt_spd(m: np.ndarray) -> np.ndarray:
     return (q * np.sqrt(lam)) @ q.T
 
 
-def _normalise(m: np.ndarray) -> Tuple[np.ndarray, float]:
+def _normalise(m: np.ndarray) -> tuple[np.ndarray, float]:
     """Split a matrix M with |M (b - V)| = 1 on the ellipsoid into
     (W^-1, B) with det W^-1 = 1 and |W^-1 (b - V)| = B:
     W^-1 = M / det(M)^(1/3), B = 1 / det(M)^(1/3) (docs/references.md section 2:
@@ -360,7 +360,7 @@ def _seed(rng: np.random.Generator) -> int:
 
 def random_distortion(
     rng: np.random.Generator, v_max_ut: float, w_scale: float = 0.3, w_offdiag: float = 0.1
-) -> Tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray]:
     """A random hard iron V (uT) and symmetric soft iron W.
 
     V: direction uniform on the sphere (normalised Gaussian), |V| uniform in
@@ -467,7 +467,7 @@ def orientations(
     frame: str = "ned",
     *,
     inclination_deg: float = 50.0,
-    axis: Optional[Sequence[float]] = None,
+    axis: Sequence[float] | None = None,
 ):
     """(roll, pitch, yaw) arrays (deg, float64 holding float32 values) of n
     orientations of the given kind, in ``frame``'s Euler convention.
@@ -536,7 +536,7 @@ class Scenario:
     inclination_deg: float
     frame: str
     kind: str
-    accel_g: Optional[np.ndarray] = None  # (n, 3) the accelerometer readings taken with them
+    accel_g: np.ndarray | None = None  # (n, 3) the accelerometer readings taken with them
 
 
 def scenario(

@@ -6,10 +6,9 @@ import json
 import pathlib
 import tempfile
 
+from cli_run import assert_contract, run
 from hypothesis import event
 from hypothesis import strategies as st
-
-from cli_run import assert_contract, run
 
 #: What an output file holds before a run that must leave it as it was.
 PRECIOUS = "precious\n"

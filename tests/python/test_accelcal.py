@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 import pytest
+from calib_peers import orientations, random_distortion
 from scipy.spatial.transform import Rotation
 
 import ecompass
-from calib_peers import orientations, random_distortion
 from ecompass.cli import main
 from ecompass.errors import InputError
 

@@ -5,10 +5,10 @@ import json
 
 import numpy as np
 import pytest
+from calib_peers import heading_rms_deg, orientations, random_distortion
 from scipy.spatial.transform import Rotation
 
 import ecompass
-from calib_peers import heading_rms_deg, orientations, random_distortion
 from ecompass.cli import main
 
 

@@ -2,10 +2,9 @@
 they must be right on easy data and able to fail, before they judge
 ``ecompass.calibrate``."""
 
+import calib_peers as cp
 import numpy as np
 import pytest
-
-import calib_peers as cp
 
 # Fixed distortions: a moderate one, and one with |V| = 10 B.
 CASES = [

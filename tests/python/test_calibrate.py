@@ -6,8 +6,6 @@ import json
 
 import numpy as np
 import pytest
-
-import ecompass
 from calib_peers import (
     companion_fit10,
     eigen_fit10,
@@ -17,6 +15,8 @@ from calib_peers import (
     scipy_geometric_fit,
     textbook_ellipsoid_fit,
 )
+
+import ecompass
 from ecompass import InputError
 
 

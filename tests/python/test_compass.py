@@ -5,12 +5,12 @@ import json
 
 import numpy as np
 import pytest
+from reference import rotation
 from scipy.spatial.transform import Rotation
+from vectors import wrap_diff
 
 import ecompass
 from ecompass import InputError
-from reference import rotation
-from vectors import wrap_diff
 
 FRAMES = ["ned", "android", "win8"]
 

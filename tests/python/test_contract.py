@@ -267,6 +267,7 @@ def test_record_defaults_are_the_c_initialisers():
 def test_python_defaults_are_read_from_c():
     import dataclasses
     import inspect
+
     from ecompass.sensors import SensorModel
 
     params = inspect.signature(ecompass.OnlineCalibrator).parameters

@@ -10,7 +10,6 @@ from __future__ import annotations
 import ast
 import sys
 from pathlib import Path
-from typing import Dict, Set
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
 from module_map import c_unit_graph, find_cycle, python_module_graph  # noqa: E402
@@ -61,11 +60,11 @@ def test_no_module_takes_another_modules_private_names():
     assert private == []
 
 
-def imported_test_modules(folder: Path) -> Dict[str, Set[str]]:
+def imported_test_modules(folder: Path) -> dict[str, set[str]]:
     """test module -> the test_* modules it imports (at any depth)."""
-    out: Dict[str, Set[str]] = {}
+    out: dict[str, set[str]] = {}
     for path in sorted(folder.glob("test_*.py")):
-        names: Set[str] = set()
+        names: set[str] = set()
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 names |= {a.name.split(".")[0] for a in node.names}

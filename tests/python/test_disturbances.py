@@ -6,7 +6,6 @@ hard-iron step is in the device frame), not from the code under test."""
 
 import numpy as np
 import pytest
-
 from cli_run import assert_refused, run
 
 BASE = [

@@ -23,13 +23,13 @@ import warnings
 
 import numpy as np
 import pytest
+from cli_run import assert_contract, assert_refused, run
+from generated_inputs import PRECIOUS, TOML_VALUES, check_generated, toml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ecompass
 from ecompass import InputError, hal
-from cli_run import assert_contract, assert_refused, run
-from generated_inputs import PRECIOUS, TOML_VALUES, check_generated, toml
 
 AXES_HEADER = "accel_x_g,accel_y_g,accel_z_g,mag_x_ut,mag_y_ut,mag_z_ut"
 RAW_HEADER = "accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"
@@ -1344,9 +1344,9 @@ OPTIONS = {
     ],
 }
 TINY_SUITE = (
-    '[[scenario]]\nname = "e"\nn = 10\ndegenerate = 3\n'
-    '[[scenario]]\nname = "c"\nkind = "calibration"\nn = 12\n'
-).encode()
+    b'[[scenario]]\nname = "e"\nn = 10\ndegenerate = 3\n'
+    b'[[scenario]]\nname = "c"\nkind = "calibration"\nn = 12\n'
+)
 
 
 @settings(

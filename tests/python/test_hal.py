@@ -6,11 +6,11 @@ import json
 
 import numpy as np
 import pytest
+from six_poses import pose_angles, pose_readings
 
 import ecompass
 from ecompass import InputError, hal
 from ecompass.cli import main
-from six_poses import pose_angles, pose_readings
 
 FRAMES = ["ned", "android", "win8"]
 MAPS = hal.proper_mappings()

@@ -13,12 +13,10 @@ import sys
 
 import numpy as np
 import pytest
+from cli_run import run
 
 import ecompass
 from ecompass.cli import main
-
-
-from cli_run import run
 
 
 def refused(result, *fragments):

@@ -5,11 +5,11 @@ import json
 
 import numpy as np
 import pytest
+from real_logs import BAZHIN, CK, CK_FLAT_PAN, CK_REST, REAL, ck_rows
 
 import ecompass
 from ecompass import hal
 from ecompass.cli import main
-from real_logs import BAZHIN, CK, CK_FLAT_PAN, CK_REST, REAL, ck_rows
 
 HEADER = "t_s,ax,ay,az,mx,my,mz"
 UNITS = ["--accel-unit", "g", "--mag-unit", "uT"]

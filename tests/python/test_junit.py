@@ -13,9 +13,9 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
+from cli_run import run
 
 import ecompass
-from cli_run import run
 from ecompass.scenarios import canonical, default_suite, load_suite, suite_sha256
 
 PY = sys.executable

@@ -3,9 +3,9 @@ pseudo-terminal pair, ``calibrate --live --serial``, ``--send motioncal``,
 ``heading`` on a slow pipe, and the bad inputs of docs/live.md."""
 
 import fcntl
-import re
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -410,6 +410,7 @@ def test_terminal_display_in_tmux(tmp_path):
     ):
         assert word in screen, word
     import re
+
     from ecompass import _core
 
     # the coverage map: the core's regions, a row of sectors per band, # filled
@@ -1046,8 +1047,9 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
     from types import SimpleNamespace
 
     from calib_peers import heading_rms_deg, random_distortion
-    from ecompass.live_calibrate import Session
     from online_streams import handheld_walk
+
+    from ecompass.live_calibrate import Session
 
     rng = np.random.default_rng(100)
     v, w = random_distortion(rng, 300.0)

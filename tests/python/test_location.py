@@ -8,9 +8,9 @@ import json
 
 import numpy as np
 import pytest
+from cli_run import assert_refused, run
 
 import ecompass
-from cli_run import assert_refused, run
 
 # NOAA WMM2025 test value: 2025.0, 65 km, 43 N 93 E: F 55626.621348 nT, I 64.1 deg
 PLACE, DATE = "43,93,65", "2025-01-01"

@@ -7,13 +7,13 @@ import json
 
 import numpy as np
 import pytest
+from cli_run import run  # main(argv) with warnings as errors
+from real_logs import BAZHIN, CK
+from six_poses import pose_readings
 
 import ecompass
 from ecompass import hal
-from cli_run import run  # main(argv) with warnings as errors
 from ecompass.logs import read_log
-from real_logs import BAZHIN, CK
-from six_poses import pose_readings
 
 
 def refused(code, err, *fragments):

@@ -6,11 +6,11 @@ import warnings
 
 import numpy as np
 import pytest
+from calib_peers import heading_rms_deg, random_distortion
+from online_streams import handheld_walk, random_walk, stream
 
 import ecompass
-from calib_peers import heading_rms_deg, random_distortion
 from ecompass import InputError
-from online_streams import handheld_walk, random_walk, stream
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])

@@ -3,10 +3,10 @@ from first principles (reference.py) and SciPy's statistics."""
 
 import numpy as np
 import pytest
+from reference import readings, rotation
 from scipy import stats
 
 import ecompass
-from reference import readings, rotation
 
 FRAMES = ["ned", "android", "win8"]
 #: accel . mag = SIGN * B sin(delta) with W = I, V = 0:

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from calib_peers import heading_rms_deg, random_distortion
 from scipy.spatial.transform import Rotation, Slerp
 
 import ecompass
-from calib_peers import heading_rms_deg, random_distortion
 from ecompass import _core
 from ecompass.cli import main
 

@@ -8,14 +8,14 @@ import json
 import math
 import textwrap
 
+import c_header
 import pytest
+from cli_run import assert_refused, run
+from generated_inputs import TOML_VALUES, check_generated, toml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import c_header
 from ecompass.scenarios import load_suite
-from cli_run import assert_refused, run
-from generated_inputs import TOML_VALUES, check_generated, toml
 
 # NOAA WMM2025 test value: 2025.0, 65 km, 43 N 93 E: F 55626.621348 nT, I 64.1 deg
 NOAA = dict(location=[43, 93, 65], date="2025-01-01", F=55.626621348, I=64.1)

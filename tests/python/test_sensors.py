@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from cli_run import assert_refused, run
 
 import ecompass
 from ecompass import SensorModel
-from cli_run import assert_refused, run
 
 N = 20000
 
@@ -630,6 +630,7 @@ def test_geomag_dates_are_yyyy_mm_dd_alone_on_every_python(date):
 
 def test_geomag_without_pygeomag_is_one_clear_error(monkeypatch):
     import builtins
+
     import ecompass.geomag as _mod  # noqa: F401 (the module, for its cache)
 
     mod = __import__("sys").modules["ecompass.geomag"]

@@ -4,9 +4,9 @@ malformed target run fails the scenario (skipped without QEMU or arm-gcc)."""
 
 import json
 import pathlib
-import subprocess
 import shutil
 import stat
+import subprocess
 
 import pytest
 

@@ -9,9 +9,9 @@ import sys
 import textwrap
 from pathlib import Path
 
+import c_header
 import pytest
 
-import c_header
 import ecompass
 from ecompass.cli import main
 

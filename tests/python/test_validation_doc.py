@@ -3,8 +3,8 @@ go stale: the external eCompass passes every eCompass scenario of its frame,
 answers the rows of its table, and the first example suite passes."""
 
 import csv
-import json
 import io
+import json
 import math
 import os
 import re

@@ -3,9 +3,9 @@ Python API: the same files the C tests read."""
 
 import numpy as np
 import pytest
+from vectors import read, wrap_diff
 
 import ecompass
-from vectors import read, wrap_diff
 
 
 def test_sim_vectors(vectors_dir):
