@@ -28,19 +28,9 @@ sys.path.insert(0, str(ROOT / "cmake" / "m4f"))
 from common import callgrind_inclusive, machine  # noqa: E402
 from m4f_count import count_calls  # noqa: E402
 
-M4F = [
-    "-std=c99",
-    "-mcpu=cortex-m4",
-    "-mthumb",
-    "-mfloat-abi=hard",
-    "-mfpu=fpv4-sp-d16",
-    "-Os",
-    "-ffunction-sections",
-    "-fdata-sections",
-    "-fno-math-errno",
-    "-fno-trapping-math",
-    "-ffp-contract=off",
-]
+from ecompass.target import M4F_CFLAGS  # noqa: E402
+
+M4F = list(M4F_CFLAGS)  # validate --target m4f's flags (the toolchain file's)
 HOST = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
 NC, NSTREAM = 200, 3000  # bench_cost.c
 # case id (bench_cost.c) -> (row, measured function, samples per call, calls of a host run)

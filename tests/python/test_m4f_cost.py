@@ -15,21 +15,11 @@ sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT / "cmake" / "m4f"))
 import stack  # noqa: E402
 
+from ecompass.target import M4F_CFLAGS  # noqa: E402
+
 needs_arm = pytest.mark.needs_cc("arm-none-eabi-gcc")
-M4F = [
-    "-std=c99",
-    "-mcpu=cortex-m4",
-    "-mthumb",
-    "-mfloat-abi=hard",
-    "-mfpu=fpv4-sp-d16",
-    "-Os",
-    "-ffunction-sections",
-    "-fdata-sections",
-    "-fno-math-errno",
-    "-fno-trapping-math",
-    "-ffp-contract=off",
-    f"-I{ROOT / 'c' / 'include'}",
-]
+# the flags validate --target m4f builds with (the toolchain file's)
+M4F = [*M4F_CFLAGS, f"-I{ROOT / 'c' / 'include'}"]
 
 
 @pytest.fixture(scope="module")
