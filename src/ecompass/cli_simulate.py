@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ecompass import cli_sensors
+from ecompass import _core, cli_sensors
 from ecompass.cli_common import EXIT_OK, command, counts_options, io_options
 from ecompass.cli_types import floats, integer, nonneg, number
 from ecompass.csvio import read_columns
@@ -12,6 +12,9 @@ from ecompass.errors import InputError
 from ecompass.progress import Progress
 from ecompass.simulation import MAX_N as MAX_SIMULATE_N
 from ecompass.simulation import simulate
+
+#: EC_SIM_CONFIG_DEFAULT: the note's field and inclination when none is given.
+_SIM = _core.SIM_CONFIG_DEFAULT
 
 
 def add_simulate(sub) -> None:
@@ -114,8 +117,10 @@ def add_simulate(sub) -> None:
 
 def _run_simulate(args: argparse.Namespace) -> int:
     kwargs = dict(
-        field_ut=50.0 if args.field_ut is None else args.field_ut,
-        inclination_deg=50.0 if args.inclination_deg is None else args.inclination_deg,
+        field_ut=_SIM["field_ut"] if args.field_ut is None else args.field_ut,
+        inclination_deg=_SIM["inclination_deg"]
+        if args.inclination_deg is None
+        else args.inclination_deg,
         hard_iron_ut=floats(args.hard_iron_ut, 3, "--hard-iron-ut"),
         soft_iron=None if args.soft_iron is None else floats(args.soft_iron, 9, "--soft-iron"),
         counts_per_g=args.counts_per_g,
