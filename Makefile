@@ -1,7 +1,8 @@
 # The two commands of the README's quick start:
 #   make demo  - set up and run the main job (ecompass validate, with an HTML report)
 #   make test  - set up and run every test (C host, clang, mingw-w64, sanitizers,
-#                Cortex-M4F, bounded libFuzzer runs, Python)
+#                Cortex-M4F, the consumer, Arduino, bounded libFuzzer runs, and
+#                Python against the wheels in venvs without a C compiler)
 # Everything is installed into .venv and build/; nothing system-wide but the
 # apt packages scripts/bootstrap.sh adds when they are missing.
 

@@ -1,4 +1,4 @@
-"""Sensor error models (issue 15, section 1; the C core's ecompass/sensor.h).
+"""Sensor error models (the C core's ecompass/sensor.h).
 
 A :class:`SensorModel` describes one sensor's errors in its output units
 (g for the accelerometer, uT for the magnetometer). Every term is optional

@@ -40,7 +40,7 @@ def _rows(a, fmt):
 
 
 #: Largest n: every sample becomes C source (about 200 bytes); firmware
-#: test vectors need tens, and 10^8 used to run for minutes.
+#: test vectors need tens, and 10^8 would run for minutes.
 MAX_N = 10_000
 
 

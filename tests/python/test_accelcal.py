@@ -1,4 +1,4 @@
-"""Accelerometer calibration (issue 13, section 3): the C core's
+"""Accelerometer calibration: the C core's
 ec_accelcal through ecompass.calibrate_accel and the CLI, and what it
 changes for the aided fit and the heading. Truths come from the simulation."""
 
@@ -192,7 +192,7 @@ def test_a_failed_accelerometer_fit_writes_nothing(tmp_path, capsys):
         ecompass.calibrate_accel(flat, poses=_six_poses(np.eye(3), np.zeros(3)))
 
 
-# --- exports (issue 13 section 3): each file read back by the test's own parser
+# --- exports: each file read back by the test's own parser
 
 import re  # noqa: E402
 

@@ -336,7 +336,7 @@ def _normalisations(b):
             "cap60",
             50,
             0.3,
-        ),  # issue 13's N = 50 cap: 3.04 deg, the best of them (0.25 of the RMS radius)
+        ),  # the N = 50 cap: 3.04 deg, the best of them (0.25 of the RMS radius)
         ("vehicle", 300, 1.0),  # 14.8 deg before, now 10.5, the best (0.1 of the RMS radius)
         # the geometric refinement ran on these 70-76 % coverage sets and cost
         # them ~2x (0.50 deg against the companion's 0.33); it now stands only
@@ -348,9 +348,9 @@ def test_ten_element_fit_as_good_as_the_best_normalisation(kind, n, noise):
     """Partial coverage, |V| <= 500 uT, 40 seeds: the median heading RMS of
     the 10-element fit is within 5 % of the best of the normalisations of the
     same eigen-problem, computed independently in float64
-    (calib_peers.eigen_fit10; issue 13 section 4). Before the fit
-    chose between two scales by the geometric residual, the vehicle cell
-    failed (14.8 against 10.5 deg)."""
+    (calib_peers.eigen_fit10). A fit at one scale alone, without the choice
+    between two by the geometric residual, fails the vehicle cell (14.8
+    against 10.5 deg)."""
     ours, peers = [], []
     for trial in range(40):
         rng = np.random.default_rng(900 + trial)

@@ -431,7 +431,7 @@ def test_calibrate_refuses_a_forced_model_the_data_show_too_simple(tmp_path, cap
     """--model 7 on a hand-held log (tilt <= 75 deg, 0.5 uT) with
     off-diagonal soft iron: the diagonal fit passes every other bound, but
     leaves 3.2 deg of heading RMS on independent orientations. The default
-    (aided) run used to accept it (exit 0); now both paths refuse it like
+    (aided) run must not accept it (exit 0): both paths refuse it like
     any refused fit: exit 1,
     the reason named, the forced numbers in the JSON with model 10 beside
     them, and no firmware export without --force."""

@@ -1,4 +1,4 @@
-"""Disturbances on the command line (issue 15, section 3): simulate
+"""Disturbances on the command line: simulate
 --linear-accel, --mag-transient and --hard-iron-step add what
 docs/simulation.md defines and flag it per sample in a 'disturbed' column.
 Expected values follow from the definitions (a rotation keeps lengths; the

@@ -1,4 +1,4 @@
-"""The CLI fault suite (issue 11, "never crash, never lie").
+"""The CLI fault suite ("never crash, never lie").
 
 Every case the fault campaign found, then generated bad inputs (hypothesis,
 derandomized: a failure replays as it is). The contract: no traceback, no
@@ -62,7 +62,7 @@ def _with_cell(src, dst, line, column, value):
     return dst
 
 
-# ---- defect 2: one line, not a traceback; resource-hungry requests refused ----------
+# ---- one line, not a traceback; resource-hungry requests refused ----------
 
 
 def test_output_naming_a_directory_is_refused(tmp_path, capsys):
@@ -196,7 +196,7 @@ def test_external_command_printing_garbage_fails_its_scenario(
     assert "malformed output" in failure
 
 
-# ---- defect 3: the output path is written, not replaced ------------------------------
+# ---- the output path is written, not replaced ------------------------------
 
 
 def test_output_through_a_symlink_keeps_the_link(tmp_path, capsys):
@@ -449,7 +449,7 @@ def test_signals_at_random_moments_leave_the_old_file_or_the_whole_new_one(tmp_p
     assert ended["signal"] >= 1, ended  # the draws reached into the runs
 
 
-# ---- defect 4: ragged rows, duplicated columns, complex input -----------------------
+# ---- ragged rows, duplicated columns, complex input -----------------------
 
 
 @pytest.mark.parametrize(
@@ -525,7 +525,7 @@ def test_complex_input_refused_naming_the_argument(argument):
     assert argument.strip() in str(info.value)
 
 
-# ---- defect 7: beyond float32 is non-finite, like inf and NaN ------------------------
+# ---- beyond float32 is non-finite, like inf and NaN ------------------------
 
 
 @pytest.mark.parametrize("value", ["1e39", "-3.5e38"])
@@ -604,7 +604,7 @@ def test_no_warning_reaches_stderr_of_a_real_process(tmp_path):
     assert len(proc.stderr.splitlines()) == 1 and "1 row dropped" in proc.stderr, proc.stderr
 
 
-# ---- defect 8: every number range-checked before the core ----------------------------
+# ---- every number range-checked before the core ----------------------------
 
 
 def _log(tmp_path):
@@ -696,7 +696,7 @@ def test_static_window_range_in_the_api():
             ecompass.calibrate_accel(A, static_window=bad)
 
 
-# ---- defect 5: hal detect never claims success on garbage ---------------------------
+# ---- hal detect never claims success on garbage ---------------------------
 
 
 def test_hal_detect_constant_magnetometer_is_not_a_success(tmp_path, capsys):
@@ -1280,7 +1280,7 @@ OPTIONS = {
         "--accel-hal",
         "--mag-hal",
         "--orientations",
-        # issue 15: sensor errors, presets, the place and date
+        # sensor errors, presets, the place and date
         "--accel-noise-density",
         "--mag-bias-ut",
         "--accel-scale-error",

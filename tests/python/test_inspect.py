@@ -1,4 +1,4 @@
-"""ecompass inspect (issue 12, section 3): each check can pass and fail,
+"""ecompass inspect: each check can pass and fail,
 on simulated logs whose truth is known."""
 
 import json
@@ -132,8 +132,8 @@ def test_inclination_gives_the_hemisphere_and_must_agree_with_it(tmp_path, capsy
 
 
 def test_real_log_is_usable_with_the_aided_calibration(capsys):
-    # The shared README measured on this log before issue 13: the aided run
-    # refused with dip_spread_too_high (its static test admitted moving
+    # The log's own README reports the aided run refused with
+    # dip_spread_too_high under a fixed static test (it admits moving
     # samples). With the adaptive static test it is accepted, inspect says
     # usable, and its static share is the adaptive test's (a few percent of a
     # hand-turned log, not the 81 % the magnitude test alone admits).

@@ -1040,7 +1040,7 @@ def test_live_refuses_the_accelerometer_sensor(tmp_path):
 
 
 def test_the_session_feeds_the_accelerometer_to_the_engine():
-    """Issue 14: calibrate --live feeds OnlineCalibrator "with the
+    """calibrate --live feeds OnlineCalibrator "with the
     accelerometer when present": a hand-held board (tilt <= 71 deg, never
     upside down) gets the engine's own calibration through its aided fit;
     the heading error against the truth is the independent helper's."""

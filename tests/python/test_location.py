@@ -1,4 +1,4 @@
-"""--location/--date on calibrate and inspect (issue 15, section 4): the
+"""--location/--date on calibrate and inspect: the
 WMM2025 field is the reference field of calibrate and the field inspect
 compares the log with. Expected figures come from NOAA's test values (the
 row at 43 N 93 E, 65 km, 2025.0 of tests/python/test_sensors.py), not from
@@ -148,7 +148,7 @@ def test_inspect_refuses_bad_locations(extra, fragment, capsys, tmp_path):
 
 @pytest.mark.parametrize("option", [["--field-ut", "45"], ["--inclination-deg", "60"]])
 def test_simulate_refuses_a_typed_field_beside_the_location(option, capsys, tmp_path):
-    # the typed figure used to be replaced by the model's without a word
+    # the typed figure must not be replaced by the model's without a word
     out = tmp_path / "s.csv"
     assert_refused(
         run(

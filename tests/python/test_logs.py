@@ -1,4 +1,4 @@
-"""Reading real logs (issue 12): column styles, units, delimiters, Raw:
+"""Reading real logs: column styles, units, delimiters, Raw:
 lines, --columns, HAL options on every command, board conventions, and
 the HAL answers that never mislead. Expected values are computed by hand
 here (unit factors, remaps) or come from the simulator's ground truth."""
@@ -618,8 +618,8 @@ def detect_log(tmp_path, relative, coverage="uniform", seed=7):
             accel_noise_g=0.003,
         )
     else:  # tilts within 5 deg: too little coverage for any calibration to be accepted
-        # (10 deg is accepted by the aided fit since issue 13, and rightly: 0.6 deg heading RMS),
-        # yet the mappings' spreads differ 2.7x (main used to answer determined, exit 0)
+        # (10 deg is accepted by the aided fit, and rightly: 0.6 deg heading RMS),
+        # yet the mappings' spreads differ 2.7x: no mapping is determined
         rng = np.random.default_rng(1)
         sim = ecompass.simulate(
             "ned",

@@ -67,7 +67,7 @@ FUSION_HEADING_INSTRUCTIONS = 161
 
 @needs_arm
 def test_compass_calls_meet_the_cost_targets(bench_elf):
-    """Issue 16's targets, on the benchmark's samples: one eCompass call with
+    """The cost targets, on the benchmark's samples: one eCompass call with
     every output <= 1.5 x Fusion's heading-only call (503 instructions before
     the half-angle arc-tangents), the heading alone <= 1 x; the batch per
     sample no more than the solve plus the copies of its outputs."""

@@ -171,7 +171,7 @@ def test_no_call_exceeds_the_documented_instruction_bound():
     assert subprocess.run([str(exe)], capture_output=True).returncode == 0
 
 
-# ---- issue 11: the engine as an extension type; refusals; restore's figures ----
+# ---- the engine as an extension type; refusals; restore's figures ----
 
 import copy  # noqa: E402
 import pickle  # noqa: E402
@@ -443,7 +443,7 @@ def test_a_restored_calibration_reports_unknown_figures_and_can_be_replaced():
     assert 0 < new.coverage_pct <= 100
 
 
-# ---- issue 13: the accelerometer in the engine; the first calibration sooner ----
+# ---- the accelerometer in the engine; the first calibration sooner ----
 
 
 def _handheld(seed):

@@ -1,6 +1,6 @@
-"""Calibration on real boards (issue 13): static detection adapted to the
-log, the verdict's fallback, and the two public logs of tests/data/real/
-(read with NumPy here; column recognition is issue 12's)."""
+"""Calibration on real boards: static detection adapted to the log, the
+verdict's fallback, and the two public logs of tests/data/real/ (read with
+NumPy here; column recognition is test_logs.py's)."""
 
 import json
 from pathlib import Path
@@ -352,7 +352,7 @@ def test_reasons_come_with_advice_a_user_can_act_on(capsys, tmp_path):
 def test_partial_coverage_fit_beats_the_companion_normalisation():
     """60 deg caps, N = 300, 0.3 uT, |V| <= 500 uT: the companion software's
     normalisation of the same eigen-problem gives a median heading RMS of
-    1.6 deg (issue 13); the fit must be at least as good, also on the part
+    1.6 deg; the fit must be at least as good, also on the part
     of the sphere it never saw, and no worse on the full sphere."""
     import calib_peers as cp
 

@@ -1,4 +1,4 @@
-"""Suite files with realistic sensors and world (issue 15, section 5):
+"""Suite files with realistic sensors and world:
 presets, trajectories, disturbances, locations and per-scenario thresholds
 as TOML fields, each bad value one line naming its field. Expected figures
 come from the datasheet table (docs/presets.md), NOAA's WMM2025 test values
@@ -307,7 +307,7 @@ def test_exported_vectors_name_the_motion_and_presets(tmp_path, capsys):
         ["export-vectors", "--scenario", "real-vehicle-fxos8700cq-capetown-disturbed", "--n", "4"],
         capsys,
     )
-    # it used to say "orientations uniform" for a trajectory with datasheet noise
+    # not "orientations uniform" for a trajectory with datasheet noise
     assert code == 0 and "motion vehicle at 20 Hz, preset fxos8700cq" in out
     assert "orientations uniform" not in out.split("*/")[0]
     # and the header compiles

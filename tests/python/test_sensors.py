@@ -1,4 +1,4 @@
-"""Sensor error models (issue 15, section 1): each term alone against its
+"""Sensor error models: each term alone against its
 definition (docs/simulation.md, "Sensor errors"), determinism, the default
 path untouched, and the CLI's refusals. Expected values come from the
 definitions, never from the code under test."""
@@ -229,7 +229,7 @@ def test_cli_sensor_options_reach_the_readings(capsys, tmp_path):
     assert abs(resid.std() / (0.1 * math.sqrt(25)) - 1) < 0.1
 
 
-# ---- presets (issue 15, section 2) ----
+# ---- presets ----
 
 import pathlib
 import re
@@ -357,7 +357,7 @@ def test_cli_presets_lists_every_part(capsys):
         assert name in out and part.source in out
 
 
-# ---- the geomagnetic field (issue 15, section 4) ----
+# ---- the geomagnetic field ----
 
 from ecompass import geomag as _geomag_fn
 from ecompass.geomag import ModelValidityWarning
@@ -743,7 +743,7 @@ def test_cli_refuses_bad_locations(argv, fragment, capsys, tmp_path):
     assert not out.exists()
 
 
-# ---- motion as time series (issue 15, section 3) ----
+# ---- motion as time series ----
 
 from ecompass import motion
 
@@ -832,8 +832,8 @@ def test_six_pose_holds_each_axis_down():
         held = np.degrees(np.arccos(np.clip(d @ axis, -1, 1))) < 1.0
         assert held.sum() >= hold * odr
     # the turns are turns: at most 180 deg in 1 s, no jump between samples
-    # (x down to x up is 180 deg: its axis used to come out as zero, and the
-    # device jumped over in one sample at the end of the turn)
+    # (x down to x up is 180 deg: its axis must not come out as zero, with
+    # the device jumping over in one sample at the end of the turn)
     steps = _angle_of(tr.rotation[1:] @ np.swapaxes(tr.rotation[:-1], -1, -2))
     assert steps.max() <= 180.0 / odr + 0.01
     turned = np.degrees(np.arccos(np.clip(d[:-1] @ [1, 0, 0], -1, 1)))
@@ -912,7 +912,7 @@ def test_cli_refuses_bad_motion(extra, fragment, capsys, tmp_path):
     assert not out.exists()
 
 
-# ---- expected-from-noise heading figure (issue 15, section 5) ----
+# ---- expected-from-noise heading figure ----
 
 from ecompass.budget import expected_heading_rms_deg
 
