@@ -15,14 +15,14 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
 .PHONY: test-m4f test-consumer docs test-stress test-compilers dist test-wheels
-.PHONY: arduino test-arduino lint
+.PHONY: arduino test-arduino lint test-format
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
 	@echo "report: validation-report.html"
 
-test: bootstrap-test test-c test-compilers test-asan test-arm test-m4f test-consumer test-arduino test-fuzz \
-      test-wheels
+test: bootstrap-test test-format test-c test-compilers test-asan test-arm test-m4f test-consumer \
+      test-arduino test-fuzz test-wheels
 
 bootstrap-demo:
 	@scripts/bootstrap.sh demo
@@ -115,6 +115,12 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 	scripts/check_format.sh $(BASE)
+
+# The part of lint the tree already passes, run by make test so that it
+# stays so: the Python layout (ruff format, the lint extra's pin).
+test-format: $(STAMP)
+	$(VPY) -m pip install -q --disable-pip-version-check ".[lint]"
+	$(VENV)/bin/ruff format --check .
 
 # Regenerate every example of README.md and docs/*.md from a real run (cog
 # blocks, scripts/docgen.py); tests/python/test_docs.py checks in test-python
