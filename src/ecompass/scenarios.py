@@ -695,9 +695,10 @@ def load_suite(path) -> list[Scenario]:
     seen = set()
     for i, t in enumerate(tables):
         name = t.get("name") if isinstance(t, dict) else None
-        if isinstance(name, str) and name in seen:
-            raise InputError(f"{path}: scenario names must be unique ({name!r} twice)")
-        seen.add(name)
+        if isinstance(name, str):  # any other name is refused by _from_table, by field
+            if name in seen:
+                raise InputError(f"{path}: scenario names must be unique ({name!r} twice)")
+            seen.add(name)
         if isinstance(name, str) and name in position:  # a built-in scenario, changed
             suite[position[name]] = _from_table(t, defaults, path, i + 1, base[position[name]])
         else:

@@ -276,6 +276,9 @@ def test_a_suite_extending_default_runs_with_its_bounds(tmp_path, capsys):
             '[[scenario]]\nname = "x"\ntags = ["a", ""]\n',
             "tags must be a list of non-empty strings",
         ),
+        # a name that is no string is refused by field, with or without extends
+        ("[[scenario]]\nname = []\n", "scenario 1: "),
+        ('extends = "default"\n[[scenario]]\nname = { a = 1 }\n', "scenario 1: "),
     ],
 )
 def test_bad_extends_and_suite_keys_are_one_line(text, fragment, tmp_path, capsys):
