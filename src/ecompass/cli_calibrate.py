@@ -21,7 +21,7 @@ from ecompass.cli_common import (
     read_log,
     say,
 )
-from ecompass.cli_types import integer, number
+from ecompass.cli_types import integer, number, wait_seconds
 from ecompass.csvio import read_text
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
@@ -149,7 +149,7 @@ def add_calibrate(sub) -> None:
     )
     cal.add_argument(
         "--timeout-s",
-        type=number(0.0, 86400.0, lo_open=True),
+        type=wait_seconds,
         default=None,
         metavar="T",
         help="--live: the first sample must come within T s; with "

@@ -18,7 +18,7 @@ from ecompass.cli_common import (
     read_log,
     say,
 )
-from ecompass.cli_types import number
+from ecompass.cli_types import wait_seconds
 from ecompass.csvio import read_text
 from ecompass.errors import InputError
 from ecompass.poses import read_poses
@@ -69,7 +69,7 @@ def add_hal(sub) -> None:
     )
     solve.add_argument(
         "--timeout-s",
-        type=number(0.0, 86400.0, lo_open=True),
+        type=wait_seconds,
         default=None,
         metavar="T",
         help="--live: each pose must be recorded within T s of "

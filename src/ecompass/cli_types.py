@@ -83,3 +83,7 @@ def number(lo: float, hi: float, lo_open: bool = False, what: str = ""):
 positive = number(0.0, sys.float_info.max, lo_open=True, what="a finite number > 0")
 #: argparse type: a finite number >= 0.
 nonneg = number(0.0, sys.float_info.max, what="a finite number >= 0")
+
+
+#: argparse type of the live commands' --timeout-s: a wait of up to a day.
+wait_seconds = number(0.0, 86400.0, lo_open=True)
