@@ -232,6 +232,8 @@ static void static_unit(ec_online *e, const float *a, int16_t q[3])
     for (i = 0; i < w; ++i) mean += e->acc_ring[i] * (1.0f / (float)w);
     for (i = 0; i < w; ++i) var += (e->acc_ring[i] - mean) * (e->acc_ring[i] - mean);
     if (!(sqrtf(var / (float)w) <= e->cfg.static_max_std_g)) return;
+    if (e->acc_noise_n < EC_ONLINE_NOISE_WINDOWS) e->acc_noise_n++;
+    e->acc_noise_var += (var / (float)(w - 1u) - e->acc_noise_var) / (float)e->acc_noise_n;
     for (k = 0; k < 3; ++k) q[k] = (int16_t)lrintf(a[k] / m * 32767.0f);
 }
 
@@ -447,27 +449,30 @@ static int start_aided(ec_online *e)
     return 1;
 }
 
+static float accel_noise_g(const ec_online *e)
+{
+    return e->acc_noise_n ? sqrtf(e->acc_noise_var) : 0.0f;
+}
+
 /* Decide on the finished aided fit by the aided acceptance
  * (ec_aided_reasons, the offline calibration's verdict) under the
  * engine's limits and aided bounds. Coverage, field spread and wobble are
  * the algebraic start's (the aided fit moves directions by far less than a
  * region); the centre and soft-iron sigmas are not measured (NaN). The
- * engine measures no accelerometer noise floor: the dip spread bound is
- * aided.max_dip_std_deg, which only refuses more on an accelerometer
- * noisier than ~0.01 g. */
+ * dip spread bound widens with the accelerometer noise the static windows
+ * measured, about 1 g (the static test's level). */
 static int decide_aided(ec_online *e)
 {
     const ec_aided_result *a = &e->ajob.out;
     ec_magcal_figures fig = e->job.figures;
     fig.hard_iron_sigma_ut = NAN;
     fig.soft_iron_sigma = NAN;
-    if (e->ajob.status != EC_OK)
-        return settle(e, EC_MAGCAL_FIT_FAILED, &a->fit, &fig, 10, 1);
+    if (e->ajob.status != EC_OK) return settle(e, EC_MAGCAL_FIT_FAILED, &a->fit, &fig, 10, 1);
     fig.fit_error_pct = a->fit.fit_error_pct;
     fig.heading_sigma_deg = a->heading_sigma_deg;
     return settle(e,
-                  ec_aided_reasons(EC_MAGCAL_MODEL_10, a, &fig, e->round_count, 0.0f, 1.0f,
-                                   &e->cfg.limits, &e->cfg.aided),
+                  ec_aided_reasons(EC_MAGCAL_MODEL_10, a, &fig, e->round_count, accel_noise_g(e),
+                                   1.0f, &e->cfg.limits, &e->cfg.aided),
                   &a->fit, &fig, 10, 1);
 }
 
@@ -712,6 +717,7 @@ ec_status ec_online_get_state(const ec_online *e, ec_online_state *state)
     state->n_rejected = e->n_rejected;
     state->n_resets = e->n_resets;
     state->calibration_time_s = e->cal_time_s;
+    state->accel_noise_g = accel_noise_g(e);
     return EC_OK;
 }
 

@@ -426,11 +426,12 @@ static PyStructSequence_Field info_fields[] = {
     {"aided", "the current calibration came from the accelerometer-aided fit"},
     {"last_aided", "the last decided candidate was the aided fit"},
     {"n_static", "stored samples with a static accelerometer"},
+    {"accel_noise_g", "accelerometer noise per axis the static windows measured, g (0: none)"},
     {NULL, NULL}};
 
-static PyStructSequence_Desc info_desc = {
-    "ecompass._core.OnlineInfo", "The engine's state and current calibration (ec_online).",
-    info_fields, 28};
+static PyStructSequence_Desc info_desc = {"ecompass._core.OnlineInfo",
+                                          "The engine's state and current calibration (ec_online).",
+                                          info_fields, 29};
 
 static PyObject *online_info(OnlineObject *o, PyObject *noargs)
 {
@@ -489,6 +490,7 @@ static PyObject *online_info(OnlineObject *o, PyObject *noargs)
     SET(PyBool_FromLong(s.calibration_aided));
     SET(PyBool_FromLong(s.last_aided));
     SET(PyLong_FromUnsignedLong(s.static_samples));
+    SET(PyFloat_FromDouble((double)s.accel_noise_g));
 #undef SET
     return r;
 fail:

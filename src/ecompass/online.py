@@ -239,6 +239,7 @@ class OnlineCalibrator(_core.OnlineEngine):
             ],
             "last_aided": bool(info.last_aided),
             "n_static": int(info.n_static),
+            "accel_noise_g": float(info.accel_noise_g),
             "n_accepted": int(info.n_accepted),
             "n_rejected": int(info.n_rejected),
             "n_resets": int(info.n_resets),

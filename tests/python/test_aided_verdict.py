@@ -75,6 +75,73 @@ def test_offline_and_online_aided_verdicts_agree(seed, tilt_deg, accepted):
         assert offline.dip_std_deg > offline.dip_bound_deg == 2.0
 
 
+HOLD_POSES, HOLD_SAMPLES = 160, 25
+
+
+def _held_cap_poses(noise_g):
+    """An ordered log: HOLD_POSES poses (field within 60 deg of +z) held
+    still for HOLD_SAMPLES samples each, accelerometer noise noise_g per
+    axis."""
+    pool = ecompass.simulate("ned", n=20000, seed=3, orientations="uniform", field_ut=1.0)
+    keep = np.repeat(np.flatnonzero(pool.mag_ut[:, 2] >= 0.5)[:HOLD_POSES], HOLD_SAMPLES)
+    sim = ecompass.simulate(
+        "ned",
+        roll_deg=pool.roll_deg[keep],
+        pitch_deg=pool.pitch_deg[keep],
+        yaw_deg=pool.yaw_deg[keep],
+        hard_iron_ut=(150, -60, 20),
+        soft_iron=[[1.1, 0.05, 0], [0.05, 0.95, 0], [0, 0, 1.0]],
+        mag_noise_ut=0.2,
+        accel_noise_g=noise_g,
+        seed=4,
+    )
+    return sim.mag_ut.astype(np.float32), sim.accel_g.astype(np.float32)
+
+
+def _hold_noise_g(acc):
+    """The noise of |a| within the holds (numpy, float64): the figure the
+    engine's static windows estimate."""
+    m = np.linalg.norm(acc.astype(np.float64).reshape(HOLD_POSES, HOLD_SAMPLES, 3), axis=2)
+    return float(np.sqrt(m.var(axis=1, ddof=1).mean()))
+
+
+def test_online_engine_measures_the_accelerometer_noise():
+    """Within 5 % of the noise in the data, at a noise the static test
+    (std of |a| at most 0.015 g) does not truncate."""
+    mag, acc = _held_cap_poses(0.008)
+    engine = ecompass.OnlineCalibrator(capacity=4096, min_samples=(4096,) * 3)
+    engine.update(mag[:10])
+    assert engine.state["accel_noise_g"] == 0.0  # no accelerometer yet
+    engine.update(mag, accel_g=acc)
+    assert engine.state["accel_noise_g"] == pytest.approx(_hold_noise_g(acc), rel=0.05)
+
+
+def test_online_dip_bound_widens_with_the_measured_noise():
+    """A noisy accelerometer (0.012 g) spreads the dip of a correct
+    calibration beyond a 0.5 deg bound; the engine widens the bound to
+    dip_noise_factor (3) x the measured noise, as the offline verdict
+    does, and accepts."""
+    mag, acc = _held_cap_poses(0.012)
+    n = len(mag)
+    offline = ecompass.calibrate(mag, accel=acc, model=10)
+    assert offline.accepted
+    widened_deg = 3.0 * np.degrees(_hold_noise_g(acc))
+    assert 0.5 < offline.dip_std_deg < 0.8 * widened_deg
+    engine = ecompass.OnlineCalibrator(
+        capacity=4096, min_samples=(n, n, n), min_distance_ut=1e-3, max_dip_std_deg=0.5
+    )
+    engine.update(mag, accel_g=acc)
+    for k in range(20000):  # the last hold again: duplicates, one step each
+        i = n - HOLD_SAMPLES + k % HOLD_SAMPLES
+        engine.update(mag[i], accel_g=acc[i])
+        if int(engine.events[0]) in (_core.ONLINE_ACCEPTED, _core.ONLINE_REJECTED):
+            break
+    st = engine.state
+    assert st["n_stored"] == n and st["last_aided"]
+    assert int(engine.events[0]) == _core.ONLINE_ACCEPTED, st["last_reasons"]
+    assert st["last_reasons"] == []
+
+
 def test_aided_reason_names_come_from_the_core():
     assert _core.aided_reason_str(_core.EC_AIDED_DIP_SPREAD_TOO_HIGH) == "dip_spread_too_high"
     assert _core.aided_reason_str(_core.EC_AIDED_DIP_SPREAD_INCREASED) == "dip_spread_increased"

@@ -51,8 +51,8 @@
  * aided bounds: the dip constraint stands in for the 10-element coverage
  * bound, its predicted heading sigma must meet the bound (and 0.65 deg
  * under 40 % coverage), its static dip spread must not exceed the raw
- * field's nor max_dip_std_deg (the engine measures no accelerometer noise
- * floor, so the bound does not widen with the noise). A candidate
+ * field's nor ec_aided_dip_bound_deg of the accelerometer noise the
+ * engine measured (accel_noise_g of ec_online_state). A candidate
  * is accepted when ec_magcal_reasons() finds nothing (with a predicted
  * heading sigma bound of 0.5 deg by default), the lower models are not too
  * simple for the round's 10-element fit, and either there is no current
@@ -108,6 +108,14 @@ extern "C" {
 
 /** Accelerometer samples in the static test of ec_online_update_accel. */
 #define EC_ONLINE_STATIC_WINDOW 5u
+
+/** Static windows the accelerometer noise estimate averages over (a running
+ * mean, then an exponential one of this length): at 100 Hz, ~40 s of rest.
+ * Noise along gravity is what |a| shows, the per-axis noise of an isotropic
+ * accelerometer. Windows whose std exceeds static_max_std_g are not static,
+ * so a noise near that bound reads low: the bound widens less than the
+ * offline calibration's, never more. */
+#define EC_ONLINE_NOISE_WINDOWS 4096u
 
 /** Largest |component| of a sample ec_online_update takes, uT: 20x the
  * full scale of common MEMS magnetometers (~5000 uT), and small enough that
@@ -184,6 +192,11 @@ typedef struct {
     uint32_t n_static; /* static samples stored */
     float acc_ring[EC_ONLINE_STATIC_WINDOW]; /* |a| */
     uint32_t acc_head, acc_run;
+    /* mean sample variance of |a| over the static windows (the
+     * accelerometer's noise per axis, squared), of acc_noise_n windows
+     * (at most EC_ONLINE_NOISE_WINDOWS) */
+    float acc_noise_var;
+    uint32_t acc_noise_n;
     uint16_t recent[EC_ONLINE_RECENT]; /* slots of the last samples stored */
     uint32_t recent_head;
     uint32_t bands, sectors; /* the region grid */
@@ -229,6 +242,9 @@ typedef struct {
     uint32_t n_rejected;       /**< fit rounds that ended with no acceptable candidate */
     uint32_t n_resets;         /**< buffers cleared by a changed environment */
     float calibration_time_s;  /**< sample time at which the current calibration was taken */
+    /** accelerometer noise per axis, g, of the static windows (0 before any); it
+     * widens the aided dip spread bound */
+    float accel_noise_g;
 } ec_online_state;
 
 /**
