@@ -85,7 +85,7 @@ def rotvec(m):
     axis = [aa[j] if i == j else (m[i][j] + m[j][i]) / 2 / (1 - cs) for i in range(3)]
     n = math.sqrt(sum(x * x for x in axis))
     axis = [x / n for x in axis]
-    if (sum(a * b for a, b in zip(axis, v)) < 0) if s2 > 1e-4 else axis[j] < 0:
+    if (sum(a * b for a, b in zip(axis, v, strict=True)) < 0) if s2 > 1e-4 else axis[j] < 0:
         axis = [-x for x in axis]  # at 180 deg: the largest component positive
     return axis, deg
 
@@ -204,7 +204,7 @@ class Motion:
 def rates_dps(rots, odr_hz):
     """The body rate of each step: R_{k+1} R_k^T = exp(-[w dt]x); the last repeats."""
     out = []
-    for a, b in zip(rots[:-1], rots[1:]):
+    for a, b in zip(rots[:-1], rots[1:], strict=True):
         axis, deg = rotvec(matmul(b, transpose(a)))
         out.append([-x * deg * odr_hz for x in axis])
     return out + [out[-1]]
