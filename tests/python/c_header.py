@@ -14,8 +14,8 @@ def printed(header: Path, body: str, tmp_path: Path) -> list:
     compiled (strict C99, warnings as errors) with ``header`` included."""
     prog = tmp_path / "print_header.c"
     prog.write_text(
-        '#include <stdio.h>\n#include "%s"\nint main(void) {\n  int i, j;\n%s\n'
-        "  (void)i; (void)j;\n  return 0;\n}\n" % (header, body)
+        f'#include <stdio.h>\n#include "{header}"\nint main(void) {{\n  int i, j;\n{body}\n'
+        "  (void)i; (void)j;\n  return 0;\n}\n"
     )
     exe = tmp_path / "print_header"
     subprocess.run(
@@ -47,7 +47,7 @@ def names_defined(header: Path, tmp_path: Path):
     C99, warnings as errors)."""
     cc = shutil.which("cc")
     prog = tmp_path / "include_header.c"
-    prog.write_text('#include "%s"\nint main(void) { return 0; }\n' % header)
+    prog.write_text(f'#include "{header}"\nint main(void) {{ return 0; }}\n')
     subprocess.run(
         [
             cc,
@@ -79,7 +79,7 @@ def names_defined(header: Path, tmp_path: Path):
         ).stdout
 
     base = '#include <stdint.h>\n#include "ecompass/frame.h"\n'
-    own = '#include "%s"\n' % header
+    own = f'#include "{header}"\n'
 
     def macros(text):
         return {line.split()[1].split("(")[0] for line in preprocess(text, "-dM").splitlines()}

@@ -101,7 +101,7 @@ def decode(packet):
 def raw_line(a_g, m_ut):
     a = [int(round(x * 8192)) for x in a_g]
     m = [int(round(x * 10)) for x in m_ut]
-    return "Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (a[0], a[1], a[2], m[0], m[1], m[2])
+    return f"Raw:{a[0]:d},{a[1]:d},{a[2]:d},0,0,0,{m[0]:d},{m[1]:d},{m[2]:d}\r\n"
 
 
 def main():
@@ -148,7 +148,7 @@ def main():
         sim = board_samples(
             args.n, args.seed, args.motion, args.frame, args.accel_hal, args.mag_hal
         )
-        lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut)]
+        lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut, strict=True)]
     sent_s = []
     packet_after = None
     received = b""
@@ -175,11 +175,9 @@ def main():
             if ok:
                 if args.bad_echo:
                     v = [v[0] + 1.0] + v[1:]
-                echo = "Cal1:0,0,0,0,0,0,%s,%s\r\nCal2:%s\r\n" % (
-                    ",".join("%.4f" % x for x in v),
-                    "%.4f" % b,
-                    ",".join("%.5f" % x for row in w for x in row),
-                )
+                cal1 = ",".join(f"{x:.4f}" for x in v)
+                cal2 = ",".join(f"{x:.5f}" for row in w for x in row)
+                echo = f"Cal1:0,0,0,0,0,0,{cal1},{b:.4f}\r\nCal2:{cal2}\r\n"
                 send(echo.encode())
 
     def wait_until(deadline):

@@ -100,7 +100,7 @@ def test_calibrated_accelerometer_recovers_the_mounting_rotation():
         from_poses = ecompass.calibrate_accel(poses=_six_poses(a, b))
         assert from_session.accepted and from_poses.accepted
 
-        def rotation_error(**kw):
+        def rotation_error(raw=raw, acc=acc, m=m, **kw):
             cal = ecompass.calibrate(raw, accel=acc, model=10, fit_rotation=True, **kw)
             return np.degrees(
                 np.linalg.norm(Rotation.from_matrix(cal.accel_to_mag_rotation @ m.T).as_rotvec())
@@ -243,10 +243,12 @@ def _c_values(header, tmp_path):
             " (unsigned)EC_ACCEL_CAL.reasons);\n"
             '  printf("%.9g %.9g %.9g\\n", EC_ACCEL_CAL.offset.x, EC_ACCEL_CAL.offset.y,'
             " EC_ACCEL_CAL.offset.z);\n"
-            '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++) printf("%.9g ", EC_ACCEL_CAL.gain.m[i][j]);\n'
+            "  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++)"
+            ' printf("%.9g ", EC_ACCEL_CAL.gain.m[i][j]);\n'
             '  printf("\\n");\n'
             '  for (i = 0; i < 3; i++) printf("%.9g ", EC_ACCEL_OFFSET_G[i]);\n  printf("\\n");\n'
-            '  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++) printf("%.9g ", EC_ACCEL_GAIN[i][j]);\n'
+            "  for (i = 0; i < 3; i++) for (j = 0; j < 3; j++)"
+            ' printf("%.9g ", EC_ACCEL_GAIN[i][j]);\n'
             '  printf("\\n");'
         ),
         tmp_path,
@@ -335,7 +337,7 @@ def test_accel_fusion_export_applies_as_fusion_does(tmp_path, capsys):
     text = out.read_text()
 
     def initialiser(name):
-        body = re.search(r"\b%s\s*=\s*\{([^}]*)\}" % name, text).group(1)
+        body = re.search(rf"\b{name}\s*=\s*\{{([^}}]*)\}}", text).group(1)
         return np.array([float(x.strip().rstrip("f")) for x in body.split(",")])
 
     m = initialiser("accelerometerMisalignment").reshape(3, 3)

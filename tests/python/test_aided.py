@@ -118,7 +118,7 @@ def test_mounting_rotation_is_recovered_and_its_heading_error_disappears():
         raw_t = (test.mag_ut.astype(float) @ m) @ w.T + v
         keep = np.abs(test.pitch_deg) < 85
 
-        def rms(c):
+        def rms(c, test=test, raw_t=raw_t, keep=keep):
             att = ecompass.attitude("ned", test.accel_g, raw_t, calibration=c)
             d = (att.heading_deg - test.heading_deg + 180) % 360 - 180
             return np.sqrt(np.mean(d[keep] ** 2))

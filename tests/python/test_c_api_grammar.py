@@ -80,7 +80,7 @@ def violations(include_dir):
     bad = []
     for name, params in prototypes(include_dir).items():
 
-        def say(i, rule):
+        def say(i, rule, name=name, params=params):
             bad.append(f"{name}: {params[i].text}: {rule}")
 
         subject = (
@@ -101,7 +101,7 @@ def violations(include_dir):
                 j -= 1
         inputs = {i for i, p in enumerate(params) if (p.scalar_array and p.const) or i in data}
 
-        def is_output(i):
+        def is_output(i, params=params, subject=subject, data=data, counts=counts):
             p = params[i]
             if (i == 0 and subject) or i in data or i in counts:
                 return False
@@ -175,10 +175,12 @@ def test_the_checker_refuses_each_rule_broken(tmp_path):
     header.write_text(
         "\n".join(
             [
-                "ec_status ec_bad_count(const ec_hal_map *map, size_t n, const float *in, float *out);",
-                "ec_status ec_bad_selector(const float *mag_ut, size_t n, int32_t model, uint32_t *why);",
-                "ec_status ec_bad_applied(const ec_magcal_result *fit, const float *mag_ut, size_t n,"
+                "ec_status ec_bad_count(const ec_hal_map *map, size_t n, const float *in,"
                 " float *out);",
+                "ec_status ec_bad_selector(const float *mag_ut, size_t n, int32_t model,"
+                " uint32_t *why);",
+                "ec_status ec_bad_applied(const ec_magcal_result *fit, const float *mag_ut,"
+                " size_t n, float *out);",
                 "float ec_bad_limits(const ec_aided_bounds *bounds, float noise, float gravity);",
                 "ec_status ec_bad_storage(ec_online *dst, void *storage, size_t storage_bytes,"
                 " const ec_online *src);",

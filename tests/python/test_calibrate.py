@@ -357,7 +357,7 @@ def test_ten_element_fit_as_good_as_the_best_normalisation(kind, n, noise):
         sc = scenario(kind, n, rng, v_max_ut=500.0, noise_ut=noise)
         seed = int(rng.integers(0, 2**63))
 
-        def h(v, winv):
+        def h(v, winv, sc=sc, seed=seed):
             return heading_rms_deg(
                 "ned", sc.hard_iron_ut, sc.soft_iron, v, winv, np.random.default_rng(seed)
             )

@@ -202,7 +202,7 @@ def _pose_lines():
     a, b = np.diag([1.03, 0.97, 1.02]), np.array([0.03, -0.03, 0.03])
     mag = pose_readings("ned", ["+x", "+y", "+z"], ["+x", "+y", "+z"], 60.0, seed=2)
     lines = ["pose,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z"]
-    for k, pose in enumerate(hal.POSES):
+    for pose in hal.POSES:
         e = np.zeros(3)
         e["xyz".index(pose[0])] = 1.0 if pose.endswith("down") else -1.0
         row = np.r_[(a @ e + b) * 4096.0, mag[pose][3:]]

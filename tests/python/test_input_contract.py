@@ -8,15 +8,13 @@ import json
 
 import numpy as np
 import pytest
+from cli_run import run
 
 import ecompass
 from ecompass.errors import InputError
 
 V = [40.0, -25.0, 60.0]
 W_INV = [[0.91, -0.05, 0.0], [-0.05, 1.11, 0.0], [0.0, 0.0, 1.0]]
-
-
-from cli_run import run
 
 
 @pytest.fixture
@@ -349,7 +347,7 @@ def _walk_table():
 
     def add(name, params, call, ok=("None",)):
         for p in params:
-            rows.append((name, p, (lambda p: lambda v: call(**{p: v}))(p), set(ok)))
+            rows.append((name, p, lambda v, p=p: call(**{p: v}), set(ok)))
 
     add(
         "attitude",
