@@ -169,7 +169,7 @@ def _saturated_log(tmp_path):
 def _cells(text):
     lines = text.splitlines()
     head = lines[0].split(",")
-    return head, [dict(zip(head, line.split(","))) for line in lines[1:]]
+    return head, [dict(zip(head, line.split(","), strict=True)) for line in lines[1:]]
 
 
 def test_saturated_rows_get_their_own_status_from_a_file_and_a_pipe(tmp_path):
@@ -203,7 +203,7 @@ def test_saturated_rows_get_their_own_status_from_a_file_and_a_pipe(tmp_path):
     ).stdout
     _, got = _cells(by_name.decode())
     _, want = _cells(plain)
-    for flag, g, w in zip(flagged, got, want):
+    for flag, g, w in zip(flagged, got, want, strict=True):
         if flag:
             assert g["status"] == "saturated"
             assert all(g[c] == "nan" for c in g if c != "status"), g

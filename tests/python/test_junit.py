@@ -267,7 +267,8 @@ def test_a_suite_extending_default_runs_with_its_bounds(tmp_path, capsys):
             "scenario 1: unknown field 'frames'",
         ),
         (
-            'extends = "default"\n[[scenario]]\nname = "ned-euler"\n[[scenario]]\nname = "ned-euler"\n',
+            'extends = "default"\n[[scenario]]\nname = "ned-euler"\n'
+            '[[scenario]]\nname = "ned-euler"\n',
             "scenario names must be unique ('ned-euler' twice)",
         ),
         ('extends = "default"\n[thresholds]\nmax_heading_rms = 1\n', "unknown threshold"),

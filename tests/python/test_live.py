@@ -376,7 +376,7 @@ def test_terminal_display_in_tmux(tmp_path):
     """The rich display in a real terminal: its rows after a session."""
     accel, mag = board_counts(2000)
     raw = tmp_path / "raw.txt"
-    raw.write_text("".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)))
+    raw.write_text("".join(live_board.raw_line(a, m) for a, m in zip(accel, mag, strict=True)))
     sock = f"ecompass-live-{os.getpid()}"
     cmd = (
         f"{sys.executable} -m ecompass calibrate --live {raw} -o {tmp_path / 'cal.json'}; sleep 30"
@@ -415,7 +415,7 @@ def test_terminal_display_in_tmux(tmp_path):
 
     # the coverage map: the core's regions, a row of sectors per band, # filled
     sectors, bands = _core.EC_MAGCAL_COVERAGE_SECTORS, _core.EC_MAGCAL_COVERAGE_BANDS
-    grid = [ln for ln in screen.splitlines() if re.search(r"(^|\s)[#.]{%d}(\s|$)" % sectors, ln)]
+    grid = [ln for ln in screen.splitlines() if re.search(rf"(^|\s)[#.]{{{sectors:d}}}(\s|$)", ln)]
     assert len(grid) == bands, screen
     assert f"/{sectors * bands} regions" in screen
 
@@ -429,7 +429,8 @@ def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
     for k, pose in enumerate(order):
         for i in range(hold):
             r = pose_readings("ned", accel_map, mag_map, 60.0, seed + 1000 * k + i, tilt=True)[pose]
-            lines.append("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % tuple(int(v) for v in r))
+            ax, ay, az, mx, my, mz = (int(v) for v in r)
+            lines.append(f"Raw:{ax:d},{ay:d},{az:d},0,0,0,{mx:d},{my:d},{mz:d}\r\n")
         sim = ecompass.simulate(
             "ned",
             n=move,
@@ -438,8 +439,8 @@ def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
             accel_hal=accel_map,
             mag_hal=mag_map,
         )
-        for a, m in zip(sim.accel_counts, sim.mag_counts):
-            lines.append("Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (*a, *m))
+        for a, m in zip(sim.accel_counts, sim.mag_counts, strict=True):
+            lines.append(f"Raw:{a[0]:d},{a[1]:d},{a[2]:d},0,0,0,{m[0]:d},{m[1]:d},{m[2]:d}\r\n")
     path.write_text("".join(lines))
 
 
@@ -607,8 +608,8 @@ def _tilted_script(path, n=400):
     )
     path.write_text(
         "".join(
-            "Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (*a, *m)
-            for a, m in zip(sim.accel_counts, sim.mag_counts)
+            f"Raw:{a[0]:d},{a[1]:d},{a[2]:d},0,0,0,{m[0]:d},{m[1]:d},{m[2]:d}\r\n"
+            for a, m in zip(sim.accel_counts, sim.mag_counts, strict=True)
         )
     )
 
@@ -709,7 +710,7 @@ def test_raw_lines_read_alike_in_any_chunking(chunk):
         got += p.feed(data[i : i + step])
     got += p.finish()
     assert [s.line for s in got] == [line for line, _ in want]
-    for s, (_, c) in zip(got, want):
+    for s, (_, c) in zip(got, want, strict=True):
         # the HAL is applied by the C core, in float32 (a permutation and signs: exact)
         a, m = (c[0:3] / 8192.0).astype(np.float32), (c[6:9] / 10.0).astype(np.float32)
         assert s.accel.tolist() == [a[1], -a[0], a[2]]
@@ -856,7 +857,7 @@ def test_ctrl_c_ends_a_waiting_live_command_within_1_s(command, source, code):
     import signal
 
     accel, mag = board_counts(20)
-    lines = "".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)).encode()
+    lines = "".join(live_board.raw_line(a, m) for a, m in zip(accel, mag, strict=True)).encode()
     env = dict(os.environ, OPENBLAS_NUM_THREADS="2")  # a worker thread beside the main one
     master = slave = write_end = None
     try:
@@ -914,7 +915,7 @@ def test_ctrl_c_ends_a_waiting_live_command_within_1_s(command, source, code):
 def _raw_file(tmp_path, n=2000):
     accel, mag = board_counts(n)
     raw = tmp_path / "raw.txt"
-    raw.write_text("".join(live_board.raw_line(a, m) for a, m in zip(accel, mag)))
+    raw.write_text("".join(live_board.raw_line(a, m) for a, m in zip(accel, mag, strict=True)))
     return raw
 
 
@@ -1069,7 +1070,7 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
     for with_accel in (True, False):
         session = Session(ecompass.OnlineCalibrator(capacity=256))
         aided = 0
-        for a, m in zip(sim.accel_g, sim.mag_ut):
+        for a, m in zip(sim.accel_g, sim.mag_ut, strict=True):
             if session.add(SimpleNamespace(accel=a if with_accel else None, mag=m)):
                 aided += session.engine.result.aided
         counts[with_accel] = (aided, session.engine.state["n_static"])

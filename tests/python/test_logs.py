@@ -202,7 +202,8 @@ def test_empty_fields_are_nan_rows_dropped_and_counted(tmp_path, capsys):
 
 def test_raw_lines_mixed_with_other_output(tmp_path, capsys):
     text = (
-        "MotionCal sketch v1\r\nRaw:8192,-4096,0,1,2,3,500,-250,100\r\nCal1:0,0,0,0,0,0,0,0,0,50\r\n"
+        "MotionCal sketch v1\r\nRaw:8192,-4096,0,1,2,3,500,-250,100\r\n"
+        "Cal1:0,0,0,0,0,0,0,0,0,50\r\n"
         "garbage\r\nRaw:0,0,8192,0,0,0,0,0,-327\r\nRaw:1,2,3\r\n"
     )
     path = tmp_path / "serial.txt"
@@ -236,7 +237,7 @@ def test_time_column_passes_through_to_heading(tmp_path, capsys):
     ]
     lines += [
         f"{t}," + ",".join(f"{v:.9g}" for v in np.r_[a, 7.0, m])
-        for t, a, m in zip(stamps, sim.accel_g, sim.mag_ut)
+        for t, a, m in zip(stamps, sim.accel_g, sim.mag_ut, strict=True)
     ]
     path.write_text("\n".join(lines) + "\n")
     code, out, err = run(["heading", "--frame", "ned", path], capsys)

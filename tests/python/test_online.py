@@ -380,7 +380,14 @@ def test_samples_whose_squares_overflow_are_skipped():
     assert engine.state["n_updates"] == 1
 
 
-def _blob(v=(20.0, -10.0, 5.0), w=np.eye(3), b_ut=50.0, fitted_ut=50.0, err_pct=0.5, model=10):
+def _blob(
+    v=(20.0, -10.0, 5.0),
+    w=((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+    b_ut=50.0,
+    fitted_ut=50.0,
+    err_pct=0.5,
+    model=10,
+):
     """The 76-byte layout of online.h, with zlib's CRC-32 (independent of the engine's)."""
     body = (
         b"ECMC"

@@ -232,10 +232,10 @@ def test_the_installed_sdist_imports_and_runs(installed, tmp_path):
     ).stdout.splitlines()
     header = rows[0].split(",")
     assert len(rows) == 1 + len(angles_deg)
-    for line, truth in zip(rows[1:], angles_deg):
-        got = dict(zip(header, line.split(",")))
+    for line, truth in zip(rows[1:], angles_deg, strict=True):
+        got = dict(zip(header, line.split(","), strict=True))
         assert got["status"] == "ok"
-        for name, want in zip(("roll_deg", "pitch_deg", "yaw_deg"), truth):
+        for name, want in zip(("roll_deg", "pitch_deg", "yaw_deg"), truth, strict=True):
             err = (float(got[name]) - want + 180.0) % 360.0 - 180.0
             assert abs(err) < 1e-3, (name, want, got[name])
 

@@ -22,6 +22,7 @@ NOAA = dict(location=[43, 93, 65], date="2025-01-01", F=55.626621348, I=64.1)
 # docs/presets.md, FXOS8700CQ: 4096 /g, 126 ug/sqrt(Hz); 10 /uT, 0.1 uT/sqrt(Hz)
 FXOS = dict(cpg=4096.0, cpu=10.0, da=126e-6, dm=0.1, lsb_a=1 / 4096, lsb_m=0.1)
 
+# A TOML 1.0 inline table is one line: the backslashes join the source lines.
 HANDHELD = """
 [[scenario]]
 name = "handheld"
@@ -31,7 +32,8 @@ duration_s = 30
 odr_hz = 50
 location = [43, 93, 65]
 date = 2025-01-01
-thresholds = { max_heading_rms_deg = 5, max_heading_p99_deg = 15, max_heading_max_deg = 30, max_inclination_rms_deg = 2 }
+thresholds = { max_heading_rms_deg = 5, max_heading_p99_deg = 15, \
+max_heading_max_deg = 30, max_inclination_rms_deg = 2 }
 """
 
 VEHICLE = """
@@ -46,7 +48,8 @@ location = [43, 93, 65]
 date = "2025-01-01"
 disturbances = [{kind = "linear", start_s = 5, duration_s = 3, vector = [0.3, 0, 0]},
                 {kind = "transient", start_s = 20, duration_s = 5, vector = [0, 20, 0]}]
-thresholds = { max_heading_rms_deg = 5, max_heading_p99_deg = 15, max_heading_max_deg = 30, max_inclination_rms_deg = 2 }
+thresholds = { max_heading_rms_deg = 5, max_heading_p99_deg = 15, \
+max_heading_max_deg = 30, max_inclination_rms_deg = 2 }
 """
 
 

@@ -4,13 +4,18 @@ path untouched, and the CLI's refusals. Expected values come from the
 definitions, never from the code under test."""
 
 import math
+import pathlib
+import re
 
 import numpy as np
 import pytest
 from cli_run import assert_refused, run
 
 import ecompass
-from ecompass import SensorModel
+from ecompass import SensorModel, motion, presets
+from ecompass import geomag as _geomag_fn
+from ecompass.budget import expected_heading_rms_deg
+from ecompass.geomag import ModelValidityWarning
 
 N = 20000
 
@@ -231,11 +236,6 @@ def test_cli_sensor_options_reach_the_readings(capsys, tmp_path):
 
 # ---- presets ----
 
-import pathlib
-import re
-
-from ecompass import presets
-
 DOC_ROWS = [
     r
     for r in (pathlib.Path(__file__).parents[2] / "docs" / "presets.md")
@@ -358,9 +358,6 @@ def test_cli_presets_lists_every_part(capsys):
 
 
 # ---- the geomagnetic field ----
-
-from ecompass import geomag as _geomag_fn
-from ecompass.geomag import ModelValidityWarning
 
 # NOAA's official WMM2025 test values (WMM2025_TestValues.txt in NCEI's
 # WMM2025COF.zip): decimal year, height km (WGS 84), lat, lon, D deg, I deg,
@@ -745,8 +742,6 @@ def test_cli_refuses_bad_locations(argv, fragment, capsys, tmp_path):
 
 # ---- motion as time series ----
 
-from ecompass import motion
-
 
 def _triad(u, v, ru, rv):
     """Rotations R (reference -> body) with R ru = u, R rv ~ v (double, independent)."""
@@ -821,7 +816,7 @@ def test_calibration_dance_covers_the_sphere():
     # 24 equal-area regions: 4 bands equal in z, 6 longitude sectors
     band = np.minimum(((d[:, 2] + 1) / 0.5).astype(int), 3)
     sector = np.minimum(((np.arctan2(d[:, 1], d[:, 0]) + np.pi) / (np.pi / 3)).astype(int), 5)
-    assert len(set(zip(band, sector))) >= 0.9 * 24
+    assert len(set(zip(band, sector, strict=True))) >= 0.9 * 24
 
 
 def test_six_pose_holds_each_axis_down():
@@ -913,8 +908,6 @@ def test_cli_refuses_bad_motion(extra, fragment, capsys, tmp_path):
 
 
 # ---- expected-from-noise heading figure ----
-
-from ecompass.budget import expected_heading_rms_deg
 
 
 def _mc_heading_rms(sa, sm, field, dip, pitch, yaw, n=20000, seed=1, roll=10.0):

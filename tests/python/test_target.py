@@ -50,7 +50,7 @@ def test_target_metrics_agree_with_the_host():
     host = validate(suite=suite, kinds=("ecompass",))
     m4f = validate(ecompass=target_ecompass("m4f", timeout_s=60), suite=suite, kinds=("ecompass",))
     assert m4f.passed and "Cortex-M4F" in m4f.algorithms["ecompass"]
-    for h, t in zip(host.results, m4f.results):
+    for h, t in zip(host.results, m4f.results, strict=True):
         for key in (
             "heading_rms_deg",
             "heading_max_deg",
