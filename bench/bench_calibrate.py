@@ -329,7 +329,8 @@ def print_tables(records, methods, ns):
     )
     print(
         f"{'coverage':<9}{'method':<{wname}}{'fail':>6}{'|dV| uT':>9}{'soft err':>9}"
-        f"{'hdg med':>9}{'hdg p90':>9}{'>2deg':>7}{'accept':>7}{'f.acc':>8}{'f.rej':>7}{'us/fit':>9}"
+        f"{'hdg med':>9}{'hdg p90':>9}{'>2deg':>7}{'accept':>7}{'f.acc':>8}{'f.rej':>7}"
+        f"{'us/fit':>9}"
     )
     for cov in covs:
         for name in names:
@@ -503,7 +504,10 @@ def aided_fit_ms(frame: str) -> str:
                 st = np.ones(n, np.uint8)
                 per.append(
                     [
-                        best_of(lambda r=r: _core.magcal_aided(10, b, a, st, 0.0, r), 5) * 1e3
+                        best_of(
+                            lambda r=r, b=b, a=a, st=st: _core.magcal_aided(10, b, a, st, 0.0, r), 5
+                        )
+                        * 1e3
                         for r in (0, 1)
                     ]
                 )
@@ -561,16 +565,16 @@ def main() -> int:
     if args.csv:
         write_csv(records, args.csv)
         print(f"\nwrote {args.csv}")
-    print(
-        f"\nx86 (callgrind): {callgrind_fit(Path(args.build) / 'bench' / 'c' / 'bench_magcal', 300)}"
-    )
+    x86_fit = callgrind_fit(Path(args.build) / "bench" / "c" / "bench_magcal", 300)
+    print(f"\nx86 (callgrind): {x86_fit}")
     print(
         "  anchor (docs/references.md section 7, measured elsewhere): NXP 10-element ~126k + 505 N "
         f"= {126000 + 505 * 300} at N = 300"
     )
     print(f"Cortex-M4F code size: {arm_size(Path(args.arm_build))}")
     print(
-        "  anchor (docs/references.md section 7): NXP 4+7+10 solvers 7.0 KB, 10-element alone 4.8 KB"
+        "  anchor (docs/references.md section 7): NXP 4+7+10 solvers 7.0 KB, "
+        "10-element alone 4.8 KB"
     )
     print(
         "aided fit, ms per fit through Python (analytic Jacobian; without / with the "

@@ -100,7 +100,8 @@ def main() -> int:
         "win8": (imufusion.CONVENTION_ENU, -1.0),
     }
     print(
-        f"{'frame':<8} {'implementation':<34} {'ns/sample':>10} {'heading max':>12} {'heading RMS':>12}"
+        f"{'frame':<8} {'implementation':<34} {'ns/sample':>10} {'heading max':>12} "
+        f"{'heading RMS':>12}"
     )
     worst_c, worst_py = 0.0, 0.0
     for frame in ("ned", "android", "win8"):
@@ -112,14 +113,18 @@ def main() -> int:
         middle = np.abs(att.roll_deg if frame == "android" else att.pitch_deg)
         keep = np.abs(np.where(middle > 90, 180 - middle, middle) - 90) > 1.0
 
-        def report(name, ns, err):
+        def report(name, ns, err, frame=frame, keep=keep):
             e = err[keep]
             print(
-                f"{frame:<8} {name:<34} {ns:>10.1f} {e.max():>11.2e}° {np.sqrt(np.mean(e**2)):>11.2e}°"
+                f"{frame:<8} {name:<34} {ns:>10.1f} {e.max():>11.2e}° "
+                f"{np.sqrt(np.mean(e**2)):>11.2e}°"
             )
 
         py_ns = (
-            best_of(lambda: ecompass.attitude(frame, sim.accel_g, sim.mag_ut), args.repeats)
+            best_of(
+                lambda frame=frame, sim=sim: ecompass.attitude(frame, sim.accel_g, sim.mag_ut),
+                args.repeats,
+            )
             * 1e9
             / n
         )
@@ -142,7 +147,7 @@ def main() -> int:
         mag_p = sim.mag_ut.astype(np.float64) @ p.T
         tilt = {}
         t_ahrs = best_of(
-            lambda: tilt.update(
+            lambda tilt=tilt, acc_p=acc_p, mag_p=mag_p: tilt.update(
                 out=ahrs.filters.Tilt(acc=acc_p, mag=mag_p, representation="angles")
             ),
             max(1, args.repeats // 2),

@@ -199,7 +199,8 @@ def main() -> int:
         print(
             f"ec_online_step worst case: {w:.0f} instructions; Cortex-M4 runs about 1-1.5 "
             f"cycles per instruction from zero-wait memory (2 as a safe budget): <= {2 * w:.0f} "
-            f"cycles = {2 * w / 64e3:.2f} ms at 64 MHz, {100 * 2 * w / 64e3 / 10:.1f} % of a 10 ms tick"
+            f"cycles = {2 * w / 64e3:.2f} ms at 64 MHz, "
+            f"{100 * 2 * w / 64e3 / 10:.1f} % of a 10 ms tick"
         )
     print(
         "stack: worst case over the call graph (-fstack-usage); every entry point: "

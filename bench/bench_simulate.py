@@ -86,12 +86,12 @@ def main() -> int:
     worst_ratio = float("inf")
     for noise in (False, True):
         rng = np.random.default_rng(1)
-        t_base = best_of(lambda: baseline(n, rng, noise), args.repeats)
+        t_base = best_of(lambda rng=rng, noise=noise: baseline(n, rng, noise), args.repeats)
         base_rate = n / t_base
         label = "noise" if noise else "clean"
         rows.append((f"NumPy+SciPy baseline (Haar), {label}", base_rate, 1.0))
         for mode in ("uniform", "euler"):
-            rate = n / best_of(lambda: ours(n, mode, noise), args.repeats)
+            rate = n / best_of(lambda mode=mode, noise=noise: ours(n, mode, noise), args.repeats)
             rows.append((f"ecompass Python API, {mode}, {label}", rate, rate / base_rate))
             if mode == "uniform":
                 worst_ratio = min(worst_ratio, rate / base_rate)

@@ -94,7 +94,7 @@ def main() -> None:
         ("Raw:", raw_stream(args.lines), ("accel", "mag")),
         ("CSV", csv_stream(args.lines), ("accel", "mag")),
     ):
-        t = best_of(lambda: read(data, need), args.repeats)
+        t = best_of(lambda data=data, need=need: read(data, need), args.repeats)
         print(f"{name:<10} {args.lines / t:>10.4g}  {summary(*read(data, need))}")
 
 

@@ -17,7 +17,7 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus")
 
 
 def f32(*v):
-    return struct.pack("<%df" % len(v), *v)
+    return struct.pack(f"<{len(v):d}f", *v)
 
 
 def u8(*v):
@@ -25,7 +25,7 @@ def u8(*v):
 
 
 def u32(*v):
-    return struct.pack("<%dI" % len(v), *v)
+    return struct.pack(f"<{len(v):d}I", *v)
 
 
 def rotation(i):
@@ -61,7 +61,7 @@ def device_rows(n, offset=(0.0, 0.0, 0.0)):
     for i in range(n):
         r = rotation(i)
         a = body(r, G)
-        m = [b + o for b, o in zip(body(r, B), offset)]
+        m = [b + o for b, o in zip(body(r, B), offset, strict=True)]
         rows.append((a, m))
     return rows
 

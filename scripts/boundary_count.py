@@ -96,8 +96,12 @@ def duplicated_defaults(root=HERE):
             pairs = []
             if isinstance(node, ast.FunctionDef) and node.name == name:
                 a = node.args
-                pairs = list(zip(a.args[len(a.args) - len(a.defaults) :], a.defaults)) + [
-                    (k, d) for k, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None
+                pairs = list(
+                    zip(a.args[len(a.args) - len(a.defaults) :], a.defaults, strict=True)
+                ) + [
+                    (k, d)
+                    for k, d in zip(a.kwonlyargs, a.kw_defaults, strict=True)
+                    if d is not None
                 ]
                 pairs = [(arg.arg, d) for arg, d in pairs]
             elif isinstance(node, ast.ClassDef) and node.name == name:

@@ -320,8 +320,9 @@ def c(code: str, prelude: str = "", run: bool = False) -> None:
     )
     cc = os.environ.get("CC", "cc")
     _exec(
-        f"cd c-example && {cc} -std=c99 -Wall -Werror -Wno-unused-variable -I{ROOT / 'c' / 'include'} "
-        f"example.c {sources} -lm -o example" + (" && ./example" if run else ""),
+        f"cd c-example && {cc} -std=c99 -Wall -Werror -Wno-unused-variable "
+        f"-I{ROOT / 'c' / 'include'} example.c {sources} -lm -o example"
+        + (" && ./example" if run else ""),
         0,
     )
     _fence("c", code)
@@ -369,7 +370,8 @@ def compare(committed: str, generated: str) -> list[str]:
     (whitespace aside), every number within the tolerance above."""
     a, b = _tokens(committed), _tokens(generated)
     problems = []
-    for (ka, va, la), (kb, vb, lb) in zip(a, b):
+    # the texts may differ in length: the first token past the shorter is reported below
+    for (ka, va, la), (kb, vb, lb) in zip(a, b, strict=False):
         if ka != kb or (ka == "w" and va != vb) or (ka == "n" and not _same_number(va, vb)):
             problems.append(f"line {la}: committed {va!r}, generated {vb!r} (line {lb})")
             if len(problems) >= 10:

@@ -83,9 +83,9 @@ def _disassemble(name: str, gcc: str = "arm-none-eabi-gcc") -> list[str]:
             text=True,
         ).stdout
         body = [
-            l.split("\t", 2)[2].strip()
-            for l in dis.splitlines()
-            if re.match(r"\s+[0-9a-f]+:\t", l) and l.count("\t") >= 2
+            line.split("\t", 2)[2].strip()
+            for line in dis.splitlines()
+            if re.match(r"\s+[0-9a-f]+:\t", line) and line.count("\t") >= 2
         ]
         if body:
             return body
