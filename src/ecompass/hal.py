@@ -17,7 +17,7 @@ Example
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, TypeGuard
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,22 +28,30 @@ from ecompass.calibration import CalibrationLike
 from ecompass.errors import InputError
 from ecompass.frames import frame_code
 
+if TYPE_CHECKING:
+    from ecompass.calibration import Calibration
+    from ecompass.magcal import CalibrationResult
+
 AXES = "xyz"
 POSES = _core.HAL_POSES
 #: What each ec_hal_problem of the six-pose solve means.
 _PROBLEMS = {
     _core.EC_HAL_PROBLEM_POSE_PAIR: "its reading does not agree with the opposite pose",
     _core.EC_HAL_PROBLEM_CHANNEL_TWICE: "it reads the same sensor channel as another axis's poses",
-    _core.EC_HAL_PROBLEM_CHANGE_SIZE: "the change between it and its opposite pose is far from the other axes'",
+    _core.EC_HAL_PROBLEM_CHANGE_SIZE: (
+        "the change between it and its opposite pose is far from the other axes'"
+    ),
     _core.EC_HAL_PROBLEM_CROSS_TALK: "other channels change too much between opposite poses",
 }
-MapLike = Union[str, Sequence[str]]
+MapLike = str | Sequence[str]
+#: (c0, c1, c2, s0, s1, s2): the sensor channel of each product axis, then its sign
+HalMap = tuple[int, int, int, int, int, int]
 #: detect(): a runner-up spread below this (deg, about 100 float32 roundings
 #: of an angle) means the log cannot tell the mappings apart.
 MIN_RUNNER_UP_DEG = 1e-3
 
 
-def parse_map(value: MapLike, name: str = "mapping") -> tuple[int, int, int, int, int, int]:
+def parse_map(value: MapLike, name: str = "mapping") -> HalMap:
     """The C core's 6-tuple (channels, signs) of a mapping like "+y,-x,+z"."""
     try:
         parts = value.replace(" ", "").split(",") if isinstance(value, str) else list(value)
@@ -53,7 +61,8 @@ def parse_map(value: MapLike, name: str = "mapping") -> tuple[int, int, int, int
         ) from None
     if len(parts) != 3:
         raise InputError(f"{name}: expected 3 signed channels like +y,-x,+z, got {value!r}")
-    ch, sg = [], []
+    ch: list[int] = []
+    sg: list[int] = []
     for p in parts:
         p = str(p).strip().lower()
         if len(p) == 1:
@@ -62,9 +71,10 @@ def parse_map(value: MapLike, name: str = "mapping") -> tuple[int, int, int, int
             raise InputError(f"{name}: {p!r} is not a signed channel (+x, -y, ...)")
         ch.append(AXES.index(p[1]))
         sg.append(1 if p[0] == "+" else -1)
-    if _core.hal_check(tuple(ch + sg)).status:
+    t = (ch[0], ch[1], ch[2], sg[0], sg[1], sg[2])
+    if _core.hal_check(t).status:
         raise InputError(f"{name}: {value!r} uses a sensor channel twice")
-    return tuple(ch + sg)
+    return t
 
 
 def format_map(t: Sequence[int]) -> list[str]:
@@ -101,13 +111,14 @@ def proper_mappings() -> list[list[str]]:
     out = []
     for c in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
         for s in range(8):
-            t = c + tuple(-1 if (s >> i) & 1 else 1 for i in range(3))
+            s0, s1, s2 = (-1 if (s >> i) & 1 else 1 for i in range(3))
+            t = (*c, s0, s1, s2)
             if _core.hal_check(t).proper:
                 out.append(format_map(t))
     return out
 
 
-def _expected_signs(frame: str, hemisphere: str):
+def _expected_signs(frame: str, hemisphere: str) -> tuple[float, float]:
     frame_code(frame)  # refuses an unknown frame
     frame = frame.lower()
     if hemisphere not in ("north", "south"):
@@ -124,9 +135,7 @@ def down_sign(frame: str) -> float:
     return _expected_signs(frame, "north")[0]
 
 
-def solve(
-    frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
-) -> dict[str, Any]:
+def solve(frame: str, poses: Mapping[str, ArrayLike], hemisphere: str = "north") -> dict[str, Any]:
     """Mappings of both sensors from the six poses.
 
     ``poses`` maps each of POSES to (accel_x, accel_y, accel_z, mag_x,
@@ -139,23 +148,26 @@ def solve(
     if missing:
         raise InputError(f"missing pose {missing[0]!r} (need {', '.join(POSES)})")
     rows = [real_array(poses[p], f"pose {p!r}").reshape(-1) for p in POSES]
-    for p, row in zip(POSES, rows):
+    for p, row in zip(POSES, rows, strict=True):
         if row.size != 6:
             raise InputError(f"pose {p!r}: expected 6 readings, got {row.size}")
     # The core reads float32: beyond its range counts as non-finite.
     r = as_float32(np.array(rows)).astype(np.float64)
-    bad = [p for p, row in zip(POSES, r) if not np.all(np.isfinite(row))]
+    bad = [p for p, row in zip(POSES, r, strict=True) if not np.all(np.isfinite(row))]
     if bad:
         raise InputError(f"pose {bad[0]!r}: readings must be finite (and within float32 range)")
     for i in range(6):
         for j in range(i + 1, 6):
             if np.allclose(r[i], r[j], rtol=1e-3, atol=1e-9):
                 raise InputError(f"poses {POSES[i]!r} and {POSES[j]!r} read the same")
-    result = {"accel": None, "mag": None, "proper": {}, "checks": {}}
+    result: dict[str, Any] = {"accel": None, "mag": None, "proper": {}, "checks": {}}
     for sensor, cols, sign in (("accel", slice(0, 3), acc_sign), ("mag", slice(3, 6), mag_sign)):
         sol = _core.hal_solve(as_float32(r[:, cols]), sign, sensor == "mag")
         if sol.status:
             raise InputError(f"{sensor}: {_core.status_str(sol.status)}")
+        # EC_OK: the core filled in every field (None comes with an error only)
+        assert sol.bad_pose is not None and sol.problem is not None
+        assert sol.change is not None and sol.worst_cross_ratio is not None
         if not sol.ok and sol.problem != _core.EC_HAL_PROBLEM_NONE:
             pose = (
                 f"pose {POSES[sol.bad_pose]!r} looks"
@@ -207,7 +219,7 @@ def swap_candidates(result: dict[str, Any], sensors: Sequence[str]) -> list[dict
     gives: that axis's entry negated in each of ``sensors``."""
     out = []
     for i in range(3):
-        c = {"axis": AXES[i]}
+        c: dict[str, str | list[str]] = {"axis": AXES[i]}
         for sensor in ("accel", "mag"):
             c[sensor] = _flip(result[sensor], i) if sensor in sensors else list(result[sensor])
         out.append(c)
@@ -220,7 +232,7 @@ def relabelled(
     """The solve with one axis's down and up poses relabelled (``candidate``
     from swap_candidates): its mappings, and that axis's change negated."""
     i = AXES.index(candidate["axis"])
-    out = {
+    out: dict[str, Any] = {
         "accel": list(candidate["accel"]),
         "mag": list(candidate["mag"]),
         "proper": {},
@@ -316,7 +328,9 @@ def _scaled(x: np.ndarray, target: float, centred: bool) -> np.ndarray:
         return x * (target / m) if m > 0 and np.isfinite(target / m) else x
 
 
-def _calibrate_for_detect(a: np.ndarray, b: np.ndarray):
+def _calibrate_for_detect(
+    a: NDArray[np.float32], b: NDArray[np.float32]
+) -> tuple[CalibrationResult, str]:
     """The accelerometer-aided calibration when it is accepted, else the
     magnetometer-only one (a wrong relative mapping makes the dip vary, so
     the aided fit is refused exactly then)."""
@@ -336,8 +350,8 @@ def detect(
     mag_ut: ArrayLike,
     calibration: CalibrationLike = None,
     *,
-    frame: str = None,
-    hemisphere: str = None,
+    frame: str | None = None,
+    hemisphere: str | None = None,
 ) -> dict[str, Any]:
     """The magnetometer's mapping relative to the accelerometer, from a
     free-motion log: the proper mapping under which the angle between gravity
@@ -378,8 +392,10 @@ def detect(
         else _expected_signs(frame or "", hemisphere or "")
     )
     kind = "given"
+    cal: Calibration | None
     if calibration is not None:
         cal = as_calibration(calibration)
+        assert cal is not None  # as_calibration gives None for None only
     else:
         a = as_float32(_scaled(a.astype(np.float64), 1.0, False))
         b = as_float32(_scaled(b.astype(np.float64), 50.0, True))
@@ -412,12 +428,15 @@ def detect(
         }
     if det.status:
         raise InputError(f"detect: {_core.status_str(det.status)} ({int(use.sum())} usable rows)")
+    assert best is not None and second is not None  # EC_OK: the core filled them in
     if not (_valid_map(t) and np.isfinite(best) and np.isfinite(second)):
         raise InputError("detect: no mapping could be compared on these readings")
     # margin None when the best spread is exactly 0 (a ratio without a value;
     # JSON has no infinity). A runner-up within float32 rounding of zero (the
     # field never turns relative to gravity) cannot tell mappings apart.
     margin = float(second / best) if best > 0 else None
+    proper: bool | None
+    alternative: list[str] | None
     mapping, proper, alternative = format_map(t), True, None
     if signs is None:
         proper, alternative = None, negate_mapping(mapping)
@@ -465,7 +484,15 @@ def detect(
     return out
 
 
-def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> dict[str, Any]:
+def _without_calibration(
+    a: NDArray[np.float32],
+    b: NDArray[np.float32],
+    cal: Calibration,
+    kind: str,
+    frame: str | None,
+    hemisphere: str | None,
+    n_dropped: int,
+) -> dict[str, Any]:
     """No fit gave a calibration (too few field directions for any
     ellipsoid, or a constant magnetometer): not determined. The mapping the
     readings favour with none applied is given as the candidate: it is the
@@ -474,7 +501,7 @@ def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> dict[
     from ecompass.calibration import Calibration
 
     why = ", ".join(getattr(cal, "reasons", []) or ["no fit"])
-    out = {
+    out: dict[str, Any] = {
         "mag": None,
         "spread_deg": None,
         "runner_up_deg": None,
@@ -518,15 +545,16 @@ def _without_calibration(a, b, cal, kind, frame, hemisphere, n_dropped) -> dict[
     return out
 
 
-def _unit_rows(x: np.ndarray) -> np.ndarray:
+def _unit_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rows scaled to unit length (NaN where the length is 0 or not finite)."""
     with np.errstate(all="ignore"):
         top = np.max(np.abs(x), axis=1, keepdims=True) if x.size else np.ones((0, 1))
         y = x / top  # first to at most 1, so the squares cannot overflow
-        return y / np.linalg.norm(y, axis=1, keepdims=True)
+        unit: NDArray[np.float64] = y / np.linalg.norm(y, axis=1, keepdims=True)
+        return unit
 
 
-def _valid_map(t) -> bool:
+def _valid_map(t: object) -> TypeGuard[HalMap]:
     """True for a 6-tuple the core filled in: channels 0..2 once each, signs +-1."""
     return (
         isinstance(t, tuple)

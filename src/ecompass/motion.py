@@ -26,13 +26,19 @@ draw; tests/vectors/gen_motion.py is an independent reference.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass import _core
 from ecompass.errors import InputError
 from ecompass.frames import FRAME_CODES, frame_code
+
+if TYPE_CHECKING:
+    from ecompass.simulation import Simulation
 
 KINDS = _core.MOTION_KINDS
 MAX_SAMPLES = 10_000_000
@@ -44,12 +50,12 @@ class Trajectory:
     frame: str
     seed: int
     odr_hz: float
-    t_s: np.ndarray  # (n,)
-    roll_deg: np.ndarray  # (n,) the frame's angles
-    pitch_deg: np.ndarray
-    yaw_deg: np.ndarray
-    rate_dps: np.ndarray  # (n, 3) body angular rate, deg/s
-    rotation: np.ndarray  # (n, 3, 3) R_k, reference -> body
+    t_s: NDArray[np.float64]  # (n,)
+    roll_deg: NDArray[np.float64]  # (n,) the frame's angles
+    pitch_deg: NDArray[np.float64]
+    yaw_deg: NDArray[np.float64]
+    rate_dps: NDArray[np.float64]  # (n, 3) body angular rate, deg/s
+    rotation: NDArray[np.float64]  # (n, 3, 3) R_k, reference -> body
 
     def __len__(self) -> int:
         return self.t_s.size
@@ -165,10 +171,10 @@ class Disturbance:
 
     kind: str
     start_s: float
-    vector: tuple
+    vector: tuple[float, ...]  # check() takes 3 finite numbers only
     duration_s: float = 1.0
 
-    def check(self) -> np.ndarray:
+    def check(self) -> NDArray[np.float64]:
         """The vector as 3 floats; InputError naming the part at fault."""
         if self.kind not in _BITS:
             raise InputError(f"disturbance: unknown kind {self.kind!r} (known: {', '.join(_BITS)})")
@@ -191,10 +197,15 @@ class Disturbance:
 _BITS = {"linear": LINEAR_ACCEL, "transient": MAG_TRANSIENT, "hard-iron-step": HARD_IRON_STEP}
 
 
-def _disturbances(tr: Trajectory, items):
+#: Adds the disturbances to the reference-frame readings (float32, in place)
+#: and returns the ``disturbed`` bits of each sample.
+DisturbHook = Callable[[NDArray[np.float32], NDArray[np.float32]], NDArray[np.uint8]]
+
+
+def _disturbances(tr: Trajectory, items: Sequence[Disturbance]) -> DisturbHook:
     parsed = [(d, d.check(), _BITS[d.kind]) for d in items]
 
-    def apply(accel, mag):
+    def apply(accel: NDArray[np.float32], mag: NDArray[np.float32]) -> NDArray[np.uint8]:
         flags = np.zeros(len(tr), np.uint8)
         t = tr.t_s
         for d, v, bit in parsed:
@@ -220,7 +231,7 @@ def _disturbances(tr: Trajectory, items):
     return apply
 
 
-def pose_labels(tr: Trajectory) -> np.ndarray:
+def pose_labels(tr: Trajectory) -> NDArray[np.object_]:
     """The six-pose procedure's label of each sample ("x_down" ... "z_up",
     as ``hal solve`` reads them): the product axis that points down or up
     while the device is held (its rotation the same as a neighbour's), ""
@@ -241,7 +252,7 @@ def pose_labels(tr: Trajectory) -> np.ndarray:
     return out
 
 
-def simulate(tr: Trajectory, disturbances=(), **kwargs):
+def simulate(tr: Trajectory, disturbances: Sequence[Disturbance] = (), **kwargs: Any) -> Simulation:
     """ecompass.simulate at the trajectory's orientations, with its ``t_s``
     (the CSV then starts with a t_s column) and optional disturbances (a
     ``disturbed`` column of LINEAR_ACCEL | MAG_TRANSIENT | HARD_IRON_STEP

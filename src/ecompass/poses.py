@@ -4,9 +4,18 @@ a pose column and each sensor's x, y, z, averaged per pose."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Literal
 
 from ecompass.csvio import ascii_number, check_unique_names
 from ecompass.errors import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+#: How a six-pose file writes a sensor's channels (the order looked for).
+PoseStyle = Literal["raw", "float", "counts"]
+_STYLES: tuple[PoseStyle, PoseStyle, PoseStyle] = ("raw", "float", "counts")
 
 #: A six-pose file's columns per sensor, in the order looked for: raw
 #: channels (any consistent unit), the project's floats, its counts.
@@ -16,7 +25,7 @@ _POSE_COLUMNS = {
 }
 
 
-def pose_header(source: str, text: str):
+def pose_header(source: str, text: str) -> tuple[int, list[str]]:
     """(line index, names) of a six-pose file's header: its first line that
     is neither blank nor a '#' comment (skipped as in any log)."""
     lines = text.lstrip("\ufeff").split("\n")
@@ -35,7 +44,9 @@ def _cell(value: str) -> str:
     return value[1:-1].strip() if len(value) >= 2 and value[0] == value[-1] == '"' else value
 
 
-def read_poses(source: str, text: str, sensors: Sequence[str]):
+def read_poses(
+    source: str, text: str, sensors: Sequence[str]
+) -> tuple[dict[str, NDArray[np.float64]], dict[str, PoseStyle]]:
     """({pose: mean of its rows' channels of ``sensors``}, {sensor: the
     column style used, "raw" | "float" | "counts"}) of a six-pose file: a
     pose column and each sensor's x, y, z as raw channels (accel_x, mag_x),
@@ -51,9 +62,10 @@ def read_poses(source: str, text: str, sensors: Sequence[str]):
     head, header = pose_header(source, text)
     if "pose" not in header:
         raise InputError(f"{source}: missing column 'pose'")
-    columns, styles = [], {}
+    columns: list[str] = []
+    styles: dict[str, PoseStyle] = {}
     for sensor in sensors:
-        for style, pattern in zip(("raw", "float", "counts"), _POSE_COLUMNS[sensor]):
+        for style, pattern in zip(_STYLES, _POSE_COLUMNS[sensor], strict=True):
             names = [pattern.format(a) for a in "xyz"]
             if all(n in header for n in names):
                 columns += names
@@ -66,7 +78,7 @@ def read_poses(source: str, text: str, sensors: Sequence[str]):
             )
     index = {name: i for i, name in enumerate(header)}
     width, want = len(header), [index[c] for c in columns]
-    rows: dict = {}
+    rows: dict[str, list[list[float]]] = {}
     for i, line in enumerate(text.lstrip("\ufeff").split("\n")[head + 1 :], start=head + 2):
         body = line.split("#", 1)[0]
         if not body.strip():

@@ -10,12 +10,14 @@ finishes: nothing it started outlives the run.
 
 from __future__ import annotations
 
+import io
 import os
 import signal
 import subprocess
 import threading
 import time
 from collections.abc import Mapping
+from typing import IO, cast
 
 from ecompass.errors import AlgorithmError
 
@@ -41,7 +43,7 @@ class CommandFailed(AlgorithmError):
         self.status = status
 
 
-def _kill_group(proc: subprocess.Popen) -> None:
+def _kill_group(proc: subprocess.Popen[bytes]) -> None:
     """SIGKILL the command's process group (the command alone elsewhere)."""
     try:
         if os.name == "posix":
@@ -56,7 +58,9 @@ class _Reader(threading.Thread):
     """Reads a pipe to its end: the first ``limit`` bytes (``overflow`` set
     and the group killed past them), or with ``tail`` only the last ones."""
 
-    def __init__(self, pipe, limit: int, tail: bool, proc: subprocess.Popen):
+    def __init__(
+        self, pipe: io.BufferedReader, limit: int, tail: bool, proc: subprocess.Popen[bytes]
+    ):
         super().__init__(daemon=True)
         self.pipe, self.limit, self.tail, self.proc = pipe, limit, tail, proc
         self.data = bytearray()
@@ -80,7 +84,7 @@ class _Reader(threading.Thread):
             return
 
 
-def _feed(pipe, data: bytes) -> None:
+def _feed(pipe: IO[bytes], data: bytes) -> None:
     try:
         pipe.write(data)
     except (BrokenPipeError, OSError, ValueError):  # the command does not read it all
@@ -115,9 +119,14 @@ def run_checked(
         )
     except OSError as exc:
         raise AlgorithmError(f"{what} could not start ({exc}): {cmd}") from None
-    out = _Reader(proc.stdout, max_output_bytes, False, proc)
-    err = _Reader(proc.stderr, STDERR_TAIL_BYTES, True, proc)
-    feeder = threading.Thread(target=_feed, args=(proc.stdin, stdin), daemon=True)
+    # The three are PIPE with the default buffering, so Popen opened each as a
+    # buffered binary file (the readers need read1, which IO[bytes] lacks).
+    stdout_pipe = cast(io.BufferedReader, proc.stdout)
+    stderr_pipe = cast(io.BufferedReader, proc.stderr)
+    stdin_pipe = cast(io.BufferedWriter, proc.stdin)
+    out = _Reader(stdout_pipe, max_output_bytes, False, proc)
+    err = _Reader(stderr_pipe, STDERR_TAIL_BYTES, True, proc)
+    feeder = threading.Thread(target=_feed, args=(stdin_pipe, stdin), daemon=True)
     for t in (out, err, feeder):
         t.start()
     deadline = time.monotonic() + timeout_s
@@ -134,7 +143,12 @@ def run_checked(
         _kill_group(proc)  # whatever it started and left running
         for t in (out, err, feeder):
             t.join(_GRACE_S)
-        for t, pipe in ((out, proc.stdout), (err, proc.stderr), (feeder, proc.stdin)):
+        pipes: tuple[tuple[threading.Thread, IO[bytes]], ...] = (
+            (out, stdout_pipe),
+            (err, stderr_pipe),
+            (feeder, stdin_pipe),
+        )
+        for t, pipe in pipes:
             if not t.is_alive():  # else still held by a process that left the group
                 pipe.close()
         try:
