@@ -16,19 +16,25 @@ True
 from __future__ import annotations
 
 import numbers
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any, Literal, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ecompass import _core
 from ecompass._arrays import as_float32, real_array
 from ecompass.errors import InputError
 from ecompass.magcal import REASON_BITS, CalibrationResult
 
+if TYPE_CHECKING:
+    from typing_extensions import Self
+
 #: What a step decided (ec_online_event), indexed by the event code: the C names.
 EVENTS = _core.ONLINE_EVENTS
 
 
-def _shortest(v):
+def _shortest(v: object) -> object:
     """A C default as the shortest decimal that is the same float32 (0.05,
     not 0.05000000074505806), so the signature shows what online.c writes."""
     if isinstance(v, tuple):
@@ -36,17 +42,18 @@ def _shortest(v):
     return float(str(np.float32(v))) if isinstance(v, float) else v
 
 
-#: EC_ONLINE_CONFIG_DEFAULT, the one source of the defaults below.
-_DEFAULT = {k: _shortest(v) for k, v in _core.ONLINE_CONFIG_DEFAULT.items()}
+#: EC_ONLINE_CONFIG_DEFAULT, the one source of the defaults below (the C
+#: initialiser's fields: ints, floats and a tuple of ints, Any in the stub).
+_DEFAULT: dict[str, Any] = {k: _shortest(v) for k, v in _core.ONLINE_CONFIG_DEFAULT.items()}
 
 
-def _integer(name, v):
+def _integer(name: str, v: object) -> int:
     if isinstance(v, bool) or not isinstance(v, numbers.Integral):
         raise InputError(f"{name}: expected an integer, got {type(v).__name__}")
     return int(v)
 
 
-def _real(name, v):
+def _real(name: str, v: object) -> float:
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise InputError(f"{name}: expected a real number, got {type(v).__name__}")
     try:
@@ -55,7 +62,7 @@ def _real(name, v):
         raise InputError(f"{name}: out of range, got {v!r:.40}") from None
 
 
-def _samples(name, value, width):
+def _samples(name: str, value: ArrayLike, width: int) -> NDArray[np.float32]:
     """value as a C-contiguous float32 array of shape (n, width), refusing
     other shapes, complex and non-numeric input (strings, bools, objects)
     by name."""
@@ -66,6 +73,24 @@ def _samples(name, value, width):
     if width == 1 and a.ndim > 1:
         raise InputError(f"{name}: expected shape {shapes}, got {a.shape}")
     return as_float32(a).reshape(-1, width)
+
+
+class OnlineState(TypedDict):
+    """``OnlineCalibrator.state``: where the engine is and what it last decided."""
+
+    state: Literal["fitting", "collecting"]
+    n_stored: int
+    n_updates: int
+    calibrated: bool
+    stale: bool
+    aged_error_pct: float
+    last_model: int
+    last_reasons: list[str]
+    last_aided: bool
+    n_static: int
+    n_accepted: int
+    n_rejected: int
+    n_resets: int
 
 
 class OnlineCalibrator(_core.OnlineEngine):
@@ -94,12 +119,15 @@ class OnlineCalibrator(_core.OnlineEngine):
     with ``to_bytes``/``restore``.
     """
 
+    #: the event (EVENTS) of each sample of the last ``update``
+    events: NDArray[np.uint8]
+
     def __init__(
         self,
         capacity: int = _DEFAULT["capacity"],
         *,
         slice_samples: int = _DEFAULT["slice_samples"],
-        min_samples=_DEFAULT["min_samples"],
+        min_samples: Iterable[int] = _DEFAULT["min_samples"],
         fit_interval: int = _DEFAULT["fit_interval"],
         min_distance_ut: float = _DEFAULT["min_distance_ut"],
         age_pct_per_day: float = _DEFAULT["age_pct_per_day"],
@@ -109,7 +137,7 @@ class OnlineCalibrator(_core.OnlineEngine):
         static_tol_g: float = _DEFAULT["static_tol_g"],
         static_max_std_g: float = _DEFAULT["static_max_std_g"],
         max_dip_std_deg: float = _DEFAULT["max_dip_std_deg"],
-    ):
+    ) -> None:
         try:
             mins = tuple(min_samples)
         except TypeError:
@@ -135,13 +163,13 @@ class OnlineCalibrator(_core.OnlineEngine):
         )
         self.events = np.zeros(0, np.uint8)
 
-    def __copy__(self):
+    def __copy__(self) -> Self:
         new = super().__copy__()  # the engine's state and storage, in C
         new.__dict__.update(self.__dict__)  # a subclass's attributes, shared as copy.copy does
         new.events = self.events.copy()
         return new
 
-    def __deepcopy__(self, memo):
+    def __deepcopy__(self, memo: dict[int, Any]) -> Self:
         import copy
 
         new = super().__deepcopy__(memo)
@@ -150,7 +178,9 @@ class OnlineCalibrator(_core.OnlineEngine):
             setattr(new, key, copy.deepcopy(value, memo))
         return new
 
-    def update(self, mag_ut, t_s=None, accel_g=None) -> bool:
+    def update(
+        self, mag_ut: ArrayLike, t_s: ArrayLike | None = None, accel_g: ArrayLike | None = None
+    ) -> bool:
         """Feed one (3,) or several (n, 3) raw samples (uT), each followed by
         one step of fit work; ``t_s`` optional times (s), one per sample;
         ``accel_g`` optional accelerometer samples (g, the magnetometer's
@@ -164,7 +194,8 @@ class OnlineCalibrator(_core.OnlineEngine):
         and do not count in ``n_updates``; a non-finite accelerometer
         sample only makes its sample not static."""
         b = _samples("mag_ut", mag_ut, 3)
-        t = a = None
+        t: NDArray[np.float32] | None = None
+        a: NDArray[np.float32] | None = None
         if t_s is not None:
             t = _samples("t_s", t_s, 1).reshape(-1)
             if t.shape[0] != b.shape[0]:
@@ -194,7 +225,9 @@ class OnlineCalibrator(_core.OnlineEngine):
             return None
         known = info.figures_known
 
-        def figure(v):  # NaN: not measured (an aided fit's centre and soft-iron sigmas)
+        def figure(
+            v: float,
+        ) -> float | None:  # NaN: not measured (an aided fit's centre and soft-iron sigmas)
             return float(v) if known and not np.isnan(v) else None
 
         return CalibrationResult(
@@ -218,7 +251,7 @@ class OnlineCalibrator(_core.OnlineEngine):
         )
 
     @property
-    def state(self) -> dict:
+    def state(self) -> OnlineState:
         """Where the engine is and what it last decided, with reasons."""
         info = self._info()
         why = info.last_reasons
