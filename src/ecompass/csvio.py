@@ -7,6 +7,7 @@ destination folder and rename it into place.
 
 from __future__ import annotations
 
+import codecs
 import io
 import os
 import re
@@ -18,9 +19,11 @@ import threading
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Optional, TextIO, Union
+from types import FrameType
+from typing import IO, Any, TextIO, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass.errors import InputError
 from ecompass.fields import split_fields
@@ -49,14 +52,14 @@ SIM_COLUMNS = (
 #: printf format of a float32 value that reads back to the same float32.
 FLOAT32_FMT = "%.9g"
 
-PathLike = Union[str, os.PathLike]
-Progress = Optional[Callable[[int, int], None]]
+PathLike = str | os.PathLike[str]
+Progress = Callable[[int, int], None] | None
 
 _CHUNK_ROWS = 1 << 15
 
 
 def _format_rows(columns: Sequence[np.ndarray], fmt: str) -> str:
-    rows = zip(*(c.tolist() for c in columns))
+    rows = zip(*(c.tolist() for c in columns), strict=True)
     return "".join([fmt % row + "\n" for row in rows])
 
 
@@ -89,7 +92,7 @@ def write_csv(
         emit(sys.stdout)
         sys.stdout.flush()
     elif hasattr(dest, "write"):
-        emit(dest)  # type: ignore[arg-type]
+        emit(cast(TextIO, dest))  # what has write() is the stream (hasattr narrows no union)
     else:
         write_output(dest, emit)
 
@@ -277,6 +280,7 @@ def atomic_write(
                     raise InputError(
                         f"{name}: cannot write in {folder} ({exc.strerror or exc})"
                     ) from None
+            assert tmp is not None  # fd >= 0: the file of this name was created
             with os.fdopen(fd, "w", newline="") as out:
                 emit(out)
             if mode is None:
@@ -308,17 +312,21 @@ def _remove(tmp: Path | None) -> None:
         pass
 
 
-def _install_cleanup_handlers() -> dict:
+#: A signal's disposition, as signal.signal takes and returns it.
+_Handler = Callable[[int, FrameType | None], Any] | int | None
+
+
+def _install_cleanup_handlers() -> dict[int, _Handler]:
     """Make each of _CLEANUP_SIGNALS raise _Terminated, where it would
     otherwise end the process (its default action) and the main thread is
     ours. Only the first signal raises: a second one arriving during the
     cleanup must not cut it short (the first already ends the process)."""
-    previous: dict = {}
+    previous: dict[int, _Handler] = {}
     if threading.current_thread() is not threading.main_thread():
         return previous
-    raised = []
+    raised: list[int] = []
 
-    def terminated(signum, frame):
+    def terminated(signum: int, frame: FrameType | None) -> None:
         if not raised:
             raised.append(signum)
             raise _Terminated(signum)
@@ -329,7 +337,7 @@ def _install_cleanup_handlers() -> dict:
     return previous
 
 
-def _restore_handlers(previous: dict) -> None:
+def _restore_handlers(previous: dict[int, _Handler]) -> None:
     for sig, handler in previous.items():
         signal.signal(sig, handler)
 
@@ -349,7 +357,7 @@ def ascii_number(text: str) -> bool:
     return text.isascii() and "_" not in text
 
 
-def read_header(path: PathLike, text: str) -> list:
+def read_header(path: PathLike, text: str) -> list[str]:
     first = text.split("\n", 1)[0].lstrip("\ufeff").strip()
     if not first:
         raise InputError(f"{path}: empty file (expected a CSV header line)")
@@ -358,7 +366,7 @@ def read_header(path: PathLike, text: str) -> list:
     return names
 
 
-def _fields(path: PathLike, number: int, line: str) -> list:
+def _fields(path: PathLike, number: int, line: str) -> list[str]:
     """The comma-separated fields of a line, RFC 4180 quoting read."""
     if '"' not in line:
         return line.split(",")
@@ -368,7 +376,7 @@ def _fields(path: PathLike, number: int, line: str) -> list:
 def check_unique_names(path: PathLike, names: Sequence[str]) -> None:
     """Refuse a header naming a column twice: reading by name would silently
     take one of the two."""
-    seen: dict = {}
+    seen: dict[str, int] = {}
     for i, name in enumerate(names, start=1):
         if name and name in seen:
             raise InputError(
@@ -428,8 +436,6 @@ def read_text(path: PathLike) -> str:
     line ends as written read as LF. Refused in one line: a file larger than
     MAX_INPUT_BYTES, bytes that are not UTF-8, a NUL byte (naming the line;
     /dev/zero and /dev/urandom are refused in their first chunk)."""
-    import codecs
-
     if not isinstance(path, (str, os.PathLike)):
         raise InputError(f"path: expected a file name, got {type(path).__name__}")
     name = "<stdin>" if str(path) == "-" else str(path)
@@ -449,8 +455,8 @@ def read_text(path: PathLike) -> str:
         raise InputError(f"{name}: cannot read ({exc.strerror or exc})") from None
 
 
-def _read_stream(name: str, stream, decoder) -> str:
-    parts: list = []
+def _read_stream(name: str, stream: IO[bytes], decoder: codecs.IncrementalDecoder) -> str:
+    parts: list[str] = []
     total = 0
     while True:
         data = stream.read(_READ_CHUNK)
@@ -492,7 +498,7 @@ def read_columns(
     required: Iterable[str],
     optional: Iterable[str] = (),
     text: str | None = None,
-) -> Mapping[str, np.ndarray]:
+) -> Mapping[str, NDArray[np.float64]]:
     """Read named numeric columns of a CSV file with a header line.
 
     Returns float64 arrays keyed by name for every required column and every

@@ -30,7 +30,7 @@ import numpy as np
 from ecompass._arrays import as_float32
 from ecompass.errors import InputError
 from ecompass.hal import negate_mapping
-from ecompass.logs import Log
+from ecompass.logs import Log, Recognised
 from ecompass.magcal import MAX_DIP_STD_DEG
 
 #: calibrate()'s saturation limit (magcal.SATURATED_LIMIT), in percent.
@@ -501,7 +501,7 @@ def _counts_scale_check(log: Log, sensor: str, magnitude: float | None) -> str |
     """When a sensor's counts were read at the default scale and put its
     magnitude (g or uT) outside where an Earth-bound sensor reads: what
     to say, naming the option and the scales that would fit."""
-    rec = log.recognised.get(sensor) or {}
+    rec: Recognised | dict[str, str] = log.recognised.get(sensor) or {}
     if (
         rec.get("unit") != "counts"
         or "default" not in str(rec.get("from", ""))

@@ -29,9 +29,10 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any, TypedDict
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass.csvio import ascii_number, check_unique_names
 from ecompass.errors import InputError
@@ -143,6 +144,19 @@ def recognise(name: str) -> tuple[str, str, str | None] | None:
     return None
 
 
+#: What was read of one sensor: its columns, its unit (canonical, None when
+#: unstated) and where the unit came from; "label" (the unit as shown) once
+#: converted, "hal" (the mapping) once apply_hal mapped it.
+_RecognisedKeys = TypedDict(
+    "_RecognisedKeys", {"columns": list[str], "unit": str | None, "from": str}
+)
+
+
+class Recognised(_RecognisedKeys, total=False):
+    label: str
+    hal: list[str]
+
+
 @dataclass
 class Log:
     """A log read into arrays: ``accel`` in g and ``mag`` in uT ((n, 3)
@@ -152,15 +166,15 @@ class Log:
 
     source: str
     n_rows: int
-    accel: np.ndarray | None = None
-    mag: np.ndarray | None = None
-    raw: dict[str, np.ndarray] = field(default_factory=dict)
+    accel: NDArray[np.float64] | None = None
+    mag: NDArray[np.float64] | None = None
+    raw: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     #: sensor -> {"columns": [...], "unit": "g", "from": "header"|"option"|...}
-    recognised: dict[str, dict] = field(default_factory=dict)
+    recognised: dict[str, Recognised] = field(default_factory=dict)
     time_name: str | None = None
     time_text: list[str] | None = None
-    time_s: np.ndarray | None = None
-    saturated: np.ndarray | None = None
+    time_s: NDArray[np.float64] | None = None
+    saturated: NDArray[np.bool_] | None = None
     delimiter: str = "comma"
     header: bool = True
     raw_lines: bool = False
@@ -168,7 +182,7 @@ class Log:
     n_comments: int = 0
     n_skipped: int = 0
     n_malformed: int = 0
-    lines: np.ndarray | None = None
+    lines: NDArray[np.int64] | None = None  # each row's line number in the file
     #: True when only the project's own column names were read
     plain_schema: bool = True
 
@@ -220,10 +234,11 @@ def parse_columns(text: str | None) -> dict[str, str]:
     return out
 
 
-def _data_lines(text: str):
+def _data_lines(text: str) -> tuple[list[tuple[int, str]], int]:
     """(line number, text) of the lines that are not blank or comments, and
     the number of comment lines."""
-    out, comments = [], 0
+    out: list[tuple[int, str]] = []
+    comments = 0
     # CR alone ends lines too: MotionCal's sketches print CR
     for number, line in enumerate(_LINE_END.split(text.lstrip("\ufeff")), start=1):
         body = strip_comment(line)
@@ -381,27 +396,39 @@ def _is_schema_name(name: str) -> bool:
     return bool(re.match(r"^(accel_[xyz](_g|_counts)?|mag_[xyz](_ut|_counts)?)$", name))
 
 
-def _pick_columns(source, names, width, columns, need, optional):
+#: role -> [(column index, unit as written or None)]
+_Picked = dict[str, list[tuple[int, str | None]]]
+
+
+def _pick_columns(
+    source: str,
+    names: list[str] | None,
+    width: int,
+    columns: Mapping[str, str],
+    need: Sequence[str],
+    optional: Sequence[str],
+) -> _Picked:
     """role -> [(index, unit as written or None)] for accel and mag (three
     each, x y z) and time (one)."""
-    picked: dict[str, list[tuple[int, str | None]]] = {}
+    picked: _Picked = {}
     found: dict[tuple[str, str], list[tuple[int, str | None]]] = {}
     if names is not None:
         for i, name in enumerate(names):
             hit = recognise(name)
             if hit:
                 found.setdefault((hit[0], hit[1]), []).append((i, hit[2]))
-    explicit = {}
+    explicit: dict[str, int] = {}
     for key, value in columns.items():
         explicit[key] = _column_index(source, names, width, key, value)
     roles = list(need) + [s for s in optional if s not in need]
     for sensor in roles:
-        cols = []
+        cols: list[tuple[int, str | None]] = []
         for axis in AXES:
             key = f"{sensor}_{axis}"
             if key in explicit:
                 i = explicit[key]
-                cols.append((i, recognise(names[i])[2] if names and recognise(names[i]) else None))
+                hit = recognise(names[i]) if names else None
+                cols.append((i, hit[2] if hit else None))
                 continue
             cands = found.get((sensor, axis), [])
             if len(cands) > 1:  # the schema's floats and counts side by side: the floats
@@ -409,6 +436,7 @@ def _pick_columns(source, names, width, columns, need, optional):
                 if len(phys) == 1:
                     cands = phys
             if len(cands) > 1:
+                assert names is not None  # found holds header columns only
                 listed = " and ".join(f"{names[i]!r} (column {i + 1})" for i, _ in cands)
                 raise InputError(
                     f"{source}: ambiguous columns for {key}: {listed}; choose one "
@@ -433,10 +461,12 @@ def _pick_columns(source, names, width, columns, need, optional):
             )
     if "time" in explicit:
         i = explicit["time"]
-        picked["time"] = [(i, recognise(names[i])[2] if names and recognise(names[i]) else None)]
+        hit = recognise(names[i]) if names else None
+        picked["time"] = [(i, hit[2] if hit else None)]
     elif ("time", "") in found:
         cands = found[("time", "")]
         if len(cands) > 1:
+            assert names is not None  # found holds header columns only
             listed = " and ".join(f"{names[i]!r} (column {i + 1})" for i, _ in cands)
             raise InputError(
                 f"{source}: ambiguous columns for time: {listed}; choose one with "
@@ -463,7 +493,9 @@ def _listed(names: Sequence[str]) -> str:
     return shown + (f" and {more} more" if more > 0 else "")
 
 
-def _column_index(source, names, width, key, value) -> int:
+def _column_index(
+    source: str, names: Sequence[str] | None, width: int, key: str, value: str
+) -> int:
     if names is not None:
         folded = [n.strip().lower() for n in names]
         if value.strip().lower() in folded:
@@ -491,19 +523,19 @@ def _label(sensor: str, unit: str, scale: float | None) -> str:
 
 
 def _convert(
-    log,
-    source,
-    sensor,
-    values,
-    col_names,
-    header_units,
-    option_unit,
-    counts_per_g,
-    counts_per_ut,
-    allow_unknown,
-    schema_counts=False,
-):
-    stated = set()
+    log: Log,
+    source: str,
+    sensor: str,
+    values: NDArray[np.float64],
+    col_names: list[str],
+    header_units: set[str | None],
+    option_unit: str | None,
+    counts_per_g: float | None,
+    counts_per_ut: float | None,
+    allow_unknown: bool,
+    schema_counts: bool = False,
+) -> None:
+    stated: set[str] = set()
     for u in header_units:
         if u is None:
             continue
@@ -522,11 +554,11 @@ def _convert(
         )
     unit = header_unit or option_unit
     origin = "header" if header_unit else option
-    rec = {"columns": col_names, "unit": unit, "from": origin}
+    rec: Recognised = {"columns": col_names, "unit": unit, "from": origin}
     log.recognised[sensor] = rec
     if unit is None:
         if allow_unknown:
-            rec.update(label="an unstated unit", unit=None, **{"from": f"say it with {option}"})
+            rec.update({"label": "an unstated unit", "unit": None, "from": f"say it with {option}"})
             log.raw[sensor] = values
             return
         known = "g, m/s2, mg or counts" if sensor == "accel" else "uT, nT, mGauss, gauss or counts"
@@ -534,6 +566,7 @@ def _convert(
             f"{source}: the header does not state the unit of "
             f"{','.join(col_names)}: give {option} ({known})"
         )
+    scale: float | None
     if unit == "counts":
         default = COUNTS_PER_G if sensor == "accel" else COUNTS_PER_UT
         given = counts_per_g if sensor == "accel" else counts_per_ut
@@ -592,7 +625,7 @@ def parse_raw_line(line: str) -> list[int] | None:
     return vals if len(vals) == 9 else None
 
 
-def raw_scales(counts_per_g, counts_per_ut):
+def raw_scales(counts_per_g: float | None, counts_per_ut: float | None) -> tuple[float, float]:
     """The counts per g and per uT of Raw: lines: the given ones or MotionCal's."""
     return (
         counts_per_g if counts_per_g is not None else RAW_COUNTS_PER_G,
@@ -600,7 +633,9 @@ def raw_scales(counts_per_g, counts_per_ut):
     )
 
 
-def raw_counts(data: np.ndarray, counts_per_g: float, counts_per_ut: float):
+def raw_counts(
+    data: NDArray[np.float64], counts_per_g: float, counts_per_ut: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """(accel g, mag uT, saturated) of (n, 9) Raw: counts (ax..az, gx..gz,
     mx..mz); a row with a count at an int16 limit is saturated."""
     saturated = np.any((data <= INT16_MIN) | (data >= INT16_MAX), axis=1)
@@ -608,18 +643,27 @@ def raw_counts(data: np.ndarray, counts_per_g: float, counts_per_ut: float):
         return data[:, 0:3] / counts_per_g, data[:, 6:9] / counts_per_ut, saturated
 
 
-def _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns) -> Log:
+def _read_raw_lines(
+    source: str,
+    lines: list[tuple[int, str]],
+    units: Mapping[str, str | None],
+    counts_per_g: float | None,
+    counts_per_ut: float | None,
+    columns: Mapping[str, str],
+) -> Log:
     """MotionCal's ``Raw:`` lines: nine int16 counts, accel, gyro, mag."""
     if columns:
         raise InputError(
             f"--columns: {source} holds Raw: lines, whose fields are fixed "
             "(ax,ay,az,gx,gy,gz,mx,my,mz)"
         )
-    for sensor, u in units.items():
-        if u not in (None, "counts"):
+    for sensor, unit in units.items():
+        if unit not in (None, "counts"):
             option = "--accel-unit" if sensor == "accel" else "--mag-unit"
-            raise InputError(f"{option} {u}: {source} holds Raw: lines, which are counts")
-    rows, numbers, skipped, malformed = [], [], 0, 0
+            raise InputError(f"{option} {unit}: {source} holds Raw: lines, which are counts")
+    rows: list[list[int]] = []
+    numbers: list[int] = []
+    skipped = malformed = 0
     for number, body in lines:
         line = body.strip()
         if not line.startswith("Raw:"):
@@ -661,7 +705,9 @@ def _read_raw_lines(source, lines, units, counts_per_g, counts_per_ut, columns) 
     return log
 
 
-def resolve_hal(accel_hal, mag_hal, hal_path: str | None):
+def resolve_hal(
+    accel_hal: HalSpec | None, mag_hal: HalSpec | None, hal_path: str | None
+) -> tuple[HalSpec | None, HalSpec | None]:
     """The (accel, mag) mappings of --accel-hal/--mag-hal, or of --hal's
     JSON file (hal solve's output); giving both kinds is refused."""
     if hal_path is None:
@@ -673,7 +719,7 @@ def resolve_hal(accel_hal, mag_hal, hal_path: str | None):
 
 #: A HAL mapping as --accel-hal/--mag-hal give it ("+y,-x,+z") or as a list of
 #: its three entries (hal solve's JSON); ecompass.hal.parse_map reads both.
-HalSpec = Union[str, Sequence[str]]
+HalSpec = str | Sequence[str]
 
 
 @dataclass(frozen=True)
@@ -748,7 +794,7 @@ def load_hal(path: str) -> tuple[list[str], list[str]]:
     return doc["accel"], doc["mag"]
 
 
-def apply_hal(log: Log, accel_hal=None, mag_hal=None) -> None:
+def apply_hal(log: Log, accel_hal: HalSpec | None = None, mag_hal: HalSpec | None = None) -> None:
     """Map the log's sensor channels onto product axes (in C: ecompass.hal.apply),
     before anything else reads them."""
     from ecompass import hal

@@ -19,8 +19,11 @@ import re
 import select
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from types import ModuleType
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass import logs
 from ecompass.csvio import not_text_message, size_text
@@ -42,7 +45,7 @@ WAIT_SLICE_S = 0.05
 LIVE_EXTRA = install_hint("live")
 
 
-def require(module: str):
+def require(module: str) -> ModuleType:
     """Import an optional dependency of the live commands, or one line
     naming the extra."""
     import importlib
@@ -58,18 +61,35 @@ class Sample:
     """One parsed row: accel in g (None when the log has none), mag in uT,
     the time as written (None without a time column), the line number."""
 
-    accel: np.ndarray | None
-    mag: np.ndarray | None
+    accel: NDArray[np.float64] | None
+    mag: NDArray[np.float64] | None
     time_text: str | None
     line: int
     #: flagged by the log (NaN mag then: the engines drop it)
     saturated: bool = False
 
 
+class SerialPort(Protocol):
+    """What a Source uses of a serial port (pyserial's Serial)."""
+
+    @property
+    def in_waiting(self) -> int: ...
+    def read(self, size: int = ..., /) -> bytes: ...
+    def write(self, data: bytes, /) -> int | None: ...
+    def flush(self) -> None: ...
+    def close(self) -> None: ...
+
+
 class Source:
     """Bytes from a file descriptor (a file or stdin) or a serial port."""
 
-    def __init__(self, name: str, fd: int | None = None, port=None, close_fd: bool = False):
+    def __init__(
+        self,
+        name: str,
+        fd: int | None = None,
+        port: SerialPort | None = None,
+        close_fd: bool = False,
+    ):
         self.name, self.fd, self.port, self._close_fd = name, fd, port, close_fd
 
     def write(self, data: bytes) -> None:
@@ -92,12 +112,13 @@ class Source:
         self.closed_by_peer = False
         while True:
             if self.port is not None:
-                data = self._read_port(timeout_s)
+                data = self._read_port(self.port, timeout_s)
                 if data is None:
                     return
                 yield data
                 continue
-            if not self._wait_readable(timeout_s):
+            assert self.fd is not None  # without a port, a Source reads a descriptor
+            if not self._wait_readable(self.fd, timeout_s):
                 yield b""
                 continue
             try:
@@ -109,7 +130,7 @@ class Source:
                 return
             yield data
 
-    def _wait_readable(self, timeout_s: float | None) -> bool:
+    def _wait_readable(self, fd: int, timeout_s: float | None) -> bool:
         """True once the descriptor is readable; False after ``timeout_s``
         (None: only True), waiting in slices of at most WAIT_SLICE_S."""
         import time
@@ -121,20 +142,20 @@ class Source:
                 if deadline is None
                 else min(WAIT_SLICE_S, max(0.0, deadline - time.monotonic()))
             )
-            ready, _, _ = select.select([self.fd], [], [], left)
+            ready, _, _ = select.select([fd], [], [], left)
             if ready:
                 return True
             if deadline is not None and time.monotonic() >= deadline:
                 return False
 
-    def _read_port(self, timeout_s):
+    def _read_port(self, port: SerialPort, timeout_s: float | None) -> bytes | None:
         import time
 
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
             try:
-                waiting = self.port.in_waiting
-                data = self.port.read(max(1, waiting))
+                waiting = port.in_waiting
+                data = port.read(max(1, waiting))
             except Exception:  # the board unplugged: pyserial raises on read
                 self.closed_by_peer = True
                 return None
@@ -200,7 +221,7 @@ class LineParser:
         accel_hal: logs.HalSpec | None = None,
         mag_hal: logs.HalSpec | None = None,
         options: logs.ReadOptions | None = None,
-        on_line: Callable[[str], None] | None = None,
+        on_line: Callable[[str], bool] | None = None,
         strict: bool = False,
     ):
         """``options`` (a command's, logs.command_options) or the reader's
@@ -208,7 +229,8 @@ class LineParser:
         self.source = source
         #: a bad CSV row is an error naming its line (as for a whole file), not skipped
         self.strict = strict
-        self.on_line = on_line  # sees every complete text line (the Cal1:/Cal2: echo)
+        # sees every complete text line (the Cal1:/Cal2: echo); True: it took the line
+        self.on_line = on_line
         if options is None:
             options = logs.ReadOptions(
                 columns=columns or {},
@@ -236,7 +258,8 @@ class LineParser:
         self._partial_len = 0
         self._first_error: InputError | None = None  # strict: why the first line failed
         self._cr_end = False  # the data so far ended with CR: a LF next is its CRLF's
-        self._pending: list[tuple] | None = None  # CSV rows of the chunk being fed
+        # CSV rows (line number, text) of the chunk being fed
+        self._pending: list[tuple[int, str]] | None = None
         self.line_no = 0
         self.n_rows = self.n_skipped = self.n_malformed = 0
         self._undecided = 0
@@ -260,7 +283,7 @@ class LineParser:
             self._partial.append(tail)
             self._partial_len += len(tail)
         out: list[Sample] = []
-        self._pending: list[tuple] = []
+        self._pending = []
         for raw in parts:
             self.line_no += 1
             try:
@@ -291,7 +314,7 @@ class LineParser:
             exc, self._deferred = self._deferred, None
             raise exc
 
-    def _parse_many(self, pending) -> list[Sample]:
+    def _parse_many(self, pending: Sequence[tuple[int, str]]) -> list[Sample]:
         """The rows of one chunk read together (one Log, not one a line: a
         pipe delivers thousands at once); for CSV, any error: line by line,
         so a bad line is skipped and counted alone."""
@@ -305,7 +328,7 @@ class LineParser:
         except InputError:
             log = None
         if log is None or log.n_rows != len(pending):
-            out = []
+            out: list[Sample] = []
             saved = self.line_no
             for number, body in pending:
                 self.line_no = number
@@ -454,11 +477,12 @@ class LineParser:
             return None
         return self._sample(log, 0)
 
-    def _parse_raw(self, pending) -> list[Sample]:
+    def _parse_raw(self, pending: Sequence[tuple[int, str]]) -> list[Sample]:
         """Raw: lines (line number, text), each parsed by the log reader's
         own line parser (a cut or garbled one skipped and counted), their
         counts scaled in one block: one Log for them all, not one a line."""
-        rows, numbers = [], []
+        rows: list[list[int]] = []
+        numbers: list[int] = []
         for number, body in pending:
             vals = logs.parse_raw_line(body.strip())
             if vals is None:
@@ -483,20 +507,21 @@ class LineParser:
         )
         return self._samples(log, numbers)
 
-    def _samples(self, log, numbers: Sequence[int]) -> list[Sample]:
+    def _samples(self, log: logs.Log, numbers: Sequence[int]) -> list[Sample]:
         """The samples of a Log of several lines, with their line numbers."""
-        out = []
+        out: list[Sample] = []
         for i, number in enumerate(numbers):
             s = self._sample(log, i, hal=i == 0)
             s.line = number
             out.append(s)
         return out
 
-    def _sample(self, log, i: int, hal: bool = True) -> Sample:
+    def _sample(self, log: logs.Log, i: int, hal: bool = True) -> Sample:
         if hal:  # once per Log: it maps every row
             logs.apply_hal(log, *self.hal)
         self.n_rows += 1
         saturated = log.saturated is not None and bool(log.saturated[i])
+        mag: NDArray[np.float64] | None
         if saturated:
             mag = np.full(3, np.nan)  # dropped by the engines as non-finite
         else:
