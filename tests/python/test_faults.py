@@ -965,6 +965,20 @@ def test_calibrate_live_checks_its_output_before_the_session(target, fragment, t
     assert code == 2 and err.splitlines() == [err.strip()] and fragment in err, err
 
 
+def test_write_csv_refuses_columns_of_unequal_lengths_and_keeps_the_file(tmp_path):
+    """A row takes one value of each column: columns of unequal lengths are
+    a caller's error (ValueError), not a CSV cut to the shortest one, and the
+    file already there stays as it was."""
+    from ecompass.csvio import write_csv
+
+    out = tmp_path / "out.csv"
+    out.write_text(PRECIOUS)
+    with pytest.raises(ValueError):
+        write_csv(out, ["a", "b"], [np.arange(3.0), np.arange(2.0)], ["%g", "%g"])
+    assert out.read_text() == PRECIOUS
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
+
+
 def test_output_through_proc_cwd_is_replaced_atomically(tmp_path):
     """/proc/self/cwd/NAME is an ordinary path to a regular file: replaced
     by rename (a new inode), as -o NAME is; only descriptor names
