@@ -88,6 +88,7 @@ class OnlineState(TypedDict):
     last_reasons: list[str]
     last_aided: bool
     n_static: int
+    accel_noise_g: float
     n_accepted: int
     n_rejected: int
     n_resets: int
