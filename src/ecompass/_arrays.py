@@ -10,7 +10,10 @@ non-finite exactly like inf.
 
 from __future__ import annotations
 
+from typing import Any, overload
+
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from ecompass import _core
 from ecompass.errors import InputError
@@ -19,11 +22,11 @@ from ecompass.errors import InputError
 MAX_STATIC_WINDOW = 10_000
 
 
-def _is_complex(x) -> bool:
+def _is_complex(x: object) -> bool:
     return isinstance(x, (complex, np.complexfloating))
 
 
-def _unmasked(value, name: str):
+def _unmasked(value: np.ma.MaskedArray[Any, Any], name: str) -> NDArray[Any]:
     """A NumPy masked array as a plain one whose masked entries are NaN:
     missing, as NaN is everywhere (a row the eCompass marks nonfinite, a
     sample the fits drop). Without the mask np.asarray would use the hidden
@@ -42,7 +45,17 @@ def _unmasked(value, name: str):
     return np.ma.filled(value.astype(dtype), np.nan)
 
 
-def real_array(value, name: str, dtype=np.float64, kinds: str = "") -> np.ndarray:
+@overload
+def real_array(
+    value: object, name: str, dtype: type[np.float64] = ..., kinds: str = ...
+) -> NDArray[np.float64]: ...
+@overload
+def real_array(
+    value: object, name: str, dtype: DTypeLike | None, kinds: str = ...
+) -> NDArray[Any]: ...
+def real_array(
+    value: object, name: str, dtype: DTypeLike | None = np.float64, kinds: str = ""
+) -> NDArray[Any]:
     """``value`` as an array of ``dtype``; InputError naming ``name`` for
     complex values, ragged nesting or anything that is not a number.
     ``kinds`` (e.g. "iuf"): only input of these dtype kinds is taken, so that
@@ -62,7 +75,7 @@ def real_array(value, name: str, dtype=np.float64, kinds: str = "") -> np.ndarra
         raise InputError(f"{name}: expected numbers") from None
 
 
-def real_scalar(value, name: str) -> float:
+def real_scalar(value: object, name: str) -> float:
     """``value`` as a Python float: a real number, not None, a bool, a
     string or an array (an integer beyond float range is refused, not an OverflowError)."""
     if value is None or isinstance(value, (bool, np.bool_, str, bytes)):
@@ -73,14 +86,16 @@ def real_scalar(value, name: str) -> float:
     return float(arr)
 
 
-def as_float32(arr: np.ndarray) -> np.ndarray:
+def as_float32(arr: ArrayLike) -> NDArray[np.float32]:
     """C-contiguous float32 copy (or view) of ``arr``; values beyond
     float32's range become +-inf without a warning."""
     with np.errstate(over="ignore", invalid="ignore"):
         return np.ascontiguousarray(arr, dtype=np.float32)
 
 
-def sensor_array(values, name: str, counts=None, counts_name: str = "") -> np.ndarray:
+def sensor_array(
+    values: object, name: str, counts: object = None, counts_name: str = ""
+) -> NDArray[np.float32]:
     """(n, 3) real readings of one sensor as float32, divided by ``counts``
     (per unit) when given; refusals name ``name`` / ``counts_name``. The
     magnetometer's reader, and the accelerometer calibration's."""
@@ -98,7 +113,7 @@ def sensor_array(values, name: str, counts=None, counts_name: str = "") -> np.nd
     return as_float32(b)
 
 
-def static_window_arg(value) -> int | None:
+def static_window_arg(value: object) -> int | None:
     """The half-window as an int in [0, MAX_STATIC_WINDOW], or None (decide
     from the data); the core takes a uint32: a negative or huge value would wrap."""
     if value is None:
@@ -110,7 +125,9 @@ def static_window_arg(value) -> int | None:
     return int(value)
 
 
-def static_flags(acc: np.ndarray, static_window: int | None):
+def static_flags(
+    acc: NDArray[np.float32], static_window: int | None
+) -> tuple[NDArray[np.uint8], _core.StaticInfo]:
     """Static flags (uint8) and the C core's StaticInfo of float32 (n, 3)
     accelerometer rows; static_window None decides from the data."""
     hw = static_window_arg(static_window)

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -62,7 +62,12 @@ class AccelCalibration:
 
     def apply(self, accel_g: ArrayLike) -> NDArray[np.float64]:
         """Calibrated K (r - b) of (3,) or (n, 3) readings, g."""
-        return (np.asarray(accel_g, dtype=np.float64) - self.offset_g) @ self.gain.T
+        # float64 @ float64 is float64; NumPy's stubs type .T of an array of
+        # unknown shape as Any
+        out: NDArray[np.float64] = (
+            np.asarray(accel_g, dtype=np.float64) - self.offset_g
+        ) @ self.gain.T
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -93,7 +98,7 @@ class AccelCalibration:
         atomic_write(Path(path), lambda out: out.write(text))
 
 
-def _from_record(rec) -> AccelCalibration:
+def _from_record(rec: _core.AccelCal) -> AccelCalibration:
     reasons = [_core.accelcal_reason_str(b) for b in REASON_BITS if rec.reasons & b]
     return AccelCalibration(
         offset_g=np.array(rec.offset),
@@ -149,8 +154,8 @@ def calibrate_accel(
         rows = [real_array(poses[k], f"poses: {k}") for k in POSES]  # masks honoured
         if any(v.shape != (3,) for v in rows):
             raise InputError("poses: expected three numbers per pose")
-        p = np.array(rows, dtype=np.float64)
-        p = sensor_array(p, "poses", counts_per_g, "counts_per_g")
+        p64 = np.array(rows, dtype=np.float64)
+        p = sensor_array(p64, "poses", counts_per_g, "counts_per_g")
         rec = _core.accelcal_six_pose(np.ascontiguousarray(p.reshape(18), dtype=np.float32))
         if rec.status:
             raise InputError(f"poses: {_core.status_str(rec.status)}")
@@ -187,7 +192,17 @@ def calibrate_accel(
     return results[0]
 
 
-def as_accel_calibration(obj, name: str = "accel_calibration") -> AccelCalibration | None:
+#: What the accel_calibration= arguments accept.
+AccelCalibrationLike = AccelCalibration | Mapping[str, Any] | str | Path
+
+
+@overload
+def as_accel_calibration(obj: None, name: str = ...) -> None: ...
+@overload
+def as_accel_calibration(obj: AccelCalibrationLike, name: str = ...) -> AccelCalibration: ...
+@overload
+def as_accel_calibration(obj: object, name: str = ...) -> AccelCalibration | None: ...
+def as_accel_calibration(obj: object, name: str = "accel_calibration") -> AccelCalibration | None:
     """An AccelCalibration from itself, a mapping with the JSON keys or a
     JSON path; None stays None."""
     if obj is None:
@@ -198,7 +213,8 @@ def as_accel_calibration(obj, name: str = "accel_calibration") -> AccelCalibrati
     if isinstance(obj, (str, Path)):
         from ecompass.calibration import read_json_object
 
-        return as_accel_calibration(read_json_object(obj), str(obj))
+        doc: dict[str, object] = read_json_object(obj)
+        return as_accel_calibration(doc, str(obj))
     if not isinstance(obj, Mapping):
         raise InputError(f"{name}: expected an AccelCalibration, a mapping or a JSON path")
     from ecompass._arrays import as_float32, real_array

@@ -14,10 +14,10 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Union
+from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ecompass._arrays import as_float32, real_array
 from ecompass.errors import InputError
@@ -102,11 +102,20 @@ def _from_mapping(data: Mapping[str, Any], where: str) -> Calibration:
     )
 
 
+class CalibrationFields(Protocol):
+    """Any object with a calibration's attributes (a Fit record, say)."""
+
+    @property
+    def hard_iron_ut(self) -> ArrayLike: ...
+    @property
+    def inv_soft_iron(self) -> ArrayLike: ...
+
+
 #: What the calibration= arguments accept.
-CalibrationLike = Union[None, Calibration, Mapping[str, Any], str, Path]
+CalibrationLike = None | Calibration | Mapping[str, Any] | str | Path | CalibrationFields
 
 
-def as_calibration(obj: CalibrationLike, name: str = "calibration") -> Calibration | None:
+def as_calibration(obj: object, name: str = "calibration") -> Calibration | None:
     """A Calibration from a Calibration, a mapping with the JSON keys, an
     object with those attributes, or a path to a JSON file; None stays None."""
     if obj is None:
@@ -137,7 +146,7 @@ def load_calibration(path: str | Path) -> Calibration:
     return _from_mapping(read_json_object(path), str(path))
 
 
-def read_json_object(path: str | Path) -> dict:
+def read_json_object(path: str | Path) -> dict[str, Any]:
     """A JSON file holding one object: bad JSON, a nesting too deep for the
     parser and anything but an object are each one clear InputError."""
     from ecompass.csvio import read_text

@@ -18,7 +18,7 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,9 @@ from ecompass.calibration import CalibrationLike, as_calibration
 from ecompass.errors import InputError
 from ecompass.frames import frame_code
 
+if TYPE_CHECKING:
+    from ecompass.accelcal import AccelCalibrationLike
+
 #: Per-sample status codes (ec_compass_status) and their names.
 _STATUS_CODES = {
     "ok": _core.EC_COMPASS_OK,
@@ -38,11 +41,12 @@ _STATUS_CODES = {
     "nonfinite": _core.EC_COMPASS_NONFINITE,
 }
 #: Names indexed by the status code.
-STATUS_NAMES = tuple(sorted(_STATUS_CODES, key=_STATUS_CODES.get))
+STATUS_NAMES = tuple(sorted(_STATUS_CODES, key=_STATUS_CODES.__getitem__))
 
 
 #: One sample gives a float32 scalar, n samples an array.
-Float32Out = Union[np.float32, NDArray[np.float32]]
+Float32Out = np.float32 | NDArray[np.float32]
+_S = TypeVar("_S", bound=np.generic)
 
 
 @dataclass(frozen=True)
@@ -70,12 +74,16 @@ class Attitude:
     @property
     def ok(self) -> np.bool_ | NDArray[np.bool_]:
         """True where the sample was solved."""
-        return self.status == _core.EC_COMPASS_OK
+        # a uint8 compared with an int is a bool (NumPy's stubs type == as Any)
+        ok: np.bool_ | NDArray[np.bool_] = self.status == _core.EC_COMPASS_OK
+        return ok
 
     @property
     def status_names(self) -> NDArray[np.object_]:
         """The status as words: ok, free_fall, no_field, field_parallel, nonfinite."""
-        return np.asarray(STATUS_NAMES, dtype=object)[self.status]
+        # indexed by an array or a scalar (NumPy's stubs type the latter as Any)
+        names: NDArray[np.object_] = np.asarray(STATUS_NAMES, dtype=object)[self.status]
+        return names
 
 
 def _readings(value: ArrayLike, name: str, scale: float | None) -> NDArray[np.float32]:
@@ -96,9 +104,11 @@ def _readings(value: ArrayLike, name: str, scale: float | None) -> NDArray[np.fl
     return as_float32(arr.reshape(-1, 3))
 
 
-def _wrap360(x: np.ndarray) -> np.ndarray:
+def _wrap360(x: NDArray[np.float32]) -> NDArray[np.float32]:
     r = np.mod(x, np.float32(360.0)).astype(np.float32)
-    return np.where(r >= 360.0, np.float32(0.0), r)
+    # float32 either way (NumPy's stubs type np.where's result as Any)
+    wrapped: NDArray[np.float32] = np.where(r >= 360.0, np.float32(0.0), r)
+    return wrapped
 
 
 def attitude(
@@ -110,7 +120,7 @@ def attitude(
     declination_deg: float | None = None,
     counts_per_g: float | None = None,
     counts_per_ut: float | None = None,
-    accel_calibration=None,
+    accel_calibration: AccelCalibrationLike | None = None,
 ) -> Attitude:
     """Solve the eCompass for (3,) or (n, 3) readings.
 
@@ -164,7 +174,11 @@ def attitude(
     if declination_deg is not None:
         true_heading = _wrap360(outs[3] + np.float32(declination_deg))
     single = np.ndim(accel) == 1
-    pick = (lambda x: x[0]) if single else (lambda x: x)
+
+    def pick(x: NDArray[_S]) -> _S | NDArray[_S]:
+        """One sample in: its value; else all of them."""
+        return x[0] if single else x
+
     return Attitude(
         frame=frame.lower(),
         roll_deg=pick(outs[0]),
@@ -173,8 +187,8 @@ def attitude(
         heading_deg=pick(outs[3]),
         inclination_deg=pick(outs[4]),
         field_ut=pick(outs[5]),
-        rotation=pick(rot),
-        quaternion=pick(quat),
+        rotation=rot[0] if single else rot,
+        quaternion=quat[0] if single else quat,
         status=pick(status),
         true_heading_deg=None if true_heading is None else pick(true_heading),
     )

@@ -191,7 +191,7 @@ def check_output(dest: PathLike) -> None:
         raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
-def write_output(dest: PathLike, emit: Callable[[TextIO], None]) -> None:
+def write_output(dest: PathLike, emit: Callable[[TextIO], object]) -> None:
     """Write ``emit``'s text to the path ``dest``, the rules of ``-o``:
 
     - a regular file (or a new name) is replaced atomically (a temporary file
@@ -237,7 +237,7 @@ def _write_direct(path: str, emit: Callable[[TextIO], None]) -> None:
 
 def atomic_write(
     path: Path,
-    emit: Callable[[TextIO], None],
+    emit: Callable[[TextIO], object],
     mode: int | None = None,
     name: str | None = None,
 ) -> None:

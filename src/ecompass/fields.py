@@ -12,15 +12,14 @@ from ecompass.errors import InputError
 
 #: A quoted field (RFC 4180: a quote inside it is doubled).
 _QUOTED = r'"((?:[^"]|"")*)"'
-#: One field and what ends it, per delimiter: blanks around a field are
-#: trimmed (as unquoted fields are), so the blanks exclude the delimiter.
-_FIELD = {
-    d: re.compile(
-        r"[%s]*(?:%s[%s]*|([^\"%s]*))(%s|$)" % (blanks, _QUOTED, blanks, re.escape(d), re.escape(d))
-    )
+#: One field and what ends it, per delimiter (None: runs of blanks): blanks
+#: around a field are trimmed (as unquoted fields are), so the blanks exclude
+#: the delimiter.
+_FIELD: dict[str | None, re.Pattern[str]] = {
+    d: re.compile(rf"[{blanks}]*(?:{_QUOTED}[{blanks}]*|([^\"{re.escape(d)}]*))({re.escape(d)}|$)")
     for d, blanks in ((",", " \t"), (";", " \t"), ("\t", " "))
 }
-_FIELD[None] = re.compile(r'(?:%s|([^\s"]+))(\s+|$)' % _QUOTED)
+_FIELD[None] = re.compile(rf'(?:{_QUOTED}|([^\s"]+))(\s+|$)')
 
 
 def split_fields(line: str, delimiter: str | None, source: str = "", number: int = 0) -> list[str]:

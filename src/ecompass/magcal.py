@@ -17,9 +17,12 @@ Example
 
 from __future__ import annotations
 
+import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,6 +40,11 @@ from ecompass.calibration import Calibration, CalibrationLike
 from ecompass.csvio import write_output
 from ecompass.errors import InputError
 from ecompass.jsontext import json_text
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from ecompass.accelcal import AccelCalibrationLike
 
 #: Reason words, one per EC_MAGCAL_* bit of the C core, plus the Python-side
 #: "saturated_samples" (more than SATURATED_LIMIT of the rows were clamped).
@@ -66,7 +74,7 @@ MODEL_ALIASES = {
 _LIMITS = _core.magcal_default_limits()
 #: A reference field_ut is taken within the acceptance's field bounds, uT.
 REFERENCE_FIELD_RANGE_UT = (float(_LIMITS.min_field_ut), float(_LIMITS.max_field_ut))
-_MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples))
+_MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples, strict=True))
 
 
 @dataclass(frozen=True)
@@ -82,12 +90,13 @@ class CalibrationResult(Calibration):
     field_ut: float = float("nan")
     fitted_field_ut: float = float("nan")
     fit_error_pct: float = float("nan")
-    coverage_pct: float = float("nan")
-    field_spread_pct: float = float("nan")
-    wobble_pct: float = float("nan")
-    hard_iron_sigma_ut: float = float("nan")
-    soft_iron_sigma: float = float("nan")
-    heading_sigma_deg: float = float("nan")
+    #: the quality figures; None: not measured (a restored online calibration)
+    coverage_pct: float | None = float("nan")
+    field_spread_pct: float | None = float("nan")
+    wobble_pct: float | None = float("nan")
+    hard_iron_sigma_ut: float | None = float("nan")
+    soft_iron_sigma: float | None = float("nan")
+    heading_sigma_deg: float | None = float("nan")
     n_samples: int = 0
     n_dropped: int = 0
     refined: bool = False
@@ -123,7 +132,10 @@ class CalibrationResult(Calibration):
     def apply(self, mag_ut: ArrayLike) -> NDArray[np.float64]:
         """Calibrated field W^-1 (b - V) of (3,) or (n, 3) readings, uT."""
         b = np.asarray(mag_ut, dtype=np.float64)
-        return (b - self.hard_iron_ut) @ self.inv_soft_iron.T
+        # float64 @ float64 is float64; NumPy's stubs type .T of an array of
+        # unknown shape as Any
+        out: NDArray[np.float64] = (b - self.hard_iron_ut) @ self.inv_soft_iron.T
+        return out
 
     def to_dict(self) -> dict[str, object]:
         return (
@@ -157,10 +169,13 @@ class CalibrationResult(Calibration):
                 if self.dip_std_deg is None
                 else {
                     "aided": bool(self.aided),
-                    "dip_deg": float(self.dip_deg),
+                    # None: a figure not given (a result built by hand)
+                    "dip_deg": None if self.dip_deg is None else float(self.dip_deg),
                     "dip_std_deg": float(self.dip_std_deg),
-                    "raw_dip_std_deg": float(self.raw_dip_std_deg),
-                    "n_static": int(self.n_static),
+                    "raw_dip_std_deg": None
+                    if self.raw_dip_std_deg is None
+                    else float(self.raw_dip_std_deg),
+                    "n_static": None if self.n_static is None else int(self.n_static),
                 }
             )
             | ({} if self.dip_bound_deg is None else {"dip_bound_deg": float(self.dip_bound_deg)})
@@ -204,7 +219,7 @@ def _closest(results: list[CalibrationResult]) -> list[dict[str, object]]:
     return [{"model": int(r.model), "reasons": list(r.reasons), "advice": r.advice} for r in order]
 
 
-def parse_model(model: str | int) -> str | int:
+def parse_model(model: object) -> Literal["auto"] | int:
     """ "auto", or the model 4, 7 or 10 from a number or MATLAB's fitkind name
     ("eye", "diag", "sym").
 
@@ -248,7 +263,7 @@ def calibrate(
     aided: bool = True,
     frame: str = "ned",
     static_window: int | None = None,
-    accel_calibration=None,
+    accel_calibration: AccelCalibrationLike | None = None,
 ) -> CalibrationResult:
     """Fit a hard/soft-iron calibration to magnetometer samples.
 
@@ -354,6 +369,7 @@ def calibrate(
             )
         candidates = [m]
     saturated_reason = ["saturated_samples"] if n_sat > SATURATED_LIMIT * b.shape[0] else []
+    fit: Callable[[list[int]], CalibrationResult]
     fit = lambda models: _calibrate_mag(  # noqa: E731
         b_used, models, ref, refine, n_dropped, saturated_reason
     )
@@ -375,8 +391,11 @@ def calibrate(
         else:
             # Too few static samples for a dip figure to mean anything: judge
             # by the magnetometer-only rules, and say so.
-            fit = lambda models, mag=fit: replace(  # noqa: E731
-                mag(models), fallback_reason="too_few_static_samples", n_static=int(info.n_static)
+            mag_fit = fit
+            fit = lambda models: replace(  # noqa: E731
+                mag_fit(models),
+                fallback_reason="too_few_static_samples",
+                n_static=int(info.n_static),
             )
     res = fit(candidates)
     if m != "auto" and "model_too_simple" in res.reasons:
@@ -386,7 +405,14 @@ def calibrate(
     return res
 
 
-def _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason):
+def _calibrate_mag(
+    b_used: NDArray[np.float32],
+    candidates: list[int],
+    ref: float,
+    refine: bool,
+    n_dropped: int,
+    saturated_reason: list[str],
+) -> CalibrationResult:
     """The magnetometer-only path of calibrate()."""
     results = []
     for m in candidates:
@@ -396,6 +422,7 @@ def _calibrate_mag(b_used, candidates, ref, refine, n_dropped, saturated_reason)
             continue
         if out.status:
             raise InputError(f"mag_ut: {_core.status_str(out.status)}")
+        assert out.fit is not None and out.figures is not None  # EC_OK: the glue sets both
         reasons = _reason_names(out.reasons) + saturated_reason
         res = _result(out.fit, out.figures, reasons, b_used.shape[0], n_dropped)
         if res.accepted:
@@ -412,10 +439,31 @@ def _refused(results: list[CalibrationResult]) -> CalibrationResult:
     return replace(results[0], candidates=_closest(results))
 
 
-def _result(fit, figures, reasons, n_samples, n_dropped, **aided) -> CalibrationResult:
+class _AidedFields(TypedDict, total=False):
+    """The fields the aided path adds to a result or overrides in it."""
+
+    heading_sigma_deg: float | None
+    refined: bool
+    accel_to_mag_rotation: NDArray[np.float64] | None
+    aided: bool
+    dip_deg: float
+    dip_std_deg: float
+    raw_dip_std_deg: float
+    n_static: int
+    dip_bound_deg: float | None
+
+
+def _result(
+    fit: _core.Fit,
+    figures: _core.Figures,
+    reasons: list[str],
+    n_samples: int,
+    n_dropped: int,
+    **aided: Unpack[_AidedFields],
+) -> CalibrationResult:
     """A result from the core's Fit and Figures records; ``aided`` adds or
     overrides fields (the aided path's sigma, dip figures, rotation)."""
-    fields = dict(
+    res = CalibrationResult(
         hard_iron_ut=np.array(fit.hard_iron_ut),
         inv_soft_iron=np.array(fit.inv_soft_iron).reshape(3, 3),
         model=fit.model,
@@ -434,8 +482,7 @@ def _result(fit, figures, reasons, n_samples, n_dropped, **aided) -> Calibration
         accepted=not reasons,
         reasons=reasons,
     )
-    fields.update(aided)
-    return CalibrationResult(**fields)
+    return replace(res, **aided)
 
 
 def _failed(model: int, n: int, n_dropped: int) -> CalibrationResult:
@@ -477,7 +524,16 @@ AIDED_MAX_SAMPLES = 3000
 
 
 def _calibrate_aided(
-    b, acc, static, info, candidates, ref, n_dropped, saturated_reason, fit_rotation, dip_sign
+    b: NDArray[np.float32],
+    acc: NDArray[np.float32],
+    static: NDArray[np.uint8],
+    info: _core.StaticInfo,
+    candidates: list[int],
+    ref: float,
+    n_dropped: int,
+    saturated_reason: list[str],
+    fit_rotation: bool,
+    dip_sign: float,
 ) -> CalibrationResult:
     """The accelerometer-aided path of calibrate(): each candidate model is
     fitted with the dip constraint and judged by the core's aided verdict
@@ -497,15 +553,18 @@ def _calibrate_aided(
             continue
         if out.status:
             raise InputError(f"mag_ut: {_core.status_str(out.status)}")
-        fit, dip = out.fit, out.dip
-        reasons = [_core.aided_reason_str(bit) for bit in _AIDED_REASON_BITS if out.reasons & bit]
+        fit, dip, raw_dip, figures, why = out.fit, out.dip, out.raw_dip, out.figures, out.reasons
+        # EC_OK: the glue sets every field
+        assert fit is not None and dip is not None and raw_dip is not None
+        assert figures is not None and why is not None
+        reasons = [_core.aided_reason_str(bit) for bit in _AIDED_REASON_BITS if why & bit]
         reasons += saturated_reason
-        if out.reasons & _core.EC_MAGCAL_FIT_FAILED:
+        if why & _core.EC_MAGCAL_FIT_FAILED:
             reasons.append("fit_failed")
         results.append(
             _result(
                 fit,
-                out.figures,
+                figures,
                 reasons,
                 b.shape[0],
                 n_dropped,
@@ -517,14 +576,15 @@ def _calibrate_aided(
                 aided=bool(out.aided),
                 dip_deg=dip_sign * dip.dip_deg,
                 dip_std_deg=dip.dip_std_deg,
-                raw_dip_std_deg=out.raw_dip.dip_std_deg,
+                raw_dip_std_deg=raw_dip.dip_std_deg,
                 n_static=int(dip.n_static),
                 dip_bound_deg=out.dip_bound_deg,
             )
         )
     accepted = [r for r in results if r.accepted]
     if accepted:
-        return min(accepted, key=lambda r: r.dip_std_deg)
+        # every aided result has a dip spread but a failed fit's, never accepted
+        return min(accepted, key=lambda r: math.inf if r.dip_std_deg is None else r.dip_std_deg)
     return _refused(results)
 
 

@@ -5,6 +5,8 @@ this module only writes text, it decides nothing."""
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from ecompass import _core
@@ -21,7 +23,26 @@ def _pct(x: float | None) -> str:
     return _num(x, " %", ".0f")
 
 
-def advice(reason: str, r) -> str:
+class AdviceFigures(Protocol):
+    """The figures of a result the advice quotes (a CalibrationResult's)."""
+
+    @property
+    def coverage_pct(self) -> float | None: ...
+    @property
+    def n_samples(self) -> int: ...
+    @property
+    def fitted_field_ut(self) -> float | None: ...
+    @property
+    def fit_error_pct(self) -> float | None: ...
+    @property
+    def heading_sigma_deg(self) -> float | None: ...
+    @property
+    def dip_std_deg(self) -> float | None: ...
+    @property
+    def dip_bound_deg(self) -> float | None: ...
+
+
+def advice(reason: str, r: AdviceFigures) -> str:
     """One actionable sentence for a reason word of the result ``r`` (a
     CalibrationResult), with the figure behind it; an unknown word as it is."""
     words = {
@@ -31,8 +52,8 @@ def advice(reason: str, r) -> str:
         "field_out_of_range": f"fitted field {_num(r.fitted_field_ut, ' uT', '.4g')} outside "
         f"[{_LIMITS.min_field_ut:g}, {_LIMITS.max_field_ut:g}] uT: check the "
         "unit (--counts-per-ut) or move away from iron",
-        "fit_error_too_high": f"fit error {_num(r.fit_error_pct, ' %')}: keep magnets and currents away "
-        "while recording, or try a higher model",
+        "fit_error_too_high": f"fit error {_num(r.fit_error_pct, ' %')}: keep magnets and "
+        "currents away while recording, or try a higher model",
         "implausible_soft_iron": "the fitted soft iron is implausibly strong: record again away "
         "from iron, turning through all orientations",
         "uncertain": f"predicted heading uncertainty {_num(r.heading_sigma_deg, ' deg')}: turn "

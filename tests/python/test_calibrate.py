@@ -239,6 +239,21 @@ def test_json_round_trip_and_heading_uses_it(tmp_path):
     assert np.abs(err).max() < 0.01
 
 
+def test_json_of_a_hand_built_result_names_missing_dip_figures_null():
+    # a result built by hand with a dip spread but not the other aided
+    # figures: its JSON is written, the figures not given are null
+    from ecompass.magcal import CalibrationResult
+
+    res = CalibrationResult(
+        hard_iron_ut=np.zeros(3), inv_soft_iron=np.eye(3), accepted=True, dip_std_deg=0.25
+    )
+    data = json.loads(res.to_json())
+    assert data["dip_std_deg"] == 0.25
+    assert data["dip_deg"] is None
+    assert data["raw_dip_std_deg"] is None
+    assert data["n_static"] is None
+
+
 def _raw(seed=3):
     sim = ecompass.simulate(
         "ned",
