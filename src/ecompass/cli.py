@@ -96,7 +96,7 @@ def _cap(line: str) -> str:
     return f"{line[:MAX_MESSAGE_CHARS]}... ({len(line) - MAX_MESSAGE_CHARS} more characters)"
 
 
-def _standard_streams() -> tuple:
+def _standard_streams() -> tuple[bool, bool]:
     """Start with descriptors 0, 1 and 2 open: a daemon or cron job may
     start with one closed, and a file opened later would take its number
     (diagnostics written into the output, or read as the input). A closed
@@ -121,11 +121,11 @@ def _standard_streams() -> tuple:
     return 0 in closed or sys.stdin is None, 1 in closed
 
 
-def _reads_stdin(args) -> bool:
+def _reads_stdin(args: argparse.Namespace) -> bool:
     return "-" in (getattr(args, "input", None), getattr(args, "angles", None))
 
 
-def _writes_stdout(args) -> bool:
+def _writes_stdout(args: argparse.Namespace) -> bool:
     """Whether the command's result goes to standard output."""
     return getattr(args, "output", None) in (None, "-")
 
@@ -140,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise InputError("<stdin>: standard input is closed")
         if stdout_closed and _writes_stdout(args):
             raise InputError("standard output is closed (give -o FILE)")
-        status = args.run(args)
+        status: int = args.run(args)  # each command's run returns its exit status
         flush_notes(args)
         write_stdout("")  # the last flush: a closed pipe seen now keeps the status
         return status

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from ecompass import cli_sensors
 from ecompass._arrays import MAX_STATIC_WINDOW
@@ -26,11 +27,14 @@ from ecompass.csvio import read_text
 from ecompass.errors import InputError
 from ecompass.exports import FORMATS, export
 from ecompass.logs import COUNTS_PER_G
-from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, calibrate
+from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, CalibrationResult, calibrate
 from ecompass.poses import pose_header, read_poses
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
 
-def add_calibrate(sub) -> None:
+
+def add_calibrate(sub: Subcommands) -> None:
     """The ``calibrate`` command."""
     cal = command(
         sub,
@@ -64,8 +68,9 @@ def add_calibrate(sub) -> None:
         "--field-ut",
         type=number(*REFERENCE_FIELD_RANGE_UT),
         metavar="B",
-        help="reference field strength in [%g, %g] uT: scale W^-1 so that "
-        "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT,
+        help=f"reference field strength in [{REFERENCE_FIELD_RANGE_UT[0]:g}, "
+        f"{REFERENCE_FIELD_RANGE_UT[1]:g}] uT: scale W^-1 so that "
+        "|Bc| = B (default: det W^-1 = 1)",
     )
     cli_sensors.add_location_options(
         cal,
@@ -197,6 +202,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
             )
             return EXIT_FAIL
     log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
+    assert log.mag is not None  # needed, units known: the reader refuses a log without it
     result = calibrate(
         log.mag,
         accel=log.accel,
@@ -220,10 +226,10 @@ def _run_calibrate(args: argparse.Namespace) -> int:
 
 
 #: --model for the accelerometer: the ellipsoid models (six poses give 6).
-_ACCEL_MODELS = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
+_ACCEL_MODELS: dict[str, str | int] = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
 
 
-def _run_calibrate_accel(args) -> int:
+def _run_calibrate_accel(args: argparse.Namespace) -> int:
     from ecompass.accelcal import calibrate_accel
     from ecompass.exports import check_accel_format
 
@@ -250,6 +256,7 @@ def _run_calibrate_accel(args) -> int:
         result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = read_log(args, ("accel",), text=text)
+        assert log.accel is not None  # needed, units known: the reader refuses a log without it
         result = calibrate_accel(
             log.accel, static_window=args.static_window, model=_ACCEL_MODELS[args.model]
         )
@@ -269,7 +276,7 @@ def _run_calibrate_accel(args) -> int:
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
-def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
+def _refuse_unaccepted(args: argparse.Namespace, model: int, verdict: str, accepted: bool) -> bool:
     """True (and one stderr line) for a firmware export of a refused fit
     without --force: JSON carries its verdict, a header would not be read."""
     if accepted or args.format == "json" or args.force:
@@ -282,7 +289,7 @@ def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
     return True
 
 
-def _emit_calibration(args, result) -> int:
+def _emit_calibration(args: argparse.Namespace, result: CalibrationResult) -> int:
     """Write a calibration, unless it has no numbers (exit 1, nothing
     written) or is a firmware export of a refused fit without --force."""
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)

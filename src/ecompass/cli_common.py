@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypeAlias
 
 from ecompass.cli_types import integer, positive
 from ecompass.csvio import read_text
@@ -16,6 +17,9 @@ from ecompass.errors import InputError, install_hint
 # the scales of *_counts columns (the simulator's defaults), defined once in logs
 from ecompass.logs import COUNTS_PER_G, COUNTS_PER_UT
 from ecompass.stdout import write_stdout
+
+if TYPE_CHECKING:
+    from ecompass.logs import Log
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE = 0, 1, 2
 
@@ -27,7 +31,12 @@ class Parser(argparse.ArgumentParser):
         raise InputError(f"{message} (see '{self.prog} --help')")
 
 
-def counts_options(cmd, note: str = "", log: bool = False) -> None:
+#: The ecompass parser's subcommands, where each add_<command> adds its own
+#: (argparse's action is generic to type checkers only: hence the string).
+Subcommands: TypeAlias = "argparse._SubParsersAction[Parser]"
+
+
+def counts_options(cmd: argparse.ArgumentParser, note: str = "", log: bool = False) -> None:
     """--counts-per-g/-ut; for a command reading logs (``log``) the default
     is left to the reader (MotionCal's 8192 counts/g for Raw: lines)."""
     raw = "; 8192 for Raw: lines" if log else ""
@@ -47,7 +56,7 @@ def counts_options(cmd, note: str = "", log: bool = False) -> None:
     )
 
 
-def log_options(cmd) -> None:
+def log_options(cmd: argparse.ArgumentParser) -> None:
     """How a command reading sensor data reads any log (docs/logs.md)."""
     cmd.add_argument(
         "--columns",
@@ -78,7 +87,10 @@ def log_options(cmd) -> None:
 
 
 def io_options(
-    cmd, input_metavar: str | None, output_metavar: str = "OUT", stream: bool = False
+    cmd: argparse.ArgumentParser,
+    input_metavar: str | None,
+    output_metavar: str = "OUT",
+    stream: bool = False,
 ) -> None:
     """The positional input ('-' = stdin) and -o/--output of a command;
     ``stream``: also --serial PORT --baud N (docs/live.md), the input then optional."""
@@ -108,7 +120,12 @@ def io_options(
 
 
 def command(
-    sub, name: str, help: str, description: str, examples: Sequence[str], frame: bool = True
+    sub: Subcommands,
+    name: str,
+    help: str,
+    description: str,
+    examples: Sequence[str],
+    frame: bool = True,
 ) -> argparse.ArgumentParser:
     """A subcommand with examples in its --help and, usually, --frame."""
     cmd = sub.add_parser(
@@ -129,7 +146,7 @@ def command(
     return cmd
 
 
-def frame_hemisphere(cmd) -> None:
+def frame_hemisphere(cmd: argparse.ArgumentParser) -> None:
     cmd.add_argument(
         "--frame",
         type=str.lower,
@@ -145,11 +162,11 @@ def frame_hemisphere(cmd) -> None:
 
 def read_log(
     args: argparse.Namespace,
-    need,
-    optional=(),
-    allow_unknown_units=False,
+    need: Sequence[str],
+    optional: Sequence[str] = (),
+    allow_unknown_units: bool = False,
     text: str | None = None,
-):
+) -> Log:
     """The input log read as docs/logs.md says, its HAL mappings applied;
     what was recognised is one stderr line unless it is the project's schema.
     ``text``: the input already read (standard input can be read only once)."""
@@ -186,7 +203,7 @@ def say(args: argparse.Namespace, line: str) -> None:
     print(line, file=sys.stderr)
 
 
-def emit(args, text: str) -> None:
+def emit(args: argparse.Namespace, text: str) -> None:
     if args.output is not None and args.output != "-":
         from ecompass.csvio import write_output
 

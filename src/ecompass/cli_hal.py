@@ -4,6 +4,10 @@ their runs (the guided ``solve --live`` in ecompass.live_hal)."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+from numpy.typing import ArrayLike
 
 from ecompass.cli_common import (
     EXIT_FAIL,
@@ -23,8 +27,11 @@ from ecompass.csvio import read_text
 from ecompass.errors import InputError
 from ecompass.poses import read_poses
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
 
-def add_hal(sub) -> None:
+
+def add_hal(sub: Subcommands) -> None:
     """The ``hal`` command and its actions ``solve`` and ``detect``."""
     hal_cmd = sub.add_parser(
         "hal",
@@ -116,13 +123,13 @@ def _run_hal_solve(args: argparse.Namespace) -> int:
     return _solve_hal(args, read_poses(source, text, ("accel", "mag"))[0])
 
 
-def _solve_hal(args, poses) -> int:
+def _solve_hal(args: argparse.Namespace, poses: Mapping[str, ArrayLike]) -> int:
     from ecompass import hal
 
     return _emit_hal(args, hal.solve(args.frame, poses, hemisphere=args.hemisphere))
 
 
-def _emit_hal(args, result) -> int:
+def _emit_hal(args: argparse.Namespace, result: dict[str, Any]) -> int:
     import json
 
     from ecompass import hal

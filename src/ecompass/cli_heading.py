@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import TYPE_CHECKING
 
 from ecompass import cli_sensors
 from ecompass.cli_common import (
@@ -23,8 +24,11 @@ from ecompass.csvio import FLOAT32_FMT, csv_field, write_csv
 from ecompass.errors import InputError
 from ecompass.progress import Progress
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
 
-def add_heading(sub) -> None:
+
+def add_heading(sub: Subcommands) -> None:
     """The ``heading`` command."""
     hd = command(
         sub,
@@ -75,7 +79,7 @@ def add_heading(sub) -> None:
     hd.set_defaults(run=_run_heading)
 
 
-def _streaming(args) -> bool:
+def _streaming(args: argparse.Namespace) -> bool:
     """Read as the input arrives: --follow, --serial, or stdin on a pipe."""
     if args.input is None and args.serial is None:
         raise InputError("give an input file, '-' or --serial PORT")
@@ -137,6 +141,8 @@ def _run_heading(args: argparse.Namespace) -> int:
     from ecompass import logs
 
     log = read_log(args, ("accel", "mag"))
+    # needed, units known: the reader refuses a log without either
+    assert log.accel is not None and log.mag is not None
     att = attitude(
         args.frame,
         log.accel,
@@ -158,6 +164,7 @@ def _run_heading(args: argparse.Namespace) -> int:
     )
     formats.append("%s")
     if log.time_text is not None:  # passes through as written
+        assert log.time_name is not None  # read with the text
         names.insert(0, csv_field(log.time_name))
         columns.insert(0, np.asarray(log.time_text, dtype=object))
         formats.insert(0, "%s")

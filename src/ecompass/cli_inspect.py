@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from ecompass import cli_sensors
 from ecompass.cli_common import (
@@ -19,8 +20,11 @@ from ecompass.cli_common import (
 from ecompass.cli_types import number
 from ecompass.errors import InputError
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
 
-def add_inspect(sub) -> None:
+
+def add_inspect(sub: Subcommands) -> None:
     """The ``inspect`` command."""
     ins = command(
         sub,

@@ -5,12 +5,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from ecompass import motion, presets
 from ecompass.cli_types import nonneg, number_list, positive
 from ecompass.errors import InputError, install_hint
 from ecompass.geomag import MODEL, GeoField, cli_field
 from ecompass.sensors import SensorModel
+
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
+    from ecompass.simulation import Simulation
 
 # (option prefix, unit suffix of the option names, unit shown in help,
 #  density unit and its factor to output units)
@@ -118,10 +124,13 @@ def add_options(parser: argparse.ArgumentParser) -> None:
         )
 
 
-def models(args: argparse.Namespace) -> dict:
+def models(args: argparse.Namespace) -> dict[str, Any]:
     """accel_sensor and mag_sensor (and, with a preset, the counts scales) for
-    simulate() from the parsed options; explicit options win over a preset."""
-    out = presets.simulate_kwargs(args.preset, args.accel_preset, args.mag_preset, args.odr_hz)
+    simulate() from the parsed options; explicit options win over a preset.
+    Keyword arguments of simulate(), each of its own type."""
+    out: dict[str, Any] = dict(
+        presets.simulate_kwargs(args.preset, args.accel_preset, args.mag_preset, args.odr_hz)
+    )
     field = cli_field(args.location, args.date, sys.stderr)
     if field is not None:
         for option, given in (
@@ -132,7 +141,10 @@ def models(args: argparse.Namespace) -> dict:
                 raise InputError(f"give {option} or --location, not both")
         out.update(field_ut=field.field_ut, inclination_deg=field.inclination_deg)
     for s, u, _, _, factor in _SENSORS:
-        get = lambda name: getattr(args, f"{s}_{name}".replace("-", "_"))  # noqa: E731
+
+        def get(name: str, s: str = s) -> Any:  # an option's value, of its own type
+            return getattr(args, f"{s}_{name}".replace("-", "_"))
+
         base = out.get(f"{s}_sensor") or SensorModel()
         density = get("noise_density")
         mis = get("misalignment")
@@ -146,23 +158,21 @@ def models(args: argparse.Namespace) -> dict:
             range=get(f"range_{u}") or base.range,
             odr_hz=args.odr_hz,
         )
-        model.params(
-            f"--{s}",
-            lambda what, s=s, u=u: (
-                f"--{s}-"
-                + {
-                    "bias": f"bias-{u}",
-                    "noise": "noise-density",
-                    "lsb": f"lsb-{u}",
-                    "range": f"range-{u}",
-                }.get(what, what.replace("_", "-"))
-            ),
-        )
+
+        def label(what: str, s: str = s, u: str = u) -> str:
+            return f"--{s}-" + {
+                "bias": f"bias-{u}",
+                "noise": "noise-density",
+                "lsb": f"lsb-{u}",
+                "range": f"range-{u}",
+            }.get(what, what.replace("_", "-"))
+
+        model.params(f"--{s}", label)
         out[f"{s}_sensor"] = model
     return out
 
 
-def add_presets_command(sub, command) -> None:
+def add_presets_command(sub: Subcommands, command: Callable[..., argparse.ArgumentParser]) -> None:
     """``ecompass presets``: the datasheet table (ecompass.presets)."""
     cmd = command(
         sub,
@@ -216,13 +226,16 @@ def declination(args: argparse.Namespace) -> float | None:
     """heading's declination: --declination-deg, or WMM2025's at --location."""
     field = cli_field(args.location, args.date, sys.stderr)
     if field is None:
-        return args.declination_deg
+        given: float | None = args.declination_deg  # --declination-deg's type
+        return given
     if args.declination_deg is not None:
         raise InputError("give --declination-deg or --location, not both")
     return field.declination_deg
 
 
-def add_motion_options(parser: argparse.ArgumentParser, group) -> None:
+def add_motion_options(
+    parser: argparse.ArgumentParser, group: argparse._MutuallyExclusiveGroup
+) -> None:
     """--motion KIND (with --n and --angles, one of them) and --duration-s."""
     group.add_argument(
         "--motion",
@@ -257,9 +270,9 @@ def add_disturbance_options(parser: argparse.ArgumentParser) -> None:
         grp.add_argument(option, type=_list(count), action="append", metavar=metavar, help=text)
 
 
-def disturbances(args: argparse.Namespace) -> list:
+def disturbances(args: argparse.Namespace) -> list[motion.Disturbance]:
     """The motion.Disturbance list of the options, each checked and named."""
-    out = []
+    out: list[motion.Disturbance] = []
     for option, (kind, count, _, _) in _DISTURBANCES.items():
         for values in getattr(args, option[2:].replace("-", "_")) or ():
             start, rest = values[0], values[1:]
@@ -277,7 +290,7 @@ def disturbances(args: argparse.Namespace) -> list:
     return out
 
 
-def simulate_motion(args: argparse.Namespace, kwargs: dict):
+def simulate_motion(args: argparse.Namespace, kwargs: dict[str, Any]) -> Simulation | None:
     """The Simulation of --motion, or None without it."""
     found = disturbances(args)
     if args.motion is None:
@@ -290,4 +303,5 @@ def simulate_motion(args: argparse.Namespace, kwargs: dict):
         frame=args.frame,
         hold_s=args.hold_s,
     )
-    return motion.simulate(tr, found, seed=args.seed, **kwargs)
+    sim: Simulation = motion.simulate(tr, found, seed=args.seed, **kwargs)
+    return sim

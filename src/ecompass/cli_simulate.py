@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from ecompass import _core, cli_sensors
 from ecompass.cli_common import EXIT_OK, command, counts_options, io_options
@@ -13,11 +14,14 @@ from ecompass.progress import Progress
 from ecompass.simulation import MAX_N as MAX_SIMULATE_N
 from ecompass.simulation import simulate
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
+
 #: EC_SIM_CONFIG_DEFAULT: the note's field and inclination when none is given.
 _SIM = _core.SIM_CONFIG_DEFAULT
 
 
-def add_simulate(sub) -> None:
+def add_simulate(sub: Subcommands) -> None:
     """The ``simulate`` command."""
     sim = command(
         sub,
@@ -34,7 +38,8 @@ def add_simulate(sub) -> None:
             "      --mag-noise-ut 0.3",
             "ecompass simulate --frame android --angles poses.csv",
             "ecompass simulate --frame ned --motion vehicle --duration-s 60 --odr-hz 50 \\\n"
-            "      --preset fxos8700cq --location 52.2,0.12 --mag-transient 30,4,0,15,5 -o drive.csv",
+            "      --preset fxos8700cq --location 52.2,0.12 --mag-transient 30,4,0,15,5 "
+            "-o drive.csv",
         ],
     )
     src = sim.add_mutually_exclusive_group(required=True)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 
 from ecompass.csvio import ascii_number
 from ecompass.errors import InputError
@@ -27,7 +28,7 @@ def floats(text: str, count: int, option: str) -> list[float]:
     return values
 
 
-def number_list(count: int):
+def number_list(count: int) -> Callable[[str], list[float]]:
     """argparse type: ``count`` comma-separated finite numbers."""
 
     def parse(text: str) -> list[float]:
@@ -42,7 +43,7 @@ def number_list(count: int):
     return parse
 
 
-def integer(lo: int, hi: int):
+def integer(lo: int, hi: int) -> Callable[[str], int]:
     """argparse type: an integer in [lo, hi] (the C core takes fixed-width
     integers: out of range would wrap)."""
 
@@ -59,7 +60,7 @@ def integer(lo: int, hi: int):
     return parse
 
 
-def number(lo: float, hi: float, lo_open: bool = False, what: str = ""):
+def number(lo: float, hi: float, lo_open: bool = False, what: str = "") -> Callable[[str], float]:
     """argparse type: a number in [lo, hi], or (lo, hi] with ``lo_open``;
     NaN never, infinity only where hi is. ``what`` replaces the range in
     the message."""

@@ -7,6 +7,8 @@ import argparse
 import math
 import os
 import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options
 from ecompass.cli_types import integer, number
@@ -14,8 +16,11 @@ from ecompass.errors import InputError, install_hint
 from ecompass.progress import Progress
 from ecompass.stdout import write_stdout
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
 
-def add_validate(sub) -> None:
+
+def add_validate(sub: Subcommands) -> None:
     """The ``validate`` command."""
     val = command(
         sub,
@@ -102,7 +107,8 @@ def add_validate(sub) -> None:
         help="with --target: build the image and run it with the ecompass source "
         "tree DIR (default: the installed package's own copy)",
     )
-    from ecompass.validate import MAX_TIMEOUT_S, Thresholds
+    from ecompass.scenarios import Thresholds
+    from ecompass.validate import MAX_TIMEOUT_S
 
     val.add_argument(
         "--timeout-s",
@@ -112,6 +118,7 @@ def add_validate(sub) -> None:
         help=f"per run of an external command, at most {MAX_TIMEOUT_S:g} (default 30)",
     )
     for name, default in vars(Thresholds()).items():
+        kind: Callable[[str], float]
         if isinstance(default, int):  # a count
             kind = integer(0, 2**63 - 1)
         elif name.endswith("_pct"):
@@ -140,8 +147,8 @@ def add_validate(sub) -> None:
 
 
 def _run_validate(args: argparse.Namespace) -> int:
-    from ecompass.scenarios import default_suite, load_suite
-    from ecompass.validate import Thresholds, command_calibration, command_ecompass, validate
+    from ecompass.scenarios import Thresholds, default_suite, load_suite
+    from ecompass.validate import command_calibration, command_ecompass, validate
 
     for option, path in (("--report", args.report), ("--junit", args.junit)):
         if path == "":  # refused before the run, as every empty -o
@@ -228,7 +235,7 @@ def _run_validate(args: argparse.Namespace) -> int:
     return EXIT_OK if rep.passed else EXIT_FAIL
 
 
-def add_export_vectors(sub) -> None:
+def add_export_vectors(sub: Subcommands) -> None:
     """The ``export-vectors`` command."""
     exp = command(
         sub,

@@ -18,16 +18,20 @@ import math
 import numbers
 import re
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Union
+from typing import TYPE_CHECKING, TextIO
 
 from ecompass.errors import InputError, install_hint
+
+if TYPE_CHECKING:
+    from pygeomag.geomag import GeoMag
 
 MODEL = "WMM2025"
 VALID_FROM, VALID_UNTIL = 2025.0, 2030.0
 MIN_ALT_KM, MAX_ALT_KM = -1.0, 850.0
 
-DateLike = Union[None, str, float, _dt.date]
+DateLike = None | str | float | _dt.date
 
 
 class ModelValidityWarning(UserWarning):
@@ -47,10 +51,10 @@ class GeoField:
     valid: bool  # date inside the model's validity
 
 
-_MODEL_CACHE: list = []  # one loaded coefficient set per process (loading parses the file)
+_MODEL_CACHE: list[GeoMag] = []  # one loaded coefficient set per process (loading parses the file)
 
 
-def _model():
+def _model() -> GeoMag:
     if not _MODEL_CACHE:
         try:
             from pygeomag import GeoMag
@@ -69,7 +73,7 @@ MIN_YEAR, MAX_YEAR = 1900, 2100
 _ISO_DATE = re.compile(r"[0-9]{4}-[0-9]{2}-[0-9]{2}")
 
 
-def decimal_year(date: DateLike) -> float:
+def decimal_year(date: object) -> float:
     """YYYY-MM-DD, a datetime.date or a decimal year, in the years MIN_YEAR
     to MAX_YEAR; None is today (UTC)."""
     where = f"date: expected YYYY-MM-DD or a decimal year, in the years {MIN_YEAR}-{MAX_YEAR}"
@@ -107,7 +111,7 @@ def decimal_year(date: DateLike) -> float:
     return year
 
 
-def coordinate(value, lo, hi, name, unit):
+def coordinate(value: object, lo: float, hi: float, name: str, unit: str) -> float:
     from ecompass._arrays import real_scalar
 
     x = real_scalar(value, name)  # strings, complex, bools and 10**400 refused by name
@@ -159,7 +163,7 @@ def parse_location(text: str) -> tuple[float, float, float]:
     if len(parts) not in (2, 3):
         raise InputError(f"--location: expected LAT,LON[,ALT_KM], got {text!r}")
 
-    def text_coord(part, lo, hi, name, unit):
+    def text_coord(part: str, lo: float, hi: float, name: str, unit: str) -> float:
         try:
             value = float(part)
         except ValueError:
@@ -176,7 +180,7 @@ def parse_location(text: str) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
-def cli_field(location: str | None, date: str | None, stderr) -> GeoField | None:
+def cli_field(location: str | None, date: str | None, stderr: TextIO) -> GeoField | None:
     """The field of --location/--date, a validity warning as one stderr line."""
     if location is None:
         if date is not None:
@@ -193,7 +197,7 @@ def cli_field(location: str | None, date: str | None, stderr) -> GeoField | None
 
 
 @contextlib.contextmanager
-def warnings_to(stderr):
+def warnings_to(stderr: TextIO) -> Iterator[None]:
     """ModelValidityWarnings inside, each as one 'ecompass: warning:' line."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ModelValidityWarning)

@@ -124,9 +124,7 @@ def down_sign(frame: str) -> float:
     return _expected_signs(frame, "north")[0]
 
 
-def solve(
-    frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
-) -> dict[str, Any]:
+def solve(frame: str, poses: Mapping[str, ArrayLike], hemisphere: str = "north") -> dict[str, Any]:
     """Mappings of both sensors from the six poses.
 
     ``poses`` maps each of POSES to (accel_x, accel_y, accel_z, mag_x,
@@ -336,8 +334,8 @@ def detect(
     mag_ut: ArrayLike,
     calibration: CalibrationLike = None,
     *,
-    frame: str = None,
-    hemisphere: str = None,
+    frame: str | None = None,
+    hemisphere: str | None = None,
 ) -> dict[str, Any]:
     """The magnetometer's mapping relative to the accelerometer, from a
     free-motion log: the proper mapping under which the angle between gravity

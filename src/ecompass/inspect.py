@@ -23,15 +23,17 @@ judgements are the checks below, each with its reason in docs/logs.md:
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, Protocol, SupportsFloat
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass._arrays import as_float32
 from ecompass.errors import InputError
 from ecompass.hal import negate_mapping
 from ecompass.logs import Log
-from ecompass.magcal import MAX_DIP_STD_DEG
+from ecompass.magcal import MAX_DIP_STD_DEG, CalibrationResult
 
 #: calibrate()'s saturation limit (magcal.SATURATED_LIMIT), in percent.
 MAX_SATURATED_PCT = 5.0
@@ -51,8 +53,21 @@ _NED_ENU = ["+y", "+x", "-z"]
 #: local field (a steel desk, a magnet) that a calibration would absorb.
 EXPECTED_FIELD_PCT, EXPECTED_DIP_DEG = 20.0, 5.0
 
+#: One advice text with its priority (0 first: the step that fixes the others).
+_Advice = list[tuple[int, str]]
 
-def _remap(frame: str, az_median: float):
+
+class ExpectedField(Protocol):
+    """The field a place should have (an ecompass.GeoField, or anything
+    with these attributes; declination_deg is read when it is there)."""
+
+    @property
+    def field_ut(self) -> SupportsFloat: ...
+    @property
+    def inclination_deg(self) -> SupportsFloat: ...
+
+
+def _remap(frame: str, az_median: float) -> tuple[list[str], list[str]]:
     """(accel_hal, mag_hal) that make a log of the other convention read in
     ``frame``: from an Android-like board (ENU, acceleration-positive) into
     NED or Windows 8, or from a NED-like (z down) or Windows 8-like (z up)
@@ -76,7 +91,7 @@ def inspect(
     hemisphere: str | None = None,
     command_input: str = "LOG",
     read_options: str = "",
-    expected: Any | None = None,
+    expected: ExpectedField | None = None,
 ) -> dict[str, Any]:
     """The report of ``ecompass inspect`` as a dict (JSON-ready). Figures
     that cannot be computed (a constant or empty log) are None, never a
@@ -91,7 +106,7 @@ def inspect(
     return report
 
 
-def _compare_expected(report: dict[str, Any], expected) -> None:
+def _compare_expected(report: dict[str, Any], expected: ExpectedField) -> None:
     """The 'expected field' check: the log's fitted |B| and calibrated
     static dip against the model's F and I."""
     f = report.get("figures", {})
@@ -132,14 +147,16 @@ def _compare_expected(report: dict[str, Any], expected) -> None:
             )
 
 
-def _inspect(log, frame, hemisphere, command_input, read_options):
+def _inspect(
+    log: Log, frame: str | None, hemisphere: str | None, command_input: str, read_options: str
+) -> dict[str, Any]:
     from ecompass.magcal import calibrate, dip_figures
 
     checks: list[dict[str, Any]] = []
-    advice: list[tuple] = []  # (priority, text)
+    advice: _Advice = []
     units: dict[str, Any] = {}
     arrays: dict[str, np.ndarray | None] = {"accel": log.accel, "mag": log.mag}
-    suggested_opts = []
+    suggested_opts: list[str] = []
     for sensor in ("accel", "mag"):
         rec = log.recognised.get(sensor)
         if rec is None:
@@ -295,6 +312,7 @@ def _inspect(log, frame, hemisphere, command_input, read_options):
                 )
     if a is not None:
         for key, c in (("raw_dip_spread_deg", None), ("dip_spread_deg", cal)):
+            dip: Mapping[str, float | None]
             try:
                 dip = dip_figures(
                     a,
@@ -396,9 +414,9 @@ def _heading_command(
     )
 
 
-def _f(x) -> float | None:
-    x = None if x is None else float(x)
-    return x if x is not None and np.isfinite(x) else None
+def _f(x: SupportsFloat | None) -> float | None:
+    v = None if x is None else float(x)
+    return v if v is not None and np.isfinite(v) else None
 
 
 #: What a sensor reads on Earth, at rest: |a| within 30 % of 1 g (a log
@@ -420,7 +438,7 @@ def _magnitude(sensor: str, raw: np.ndarray) -> float | None:
     return m if np.isfinite(m) and m > 0 else None
 
 
-def _counts_range(m: float, sensor: str) -> tuple:
+def _counts_range(m: float, sensor: str) -> tuple[float, float]:
     lo, hi = ACCEL_RANGE_G if sensor == "accel" else FIELD_RANGE_UT
     return m / hi, m / lo
 
@@ -475,7 +493,14 @@ def _suggest_units(sensor: str, raw: np.ndarray) -> list[dict[str, Any]]:
     return out
 
 
-def _check_counts_scales(log: Log, checks, advice, a, b, cal) -> None:
+def _check_counts_scales(
+    log: Log,
+    checks: list[dict[str, Any]],
+    advice: _Advice,
+    a: NDArray[np.float64] | None,
+    b: NDArray[np.float64],
+    cal: CalibrationResult | None,
+) -> None:
     """Counts read at a default scale that puts |a| or |B| of the usable
     rows (a, b) where no Earth sensor reads fail the units check: the scale
     is the likely cause, not the recording (|B| from the fit when one is
@@ -548,7 +573,9 @@ def _time_figures(log: Log) -> dict[str, Any] | None:
     return out
 
 
-def _already_calibrated(f: dict[str, Any], cal) -> tuple:
+def _already_calibrated(
+    f: dict[str, Any], cal: CalibrationResult | None
+) -> tuple[bool | None, str]:
     """(True, False or None, the reason). The raw figures mean something only
     beside an accepted fit's: a refused or failed fit's |B| and dip spreads
     can be anything (a rest or a flat turn fits a wrong ellipsoid as well
@@ -577,7 +604,7 @@ def _already_calibrated(f: dict[str, Any], cal) -> tuple:
     ) + why
 
 
-def _static_rows(a) -> np.ndarray:
+def _static_rows(a: NDArray[np.float64]) -> NDArray[np.uint8]:
     """The rows at rest by calibrate's own adaptive test (noise floor and
     steadiness from the log, docs/aided.md), as uint8 flags."""
     from ecompass._arrays import static_flags
@@ -585,7 +612,16 @@ def _static_rows(a) -> np.ndarray:
     return static_flags(as_float32(a), None)[0]
 
 
-def _convention(a, b, cal, frame, hemisphere, log, command_input, read_options):
+def _convention(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    cal: CalibrationResult | None,
+    frame: str | None,
+    hemisphere: str | None,
+    log: Log,
+    command_input: str,
+    read_options: str,
+) -> dict[str, Any]:
     """The sign of a.B over the static rows against the frame's convention."""
     static = _static_rows(a)
     rows = static.astype(bool) if static.any() else np.ones(a.shape[0], bool)
@@ -659,7 +695,13 @@ def _convention(a, b, cal, frame, hemisphere, log, command_input, read_options):
 UPSIDE_DOWN_SHARE, MIN_FLAT_SHARE = 0.8, 0.25
 
 
-def _upside_down(out, a, frame, command_input, read_options) -> None:
+def _upside_down(
+    out: dict[str, Any],
+    a: NDArray[np.float64],
+    frame: str,
+    command_input: str,
+    read_options: str,
+) -> None:
     """Same sign convention, but is z up or down? NED and Android read +1 g
     on z when flat and face up (z down in NED, up in Android's
     acceleration-positive sense); Windows 8 reads -1 g."""
@@ -689,7 +731,9 @@ def _upside_down(out, a, frame, command_input, read_options) -> None:
     )
 
 
-def _axes(a, b, frame, hemisphere) -> dict[str, Any]:
+def _axes(
+    a: NDArray[np.float64], b: NDArray[np.float64], frame: str | None, hemisphere: str | None
+) -> dict[str, Any]:
     from ecompass import hal
 
     try:
@@ -747,7 +791,7 @@ def to_text(r: dict[str, Any]) -> str:
     lines.append(f"  saturated: {r['saturated_pct']:.1f} %")
     f = r.get("figures", {})
 
-    def fmt(key, unit, spec=".2f"):
+    def fmt(key: str, unit: str, spec: str = ".2f") -> str:
         v = f.get(key)
         return "n/a" if v is None else f"{v:{spec}} {unit}"
 

@@ -77,6 +77,14 @@ REFERENCE_FIELD_RANGE_UT = (float(_LIMITS.min_field_ut), float(_LIMITS.max_field
 _MIN_SAMPLES = dict(zip(MODELS, _LIMITS.min_samples, strict=True))
 
 
+class Candidate(TypedDict):
+    """A model calibrate() tried, with why it was refused and what to do."""
+
+    model: int
+    reasons: list[str]
+    advice: list[str]
+
+
 @dataclass(frozen=True)
 class CalibrationResult(Calibration):
     """A fitted calibration with its quality figures and verdict.
@@ -90,7 +98,6 @@ class CalibrationResult(Calibration):
     field_ut: float = float("nan")
     fitted_field_ut: float = float("nan")
     fit_error_pct: float = float("nan")
-    #: the quality figures; None: not measured (a restored online calibration)
     coverage_pct: float | None = float("nan")
     field_spread_pct: float | None = float("nan")
     wobble_pct: float | None = float("nan")
@@ -115,7 +122,7 @@ class CalibrationResult(Calibration):
     fallback_reason: str | None = None
     #: with model "auto" and nothing accepted: every model tried, closest to
     #: acceptance first, as {"model": m, "reasons": [...], "advice": [...]}
-    candidates: list[dict[str, object]] | None = None
+    candidates: list[Candidate] | None = None
 
     @property
     def usable(self) -> bool:
@@ -212,7 +219,7 @@ class CalibrationResult(Calibration):
         write_output(path, lambda out: out.write(text))
 
 
-def _closest(results: list[CalibrationResult]) -> list[dict[str, object]]:
+def _closest(results: list[CalibrationResult]) -> list[Candidate]:
     """The candidates, closest to acceptance first: a usable fit before a
     failed one, then fewest reasons, then the higher model."""
     order = sorted(results, key=lambda r: (not r.usable, len(r.reasons), -r.model))

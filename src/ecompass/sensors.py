@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ecompass import _core
 from ecompass.errors import InputError
@@ -36,6 +37,9 @@ _ERRORS = {
 
 #: EC_SENSOR_IDEAL by field name: the one source of SensorModel's defaults.
 _IDEAL = _core.SENSOR_IDEAL
+
+#: The core's sensor record by field name: float32 scalars and flat vectors.
+SensorRecord = dict[str, np.float32 | NDArray[np.float32]]
 
 
 @dataclass(frozen=True)
@@ -63,7 +67,7 @@ class SensorModel:
     range: float = _IDEAL["range"]
     odr_hz: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         """Each field a real number (or numbers) of the right kind, refused
         by name here rather than failing later inside a computation; values
         are range-checked where they are used (params())."""
@@ -95,16 +99,17 @@ class SensorModel:
             raise InputError(f"{what} needs odr_hz, a finite rate > 0 Hz, got {f!r}")
         return float(f)
 
-    def params(self, name: str, label: Callable[[str], str] | None = None) -> dict:
+    def params(self, name: str, label: Callable[[str], str] | None = None) -> SensorRecord:
         """The core's sensor record (ec_sensor_model by field name, the shape
         of _core.SENSOR_IDEAL: float32 scalars and flat float32 vectors),
         checked; errors name ``name``.field, or ``label(field)`` when given
         (the CLI's option names)."""
         label = label or (lambda what: f"{name}.{what}")
 
-        def num(v, what):
+        def num(v: object, what: str) -> float:
             try:
-                x = float(v)
+                # any value: float() refuses what is no number, named below
+                x = float(v)  # type: ignore[arg-type]
             except (TypeError, ValueError, OverflowError):
                 raise InputError(f"{label(what)}: expected a number, got {v!r:.40}") from None
             if not math.isfinite(x):
@@ -117,9 +122,9 @@ class SensorModel:
                 raise InputError(f"{label('noise_density')}: must be >= 0, got {d!r}")
             if self.noise_rms:
                 raise InputError(f"{name}: give noise_rms or noise_density, not both")
-        vec = []
-        for what, v in (("bias", self.bias), ("scale_error", self.scale_error)):
-            v = list(np.reshape(np.asarray(v, dtype=object), -1))
+        vec: list[float] = []
+        for what, given in (("bias", self.bias), ("scale_error", self.scale_error)):
+            v = list(np.reshape(np.asarray(given, dtype=object), -1))
             if len(v) != 3:
                 raise InputError(f"{label(what)}: expected 3 numbers, got {len(v)}")
             vec += [num(x, what) for x in v]
@@ -137,7 +142,7 @@ class SensorModel:
         vec += [num(self.rms(), "noise"), step, num(self.lsb, "lsb"), num(self.range, "range")]
         with np.errstate(over="ignore"):
             p = np.asarray(vec, dtype=np.float64).astype(np.float32)
-        record = {
+        record: SensorRecord = {
             "bias": p[0:3],
             "scale_error": p[3:6],
             "misalignment": p[6:15],
@@ -167,9 +172,9 @@ def apply(
     accel_model: SensorModel | None,
     mag_model: SensorModel | None,
     seed: int | None,
-    accel: np.ndarray,
-    mag: np.ndarray,
-    clipped: np.ndarray,
+    accel: NDArray[np.float32],
+    mag: NDArray[np.float32],
+    clipped: NDArray[np.uint8],
 ) -> None:
     """Apply both models in place (C core); ``clipped`` gains 1 where a range was hit."""
     pa = (accel_model or IDEAL).params("accel_sensor")
@@ -189,7 +194,9 @@ def stochastic(*models: SensorModel | None) -> bool:
     return any(m is not None and (m.rms() > 0 or m.bias_walk > 0) for m in models)
 
 
-def counts(values: np.ndarray, counts_per_unit: float):
+def counts(
+    values: ArrayLike, counts_per_unit: float
+) -> tuple[NDArray[np.int16], NDArray[np.bool_]]:
     """int16 counts by the simulation's rule (the core's ec_sensor_counts):
     round(float32(v * c)), ties to even, clamped to int16; returns (counts,
     clamped rows)."""

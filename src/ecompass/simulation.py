@@ -60,6 +60,22 @@ MAX_N = 10_000_000
 
 _CHUNK = 1 << 18  # samples per C call when reporting progress
 
+#: The C core's simulation record by field name: float32 scalars and flat vectors.
+SimRecord = dict[str, np.float32 | NDArray[np.float32]]
+#: The core's nine outputs: roll, pitch, yaw, heading (deg), accel (g), mag
+#: (uT), their counts and the saturation flags.
+_Outputs = tuple[
+    NDArray[np.float32],
+    NDArray[np.float32],
+    NDArray[np.float32],
+    NDArray[np.float32],
+    NDArray[np.float32],
+    NDArray[np.float32],
+    NDArray[np.int16],
+    NDArray[np.int16],
+    NDArray[np.uint8],
+]
+
 
 @dataclass(frozen=True)
 class Simulation:
@@ -81,7 +97,7 @@ class Simulation:
     saturated: NDArray[np.bool_]
     seed: int | None = None
     orientations: str | None = None
-    params: dict = field(default_factory=dict)
+    params: dict[str, object] = field(default_factory=dict)
     t_s: NDArray[np.float64] | None = None  # time, s, when the orientations are a trajectory
     disturbed: NDArray[np.uint8] | None = None  # ecompass.motion disturbance bits per sample
     pose: NDArray[np.object_] | None = None  # six-pose motion: "x_down" ... or "" (turning)
@@ -92,7 +108,7 @@ class Simulation:
     def columns(self) -> dict[str, NDArray[np.generic]]:
         """The CSV schema's columns as 1-D arrays, in schema order (``t_s``
         first when the simulation has time)."""
-        cols = {} if self.t_s is None else {"t_s": self.t_s}
+        cols: dict[str, NDArray[np.generic]] = {} if self.t_s is None else {"t_s": self.t_s}
         cols.update(
             {
                 "roll_deg": self.roll_deg,
@@ -137,7 +153,7 @@ class Simulation:
         write_csv(dest, names, [cols[name] for name in names], formats, progress)
 
 
-def _vector(value, length: int, name: str) -> np.ndarray:
+def _vector(value: object, length: int, name: str) -> NDArray[np.float64]:
     arr = real_array(value, name).reshape(-1)
     if arr.size != length:
         raise InputError(f"{name}: expected {length} numbers, got {arr.size}")
@@ -146,13 +162,13 @@ def _vector(value, length: int, name: str) -> np.ndarray:
     return arr
 
 
-def sim_params(**values) -> dict:
+def sim_params(**values: object) -> SimRecord:
     """The C core's simulation record (ec_sim_config by field name, the
     shape of _core.SIM_CONFIG_DEFAULT): float32 scalars and flat float32
     vectors from the named values (soft_iron None: the default, identity)."""
     if values["soft_iron"] is None:
         values["soft_iron"] = _DEFAULT["soft_iron"]
-    record = {}
+    record: SimRecord = {}
     with np.errstate(over="ignore"):  # out-of-float32-range values become inf: refused
         for name, default in _DEFAULT.items():
             if isinstance(default, tuple):
@@ -162,7 +178,7 @@ def sim_params(**values) -> dict:
     return record
 
 
-def _angles(value, name: str) -> np.ndarray:
+def _angles(value: object, name: str) -> NDArray[np.float32]:
     arr = real_array(value, name)
     if arr.ndim > 1:
         raise InputError(f"{name}: expected a scalar or a 1-D array, got shape {arr.shape}")
@@ -176,7 +192,7 @@ def _angles(value, name: str) -> np.ndarray:
     return arr.astype(np.float32)
 
 
-def _seed(seed) -> int:
+def _seed(seed: object) -> int:
     if seed is None:
         return secrets.randbits(64)
     if isinstance(seed, (bool, float)) or not isinstance(seed, (int, np.integer)):
@@ -187,7 +203,7 @@ def _seed(seed) -> int:
     return seed
 
 
-def _outputs(n: int):
+def _outputs(n: int) -> _Outputs:
     return (
         np.empty(n, np.float32),
         np.empty(n, np.float32),
@@ -227,7 +243,7 @@ def simulate(
     mag_hal: hal.MapLike | None = None,
     accel_sensor: sensors.SensorModel | None = None,
     mag_sensor: sensors.SensorModel | None = None,
-    _disturb: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+    _disturb: Callable[[NDArray[np.float32], NDArray[np.float32]], NDArray[np.uint8]] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Simulation:
     """Simulate accelerometer and magnetometer readings in ``frame``.
@@ -308,7 +324,7 @@ def simulate(
     given = [a is not None for a in (roll_deg, pitch_deg, yaw_deg)]
     if any(given) and n is not None:
         raise InputError("give either n or roll_deg/pitch_deg/yaw_deg, not both")
-    noisy = params["accel_noise_g"] > 0 or params["mag_noise_ut"] > 0
+    noisy = bool(params["accel_noise_g"] > 0 or params["mag_noise_ut"] > 0)
     noisy = noisy or (real and sensors.stochastic(accel_sensor, mag_sensor))
     info = {name: (v.tolist() if v.ndim else float(v)) for name, v in params.items()}
     info["soft_iron"] = params["soft_iron"].reshape(3, 3).tolist()
@@ -329,6 +345,7 @@ def simulate(
         seed_used = _seed(seed) if noisy else (None if seed is None else _seed(seed))
         state = None
         if noisy:
+            assert seed_used is not None  # drawn above when noisy
             state = np.empty(8, np.uint32)
             _core.rng_seed(seed_used, state)
         outs = _outputs(roll.size)
@@ -367,16 +384,19 @@ def simulate(
     if real or disturbed is not None:
         clipped = np.zeros(len(sat), np.uint8)
         sensors.apply(accel_sensor, mag_sensor, seed_used, accel, mag, clipped)
-        acc_c[:], acc_sat = sensors.counts(accel, params["counts_per_g"])
-        mag_c[:], mag_sat = sensors.counts(mag, params["counts_per_ut"])
+        acc_c[:], acc_sat = sensors.counts(accel, float(params["counts_per_g"]))
+        mag_c[:], mag_sat = sensors.counts(mag, float(params["counts_per_ut"]))
         sat[:] = (clipped != 0) | acc_sat | mag_sat
         info.update(accel_sensor=repr(accel_sensor), mag_sensor=repr(mag_sensor))
     # a misaligned board: every column of a sensor is its own channels, the
     # inverse mapping of the product axes (the angles stay the device's)
-    if maps[0] is not None:
-        accel, acc_c = (hal.apply(accel_hal, x, inverse=True) for x in (accel, acc_c))
-    if maps[1] is not None:
-        mag, mag_c = (hal.apply(mag_hal, x, inverse=True) for x in (mag, mag_c))
+    # (hal.apply keeps float32 float32 and int16 int16: asarray copies nothing)
+    if accel_hal is not None:  # so maps[0] is too
+        accel = np.asarray(hal.apply(accel_hal, accel, inverse=True), np.float32)
+        acc_c = np.asarray(hal.apply(accel_hal, acc_c, inverse=True), np.int16)
+    if mag_hal is not None:
+        mag = np.asarray(hal.apply(mag_hal, mag, inverse=True), np.float32)
+        mag_c = np.asarray(hal.apply(mag_hal, mag_c, inverse=True), np.int16)
     info.update(
         accel_hal=None if maps[0] is None else hal.format_map(maps[0]),
         mag_hal=None if maps[1] is None else hal.format_map(maps[1]),
@@ -399,7 +419,9 @@ def simulate(
     )
 
 
-def _run_chunks(n: int, progress, call) -> None:
+def _run_chunks(
+    n: int, progress: Callable[[int, int], None] | None, call: Callable[[int, int], int]
+) -> None:
     """One C call, or chunks of _CHUNK samples when progress is reported; the
     generator state carries over, so the result is the same either way."""
     step = _CHUNK if progress else max(n, 1)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ecompass.compass import attitude
 from ecompass.errors import InputError
@@ -35,7 +37,7 @@ def c_comment_text(text: str) -> str:
     return out.replace("*/", "*\\/").replace("/*", "/\\*")
 
 
-def _rows(a, fmt):
+def _rows(a: ArrayLike, fmt: Callable[[float], str]) -> str:
     return ",\n".join("    {" + ", ".join(fmt(x) for x in row) + "}" for row in np.atleast_2d(a))
 
 
@@ -64,6 +66,10 @@ def export_header(s: Scenario, n: int) -> str:
     parts = [p for p in (s.preset, s.accel_preset, s.mag_preset) if p]
     if parts:  # the datasheet noise, LSB and range act on top of the sigmas below
         where += f", preset {'+'.join(parts)}"
+    heading = ", ".join(c_float_literal(x) for x in sim.heading_deg[:n])
+    roll = ", ".join(c_float_literal(x) for x in sim.roll_deg[:n])
+    pitch = ", ".join(c_float_literal(x) for x in sim.pitch_deg[:n])
+    status = ", ".join(str(int(x)) for x in np.atleast_1d(att.status))
     return f"""/* Test vectors exported by `ecompass export-vectors` from scenario
  * "{c_comment_text(s.name)}" ({s.frame}, {where}, seed {s.seed}, B {s.field_ut:g} uT,
  * inclination {s.inclination_deg:g} deg, accel noise {s.accel_noise_g:g} g, mag noise
@@ -92,10 +98,10 @@ static const int16_t {ident}_ACCEL_COUNTS[{n}][3] = {{
 static const int16_t {ident}_MAG_COUNTS[{n}][3] = {{
 {_rows(to_counts(mag, s.counts_per_ut), str)}
 }};
-static const float {ident}_HEADING_DEG[{n}] = {{{", ".join(c_float_literal(x) for x in sim.heading_deg[:n])}}};
-static const float {ident}_ROLL_DEG[{n}] = {{{", ".join(c_float_literal(x) for x in sim.roll_deg[:n])}}};
-static const float {ident}_PITCH_DEG[{n}] = {{{", ".join(c_float_literal(x) for x in sim.pitch_deg[:n])}}};
-static const uint8_t {ident}_STATUS[{n}] = {{{", ".join(str(int(x)) for x in att.status)}}};
+static const float {ident}_HEADING_DEG[{n}] = {{{heading}}};
+static const float {ident}_ROLL_DEG[{n}] = {{{roll}}};
+static const float {ident}_PITCH_DEG[{n}] = {{{pitch}}};
+static const uint8_t {ident}_STATUS[{n}] = {{{status}}};
 
 #endif
 """
