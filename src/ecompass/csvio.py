@@ -230,7 +230,7 @@ def write_output(dest: PathLike, emit: Callable[[TextIO], object]) -> None:
         raise InputError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
-def _write_direct(path: str, emit: Callable[[TextIO], None]) -> None:
+def _write_direct(path: str, emit: Callable[[TextIO], object]) -> None:
     with open(path, "w", newline="") as out:
         emit(out)
 
