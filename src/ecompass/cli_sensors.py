@@ -126,11 +126,11 @@ def add_options(parser: argparse.ArgumentParser) -> None:
 
 def models(args: argparse.Namespace) -> dict[str, Any]:
     """accel_sensor and mag_sensor (and, with a preset, the counts scales) for
-    simulate() from the parsed options; explicit options win over a preset.
-    Keyword arguments of simulate(), each of its own type."""
-    out: dict[str, Any] = dict(
-        presets.simulate_kwargs(args.preset, args.accel_preset, args.mag_preset, args.odr_hz)
-    )
+    simulate() from the parsed options; explicit options win over a preset."""
+    # simulate()'s keyword arguments, whose types differ by name
+    out: dict[str, Any] = {
+        **presets.simulate_kwargs(args.preset, args.accel_preset, args.mag_preset, args.odr_hz)
+    }
     field = cli_field(args.location, args.date, sys.stderr)
     if field is not None:
         for option, given in (
