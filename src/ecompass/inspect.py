@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping
-from typing import Any, Protocol, SupportsFloat
+from typing import TYPE_CHECKING, Any, Protocol, SupportsFloat
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,7 +33,10 @@ from ecompass._arrays import as_float32
 from ecompass.errors import InputError
 from ecompass.hal import negate_mapping
 from ecompass.logs import Log
-from ecompass.magcal import MAX_DIP_STD_DEG, CalibrationResult
+from ecompass.magcal import MAX_DIP_STD_DEG
+
+if TYPE_CHECKING:
+    from ecompass.magcal import CalibrationResult
 
 #: calibrate()'s saturation limit (magcal.SATURATED_LIMIT), in percent.
 MAX_SATURATED_PCT = 5.0
