@@ -18,19 +18,17 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, TypeVar
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ecompass import _core
 from ecompass._arrays import as_float32, real_array, real_scalar
+from ecompass.accelcal import AccelCalibrationLike
 from ecompass.calibration import CalibrationLike, as_calibration
 from ecompass.errors import InputError
 from ecompass.frames import frame_code
-
-if TYPE_CHECKING:
-    from ecompass.accelcal import AccelCalibrationLike
 
 #: Per-sample status codes (ec_compass_status) and their names.
 _STATUS_CODES = {

@@ -36,6 +36,7 @@ from ecompass._arrays import (
     static_flags,
     static_window_arg,
 )
+from ecompass.accelcal import AccelCalibrationLike
 from ecompass.calibration import Calibration, CalibrationLike
 from ecompass.csvio import write_output
 from ecompass.errors import InputError
@@ -43,8 +44,6 @@ from ecompass.jsontext import json_text
 
 if TYPE_CHECKING:
     from typing_extensions import Unpack
-
-    from ecompass.accelcal import AccelCalibrationLike
 
 #: Reason words, one per EC_MAGCAL_* bit of the C core, plus the Python-side
 #: "saturated_samples" (more than SATURATED_LIMIT of the rows were clamped).
