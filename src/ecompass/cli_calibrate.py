@@ -159,7 +159,14 @@ def add_calibrate(sub) -> None:
         "--send",
         choices=["motioncal"],
         help="--live --serial: send the accepted calibration to the board in "
-        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo",
+        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo; sent again "
+        "only when a newer one differs by more than 0.25 deg (docs/live.md)",
+    )
+    cal.add_argument(
+        "--send-once",
+        action="store_true",
+        help="--live --serial: send only the final calibration, on stopping "
+        "(Ctrl-C, --until-accepted); implies --send motioncal",
     )
     io_options(cal, "IN.csv", stream=True)
     cal.set_defaults(run=_run_calibrate)
@@ -179,8 +186,16 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
         return calibrate_live(args)
-    if args.serial is not None or args.send or args.until_accepted or args.timeout_s:
-        raise InputError("--serial, --send, --until-accepted and --timeout-s need --live")
+    if (
+        args.serial is not None
+        or args.send
+        or args.send_once
+        or args.until_accepted
+        or args.timeout_s
+    ):
+        raise InputError(
+            "--serial, --send, --send-once, --until-accepted and --timeout-s need --live"
+        )
     if args.input is None:
         raise InputError("give an input file ('-' = stdin)")
     if args.sensor == "accel":

@@ -22,7 +22,7 @@ def json_text(d: dict[str, object]) -> str:
     return flat + "\n"
 
 
-def json_safe(obj):
+def json_safe(obj: object) -> object:
     """obj with every non-finite float replaced by None (JSON null)."""
     if isinstance(obj, dict):
         return {k: json_safe(v) for k, v in obj.items()}

@@ -5,18 +5,27 @@ board in MotionCal's packet (docs/live.md)."""
 
 from __future__ import annotations
 
+import argparse
 import collections
 import json
 import sys
 import time
+from typing import TYPE_CHECKING, TextIO, TypedDict
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass import _core, motioncal
 from ecompass.errors import InputError
 from ecompass.live_stream import command_parser
-from ecompass.sources import LineParser, open_source
+from ecompass.sources import LineParser, Sample, Source, open_source
 from ecompass.text import printable
+
+if TYPE_CHECKING:
+    from rich.panel import Panel
+
+    from ecompass.magcal import CalibrationResult
+    from ecompass.online import OnlineCalibrator
 
 #: The coverage map: the core's 100 regions that coverage_pct counts
 #: (ec_magcal_coverage_map): bands of equal height in z (equal area on a
@@ -24,6 +33,19 @@ from ecompass.text import printable
 MAP_BANDS, MAP_SECTORS = _core.EC_MAGCAL_COVERAGE_BANDS, _core.EC_MAGCAL_COVERAGE_SECTORS
 #: Samples kept for the display's figures (dip spread, coverage).
 KEEP = 4000
+#: Arrival times kept for the line rate: about 2.5 s at 100 Hz.
+RATE_WINDOW = 256
+#: A newly accepted calibration is sent again only when it moves the
+#: calibrated field's direction of some kept sample by more than this
+#: (a heading change of at most RESEND_DEG / cos(dip): 0.6 deg at 65 deg
+#: of dip); smaller changes are below what a user reads off a compass and
+#: not worth a write of the board's flash (docs/live.md).
+RESEND_DEG = 0.25
+#: With --send-once, how long the session waits for the board's echo of
+#: the one packet it sends on stopping (a board that echoes answers in
+#: milliseconds; one that does not is reported as not echoing).
+ECHO_WAIT_S = 3.0
+ACCEPTED_MESSAGE = "accepted: you can stop now, or keep turning to refine"
 _DIRECTIONS = {
     (0, 1): "+x",
     (0, -1): "-x",
@@ -34,41 +56,135 @@ _DIRECTIONS = {
 }
 
 
+class CalibrationValues(TypedDict):
+    """A calibration as plain values: V (uT), W^-1 (3 x 3 rows), B (uT)."""
+
+    hard_iron_ut: list[float]
+    inv_soft_iron: list[list[float]]
+    field_ut: float
+
+
+class Snapshot(TypedDict):
+    """What the live session shows (Session.snapshot), as plain values;
+    a figure that is not known yet is None."""
+
+    samples: int
+    rate_hz: float | None
+    elapsed_s: float
+    bad_lines: int
+    other_lines: int
+    #: regions of the core's 100 that any sample has reached: never falls
+    coverage_seen_pct: float
+    #: the seen regions, bit r of the row-major band x sector map (band 0 at z = -1)
+    coverage_seen: list[bool]
+    gaps_pct: float | None
+    variance_pct: float | None
+    wobble_pct: float | None
+    fit_error_pct: float | None
+    accepted: bool
+    n_accepted: int
+    n_sent: int
+    message: str
+    calibration: CalibrationValues | None
+    heading_deg: float | None
+    roll_deg: float | None
+    pitch_deg: float | None
+    #: what the last packet sent carries, as the float32 the board holds
+    sent: CalibrationValues | None
+
+
+def _finite(x: float | None) -> float | None:
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+def _f32(v: float) -> float:
+    """v as the float32 a packet holds."""
+    return float(np.float32(v))
+
+
+def calibration_values(cal: CalibrationResult) -> CalibrationValues:
+    return {
+        "hard_iron_ut": [float(v) for v in cal.hard_iron_ut],
+        "inv_soft_iron": [[float(v) for v in row] for row in cal.inv_soft_iron],
+        "field_ut": float(cal.field_ut),
+    }
+
+
+def packet_values(cal: CalibrationResult) -> CalibrationValues:
+    """The calibration as MotionCal's packet carries it: float32, W^-1
+    symmetric from its six distinct entries (motioncal.packet)."""
+    w = np.asarray(cal.inv_soft_iron, dtype=np.float64).reshape(3, 3)
+    sym = [[w[0, 0], w[0, 1], w[0, 2]], [w[0, 1], w[1, 1], w[1, 2]], [w[0, 2], w[1, 2], w[2, 2]]]
+    return {
+        "hard_iron_ut": [_f32(v) for v in cal.hard_iron_ut],
+        "inv_soft_iron": [[_f32(v) for v in row] for row in sym],
+        "field_ut": _f32(cal.field_ut),
+    }
+
+
+def direction_change_deg(
+    a: CalibrationResult, b: CalibrationResult, mag_ut: NDArray[np.float64]
+) -> float:
+    """The largest angle between the calibrated field directions that ``a``
+    and ``b`` give to the same raw reading, over ``mag_ut`` (n, 3), deg."""
+    ca, cb = a.apply(mag_ut), b.apply(mag_ut)
+    na, nb = np.linalg.norm(ca, axis=1), np.linalg.norm(cb, axis=1)
+    ok = (na > 0) & (nb > 0)
+    if not np.any(ok):
+        return float("inf")
+    cos = np.sum(ca[ok] * cb[ok], axis=1) / (na[ok] * nb[ok])
+    return float(np.degrees(np.max(np.arccos(np.clip(cos, -1.0, 1.0)))))
+
+
 class Session:
     """What the live calibration has seen and decided, for the display and
     the final report."""
 
-    def __init__(self, engine):
+    def __init__(self, engine: OnlineCalibrator, frame: str = "ned"):
         self.engine = engine
+        self.frame = frame
         # the last KEEP samples (a deque: dropping the oldest costs nothing)
-        self.mag: collections.deque[np.ndarray] = collections.deque(maxlen=KEEP)
-        self.accel: collections.deque[np.ndarray | None] = collections.deque(maxlen=KEEP)
-        self.best = None
+        self.mag: collections.deque[NDArray[np.float64]] = collections.deque(maxlen=KEEP)
+        self.accel: collections.deque[NDArray[np.float64] | None] = collections.deque(maxlen=KEEP)
+        self.arrivals: collections.deque[float] = collections.deque(maxlen=RATE_WINDOW)
+        self.best: CalibrationResult | None = None
         self.n_accepted = 0
+        self.n_fed = 0
         self.started = time.monotonic()
         self.first_sample: float | None = None
-        self.sent = None  # the expected (Cal1, Cal2) echo of the last packet sent
+        self.parser: LineParser | None = None  # its counts, for the display
+        # the regions ever reached, and how many of the samples fed they include
+        self.seen = np.zeros(MAP_BANDS * MAP_SECTORS, dtype=bool)
+        self._seen_upto = 0
+        self.sent_cal: CalibrationResult | None = None  # the last calibration sent
+        self.n_sent = 0
+        # the expected (Cal1, Cal2) echo of the last packet sent
+        self.sent: tuple[list[float], list[float]] | None = None
         self.echo_ok: bool | None = None
         self.echo_problem: str | None = None
-        self.echo_seen = set()
+        self.echo_seen: set[str] = set()
         self.refitted = False
 
-    def add(self, s) -> bool:
+    def add(self, s: Sample) -> bool:
         if s.mag is None or not np.all(np.isfinite(s.mag)):
             return False
+        now = time.monotonic()
         if self.first_sample is None:
-            self.first_sample = time.monotonic()
+            self.first_sample = now
+        self.arrivals.append(now)
+        self.n_fed += 1
         self.mag.append(s.mag)
         self.accel.append(s.accel)
         # the accelerometer (g) lets the engine's rounds use the aided fit,
         # so a board never turned upside down gets a calibration
-        accepted = self.engine.update(s.mag, accel_g=s.accel)
+        accepted = bool(self.engine.update(s.mag, accel_g=s.accel))
         if accepted:
+            self.update_seen()  # the samples so far, about the centre they were seen with
             self.best = self.refit() or self.engine.result
             self.n_accepted += 1
         return accepted
 
-    def refit(self):
+    def refit(self) -> CalibrationResult | None:
         """The one-shot fit (aided when every kept sample has an
         accelerometer) of the kept samples, when it is accepted. The engine
         decides when coverage suffices; its 256-sample buffer and float32
@@ -86,22 +202,55 @@ class Session:
         self.refitted = True
         return r
 
-    def directions(self) -> np.ndarray:
-        b = np.array(self.mag)
+    def _kept(self) -> NDArray[np.float64]:
+        return np.array(self.mag, dtype=np.float64).reshape(-1, 3)
+
+    def directions(self) -> NDArray[np.float64]:
+        b = self._kept()
         if not len(b):
-            return b.reshape(0, 3)
+            return b
         c = self.best.apply(b) if self.best is not None else b - b.mean(axis=0)
         n = np.linalg.norm(c, axis=1, keepdims=True)
         return c / np.where(n > 0, n, 1.0)
 
-    def coverage(self) -> np.ndarray:
+    def _regions(
+        self, b: NDArray[np.float64], centre_ut: NDArray[np.float64] | None
+    ) -> NDArray[np.bool_]:
+        """The core's coverage regions the samples ``b`` reach: about the best
+        calibration's V, before one about ``centre_ut`` (None: their mean)."""
+        b32 = np.ascontiguousarray(b, dtype=np.float32).reshape(-1, 3)
+        cal: dict[str, NDArray[np.float32]] | None = None
+        if self.best is not None:
+            cal = self.best.as_record()
+        elif centre_ut is not None:
+            cal = {
+                "hard_iron_ut": np.asarray(centre_ut, dtype=np.float32),
+                "inv_soft_iron": np.eye(3, dtype=np.float32).reshape(9),
+            }
+        # the core takes None for "no calibration yet" (ec_magcal_coverage_map's NULL)
+        _, words = _core.coverage_map(b32, cal)  # type: ignore[arg-type]  # None is accepted
+        r = np.arange(MAP_BANDS * MAP_SECTORS)
+        bits = np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)
+        out: NDArray[np.bool_] = (bits & np.uint64(1)) == 1
+        return out
+
+    def coverage(self) -> NDArray[np.bool_]:
         """The core's coverage regions the kept samples reach (b - V about
         the best calibration's V, before one about the samples' mean)."""
-        b = np.ascontiguousarray(np.array(self.mag, dtype=np.float32).reshape(-1, 3))
-        cal = None if self.best is None else self.best.as_record()
-        _, words = _core.coverage_map(b, cal)
-        r = np.arange(MAP_BANDS * MAP_SECTORS)
-        return (np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)) & 1 == 1
+        return self._regions(self._kept(), None)
+
+    def update_seen(self) -> None:
+        """Add the regions the samples fed since the last call reach (about
+        the best calibration's V, before one about the kept samples' mean)
+        to those ever seen. A sample dropped from the kept ones before a
+        call is not counted: the session calls this on every chunk read."""
+        new = min(self.n_fed - self._seen_upto, len(self.mag))
+        self._seen_upto = self.n_fed
+        if new <= 0:
+            return
+        kept = self._kept()
+        centre = kept.mean(axis=0)
+        self.seen |= self._regions(kept[-new:], centre)
 
     def missing(self) -> list[str]:
         """The axis directions (of the calibrated field, in the sensor's
@@ -123,7 +272,7 @@ class Session:
 
         if self.best is None:
             return None
-        pairs = [(a, m) for a, m in zip(self.accel, self.mag) if a is not None]
+        pairs = [(a, m) for a, m in zip(self.accel, self.mag, strict=True) if a is not None]
         if len(pairs) < MIN_STATIC:
             return None
         try:
@@ -134,7 +283,94 @@ class Session:
             )
         except InputError:  # no static sample
             return None
-        return dip["dip_std_deg"] if dip["n_static"] >= MIN_STATIC else None
+        if dip["n_static"] < MIN_STATIC:
+            return None
+        return _finite(dip["dip_std_deg"])
+
+    def message(self) -> str:
+        """The one line that says what to do now."""
+        if self.best is not None:
+            return ACCEPTED_MESSAGE
+        miss = self.missing()
+        if miss:
+            return "keep turning: the field has not pointed along " + ", ".join(miss)
+        why = ", ".join(self.engine.state["last_reasons"]) or "collecting"
+        return f"keep turning: every axis direction reached; not accepted yet ({why})"
+
+    def attitude(self) -> tuple[float | None, float | None, float | None]:
+        """(heading, roll, pitch) of the last sample, deg, by the core's
+        eCompass in the session's frame: heading under the best calibration
+        (None before one), roll and pitch from the accelerometer (None
+        without one)."""
+        from ecompass.compass import attitude
+
+        if not self.mag or self.accel[-1] is None:
+            return None, None, None
+        att = attitude(self.frame, self.accel[-1], self.mag[-1], calibration=self.best)
+        heading = _finite(float(att.heading_deg)) if self.best is not None else None
+        return heading, _finite(float(att.roll_deg)), _finite(float(att.pitch_deg))
+
+    def rate_hz(self) -> float | None:
+        """Samples a second over the last RATE_WINDOW arrivals."""
+        if len(self.arrivals) < 2 or self.arrivals[-1] <= self.arrivals[0]:
+            return None
+        return (len(self.arrivals) - 1) / (self.arrivals[-1] - self.arrivals[0])
+
+    def snapshot(self) -> Snapshot:
+        """What the session shows now, as plain values (docs/live.md). The
+        four figures are the best calibration's, as the core measured them
+        on the samples it fitted (gaps = 100 - coverage_pct); before one,
+        the gaps of the kept samples about their mean, the others None."""
+        self.update_seen()
+        r = self.best
+        if r is not None:
+            gaps = _finite(None if r.coverage_pct is None else 100.0 - r.coverage_pct)
+            variance, wobble = _finite(r.field_spread_pct), _finite(r.wobble_pct)
+            fit_error = _finite(r.fit_error_pct)
+        else:
+            gaps = 100.0 - 100.0 * float(self.coverage().mean()) if self.mag else None
+            variance = wobble = fit_error = None
+        heading, roll, pitch = self.attitude()
+        parser = self.parser
+        return {
+            "samples": self.n_fed,
+            "rate_hz": self.rate_hz(),
+            "elapsed_s": time.monotonic() - self.started,
+            "bad_lines": 0 if parser is None else parser.n_malformed,
+            "other_lines": 0 if parser is None else parser.n_skipped,
+            "coverage_seen_pct": 100.0 * float(self.seen.mean()),
+            "coverage_seen": [bool(x) for x in self.seen],
+            "gaps_pct": gaps,
+            "variance_pct": variance,
+            "wobble_pct": wobble,
+            "fit_error_pct": fit_error,
+            "accepted": r is not None,
+            "n_accepted": self.n_accepted,
+            "n_sent": self.n_sent,
+            "message": self.message(),
+            "calibration": None if r is None else calibration_values(r),
+            "heading_deg": heading,
+            "roll_deg": roll,
+            "pitch_deg": pitch,
+            "sent": None if self.sent_cal is None else packet_values(self.sent_cal),
+        }
+
+    def needs_sending(self, cal: CalibrationResult) -> bool:
+        """True when ``cal`` should go to the board: nothing sent yet, or it
+        moves some kept sample's calibrated direction by more than RESEND_DEG
+        from the last one sent."""
+        if self.sent_cal is None:
+            return True
+        return direction_change_deg(self.sent_cal, cal, self._kept()) > RESEND_DEG
+
+    def send(self, source: Source, cal: CalibrationResult) -> None:
+        """MotionCal's packet of ``cal`` to the board; its echo is checked
+        against it from now on."""
+        v, b, w = cal.hard_iron_ut, cal.field_ut, cal.inv_soft_iron
+        source.write(motioncal.packet(v, b, w))
+        self.sent_cal, self.n_sent = cal, self.n_sent + 1
+        self.sent = motioncal.expected_echo(v, b, w)
+        self.echo_ok, self.echo_problem, self.echo_seen = None, None, set()
 
     def echo(self, line: str) -> bool:
         hit = motioncal.parse_echo(line)
@@ -155,29 +391,71 @@ class Session:
         return True
 
 
-def _json_line(result) -> str:
+def _json_line(result: CalibrationResult, sent: bool | None = None) -> str:
     from ecompass.jsontext import json_safe  # NaN/inf -> null at every depth
 
-    return json.dumps(json_safe(result.to_dict()), separators=(",", ":"), allow_nan=False)
+    d = result.to_dict()
+    if sent is not None:
+        d["sent"] = sent
+    return json.dumps(json_safe(d), separators=(",", ":"), allow_nan=False)
 
 
-def _render(session: Session, parser: LineParser, source_name: str):
+def _fmt(x: float | None, unit: str, digits: int = 2) -> str:
+    return "not known yet" if x is None else f"{x:.{digits}f}{unit}"
+
+
+def coverage_map_text(filled: NDArray[np.bool_], seen: NDArray[np.bool_]) -> list[str]:
+    """The coverage map as text: a header of azimuths, then one row per
+    band of the field direction's z (the core's bands, equal area), top
+    band (the field pointing up, +z) first, one column per 36 deg sector
+    of azimuth atan2(y, x), labelled by its centre: ``#`` a region the kept
+    samples reach, ``+`` one reached before and no longer among them, ``.``
+    one never reached."""
+    w = 5
+    rows = ["  z of field" + "".join(f"{-162 + 36 * k:>{w}d}" for k in range(MAP_SECTORS))]
+    for band in range(MAP_BANDS - 1, -1, -1):
+        lo, hi = -1.0 + 2.0 * band / MAP_BANDS, -1.0 + 2.0 * (band + 1) / MAP_BANDS
+        cells = "".join(
+            f"{'#' if filled[k] else '+' if seen[k] else '.':>{w}}"
+            for k in range(band * MAP_SECTORS, (band + 1) * MAP_SECTORS)
+        )
+        side = "  up" if band == MAP_BANDS - 1 else "  down" if band == 0 else ""
+        rows.append(f"{lo:+.1f}..{hi:+.1f}" + cells + side)
+    return rows
+
+
+def _render(session: Session, source_name: str) -> Panel:
     from rich.panel import Panel
     from rich.table import Table
     from rich.text import Text
 
+    snap = session.snapshot()
     st = session.engine.state
     t = Table.grid(padding=(0, 2))
     t.add_column(justify="right", style="bold")
     t.add_column()
-    t.add_row("source", f"{source_name}: {parser.counts()}")
-    t.add_row("samples kept", f"{st['n_stored']} of {st['n_updates']} fed")
+    rate = snap["rate_hz"]
+    t.add_row(
+        "source",
+        f"{source_name}: {snap['samples']} samples in {snap['elapsed_s']:.0f} s, "
+        f"{'rate not known yet' if rate is None else f'{rate:.0f} lines/s'}, "
+        f"{snap['bad_lines']} bad lines, {snap['other_lines']} other lines",
+    )
+    t.add_row("samples kept", f"{st['n_stored']} of {st['n_updates']} fed (engine)")
     filled = session.coverage()
-    rows = []
-    for band in range(MAP_BANDS - 1, -1, -1):
-        cells = filled[band * MAP_SECTORS : (band + 1) * MAP_SECTORS]
-        rows.append("".join("#" if c else "." for c in cells))
-    t.add_row("coverage", f"{int(filled.sum())}/{filled.size} regions\n" + "\n".join(rows))
+    t.add_row(
+        "coverage",
+        f"seen {snap['coverage_seen_pct']:.0f} % of {filled.size} regions "
+        f"(never falls); kept samples reach {int(filled.sum())}\n"
+        + "\n".join(coverage_map_text(filled, session.seen))
+        + "\nrows: z of the field's direction (+z up); columns: its azimuth, deg"
+        "\n# reached by the kept samples, + reached earlier, . never reached",
+    )
+    t.add_row(
+        "figures",
+        f"gaps {_fmt(snap['gaps_pct'], ' %', 1)}, variance {_fmt(snap['variance_pct'], ' %')}, "
+        f"wobble {_fmt(snap['wobble_pct'], ' %')}, fit error {_fmt(snap['fit_error_pct'], ' %')}",
+    )
     r = session.best
     if r is not None:
         t.add_row(
@@ -186,22 +464,20 @@ def _render(session: Session, parser: LineParser, source_name: str):
             + ", ".join(f"{v:.1f}" for v in r.hard_iron_ut)
             + f" uT, B = {r.field_ut:.1f} uT",
         )
-        t.add_row("fit error", f"{r.fit_error_pct:.2f} %")
         sigma = r.heading_sigma_deg
         t.add_row("heading sigma", "unknown" if sigma is None else f"{sigma:.2f} deg")
         dip = session.dip_spread_deg()
         t.add_row("dip spread", "no accelerometer" if dip is None else f"{dip:.2f} deg")
-        t.add_row("accepted", Text(f"yes ({session.n_accepted} so far)", style="green"))
+        t.add_row(
+            "calibrations",
+            f"{snap['n_accepted']} accepted by the engine so far"
+            + (f", {snap['n_sent']} sent to the board" if session.sent_cal is not None else ""),
+        )
+        t.add_row("status", Text(snap["message"], style="bold green"))
     else:
         why = ", ".join(st["last_reasons"]) or "collecting"
         t.add_row("accepted", Text(f"not yet: {why}", style="yellow"))
-    miss = session.missing()
-    t.add_row(
-        "next",
-        "keep turning: the field has not pointed along " + ", ".join(miss)
-        if miss
-        else "coverage complete: hold on while it fits, or Ctrl-C to finish",
-    )
+        t.add_row("status", Text(snap["message"], style="yellow"))
     if session.echo_ok is not None:
         t.add_row(
             "board echo", "matches" if session.echo_ok else f"MISMATCH: {session.echo_problem}"
@@ -209,14 +485,29 @@ def _render(session: Session, parser: LineParser, source_name: str):
     return Panel(t, title="ecompass calibrate --live")
 
 
-def calibrate_live(args) -> int:
+def _wait_echo(session: Session, source: Source, parser: LineParser) -> None:
+    """Read the board until it has echoed the packet just sent, or for at
+    most ECHO_WAIT_S (the samples read meanwhile still count)."""
+    end = time.monotonic() + ECHO_WAIT_S
+    for chunk in source.chunks(0.05):
+        for s in parser.feed(chunk):
+            session.add(s)
+        if session.echo_ok is not None or time.monotonic() > end:
+            return
+
+
+def calibrate_live(args: argparse.Namespace) -> int:
     """calibrate --live SOURCE: see docs/live.md."""
     from ecompass.exports import export
     from ecompass.online import OnlineCalibrator
     from ecompass.stdout import write_stdout
 
+    send_once = bool(getattr(args, "send_once", False))
+    if send_once and args.send is None:
+        args.send = "motioncal"  # --send-once is --send motioncal, sent on stopping
     if args.send is not None and args.serial is None:
-        raise InputError("--send motioncal: needs --serial PORT (a file cannot take a packet)")
+        flag = "--send-once" if send_once else "--send motioncal"
+        raise InputError(f"{flag}: needs --serial PORT (a file cannot take a packet)")
     if args.sensor != "mag":  # the online engine is the magnetometer's
         raise InputError(
             f"--live: --sensor {args.sensor}: the live session calibrates the "
@@ -234,10 +525,12 @@ def calibrate_live(args) -> int:
 
         require("rich")
     source = open_source(args.input, args.serial, args.baud)
-    session = Session(OnlineCalibrator(capacity=256))
+    session = Session(OnlineCalibrator(capacity=256), frame=args.frame)
     parser = command_parser(
         args, source.name, ("mag",), () if args.no_aided else ("accel",), on_line=session.echo
     )
+    session.parser = parser
+    sending = args.send == "motioncal"
     ended = "end of input"
     try:
         if tty:
@@ -258,25 +551,29 @@ def calibrate_live(args) -> int:
                     raise InputError(parser.unknown_format_message())
                 raise InputError(f"{source.name}: no sample within --timeout-s {args.timeout_s:g}")
             for s in parser.feed(chunk):
-                if session.add(s):
-                    if args.send == "motioncal":
-                        r = session.best
-                        source.write(motioncal.packet(r.hard_iron_ut, r.field_ut, r.inv_soft_iron))
-                        session.sent = motioncal.expected_echo(
-                            r.hard_iron_ut, r.field_ut, r.inv_soft_iron
-                        )
-                        session.echo_ok, session.echo_seen = None, set()
-                    if not tty and not write_stdout(_json_line(session.best) + "\n"):
-                        ended = "standard output closed"  # the reader has what it wanted
+                if not session.add(s):
+                    continue
+                best = session.best
+                assert best is not None  # an acceptance sets it
+                sent = None
+                if sending and not send_once:
+                    sent = session.needs_sending(best)
+                    if sent:
+                        session.send(source, best)
+                elif sending:
+                    sent = False
+                if not tty and not write_stdout(_json_line(best, sent) + "\n"):
+                    ended = "standard output closed"  # the reader has what it wanted
+            session.update_seen()
             if ended == "standard output closed":
                 break
             if live_display is not None and now - last_draw > 0.25:
-                live_display.update(_render(session, parser, source.name))
+                live_display.update(_render(session, source.name))
                 last_draw = now
             if (
                 args.until_accepted
                 and session.best is not None
-                and (args.send is None or session.echo_ok is not None)
+                and (not sending or send_once or session.echo_ok is not None)
             ):
                 ended = "accepted"
                 break
@@ -296,14 +593,34 @@ def calibrate_live(args) -> int:
         ended = "interrupted"
     finally:
         if live_display is not None:
-            live_display.update(_render(session, parser, source.name))
+            live_display.update(_render(session, source.name))
             live_display.stop()
-        source.close()
+        if not (send_once and session.best is not None):
+            source.close()
     parser.check_decided(source.name)
-    if session.best is not None and args.send is None:
-        # every sample kept, not only those up to the last acceptance; with
-        # --send the board holds the one sent, and the file must match it
+    unsent = None
+    if session.best is not None and (not sending or send_once):
+        # every sample kept, not only those up to the last acceptance
         session.best = session.refit() or session.best
+    if sending and not send_once and session.sent_cal is not None:
+        # the board holds the last calibration sent: the file is that one
+        session.best = session.sent_cal
+    if send_once and session.best is not None:
+        try:
+            if source.closed_by_peer:
+                unsent = "the board went away before it could be sent"
+            else:
+                try:
+                    session.send(source, session.best)
+                    _wait_echo(session, source, parser)
+                except KeyboardInterrupt:
+                    pass  # a second Ctrl-C: stop waiting for the echo
+                except InputError as exc:
+                    unsent = str(exc)
+        finally:
+            source.close()
+        if not tty and unsent is None:
+            write_stdout(_json_line(session.best, True) + "\n")
     counts = parser.counts()
     best = session.best
     if best is None:
@@ -320,7 +637,10 @@ def calibrate_live(args) -> int:
     if args.output is not None and args.output != "-":
         from ecompass.csvio import write_output
 
-        write_output(args.output, lambda f: f.write(text))
+        def write(f: TextIO) -> None:
+            f.write(text)
+
+        write_output(args.output, write)
     elif tty or args.output == "-":
         write_stdout(text)
     sigma = best.heading_sigma_deg
@@ -332,7 +652,10 @@ def calibrate_live(args) -> int:
         ),
         file=sys.stderr,
     )
-    if args.send is not None:
+    if sending:
+        if unsent is not None:
+            print(printable(f"ecompass: not sent to the board: {unsent}"), file=sys.stderr)
+            return 1
         if session.echo_ok is False:
             print(
                 f"ecompass: the board's echo differs from what was sent: {session.echo_problem}",
@@ -340,9 +663,12 @@ def calibrate_live(args) -> int:
             )
             return 1
         print(
-            "ecompass: the board echoed the calibration back"
-            if session.echo_ok
-            else "ecompass: sent; the board did not echo it (Cal1:/Cal2:)",
+            f"ecompass: {session.n_sent} packet{'s' if session.n_sent != 1 else ''} sent; "
+            + (
+                "the board echoed the calibration back"
+                if session.echo_ok
+                else "the board did not echo it (Cal1:/Cal2:)"
+            ),
             file=sys.stderr,
         )
     return 0

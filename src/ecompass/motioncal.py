@@ -5,9 +5,10 @@ so firmware that already stores MotionCal's packet takes ours unchanged."""
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 PACKET_BYTES = 68
 SIGNATURE = bytes((117, 84))
@@ -25,13 +26,13 @@ def crc16(data: bytes) -> int:
     return crc
 
 
-def packet(hard_iron_ut: Sequence[float], field_ut: float, inv_soft_iron) -> bytes:
+def packet(hard_iron_ut: ArrayLike, field_ut: float, inv_soft_iron: ArrayLike) -> bytes:
     """The 68-byte packet: signature, accel and gyro offsets (0), V, B and
     the six distinct entries of the symmetric W^-1, then the CRC."""
     w = np.asarray(inv_soft_iron, dtype=np.float64).reshape(3, 3)
     values = (
         [0.0] * 6
-        + [float(v) for v in hard_iron_ut]
+        + [float(v) for v in np.asarray(hard_iron_ut, dtype=np.float64).reshape(3)]
         + [float(field_ut)]
         + [w[0, 0], w[1, 1], w[2, 2], w[0, 1], w[0, 2], w[1, 2]]
     )
@@ -39,26 +40,37 @@ def packet(hard_iron_ut: Sequence[float], field_ut: float, inv_soft_iron) -> byt
     return body + struct.pack("<H", crc16(body))
 
 
-def expected_echo(hard_iron_ut, field_ut, inv_soft_iron) -> tuple:
+def _f32(v: float) -> float:
+    """v as the float32 the board holds."""
+    return float(np.float32(v))
+
+
+def expected_echo(
+    hard_iron_ut: ArrayLike, field_ut: float, inv_soft_iron: ArrayLike
+) -> tuple[list[float], list[float]]:
     """(Cal1 values, Cal2 values) the board should print after storing the
     packet, as the float32 it received."""
-    f32 = lambda v: float(np.float32(v))  # noqa: E731 - what the board holds
     w = np.asarray(inv_soft_iron, dtype=np.float64).reshape(3, 3)
     sym = [w[0, 0], w[0, 1], w[0, 2], w[0, 1], w[1, 1], w[1, 2], w[0, 2], w[1, 2], w[2, 2]]
-    cal1 = [0.0] * 6 + [f32(v) for v in hard_iron_ut] + [f32(field_ut)]
-    return cal1, [f32(v) for v in sym]
+    v = np.asarray(hard_iron_ut, dtype=np.float64).reshape(3)
+    cal1 = [0.0] * 6 + [_f32(x) for x in v] + [_f32(field_ut)]
+    return cal1, [_f32(x) for x in sym]
 
 
-def parse_echo(line: str) -> tuple | None:
+EchoTag = Literal["Cal1", "Cal2"]
+
+
+def parse_echo(line: str) -> tuple[EchoTag, list[float]] | None:
     """('Cal1', values) or ('Cal2', values) of an echo line, else None."""
     text = line.strip()
-    for tag, count in (("Cal1:", 10), ("Cal2:", 9)):
-        if text.startswith(tag):
+    shapes: tuple[tuple[EchoTag, int], ...] = (("Cal1", 10), ("Cal2", 9))
+    for tag, count in shapes:
+        if text.startswith(tag + ":"):
             try:
-                vals = [float(f) for f in text[len(tag) :].split(",")]
+                vals = [float(f) for f in text[len(tag) + 1 :].split(",")]
             except ValueError:
                 return None
-            return (tag[:-1], vals) if len(vals) == count else None
+            return (tag, vals) if len(vals) == count else None
     return None
 
 
@@ -69,7 +81,7 @@ def echo_mismatch(tag: str, got: list[float], want: list[float]) -> str | None:
         return f"{tag}: {len(got)} values, expected {len(want)}"
     bad = [
         f"{tag}[{i}] {g:g} != {w:g}"
-        for i, (g, w) in enumerate(zip(got, want))
+        for i, (g, w) in enumerate(zip(got, want, strict=True))
         if not abs(g - w) <= ECHO_TOLERANCE * max(1.0, abs(w))
     ]
     return ", ".join(bad) if bad else None

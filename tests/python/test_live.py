@@ -399,25 +399,39 @@ def test_terminal_display_in_tmux(tmp_path):
     for word in (
         "ecompass calibrate --live",
         "samples kept",
+        "lines/s",
+        "0 bad lines",
         "coverage",
-        "regions",
+        "regions (never falls)",
+        "gaps",
+        "variance",
+        "wobble",
         "fit error",
         "heading sigma",
         "dip spread",
-        "accepted",
-        "yes",
-        "next",
+        "accepted by the engine so far",
+        "accepted: you can stop now, or keep turning to refine",
+        "+z up",
+        "never reached",
     ):
         assert word in screen, word
+    assert "keep turning:" not in screen  # once accepted, the status says so alone
     import re
 
     from ecompass import _core
 
-    # the coverage map: the core's regions, a row of sectors per band, # filled
+    # the coverage map: the core's regions, a row of sectors per band, top
+    # band (z of the field's direction near +1) first, labelled by its z range
     sectors, bands = _core.EC_MAGCAL_COVERAGE_SECTORS, _core.EC_MAGCAL_COVERAGE_BANDS
-    grid = [ln for ln in screen.splitlines() if re.search(r"(^|\s)[#.]{%d}(\s|$)" % sectors, ln)]
+    grid = [
+        m.group(1)
+        for ln in screen.splitlines()
+        if (m := re.search(r"([+-]\d\.\d\.\.[+-]\d\.\d)((\s+[#+.]){%d})" % sectors, ln))
+    ]
     assert len(grid) == bands, screen
-    assert f"/{sectors * bands} regions" in screen
+    assert grid[0] == "+0.8..+1.0" and grid[-1] == "-1.0..-0.8", grid
+    header = [ln for ln in screen.splitlines() if "z of field" in ln]
+    assert header and "-162" in header[0] and "162" in header[0].split("-162")[1], screen
 
 
 def _hal_script(path, order, accel_map, mag_map, hold=30, move=15, seed=3):
