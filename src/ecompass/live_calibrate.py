@@ -158,8 +158,9 @@ class Session:
         self._seen_upto = 0
         self.sent_cal: CalibrationResult | None = None  # the last calibration sent
         self.n_sent = 0
-        # the expected (Cal1, Cal2) echo of the last packet sent
+        # the expected (Cal1, Cal2) echo of the last packet sent, and of the one before
         self.sent: tuple[list[float], list[float]] | None = None
+        self.sent_before: tuple[list[float], list[float]] | None = None
         self.echo_ok: bool | None = None
         self.echo_problem: str | None = None
         self.echo_seen: set[str] = set()
@@ -369,7 +370,7 @@ class Session:
         v, b, w = cal.hard_iron_ut, cal.field_ut, cal.inv_soft_iron
         source.write(motioncal.packet(v, b, w))
         self.sent_cal, self.n_sent = cal, self.n_sent + 1
-        self.sent = motioncal.expected_echo(v, b, w)
+        self.sent_before, self.sent = self.sent, motioncal.expected_echo(v, b, w)
         self.echo_ok, self.echo_problem, self.echo_seen = None, None, set()
 
     def echo(self, line: str) -> bool:
@@ -379,10 +380,15 @@ class Session:
         if self.sent is None:
             return True
         tag, vals = hit
-        want = self.sent[0] if tag == "Cal1" else self.sent[1]
-        if tag == "Cal1":
-            vals, want = vals[6:], want[6:]  # MotionCal's sketches echo their own accel/gyro
-        bad = motioncal.echo_mismatch(tag, vals, want)
+        k = 0 if tag == "Cal1" else 1
+        skip = 6 if tag == "Cal1" else 0  # MotionCal's sketches echo their own accel/gyro
+        bad = motioncal.echo_mismatch(tag, vals[skip:], self.sent[k][skip:])
+        if (
+            bad
+            and self.sent_before is not None
+            and motioncal.echo_mismatch(tag, vals[skip:], self.sent_before[k][skip:]) is None
+        ):
+            return True  # the echo of the packet before, still on its way
         self.echo_seen.add(tag)
         if bad:
             self.echo_ok, self.echo_problem = False, bad
@@ -487,11 +493,12 @@ def _render(session: Session, source_name: str) -> Panel:
 
 def _wait_echo(session: Session, source: Source, parser: LineParser) -> None:
     """Read the board until it has echoed the packet just sent, or for at
-    most ECHO_WAIT_S (the samples read meanwhile still count)."""
+    most ECHO_WAIT_S; the samples read meanwhile are counted, not fitted
+    (the calibration sent is the one written)."""
     end = time.monotonic() + ECHO_WAIT_S
     for chunk in source.chunks(0.05):
-        for s in parser.feed(chunk):
-            session.add(s)
+        for _ in parser.feed(chunk):  # the echo lines reach session.echo; no more fitting
+            pass
         if session.echo_ok is not None or time.monotonic() > end:
             return
 

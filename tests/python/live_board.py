@@ -132,8 +132,8 @@ def main():
     p.add_argument(
         "--log-out",
         help="JSON: the start and each line's send time "
-        "(time.monotonic, s; line i waits for t0 + i / rate) and "
-        "the lines sent when the packet arrived",
+        "(time.monotonic, s; line i waits for t0 + i / rate), "
+        "the lines sent when the first packet arrived and every packet (hex)",
     )
     p.add_argument("--script", help="send this file's lines (N: how many, 0 = all)")
     args = p.parse_args()
@@ -150,6 +150,7 @@ def main():
         )
         lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut)]
     sent_s = []
+    packets = []  # every packet received, as hex, in order
     packet_after = None
     received = b""
     period = 1.0 / args.rate
@@ -163,9 +164,12 @@ def main():
                 received += os.read(fd, 4096)
             except OSError:
                 return
-        k = received.find(bytes((117, 84)))
-        if k >= 0 and len(received) >= k + 68:
+        while True:  # every whole packet that has arrived, in order
+            k = received.find(bytes((117, 84)))
+            if k < 0 or len(received) < k + 68:
+                return
             pkt, received = received[k : k + 68], received[k + 68 :]
+            packets.append(pkt.hex())
             if packet_after is None:
                 packet_after = len(sent_s)
             if args.packet_out:
@@ -195,7 +199,15 @@ def main():
     def finish():
         if args.log_out:
             with open(args.log_out, "w") as f:
-                json.dump({"t0_s": t0, "sent_s": sent_s, "packet_after_lines": packet_after}, f)
+                json.dump(
+                    {
+                        "t0_s": t0,
+                        "sent_s": sent_s,
+                        "packet_after_lines": packet_after,
+                        "packets": packets,
+                    },
+                    f,
+                )
 
     def send(data):
         # the host may have gone (--until-accepted): never block on a full pty

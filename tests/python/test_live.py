@@ -1093,3 +1093,235 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
             assert session.best is not None
     assert counts[True][0] >= 1 and counts[True][1] > 200
     assert counts[False] == (0, 0)
+
+
+def _crc16_table():
+    """CRC-16/MODBUS as a byte table (REFERENCES.md section 8: reflected
+    0x8005, that is 0xA001, initial 0xFFFF), for a table-driven check
+    written apart from the bitwise one of ecompass.motioncal."""
+    table = []
+    for n in range(256):
+        c = n
+        for _ in range(8):
+            c = (c >> 1) ^ 0xA001 if c & 1 else c >> 1
+        table.append(c)
+    return table
+
+
+_CRC_TABLE = _crc16_table()
+
+
+def _crc16(data: bytes) -> int:
+    crc = 0xFFFF
+    for byte in data:
+        crc = (crc >> 8) ^ _CRC_TABLE[(crc ^ byte) & 0xFF]
+    return crc
+
+
+def test_the_test_crc_has_the_catalogue_check_value():
+    assert _crc16(b"123456789") == 0x4B37
+
+
+def _decode_packet(hex_text: str):
+    """(V, B, W^-1 as 3x3) of one 68-byte packet, by the layout alone: the
+    signature 117, 84, 16 little-endian float32 (accel and gyro offsets 0,
+    V, B, W^-1 [0][0], [1][1], [2][2], [0][1], [0][2], [1][2]), the CRC of
+    bytes 0-65 least-significant byte first."""
+    import struct
+
+    data = bytes.fromhex(hex_text)
+    assert len(data) == 68 and data[:2] == bytes((117, 84))
+    assert struct.unpack("<H", data[66:68])[0] == _crc16(data[:66])
+    f = struct.unpack("<16f", data[2:66])
+    assert f[:6] == (0.0,) * 6
+    d = f[10:16]
+    return list(f[6:9]), f[9], [[d[0], d[3], d[4]], [d[3], d[1], d[5]], [d[4], d[5], d[2]]]
+
+
+def _same_as_packet(cal: dict, decoded) -> None:
+    """The calibration's V, B and W^-1 equal the packet's to float32."""
+    v, b, w = decoded
+    assert np.array_equal(np.float32(cal["hard_iron_ut"]), np.float32(v)), (cal, decoded)
+    assert np.float32(cal["field_ut"]) == np.float32(b)
+    assert np.array_equal(np.float32(cal["inv_soft_iron"]), np.float32(w))
+
+
+#: Packets a 60 s session of the test board may take: the first acceptance,
+#: then one per calibration that moved a direction by more than 0.25 deg
+#: (measured: see docs/live.md); sending on every acceptance sent 25.
+MAX_PACKETS_60_S = 4
+
+
+def test_send_resends_only_a_moved_calibration_and_the_last_packet_is_the_file(tmp_path):
+    """60 s of a 100 Hz board (6000 samples, sent at 1500 lines/s) with
+    --send motioncal: few packets, each decoded here from the layout equal
+    to its JSON line marked sent, the last one equal to -o."""
+    n = 6000
+    out, log = tmp_path / "cal.json", tmp_path / "board.json"
+    done, _ = run_live(
+        tmp_path,
+        n,
+        ["--send", "motioncal", "-o", str(out)],
+        ["--log-out", str(log), "--linger", "1"],
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    packets = json.loads(log.read_text())["packets"]
+    lines = [json.loads(s) for s in done.stdout.splitlines()]
+    sent = [rec for rec in lines if rec["sent"]]
+    print(f"{len(lines)} accepted calibrations, {len(packets)} packets")
+    assert 1 <= len(packets) <= MAX_PACKETS_60_S
+    assert len(sent) == len(packets) and lines[0]["sent"]
+    for rec, pkt in zip(sent, packets, strict=True):
+        _same_as_packet(rec, _decode_packet(pkt))
+    _same_as_packet(json.loads(out.read_text()), _decode_packet(packets[-1]))
+    plural = "s" if len(packets) > 1 else ""
+    assert f"{len(packets)} packet{plural} sent; the board echoed" in done.stderr, done.stderr
+
+
+def test_send_once_sends_the_final_calibration_alone_and_it_is_the_file(tmp_path):
+    out, log = tmp_path / "cal.json", tmp_path / "board.json"
+    done, _ = run_live(
+        tmp_path,
+        3000,
+        ["--send-once", "--until-accepted", "--timeout-s", "60", "-o", str(out)],
+        ["--log-out", str(log), "--linger", "10"],
+    )
+    assert done.returncode == 0, done.stderr
+    packets = json.loads(log.read_text())["packets"]
+    lines = [json.loads(s) for s in done.stdout.splitlines()]
+    assert len(packets) == 1
+    assert lines[-1]["sent"] and not any(rec["sent"] for rec in lines[:-1])
+    _same_as_packet(lines[-1], _decode_packet(packets[0]))
+    _same_as_packet(json.loads(out.read_text()), _decode_packet(packets[0]))
+    assert "1 packet sent; the board echoed" in done.stderr, done.stderr
+
+
+def test_send_once_to_a_board_gone_says_nothing_was_sent(tmp_path):
+    out, log = tmp_path / "cal.json", tmp_path / "board.json"
+    done, _ = run_live(
+        tmp_path, 3000, ["--send-once", "-o", str(out)], ["--log-out", str(log), "--linger", "0.3"]
+    )
+    assert done.returncode == 1, done.stderr
+    assert "not sent to the board: the board went away" in done.stderr, done.stderr
+    assert json.loads(log.read_text())["packets"] == []
+    assert json.loads(out.read_text())["accepted"]  # the calibration itself is good
+
+
+def test_send_once_needs_a_serial_port(tmp_path):
+    raw = _raw_file(tmp_path, 400)
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--live", "--send-once", str(raw)], capture_output=True, text=True
+    )
+    _one_line_error(done, "--send-once", "--serial")
+    done = subprocess.run(
+        ECOMPASS + ["calibrate", "--send-once", str(raw)], capture_output=True, text=True
+    )
+    _one_line_error(done, "--send-once", "need --live")
+
+
+def _sample(mag, accel=None):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(mag=np.asarray(mag, float), accel=accel)
+
+
+def test_coverage_seen_never_falls_while_the_kept_samples_forget():
+    """Turned through every direction, then held still for longer than the
+    kept samples last: the regions the kept samples reach fall to a few,
+    the coverage seen stays; the message is the accepted one from the
+    first acceptance on, and the figures are the one-shot fit's of the
+    kept samples."""
+    from ecompass.live_calibrate import ACCEPTED_MESSAGE, KEEP, Session
+
+    turned = ecompass.simulate(
+        "ned",
+        n=1500,
+        seed=4,
+        orientations="uniform",
+        hard_iron_ut=live_board.HARD_IRON,
+        soft_iron=live_board.SOFT_IRON,
+        mag_noise_ut=0.3,
+    )
+    session = Session(ecompass.OnlineCalibrator(capacity=256))
+    before = session.snapshot()
+    assert before["coverage_seen_pct"] == 0 and not before["accepted"]
+    assert before["message"].startswith("keep turning")
+    seen = []
+    last_accepted = 0
+    for i, (a, m) in enumerate(zip(turned.accel_g, turned.mag_ut, strict=True)):
+        if session.add(_sample(m, a)):
+            last_accepted = i + 1
+        if i % 100 == 99:
+            seen.append(session.snapshot()["coverage_seen_pct"])
+    turned_snap = session.snapshot()
+    assert turned_snap["accepted"] and turned_snap["message"] == ACCEPTED_MESSAGE
+    # the calibration shown: the one-shot fit of the samples up to the last acceptance
+    k = last_accepted
+    one_shot = ecompass.calibrate(turned.mag_ut[:k], accel=turned.accel_g[:k])
+    assert one_shot.accepted
+    assert turned_snap["gaps_pct"] == pytest.approx(100.0 - one_shot.coverage_pct)
+    assert turned_snap["variance_pct"] == pytest.approx(one_shot.field_spread_pct)
+    assert turned_snap["wobble_pct"] == pytest.approx(one_shot.wobble_pct)
+    assert turned_snap["fit_error_pct"] == pytest.approx(one_shot.fit_error_pct)
+    rng = np.random.default_rng(5)
+    still_mag = turned.mag_ut[0] + 0.3 * rng.standard_normal((KEEP + 500, 3))
+    for i, m in enumerate(still_mag):
+        session.add(_sample(m, turned.accel_g[0]))
+        if i % 500 == 499:
+            seen.append(session.snapshot()["coverage_seen_pct"])
+    kept_pct = 100.0 * session.coverage().mean()
+    last = session.snapshot()
+    print(f"seen {seen}, kept samples reach {kept_pct:.0f} %")
+    assert all(b >= a for a, b in zip(seen, seen[1:]))
+    assert seen[-1] >= 90.0 and kept_pct <= 5.0
+    assert last["message"] == ACCEPTED_MESSAGE and last["samples"] == 1500 + KEEP + 500
+    assert last["heading_deg"] is not None and last["calibration"] is not None
+
+
+class _Port:
+    name = "port"
+
+    def __init__(self):
+        self.written = []
+
+    def write(self, data):
+        self.written.append(bytes(data))
+
+
+def _echo_lines(cal):
+    v, b, w = cal.hard_iron_ut, cal.field_ut, cal.inv_soft_iron
+    return (
+        "Cal1:0,0,0,0,0,0," + ",".join(f"{x:.4f}" for x in [*v, b]),
+        "Cal2:" + ",".join(f"{x:.5f}" for x in np.asarray(w).reshape(9)),
+    )
+
+
+def test_the_echo_of_the_packet_before_is_no_mismatch():
+    """Two packets sent back to back: the board's echo of the first, still
+    on its way, is not reported as a mismatch with the second; the echo of
+    the second matches it; an echo of neither is a mismatch."""
+    from ecompass.live_calibrate import Session
+    from ecompass.magcal import CalibrationResult
+
+    first, second, other = (
+        CalibrationResult(
+            hard_iron_ut=np.array([40.0 + dv, -25.0, 30.0]), inv_soft_iron=np.eye(3), field_ut=50.0
+        )
+        for dv in (0.0, 0.5, 1.0)
+    )
+    session = Session(ecompass.OnlineCalibrator(capacity=256))
+    port = _Port()
+    session.send(port, first)
+    session.send(port, second)
+    assert len(port.written) == 2
+    for line in _echo_lines(first):
+        assert session.echo(line)
+    assert session.echo_ok is None  # still waiting for the second's echo
+    for line in _echo_lines(second):
+        session.echo(line)
+    assert session.echo_ok is True
+    session.send(port, other)
+    for line in _echo_lines(first):
+        session.echo(line)
+    assert session.echo_ok is False and "Cal1[0]" in session.echo_problem
