@@ -124,9 +124,7 @@ def down_sign(frame: str) -> float:
     return _expected_signs(frame, "north")[0]
 
 
-def solve(
-    frame: str, poses: Mapping[str, Sequence[float]], hemisphere: str = "north"
-) -> dict[str, Any]:
+def solve(frame: str, poses: Mapping[str, ArrayLike], hemisphere: str = "north") -> dict[str, Any]:
     """Mappings of both sensors from the six poses.
 
     ``poses`` maps each of POSES to (accel_x, accel_y, accel_z, mag_x,

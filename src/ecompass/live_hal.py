@@ -5,13 +5,23 @@ open (docs/live.md)."""
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ecompass.errors import InputError
-from ecompass.sources import LineParser, open_source
+from ecompass.sources import LineParser, Source, open_source
+
+if TYPE_CHECKING:
+    from ecompass.hal import SwappedLabels
+
+#: A window's mean raw reading: accel (3, g) then mag (3, uT).
+Reading = NDArray[np.float64]
 
 #: Guided six poses: the window over which the accelerometer must be steady,
 #: its allowed spread (share of |a|), and how vertical the pose's axis must
@@ -42,7 +52,7 @@ def _pose_prompt(pose: str) -> str:
 class _PoseState:
     """What the guided session waits for, for its timeout message."""
 
-    def __init__(self, name: str):
+    def __init__(self, name: str) -> None:
         self.name, self.why_not, self.seen = name, _NEVER_STILL, False
         self.prompted = time.monotonic()
 
@@ -50,12 +60,14 @@ class _PoseState:
         self.name, self.why_not, self.prompted = name, _NEVER_STILL, time.monotonic()
 
 
-def _steady_windows(source, parser, args, state: _PoseState):
+def _steady_windows(
+    source: Source, parser: LineParser, args: argparse.Namespace, state: _PoseState
+) -> Iterator[Reading]:
     """The mean raw reading (accel, mag) of each window over which the
     accelerometer has become steady after moving (STILL_WINDOW samples,
     spread at most STILL_SPREAD of |a|); ``state`` names what is awaited
     when --timeout-s passes."""
-    window: list[np.ndarray] = []
+    window: list[Reading] = []
     armed = True  # False after a decision, until the board moves again
     for chunk in source.chunks(0.05):
         if args.timeout_s is not None and time.monotonic() - state.prompted > args.timeout_s:
@@ -99,7 +111,7 @@ _TILT_PROMPT = (
 )
 
 
-def solve_live(args) -> dict:
+def solve_live(args: argparse.Namespace) -> dict[str, Any]:
     """hal solve --live: the six poses recorded one at a time, each when the
     accelerometer has been steady over STILL_WINDOW samples and reads
     roughly like the requested pose (a pose that reads like one already
@@ -111,11 +123,11 @@ def solve_live(args) -> dict:
 
 
 class _GuidedSession:
-    def __init__(self, args):
+    def __init__(self, args: argparse.Namespace) -> None:
         self.args = args
-        self.recorded: dict = {}  # pose -> 6 mean raw readings
+        self.recorded: dict[str, Reading] = {}  # pose -> 6 mean raw readings
 
-    def run(self) -> dict:
+    def run(self) -> dict[str, Any]:
         from ecompass import hal
 
         args = self.args
@@ -149,10 +161,12 @@ class _GuidedSession:
             f"poses (missing {missing})"
         )
 
-    def _six(self, windows, state: _PoseState) -> dict | None:
+    def _six(self, windows: Iterator[Reading], state: _PoseState) -> dict[str, Reading] | None:
         from ecompass.hal import POSES
 
-        signature: dict = {}  # pose -> (channel, sign) of its dominant accelerometer channel
+        signature: dict[
+            str, tuple[int, int]
+        ] = {}  # pose -> (channel, sign) of its dominant accelerometer channel
         k = 0
         _prompt(_pose_prompt(POSES[0]))
         for mean in windows:
@@ -188,7 +202,14 @@ class _GuidedSession:
             state.next(f"pose {POSES[k]}")
         return None
 
-    def _resolve(self, swap, windows, state: _PoseState, name: str, parser) -> dict:
+    def _resolve(
+        self,
+        swap: SwappedLabels,
+        windows: Iterator[Reading],
+        state: _PoseState,
+        name: str,
+        parser: LineParser,
+    ) -> dict[str, Any]:
         """The candidate of ``swap`` whose accelerometer mapping reads the
         tilted pose with x and z both down; refused (the swap's message)
         when the candidates share one accelerometer mapping."""

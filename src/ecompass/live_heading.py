@@ -3,17 +3,26 @@ flushed as the input arrives (docs/live.md)."""
 
 from __future__ import annotations
 
+import argparse
 import sys
+from collections.abc import Sequence
+from typing import TextIO
 
 import numpy as np
 
 from ecompass import logs
+from ecompass.accelcal import AccelCalibration
+from ecompass.calibration import Calibration
 from ecompass.live_stream import command_parser
-from ecompass.sources import open_source
+from ecompass.sources import LineParser, Sample, open_source
 from ecompass.text import printable
 
 
-def stream_heading(args, declination_deg=None, status_names=None) -> int:
+def stream_heading(
+    args: argparse.Namespace,
+    declination_deg: float | None = None,
+    status_names: Sequence[str] | None = None,
+) -> int:
     """heading, one output row per input row, flushed as it arrives;
     status_names labels the solver's statuses (default STATUS_NAMES)."""
     from ecompass.accelcal import as_accel_calibration
@@ -67,7 +76,9 @@ def stream_heading(args, declination_deg=None, status_names=None) -> int:
     return 0
 
 
-def _heading_header(parser, names, declination_deg) -> list[str]:
+def _heading_header(
+    parser: LineParser, names: list[str], declination_deg: float | None
+) -> list[str]:
     """heading's output columns: the time as named, the angles, the true
     heading with a declination, the status."""
     from ecompass.csvio import csv_field
@@ -81,7 +92,16 @@ def _heading_header(parser, names, declination_deg) -> list[str]:
 
 
 def _heading_rows(
-    out, samples, parser, names, started, cal, acal, frame, declination_deg, status_names=None
+    out: TextIO,
+    samples: list[Sample],
+    parser: LineParser,
+    names: list[str],
+    started: bool,
+    cal: Calibration | None,
+    acal: AccelCalibration | None,
+    frame: str,
+    declination_deg: float | None,
+    status_names: Sequence[str] | None = None,
 ) -> bool:
     """The rows of the samples that arrived together, solved in one call."""
     from ecompass.compass import STATUS_NAMES, attitude
@@ -106,7 +126,9 @@ def _heading_rows(
     status = logs.heading_status(names_, np.array([s.saturated for s in samples])).tolist()
     lines = []
     for i, s in enumerate(samples):
-        row = ([s.time_text] if parser.time_name else []) + [FLOAT32_FMT % v[i] for v in values]
+        # a log with a time column gives every row its time text
+        time_cell = [s.time_text] if parser.time_name and s.time_text is not None else []
+        row = time_cell + [FLOAT32_FMT % v[i] for v in values]
         lines.append(",".join(row + [status[i]]) + "\n")
     out.write("".join(lines))
     out.flush()

@@ -4,11 +4,20 @@ options (docs/logs.md), as the whole-file commands read one."""
 
 from __future__ import annotations
 
+import argparse
+from collections.abc import Callable, Sequence
+
 from ecompass import logs
 from ecompass.sources import LineParser
 
 
-def command_parser(args, source_name, need, optional=(), on_line=None) -> LineParser:
+def command_parser(
+    args: argparse.Namespace,
+    source_name: str,
+    need: Sequence[str],
+    optional: Sequence[str] = (),
+    on_line: Callable[[str], bool] | None = None,
+) -> LineParser:
     """A LineParser for ``source_name`` taking the command's --columns,
     units, counts and HAL options from ``args``."""
     return LineParser(

@@ -200,7 +200,7 @@ class LineParser:
         accel_hal: logs.HalSpec | None = None,
         mag_hal: logs.HalSpec | None = None,
         options: logs.ReadOptions | None = None,
-        on_line: Callable[[str], None] | None = None,
+        on_line: Callable[[str], bool] | None = None,
         strict: bool = False,
     ):
         """``options`` (a command's, logs.command_options) or the reader's
