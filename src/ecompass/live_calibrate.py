@@ -156,6 +156,7 @@ class Session:
         # the regions ever reached, and how many of the samples fed they include
         self.seen = np.zeros(MAP_BANDS * MAP_SECTORS, dtype=bool)
         self._seen_upto = 0
+        self._seen_with: CalibrationResult | None = None  # the calibration they were seen with
         self.sent_cal: CalibrationResult | None = None  # the last calibration sent
         self.n_sent = 0
         # the expected (Cal1, Cal2) echo of the last packet sent, and of the one before
@@ -243,9 +244,15 @@ class Session:
     def update_seen(self) -> None:
         """Add the regions the samples fed since the last call reach (about
         the best calibration's V, before one about the kept samples' mean)
-        to those ever seen. A sample dropped from the kept ones before a
-        call is not counted: the session calls this on every chunk read."""
+        to those ever seen; after a new calibration, those every kept sample
+        reaches about its V. A sample dropped from the kept ones before a
+        call is not counted: the session calls this on every chunk read
+        and on each acceptance."""
         new = min(self.n_fed - self._seen_upto, len(self.mag))
+        if self.best is not self._seen_with:
+            # a new calibration: the kept samples again, about its V, so that
+            # every region the kept samples reach is among those seen
+            new, self._seen_with = len(self.mag), self.best
         self._seen_upto = self.n_fed
         if new <= 0:
             return
@@ -457,6 +464,15 @@ def _render(session: Session, source_name: str) -> Panel:
         + "\nrows: z of the field's direction (+z up); columns: its azimuth, deg"
         "\n# reached by the kept samples, + reached earlier, . never reached",
     )
+    if session.accel and session.accel[-1] is None:
+        t.add_row("attitude", "no accelerometer in the lines: no heading, roll or pitch")
+    else:
+        heading, roll, pitch = snap["heading_deg"], snap["roll_deg"], snap["pitch_deg"]
+        t.add_row(
+            "attitude",
+            f"heading {'after a calibration' if heading is None else f'{heading:.1f} deg'} "
+            f"({session.frame}), roll {_fmt(roll, ' deg', 1)}, pitch {_fmt(pitch, ' deg', 1)}",
+        )
     t.add_row(
         "figures",
         f"gaps {_fmt(snap['gaps_pct'], ' %', 1)}, variance {_fmt(snap['variance_pct'], ' %')}, "
@@ -473,7 +489,11 @@ def _render(session: Session, source_name: str) -> Panel:
         sigma = r.heading_sigma_deg
         t.add_row("heading sigma", "unknown" if sigma is None else f"{sigma:.2f} deg")
         dip = session.dip_spread_deg()
-        t.add_row("dip spread", "no accelerometer" if dip is None else f"{dip:.2f} deg")
+        if dip is not None:
+            t.add_row("dip spread", f"{dip:.2f} deg")
+        else:
+            has_accel = any(a is not None for a in session.accel)
+            t.add_row("dip spread", "too few static samples" if has_accel else "no accelerometer")
         t.add_row(
             "calibrations",
             f"{snap['n_accepted']} accepted by the engine so far"
@@ -484,6 +504,19 @@ def _render(session: Session, source_name: str) -> Panel:
         why = ", ".join(st["last_reasons"]) or "collecting"
         t.add_row("accepted", Text(f"not yet: {why}", style="yellow"))
         t.add_row("status", Text(snap["message"], style="yellow"))
+    sent = session.sent_cal
+    if sent is not None:
+        t.add_row(
+            "board holds",
+            "V = "
+            + ", ".join(f"{v:.1f}" for v in sent.hard_iron_ut)
+            + f" uT, B = {sent.field_ut:.1f} uT"
+            + (
+                ": the latest"
+                if sent is r
+                else f": later ones moved no direction by more than {RESEND_DEG} deg, not sent"
+            ),
+        )
     if session.echo_ok is not None:
         t.add_row(
             "board echo", "matches" if session.echo_ok else f"MISMATCH: {session.echo_problem}"

@@ -25,6 +25,10 @@ NOT_RUN = {
         "README.md",
         "pip install ecompass",
     ): "installs from the package index; test_packaging.py installs the sdist into a fresh venv",
+    (
+        "live.md",
+        "╭",
+    ): "a live display's frame captured in tmux; test_terminal_display_in_tmux checks its rows",
     ("fuzzing.md", "make test-fuzz"): "make test runs test-fuzz; make fuzz takes minutes",
     ("target.md", "machine: "): "bench output: instruction counts bench_m4f.py prints",
     ("target.md", "/* Stack: "): "an excerpt of online.h",

@@ -3,6 +3,7 @@ pseudo-terminal pair, ``calibrate --live --serial``, ``--send motioncal``,
 ``heading`` on a slow pipe, and the bad inputs of docs/live.md."""
 
 import fcntl
+import itertools
 import json
 import os
 import re
@@ -426,7 +427,7 @@ def test_terminal_display_in_tmux(tmp_path):
     grid = [
         m.group(1)
         for ln in screen.splitlines()
-        if (m := re.search(r"([+-]\d\.\d\.\.[+-]\d\.\d)((\s+[#+.]){%d})" % sectors, ln))
+        if (m := re.search(rf"([+-]\d\.\d\.\.[+-]\d\.\d)((\s+[#+.]){{{sectors}}})", ln))
     ]
     assert len(grid) == bands, screen
     assert grid[0] == "+0.8..+1.0" and grid[-1] == "-1.0..-0.8", grid
@@ -1254,6 +1255,7 @@ def test_coverage_seen_never_falls_while_the_kept_samples_forget():
             last_accepted = i + 1
         if i % 100 == 99:
             seen.append(session.snapshot()["coverage_seen_pct"])
+            assert np.all(session.seen[session.coverage()])  # every region kept is seen
     turned_snap = session.snapshot()
     assert turned_snap["accepted"] and turned_snap["message"] == ACCEPTED_MESSAGE
     # the calibration shown: the one-shot fit of the samples up to the last acceptance
@@ -1270,10 +1272,11 @@ def test_coverage_seen_never_falls_while_the_kept_samples_forget():
         session.add(_sample(m, turned.accel_g[0]))
         if i % 500 == 499:
             seen.append(session.snapshot()["coverage_seen_pct"])
+            assert np.all(session.seen[session.coverage()])
     kept_pct = 100.0 * session.coverage().mean()
     last = session.snapshot()
     print(f"seen {seen}, kept samples reach {kept_pct:.0f} %")
-    assert all(b >= a for a, b in zip(seen, seen[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(seen))
     assert seen[-1] >= 90.0 and kept_pct <= 5.0
     assert last["message"] == ACCEPTED_MESSAGE and last["samples"] == 1500 + KEEP + 500
     assert last["heading_deg"] is not None and last["calibration"] is not None
