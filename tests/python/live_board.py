@@ -172,6 +172,7 @@ def main():
             packets.append(pkt.hex())
             if packet_after is None:
                 packet_after = len(sent_s)
+            finish()  # the log so far: a board killed later still tells what it got
             if args.packet_out:
                 with open(args.packet_out, "wb") as f:
                     f.write(pkt)

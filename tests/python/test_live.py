@@ -827,6 +827,61 @@ def test_ctrl_c_ends_the_session_keeping_the_accepted_calibration(tmp_path):
     assert json.loads(out.read_text())["accepted"]
 
 
+def test_ctrl_c_with_send_once_sends_the_final_calibration_once(tmp_path):
+    """SIGINT after the first accepted calibration with --send-once: one
+    packet goes out on stopping, decoded here equal to -o and to the last
+    JSON line, and the board's echo is awaited; exit 0."""
+    import signal
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    name = os.ttyname(slave)
+    out, log = tmp_path / "cal.json", tmp_path / "board.json"
+    proc = subprocess.Popen(
+        ECOMPASS + ["calibrate", "--live", "--serial", name, "--send-once", "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    board = subprocess.Popen(
+        [
+            sys.executable,
+            str(HERE / "live_board.py"),
+            str(master),
+            "20000",
+            "--rate",
+            "500",
+            "--log-out",
+            str(log),
+            "--wait-go",
+        ],
+        pass_fds=[master],
+        stdin=subprocess.PIPE,
+        text=True,
+    )
+    os.close(master)
+    try:
+        assert _wait_open(proc.pid, name)
+        board.stdin.write("go\n")
+        board.stdin.close()
+        first = json.loads(proc.stdout.readline())  # the first accepted calibration
+        assert first["accepted"] and first["sent"] is False
+        proc.send_signal(signal.SIGINT)
+        rest, err = proc.communicate(timeout=60)
+    finally:
+        os.close(slave)
+        board.kill()
+        board.wait()
+    assert proc.returncode == 0, err
+    assert "interrupted" in err and "1 packet sent; the board echoed" in err, err
+    packets = json.loads(log.read_text())["packets"]
+    assert len(packets) == 1
+    last = json.loads(rest.splitlines()[-1])
+    assert last["sent"] is True
+    _same_as_packet(last, _decode_packet(packets[0]))
+    _same_as_packet(json.loads(out.read_text()), _decode_packet(packets[0]))
+
+
 def _signal_another_thread(pid, sig) -> bool:
     """Send ``sig`` to one of pid's threads other than the main one (an
     OpenBLAS worker), where the kernel may deliver a process-directed
