@@ -1152,7 +1152,7 @@ def test_the_session_feeds_the_accelerometer_to_the_engine():
 
 
 def _crc16_table():
-    """CRC-16/MODBUS as a byte table (REFERENCES.md section 8: reflected
+    """CRC-16/MODBUS as a byte table (docs/references.md section 8: reflected
     0x8005, that is 0xA001, initial 0xFFFF), for a table-driven check
     written apart from the bitwise one of ecompass.motioncal."""
     table = []
