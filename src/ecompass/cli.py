@@ -28,6 +28,7 @@ from ecompass import (
     cli_sensors,
     cli_simulate,
     cli_validate,
+    cli_view,
 )
 from ecompass.cli_common import EXIT_OK, EXIT_USAGE, Parser, command, flush_notes, one_line
 from ecompass.errors import InputError
@@ -82,6 +83,7 @@ def _build_parser() -> argparse.ArgumentParser:
     cli_inspect.add_inspect(sub)
     cli_validate.add_validate(sub)
     cli_validate.add_export_vectors(sub)
+    cli_view.add_view(sub)
     return parser
 
 

@@ -185,6 +185,22 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         raise InputError("give an input file ('-' = stdin)")
     if args.sensor == "accel":
         return _run_calibrate_accel(args)
+    if refuse_accel_calibration(args):
+        return EXIT_FAIL
+    log, result = fit_log(args)
+    if reference is not None:
+        measured = (
+            f"; measured dip {result.dip_deg:.2f} deg"
+            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
+            else ""
+        )
+        say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
+    return _emit_calibration(args, result)
+
+
+def refuse_accel_calibration(args: argparse.Namespace) -> bool:
+    """Read --accel-calibration into args; True (and one stderr line) when
+    its JSON says it was not accepted and --force is not given."""
     if args.accel_calibration is not None:
         from ecompass.accelcal import as_accel_calibration
 
@@ -195,7 +211,13 @@ def _run_calibrate(args: argparse.Namespace) -> int:
                 "says why); --force applies it",
                 file=sys.stderr,
             )
-            return EXIT_FAIL
+            return True
+    return False
+
+
+def fit_log(args: argparse.Namespace):
+    """calibrate's magnetometer fit of the input log with the options as
+    parsed (``view`` fits as calibrate does): (the log, the result)."""
     log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
     result = calibrate(
         log.mag,
@@ -209,18 +231,21 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         static_window=args.static_window,
         accel_calibration=args.accel_calibration,
     )
-    if reference is not None:
-        measured = (
-            f"; measured dip {result.dip_deg:.2f} deg"
-            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
-            else ""
-        )
-        say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
-    return _emit_calibration(args, result)
+    return log, result
 
 
 #: --model for the accelerometer: the ellipsoid models (six poses give 6).
 _ACCEL_MODELS = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
+
+
+def accel_model(args: argparse.Namespace) -> str | int:
+    """--model for --sensor accel: "auto", 7 or 10; InputError for others."""
+    if args.model not in _ACCEL_MODELS:
+        raise InputError(
+            f"--model {args.model}: the accelerometer fits models 7 and 10 "
+            "(auto: 10 when accepted, else 7)"
+        )
+    return _ACCEL_MODELS[args.model]
 
 
 def _run_calibrate_accel(args) -> int:
@@ -228,11 +253,7 @@ def _run_calibrate_accel(args) -> int:
     from ecompass.exports import check_accel_format
 
     check_accel_format(args.format)  # before reading anything
-    if args.model not in _ACCEL_MODELS:
-        raise InputError(
-            f"--model {args.model}: the accelerometer fits models 7 and 10 "
-            "(auto: 10 when accepted, else 7)"
-        )
+    model = accel_model(args)
     source = "<stdin>" if args.input == "-" else args.input
     text = read_text(args.input)
     if "pose" in pose_header(source, text)[1]:  # the six-pose file of 'hal solve'
@@ -250,9 +271,7 @@ def _run_calibrate_accel(args) -> int:
         result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = read_log(args, ("accel",), text=text)
-        result = calibrate_accel(
-            log.accel, static_window=args.static_window, model=_ACCEL_MODELS[args.model]
-        )
+        result = calibrate_accel(log.accel, static_window=args.static_window, model=model)
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
         say(args, f"ecompass: no accelerometer calibration written: {verdict}")

@@ -1,0 +1,214 @@
+"""The ``view`` command: the calibration page of a log (ecompass.view_state,
+ecompass.view_page), fitted as ``calibrate`` fits it or under a given
+calibration; and the page ``calibrate --report`` writes beside its JSON."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any, TextIO
+
+from ecompass import cli_calibrate, cli_sensors
+from ecompass.cli_common import EXIT_FAIL, EXIT_OK, Parser, command, emit, io_options, read_log
+from ecompass.errors import InputError
+
+#: calibrate's options that view takes too, as calibrate defines them (the
+#: same names, defaults and help): how to read the log and how to fit it.
+SHARED_OPTIONS = (
+    "model",
+    "field_ut",
+    "location",
+    "date",
+    "no_refine",
+    "counts_per_g",
+    "counts_per_ut",
+    "columns",
+    "accel_unit",
+    "mag_unit",
+    "accel_hal",
+    "mag_hal",
+    "hal",
+    "no_aided",
+    "fit_rotation",
+    "static_window",
+    "frame",
+    "sensor",
+    "accel_calibration",
+    "force",
+)
+#: The fit options a given --calibration makes meaningless, with their
+#: defaults: refused when changed rather than silently ignored.
+_FIT_ONLY = {"model": "auto", "field_ut": None, "no_refine": False, "fit_rotation": False}
+
+
+def _calibrate_parser() -> argparse.ArgumentParser:
+    sub = Parser(prog="ecompass").add_subparsers(dest="command", parser_class=Parser)
+    cli_calibrate.add_calibrate(sub)
+    parser: argparse.ArgumentParser = sub.choices["calibrate"]
+    return parser
+
+
+def add_view(sub: Any) -> None:
+    """The ``view`` command."""
+    view = command(
+        sub,
+        "view",
+        "the calibration in 3-D: one self-contained HTML page of a log",
+        "Draw a log's magnetometer (or, with --sensor accel, accelerometer) samples "
+        "in 3-D in one HTML file that opens from disk with no network (docs/view.md): "
+        "the raw points and, toggled, the corrected ones on the unit sphere, the "
+        "fitted ellipsoid, the 100 coverage regions filled or empty, the outliers "
+        "(saturated, dropped, moving), and beside it gaps, variance, wobble and fit "
+        "error, the model, V, W^-1, |B|, the dip and the verdict with its reasons. "
+        "Without --calibration the log is fitted as 'calibrate' fits it (the same "
+        "options and defaults); with it, that calibration is shown on this log. "
+        f"Needs plotly: {_hint()}. Exit status 0 when the page is written, 2 for "
+        "bad input.",
+        [
+            "ecompass view log.csv -o page.html",
+            "ecompass view --calibration cal.json log.csv -o page.html",
+            "ecompass view --location 52.2,0.12 --date 2026-06-01 log.csv -o page.html",
+            "ecompass view --sensor accel imu.csv -o accel.html",
+        ],
+        frame=False,
+    )
+    view.add_argument(
+        "--calibration",
+        metavar="CAL.json",
+        help="show this calibration (the JSON of 'calibrate') on the log instead of fitting; "
+        "the figures and the magnetometer-only verdict are the core's on this log",
+    )
+    # calibrate's own actions: one definition of each option, so view cannot
+    # drift from calibrate (argparse shares actions between parsers safely:
+    # an action holds no parsed state)
+    for action in _calibrate_parser()._actions:
+        if action.dest in SHARED_OPTIONS:
+            view._add_action(action)
+    io_options(view, "LOG", "PAGE.html")
+    view.set_defaults(run=run_view)
+
+
+def _hint() -> str:
+    from ecompass.errors import install_hint
+
+    return install_hint("view")
+
+
+def run_view(args: argparse.Namespace) -> int:
+    from ecompass.view_page import plotly_js
+
+    plotly_js()  # a missing extra is refused before anything is read
+    if args.input is None:
+        raise InputError("give a log file ('-' = stdin)")
+    if args.calibration is not None:
+        changed = [k for k, v in _FIT_ONLY.items() if getattr(args, k) != v]
+        if changed:
+            names = ", ".join("--" + k.replace("_", "-") for k in changed)
+            raise InputError(f"{names}: options of the fit, not with --calibration")
+    reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
+    if reference is not None and args.calibration is None:
+        args.field_ut = reference.field_ut
+    if cli_calibrate.refuse_accel_calibration(args):
+        return EXIT_FAIL
+    page = view_page_of_args(args, reference)
+    emit(args, page)
+    return EXIT_OK
+
+
+def _expected(reference: Any) -> dict[str, Any] | None:
+    if reference is None:
+        return None
+    from ecompass.geomag import MODEL
+
+    return {
+        "field_ut": reference.field_ut,
+        "inclination_deg": reference.inclination_deg,
+        "model": f"{MODEL} ({reference.decimal_year:.3f})",
+    }
+
+
+def view_page_of_args(args: argparse.Namespace, reference: Any) -> str:
+    """view's page of the input log: fitted as calibrate fits it, or under
+    --calibration."""
+    from ecompass.view_page import render_page
+
+    given = args.calibration
+    if args.sensor == "accel":
+        from ecompass.accelcal import as_accel_calibration, calibrate_accel
+
+        model = cli_calibrate.accel_model(args)
+        log = read_log(args, ("accel",))
+        if given is not None:
+            cal: Any = as_accel_calibration(given, given)
+            return render_page(state_of_fit(args, log, cal, reference, given))
+        fit = calibrate_accel(log.accel, static_window=args.static_window, model=model)
+        return render_page(state_of_fit(args, log, fit, reference))
+    if given is not None:
+        from ecompass.calibration import load_calibration
+
+        cal = load_calibration(given)
+        log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
+        return render_page(state_of_fit(args, log, cal, reference, given))
+    log, result = cli_calibrate.fit_log(args)
+    return render_page(state_of_fit(args, log, result, reference))
+
+
+def state_of_fit(
+    args: argparse.Namespace,
+    log: Any,
+    calibration: Any,
+    reference: Any,
+    given: str | None = None,
+) -> dict[str, Any]:
+    """The view state of a log read under args (view's or calibrate's
+    options) and its calibration: the fit of these samples, or the file
+    ``given``."""
+    from ecompass.view_state import build_view_state
+
+    common: dict[str, Any] = dict(
+        source="<stdin>" if args.input == "-" else args.input,
+        expected=_expected(reference),
+        static_window=args.static_window,
+        time_s=log.time_s,
+        calibration=calibration,
+        fitted=given is None,
+    )
+    if given is not None:
+        from ecompass.calibration import read_json_object
+
+        values = read_json_object(given)
+        common["calibration_source"] = given
+        common["file_values"] = {
+            k: values[k]
+            for k in ("model", "field_ut", "fitted_field_ut", "accepted", "reasons")
+            if k in values
+        }
+    if args.sensor == "accel":
+        if given is None:
+            common["calibration_source"] = "fitted here (calibrate --sensor accel)"
+        return build_view_state(log.accel, sensor="accel", **common)
+    if given is None:
+        common["calibration_source"] = "fitted here (calibrate's fit)"
+    return build_view_state(log.mag, accel=_accel_of(args, log), saturated=log.saturated, **common)
+
+
+def _accel_of(args: argparse.Namespace, log: Any) -> Any:
+    """The accelerometer rows the aided fit sees: --accel-calibration applied."""
+    if log.accel is None or args.no_aided:
+        return None
+    if args.accel_calibration is not None:
+        return args.accel_calibration.apply(log.accel)
+    return log.accel
+
+
+def write_report(args: argparse.Namespace, log: Any, result: Any, reference: Any) -> None:
+    """calibrate --report: the page of this fit, written atomically to
+    args.report (after the calibration itself)."""
+    from ecompass.csvio import write_output
+    from ecompass.view_page import render_page
+
+    page = render_page(state_of_fit(args, log, result, reference))
+
+    def write(out: TextIO) -> None:
+        out.write(page)
+
+    write_output(args.report, write)
