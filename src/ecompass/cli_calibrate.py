@@ -23,7 +23,7 @@ from ecompass.cli_common import (
 )
 from ecompass.cli_types import integer, number, wait_seconds
 from ecompass.csvio import read_text
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 from ecompass.exports import FORMATS, export
 from ecompass.logs import COUNTS_PER_G
 from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, calibrate
@@ -161,11 +161,21 @@ def add_calibrate(sub) -> None:
         help="--live --serial: send the accepted calibration to the board in "
         "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo",
     )
+    cal.add_argument(
+        "--report",
+        metavar="PAGE.html",
+        help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
+        f"needs plotly: {install_hint('view')}",
+    )
     io_options(cal, "IN.csv", stream=True)
     cal.set_defaults(run=_run_calibrate)
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
+    if args.report is not None:
+        from ecompass.cli_view import check_report
+
+        check_report(args)  # before anything is read or written
     reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
     if reference is not None:
         if args.live:
@@ -188,6 +198,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     if refuse_accel_calibration(args):
         return EXIT_FAIL
     log, result = fit_log(args)
+    _report(args, log, result, reference)
     if reference is not None:
         measured = (
             f"; measured dip {result.dip_deg:.2f} deg"
@@ -261,6 +272,8 @@ def _run_calibrate_accel(args) -> int:
             raise InputError(
                 f"--model {args.model}: six poses give offset and per-axis scale (model 6) only"
             )
+        if args.report is not None:
+            raise InputError("--report: six poses are no cloud of samples to draw")
         poses, styles = read_poses(source, text, ("accel",))
         if styles["accel"] == "float":  # accel_*_g: already in g
             if args.counts_per_g is not None:
@@ -272,6 +285,7 @@ def _run_calibrate_accel(args) -> int:
     else:
         log = read_log(args, ("accel",), text=text)
         result = calibrate_accel(log.accel, static_window=args.static_window, model=model)
+        _report(args, log, result, None)
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
         say(args, f"ecompass: no accelerometer calibration written: {verdict}")
@@ -286,6 +300,15 @@ def _run_calibrate_accel(args) -> int:
             f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %",
         )
     return EXIT_OK if result.accepted else EXIT_FAIL
+
+
+def _report(args: argparse.Namespace, log, result, reference) -> None:
+    """--report: the page of this fit, written (atomically) before the
+    calibration itself, whatever the verdict."""
+    if args.report is not None:
+        from ecompass.cli_view import write_report
+
+        write_report(args, log, result, reference)
 
 
 def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:

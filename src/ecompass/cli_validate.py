@@ -8,7 +8,7 @@ import math
 import os
 import sys
 
-from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options
+from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options, note
 from ecompass.cli_types import integer, number
 from ecompass.errors import InputError, install_hint
 from ecompass.progress import Progress
@@ -209,7 +209,7 @@ def _run_validate(args: argparse.Namespace) -> int:
         try:
             from ecompass.report import html_report
 
-            page = html_report(rep)
+            page = html_report(rep, views=_scenario_pages(args, rep))
         except ImportError:
             raise InputError(f"--report needs matplotlib: {install_hint('report')}") from None
         write_output(args.report, lambda f: f.write(page))
@@ -273,3 +273,17 @@ def _run_export_vectors(args: argparse.Namespace) -> int:
         )
     emit(args, export_header(match[0], args.n))
     return EXIT_OK
+
+
+def _scenario_pages(args, rep) -> dict[str, str] | None:
+    """--report: each calibration scenario's 3-D page beside the report
+    (cli_view.scenario_pages); None, with a note, without plotly."""
+    from ecompass.cli_view import scenario_pages
+    from ecompass.view_page import plotly_js
+
+    try:
+        plotly_js()
+    except InputError as exc:  # the view extra is missing: the report goes on without
+        note(args, f"ecompass: --report: no 3-D pages of the calibration scenarios ({exc})")
+        return None
+    return scenario_pages(rep, args.report)

@@ -175,7 +175,18 @@ def _figures(rep: ValidationReport) -> list[tuple]:
     return figs
 
 
-def html_report(rep: ValidationReport) -> str:
+def _views(views: dict[str, str] | None) -> str:
+    """The links to the calibration scenarios' 3-D pages (cli_view.scenario_pages)."""
+    if not views:
+        return ""
+    items = "".join(
+        f"<li><a href='{html.escape(page)}'>{html.escape(printable(name))}</a></li>"
+        for name, page in views.items()
+    )
+    return f"<h2>3-D views of the calibration scenarios</h2><ul id='views'>{items}</ul>"
+
+
+def html_report(rep: ValidationReport, views: dict[str, str] | None = None) -> str:
     rows = [
         f"<tr class='{'pass' if r.passed else 'fail'}'>"
         + "".join(f"<td>{html.escape(c)}</td>" for c in _cells(r))
@@ -210,6 +221,7 @@ img {{ max-width: 100%; border: 1px solid #eee; margin-bottom: 1em; }}
 <th>max</th><th>details</th><th>result</th></tr>
 {"".join(rows)}</table>
 <h2>Failures</h2><ul>{fails}</ul>
+{_views(views)}
 {figs}
 <script>
 /* Marks the page when every image has decoded, for headless checks. */

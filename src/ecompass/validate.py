@@ -18,6 +18,7 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,6 +47,9 @@ class ScenarioResult:
     plot: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     thresholds: dict[str, float] = field(default_factory=dict)  # the scenario's own
     time_s: float = 0.0  # wall time of its simulation, algorithm and scoring
+    #: a calibration scenario's samples and what the algorithm returned, for
+    #: its 3-D page (validate --report): {"mag_ut", "accel_g" or None, "calibration"}
+    view: dict[str, Any] | None = field(default=None, repr=False)
 
 
 @dataclass
@@ -620,7 +624,13 @@ def _score_calibration(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioR
     # Whatever the algorithm returned: huge values give inf or NaN metrics,
     # which fail their bounds, without warnings.
     with np.errstate(all="ignore"):
-        return _calibration_scorecard(s, sim, out, th)
+        res = _calibration_scorecard(s, sim, out, th)
+    res.view = {
+        "mag_ut": sim.mag_ut,
+        "accel_g": sim.accel_g if _takes(algo, "accel") and not _takes_counts(algo) else None,
+        "calibration": out,
+    }
+    return res
 
 
 def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioResult:
