@@ -186,10 +186,16 @@ def state_of_fit(
     if args.sensor == "accel":
         if given is None:
             common["calibration_source"] = "fitted here (calibrate --sensor accel)"
-        return build_view_state(log.accel, sensor="accel", **common)
-    if given is None:
-        common["calibration_source"] = "fitted here (calibrate's fit)"
-    return build_view_state(log.mag, accel=_accel_of(args, log), saturated=log.saturated, **common)
+        state = build_view_state(log.accel, sensor="accel", **common)
+    else:
+        if given is None:
+            common["calibration_source"] = "fitted here (calibrate's fit)"
+        state = build_view_state(
+            log.mag, accel=_accel_of(args, log), saturated=log.saturated, **common
+        )
+    if not state["counts"]["kept"]:
+        raise InputError(f"{state['source']}: no usable samples (non-finite, saturated or moving)")
+    return state
 
 
 def _accel_of(args: argparse.Namespace, log: Any) -> Any:

@@ -270,8 +270,9 @@ def _mag_state(
             _verdict(state, cal, "calibrate")
         return
     rec = _mag_fit_record(cal, values)
-    _, words = _core.coverage_map(b_kept, cal.as_record())
-    cover["filled"], cover["about"] = region_bits(words), "V"
+    if len(b_kept):
+        _, words = _core.coverage_map(b_kept, cal.as_record())
+        cover["filled"], cover["about"] = region_bits(words), "V"
     v = np.asarray(cal.hard_iron_ut, dtype=np.float64)
     w_inv = np.asarray(cal.inv_soft_iron, dtype=np.float64)
     q = getattr(cal, "accel_to_mag_rotation", None)
@@ -287,7 +288,7 @@ def _mag_state(
         fld = state["field"]
         for k in ("dip_deg", "dip_std_deg", "raw_dip_std_deg", "n_static"):
             fld[k] = _number(getattr(cal, k, None))
-    else:
+    elif len(b_kept):  # no samples (a live session's start): no figures yet
         out = _core.magcal_quality(b_kept, rec)
         if out.status:
             raise InputError(f"calibration on these samples: {_core.status_str(out.status)}")
@@ -370,8 +371,9 @@ def _accel_state(
         "hard_iron_ut": np.zeros(3, np.float32),
         "inv_soft_iron": np.eye(3, dtype=np.float32).reshape(9),
     }
-    _, words = _core.coverage_map(b_kept, rec)
-    cover["filled"], cover["about"] = region_bits(words), "origin"
+    if len(b_kept):
+        _, words = _core.coverage_map(b_kept, rec)
+        cover["filled"], cover["about"] = region_bits(words), "origin"
     fig = state["figures"]
     if fitted:
         fig["coverage_pct"] = _number(cal.coverage_pct)
