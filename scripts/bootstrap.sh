@@ -20,7 +20,7 @@ if [ "$need" = test ]; then
   command -v qemu-system-arm >/dev/null 2>&1 || pkgs+=(qemu-system-arm) # the Cortex-M4F runs
   command -v pkg-config >/dev/null 2>&1 || pkgs+=(pkg-config)    # the consumer example
   command -v arduino-builder >/dev/null 2>&1 || pkgs+=(arduino-builder) # make test-arduino
-  command -v chromium >/dev/null 2>&1 || pkgs+=(chromium)        # the HTML report test
+  command -v chromium >/dev/null 2>&1 || pkgs+=(chromium)        # the HTML report and view pages
   command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 \
     || pkgs+=(gcc-mingw-w64-x86-64-win32)                        # the core for Windows
   # make test-fuzz: clang with libFuzzer and the sanitizer runtimes, which
