@@ -124,10 +124,12 @@ test-format: $(STAMP)
 
 # Regenerate every example of README.md and docs/*.md from a real run (cog
 # blocks, scripts/docgen.py); tests/python/test_docs.py checks in test-python
-# that the committed text is what this writes.
+# that the committed text is what this writes. docs/view.png is the page of
+# ecompass view in headless chromium (scripts/view_screenshot.py).
 DOCS := README.md $(wildcard docs/*.md)
 docs: $(STAMP)
 	$(VPY) -m cogapp -r -I scripts -p "import docgen" $(DOCS)
+	$(VPY) scripts/view_screenshot.py docs/view.png
 
 # The pytest suite STRESS_ROUNDS times in a row with two CPU hogs beside it
 # (scripts/stress.sh; docs/testing.md); STRESS_ARGS narrows it, e.g.

@@ -220,6 +220,9 @@ def check_report(args: argparse.Namespace) -> None:
     if args.output is not None and os.path.abspath(args.output) == os.path.abspath(args.report):
         raise InputError("--report: the same file as -o")
     plotly_js()
+    from ecompass.csvio import check_output
+
+    check_output(args.report)  # a missing folder or an unwritable file: now, not after the fit
 
 
 def write_report(args: argparse.Namespace, log: Any, result: Any, reference: Any) -> None:

@@ -203,6 +203,7 @@ def build_view_state(
             "kept": int(np.count_nonzero(kept)),
             **{f: int(np.count_nonzero(flags == f)) for f in FLAGS[1:] + ("non_finite",)},
             "static": None if static is None else int(np.count_nonzero(static & kept)),
+            "fit_samples": None,
         },
         "points": {
             "index": [int(i) for i in idx],
@@ -279,6 +280,8 @@ def _mag_state(
     field_ut = float(rec["field_ut"])
     fig = state["figures"]
     if values is None:  # the fit of these samples: its own figures and verdict
+        # the aided fit takes at most AIDED_MAX_SAMPLES of them, evenly spaced
+        state["counts"]["fit_samples"] = int(cal.n_samples)
         fig["coverage_pct"] = _number(cal.coverage_pct)
         fig["variance_pct"] = _number(cal.field_spread_pct)
         fig["wobble_pct"] = _number(cal.wobble_pct)
@@ -398,11 +401,17 @@ def _accel_state(
     state["points"]["corrected"] = _rows(cal.apply(b[idx].astype(np.float64)))
 
 
-def _verdict(state: State, cal: Any, rules: str) -> None:
+def _verdict(state: State, cal: Any, command: str) -> None:
     advice = getattr(cal, "advice", [])
+    if getattr(cal, "aided", False):
+        rules = "accelerometer-aided rules (the static dip spread)"
+    elif getattr(cal, "fallback_reason", None):
+        rules = f"magnetometer-only rules ({cal.fallback_reason})"
+    else:
+        rules = "its own rules"
     state["verdict"] = {
         "accepted": bool(cal.accepted),
         "reasons": [str(r) for r in cal.reasons],
         "advice": [str(a) for a in advice] if not cal.accepted else [],
-        "rules": f"{rules} (the fit's own verdict)",
+        "rules": f"{command}'s verdict of this fit, {rules}",
     }

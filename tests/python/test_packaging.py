@@ -262,7 +262,7 @@ def test_the_readme_names_every_extra_a_user_installs():
     meta = tomllib_loads((ROOT / "pyproject.toml").read_text())
     user_extras = set(meta["project"]["optional-dependencies"]) - {"test", "bench", "dist", "lint"}
     hints = _readme_install_hints()
-    assert set(hints) == user_extras == {"live", "geo", "report"}
+    assert set(hints) == user_extras == {"live", "geo", "report", "view"}
     for extra, hint in hints.items():
         assert hint == f"pip install 'ecompass[{extra}]' (from a clone: pip install '.[{extra}]')"
 
@@ -299,6 +299,8 @@ n = 50
         ("live", "serial", ["calibrate", "--live", "--serial", "/dev/ttyUSB9"]),
         ("geo", "pygeomag", ["simulate", "--frame", "ned", "--n", "1", "--location", "45,7"]),
         ("report", "matplotlib", ["validate", "--suite", "suite.toml", "--report", "r.html"]),
+        ("view", "plotly", ["calibrate", "suite.toml", "--report", "r.html"]),
+        ("view", "plotly", ["view", "suite.toml", "-o", "r.html"]),
     ],
 )
 def test_a_missing_extra_is_one_line_with_the_readme_install_command(extra, module, args, tmp_path):
