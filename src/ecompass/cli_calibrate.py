@@ -173,7 +173,7 @@ def add_calibrate(sub) -> None:
 
 def _run_calibrate(args: argparse.Namespace) -> int:
     if args.report is not None:
-        from ecompass.cli_view import check_report
+        from ecompass.cli_pages import check_report
 
         check_report(args)  # before anything is read or written
     reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
@@ -306,7 +306,7 @@ def _report(args: argparse.Namespace, log, result, reference) -> None:
     """--report: the page of this fit, written (atomically) before the
     calibration itself, whatever the verdict."""
     if args.report is not None:
-        from ecompass.cli_view import write_report
+        from ecompass.cli_pages import write_report
 
         write_report(args, log, result, reference)
 

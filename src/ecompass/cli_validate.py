@@ -277,8 +277,8 @@ def _run_export_vectors(args: argparse.Namespace) -> int:
 
 def _scenario_pages(args, rep) -> dict[str, str] | None:
     """--report: each calibration scenario's 3-D page beside the report
-    (cli_view.scenario_pages); None, with a note, without plotly."""
-    from ecompass.cli_view import scenario_pages
+    (cli_pages.scenario_pages); None, with a note, without plotly."""
+    from ecompass.cli_pages import scenario_pages
     from ecompass.view_page import plotly_js
 
     try:

@@ -176,7 +176,7 @@ def _figures(rep: ValidationReport) -> list[tuple]:
 
 
 def _views(views: dict[str, str] | None) -> str:
-    """The links to the calibration scenarios' 3-D pages (cli_view.scenario_pages)."""
+    """The links to the calibration scenarios' 3-D pages (cli_pages.scenario_pages)."""
     if not views:
         return ""
     items = "".join(

@@ -394,3 +394,16 @@ def test_the_page_holds_no_address_to_fetch(sim_log, tmp_path, capsys):
     # every script is inline: no src= and no stylesheet link to load
     assert not re.search(r"<script[^>]*\bsrc=", text)
     assert not re.search(r"<link[^>]*\bhref=", text)
+
+
+def test_each_drawn_sample_keeps_its_time(tmp_path, capsys):
+    sim = ecompass.simulate("ned", n=200, seed=8, orientations="uniform", hard_iron_ut=(5, 5, 5))
+    t = np.arange(200) * 0.01
+    mag = np.array(sim.mag_ut, float)
+    mag[7] = np.nan
+    log = write_log(tmp_path / "log.csv", mag, t_s=t)
+    page = tmp_path / "page.html"
+    assert run(["view", log, "-o", page], capsys)[0] == 0
+    p = page_state(page)["points"]
+    assert p["index"] == [i for i in range(200) if i != 7]
+    np.testing.assert_allclose(p["time_s"], t[p["index"]], atol=1e-9)
