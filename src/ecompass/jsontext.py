@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+from typing import Any
 
 import numpy as np
 
@@ -22,7 +23,7 @@ def json_text(d: dict[str, object]) -> str:
     return flat + "\n"
 
 
-def json_safe(obj):
+def json_safe(obj: Any) -> Any:
     """obj with every non-finite float replaced by None (JSON null)."""
     if isinstance(obj, dict):
         return {k: json_safe(v) for k, v in obj.items()}

@@ -21,6 +21,7 @@ from importlib import resources
 from typing import Any
 
 from ecompass.errors import InputError, install_hint
+from ecompass.jsontext import json_safe
 
 
 def plotly_js() -> str:
@@ -41,8 +42,9 @@ def _template() -> str:
 
 def _script_json(value: object) -> str:
     """JSON safe inside a <script> element: '<', '>' and '&' escaped, so
-    no text of the state can close the element or start a comment."""
-    text = json.dumps(value, allow_nan=False, separators=(",", ":"))
+    no text of the state can close the element or start a comment; a
+    non-finite float is null (JSON has no NaN)."""
+    text = json.dumps(json_safe(value), allow_nan=False, separators=(",", ":"))
     return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 

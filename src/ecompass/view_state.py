@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from ecompass import _core
 from ecompass._arrays import as_float32, real_array, sensor_array, static_flags
 from ecompass.errors import InputError
+from ecompass.jsontext import json_safe
 
 #: The state's format name; a reader checks it before drawing.
 SCHEMA = "ecompass-view/1"
@@ -96,7 +97,7 @@ def _given(values: Mapping[str, Any], key: str, default: float) -> float:
     v = values.get(key)
     if v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
         return default
-    return float(v)
+    return float(v) if math.isfinite(v) else default  # JSON's NaN/Infinity: not known
 
 
 def _mag_fit_record(cal: Any, values: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -235,8 +236,9 @@ def build_view_state(
             "expected_model": None,
         },
         "verdict": {"accepted": None, "reasons": [], "advice": [], "rules": None},
-        "file": None if file_values is None else dict(file_values),
-        "live": None if live is None else dict(live),
+        # a file's or a caller's values may hold NaN (Python's JSON reads it): null
+        "file": None if file_values is None else json_safe(dict(file_values)),
+        "live": None if live is None else json_safe(dict(live)),
     }
     if expected is not None:
         state["field"]["expected_field_ut"] = _number(expected.get("field_ut"))

@@ -407,3 +407,19 @@ def test_each_drawn_sample_keeps_its_time(tmp_path, capsys):
     p = page_state(page)["points"]
     assert p["index"] == [i for i in range(200) if i != 7]
     np.testing.assert_allclose(p["time_s"], t[p["index"]], atol=1e-9)
+
+
+def test_a_calibration_file_with_nan_figures_shows_them_as_not_known(sim_log, tmp_path, capsys):
+    log, *_ = sim_log
+    cal = tmp_path / "nan.json"
+    cal.write_text(
+        '{"hard_iron_ut": [30, -12, 45], "inv_soft_iron": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],'
+        ' "model": 10, "field_ut": NaN, "fitted_field_ut": Infinity, "accepted": true}'
+    )
+    page = tmp_path / "page.html"
+    code, _, err = run(["view", "--calibration", cal, log, "-o", page], capsys)
+    assert code == 0, err
+    st = page_state(page)
+    assert st["file"]["field_ut"] is None and st["field"]["field_ut"] is None
+    assert st["figures"]["wobble_pct"] is None  # it divides by B, which the file leaves unknown
+    assert st["figures"]["variance_pct"] is not None and st["points"]["corrected"] is None
