@@ -24,14 +24,17 @@ from ecompass.cli_common import (
 )
 from ecompass.cli_types import integer, number, wait_seconds
 from ecompass.csvio import read_text
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 from ecompass.exports import FORMATS, export
 from ecompass.logs import COUNTS_PER_G
 from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, CalibrationResult, calibrate
 from ecompass.poses import pose_header, read_poses
 
 if TYPE_CHECKING:
+    from ecompass.accelcal import AccelCalibration
     from ecompass.cli_common import Subcommands
+    from ecompass.geomag import GeoField
+    from ecompass.logs import Log
 
 
 def add_calibrate(sub: Subcommands) -> None:
@@ -173,11 +176,21 @@ def add_calibrate(sub: Subcommands) -> None:
         help="--live --serial: send only the final calibration, on stopping "
         "(Ctrl-C, --until-accepted); implies --send motioncal",
     )
+    cal.add_argument(
+        "--report",
+        metavar="PAGE.html",
+        help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
+        f"needs plotly: {install_hint('view')}",
+    )
     io_options(cal, "IN.csv", stream=True)
     cal.set_defaults(run=_run_calibrate)
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
+    if args.report is not None:
+        from ecompass.cli_pages import check_report
+
+        check_report(args)  # before anything is read or written
     reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
     if reference is not None:
         if args.live:
@@ -205,6 +218,23 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         raise InputError("give an input file ('-' = stdin)")
     if args.sensor == "accel":
         return _run_calibrate_accel(args)
+    if refuse_accel_calibration(args):
+        return EXIT_FAIL
+    log, result = fit_log(args)
+    _report(args, log, result, reference)
+    if reference is not None:
+        measured = (
+            f"; measured dip {result.dip_deg:.2f} deg"
+            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
+            else ""
+        )
+        say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
+    return _emit_calibration(args, result)
+
+
+def refuse_accel_calibration(args: argparse.Namespace) -> bool:
+    """Read --accel-calibration into args; True (and one stderr line) when
+    its JSON says it was not accepted and --force is not given."""
     if args.accel_calibration is not None:
         from ecompass.accelcal import as_accel_calibration
 
@@ -215,7 +245,13 @@ def _run_calibrate(args: argparse.Namespace) -> int:
                 "says why); --force applies it",
                 file=sys.stderr,
             )
-            return EXIT_FAIL
+            return True
+    return False
+
+
+def fit_log(args: argparse.Namespace) -> tuple[Log, CalibrationResult]:
+    """calibrate's magnetometer fit of the input log with the options as
+    parsed (``view`` fits as calibrate does): (the log, the result)."""
     log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
     assert log.mag is not None  # needed, units known: the reader refuses a log without it
     result = calibrate(
@@ -230,18 +266,21 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         static_window=args.static_window,
         accel_calibration=args.accel_calibration,
     )
-    if reference is not None:
-        measured = (
-            f"; measured dip {result.dip_deg:.2f} deg"
-            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
-            else ""
-        )
-        say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
-    return _emit_calibration(args, result)
+    return log, result
 
 
 #: --model for the accelerometer: the ellipsoid models (six poses give 6).
 _ACCEL_MODELS: dict[str, str | int] = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
+
+
+def accel_model(args: argparse.Namespace) -> str | int:
+    """--model for --sensor accel: "auto", 7 or 10; InputError for others."""
+    if args.model not in _ACCEL_MODELS:
+        raise InputError(
+            f"--model {args.model}: the accelerometer fits models 7 and 10 "
+            "(auto: 10 when accepted, else 7)"
+        )
+    return _ACCEL_MODELS[args.model]
 
 
 def _run_calibrate_accel(args: argparse.Namespace) -> int:
@@ -249,11 +288,7 @@ def _run_calibrate_accel(args: argparse.Namespace) -> int:
     from ecompass.exports import check_accel_format
 
     check_accel_format(args.format)  # before reading anything
-    if args.model not in _ACCEL_MODELS:
-        raise InputError(
-            f"--model {args.model}: the accelerometer fits models 7 and 10 "
-            "(auto: 10 when accepted, else 7)"
-        )
+    model = accel_model(args)
     source = "<stdin>" if args.input == "-" else args.input
     text = read_text(args.input)
     if "pose" in pose_header(source, text)[1]:  # the six-pose file of 'hal solve'
@@ -261,6 +296,8 @@ def _run_calibrate_accel(args: argparse.Namespace) -> int:
             raise InputError(
                 f"--model {args.model}: six poses give offset and per-axis scale (model 6) only"
             )
+        if args.report is not None:
+            raise InputError("--report: six poses are no cloud of samples to draw")
         poses, styles = read_poses(source, text, ("accel",))
         if styles["accel"] == "float":  # accel_*_g: already in g
             if args.counts_per_g is not None:
@@ -272,9 +309,8 @@ def _run_calibrate_accel(args: argparse.Namespace) -> int:
     else:
         log = read_log(args, ("accel",), text=text)
         assert log.accel is not None  # needed, units known: the reader refuses a log without it
-        result = calibrate_accel(
-            log.accel, static_window=args.static_window, model=_ACCEL_MODELS[args.model]
-        )
+        result = calibrate_accel(log.accel, static_window=args.static_window, model=model)
+        _report(args, log, result, None)
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
         say(args, f"ecompass: no accelerometer calibration written: {verdict}")
@@ -289,6 +325,20 @@ def _run_calibrate_accel(args: argparse.Namespace) -> int:
             f"{result.fit_error_pct:.2f} %, coverage {result.coverage_pct:.0f} %",
         )
     return EXIT_OK if result.accepted else EXIT_FAIL
+
+
+def _report(
+    args: argparse.Namespace,
+    log: Log,
+    result: CalibrationResult | AccelCalibration,
+    reference: GeoField | None,
+) -> None:
+    """--report: the page of this fit, written (atomically) before the
+    calibration itself, whatever the verdict."""
+    if args.report is not None:
+        from ecompass.cli_pages import write_report
+
+        write_report(args, log, result, reference)
 
 
 def _refuse_unaccepted(args: argparse.Namespace, model: int, verdict: str, accepted: bool) -> bool:
