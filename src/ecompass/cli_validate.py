@@ -18,6 +18,7 @@ from ecompass.stdout import write_stdout
 
 if TYPE_CHECKING:
     from ecompass.cli_common import Subcommands
+    from ecompass.validate import ValidationReport
 
 
 def add_validate(sub: Subcommands) -> None:
@@ -282,7 +283,7 @@ def _run_export_vectors(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _scenario_pages(args, rep) -> dict[str, str] | None:
+def _scenario_pages(args: argparse.Namespace, rep: ValidationReport) -> dict[str, str] | None:
     """--report: each calibration scenario's 3-D page beside the report
     (cli_pages.scenario_pages); None, with a note, without plotly."""
     from ecompass.cli_pages import scenario_pages

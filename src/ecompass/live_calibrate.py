@@ -230,7 +230,7 @@ class Session:
                 "inv_soft_iron": np.eye(3, dtype=np.float32).reshape(9),
             }
         # the core takes None for "no calibration yet" (ec_magcal_coverage_map's NULL)
-        _, words = _core.coverage_map(b32, cal)  # type: ignore[arg-type]  # None is accepted
+        _, words = _core.coverage_map(b32, cal)
         r = np.arange(MAP_BANDS * MAP_SECTORS)
         bits = np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)
         out: NDArray[np.bool_] = (bits & np.uint64(1)) == 1
