@@ -974,6 +974,31 @@ static PyObject *py_coverage_map(PyObject *self, PyObject *args)
                          (unsigned long)occ[2], (unsigned long)occ[3]);
 }
 
+/* direction_change_deg(mag, cal_a, cal_b) -> (status, deg): the largest
+ * angle between the calibrated directions the two give the same samples
+ * (ec_magcal_direction_change_deg) */
+static PyObject *py_direction_change_deg(PyObject *self, PyObject *args)
+{
+    PyObject *m_o, *a_o, *b_o;
+    buffer_set bs = {0};
+    Py_ssize_t n;
+    const float *m;
+    ec_magcal_result a, b;
+    float deg = 0.0f;
+    ec_status st;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOO", &m_o, &a_o, &b_o)) return NULL;
+    if ((n = items_of(m_o, 3)) < 0) return NULL;
+    if (!(m = acquire(&bs, m_o, 'f', 3 * n, 0, "mag")) || cal_from_record(a_o, &a) != 0 ||
+        cal_from_record(b_o, &b) != 0) {
+        release_all(&bs);
+        return NULL;
+    }
+    st = ec_magcal_direction_change_deg(m, (size_t)n, &a, &b, &deg);
+    release_all(&bs);
+    return Py_BuildValue("(id)", (int)st, (double)deg);
+}
+
 /* magcal_reason_str(bit) -> str */
 static PyObject *py_magcal_reason_str(PyObject *self, PyObject *args)
 {
@@ -1295,32 +1320,52 @@ static PyObject *py_status_str(PyObject *self, PyObject *args)
 static PyMethodDef methods[] = {
     {"check_config", py_check_config, METH_VARARGS, "check_config(frame, config) -> status"},
     {"rng_seed", py_rng_seed, METH_VARARGS, "rng_seed(seed, state): seed the 8-word state"},
-    {"sim_random", py_sim_random, METH_VARARGS, "sim_random(frame, mode, n, state, config, *outs) -> status"},
-    {"sim_angles", py_sim_angles, METH_VARARGS, "sim_angles(frame, state, config, roll, pitch, yaw, *outs) -> status"},
-    {"compass_batch", py_compass_batch, METH_VARARGS, "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
-    {"compass_heading", py_compass_heading, METH_VARARGS, "compass_heading(frame, accel, mag, cal, heading, status)"},
-    {"compass_tilt", py_compass_tilt, METH_VARARGS, "compass_tilt(frame, accel, roll, pitch, status) -> status"},
-    {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS, "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
-    {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS, "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
+    {"sim_random", py_sim_random, METH_VARARGS,
+     "sim_random(frame, mode, n, state, config, *outs) -> status"},
+    {"sim_angles", py_sim_angles, METH_VARARGS,
+     "sim_angles(frame, state, config, roll, pitch, yaw, *outs) -> status"},
+    {"compass_batch", py_compass_batch, METH_VARARGS,
+     "compass_batch(frame, accel, mag, cal, *outs) -> (status, n_ok)"},
+    {"compass_heading", py_compass_heading, METH_VARARGS,
+     "compass_heading(frame, accel, mag, cal, heading, status)"},
+    {"compass_tilt", py_compass_tilt, METH_VARARGS,
+     "compass_tilt(frame, accel, roll, pitch, status) -> status"},
+    {"magcal_calibrate", py_magcal_calibrate, METH_VARARGS,
+     "magcal_calibrate(model, mag, field_ut, refine) -> (status, fit, figures, reasons)"},
+    {"magcal_default_limits", py_magcal_default_limits, METH_NOARGS,
+     "magcal_default_limits() -> tuple (EC_MAGCAL_LIMITS_DEFAULT)"},
     {"magcal_quality", py_magcal_quality, METH_VARARGS, "magcal_quality(mag, fit) -> Quality"},
     {"magcal_reason_str", py_magcal_reason_str, METH_VARARGS, "magcal_reason_str(bit) -> str"},
-    {"coverage_map", py_coverage_map, METH_VARARGS, "coverage_map(mag, cal|None) -> (status, words)"},
+    {"coverage_map", py_coverage_map, METH_VARARGS,
+     "coverage_map(mag, cal|None) -> (status, words)"},
+    {"direction_change_deg", py_direction_change_deg, METH_VARARGS,
+     "direction_change_deg(mag, cal_a, cal_b) -> (status, deg)"},
     {"aided_reason_str", py_aided_reason_str, METH_VARARGS, "aided_reason_str(bit) -> str"},
     {"accelcal_fit", py_accelcal_fit, METH_VARARGS, "accelcal_fit(model, accel) -> AccelCal"},
-    {"accelcal_six_pose", py_accelcal_six_pose, METH_VARARGS, "accelcal_six_pose(poses) -> AccelCal"},
-    {"accelcal_reason_str", py_accelcal_reason_str, METH_VARARGS, "accelcal_reason_str(bit) -> str"},
+    {"accelcal_six_pose", py_accelcal_six_pose, METH_VARARGS,
+     "accelcal_six_pose(poses) -> AccelCal"},
+    {"accelcal_reason_str", py_accelcal_reason_str, METH_VARARGS,
+     "accelcal_reason_str(bit) -> str"},
     {"hal_check", py_hal_check, METH_VARARGS, "hal_check(map) -> (status, proper)"},
     {"hal_apply", py_hal_apply, METH_VARARGS, "hal_apply(map, inverse, data, out) -> status"},
     {"hal_solve", py_hal_solve, METH_VARARGS, "hal_solve(readings, sign, has_offset) -> tuple"},
     {"hal_detect", py_hal_detect, METH_VARARGS, "hal_detect(accel, mag) -> tuple"},
-    {"static_adapt", py_static_adapt, METH_VARARGS, "static_adapt(accel, out, half_window) -> StaticInfo"},
-    {"dip_figures", py_dip_figures, METH_VARARGS, "dip_figures(accel, mag, static, cal, q) -> tuple"},
-    {"magcal_aided", py_magcal_aided, METH_VARARGS, "magcal_aided(model, mag, accel, static, field, rot[, noise, gravity]) -> tuple"},
-    {"sensor_seed", py_sensor_seed, METH_VARARGS, "sensor_seed(seed, state): seed the 4-word sensor stream"},
+    {"static_adapt", py_static_adapt, METH_VARARGS,
+     "static_adapt(accel, out, half_window) -> StaticInfo"},
+    {"dip_figures", py_dip_figures, METH_VARARGS,
+     "dip_figures(accel, mag, static, cal, q) -> tuple"},
+    {"magcal_aided", py_magcal_aided, METH_VARARGS,
+     "magcal_aided(model, mag, accel, static, field, rot[, noise, gravity]) -> tuple"},
+    {"sensor_seed", py_sensor_seed, METH_VARARGS,
+     "sensor_seed(seed, state): seed the 4-word sensor stream"},
     {"sensor_check", py_sensor_check, METH_VARARGS, "sensor_check(params) -> status"},
-    {"sensor_apply", py_sensor_apply, METH_VARARGS, "sensor_apply(accel, mag, state, walk, accel_g, mag_ut, clipped) -> status"},
-    {"motion_trajectory", py_motion_trajectory, METH_VARARGS, "motion_trajectory(kind, frame, n, odr_hz, hold_s, seed, roll, pitch, yaw, rate, rotation) -> status"},
-    {"sensor_counts", py_sensor_counts, METH_VARARGS, "sensor_counts(values, counts_per_unit, counts, saturated) -> status"},
+    {"sensor_apply", py_sensor_apply, METH_VARARGS,
+     "sensor_apply(accel, mag, state, walk, accel_g, mag_ut, clipped) -> status"},
+    {"motion_trajectory", py_motion_trajectory, METH_VARARGS,
+     "motion_trajectory(kind, frame, n, odr_hz, hold_s, seed, roll, pitch, yaw, rate, rotation) -> "
+     "status"},
+    {"sensor_counts", py_sensor_counts, METH_VARARGS,
+     "sensor_counts(values, counts_per_unit, counts, saturated) -> status"},
     {"status_str", py_status_str, METH_VARARGS, "status_str(code) -> str"},
     {NULL, NULL, 0, NULL}};
 
@@ -1392,6 +1437,7 @@ static int add_constants(PyObject *m)
     /* limits */
     FLOAT_CONST(EC_SIM_MAX_ABS_ANGLE_DEG);
     FLOAT_CONST(EC_MOTION_MAX_RATE_HZ);
+    FLOAT_CONST(EC_MAGCAL_RESEND_MIN_CHANGE_DEG);
     FLOAT_CONST(EC_MOTION_MAX_HOLD_S);
     FLOAT_CONST(EC_MAGCAL_REFINE_MIN_COVERAGE_PCT);
     FLOAT_CONST(EC_COMPASS_MIN_ACCEL_G);

@@ -36,11 +36,9 @@ KEEP = 4000
 #: Arrival times kept for the line rate: about 2.5 s at 100 Hz.
 RATE_WINDOW = 256
 #: A newly accepted calibration is sent again only when it moves the
-#: calibrated field's direction of some kept sample by more than this
-#: (a heading change of at most RESEND_DEG / cos(dip): 0.6 deg at 65 deg
-#: of dip); smaller changes are below what a user reads off a compass and
-#: not worth a write of the board's flash (docs/live.md).
-RESEND_DEG = 0.25
+#: calibrated field's direction of some kept sample by more than this, deg
+#: (the core's EC_MAGCAL_RESEND_MIN_CHANGE_DEG, magcal.h says why).
+RESEND_DEG = _core.EC_MAGCAL_RESEND_MIN_CHANGE_DEG
 #: With --send-once, how long the session waits for the board's echo of
 #: the one packet it sends on stopping (a board that echoes answers in
 #: milliseconds; one that does not is reported as not echoing).
@@ -126,14 +124,14 @@ def direction_change_deg(
     a: CalibrationResult, b: CalibrationResult, mag_ut: NDArray[np.float64]
 ) -> float:
     """The largest angle between the calibrated field directions that ``a``
-    and ``b`` give to the same raw reading, over ``mag_ut`` (n, 3), deg."""
-    ca, cb = a.apply(mag_ut), b.apply(mag_ut)
-    na, nb = np.linalg.norm(ca, axis=1), np.linalg.norm(cb, axis=1)
-    ok = (na > 0) & (nb > 0)
-    if not np.any(ok):
-        return float("inf")
-    cos = np.sum(ca[ok] * cb[ok], axis=1) / (na[ok] * nb[ok])
-    return float(np.degrees(np.max(np.arccos(np.clip(cos, -1.0, 1.0)))))
+    and ``b`` give to the same raw reading, over ``mag_ut`` (n, 3), deg
+    (ec_magcal_direction_change_deg); inf when no sample has a direction."""
+    st, deg = _core.direction_change_deg(
+        np.ascontiguousarray(mag_ut, dtype=np.float32),
+        {"hard_iron_ut": a.hard_iron_ut, "inv_soft_iron": np.ravel(a.inv_soft_iron)},
+        {"hard_iron_ut": b.hard_iron_ut, "inv_soft_iron": np.ravel(b.inv_soft_iron)},
+    )
+    return deg if st == _core.EC_OK else float("inf")
 
 
 class Session:

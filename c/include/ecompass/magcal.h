@@ -296,6 +296,25 @@ ec_status ec_magcal_coverage_map(const float *mag_ut, size_t n, const ec_magcal_
 ec_status ec_magcal_apply(const float *mag_ut, size_t n, const ec_magcal_result *fit,
                           float *calibrated_ut);
 
+/** A live session resends a calibration to the board only when it moves
+ * some kept sample's calibrated field direction by more than this, deg
+ * (ec_magcal_direction_change_deg): at most 0.6 deg of heading at 65 deg
+ * dip (0.25 / cos 65), while a board that stores the packet in flash is
+ * not written on every fit round (later rounds move ~0.01 deg). */
+#define EC_MAGCAL_RESEND_MIN_CHANGE_DEG 0.25f
+
+/**
+ * The largest angle, deg, between the calibrated field directions W^-1
+ * (b - V) that @p a and @p b give to the same readings, over @p n samples:
+ * how far a new calibration moves what the old one showed. Non-finite
+ * samples, and samples either calibration maps to zero, are skipped.
+ * @return EC_OK; EC_ERR_NULL; EC_ERR_ARGUMENT when no sample counts
+ *         (*change_deg is then +inf)
+ */
+/* Stack: <= 128 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+ec_status ec_magcal_direction_change_deg(const float *mag_ut, size_t n, const ec_magcal_result *a,
+                                         const ec_magcal_result *b, float *change_deg);
+
 #ifdef __cplusplus
 }
 #endif
