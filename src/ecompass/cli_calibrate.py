@@ -59,6 +59,69 @@ def add_calibrate(sub: Subcommands) -> None:
         ],
         frame=False,
     )
+    add_fit_options(cal)
+    cal.add_argument(
+        "--format",
+        default="json",
+        choices=list(FORMATS),
+        help="json (default), a C header, or the conventions of x-io Fusion, "
+        "MATLAB magcal or ArduPilot",
+    )
+    add_sensor_options(
+        cal,
+        sensor_help="accel: fit the accelerometer's offset, scale and cross-axis to the "
+        "static rows of a log (accel_* columns), or offset and scale to the "
+        "six-pose file of 'hal solve' (a pose column; raw values divided by "
+        "--counts-per-g); --model 7 or 10 (auto by default); --format json, "
+        "c, fusion or ardupilot (matlab has no place for it) (default mag)",
+        force_help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
+        "that was not accepted (marked NOT ACCEPTED in its first line); apply "
+        "an --accel-calibration whose JSON says it was not accepted",
+    )
+    cal.add_argument(
+        "--live",
+        action="store_true",
+        help="calibrate as the samples arrive (online engine; docs/live.md)",
+    )
+    cal.add_argument(
+        "--until-accepted",
+        action="store_true",
+        help="--live: stop at the first accepted calibration",
+    )
+    cal.add_argument(
+        "--timeout-s",
+        type=wait_seconds,
+        default=None,
+        metavar="T",
+        help="--live: the first sample must come within T s; with "
+        "--until-accepted, give up after T s",
+    )
+    cal.add_argument(
+        "--send",
+        choices=["motioncal"],
+        help="--live --serial: send the accepted calibration to the board in "
+        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo; sent again "
+        "only when a newer one differs by more than 0.25 deg (docs/live.md)",
+    )
+    cal.add_argument(
+        "--send-once",
+        action="store_true",
+        help="--live --serial: send only the final calibration, on stopping "
+        "(Ctrl-C, --until-accepted); implies --send motioncal",
+    )
+    cal.add_argument(
+        "--report",
+        metavar="PAGE.html",
+        help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
+        f"needs plotly: {install_hint('view')}",
+    )
+    io_options(cal, "IN.csv", stream=True)
+    cal.set_defaults(run=_run_calibrate)
+
+
+def add_fit_options(cal: argparse.ArgumentParser) -> None:
+    """How calibrate reads a log and fits it: the options ``view`` takes too,
+    defined once (the same names, defaults and help)."""
     cal.add_argument(
         "--model",
         default="auto",
@@ -116,22 +179,16 @@ def add_calibrate(sub: Subcommands) -> None:
         default="ned",
         help="aided: only the sign of dip_deg (the inclination in ned and win8)",
     )
-    cal.add_argument(
-        "--format",
-        default="json",
-        choices=list(FORMATS),
-        help="json (default), a C header, or the conventions of x-io Fusion, "
-        "MATLAB magcal or ArduPilot",
-    )
+
+
+def add_sensor_options(cal: argparse.ArgumentParser, *, sensor_help: str, force_help: str) -> None:
+    """--sensor, --accel-calibration and --force, with the command's own
+    help for the first and the last."""
     cal.add_argument(
         "--sensor",
         choices=["mag", "accel"],
         default="mag",
-        help="accel: fit the accelerometer's offset, scale and cross-axis to the "
-        "static rows of a log (accel_* columns), or offset and scale to the "
-        "six-pose file of 'hal solve' (a pose column; raw values divided by "
-        "--counts-per-g); --model 7 or 10 (auto by default); --format json, "
-        "c, fusion or ardupilot (matlab has no place for it) (default mag)",
+        help=sensor_help,
     )
     cal.add_argument(
         "--accel-calibration",
@@ -141,49 +198,8 @@ def add_calibrate(sub: Subcommands) -> None:
     cal.add_argument(
         "--force",
         action="store_true",
-        help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
-        "that was not accepted (marked NOT ACCEPTED in its first line); apply "
-        "an --accel-calibration whose JSON says it was not accepted",
+        help=force_help,
     )
-    cal.add_argument(
-        "--live",
-        action="store_true",
-        help="calibrate as the samples arrive (online engine; docs/live.md)",
-    )
-    cal.add_argument(
-        "--until-accepted",
-        action="store_true",
-        help="--live: stop at the first accepted calibration",
-    )
-    cal.add_argument(
-        "--timeout-s",
-        type=wait_seconds,
-        default=None,
-        metavar="T",
-        help="--live: the first sample must come within T s; with "
-        "--until-accepted, give up after T s",
-    )
-    cal.add_argument(
-        "--send",
-        choices=["motioncal"],
-        help="--live --serial: send the accepted calibration to the board in "
-        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo; sent again "
-        "only when a newer one differs by more than 0.25 deg (docs/live.md)",
-    )
-    cal.add_argument(
-        "--send-once",
-        action="store_true",
-        help="--live --serial: send only the final calibration, on stopping "
-        "(Ctrl-C, --until-accepted); implies --send motioncal",
-    )
-    cal.add_argument(
-        "--report",
-        metavar="PAGE.html",
-        help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
-        f"needs plotly: {install_hint('view')}",
-    )
-    io_options(cal, "IN.csv", stream=True)
-    cal.set_defaults(run=_run_calibrate)
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:

@@ -8,43 +8,12 @@ import argparse
 from typing import Any
 
 from ecompass import cli_calibrate, cli_pages, cli_sensors
-from ecompass.cli_common import EXIT_FAIL, EXIT_OK, Parser, command, emit, io_options, read_log
+from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options, read_log
 from ecompass.errors import InputError
 
-#: calibrate's options that view takes too, as calibrate defines them (the
-#: same names, defaults and help): how to read the log and how to fit it.
-SHARED_OPTIONS = (
-    "model",
-    "field_ut",
-    "location",
-    "date",
-    "no_refine",
-    "counts_per_g",
-    "counts_per_ut",
-    "columns",
-    "accel_unit",
-    "mag_unit",
-    "accel_hal",
-    "mag_hal",
-    "hal",
-    "no_aided",
-    "fit_rotation",
-    "static_window",
-    "frame",
-    "sensor",
-    "accel_calibration",
-    "force",
-)
 #: The fit options a given --calibration makes meaningless, with their
 #: defaults: refused when changed rather than silently ignored.
 _FIT_ONLY = {"model": "auto", "field_ut": None, "no_refine": False, "fit_rotation": False}
-
-
-def _calibrate_parser() -> argparse.ArgumentParser:
-    sub = Parser(prog="ecompass").add_subparsers(dest="command", parser_class=Parser)
-    cli_calibrate.add_calibrate(sub)
-    parser: argparse.ArgumentParser = sub.choices["calibrate"]
-    return parser
 
 
 def add_view(sub: Any) -> None:
@@ -77,12 +46,16 @@ def add_view(sub: Any) -> None:
         help="show this calibration (the JSON of 'calibrate') on the log instead of fitting; "
         "the figures and the magnetometer-only verdict are the core's on this log",
     )
-    # calibrate's own actions: one definition of each option, so view cannot
-    # drift from calibrate (argparse shares actions between parsers safely:
-    # an action holds no parsed state)
-    for action in _calibrate_parser()._actions:
-        if action.dest in SHARED_OPTIONS:
-            view._add_action(action)
+    # calibrate's own definitions of how to read and fit a log, so that view
+    # cannot drift from calibrate
+    cli_calibrate.add_fit_options(view)
+    cli_calibrate.add_sensor_options(
+        view,
+        sensor_help="accel: draw the accelerometer's gravity directions and its "
+        "ellipsoid fit (accel_* columns), as 'calibrate --sensor accel' fits "
+        "them (default mag)",
+        force_help="apply an --accel-calibration whose JSON says it was not accepted",
+    )
     io_options(view, "LOG", "PAGE.html")
     view.set_defaults(run=run_view)
 
