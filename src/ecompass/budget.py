@@ -36,6 +36,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ecompass.errors import InputError
 from ecompass.geomag import coordinate  # a finite number in [lo, hi], or InputError
@@ -82,7 +83,9 @@ def expected_heading_rms_deg(
 _AXES = {"ned": (0, 0.0, -1.0), "win8": (1, 0.0, -1.0), "android": (0, 90.0, 1.0)}
 
 
-def heading_axis(frame: str, accel_g, heading_deg) -> tuple[np.ndarray, np.ndarray]:
+def heading_axis(
+    frame: str, accel_g: ArrayLike, heading_deg: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(elevation_deg, azimuth_deg) of the frame's heading axis for readings
     accel_g (n, 3) (noise-free, any scale) at headings heading_deg (n,)."""
     if frame not in _AXES:
@@ -100,14 +103,14 @@ def heading_axis(frame: str, accel_g, heading_deg) -> tuple[np.ndarray, np.ndarr
 
 def expected_per_sample_deg(
     frame: str,
-    accel_g,
-    heading_deg,
+    accel_g: ArrayLike,
+    heading_deg: ArrayLike,
     accel_noise_g: float,
     mag_noise_ut: float,
     *,
     field_ut: float,
     inclination_deg: float,
-) -> np.ndarray:
+) -> NDArray[np.float64]:
     """The first-order heading RMS (deg) at each sample of a simulation in
     ``frame`` (its noise-free accelerometer readings and headings)."""
     elev, az = heading_axis(frame, accel_g, heading_deg)
@@ -121,6 +124,6 @@ def expected_per_sample_deg(
                 axis_elevation_deg=float(np.clip(e, -89, 89)),
                 heading_deg=float(h),
             )
-            for e, h in zip(elev, az)
+            for e, h in zip(elev, az, strict=True)
         ]
     )

@@ -107,7 +107,7 @@ def decimal_year(date: DateLike) -> float:
     return year
 
 
-def coordinate(value, lo, hi, name, unit):
+def coordinate(value: object, lo: float, hi: float, name: str, unit: str) -> float:
     from ecompass._arrays import real_scalar
 
     x = real_scalar(value, name)  # strings, complex, bools and 10**400 refused by name

@@ -84,7 +84,7 @@ def _testcase(parent: ET.Element, suite: str, r: ScenarioResult) -> None:
     el.text = "\n".join(lines + [""] + _figures(r))
 
 
-def properties(rep: ValidationReport) -> list[tuple]:
+def properties(rep: ValidationReport) -> list[tuple[str, str]]:
     """(name, value) of the run: what a CI record needs to tell two runs apart."""
     out = [
         ("ecompass_version", rep.ecompass_version),
@@ -126,5 +126,5 @@ def junit_xml(rep: ValidationReport) -> str:
     ET.SubElement(ts, "system-out").text = text_table(rep)
     ET.SubElement(ts, "system-err")
     ET.indent(root)
-    body = ET.tostring(root, encoding="us-ascii").decode("ascii")
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"
+    data: bytes = ET.tostring(root, encoding="us-ascii")  # bytes: any encoding but "unicode"
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + data.decode("ascii") + "\n"
