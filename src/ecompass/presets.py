@@ -17,7 +17,9 @@ the error of one part (pass them as ``--*-bias-*`` / ``--*-scale-error``).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 from ecompass.errors import InputError
 from ecompass.sensors import SensorModel
@@ -48,7 +50,9 @@ _G = 100.0  # uT per gauss
 _MG, _MGAUSS = 1e-3, 0.1  # g per mg, uT per mgauss
 
 
-def _per_lsb(table, suffix: str, fs_unit: float, lsb_unit: float) -> dict[str, Range]:
+def _per_lsb(
+    table: Iterable[tuple[float, float]], suffix: str, fs_unit: float, lsb_unit: float
+) -> dict[str, Range]:
     """Ranges from (full scale, size of an LSB) pairs as a datasheet or driver
     prints them, e.g. (2, 0.061) in g and mg/LSB."""
     return {f"{fs:g}{suffix}": Range(fs * fs_unit, 1 / (lsb * lsb_unit), None) for fs, lsb in table}
@@ -193,7 +197,7 @@ PRESETS: dict[str, Part] = {
 NOT_FOUND: tuple[str, ...] = ()
 
 
-def _lookup(spec: str, kind: str | None, option: str):
+def _lookup(spec: str, kind: str | None, option: str) -> tuple[Part, dict[str, Range]]:
     name, _, rng = spec.strip().lower().partition(":")
     part = PRESETS.get(name)
     if part is None:
@@ -204,7 +208,7 @@ def _lookup(spec: str, kind: str | None, option: str):
         raise InputError(
             f"{option}: {part.name} has no {'accelerometer' if kind == 'accel' else 'magnetometer'}"
         )
-    chosen = {}
+    chosen: dict[str, str] = {}  # sensor kind: range name
     if rng:
         owners = [k for k in kinds if rng in tables[k]]
         if not owners:
@@ -218,32 +222,51 @@ def _lookup(spec: str, kind: str | None, option: str):
     return part, {k: tables[k][r] for k, r in chosen.items()}
 
 
+class SensorModels(TypedDict, total=False):
+    """The sensor models of simulation.simulate() that presets set."""
+
+    accel_sensor: SensorModel
+    mag_sensor: SensorModel
+
+
+class SimulateKwargs(SensorModels, total=False):
+    """The keyword arguments of simulation.simulate() that presets set."""
+
+    counts_per_g: float
+    counts_per_ut: float
+
+
 def simulate_kwargs(
     preset: str | None = None,
     accel_preset: str | None = None,
     mag_preset: str | None = None,
     odr_hz: float = 100.0,
     names: tuple[str, str, str] = ("--preset", "--accel-preset", "--mag-preset"),
-) -> dict:
+) -> SimulateKwargs:
     """counts_per_g / counts_per_ut and accel_sensor / mag_sensor for simulate();
     errors name the three presets as ``names`` (the CLI's options by default)."""
     ranges: dict[str, Range] = {}
     for spec, kind, option in zip(
-        (preset, accel_preset, mag_preset), (None, "accel", "mag"), names
+        (preset, accel_preset, mag_preset), (None, "accel", "mag"), names, strict=True
     ):
         if spec is not None:
             ranges.update(_lookup(spec, kind, option)[1])
-    out: dict = {}
+    out: SimulateKwargs = {}
     for kind, r in ranges.items():
-        unit = "g" if kind == "accel" else "ut"
-        if r.counts_per_unit is not None:
-            out[f"counts_per_{unit}"] = r.counts_per_unit
-        out[f"{kind}_sensor"] = SensorModel(
+        model = SensorModel(
             noise_density=r.noise_density,
             odr_hz=odr_hz,
             lsb=0.0 if r.counts_per_unit is None else 1.0 / r.counts_per_unit,
             range=r.full_scale or 0.0,
         )
+        if kind == "accel":
+            if r.counts_per_unit is not None:
+                out["counts_per_g"] = r.counts_per_unit
+            out["accel_sensor"] = model
+        else:
+            if r.counts_per_unit is not None:
+                out["counts_per_ut"] = r.counts_per_unit
+            out["mag_sensor"] = model
     return out
 
 

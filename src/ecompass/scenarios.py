@@ -25,8 +25,9 @@ import datetime
 import functools
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence, Sized
 from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any, Literal, TypedDict, TypeGuard
 
 import numpy as np
 
@@ -34,6 +35,11 @@ from ecompass import _core
 from ecompass.errors import InputError
 from ecompass.frames import FRAME_CODES
 from ecompass.motion import Disturbance
+
+if TYPE_CHECKING:
+    from ecompass.csvio import PathLike
+    from ecompass.geomag import GeoField
+    from ecompass.presets import SensorModels
 
 #: EC_SIM_CONFIG_DEFAULT, the one source of a scenario's simulation defaults.
 _SIM = _core.SIM_CONFIG_DEFAULT
@@ -100,7 +106,7 @@ class Scenario:
 
         from ecompass import motion, presets
 
-        out = {}
+        out: _Resolved = {}
         odr_hz = _positive(self.odr_hz, "odr_hz", where)  # names the scenario itself
         try:
             kw = presets.simulate_kwargs(
@@ -112,6 +118,7 @@ class Scenario:
             )
         except InputError as exc:
             raise InputError(f"{where}: {exc}") from None
+        key: Literal["counts_per_g", "counts_per_ut"]
         for key in ("counts_per_g", "counts_per_ut"):
             default = _SIM[key]
             if key in kw:
@@ -154,11 +161,15 @@ class Scenario:
                 g = _field_at(loc, self.date)
             except InputError as exc:
                 raise InputError(f"{where}: location: {exc}") from None
-            for key, value in (("field_ut", g.field_ut), ("inclination_deg", g.inclination_deg)):
-                default = _SIM[key]
-                if getattr(self, key) not in (default, value):
-                    raise InputError(f"{where}: give a location or {key}, not both")
-                out[key] = value
+            place_key: Literal["field_ut", "inclination_deg"]
+            for place_key, value in (
+                ("field_ut", g.field_ut),
+                ("inclination_deg", g.inclination_deg),
+            ):
+                default = _SIM[place_key]
+                if getattr(self, place_key) not in (default, value):
+                    raise InputError(f"{where}: give a location or {place_key}, not both")
+                out[place_key] = value
         elif self.date is not None:
             raise InputError(f"{where}: date needs a location")
         check_thresholds(self.thresholds, where)
@@ -212,16 +223,30 @@ class Scenario:
         out += [t for t in self.tags if t not in out]
         return tuple(out)
 
-    def sensor_models(self) -> dict:
+    def sensor_models(self) -> SensorModels:
         """accel_sensor / mag_sensor of the presets, for simulate() (empty without)."""
         from ecompass import presets
 
         kw = presets.simulate_kwargs(self.preset, self.accel_preset, self.mag_preset, self.odr_hz)
-        return {k: v for k, v in kw.items() if k.endswith("_sensor")}
+        out: SensorModels = {}
+        key: Literal["accel_sensor", "mag_sensor"]
+        for key in ("accel_sensor", "mag_sensor"):
+            if key in kw:
+                out[key] = kw[key]
+        return out
+
+
+class _Resolved(TypedDict, total=False):
+    """The fields Scenario.check() resolves from presets and a location."""
+
+    counts_per_g: float
+    counts_per_ut: float
+    field_ut: float
+    inclination_deg: float
 
 
 @functools.lru_cache(maxsize=64)
-def _field_at(loc: tuple, date):
+def _field_at(loc: tuple[float, ...], date: str | None) -> GeoField:
     """WMM2025 at a scenario's place, once per place and date (a suite is
     checked when loaded and again when run: one validity warning, not two)."""
     from ecompass.geomag import geomag
@@ -229,9 +254,9 @@ def _field_at(loc: tuple, date):
     return geomag(*loc[:2], alt_km=loc[2] if len(loc) == 3 else 0.0, date=date)
 
 
-def _length(value) -> int | None:
+def _length(value: object) -> int | None:
     """len() of a sequence (a tuple, list or array), None for anything else."""
-    if isinstance(value, (str, bytes, dict)):
+    if isinstance(value, (str, bytes, dict)) or not isinstance(value, Sized):
         return None
     try:
         return len(value)
@@ -239,7 +264,7 @@ def _length(value) -> int | None:
         return None
 
 
-def _positive(value, key: str, where: str) -> float:
+def _positive(value: object, key: str, where: str) -> float:
     if not _number(value) or not (math.isfinite(value) and value > 0):
         raise InputError(f"{where}: {key} must be a finite number > 0, got {value!r}")
     return float(value)
@@ -254,7 +279,9 @@ class Thresholds:
     max_heading_max_deg: float = 5.0
     max_tilt_rms_deg: float = 0.5  # roll and pitch, when reported
     max_inclination_rms_deg: float = 0.5  # when reported
-    max_false_flags: int = 0  # valid samples reported degenerate
+    # valid samples reported degenerate: a count, an integer (2 or 2.0; the
+    # default's type marks the bound a count, check_thresholds)
+    max_false_flags: float = 0
     min_degenerate_flagged_pct: float = 100.0
     max_cal_heading_rms_deg: float = 1.0  # heading RMS an accepted calibration leaves
     max_hard_iron_error_ut: float = 1.0
@@ -262,22 +289,31 @@ class Thresholds:
     false_accept_heading_deg: float = 2.0  # accepted with more than this: a false accept
     max_heading_rms_ratio: float = float("inf")  # heading RMS / the noise-implied figure
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         # the suite's rule for each bound (a count an integer, *_pct in
         # [0, 100], inf no bound): refused here, by name, not in a comparison
         check_thresholds(vars(self).items(), "Thresholds")
 
 
-def check_thresholds(pairs, where: str) -> None:
+def _pairs(value: object) -> TypeGuard[Iterable[Iterable[object]]]:
+    """A sequence of pairs: a tuple of (name, value), a dict's items."""
+    return (
+        _length(value) is not None
+        and isinstance(value, Iterable)
+        and all(_length(kv) == 2 and isinstance(kv, Iterable) for kv in value)
+    )
+
+
+def check_thresholds(pairs: object, where: str) -> None:
     """Per-scenario thresholds: names of Thresholds, values >= 0
     (inf = no bound; *_pct within [0, 100]; counts integers)."""
     known = {f.name: f.default for f in fields(Thresholds)}
     if isinstance(pairs, dict):
         pairs = tuple(pairs.items())
-    if _length(pairs) is None or any(_length(kv) != 2 for kv in pairs):
+    if not _pairs(pairs):
         raise InputError(f"{where}: thresholds must be (name, value) pairs, got {pairs!r:.80}")
     for key, value in pairs:
-        if key not in known:
+        if not isinstance(key, str) or key not in known:
             raise InputError(f"{where}: unknown threshold {key!r} (known: {', '.join(known)})")
         count = isinstance(known[key], int)
         ok = (
@@ -301,7 +337,12 @@ def check_thresholds(pairs, where: str) -> None:
             raise InputError(f"{where}: thresholds.{key} must be {need}, got {value!r}")
 
 
-def _soft(scale=(1.2, 0.9, 1.05), off=(0.05, -0.03, 0.04)):
+def _soft(
+    scale: tuple[float, float, float] = (1.2, 0.9, 1.05),
+    off: tuple[float, float, float] = (0.05, -0.03, 0.04),
+) -> tuple[tuple[float, ...], ...]:
+    """A symmetric soft-iron matrix W: the diagonal ``scale``, the
+    off-diagonal ``off`` (xy, xz, yz)."""
     return ((scale[0], off[0], off[1]), (off[0], scale[1], off[2]), (off[1], off[2], scale[2]))
 
 
@@ -420,13 +461,21 @@ _REALISTIC_BOUNDS = (
 )
 
 
+class _Place(TypedDict):
+    """A realistic scenario's place: its field and its tags."""
+
+    field_ut: float
+    inclination_deg: float
+    tags: tuple[str, ...]
+
+
 def realistic_band() -> list[Scenario]:
     """Datasheet presets on handheld and vehicle motion in three places and
     every frame, one drive with disturbances, and a calibration on the dance."""
 
-    def at(place):
+    def at(place: str) -> _Place:
         _, f, i = PLACES[place]
-        return dict(field_ut=f, inclination_deg=i, tags=("realistic", place))
+        return _Place(field_ut=f, inclination_deg=i, tags=("realistic", place))
 
     drive = (
         Disturbance("linear", 15.0, (-0.3, 0.0, 0.0), duration_s=3.0),  # braking
@@ -502,7 +551,7 @@ _INTEGERS = {"n", "seed", "degenerate"}
 _DISTURBANCE_FIELDS = {"kind": None, "start_s": None, "vector": None, "duration_s": 1.0}
 
 
-def _number(value) -> bool:
+def _number(value: object) -> TypeGuard[int | float]:
     """A TOML int or float that a float holds (a 400-digit int does not)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return False
@@ -513,11 +562,11 @@ def _number(value) -> bool:
     return True
 
 
-def _field_value(key: str, value, where: str):
+def _field_value(key: str, value: object, where: str) -> object:
     """A TOML value as the Scenario field ``key`` holds it, or InputError
     naming the field and the type it needs."""
 
-    def bad(need: str):
+    def bad(need: str) -> InputError:
         return InputError(f"{where}: {key} must be {need}, got {value!r}")
 
     if key in _STRINGS:
@@ -571,7 +620,7 @@ def _field_value(key: str, value, where: str):
     return float(value)
 
 
-def _disturbance(table, where: str) -> Disturbance:
+def _disturbance(table: object, where: str) -> Disturbance:
     if not isinstance(table, dict):
         raise InputError(f"{where}: expected a table {{kind, start_s, vector, duration_s}}")
     unknown = sorted(set(table) - set(_DISTURBANCE_FIELDS))
@@ -605,7 +654,13 @@ def _disturbance(table, where: str) -> Disturbance:
     return d
 
 
-def _from_table(table, defaults: dict, path, index: int, base: Scenario | None = None) -> Scenario:
+def _from_table(
+    table: object,
+    defaults: Mapping[str, object],
+    path: PathLike,
+    index: int,
+    base: Scenario | None = None,
+) -> Scenario:
     """A [[scenario]] table as a Scenario: built from the Scenario defaults
     and ``defaults``, or, with ``base`` (a built-in scenario of the same
     name, under ``extends``), ``base`` with the fields the table gives
@@ -614,7 +669,9 @@ def _from_table(table, defaults: dict, path, index: int, base: Scenario | None =
     if not isinstance(table, dict):
         raise InputError(f"{where}: expected a [[scenario]] table")
     names = {f.name for f in fields(Scenario)}
-    data = {**defaults, **table} if base is None else dict(table)
+    # field name: value; once read (_field_value), each value of the type its
+    # field holds, which depends on the name
+    data: dict[str, Any] = {**defaults, **table} if base is None else dict(table)
     unknown = sorted(set(data) - names)
     if unknown:
         raise InputError(f"{where}: unknown field {unknown[0]!r}")
@@ -651,7 +708,7 @@ SUITE_KEYS = ("extends", "thresholds", "defaults", "scenario")
 EXTENDABLE = ("default",)
 
 
-def load_suite(path) -> list[Scenario]:
+def load_suite(path: PathLike) -> list[Scenario]:
     """Scenarios from a TOML suite file (see the module docstring)."""
     if sys.version_info >= (3, 11):
         import tomllib
@@ -768,7 +825,7 @@ def canonical(suite: Sequence[Scenario]) -> str:
 
     float_fields = {f.name for f in fields(Scenario) if isinstance(f.default, float)}
 
-    def value(key, v):
+    def value(key: str, v: Any) -> object:  # a field's value: its type depends on key
         if key == "thresholds":
             return {k: float(x) for k, x in sorted(dict(v).items())}
         if key == "tags":

@@ -752,12 +752,20 @@ def test_python_validate_refuses_bad_thresholds_as_input_errors(thresholds, frag
         ecompass.validate(suite=[ecompass.Scenario("a", n=10)], thresholds=thresholds)
 
 
+class _TwoLongNotIterable:
+    """An object whose len() is 2 but that cannot be unpacked into a pair."""
+
+    def __len__(self):
+        return 2
+
+
 @pytest.mark.parametrize(
     "field, fragment",
     [
         (dict(hard_iron_ut=None), "scenario 'a': hard_iron_ut needs 3 numbers"),
         (dict(location=5), "scenario 'a': location must be"),
         (dict(thresholds=5), "scenario 'a': thresholds must be"),
+        (dict(thresholds=(_TwoLongNotIterable(),)), "scenario 'a': thresholds must be"),
         (dict(accel_noise_g="x"), "scenario 'a': accel_noise_g"),
     ],
 )
