@@ -6,26 +6,34 @@ from __future__ import annotations
 import base64
 import html
 import io
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from ecompass.text import printable
-from ecompass.validate import ValidationReport
+from ecompass.validate import ScenarioResult, ValidationReport
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+#: One scenario's row: name, kind, frame, heading RMS, p99 and max, details, result.
+_Row = tuple[str, str, str, str, str, str, str, str]
 
 
-def _f(x, digits=3):
+def _f(x: object, digits: int = 3) -> str:
+    """A metric as the table shows it (metrics are None, bools or numbers)."""
     if x is None:
         return "-"
     if isinstance(x, bool):
         return "yes" if x else "no"
     if isinstance(x, (int, np.integer)):
         return str(int(x))
-    if not np.isfinite(x):
+    if not np.isfinite(cast("float", x)):  # the one kind left: a real number
         return "inf"
     return f"{x:.{digits}g}"
 
 
-def _other(r) -> str:
+def _other(r: ScenarioResult) -> str:
     m = r.metrics
     if not m:
         return ""
@@ -58,7 +66,7 @@ def _other(r) -> str:
     return ", ".join(parts)
 
 
-def _cells(r) -> tuple:
+def _cells(r: ScenarioResult) -> _Row:
     """One scenario's row, as text, for the table and the HTML report."""
     m = r.metrics
     return (
@@ -75,7 +83,9 @@ def _cells(r) -> tuple:
 
 def text_table(rep: ValidationReport) -> str:
     # names and commands are the user's text: escaped before the widths count
-    rows = [("scenario", "kind", "frame", "hdg RMS", "hdg p99", "hdg max", "details", "result")]
+    rows: list[tuple[str, ...]] = [
+        ("scenario", "kind", "frame", "hdg RMS", "hdg p99", "hdg max", "details", "result")
+    ]
     rows += [tuple(map(printable, _cells(r))) for r in rep.results]
     widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
     lines = [
@@ -86,7 +96,7 @@ def text_table(rep: ValidationReport) -> str:
         )
     ]
     for row in rows:
-        lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip())
+        lines.append("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
     fails = rep.failures
     if fails:
         lines.append("")
@@ -105,7 +115,7 @@ def _plot_text(name: str) -> str:
     return printable(name).replace("$", r"\$")
 
 
-def _png(fig) -> str:
+def _png(fig: Figure) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     import matplotlib.pyplot as plt
@@ -114,7 +124,8 @@ def _png(fig) -> str:
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _figures(rep: ValidationReport) -> list[tuple]:
+def _figures(rep: ValidationReport) -> list[tuple[str, str]]:
+    """(title, PNG data URL) of each figure."""
     import matplotlib
 
     matplotlib.use("Agg")

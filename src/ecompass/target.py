@@ -18,11 +18,12 @@ import shlex
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ecompass.compass import STATUS_NAMES
 from ecompass.errors import AlgorithmError, InputError
@@ -49,7 +50,7 @@ def _is_tree(root: Path) -> bool:
     return (root / "cmake" / "m4f" / "m4f.ld").is_file() and (root / "c" / "src").is_dir()
 
 
-def _own_trees():
+def _own_trees() -> Iterator[Path]:
     """This package's own sources: the copy installed with it (setup.py puts
     the core and cmake/m4f in ecompass/_target), or the checkout this very
     module runs from (src/ecompass/target.py in it)."""
@@ -85,7 +86,8 @@ def source_root(source: str | None = None) -> Path:
     )
 
 
-def _sources(root: Path):
+def _sources(root: Path) -> tuple[list[Path], list[Path]]:
+    """The image's C sources, and every file its build depends on."""
     m4f = root / "cmake" / "m4f"
     sources = sorted((root / "c" / "src").glob("*.c")) + [
         m4f / "startup.c",
@@ -135,12 +137,12 @@ def build_image(root: Path, out_dir: Path | None = None) -> Path:
     m4f = root / "cmake" / "m4f"
     sources, _ = _sources(root)
     cached = out_dir is None
-    out_dir = _cache_dir(root, gcc) if cached else out_dir
-    elf = out_dir / "validate.elf"
+    into = _cache_dir(root, gcc) if out_dir is None else out_dir
+    elf = into / "validate.elf"
     if cached and elf.is_file():
         return elf
-    out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir / f"validate.elf.{os.getpid()}.tmp"
+    into.mkdir(parents=True, exist_ok=True)
+    tmp = into / f"validate.elf.{os.getpid()}.tmp"
     cmd = [
         gcc,
         *M4F_CFLAGS,
@@ -165,7 +167,9 @@ def build_image(root: Path, out_dir: Path | None = None) -> Path:
     return elf
 
 
-def _read_results(data: bytes, n: int):
+def _read_results(data: bytes, n: int) -> tuple[NDArray[np.float32], NDArray[np.uint8]]:
+    """(n, 4) heading, roll, pitch and inclination (deg), and n status
+    codes, from the image's output blocks."""
     res = np.empty((n, 4), np.float32)
     status = np.empty(n, np.uint8)
     pos = done = 0
@@ -189,7 +193,7 @@ def target_ecompass(
     image: str | None = None,
     timeout_s: float = 30.0,
     source: str | None = None,
-) -> Callable:
+) -> Callable[[str, ArrayLike, ArrayLike], SimpleNamespace]:
     """An eCompass for validate() that runs on the target: ``run(frame,
     accel_g, mag_ut)`` writes the samples, runs the image and reads back
     heading, roll, pitch, inclination and status. The image and run.sh come
@@ -215,7 +219,7 @@ def target_ecompass(
     else:
         runner = target_cmd
 
-    def run(frame, accel_g, mag_ut):
+    def run(frame: str, accel_g: ArrayLike, mag_ut: ArrayLike) -> SimpleNamespace:
         accel = np.asarray(accel_g, np.float32).reshape(-1, 3)
         mag = np.asarray(mag_ut, np.float32).reshape(-1, 3)
         n = len(accel)

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
+from typing import TYPE_CHECKING, Any, TypedDict, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +30,16 @@ from ecompass.magcal import CalibrationResult, calibrate
 from ecompass.scenarios import Scenario, Thresholds, default_suite
 from ecompass.shell import CANNOT_RUN, CommandFailed, run_checked
 from ecompass.simulation import Simulation, simulate
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+#: An eCompass under test: ``(frame, accel_g, mag_ut)``, or with a
+#: ``counts`` keyword, to an object or dict of named outputs (validate()).
+EcompassAlgorithm = Callable[..., object]
+#: A calibration under test: ``(mag_ut)``, or with ``accel`` or ``frame``
+#: and ``counts`` keywords, to an object or dict of named outputs.
+CalibrationAlgorithm = Callable[..., object]
 
 G_SIGN = {"ned": 1.0, "android": 1.0, "win8": -1.0}
 TILT_BINS_DEG = (0, 30, 60, 90, 120, 150, 180)
@@ -56,7 +67,8 @@ class ValidationReport:
     suite_name: str = "default"
     suite_sha256: str = ""  # scenarios.suite_sha256 of the whole suite, before selection
     ecompass_version: str = ""
-    selection: dict[str, object] = field(default_factory=dict)  # select, tags, frame, kinds given
+    # select, tags, frame, kinds given
+    selection: dict[str, str | list[str]] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -70,7 +82,7 @@ class ValidationReport:
     def failures(self) -> list[str]:
         return [f"{r.name}: {f}" for r in self.results for f in r.failures]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {
             "passed": self.passed,
             "ecompass_version": self.ecompass_version,
@@ -98,7 +110,7 @@ class ValidationReport:
         return json.dumps(_jsonable(self.to_dict()), indent=2) + "\n"
 
 
-def _jsonable(x):
+def _jsonable(x: object) -> object:
     if isinstance(x, dict):
         return {k: _jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -132,7 +144,7 @@ ours_calibration.__name__ = "ecompass.calibrate (ours)"
 MAX_TIMEOUT_S = 86400.0
 
 
-def check_timeout(timeout_s) -> float:
+def check_timeout(timeout_s: object) -> float:
     """The per-run timeout as a float in (0, MAX_TIMEOUT_S]."""
     if isinstance(timeout_s, bool) or not isinstance(
         timeout_s, (int, float, np.integer, np.floating)
@@ -144,7 +156,14 @@ def check_timeout(timeout_s) -> float:
     return t
 
 
-def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: dict) -> str:
+class _CommandState(TypedDict):
+    """What a command's runs share: its option's name, and whether one ran."""
+
+    option: str
+    ran: bool
+
+
+def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: _CommandState) -> str:
     """The command's stdout for one scenario. ``state`` is the command's own:
     until one run has worked, the shell's 'not found' or 'not executable'
     (126, 127) is a misconfigured command line (InputError, exit 2), not an
@@ -166,12 +185,18 @@ def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: dict)
         raise AlgorithmError(f"malformed output: not UTF-8 text (byte {exc.start})") from None
 
 
-def _xyz_csv(blocks) -> str:
+#: (sensor, unit, (n, 3) array, printf format) of one sensor's columns.
+_Block = tuple[str, str, NDArray[Any], str]
+
+
+def _xyz_csv(blocks: Iterable[_Block]) -> str:
     """CSV text of (sensor, unit, (n, 3) array, format) blocks as the
     project's columns sensor_x_unit, sensor_y_unit, sensor_z_unit."""
     import io
 
-    names, cols, fmts = [], [], []
+    names: list[str] = []
+    cols: list[NDArray[Any]] = []
+    fmts: list[str] = []
     for sensor, unit, data, fmt in blocks:
         names += [f"{sensor}_{a}_{unit}" for a in "xyz"]
         cols += [data[:, k] for k in range(3)]
@@ -181,17 +206,25 @@ def _xyz_csv(blocks) -> str:
     return buf.getvalue()
 
 
-def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
+def command_ecompass(cmd: str, timeout_s: float = 30.0) -> EcompassAlgorithm:
     """An eCompass given as a program: reads the project's CSV on stdin
     (accel_*_g, mag_*_ut and the *_counts), frame in ECOMPASS_FRAME, writes
     CSV with heading_deg and optionally roll_deg, pitch_deg and status."""
     timeout_s = check_timeout(timeout_s)
-    state = {"option": "--ecompass-cmd"}
+    state: _CommandState = {"option": "--ecompass-cmd", "ran": False}
 
-    def run(frame, accel_g, mag_ut, counts=None):
+    def run(
+        frame: str,
+        accel_g: NDArray[np.float32],
+        mag_ut: NDArray[np.float32],
+        counts: tuple[NDArray[np.int16], NDArray[np.int16]] | None = None,
+    ) -> dict[str, NDArray[Any] | None]:
         import io
 
-        blocks = [("accel", "g", accel_g, FLOAT32_FMT), ("mag", "ut", mag_ut, FLOAT32_FMT)]
+        blocks: list[_Block] = [
+            ("accel", "g", accel_g, FLOAT32_FMT),
+            ("mag", "ut", mag_ut, FLOAT32_FMT),
+        ]
         if counts is not None:
             blocks += [("accel", "counts", counts[0], "%d"), ("mag", "counts", counts[1], "%d")]
         out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s, state)
@@ -230,22 +263,24 @@ def command_ecompass(cmd: str, timeout_s: float = 30.0) -> Callable:
     return run
 
 
-def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
+def command_calibration(cmd: str, timeout_s: float = 30.0) -> CalibrationAlgorithm:
     """A calibration given as a program: reads mag_*_ut (and mag_*_counts)
     CSV on stdin, writes JSON with hard_iron_ut, inv_soft_iron and
     optionally accepted and field_ut."""
     timeout_s = check_timeout(timeout_s)
-    state = {"option": "--calibration-cmd"}
+    state: _CommandState = {"option": "--calibration-cmd", "ran": False}
 
-    def run(mag_ut, frame="ned", counts=None):
-        blocks = [("mag", "ut", mag_ut, FLOAT32_FMT)]
+    def run(
+        mag_ut: NDArray[np.float32], frame: str = "ned", counts: NDArray[np.int16] | None = None
+    ) -> dict[str, object]:
+        blocks: list[_Block] = [("mag", "ut", mag_ut, FLOAT32_FMT)]
         if counts is not None:
             blocks.append(("mag", "counts", counts, "%d"))
         out = _run_command(cmd, _xyz_csv(blocks), frame, timeout_s, state)
         try:
             data = json.loads(out)
-            v = np.asarray(data["hard_iron_ut"], float).reshape(3)
-            w = np.asarray(data["inv_soft_iron"], float).reshape(3, 3)
+            v = np.asarray(data["hard_iron_ut"], np.float64).reshape(3)
+            w = np.asarray(data["inv_soft_iron"], np.float64).reshape(3, 3)
         except (ValueError, KeyError, TypeError) as exc:
             raise AlgorithmError(f"malformed output: {type(exc).__name__}: {exc}") from None
         except RecursionError:
@@ -269,7 +304,11 @@ def command_calibration(cmd: str, timeout_s: float = 30.0) -> Callable:
 # ---- scenario data ------------------------------------------------------------------
 
 
-def _band_angles(s: Scenario, rng: np.random.Generator):
+#: roll, pitch and yaw (deg) of each sample.
+_Angles = tuple[NDArray[np.floating[Any]], NDArray[np.floating[Any]], NDArray[np.floating[Any]]]
+
+
+def _band_angles(s: Scenario, rng: np.random.Generator) -> _Angles:
     n = s.n
     if s.orientations == "tilt60":  # Haar orientations with tilt <= 60 deg
         pool = simulate(s.frame, n=4 * n, seed=s.seed + 2000, orientations="uniform")
@@ -292,20 +331,41 @@ def _band_angles(s: Scenario, rng: np.random.Generator):
     return u(-80, 80, n), flip, yaw
 
 
-def _simulate(s: Scenario, **angles):
+class _AngleArgs(TypedDict, total=False):
+    """simulate()'s orientations given as angles (deg)."""
+
+    roll_deg: ArrayLike
+    pitch_deg: ArrayLike
+    yaw_deg: ArrayLike
+
+
+class _ScenarioArgs(TypedDict):
+    """simulate()'s field, distortion, scales and noise."""
+
+    field_ut: float
+    inclination_deg: float
+    hard_iron_ut: ArrayLike
+    soft_iron: ArrayLike | None
+    counts_per_g: float
+    counts_per_ut: float
+    accel_noise_g: float
+    mag_noise_ut: float
+
+
+def _simulate(s: Scenario, **angles: Unpack[_AngleArgs]) -> Simulation:
     """The scenario's readings: its motion (with its disturbances), the given
     angles, or its orientations; with its presets' sensor models."""
-    kw = dict(
-        field_ut=s.field_ut,
-        inclination_deg=s.inclination_deg,
-        hard_iron_ut=s.hard_iron_ut,
-        soft_iron=None if s.soft_iron is None else np.array(s.soft_iron),
-        counts_per_g=s.counts_per_g,
-        counts_per_ut=s.counts_per_ut,
-        accel_noise_g=s.accel_noise_g,
-        mag_noise_ut=s.mag_noise_ut,
-        **s.sensor_models(),
-    )
+    kw: _ScenarioArgs = {
+        "field_ut": s.field_ut,
+        "inclination_deg": s.inclination_deg,
+        "hard_iron_ut": s.hard_iron_ut,
+        "soft_iron": None if s.soft_iron is None else np.array(s.soft_iron),
+        "counts_per_g": s.counts_per_g,
+        "counts_per_ut": s.counts_per_ut,
+        "accel_noise_g": s.accel_noise_g,
+        "mag_noise_ut": s.mag_noise_ut,
+    }
+    models = s.sensor_models()
     if s.motion is not None:
         from ecompass import motion
 
@@ -317,31 +377,35 @@ def _simulate(s: Scenario, **angles):
             frame=s.frame,
             hold_s=s.hold_s,
         )
-        return motion.simulate(tr, s.disturbances, seed=s.seed, **kw)
+        return motion.simulate(tr, s.disturbances, seed=s.seed, **kw, **models)
     if angles:
-        return simulate(s.frame, seed=s.seed, **angles, **kw)
-    return simulate(s.frame, n=s.n, seed=s.seed, orientations=s.orientations, **kw)
+        return simulate(s.frame, seed=s.seed, **angles, **kw, **models)
+    return simulate(s.frame, n=s.n, seed=s.seed, orientations=s.orientations, **kw, **models)
 
 
-def _truth_calibration(s: Scenario):
-    w = np.eye(3) if s.soft_iron is None else np.array(s.soft_iron, float)
-    return np.array(s.hard_iron_ut, float), w
+def _truth_calibration(s: Scenario) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The scenario's true V (uT) and W."""
+    w = np.eye(3) if s.soft_iron is None else np.array(s.soft_iron, np.float64)
+    return np.array(s.hard_iron_ut, np.float64), w
 
 
-def _wrap(d):
-    d = np.abs(np.asarray(d, np.float64)) % 360.0
-    return np.minimum(d, 360.0 - d)
+def _wrap(d: ArrayLike) -> NDArray[np.float64]:
+    """|d| as the shorter way round the circle, in [0, 180] deg."""
+    a = np.abs(np.asarray(d, np.float64)) % 360.0
+    return np.minimum(a, 360.0 - a)
 
 
-def _rms(x):
-    x = np.asarray(x, np.float64)
+def _rms(x: ArrayLike) -> float:
+    a = np.asarray(x, np.float64)
     with np.errstate(over="ignore"):  # an algorithm's wild output: inf, which fails
-        return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
+        return float(np.sqrt(np.mean(a * a))) if a.size else float("nan")
 
 
-def _binned_rms(values, err, edges):
-    out = []
-    for lo, hi in zip(edges[:-1], edges[1:]):
+def _binned_rms(
+    values: NDArray[np.float64], err: NDArray[np.float64], edges: Sequence[float]
+) -> list[float | None]:
+    out: list[float | None] = []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         sel = (values >= lo) & (values < hi)
         out.append(_rms(err[sel]) if sel.any() else None)
     return out
@@ -371,10 +435,13 @@ def ecompass_inputs(
 
 def to_counts(x: ArrayLike, counts_per_unit: float) -> NDArray[np.int16]:
     """int16 counts of a reading, saturating; NaN reads 0."""
-    return np.clip(np.rint(np.nan_to_num(x) * counts_per_unit), -32768, 32767).astype(np.int16)
+    counts: NDArray[np.int16] = np.clip(
+        np.rint(np.nan_to_num(x) * counts_per_unit), -32768, 32767
+    ).astype(np.int16)
+    return counts
 
 
-def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResult:
+def _score_ecompass(s: Scenario, algo: EcompassAlgorithm, th: Thresholds) -> ScenarioResult:
     sim, accel, mag = ecompass_inputs(s)
     n_bad = s.degenerate
     if n_bad:  # free fall, no field, NaN, in turn
@@ -426,14 +493,16 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     dist = np.zeros(n, bool) if sim.disturbed is None else sim.disturbed != 0
     ok = ~reg & ~dist
     err_h = _wrap(heading[:n] - sim.heading_deg)[ok]
+    rms_deg = _rms(err_h)
+    n_flagged = int(inj.sum())
     m: dict[str, object] = {
         "n": n,
-        "heading_rms_deg": _rms(err_h),
+        "heading_rms_deg": rms_deg,
         "heading_p99_deg": float(np.percentile(err_h, 99)) if err_h.size else float("nan"),
         "heading_max_deg": float(err_h.max()) if err_h.size else float("nan"),
         "false_flags": int((reg & ~dist).sum()),
         "degenerate": int(n_bad),
-        "degenerate_flagged": int(inj.sum()),
+        "degenerate_flagged": n_flagged,
     }
     if sim.disturbed is not None:
         m["disturbed"] = int(dist.sum())
@@ -463,8 +532,8 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     expected = _expected_from_noise(s, sim, ok)
     if expected is not None:
         m["expected_heading_rms_deg"] = expected
-        m["heading_rms_ratio"] = m["heading_rms_deg"] / expected
-    fails = []
+        m["heading_rms_ratio"] = rms_deg / expected
+    fails: list[str] = []
     _bound(fails, m, "heading_rms_deg", th.max_heading_rms_deg)
     _bound(fails, m, "heading_rms_ratio", th.max_heading_rms_ratio)
     _bound(fails, m, "heading_p99_deg", th.max_heading_p99_deg)
@@ -473,10 +542,9 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     _bound(fails, m, "pitch_rms_deg", th.max_tilt_rms_deg)
     _bound(fails, m, "inclination_rms_deg", th.max_inclination_rms_deg)
     _bound(fails, m, "false_flags", th.max_false_flags)
-    if n_bad and 100.0 * m["degenerate_flagged"] / n_bad < th.min_degenerate_flagged_pct:
+    if n_bad and 100.0 * n_flagged / n_bad < th.min_degenerate_flagged_pct:
         fails.append(
-            f"degenerate_flagged = {m['degenerate_flagged']} of {n_bad} "
-            f"(min {th.min_degenerate_flagged_pct:g} %)"
+            f"degenerate_flagged = {n_flagged} of {n_bad} (min {th.min_degenerate_flagged_pct:g} %)"
         )
     plot = {
         "true_heading_deg": sim.heading_deg[ok],
@@ -486,7 +554,7 @@ def _score_ecompass(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResu
     return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
 
 
-def _expected_from_noise(s: Scenario, sim, ok):
+def _expected_from_noise(s: Scenario, sim: Simulation, ok: NDArray[np.bool_]) -> float | None:
     """The heading RMS the scenario's white noise alone implies (ecompass.budget),
     over its valid samples; None without noise."""
     from ecompass.budget import expected_per_sample_deg
@@ -510,7 +578,7 @@ def white_noise(s: Scenario) -> tuple[float, float]:
     """The white noise per axis of the readings the eCompass sees (g, uT):
     the scenario's own sigmas, its presets' densities at odr_hz and their
     quantisation (LSB^2 / 12), independent, so their variances add."""
-    out = []
+    out: list[float] = []
     for own, model in (
         (s.accel_noise_g, s.sensor_models().get("accel_sensor")),
         (s.mag_noise_ut, s.sensor_models().get("mag_sensor")),
@@ -522,15 +590,19 @@ def white_noise(s: Scenario) -> tuple[float, float]:
     return out[0], out[1]
 
 
-def _bound(fails, m, key, limit):
+def _bound(fails: list[str], m: Mapping[str, object], key: str, limit: float) -> None:
     value = m.get(key)
     if value is None:
         return
-    if not (value <= limit):  # NaN fails too
+    # every bounded figure is a Python number (_rms, float(), int() above)
+    if not (cast("float", value) <= limit):  # NaN fails too
         fails.append(f"{key} = {value:.4g} (max {limit:g})")
 
 
-def _get(out, name):
+def _get(out: object, name: str) -> Any:
+    """The output ``name`` of an algorithm, or None: whatever the user's
+    algorithm returned there, read by the scoring with numpy or float() (a
+    command's output is checked where it is parsed)."""
     if out is None:
         return None
     if isinstance(out, dict):
@@ -538,7 +610,7 @@ def _get(out, name):
     return getattr(out, name, None)
 
 
-def _takes(fn, name: str) -> bool:
+def _takes(fn: Callable[..., object], name: str) -> bool:
     import inspect
 
     try:
@@ -547,11 +619,11 @@ def _takes(fn, name: str) -> bool:
         return False
 
 
-def _takes_counts(fn) -> bool:
+def _takes_counts(fn: Callable[..., object]) -> bool:
     return _takes(fn, "counts")
 
 
-def _coverage_angles(s: Scenario, rng: np.random.Generator):
+def _coverage_angles(s: Scenario, rng: np.random.Generator) -> _Angles:
     n = s.n
     if s.coverage == "flat":
         return np.zeros(n), np.zeros(n), rng.uniform(0, 360, n)
@@ -587,11 +659,11 @@ def heading_rms_with(s: Scenario, v_est: ArrayLike, winv_est: ArrayLike, n: int 
         hard_iron_ut=v,
         soft_iron=w,
     )
-    v_est = np.asarray(v_est, float).reshape(3)
-    winv_est = np.asarray(winv_est, float).reshape(3, 3)
-    if not (np.all(np.isfinite(v_est)) and np.all(np.isfinite(winv_est))):
+    v_fit = np.asarray(v_est, np.float64).reshape(3)
+    winv_fit = np.asarray(winv_est, np.float64).reshape(3, 3)
+    if not (np.all(np.isfinite(v_fit)) and np.all(np.isfinite(winv_fit))):
         return 180.0
-    bc = ((sim.mag_ut.astype(np.float64) - v_est) @ winv_est.T).astype(np.float32)
+    bc = ((sim.mag_ut.astype(np.float64) - v_fit) @ winv_fit.T).astype(np.float32)
     with np.errstate(all="ignore"):
         att = attitude(s.frame, sim.accel_g, bc)
     err = _wrap(att.heading_deg.astype(np.float64) - sim.heading_deg)
@@ -601,7 +673,7 @@ def heading_rms_with(s: Scenario, v_est: ArrayLike, winv_est: ArrayLike, n: int 
     return _rms(err[np.abs(middle - 90) > 1.0])
 
 
-def _score_calibration(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioResult:
+def _score_calibration(s: Scenario, algo: CalibrationAlgorithm, th: Thresholds) -> ScenarioResult:
     rng = np.random.default_rng(s.seed)
     if s.motion is not None:  # the trajectory is the coverage
         sim = _simulate(s)
@@ -623,12 +695,14 @@ def _score_calibration(s: Scenario, algo: Callable, th: Thresholds) -> ScenarioR
         return _calibration_scorecard(s, sim, out, th)
 
 
-def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioResult:
+def _calibration_scorecard(
+    s: Scenario, sim: Simulation, out: object, th: Thresholds
+) -> ScenarioResult:
     v_true, w_true = _truth_calibration(s)
-    v_est = np.asarray(_get(out, "hard_iron_ut"), float).reshape(3)
-    wi_est = np.asarray(_get(out, "inv_soft_iron"), float).reshape(3, 3)
-    accepted = _get(out, "accepted")
-    accepted = True if accepted is None else bool(accepted)
+    v_est = np.asarray(_get(out, "hard_iron_ut"), np.float64).reshape(3)
+    wi_est = np.asarray(_get(out, "inv_soft_iron"), np.float64).reshape(3, 3)
+    given = _get(out, "accepted")
+    accepted = True if given is None else bool(given)
     p_mat = wi_est @ w_true
     with np.errstate(all="ignore"):
         det = np.linalg.det(p_mat) if np.all(np.isfinite(p_mat)) else float("nan")
@@ -637,6 +711,7 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
         if np.isfinite(det) and det > 0
         else float("inf")
     )
+    rms_deg = heading_rms_with(s, v_est, wi_est)
     m: dict[str, object] = {
         "n": len(sim),
         "coverage": s.coverage,
@@ -647,7 +722,7 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
         if np.all(np.isfinite(v_est))
         else float("inf"),
         "soft_iron_error": soft_err,
-        "heading_rms_deg": heading_rms_with(s, v_est, wi_est),
+        "heading_rms_deg": rms_deg,
     }
     b_est = _get(out, "field_ut")
     if b_est is not None:
@@ -656,15 +731,19 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
         val = _get(out, key)
         if val is not None:
             m[key] = float(val)
-    m["false_accept"] = bool(accepted and m["heading_rms_deg"] > th.false_accept_heading_deg)
+    false_accept = bool(accepted and rms_deg > th.false_accept_heading_deg)
+    m["false_accept"] = false_accept
     # the truth-free figure beside the truth: the static dip spread, raw and
     # calibrated, against the heading RMS uncalibrated and calibrated
     from ecompass.magcal import dip_figures
 
-    acc, mag, window = sim.accel_g, sim.mag_ut, None
+    acc, mag = sim.accel_g, sim.mag_ut
+    window: int | None = None
     if sim.t_s is not None:  # a trajectory moves all the time, with no linear acceleration
         keep = np.ones(len(sim), bool) if sim.disturbed is None else sim.disturbed == 0
         acc, mag, window = acc[keep], mag[keep], 0  # but the flagged: the magnitude test
+    raw: dict[str, float] | None
+    cald: dict[str, float] | None
     try:
         raw = dip_figures(acc, mag, static_window=window)
         cald = (
@@ -687,14 +766,14 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
         # Opposite directions beyond the noise (0.05 deg of dip spread, 0.2 deg
         # of heading) would mean the truth-free figure misleads.
         d_dip = cald["dip_std_deg"] - raw["dip_std_deg"]
-        d_hdg = m["heading_rms_deg"] - uncal
+        d_hdg = rms_deg - uncal
         m["dip_agrees_with_truth"] = not (
             (d_dip < -0.05 and d_hdg > 0.2) or (d_dip > 0.05 and d_hdg < -0.2)
         )
-    fails = []
-    if m["false_accept"]:
+    fails: list[str] = []
+    if false_accept:
         fails.append(
-            f"false accept: accepted with heading_rms_deg = {m['heading_rms_deg']:.3g} "
+            f"false accept: accepted with heading_rms_deg = {rms_deg:.3g} "
             f"(> {th.false_accept_heading_deg:g})"
         )
     if s.expect == "reject" and accepted:
@@ -720,7 +799,15 @@ def _calibration_scorecard(s: Scenario, sim, out, th: Thresholds) -> ScenarioRes
     return ScenarioResult(s.name, s.kind, s.frame, not fails, fails, m, plot)
 
 
-def _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, kinds) -> None:
+def _check_arguments(
+    ecompass: object,
+    calibration: object,
+    suite: object,
+    frame: object,
+    thresholds: object,
+    progress: object,
+    kinds: object,
+) -> None:
     """validate()'s arguments of the wrong kind, each refused by name."""
     for name, fn in (("ecompass", ecompass), ("calibration", calibration), ("progress", progress)):
         if fn is not None and not callable(fn):
@@ -749,8 +836,8 @@ def _check_arguments(ecompass, calibration, suite, frame, thresholds, progress, 
 
 def validate(
     *,
-    ecompass: Callable | None = None,
-    calibration: Callable | None = None,
+    ecompass: EcompassAlgorithm | None = None,
+    calibration: CalibrationAlgorithm | None = None,
     suite: Sequence[Scenario] | None = None,
     frame: str | None = None,
     thresholds: Thresholds | None = None,
@@ -801,7 +888,7 @@ def validate(
     scen = chosen
     ec = ecompass or ours_ecompass
     cal = calibration or ours_calibration
-    results = []
+    results: list[ScenarioResult] = []
     for i, s in enumerate(scen):
         t0_s = time.perf_counter()
         th_s = replace(th, **dict(s.thresholds))  # the scenario's own bounds win
@@ -819,9 +906,11 @@ def validate(
         "ecompass": getattr(ec, "__name__", str(ec)),
         "calibration": getattr(cal, "__name__", str(cal)),
     }
-    import ecompass
+    from ecompass import __version__
 
-    selection = {k: list(v) for k, v in (("select", select), ("tags", tags)) if v}
+    selection: dict[str, str | list[str]] = {
+        k: list(v) for k, v in (("select", select), ("tags", tags)) if v
+    }
     if frame is not None:
         selection["frame"] = frame
     if tuple(kinds) != ("ecompass", "calibration"):
@@ -832,6 +921,6 @@ def validate(
         names,
         suite_name=suite_name or ("default" if suite is None else "suite"),
         suite_sha256=sha,
-        ecompass_version=ecompass.__version__,
+        ecompass_version=__version__,
         selection=selection,
     )
