@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from ecompass import motion, presets
 from ecompass.cli_types import nonneg, number_list, positive
@@ -121,7 +122,10 @@ def add_options(parser: argparse.ArgumentParser) -> None:
 def models(args: argparse.Namespace) -> dict:
     """accel_sensor and mag_sensor (and, with a preset, the counts scales) for
     simulate() from the parsed options; explicit options win over a preset."""
-    out = presets.simulate_kwargs(args.preset, args.accel_preset, args.mag_preset, args.odr_hz)
+    # simulate()'s keyword arguments, whose types differ by name
+    out: dict[str, Any] = {
+        **presets.simulate_kwargs(args.preset, args.accel_preset, args.mag_preset, args.odr_hz)
+    }
     field = cli_field(args.location, args.date, sys.stderr)
     if field is not None:
         for option, given in (

@@ -1,24 +1,27 @@
 """A calibration written in other tools' conventions (docs/references.md section 4).
 
-| format    | calibrated field            | what is printed |
-|-----------|-----------------------------|-----------------|
-| json      | W^-1 (m - V)                | ecompass's JSON |
-| c         | W^-1 (m - V)                | a C header: ec_calibration initialiser and arrays |
-| fusion    | S (m - h)                   | x-io Fusion: softIronMatrix S = W^-1, hardIronOffset h = V |
-| matlab    | (D - b) A, row vectors      | MATLAB magcal: A = (W^-1)^T, b = V^T |
-| ardupilot | S (m + OFS), milligauss     | COMPASS_OFS_* = -10 V, COMPASS_DIA_* / ODI_* from S = W^-1 (symmetric) |
+Per format, the field it calibrates; what is printed:
+
+- json: W^-1 (m - V); ecompass's JSON.
+- c: W^-1 (m - V); a C header: an ec_calibration initialiser and arrays.
+- fusion: S (m - h); x-io Fusion: softIronMatrix S = W^-1, hardIronOffset h = V.
+- matlab: (D - b) A, row vectors; MATLAB magcal: A = (W^-1)^T, b = V^T.
+- ardupilot: S (m + OFS), milligauss; COMPASS_OFS_* = -10 V, COMPASS_DIA_* /
+  ODI_* from S = W^-1 (symmetric).
 
 An accelerometer calibration (``AccelCalibration``: a = K (r - b), g) goes
 where the tool has a place for it, in the axes and signs of the readings it
-was fitted to (after any --accel-hal):
+was fitted to (after any --accel-hal); per format, what is printed:
 
-| format    | what is printed |
-|-----------|-----------------|
-| json      | ecompass's JSON |
-| c         | an ec_accelcal_result initialiser (ec_accelcal_apply) and EC_ACCEL_OFFSET_G / EC_ACCEL_GAIN arrays |
-| fusion    | FusionCalibrationInertial(r, M, s, o) = M (s o (r - o)): o = b, s = diag K, M = K diag(K)^-1 |
-| ardupilot | INS_ACCOFFS_* = 9.80665 b (m/s^2, subtracted), INS_ACCSCAL_* = diag K (multiplied): per-axis only, so a cross-axis fit is refused |
-| matlab    | refused: magcal is a magnetometer calibration; MATLAB has no accelerometer counterpart to fill |
+- json: ecompass's JSON.
+- c: an ec_accelcal_result initialiser (ec_accelcal_apply) and
+  EC_ACCEL_OFFSET_G / EC_ACCEL_GAIN arrays.
+- fusion: FusionCalibrationInertial(r, M, s, o) = M (s o (r - o)): o = b,
+  s = diag K, M = K diag(K)^-1.
+- ardupilot: INS_ACCOFFS_* = 9.80665 b (m/s^2, subtracted), INS_ACCSCAL_* =
+  diag K (multiplied): per-axis only, so a cross-axis fit is refused.
+- matlab: refused: magcal is a magnetometer calibration; MATLAB has no
+  accelerometer counterpart to fill.
 
 MotionCal's packet (``ecompass.motioncal``) has three accelerometer slots,
 an offset in units its firmware defines and no scale: no place for K, so
@@ -27,11 +30,17 @@ an offset in units its firmware defines and no scale: no place for K, so
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ecompass.errors import InputError
+
+if TYPE_CHECKING:
+    from ecompass.accelcal import AccelCalibration
+    from ecompass.magcal import CalibrationResult
 
 
 def _f(x: float) -> str:
@@ -47,7 +56,7 @@ def c_float_literal(x: float) -> str:
     return text + "f"
 
 
-def _c_rows(m) -> str:
+def _c_rows(m: Iterable[Iterable[float]]) -> str:
     """A 3x3 matrix as C initialiser rows, one a line."""
     return ",\n    ".join("{" + ", ".join(c_float_literal(x) for x in row) + "}" for row in m)
 
@@ -65,7 +74,7 @@ def _c_header(title: str, guard: str, include: str, body: str) -> str:
     )
 
 
-def to_c(cal) -> str:
+def to_c(cal: CalibrationResult) -> str:
     v, w = cal.hard_iron_ut, cal.inv_soft_iron
     rows = _c_rows(w)
     return _c_header(
@@ -81,7 +90,7 @@ def to_c(cal) -> str:
     )
 
 
-def to_fusion(cal) -> str:
+def to_fusion(cal: CalibrationResult) -> str:
     v, w = cal.hard_iron_ut, cal.inv_soft_iron
     flat = ", ".join(c_float_literal(x) for x in w.reshape(9))
     return (
@@ -92,7 +101,7 @@ def to_fusion(cal) -> str:
     )
 
 
-def to_matlab(cal) -> str:
+def to_matlab(cal: CalibrationResult) -> str:
     a = cal.inv_soft_iron.T
     rows = "; ".join(" ".join(_f(x) for x in row) for row in a)
     return (
@@ -102,12 +111,12 @@ def to_matlab(cal) -> str:
     )
 
 
-def to_ardupilot(cal) -> str:
+def to_ardupilot(cal: CalibrationResult) -> str:
     s = cal.inv_soft_iron
     if not np.allclose(s, s.T, atol=1e-6):
         raise InputError("ardupilot: its soft-iron matrix is symmetric; this W^-1 is not")
     ofs = -10.0 * cal.hard_iron_ut  # mGauss, added before S
-    lines = [f"COMPASS_OFS_{a} {_f(o)}" for a, o in zip("XYZ", ofs)]
+    lines = [f"COMPASS_OFS_{a} {_f(o)}" for a, o in zip("XYZ", ofs, strict=True)]
     lines += [f"COMPASS_DIA_{a} {_f(s[k, k])}" for k, a in enumerate("XYZ")]
     lines += [
         f"COMPASS_ODI_X {_f(s[0, 1])}",
@@ -125,7 +134,7 @@ def to_ardupilot(cal) -> str:
 GRAVITY_MSS = 9.80665
 
 
-def _reason_bits(reasons) -> int:
+def _reason_bits(reasons: Iterable[str]) -> int:
     from ecompass import _core
     from ecompass.accelcal import REASON_BITS
 
@@ -136,7 +145,7 @@ def _reason_bits(reasons) -> int:
     return bits
 
 
-def accel_to_c(cal) -> str:
+def accel_to_c(cal: AccelCalibration) -> str:
     b, k = cal.offset_g, cal.gain
     rows = _c_rows(k)
     return _c_header(
@@ -152,12 +161,13 @@ def accel_to_c(cal) -> str:
         f"    {_c_figure(cal.fit_error_pct)}, {_c_figure(cal.coverage_pct)}, "
         f"{int(cal.n_samples)}u, {_reason_bits(cal.reasons)}u\n}};\n\n"
         "/* The same numbers as plain arrays: b (g) and K (row by row). */\n"
-        f"static const float EC_ACCEL_OFFSET_G[3] = {{{', '.join(c_float_literal(x) for x in b)}}};\n"
+        "static const float EC_ACCEL_OFFSET_G[3] = "
+        f"{{{', '.join(c_float_literal(x) for x in b)}}};\n"
         f"static const float EC_ACCEL_GAIN[3][3] = {{\n    {rows}}};\n",
     )
 
 
-def accel_to_fusion(cal) -> str:
+def accel_to_fusion(cal: AccelCalibration) -> str:
     k = cal.gain
     s = np.diag(k).copy()
     m = k / s[None, :]  # K = M diag(s): Fusion scales first, then mixes
@@ -167,12 +177,14 @@ def accel_to_fusion(cal) -> str:
         "accelerometerMisalignment, accelerometerSensitivity, accelerometerOffset)"
         " = M (s o (a - o)), a in the axes and signs the calibration was fitted to */\n"
         f"const FusionMatrix accelerometerMisalignment = {{{flat}}};\n"
-        f"const FusionVector accelerometerSensitivity = {{{', '.join(c_float_literal(x) for x in s)}}};\n"
-        f"const FusionVector accelerometerOffset = {{{', '.join(c_float_literal(x) for x in cal.offset_g)}}};\n"
+        "const FusionVector accelerometerSensitivity = "
+        f"{{{', '.join(c_float_literal(x) for x in s)}}};\n"
+        "const FusionVector accelerometerOffset = "
+        f"{{{', '.join(c_float_literal(x) for x in cal.offset_g)}}};\n"
     )
 
 
-def accel_to_ardupilot(cal) -> str:
+def accel_to_ardupilot(cal: AccelCalibration) -> str:
     k = cal.gain
     off = k - np.diag(np.diag(k))
     cross = float(np.max(np.abs(off) / np.abs(np.diag(k))[:, None]))
@@ -182,7 +194,9 @@ def accel_to_ardupilot(cal) -> str:
             f"model {cal.model} fit has cross-axis terms up to {100 * cross:.2g} % "
             "(fit --model 7, or use json, c or fusion)"
         )
-    lines = [f"INS_ACCOFFS_{a} {_f(GRAVITY_MSS * o)}" for a, o in zip("XYZ", cal.offset_g)]
+    lines = [
+        f"INS_ACCOFFS_{a} {_f(GRAVITY_MSS * o)}" for a, o in zip("XYZ", cal.offset_g, strict=True)
+    ]
     lines += [f"INS_ACCSCAL_{a} {_f(k[i, i])}" for i, a in enumerate("XYZ")]
     return (
         "# ArduPilot AP_InertialSensor: calibrated = INS_ACCSCAL * (a - INS_ACCOFFS), m/s^2, "
@@ -191,7 +205,7 @@ def accel_to_ardupilot(cal) -> str:
     )
 
 
-ACCEL_FORMATS: dict[str, Callable] = {
+ACCEL_FORMATS: dict[str, Callable[[AccelCalibration], str]] = {
     "json": lambda cal: cal.to_json(),
     "c": accel_to_c,
     "fusion": accel_to_fusion,
@@ -204,7 +218,7 @@ NO_ACCEL_PLACE = {
 }
 
 
-FORMATS: dict[str, Callable] = {
+FORMATS: dict[str, Callable[[CalibrationResult], str]] = {
     "json": lambda cal: cal.to_json(),
     "c": to_c,
     "fusion": to_fusion,
@@ -231,7 +245,7 @@ def check_accel_format(fmt: str) -> None:
         )
 
 
-def export(cal, fmt: str) -> str:
+def export(cal: object, fmt: str) -> str:
     """The calibration (magnetometer, or an AccelCalibration) as text in
     format ``fmt`` (a key of FORMATS). A fit that was not accepted says so
     in the file's first line; one with no numbers (a failed fit), or an
@@ -246,13 +260,17 @@ def export(cal, fmt: str) -> str:
         raise InputError(
             f"cal: expected a CalibrationResult or an AccelCalibration, got {type(cal).__name__}"
         )
-    accel = hasattr(cal, "offset_g")
-    numbers = (cal.offset_g, cal.gain) if accel else (cal.hard_iron_ut, cal.inv_soft_iron)
+    accel = isinstance(cal, AccelCalibration)
+    numbers: tuple[ArrayLike, ArrayLike] = (
+        (cal.offset_g, cal.gain)
+        if isinstance(cal, AccelCalibration)
+        else (cal.hard_iron_ut, cal.inv_soft_iron)
+    )
     if not all(np.all(np.isfinite(x)) for x in numbers):
         raise InputError(f"no calibration to export ({', '.join(getattr(cal, 'reasons', []))})")
     if accel:
         check_accel_format(fmt)
-    text = (ACCEL_FORMATS if accel else FORMATS)[fmt](cal)
+    text = ACCEL_FORMATS[fmt](cal) if isinstance(cal, AccelCalibration) else FORMATS[fmt](cal)
     if fmt in _COMMENT and not getattr(cal, "accepted", True):
         start, end = _COMMENT[fmt]
         text = (

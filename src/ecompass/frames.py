@@ -1,10 +1,18 @@
 """The note's three coordinate frames (section 2.1, Table 1), by name.
 
-| frame   | axes x,y,z | accel when flat | R (earth -> device)            | ranges (deg)                          | heading   |
-|---------|------------|-----------------|--------------------------------|---------------------------------------|-----------|
-| ned     | N, E, D    | +1 g on z       | Rx(roll) Ry(pitch) Rz(yaw)     | roll [-180,180) pitch [-90,90) yaw [0,360) | yaw       |
-| android | E, N, U    | +1 g on z       | Rx(pitch) Ry(roll) Rz(yaw), anticlockwise | roll [-90,90) pitch [-180,180) yaw [0,360) | yaw |
-| win8    | E, N, U    | -1 g on z       | Ry(roll) Rx(pitch) Rz(yaw)     | roll [-90,90) pitch [-180,180) yaw [0,360) | 360 - yaw |
+| frame   | axes x,y,z | accel when flat | R (earth -> device)                       | heading   |
+|---------|------------|-----------------|-------------------------------------------|-----------|
+| ned     | N, E, D    | +1 g on z       | Rx(roll) Ry(pitch) Rz(yaw)                | yaw       |
+| android | E, N, U    | +1 g on z       | Rx(pitch) Ry(roll) Rz(yaw), anticlockwise | yaw       |
+| win8    | E, N, U    | -1 g on z       | Ry(roll) Rx(pitch) Rz(yaw)                | 360 - yaw |
+
+Their Euler ranges (EULER_RANGES_DEG):
+
+| frame   | roll (deg)  | pitch (deg) | yaw (deg) |
+|---------|-------------|-------------|-----------|
+| ned     | [-180, 180) | [-90, 90)   | [0, 360)  |
+| android | [-90, 90)   | [-180, 180) | [0, 360)  |
+| win8    | [-90, 90)   | [-180, 180) | [0, 360)  |
 """
 
 from __future__ import annotations
