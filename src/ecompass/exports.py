@@ -56,6 +56,12 @@ def c_float_literal(x: float) -> str:
     return text + "f"
 
 
+def _pct(x: float | None) -> str:
+    """A quality figure in percent for a comment; None (not measured: a
+    restored online calibration) as unknown."""
+    return "unknown" if x is None else f"{_f(x)} %"
+
+
 def _c_rows(m: Iterable[Iterable[float]]) -> str:
     """A 3x3 matrix as C initialiser rows, one a line."""
     return ",\n    ".join("{" + ", ".join(c_float_literal(x) for x in row) + "}" for row in m)
@@ -81,8 +87,8 @@ def to_c(cal: CalibrationResult) -> str:
         "Magnetic calibration from ecompass calibrate: Bc = W^-1 (Bp - V).",
         "ECOMPASS_CALIBRATION_CONSTANTS_H",
         "compass.h",
-        f"/* model {cal.model}, B = {_f(cal.field_ut)} uT, fit error {_f(cal.fit_error_pct)} %, "
-        f"coverage {_f(cal.coverage_pct)} %, accepted {str(bool(cal.accepted)).lower()} */\n"
+        f"/* model {cal.model}, B = {_f(cal.field_ut)} uT, fit error {_pct(cal.fit_error_pct)}, "
+        f"coverage {_pct(cal.coverage_pct)}, accepted {str(bool(cal.accepted)).lower()} */\n"
         f"#define EC_CAL_FIELD_UT {c_float_literal(cal.field_ut)}\n"
         "static const ec_calibration EC_CAL = {\n"
         f"    {{{', '.join(c_float_literal(x) for x in v)}}},\n"

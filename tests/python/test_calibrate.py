@@ -289,6 +289,25 @@ def test_export_ardupilot_formula():
     np.testing.assert_allclose((mgauss + ofs) @ s.T / 10.0, cal.apply(raw), atol=1e-3)
 
 
+@pytest.mark.parametrize("fmt", sorted(ecompass.exports.FORMATS))
+def test_export_says_unknown_for_figures_that_were_not_measured(fmt):
+    """A restored online calibration has no measured quality figures
+    (None, OnlineCalibrator.result); every format still exports it, and the
+    C header's comment names the coverage unknown, not a number."""
+    cal = ecompass.CalibrationResult(
+        hard_iron_ut=np.array([20.0, -10.0, 5.0]),
+        inv_soft_iron=np.eye(3),
+        field_ut=50.0,
+        fit_error_pct=0.5,
+        coverage_pct=None,
+        accepted=True,
+    )
+    text = ecompass.export(cal, fmt)
+    assert text.strip()
+    if fmt == "c":
+        assert "fit error 0.5 %, coverage unknown," in text, text
+
+
 @pytest.mark.parametrize(
     "kwargs, fragment",
     [
