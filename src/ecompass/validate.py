@@ -185,8 +185,8 @@ def _run_command(cmd: str, text: str, frame: str, timeout_s: float, state: _Comm
         raise AlgorithmError(f"malformed output: not UTF-8 text (byte {exc.start})") from None
 
 
-#: (sensor, unit, (n, 3) array, printf format) of one sensor's columns.
-_Block = tuple[str, str, NDArray[Any], str]
+#: (sensor, unit, (n, 3) readings or counts, printf format) of one sensor's columns.
+_Block = tuple[str, str, NDArray[np.float32] | NDArray[np.int16], str]
 
 
 def _xyz_csv(blocks: Iterable[_Block]) -> str:
@@ -195,7 +195,7 @@ def _xyz_csv(blocks: Iterable[_Block]) -> str:
     import io
 
     names: list[str] = []
-    cols: list[NDArray[Any]] = []
+    cols: list[NDArray[np.float32] | NDArray[np.int16]] = []
     fmts: list[str] = []
     for sensor, unit, data, fmt in blocks:
         names += [f"{sensor}_{a}_{unit}" for a in "xyz"]
