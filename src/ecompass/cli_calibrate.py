@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from ecompass import cli_sensors
 from ecompass._arrays import MAX_STATIC_WINDOW
@@ -23,14 +24,20 @@ from ecompass.cli_common import (
 )
 from ecompass.cli_types import integer, number, wait_seconds
 from ecompass.csvio import read_text
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 from ecompass.exports import FORMATS, export
 from ecompass.logs import COUNTS_PER_G
-from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, calibrate
+from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, CalibrationResult, calibrate
 from ecompass.poses import pose_header, read_poses
 
+if TYPE_CHECKING:
+    from ecompass.accelcal import AccelCalibration
+    from ecompass.cli_common import Subcommands
+    from ecompass.geomag import GeoField
+    from ecompass.logs import Log
 
-def add_calibrate(sub) -> None:
+
+def add_calibrate(sub: Subcommands) -> None:
     """The ``calibrate`` command."""
     cal = command(
         sub,
@@ -64,8 +71,9 @@ def add_calibrate(sub) -> None:
         "--field-ut",
         type=number(*REFERENCE_FIELD_RANGE_UT),
         metavar="B",
-        help="reference field strength in [%g, %g] uT: scale W^-1 so that "
-        "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT,
+        help=f"reference field strength in [{REFERENCE_FIELD_RANGE_UT[0]:g}, "
+        f"{REFERENCE_FIELD_RANGE_UT[1]:g}] uT: scale W^-1 so that "
+        "|Bc| = B (default: det W^-1 = 1)",
     )
     cli_sensors.add_location_options(
         cal,
@@ -159,13 +167,30 @@ def add_calibrate(sub) -> None:
         "--send",
         choices=["motioncal"],
         help="--live --serial: send the accepted calibration to the board in "
-        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo",
+        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo; sent again "
+        "only when a newer one differs by more than 0.25 deg (docs/live.md)",
+    )
+    cal.add_argument(
+        "--send-once",
+        action="store_true",
+        help="--live --serial: send only the final calibration, on stopping "
+        "(Ctrl-C, --until-accepted); implies --send motioncal",
+    )
+    cal.add_argument(
+        "--report",
+        metavar="PAGE.html",
+        help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
+        f"needs plotly: {install_hint('view')}",
     )
     io_options(cal, "IN.csv", stream=True)
     cal.set_defaults(run=_run_calibrate)
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
+    if args.report is not None:
+        from ecompass.cli_pages import check_report
+
+        check_report(args)  # before anything is read or written
     reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
     if reference is not None:
         if args.live:
@@ -179,12 +204,37 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         if args.input is None and args.serial is None:
             raise InputError("--live: give an input file, '-' or --serial PORT")
         return calibrate_live(args)
-    if args.serial is not None or args.send or args.until_accepted or args.timeout_s:
-        raise InputError("--serial, --send, --until-accepted and --timeout-s need --live")
+    if (
+        args.serial is not None
+        or args.send
+        or args.send_once
+        or args.until_accepted
+        or args.timeout_s
+    ):
+        raise InputError(
+            "--serial, --send, --send-once, --until-accepted and --timeout-s need --live"
+        )
     if args.input is None:
         raise InputError("give an input file ('-' = stdin)")
     if args.sensor == "accel":
         return _run_calibrate_accel(args)
+    if refuse_accel_calibration(args):
+        return EXIT_FAIL
+    log, result = fit_log(args)
+    _report(args, log, result, reference)
+    if reference is not None:
+        measured = (
+            f"; measured dip {result.dip_deg:.2f} deg"
+            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
+            else ""
+        )
+        say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
+    return _emit_calibration(args, result)
+
+
+def refuse_accel_calibration(args: argparse.Namespace) -> bool:
+    """Read --accel-calibration into args; True (and one stderr line) when
+    its JSON says it was not accepted and --force is not given."""
     if args.accel_calibration is not None:
         from ecompass.accelcal import as_accel_calibration
 
@@ -195,8 +245,15 @@ def _run_calibrate(args: argparse.Namespace) -> int:
                 "says why); --force applies it",
                 file=sys.stderr,
             )
-            return EXIT_FAIL
+            return True
+    return False
+
+
+def fit_log(args: argparse.Namespace) -> tuple[Log, CalibrationResult]:
+    """calibrate's magnetometer fit of the input log with the options as
+    parsed (``view`` fits as calibrate does): (the log, the result)."""
     log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
+    assert log.mag is not None  # needed, units known: the reader refuses a log without it
     result = calibrate(
         log.mag,
         accel=log.accel,
@@ -209,30 +266,29 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         static_window=args.static_window,
         accel_calibration=args.accel_calibration,
     )
-    if reference is not None:
-        measured = (
-            f"; measured dip {result.dip_deg:.2f} deg"
-            if result.aided and result.dip_deg is not None and math.isfinite(result.dip_deg)
-            else ""
-        )
-        say(args, f"ecompass: {cli_sensors.describe(reference)}{measured}")
-    return _emit_calibration(args, result)
+    return log, result
 
 
 #: --model for the accelerometer: the ellipsoid models (six poses give 6).
-_ACCEL_MODELS = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
+_ACCEL_MODELS: dict[str, str | int] = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
 
 
-def _run_calibrate_accel(args) -> int:
-    from ecompass.accelcal import calibrate_accel
-    from ecompass.exports import check_accel_format
-
-    check_accel_format(args.format)  # before reading anything
+def accel_model(args: argparse.Namespace) -> str | int:
+    """--model for --sensor accel: "auto", 7 or 10; InputError for others."""
     if args.model not in _ACCEL_MODELS:
         raise InputError(
             f"--model {args.model}: the accelerometer fits models 7 and 10 "
             "(auto: 10 when accepted, else 7)"
         )
+    return _ACCEL_MODELS[args.model]
+
+
+def _run_calibrate_accel(args: argparse.Namespace) -> int:
+    from ecompass.accelcal import calibrate_accel
+    from ecompass.exports import check_accel_format
+
+    check_accel_format(args.format)  # before reading anything
+    model = accel_model(args)
     source = "<stdin>" if args.input == "-" else args.input
     text = read_text(args.input)
     if "pose" in pose_header(source, text)[1]:  # the six-pose file of 'hal solve'
@@ -240,6 +296,8 @@ def _run_calibrate_accel(args) -> int:
             raise InputError(
                 f"--model {args.model}: six poses give offset and per-axis scale (model 6) only"
             )
+        if args.report is not None:
+            raise InputError("--report: six poses are no cloud of samples to draw")
         poses, styles = read_poses(source, text, ("accel",))
         if styles["accel"] == "float":  # accel_*_g: already in g
             if args.counts_per_g is not None:
@@ -250,9 +308,9 @@ def _run_calibrate_accel(args) -> int:
         result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = read_log(args, ("accel",), text=text)
-        result = calibrate_accel(
-            log.accel, static_window=args.static_window, model=_ACCEL_MODELS[args.model]
-        )
+        assert log.accel is not None  # needed, units known: the reader refuses a log without it
+        result = calibrate_accel(log.accel, static_window=args.static_window, model=model)
+        _report(args, log, result, None)
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
         say(args, f"ecompass: no accelerometer calibration written: {verdict}")
@@ -269,7 +327,21 @@ def _run_calibrate_accel(args) -> int:
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
-def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
+def _report(
+    args: argparse.Namespace,
+    log: Log,
+    result: CalibrationResult | AccelCalibration,
+    reference: GeoField | None,
+) -> None:
+    """--report: the page of this fit, written (atomically) before the
+    calibration itself, whatever the verdict."""
+    if args.report is not None:
+        from ecompass.cli_pages import write_report
+
+        write_report(args, log, result, reference)
+
+
+def _refuse_unaccepted(args: argparse.Namespace, model: int, verdict: str, accepted: bool) -> bool:
     """True (and one stderr line) for a firmware export of a refused fit
     without --force: JSON carries its verdict, a header would not be read."""
     if accepted or args.format == "json" or args.force:
@@ -282,7 +354,7 @@ def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
     return True
 
 
-def _emit_calibration(args, result) -> int:
+def _emit_calibration(args: argparse.Namespace, result: CalibrationResult) -> int:
     """Write a calibration, unless it has no numbers (exit 1, nothing
     written) or is a firmware export of a refused fit without --force."""
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)

@@ -7,15 +7,21 @@ import argparse
 import math
 import os
 import sys
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options
+from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options, note
 from ecompass.cli_types import integer, number
 from ecompass.errors import InputError, install_hint
 from ecompass.progress import Progress
 from ecompass.stdout import write_stdout
 
+if TYPE_CHECKING:
+    from ecompass.cli_common import Subcommands
+    from ecompass.validate import ValidationReport
 
-def add_validate(sub) -> None:
+
+def add_validate(sub: Subcommands) -> None:
     """The ``validate`` command."""
     val = command(
         sub,
@@ -102,7 +108,8 @@ def add_validate(sub) -> None:
         help="with --target: build the image and run it with the ecompass source "
         "tree DIR (default: the installed package's own copy)",
     )
-    from ecompass.validate import MAX_TIMEOUT_S, Thresholds
+    from ecompass.scenarios import Thresholds
+    from ecompass.validate import MAX_TIMEOUT_S
 
     val.add_argument(
         "--timeout-s",
@@ -112,6 +119,7 @@ def add_validate(sub) -> None:
         help=f"per run of an external command, at most {MAX_TIMEOUT_S:g} (default 30)",
     )
     for name, default in vars(Thresholds()).items():
+        kind: Callable[[str], float]
         if isinstance(default, int):  # a count
             kind = integer(0, 2**63 - 1)
         elif name.endswith("_pct"):
@@ -140,8 +148,8 @@ def add_validate(sub) -> None:
 
 
 def _run_validate(args: argparse.Namespace) -> int:
-    from ecompass.scenarios import default_suite, load_suite
-    from ecompass.validate import Thresholds, command_calibration, command_ecompass, validate
+    from ecompass.scenarios import Thresholds, default_suite, load_suite
+    from ecompass.validate import command_calibration, command_ecompass, validate
 
     for option, path in (("--report", args.report), ("--junit", args.junit)):
         if path == "":  # refused before the run, as every empty -o
@@ -209,7 +217,7 @@ def _run_validate(args: argparse.Namespace) -> int:
         try:
             from ecompass.report import html_report
 
-            page = html_report(rep)
+            page = html_report(rep, views=_scenario_pages(args, rep))
         except ImportError:
             raise InputError(f"--report needs matplotlib: {install_hint('report')}") from None
         write_output(args.report, lambda f: f.write(page))
@@ -228,7 +236,7 @@ def _run_validate(args: argparse.Namespace) -> int:
     return EXIT_OK if rep.passed else EXIT_FAIL
 
 
-def add_export_vectors(sub) -> None:
+def add_export_vectors(sub: Subcommands) -> None:
     """The ``export-vectors`` command."""
     exp = command(
         sub,
@@ -273,3 +281,17 @@ def _run_export_vectors(args: argparse.Namespace) -> int:
         )
     emit(args, export_header(match[0], args.n))
     return EXIT_OK
+
+
+def _scenario_pages(args: argparse.Namespace, rep: ValidationReport) -> dict[str, str] | None:
+    """--report: each calibration scenario's 3-D page beside the report
+    (cli_pages.scenario_pages); None, with a note, without plotly."""
+    from ecompass.cli_pages import scenario_pages
+    from ecompass.view_page import plotly_js
+
+    try:
+        plotly_js()
+    except InputError as exc:  # the view extra is missing: the report goes on without
+        note(args, f"ecompass: --report: no 3-D pages of the calibration scenarios ({exc})")
+        return None
+    return scenario_pages(rep, args.report)
