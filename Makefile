@@ -15,13 +15,13 @@ SOURCES := $(wildcard c/src/*.c c/src/*.h c/include/ecompass/*.h src/ecompass/*.
 .PHONY: demo test test-c test-asan test-arm test-python test-fuzz fuzz fuzz-build bench clean \
         bootstrap-demo bootstrap-test
 .PHONY: test-m4f test-consumer docs test-stress test-compilers dist test-wheels
-.PHONY: arduino test-arduino lint test-format
+.PHONY: arduino test-arduino lint
 
 demo: bootstrap-demo $(STAMP)
 	$(VENV)/bin/ecompass validate --report validation-report.html
 	@echo "report: validation-report.html"
 
-test: bootstrap-test test-format test-c test-compilers test-asan test-arm test-m4f test-consumer \
+test: bootstrap-test lint test-c test-compilers test-asan test-arm test-m4f test-consumer \
       test-arduino test-fuzz test-wheels
 
 bootstrap-demo:
@@ -104,7 +104,8 @@ test-wheels: dist test-c
 	ECOMPASS_C_BUILD=build/host PYTHON=$(PYTHON) $(VPY) scripts/wheels.py test --dist dist
 	ECOMPASS_C_BUILD=build/host $(VPY) -m pytest -q -m needs_cc
 
-# The linters (docs/testing.md), pinned by the lint extra: ruff's rules and
+# The linters (docs/testing.md), pinned by the lint extra, run first by
+# make test (the tree is clean; a finding fails the build): ruff's rules and
 # layout on the Python of the tree, mypy --strict on src/ecompass (with its
 # stubs of the C extension), clang-format on the C lines changed since BASE
 # (scripts/check_format.sh; default the merge base with main).
@@ -115,12 +116,6 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 	scripts/check_format.sh $(BASE)
-
-# The part of lint the tree already passes, run by make test so that it
-# stays so: the Python layout (ruff format, the lint extra's pin).
-test-format: $(STAMP)
-	$(VPY) -m pip install -q --disable-pip-version-check ".[lint]"
-	$(VENV)/bin/ruff format --check .
 
 # Regenerate every example of README.md and docs/*.md from a real run (cog
 # blocks, scripts/docgen.py); tests/python/test_docs.py checks in test-python
