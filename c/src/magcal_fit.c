@@ -61,10 +61,14 @@ int ec_mc_normalise(ec_magcal_sample_set *s)
     return ec_mc_set_scale(s, r2);
 }
 
-/* ---- incremental QR by Givens rotations ------------------------------------ */
+/* ---- incremental QR by blocked Householder reflections -------------------- */
 
-/* One sample is folded at a time, so no design matrix is stored; the fold
- * stays in this file so that it inlines into the per-sample loop. */
+/* The design rows are folded EC_MC_FOLD_ROWS at a time, so no design
+ * matrix is stored; the fold stays in this file so that it inlines into the
+ * per-sample loop. One reflection per column zeroes a block's column below
+ * R's diagonal: a square root and a division per column and block, where a
+ * Givens rotation per row and column took a square root and two divisions,
+ * and about half the multiply-adds (2 (k + 1) against 4 k per entry). */
 
 typedef ec_magcal_qr_state qr;
 
@@ -74,22 +78,31 @@ void ec_mc_qr_init(ec_magcal_qr_state *q, int w)
     q->w = w;
 }
 
-/* Fold one design row into R: R' = the triangular factor of [R; row]. */
-static void ec_mc_qr_fold(ec_magcal_qr_state *q, float *row)
+/* R' = the triangular factor of [R; B], B held by column (b[col][row];
+ * overwritten). A block of fewer rows is padded with zero rows, which
+ * change no sum, so every block runs the loops of one known length. R's
+ * diagonal stays >= 0. */
+static void ec_mc_qr_fold_block(ec_magcal_qr_state *q, float b[][EC_MC_FOLD_ROWS])
 {
-    int i, j;
-    for (i = 0; i < q->w; ++i) {
-        const float a = q->r[i][i], b = row[i];
-        float h, c, s;
-        if (b == 0.0f) continue;
-        h = sqrtf(a * a + b * b);
-        c = a / h;
-        s = b / h;
-        q->r[i][i] = h;
-        for (j = i + 1; j < q->w; ++j) {
-            const float t = q->r[i][j];
-            q->r[i][j] = c * t + s * row[j];
-            row[j] = c * row[j] - s * t;
+    const int w = q->w;
+    int i, j, r;
+    for (i = 0; i < w; ++i) {
+        const float a = q->r[i][i]; /* >= 0 */
+        float bi[EC_MC_FOLD_ROWS], sig = 0.0f, norm, v0, tau;
+        for (r = 0; r < EC_MC_FOLD_ROWS; ++r) bi[r] = b[i][r], sig += bi[r] * bi[r];
+        if (sig == 0.0f) continue; /* nothing below the diagonal */
+        /* H = I - tau v v^T, v = (a + norm, b[i]): H (a, b[i]) = (-norm, 0);
+         * the row is negated after it, so the diagonal ends at +norm. */
+        norm = sqrtf(a * a + sig);
+        v0 = a + norm; /* no cancellation: a >= 0 */
+        tau = 1.0f / (norm * v0);
+        q->r[i][i] = norm;
+        for (j = i + 1; j < w; ++j) {
+            float *bj = b[j], d = v0 * q->r[i][j], f;
+            for (r = 0; r < EC_MC_FOLD_ROWS; ++r) d += bi[r] * bj[r];
+            f = d * tau;
+            q->r[i][j] = f * v0 - q->r[i][j];
+            for (r = 0; r < EC_MC_FOLD_ROWS; ++r) bj[r] -= f * bi[r];
         }
     }
 }
@@ -146,26 +159,38 @@ static int ec_mc_qr_solve_ls(const ec_magcal_qr_state *q, float *x)
 
 /* ---- the fits --------------------------------------------------------------- */
 
-/* Fold the design rows of samples [i0, i1) into q (ec_mc_qr_init(q, ec_mc_qr_width)). */
+/* Fold the design rows of samples [i0, i1) into q (ec_mc_qr_init(q,
+ * ec_mc_qr_width)), in blocks of EC_MC_FOLD_ROWS from i0 and a shorter one
+ * at i1. A pass split into ranges that start at multiples of
+ * EC_MC_FOLD_ROWS forms the same blocks, so it rounds as the pass in one go. */
 void ec_mc_fold_range(int32_t model, const ec_magcal_sample_set *s, ec_magcal_qr_state *q, size_t i0, size_t i1)
 {
-    float row[QR_MAX];
-    size_t i;
-    for (i = i0; i < i1; ++i) {
-        float p[3];
-        int m = 0;
-        ec_mc_sample_p(s, i, p);
-        if (model != 4) /* the quadric's own scale: see EC_MC_QUADRIC_SCALE */
-            p[0] *= EC_MC_QUADRIC_SCALE, p[1] *= EC_MC_QUADRIC_SCALE, p[2] *= EC_MC_QUADRIC_SCALE;
-        if (model == 4) { /* |p|^2 = 2 p.c + (r^2 - |c|^2): linear in (c, k) */
-            row[0] = 2.0f * p[0], row[1] = 2.0f * p[1], row[2] = 2.0f * p[2], row[3] = 1.0f;
-            row[4] = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-        } else { /* quadric monomials x2 y2 z2 [xy xz yz] x y z 1 */
-            row[m++] = p[0] * p[0], row[m++] = p[1] * p[1], row[m++] = p[2] * p[2];
-            if (model == 10) row[m++] = p[0] * p[1], row[m++] = p[0] * p[2], row[m++] = p[1] * p[2];
-            row[m++] = p[0], row[m++] = p[1], row[m++] = p[2], row[m++] = 1.0f;
+    float b[QR_MAX][EC_MC_FOLD_ROWS];
+    /* the quadric's own scale: see EC_MC_QUADRIC_SCALE */
+    const float k = model == 4 ? 1.0f / s->scale : EC_MC_QUADRIC_SCALE * (1.0f / s->scale);
+    size_t i = i0;
+    while (i < i1) {
+        const int nb = i1 - i < EC_MC_FOLD_ROWS ? (int)(i1 - i) : EC_MC_FOLD_ROWS;
+        int r;
+        for (r = 0; r < nb; ++r, ++i) {
+            float p[3];
+            int m = 0;
+            ec_mc_sample_pk(s, i, k, p);
+            if (model == 4) { /* |p|^2 = 2 p.c + (r^2 - |c|^2): linear in (c, k) */
+                b[0][r] = 2.0f * p[0], b[1][r] = 2.0f * p[1], b[2][r] = 2.0f * p[2];
+                b[3][r] = 1.0f, b[4][r] = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+            } else { /* quadric monomials x2 y2 z2 [xy xz yz] x y z 1 */
+                b[m++][r] = p[0] * p[0], b[m++][r] = p[1] * p[1], b[m++][r] = p[2] * p[2];
+                if (model == 10)
+                    b[m++][r] = p[0] * p[1], b[m++][r] = p[0] * p[2], b[m++][r] = p[1] * p[2];
+                b[m++][r] = p[0], b[m++][r] = p[1], b[m++][r] = p[2], b[m++][r] = 1.0f;
+            }
         }
-        ec_mc_qr_fold(q, row);
+        for (r = nb; r < EC_MC_FOLD_ROWS; ++r) {
+            int m;
+            for (m = 0; m < q->w; ++m) b[m][r] = 0.0f;
+        }
+        ec_mc_qr_fold_block(q, b);
     }
 }
 

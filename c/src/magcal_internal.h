@@ -18,6 +18,13 @@
 #include "mathf_inline.h"
 
 #define QR_MAX 11 /* 10 monomials + 1 right-hand side */
+/* Design rows folded at once (magcal_fit.c): a block costs one square root
+ * and one division per column, so ~2 w / k a sample, and k floats of stack
+ * per column. Measured (bench/bench_fit.py) at N = 300, 10 elements: k = 4
+ * ..., 8 ..., 16 ... */
+#ifndef EC_MC_FOLD_ROWS
+#define EC_MC_FOLD_ROWS 8
+#endif
 /* The 7/10-element fits take the smallest singular vector of the quadric's
  * monomials under |x| = 1, and the answer depends on the scale of the
  * centred data: it weighs the constant term against the quadratic ones.
@@ -57,15 +64,21 @@ static inline void ec_mc_sample_raw(const ec_magcal_sample_set *s, size_t i, flo
     }
 }
 
-/* p = (T(b_i) - centre) / scale */
-static inline void ec_mc_sample_p(const ec_magcal_sample_set *s, size_t i, float p[3])
+/* p = (T(b_i) - centre) k, k = 1 / scale taken once a pass (times a power
+ * of two: the same bits as scaling p after) */
+static inline void ec_mc_sample_pk(const ec_magcal_sample_set *s, size_t i, float k, float p[3])
 {
     float t[3];
-    const float k = 1.0f / s->scale;
     ec_mc_sample_raw(s, i, t);
     p[0] = (t[0] - s->centre[0]) * k;
     p[1] = (t[1] - s->centre[1]) * k;
     p[2] = (t[2] - s->centre[2]) * k;
+}
+
+/* p = (T(b_i) - centre) / scale */
+static inline void ec_mc_sample_p(const ec_magcal_sample_set *s, size_t i, float p[3])
+{
+    ec_mc_sample_pk(s, i, 1.0f / s->scale, p);
 }
 
 /* out = W^-1 (b - V) of a calibration, for one sample. */

@@ -244,12 +244,20 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
     while (j->phase >= 0 && j->phase < J_DONE) {
         const size_t per = COST[j->phase].per_sample, once = COST[j->phase].once;
         const size_t todo = per ? j->raw.n - j->next : 0; /* samples left in the pass */
-        size_t visits = per ? (left < todo * per ? left / per : todo) : 0, cost = visits * per;
+        /* a fold's slices are whole blocks of ec_mc_fold_range, as the
+         * one-shot pass folds them */
+        const size_t g = j->phase == J_FOLD || j->phase == J_WFOLD ? EC_MC_FOLD_ROWS : 1u;
+        size_t visits = per ? (left < todo * per ? left / per : todo) : 0, cost;
+        if (visits < todo) visits -= visits % g;
+        cost = visits * per;
         if (visits == todo) cost += once;   /* the pass (or stage) ends here */
-        if (cost > left && visits == todo && visits > 0) cost = --visits * per; /* end next step */
+        if (cost > left && visits == todo && visits > 0) { /* end next step */
+            visits = (visits - 1) - (visits - 1) % g;
+            cost = visits * per;
+        }
         if ((per && visits == 0) || cost > left) {
             if (!first) break;
-            visits = per ? 1u : 0u;         /* progress, over budget */
+            visits = per ? (todo < g ? todo : g) : 0u; /* progress, over budget */
             cost = left;
         }
         stage(j, visits);
