@@ -55,6 +55,24 @@ def _thumb_count(code: bytes) -> int:
     return n
 
 
+def _thumb_slow(code: bytes) -> int:
+    """VDIV.F32 and VSQRT.F32 in a run of Thumb-2 code: 14 cycles each on
+    Cortex-M4F where most instructions take one (ARM DDI 0439B, 7.2)."""
+    n = i = 0
+    while i < len(code):
+        hw = code[i] | (code[i + 1] << 8)
+        if (hw >> 11) in (0x1D, 0x1E, 0x1F):
+            hw2 = code[i + 2] | (code[i + 3] << 8)
+            if (hw & 0xFFB0) == 0xEE80 and (hw2 & 0x0F50) == 0x0A00:  # VDIV.F32
+                n += 1
+            elif (hw & 0xFFBF) == 0xEEB1 and (hw2 & 0x0FD0) == 0x0AC0:  # VSQRT.F32
+                n += 1
+            i += 4
+        else:
+            i += 2
+    return n
+
+
 def count_calls(
     elf: Path,
     entry: str,
@@ -62,9 +80,11 @@ def count_calls(
     marker: str,
     measured: Mapping[int, str],
     limit: int = 2_000_000_000,
+    slow: dict[int, list[int]] | None = None,
 ) -> dict[int, list[int]]:
     """Run ``entry(arg)``; after each ``marker(id)`` call, count every call of
-    the function ``measured[id]``. Returns id -> instructions per call."""
+    the function ``measured[id]``. Returns id -> instructions per call; with
+    ``slow`` given, fills it with id -> VDIV/VSQRT per call (_thumb_slow)."""
     from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_MODE_MCLASS, UC_MODE_THUMB, Uc
     from unicorn import arm_const as a
 
@@ -85,26 +105,33 @@ def count_calls(
     mark = syms[marker]
     targets = {k: syms[v] for k, v in measured.items() if v in syms}
     sizes: dict[tuple, int] = {}
+    slows: dict[tuple, int] = {}
     result: dict[int, list[int]] = {k: [] for k in measured}
-    st = {"case": None, "ret": None, "sp": None, "n": 0}
+    if slow is not None:
+        slow.update({k: [] for k in measured})
+    st = {"case": None, "ret": None, "sp": None, "n": 0, "s": 0}
 
     def block(uc_, addr, size, _):
         key = (addr, size)
         if key not in sizes:
-            sizes[key] = _thumb_count(bytes(uc_.mem_read(addr, size)))
+            code = bytes(uc_.mem_read(addr, size))
+            sizes[key], slows[key] = _thumb_count(code), _thumb_slow(code)
         if st["ret"] is not None:
             if addr == st["ret"] and uc_.reg_read(a.UC_ARM_REG_SP) == st["sp"]:
                 result[st["case"]].append(st["n"])
+                if slow is not None:
+                    slow[st["case"]].append(st["s"])
                 st["ret"] = None
             else:
                 st["n"] += sizes[key]
+                st["s"] += slows[key]
                 return
         if addr == mark:
             st["case"] = uc_.reg_read(a.UC_ARM_REG_R0)
         elif st["case"] in targets and addr == targets[st["case"]]:
             st["ret"] = uc_.reg_read(a.UC_ARM_REG_LR) & ~1
             st["sp"] = uc_.reg_read(a.UC_ARM_REG_SP)
-            st["n"] = sizes[key]
+            st["n"], st["s"] = sizes[key], slows[key]
 
     uc.hook_add(UC_HOOK_BLOCK, block)
     uc.emu_start(syms[entry] | 1, HALT, count=limit)

@@ -30,10 +30,11 @@ void ec_mc_acc_sum(const ec_magcal_sample_set *s, size_t i0, size_t i1, float su
  * rounds exactly as the pass in one go. */
 void ec_mc_acc_r2(const ec_magcal_sample_set *s, size_t i0, size_t i1, float *r2)
 {
+    const float k = 1.0f / s->scale;
     size_t i;
     for (i = i0; i < i1; ++i) {
         float p[3];
-        ec_mc_sample_p(s, i, p);
+        ec_mc_sample_pk(s, i, k, p);
         *r2 += p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
     }
 }
@@ -343,13 +344,13 @@ void ec_mc_acc_fit_error(const ec_magcal_result *fit, const float *mag, size_t i
                          float *sum)
 {
     ec_magcal_sample_set s;
-    const float b2 = fit->field_ut * fit->field_ut;
+    const float inv_b2 = 1.0f / (fit->field_ut * fit->field_ut); /* no division a sample */
     size_t i;
     ec_mc_fit_to_samples(fit, mag, i1, &s);
     for (i = i0; i < i1; ++i) {
         float t[3], e;
         ec_mc_sample_raw(&s, i, t);
-        e = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / b2 - 1.0f;
+        e = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) * inv_b2 - 1.0f;
         *sum += e * e;
     }
 }

@@ -33,13 +33,14 @@ void ec_mc_lm_acc(int32_t model, const ec_magcal_sample_set *s, const float *th,
                   float *jtj, float *jtr, float *cost)
 {
     const int np = ec_mc_n_params(model);
+    const float k = 1.0f / s->scale;
     float l[9];
     size_t i;
     int a, b;
     ec_mc_params_to_l(model, th, l);
     for (i = i0; i < i1; ++i) {
         float p[3], d[3], u[3], rho, r, j[9];
-        ec_mc_sample_p(s, i, p);
+        ec_mc_sample_pk(s, i, k, p);
         d[0] = p[0] - th[0], d[1] = p[1] - th[1], d[2] = p[2] - th[2];
         u[0] = l[0] * d[0] + l[1] * d[1] + l[2] * d[2];
         u[1] = l[3] * d[0] + l[4] * d[1] + l[5] * d[2];
