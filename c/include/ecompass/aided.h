@@ -244,7 +244,7 @@ typedef struct {
  *         out->raw_dip is ec_aided_dip_figures of the raw field on the
  *         static samples, the reference of EC_AIDED_DIP_SPREAD_INCREASED.
  */
-/* Stack: <= 3328 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 3440 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_aided_fit(ec_magcal_model model, const float *mag_ut, const float *accel_g,
                        const uint8_t *is_static, size_t n, float field_ut, int fit_rotation,
                        ec_aided_result *out);

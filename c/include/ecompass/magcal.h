@@ -158,10 +158,11 @@ ec_status ec_magcal_job_start(ec_magcal_job *job, ec_magcal_model model,
                               const float *mag_ut, size_t n, float field_ut);
 
 /**
- * Advance the job by at most the work of @p max_samples visits of its
- * costliest pass (the 10-element fold, ~760 x86 and ~830 Cortex-M4F
- * instructions a visit), running the cheaper passes and stages that fit in
- * it, and at least one visit or stage; a step ends where the job becomes
+ * Advance the job by at most the work of @p max_samples units of ~760 x86
+ * and ~830 Cortex-M4F instructions (a visit of the 10-element fold costs
+ * ~470 and ~710 of them), running the passes and stages that fit in it,
+ * and at least one visit, one block of 8 fold visits (the fold's slices are
+ * whole blocks) or one stage; a step ends where the job becomes
  * decidable. @return 1 while running, 0 when done: then job->status,
  * job->fit and job->figures hold the result.
  */
@@ -227,7 +228,7 @@ int ec_magcal_model_too_simple(float lower_pct, float ten_pct);
  * @param fit_error_pct  the lower fit's fit error on these samples, %
  * @return EC_OK, or EC_ERR_NULL (why, or mag_ut with n > 0)
  */
-/* Stack: <= 1200 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 1312 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_magcal_check_model(int32_t model, const float *mag_ut, size_t n,
                                 float fit_error_pct, uint32_t *why);
 
@@ -239,7 +240,7 @@ ec_status ec_magcal_check_model(int32_t model, const float *mag_ut, size_t n,
  *         EC_ERR_FIELD (negative/non-finite field_ut), EC_ERR_TOO_FEW
  *         (n < model) or EC_ERR_DEGENERATE (no ellipsoid fits)
  */
-/* Stack: <= 1120 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 1232 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_magcal_fit_algebraic(ec_magcal_model model, const float *mag_ut, size_t n,
                                   float field_ut, ec_magcal_result *out);
 
