@@ -130,13 +130,13 @@ def main() -> int:
     for n in ns:
         inner = max(5, 30000 // n)
         times = wall([builds[k][0] for k in names], n, args.reps, inner)
-        for k, (tmin, tmed) in zip(names, times):
+        for k, (tmin, tmed) in zip(names, times, strict=True):
             x86 = callgrind_inclusive([builds[k][0], "once", str(n)], FN, f"fit_{n}")
             mc = m4f(builds[k][1], n)
             cyc = mc[0] + 13 * mc[1] if mc else None
             rows[(k, n)] = dict(x86=x86, m4f=mc, cyc=cyc, tmin=tmin, tmed=tmed)
 
-            def f(v, w, per=False):
+            def f(v, w, per=False, n=n):
                 if v is None:
                     return f"{'-':>{w}}"
                 return f"{v / n:>{w}.0f}" if per else f"{v:>{w}}"

@@ -25,7 +25,10 @@ static uint8_t sat[NMAX];
 static ec_magcal_result fit;
 
 /* Tells the counter (a breakpoint on this address) which case follows. */
-__attribute__((noinline)) void bench_case(int id) { __asm__ volatile("" ::"r"(id) : "memory"); }
+__attribute__((noinline)) void bench_case(int id)
+{
+    __asm__ volatile("" ::"r"(id) : "memory");
+}
 
 static const float *samples(size_t n)
 {

@@ -217,7 +217,8 @@ static void stage(ec_magcal_job *j, size_t visits)
  * instructions: per sample visited, and once (a solve, or what ends a
  * pass). The larger of the x86 (gcc -O3, callgrind) and the Cortex-M4F
  * (-Os, bench/m4f_count.py) counts: the 10-element fold ~470 and ~710 a
- * visit in blocks of EC_MC_FOLD_ROWS (bench/bench_fit.py), sums and squares
+ * visit in blocks of EC_MC_FOLD_ROWS (bench/bench_fit.py), charged a whole
+ * unit (a step folds whole blocks: 24 units, 24 visits), sums and squares
  * 10-25 on x86 but 35-60 on M4F (its loops are not vectorised), fit
  * error, deviations and the wobble's centre 40-80, coverage and the two
  * quadrics' geometric costs 110-150, the wobble's sphere fold 330-370,
@@ -226,7 +227,7 @@ static void stage(ec_magcal_job *j, size_t visits)
 static const struct {
     uint16_t per_sample, once;
 } COST[J_DONE] = {
-    [J_MEAN] = {3, 8},   [J_R2] = {5, 24},      [J_FOLD] = {56, 8},   [J_SOLVE] = {0, 1010},
+    [J_MEAN] = {3, 8},   [J_R2] = {5, 24},      [J_FOLD] = {64, 8},   [J_SOLVE] = {0, 1010},
     [J_SOLVE_ALT] = {0, 1080},                  [J_PICK] = {11, 160}, [J_ERR] = {5, 8},
     [J_COVER] = {12, 120}, [J_DEV] = {5, 8},    [J_WMEAN] = {5, 8},   [J_WR2] = {7, 24},
     [J_WFOLD] = {31, 8}, [J_WSOLVE] = {0, 40},  [J_UNC] = {45, 8},    [J_UNCFIN] = {0, 910},

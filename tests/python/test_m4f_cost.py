@@ -180,3 +180,78 @@ def test_header_bounds_checked_against_the_build(tmp_path, capsys):
     (low / "online.h").write_text(text)
     assert stack.main([str(su), "--headers", str(low), "--check"]) == 1
     assert "EXCEEDS" in capsys.readouterr()[0]
+
+
+def test_slow_fpu_instructions_decoded():
+    from m4f_count import _thumb_slow
+
+    # vsqrt.f32 s15, s0 ; vdiv.f32 s0, s15, s1 ; vmul.f32 s0, s0, s1 ; movs r0, #1
+    code = bytes.fromhex("f1eec07a87eea00a20ee200a0120")
+    assert _thumb_slow(code) == 2
+    assert _thumb_slow(bytes.fromhex("20ee200a0120")) == 0
+
+
+def _fit_driver(out, cc, flags):
+    srcs = [
+        *map(str, sorted((ROOT / "c" / "src").glob("*.c"))),
+        str(ROOT / "bench" / "c" / "bench_fit.c"),
+    ]
+    subprocess.run(
+        [cc, *flags, f"-I{ROOT / 'c' / 'include'}", *srcs, "-lm", "-o", str(out)], check=True
+    )
+    return out
+
+
+#: The 10-element fit (ec_magcal_fit_algebraic) on bench_fit.c's N = 300
+#: samples: ceilings ~10 % above the measured figures (docs/performance.md:
+#: 1126 M4F cycles and 6.6 VDIV/VSQRT a sample; x86 739 a sample with gcc 12,
+#: 671 with clang 14).
+FIT_N = 300
+FIT_M4F_CYCLES_PER_SAMPLE = 1250
+FIT_M4F_SLOW_PER_SAMPLE = 8
+FIT_X86_PER_SAMPLE = 820
+
+
+@needs_arm
+def test_ten_element_fit_cost_on_m4f(tmp_path):
+    """Cycles counted as instructions plus 13 for each VDIV/VSQRT (14 cycles
+    each on Cortex-M4F): the fold takes one square root and one division
+    per column and block of rows, not per row."""
+    pytest.importorskip("unicorn")
+    from m4f_count import count_calls
+
+    elf = _fit_driver(
+        tmp_path / "bench_fit.elf",
+        "arm-none-eabi-gcc",
+        [
+            *M4F_CFLAGS,
+            "-nostartfiles",
+            "--specs=nano.specs",
+            "--specs=nosys.specs",
+            "-T",
+            str(ROOT / "bench" / "m4f" / "m4f_bench.ld"),
+            "-Wl,--gc-sections",
+        ],
+    )
+    slow = {}
+    got = count_calls(
+        elf, "bench_main", FIT_N, "bench_case", {1: "ec_magcal_fit_algebraic"}, slow=slow
+    )
+    assert len(got[1]) == 1 and len(slow[1]) == 1
+    assert slow[1][0] <= FIT_M4F_SLOW_PER_SAMPLE * FIT_N, slow
+    assert got[1][0] + 13 * slow[1][0] <= FIT_M4F_CYCLES_PER_SAMPLE * FIT_N, (got, slow)
+
+
+@pytest.mark.skipif(not shutil.which("valgrind"), reason="needs valgrind")
+@pytest.mark.parametrize("cc", ["cc", "clang"])
+def test_ten_element_fit_x86_instructions(tmp_path, cc):
+    if not shutil.which(cc):
+        pytest.skip(f"no {cc}")
+    sys.path.insert(0, str(ROOT / "bench"))
+    from common import callgrind_inclusive
+
+    flags = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
+    exe = _fit_driver(tmp_path / "bench_fit", cc, flags)
+    got = callgrind_inclusive([exe, "once", str(FIT_N)], "ec_magcal_fit_algebraic", f"fit_{cc}")
+    assert got is not None
+    assert got <= FIT_X86_PER_SAMPLE * FIT_N, got

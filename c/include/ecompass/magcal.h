@@ -13,9 +13,9 @@
  * | 10    | V, B, symmetric W^-1           | smallest singular vector, 10 monomials |
  *
  * The samples are centred on their mean and scaled by their RMS radius for
- * conditioning; the design rows are folded one by one into a triangular
- * factor R with Givens rotations (an incremental QR, so memory does not
- * grow with n and the conditioning is that of the data, not of its square);
+ * conditioning; the design rows are folded into a triangular factor R in
+ * blocks of 8 by Householder reflections (an incremental QR, so memory does
+ * not grow with n and the conditioning is that of the data, not of its square);
  * the 7/10-element solution is the smallest right singular vector of R, by
  * inverse iteration with triangular solves. W^-1 is the symmetric square
  * root of the fitted quadric, normalised to det W^-1 = 1 with the scale in B
