@@ -121,7 +121,7 @@ def main() -> int:
         base = tree_of(args.baseline, bdir / "base-src")
         builds[args.baseline] = build(base / "c", bdir / "base")
     names = list(builds)
-    print(machine())
+    print(f"machine: {machine()}")
     print(f"{FN}, 10 elements; wall: min / median of {args.reps} interleaved runs")
     head = f"{'N':>5} {'build':<12} {'x86 instr':>10} {'/sample':>8} {'M4F instr':>10} "
     head += f"{'VDIV+VSQRT':>10} {'M4F cycles':>10} {'/sample':>8} {'min us':>8} {'med us':>8}"

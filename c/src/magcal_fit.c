@@ -270,12 +270,30 @@ void ec_mc_qr_rescale(int32_t model, ec_magcal_qr_state *q, float t)
 }
 
 /* The geometric refinement's cost of (c, L) as its 10-element parameters
- * (L symmetric). */
-void ec_mc_acc_geo_cost(const ec_magcal_sample_set *s, const float c[3], const float l[9],
-                        size_t i0, size_t i1, float *cost)
+ * (L symmetric): sum (|L (p_i - c)| - 1)^2, as ec_mc_lm_acc rounds it. */
+static float ec_mc_geo_term(const float p[3], const float c[3], const float l[9])
 {
-    const float th[9] = {c[0], c[1], c[2], l[0], l[4], l[8], l[1], l[2], l[5]};
-    ec_mc_lm_acc(10, s, th, i0, i1, NULL, NULL, cost);
+    const float d0 = p[0] - c[0], d1 = p[1] - c[1], d2 = p[2] - c[2];
+    const float u0 = l[0] * d0 + l[1] * d1 + l[2] * d2;
+    const float u1 = l[1] * d0 + l[4] * d1 + l[5] * d2;
+    const float u2 = l[2] * d0 + l[5] * d1 + l[8] * d2;
+    const float r = sqrtf(u0 * u0 + u1 * u1 + u2 * u2) - 1.0f;
+    return r * r;
+}
+
+/* Both quadrics' costs in one pass over [i0, i1) (a NULL cost is skipped). */
+void ec_mc_acc_geo_costs(const ec_magcal_sample_set *s, const float ca[3], const float la[9],
+                         float *cost_a, const float cb[3], const float lb[9], float *cost_b,
+                         size_t i0, size_t i1)
+{
+    const float k = 1.0f / s->scale;
+    size_t i;
+    for (i = i0; i < i1; ++i) {
+        float p[3];
+        ec_mc_sample_pk(s, i, k, p);
+        if (cost_a) *cost_a += ec_mc_geo_term(p, ca, la);
+        if (cost_b) *cost_b += ec_mc_geo_term(p, cb, lb);
+    }
 }
 
 int ec_mc_pick_quadric(int ok_a, float cost_a, int ok_b, float cost_b)
@@ -295,8 +313,8 @@ int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], f
         int ok_b, pick;
         ec_mc_qr_rescale(model, &q, EC_MC_QUADRIC_SCALE_ALT / EC_MC_QUADRIC_SCALE);
         ok_b = ec_mc_solve_scaled_at(model, &q, EC_MC_QUADRIC_SCALE_ALT, cb, lb);
-        if (ok_a) ec_mc_acc_geo_cost(s, c, l, 0, s->n, &cost_a);
-        if (ok_b) ec_mc_acc_geo_cost(s, cb, lb, 0, s->n, &cost_b);
+        ec_mc_acc_geo_costs(s, c, l, ok_a ? &cost_a : NULL, cb, lb, ok_b ? &cost_b : NULL, 0,
+                            s->n);
         pick = ec_mc_pick_quadric(ok_a, cost_a, ok_b, cost_b);
         if (pick == 1) memcpy(c, cb, sizeof cb), memcpy(l, lb, sizeof lb);
         return pick >= 0;

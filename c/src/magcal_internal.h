@@ -161,9 +161,11 @@ int ec_mc_solve_scaled(int32_t model, const ec_magcal_qr_state *q, float c[3], f
 int ec_mc_solve_scaled_at(int32_t model, const ec_magcal_qr_state *q, float qs, float c[3],
                           float l[9]);
 void ec_mc_qr_rescale(int32_t model, ec_magcal_qr_state *q, float t);
-/* Add sum (|L (p_i - c)| - 1)^2 over [i0, i1) into *cost (L symmetric). */
-void ec_mc_acc_geo_cost(const ec_magcal_sample_set *s, const float c[3], const float l[9],
-                        size_t i0, size_t i1, float *cost);
+/* Add sum (|L (p_i - c)| - 1)^2 over [i0, i1) into *cost_a and *cost_b for
+ * two quadrics (L symmetric; a NULL cost is skipped), in one pass. */
+void ec_mc_acc_geo_costs(const ec_magcal_sample_set *s, const float ca[3], const float la[9],
+                         float *cost_a, const float cb[3], const float lb[9], float *cost_b,
+                         size_t i0, size_t i1);
 /* Which of two solved quadrics to keep: 0 (a), 1 (b) or -1 (neither solved). */
 int ec_mc_pick_quadric(int ok_a, float cost_a, int ok_b, float cost_b);
 int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], float l[9]);

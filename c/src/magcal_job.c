@@ -106,8 +106,8 @@ static void stage(ec_magcal_job *j, size_t visits)
         break;
     case J_PICK:
         job_pass(j, visits, &a, &b);
-        if (j->th[0] != 0.0f) ec_mc_acc_geo_cost(&j->raw, j->jtj, j->jtj + 3, a, b, &j->sum[0]);
-        if (j->th[1] != 0.0f) ec_mc_acc_geo_cost(&j->raw, j->jtj + 12, j->jtj + 15, a, b, &j->sum[1]);
+        ec_mc_acc_geo_costs(&j->raw, j->jtj, j->jtj + 3, j->th[0] != 0.0f ? &j->sum[0] : NULL,
+                            j->jtj + 12, j->jtj + 15, j->th[1] != 0.0f ? &j->sum[1] : NULL, a, b);
         if (j->next == 0) {
             const int pick = ec_mc_pick_quadric(j->th[0] != 0.0f, j->sum[0], j->th[1] != 0.0f,
                                                 j->sum[1]);

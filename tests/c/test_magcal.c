@@ -349,9 +349,19 @@ static void test_two_quadric_scales(buf *b)
         CHECK_NEAR(r1.hard_iron_ut.z, r2.hard_iron_ut.z, 0.01);
         for (k = 0; k < 9; ++k)
             CHECK_NEAR(r1.inv_soft_iron.m[k / 3][k % 3], r2.inv_soft_iron.m[k / 3][k % 3], 1e-4);
-        /* the pick: the candidate of the lower sum of (|L (p - c)| - 1)^2 */
-        ec_mc_acc_geo_cost(&s, ca, la, 0, N, &cost_a);
-        ec_mc_acc_geo_cost(&s, c1, l1, 0, N, &cost_b);
+        /* the pick: the candidate of the lower sum of (|L (p - c)| - 1)^2,
+         * the refinement's cost (ec_mc_lm_acc), which the one pass over
+         * both candidates rounds as */
+        {
+            const float tha[9] = {ca[0], ca[1], ca[2], la[0], la[4], la[8], la[1], la[2], la[5]};
+            const float thb[9] = {c1[0], c1[1], c1[2], l1[0], l1[4], l1[8], l1[1], l1[2], l1[5]};
+            float both_a = 0.0f, both_b = 0.0f, only_b = 0.0f;
+            ec_mc_lm_acc(10, &s, tha, 0, N, NULL, NULL, &cost_a);
+            ec_mc_lm_acc(10, &s, thb, 0, N, NULL, NULL, &cost_b);
+            ec_mc_acc_geo_costs(&s, ca, la, &both_a, c1, l1, &both_b, 0, N);
+            ec_mc_acc_geo_costs(&s, ca, la, NULL, c1, l1, &only_b, 0, N);
+            CHECK(both_a == cost_a && both_b == cost_b && only_b == cost_b);
+        }
         CHECK(ec_magcal_fit_algebraic(10, b->mag, N, 0.0f, &fit) == EC_OK);
         ec_mc_unscale(10, &s, cost_b < cost_a ? c1 : ca, cost_b < cost_a ? l1 : la, 0.0f, &r1);
         CHECK(memcmp(&r1.hard_iron_ut, &fit.hard_iron_ut, sizeof fit.hard_iron_ut) == 0);

@@ -27,6 +27,7 @@ NOT_RUN = {
     ): "installs from the package index; test_packaging.py installs the sdist into a fresh venv",
     ("fuzzing.md", "make test-fuzz"): "make test runs test-fuzz; make fuzz takes minutes",
     ("target.md", "machine: "): "bench output: instruction counts bench_m4f.py prints",
+    ("performance.md", "machine: "): "bench output: bench_fit.py's counts and timings",
     ("target.md", "/* Stack: "): "an excerpt of online.h",
     ("target.md", "cmake -S . -B build/rel"): "make test's consumer check installs the package",
     ("target.md", "find_package(ecompass"): "make test's consumer check builds against it",
