@@ -313,8 +313,7 @@ int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], f
         int ok_b, pick;
         ec_mc_qr_rescale(model, &q, EC_MC_QUADRIC_SCALE_ALT / EC_MC_QUADRIC_SCALE);
         ok_b = ec_mc_solve_scaled_at(model, &q, EC_MC_QUADRIC_SCALE_ALT, cb, lb);
-        ec_mc_acc_geo_costs(s, c, l, ok_a ? &cost_a : NULL, cb, lb, ok_b ? &cost_b : NULL, 0,
-                            s->n);
+        ec_mc_acc_geo_costs(s, c, l, ok_a ? &cost_a : NULL, cb, lb, ok_b ? &cost_b : NULL, 0, s->n);
         pick = ec_mc_pick_quadric(ok_a, cost_a, ok_b, cost_b);
         if (pick == 1) memcpy(c, cb, sizeof cb), memcpy(l, lb, sizeof lb);
         return pick >= 0;

@@ -66,7 +66,8 @@ static inline void ec_mc_sample_raw(const ec_magcal_sample_set *s, size_t i, flo
 
 /* p = (T(b_i) - centre) k, k = 1 / scale taken once a pass (times a power
  * of two: the same bits as scaling p after) */
-static inline void ec_mc_sample_pk(const ec_magcal_sample_set *s, size_t i, float k, float p[3])
+static EC_I_ALWAYS_INLINE void ec_mc_sample_pk(const ec_magcal_sample_set *s, size_t i, float k,
+                                               float p[3])
 {
     float t[3];
     ec_mc_sample_raw(s, i, t);

@@ -228,7 +228,7 @@ int ec_magcal_model_too_simple(float lower_pct, float ten_pct);
  * @param fit_error_pct  the lower fit's fit error on these samples, %
  * @return EC_OK, or EC_ERR_NULL (why, or mag_ut with n > 0)
  */
-/* Stack: <= 1312 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 1344 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_magcal_check_model(int32_t model, const float *mag_ut, size_t n,
                                 float fit_error_pct, uint32_t *why);
 
@@ -240,7 +240,7 @@ ec_status ec_magcal_check_model(int32_t model, const float *mag_ut, size_t n,
  *         EC_ERR_FIELD (negative/non-finite field_ut), EC_ERR_TOO_FEW
  *         (n < model) or EC_ERR_DEGENERATE (no ellipsoid fits)
  */
-/* Stack: <= 1232 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
+/* Stack: <= 1264 bytes on Cortex-M4F (-Os, deepest call path; make test-m4f checks) */
 ec_status ec_magcal_fit_algebraic(ec_magcal_model model, const float *mag_ut, size_t n,
                                   float field_ut, ec_magcal_result *out);
 
