@@ -271,7 +271,7 @@ void ec_mc_qr_rescale(int32_t model, ec_magcal_qr_state *q, float t)
 
 /* The geometric refinement's cost of (c, L) as its 10-element parameters
  * (L symmetric): sum (|L (p_i - c)| - 1)^2, as ec_mc_lm_acc rounds it. */
-static float ec_mc_geo_term(const float p[3], const float c[3], const float l[9])
+static EC_I_ALWAYS_INLINE float ec_mc_geo_term(const float p[3], const float c[3], const float l[9])
 {
     const float d0 = p[0] - c[0], d1 = p[1] - c[1], d2 = p[2] - c[2];
     const float u0 = l[0] * d0 + l[1] * d1 + l[2] * d2;
