@@ -204,12 +204,12 @@ def _fit_driver(out, cc, flags):
 
 #: The 10-element fit (ec_magcal_fit_algebraic) on bench_fit.c's N = 300
 #: samples: ceilings ~10 % above the measured figures (docs/performance.md:
-#: 1126 M4F cycles and 6.6 VDIV/VSQRT a sample; x86 739 a sample with gcc 12,
-#: 671 with clang 14).
+#: 1135 M4F cycles and 6.6 VDIV/VSQRT a sample; x86 711 a sample with gcc 12,
+#: 658 with clang 14).
 FIT_N = 300
 FIT_M4F_CYCLES_PER_SAMPLE = 1250
 FIT_M4F_SLOW_PER_SAMPLE = 8
-FIT_X86_PER_SAMPLE = 820
+FIT_X86_PER_SAMPLE = 780
 
 
 @needs_arm
