@@ -30,10 +30,11 @@ void ec_mc_acc_sum(const ec_magcal_sample_set *s, size_t i0, size_t i1, float su
  * rounds exactly as the pass in one go. */
 void ec_mc_acc_r2(const ec_magcal_sample_set *s, size_t i0, size_t i1, float *r2)
 {
+    const float k = 1.0f / s->scale;
     size_t i;
     for (i = i0; i < i1; ++i) {
         float p[3];
-        ec_mc_sample_p(s, i, p);
+        ec_mc_sample_pk(s, i, k, p);
         *r2 += p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
     }
 }
@@ -61,10 +62,14 @@ int ec_mc_normalise(ec_magcal_sample_set *s)
     return ec_mc_set_scale(s, r2);
 }
 
-/* ---- incremental QR by Givens rotations ------------------------------------ */
+/* ---- incremental QR by blocked Householder reflections -------------------- */
 
-/* One sample is folded at a time, so no design matrix is stored; the fold
- * stays in this file so that it inlines into the per-sample loop. */
+/* The design rows are folded EC_MC_FOLD_ROWS at a time, so no design
+ * matrix is stored; the fold stays in this file so that it inlines into the
+ * per-sample loop. One reflection per column zeroes a block's column below
+ * R's diagonal: a square root and a division per column and block, where a
+ * Givens rotation per row and column took a square root and two divisions,
+ * and about half the multiply-adds (2 (k + 1) against 4 k per entry). */
 
 typedef ec_magcal_qr_state qr;
 
@@ -74,22 +79,31 @@ void ec_mc_qr_init(ec_magcal_qr_state *q, int w)
     q->w = w;
 }
 
-/* Fold one design row into R: R' = the triangular factor of [R; row]. */
-static void ec_mc_qr_fold(ec_magcal_qr_state *q, float *row)
+/* R' = the triangular factor of [R; B], B held by column (b[col][row];
+ * overwritten). A block of fewer rows is padded with zero rows, which
+ * change no sum, so every block runs the loops of one known length. R's
+ * diagonal stays >= 0. */
+static void ec_mc_qr_fold_block(ec_magcal_qr_state *q, float b[][EC_MC_FOLD_ROWS])
 {
-    int i, j;
-    for (i = 0; i < q->w; ++i) {
-        const float a = q->r[i][i], b = row[i];
-        float h, c, s;
-        if (b == 0.0f) continue;
-        h = sqrtf(a * a + b * b);
-        c = a / h;
-        s = b / h;
-        q->r[i][i] = h;
-        for (j = i + 1; j < q->w; ++j) {
-            const float t = q->r[i][j];
-            q->r[i][j] = c * t + s * row[j];
-            row[j] = c * row[j] - s * t;
+    const int w = q->w;
+    int i, j, r;
+    for (i = 0; i < w; ++i) {
+        const float a = q->r[i][i]; /* >= 0 */
+        float bi[EC_MC_FOLD_ROWS], sig = 0.0f, norm, v0, tau;
+        for (r = 0; r < EC_MC_FOLD_ROWS; ++r) bi[r] = b[i][r], sig += bi[r] * bi[r];
+        if (sig == 0.0f) continue; /* nothing below the diagonal */
+        /* H = I - tau v v^T, v = (a + norm, b[i]): H (a, b[i]) = (-norm, 0);
+         * the row is negated after it, so the diagonal ends at +norm. */
+        norm = sqrtf(a * a + sig);
+        v0 = a + norm; /* no cancellation: a >= 0 */
+        tau = 1.0f / (norm * v0);
+        q->r[i][i] = norm;
+        for (j = i + 1; j < w; ++j) {
+            float *bj = b[j], d = v0 * q->r[i][j], f;
+            for (r = 0; r < EC_MC_FOLD_ROWS; ++r) d += bi[r] * bj[r];
+            f = d * tau;
+            q->r[i][j] = f * v0 - q->r[i][j];
+            for (r = 0; r < EC_MC_FOLD_ROWS; ++r) bj[r] -= f * bi[r];
         }
     }
 }
@@ -146,26 +160,38 @@ static int ec_mc_qr_solve_ls(const ec_magcal_qr_state *q, float *x)
 
 /* ---- the fits --------------------------------------------------------------- */
 
-/* Fold the design rows of samples [i0, i1) into q (ec_mc_qr_init(q, ec_mc_qr_width)). */
+/* Fold the design rows of samples [i0, i1) into q (ec_mc_qr_init(q,
+ * ec_mc_qr_width)), in blocks of EC_MC_FOLD_ROWS from i0 and a shorter one
+ * at i1. A pass split into ranges that start at multiples of
+ * EC_MC_FOLD_ROWS forms the same blocks, so it rounds as the pass in one go. */
 void ec_mc_fold_range(int32_t model, const ec_magcal_sample_set *s, ec_magcal_qr_state *q, size_t i0, size_t i1)
 {
-    float row[QR_MAX];
-    size_t i;
-    for (i = i0; i < i1; ++i) {
-        float p[3];
-        int m = 0;
-        ec_mc_sample_p(s, i, p);
-        if (model != 4) /* the quadric's own scale: see EC_MC_QUADRIC_SCALE */
-            p[0] *= EC_MC_QUADRIC_SCALE, p[1] *= EC_MC_QUADRIC_SCALE, p[2] *= EC_MC_QUADRIC_SCALE;
-        if (model == 4) { /* |p|^2 = 2 p.c + (r^2 - |c|^2): linear in (c, k) */
-            row[0] = 2.0f * p[0], row[1] = 2.0f * p[1], row[2] = 2.0f * p[2], row[3] = 1.0f;
-            row[4] = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-        } else { /* quadric monomials x2 y2 z2 [xy xz yz] x y z 1 */
-            row[m++] = p[0] * p[0], row[m++] = p[1] * p[1], row[m++] = p[2] * p[2];
-            if (model == 10) row[m++] = p[0] * p[1], row[m++] = p[0] * p[2], row[m++] = p[1] * p[2];
-            row[m++] = p[0], row[m++] = p[1], row[m++] = p[2], row[m++] = 1.0f;
+    float b[QR_MAX][EC_MC_FOLD_ROWS];
+    /* the quadric's own scale: see EC_MC_QUADRIC_SCALE */
+    const float k = model == 4 ? 1.0f / s->scale : EC_MC_QUADRIC_SCALE * (1.0f / s->scale);
+    size_t i = i0;
+    while (i < i1) {
+        const int nb = i1 - i < EC_MC_FOLD_ROWS ? (int)(i1 - i) : EC_MC_FOLD_ROWS;
+        int r;
+        for (r = 0; r < nb; ++r, ++i) {
+            float p[3];
+            int m = 0;
+            ec_mc_sample_pk(s, i, k, p);
+            if (model == 4) { /* |p|^2 = 2 p.c + (r^2 - |c|^2): linear in (c, k) */
+                b[0][r] = 2.0f * p[0], b[1][r] = 2.0f * p[1], b[2][r] = 2.0f * p[2];
+                b[3][r] = 1.0f, b[4][r] = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+            } else { /* quadric monomials x2 y2 z2 [xy xz yz] x y z 1 */
+                b[m++][r] = p[0] * p[0], b[m++][r] = p[1] * p[1], b[m++][r] = p[2] * p[2];
+                if (model == 10)
+                    b[m++][r] = p[0] * p[1], b[m++][r] = p[0] * p[2], b[m++][r] = p[1] * p[2];
+                b[m++][r] = p[0], b[m++][r] = p[1], b[m++][r] = p[2], b[m++][r] = 1.0f;
+            }
         }
-        ec_mc_qr_fold(q, row);
+        for (r = nb; r < EC_MC_FOLD_ROWS; ++r) {
+            int m;
+            for (m = 0; m < q->w; ++m) b[m][r] = 0.0f;
+        }
+        ec_mc_qr_fold_block(q, b);
     }
 }
 
@@ -244,12 +270,30 @@ void ec_mc_qr_rescale(int32_t model, ec_magcal_qr_state *q, float t)
 }
 
 /* The geometric refinement's cost of (c, L) as its 10-element parameters
- * (L symmetric). */
-void ec_mc_acc_geo_cost(const ec_magcal_sample_set *s, const float c[3], const float l[9],
-                        size_t i0, size_t i1, float *cost)
+ * (L symmetric): sum (|L (p_i - c)| - 1)^2, as ec_mc_lm_acc rounds it. */
+static EC_I_ALWAYS_INLINE float ec_mc_geo_term(const float p[3], const float c[3], const float l[9])
 {
-    const float th[9] = {c[0], c[1], c[2], l[0], l[4], l[8], l[1], l[2], l[5]};
-    ec_mc_lm_acc(10, s, th, i0, i1, NULL, NULL, cost);
+    const float d0 = p[0] - c[0], d1 = p[1] - c[1], d2 = p[2] - c[2];
+    const float u0 = l[0] * d0 + l[1] * d1 + l[2] * d2;
+    const float u1 = l[1] * d0 + l[4] * d1 + l[5] * d2;
+    const float u2 = l[2] * d0 + l[5] * d1 + l[8] * d2;
+    const float r = sqrtf(u0 * u0 + u1 * u1 + u2 * u2) - 1.0f;
+    return r * r;
+}
+
+/* Both quadrics' costs in one pass over [i0, i1) (a NULL cost is skipped). */
+void ec_mc_acc_geo_costs(const ec_magcal_sample_set *s, const float ca[3], const float la[9],
+                         float *cost_a, const float cb[3], const float lb[9], float *cost_b,
+                         size_t i0, size_t i1)
+{
+    const float k = 1.0f / s->scale;
+    size_t i;
+    for (i = i0; i < i1; ++i) {
+        float p[3];
+        ec_mc_sample_pk(s, i, k, p);
+        if (cost_a) *cost_a += ec_mc_geo_term(p, ca, la);
+        if (cost_b) *cost_b += ec_mc_geo_term(p, cb, lb);
+    }
 }
 
 int ec_mc_pick_quadric(int ok_a, float cost_a, int ok_b, float cost_b)
@@ -269,8 +313,7 @@ int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], f
         int ok_b, pick;
         ec_mc_qr_rescale(model, &q, EC_MC_QUADRIC_SCALE_ALT / EC_MC_QUADRIC_SCALE);
         ok_b = ec_mc_solve_scaled_at(model, &q, EC_MC_QUADRIC_SCALE_ALT, cb, lb);
-        if (ok_a) ec_mc_acc_geo_cost(s, c, l, 0, s->n, &cost_a);
-        if (ok_b) ec_mc_acc_geo_cost(s, cb, lb, 0, s->n, &cost_b);
+        ec_mc_acc_geo_costs(s, c, l, ok_a ? &cost_a : NULL, cb, lb, ok_b ? &cost_b : NULL, 0, s->n);
         pick = ec_mc_pick_quadric(ok_a, cost_a, ok_b, cost_b);
         if (pick == 1) memcpy(c, cb, sizeof cb), memcpy(l, lb, sizeof lb);
         return pick >= 0;
@@ -318,13 +361,13 @@ void ec_mc_acc_fit_error(const ec_magcal_result *fit, const float *mag, size_t i
                          float *sum)
 {
     ec_magcal_sample_set s;
-    const float b2 = fit->field_ut * fit->field_ut;
+    const float inv_b2 = 1.0f / (fit->field_ut * fit->field_ut); /* no division a sample */
     size_t i;
     ec_mc_fit_to_samples(fit, mag, i1, &s);
     for (i = i0; i < i1; ++i) {
         float t[3], e;
         ec_mc_sample_raw(&s, i, t);
-        e = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / b2 - 1.0f;
+        e = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) * inv_b2 - 1.0f;
         *sum += e * e;
     }
 }

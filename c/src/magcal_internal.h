@@ -18,6 +18,13 @@
 #include "mathf_inline.h"
 
 #define QR_MAX 11 /* 10 monomials + 1 right-hand side */
+/* Design rows folded at once (magcal_fit.c): a block costs one square root
+ * and one division per column, so ~2 w / k a sample, and k floats of stack
+ * per column. Measured (bench/bench_fit.py) at N = 300, 10 elements: k = 4
+ * ..., 8 ..., 16 ... */
+#ifndef EC_MC_FOLD_ROWS
+#define EC_MC_FOLD_ROWS 8
+#endif
 /* The 7/10-element fits take the smallest singular vector of the quadric's
  * monomials under |x| = 1, and the answer depends on the scale of the
  * centred data: it weighs the constant term against the quadratic ones.
@@ -57,15 +64,22 @@ static inline void ec_mc_sample_raw(const ec_magcal_sample_set *s, size_t i, flo
     }
 }
 
-/* p = (T(b_i) - centre) / scale */
-static inline void ec_mc_sample_p(const ec_magcal_sample_set *s, size_t i, float p[3])
+/* p = (T(b_i) - centre) k, k = 1 / scale taken once a pass (times a power
+ * of two: the same bits as scaling p after) */
+static EC_I_ALWAYS_INLINE void ec_mc_sample_pk(const ec_magcal_sample_set *s, size_t i, float k,
+                                               float p[3])
 {
     float t[3];
-    const float k = 1.0f / s->scale;
     ec_mc_sample_raw(s, i, t);
     p[0] = (t[0] - s->centre[0]) * k;
     p[1] = (t[1] - s->centre[1]) * k;
     p[2] = (t[2] - s->centre[2]) * k;
+}
+
+/* p = (T(b_i) - centre) / scale */
+static inline void ec_mc_sample_p(const ec_magcal_sample_set *s, size_t i, float p[3])
+{
+    ec_mc_sample_pk(s, i, 1.0f / s->scale, p);
 }
 
 /* out = W^-1 (b - V) of a calibration, for one sample. */
@@ -148,9 +162,11 @@ int ec_mc_solve_scaled(int32_t model, const ec_magcal_qr_state *q, float c[3], f
 int ec_mc_solve_scaled_at(int32_t model, const ec_magcal_qr_state *q, float qs, float c[3],
                           float l[9]);
 void ec_mc_qr_rescale(int32_t model, ec_magcal_qr_state *q, float t);
-/* Add sum (|L (p_i - c)| - 1)^2 over [i0, i1) into *cost (L symmetric). */
-void ec_mc_acc_geo_cost(const ec_magcal_sample_set *s, const float c[3], const float l[9],
-                        size_t i0, size_t i1, float *cost);
+/* Add sum (|L (p_i - c)| - 1)^2 over [i0, i1) into *cost_a and *cost_b for
+ * two quadrics (L symmetric; a NULL cost is skipped), in one pass. */
+void ec_mc_acc_geo_costs(const ec_magcal_sample_set *s, const float ca[3], const float la[9],
+                         float *cost_a, const float cb[3], const float lb[9], float *cost_b,
+                         size_t i0, size_t i1);
 /* Which of two solved quadrics to keep: 0 (a), 1 (b) or -1 (neither solved). */
 int ec_mc_pick_quadric(int ok_a, float cost_a, int ok_b, float cost_b);
 int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], float l[9]);

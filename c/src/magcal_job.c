@@ -106,8 +106,8 @@ static void stage(ec_magcal_job *j, size_t visits)
         break;
     case J_PICK:
         job_pass(j, visits, &a, &b);
-        if (j->th[0] != 0.0f) ec_mc_acc_geo_cost(&j->raw, j->jtj, j->jtj + 3, a, b, &j->sum[0]);
-        if (j->th[1] != 0.0f) ec_mc_acc_geo_cost(&j->raw, j->jtj + 12, j->jtj + 15, a, b, &j->sum[1]);
+        ec_mc_acc_geo_costs(&j->raw, j->jtj, j->jtj + 3, j->th[0] != 0.0f ? &j->sum[0] : NULL,
+                            j->jtj + 12, j->jtj + 15, j->th[1] != 0.0f ? &j->sum[1] : NULL, a, b);
         if (j->next == 0) {
             const int pick = ec_mc_pick_quadric(j->th[0] != 0.0f, j->sum[0], j->th[1] != 0.0f,
                                                 j->sum[1]);
@@ -213,10 +213,12 @@ static void stage(ec_magcal_job *j, size_t visits)
     }
 }
 
-/* What a stage costs, in 1/64 of a 10-element fold visit: per sample
- * visited, and once (a solve, or what ends a pass). The larger of the x86
- * (gcc -O3, callgrind) and the Cortex-M4F (-Os, bench/m4f_count.py) counts,
- * where a fold visit is ~760 and ~830 instructions: sums and squares
+/* What a stage costs, in 1/64 of a unit of ~760 x86 and ~830 Cortex-M4F
+ * instructions: per sample visited, and once (a solve, or what ends a
+ * pass). The larger of the x86 (gcc -O3, callgrind) and the Cortex-M4F
+ * (-Os, bench/m4f_count.py) counts: the 10-element fold ~470 and ~710 a
+ * visit in blocks of EC_MC_FOLD_ROWS (bench/bench_fit.py), charged a whole
+ * unit (a step folds whole blocks: 24 units, 24 visits), sums and squares
  * 10-25 on x86 but 35-60 on M4F (its loops are not vectorised), fit
  * error, deviations and the wobble's centre 40-80, coverage and the two
  * quadrics' geometric costs 110-150, the wobble's sphere fold 330-370,
@@ -244,12 +246,20 @@ int ec_magcal_job_step(ec_magcal_job *j, size_t max_samples)
     while (j->phase >= 0 && j->phase < J_DONE) {
         const size_t per = COST[j->phase].per_sample, once = COST[j->phase].once;
         const size_t todo = per ? j->raw.n - j->next : 0; /* samples left in the pass */
-        size_t visits = per ? (left < todo * per ? left / per : todo) : 0, cost = visits * per;
+        /* a fold's slices are whole blocks of ec_mc_fold_range, as the
+         * one-shot pass folds them */
+        const size_t g = j->phase == J_FOLD || j->phase == J_WFOLD ? EC_MC_FOLD_ROWS : 1u;
+        size_t visits = per ? (left < todo * per ? left / per : todo) : 0, cost;
+        if (visits < todo) visits -= visits % g;
+        cost = visits * per;
         if (visits == todo) cost += once;   /* the pass (or stage) ends here */
-        if (cost > left && visits == todo && visits > 0) cost = --visits * per; /* end next step */
+        if (cost > left && visits == todo && visits > 0) { /* end next step */
+            visits = (visits - 1) - (visits - 1) % g;
+            cost = visits * per;
+        }
         if ((per && visits == 0) || cost > left) {
             if (!first) break;
-            visits = per ? 1u : 0u;         /* progress, over budget */
+            visits = per ? (todo < g ? todo : g) : 0u; /* progress, over budget */
             cost = left;
         }
         stage(j, visits);

@@ -31,6 +31,7 @@ NOT_RUN = {
     ): "a live display's frame captured in tmux; test_terminal_display_in_tmux checks its rows",
     ("fuzzing.md", "make test-fuzz"): "make test runs test-fuzz; make fuzz takes minutes",
     ("target.md", "machine: "): "bench output: instruction counts bench_m4f.py prints",
+    ("performance.md", "machine: "): "bench output: bench_fit.py's counts and timings",
     ("target.md", "/* Stack: "): "an excerpt of online.h",
     ("target.md", "cmake -S . -B build/rel"): "make test's consumer check installs the package",
     ("target.md", "find_package(ecompass"): "make test's consumer check builds against it",
