@@ -161,6 +161,12 @@ def add_calibrate(sub) -> None:
         help="--live --serial: send the accepted calibration to the board in "
         "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo",
     )
+    cal.add_argument(
+        "--view",
+        action="store_true",
+        help="--live: show the session in the browser, served on this machine "
+        "only; the URL goes to stderr (needs the view extra; docs/live.md)",
+    )
     io_options(cal, "IN.csv", stream=True)
     cal.set_defaults(run=_run_calibrate)
 
@@ -173,6 +179,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
                 "--location: not with --live (the online engine takes no reference field)"
             )
         args.field_ut = reference.field_ut
+    if args.view and not args.live:
+        raise InputError("--view: needs --live (a log's page: ecompass view LOG)")
     if args.live:
         from ecompass.live_calibrate import calibrate_live
 

@@ -75,6 +75,12 @@ def add_hal(sub) -> None:
         help="--live: each pose must be recorded within T s of "
         "its prompt (else exit 2, naming the pose and why)",
     )
+    solve.add_argument(
+        "--view",
+        action="store_true",
+        help="--live: show the poses in the browser, served on this machine "
+        "only; the URL goes to stderr (needs the view extra; docs/live.md)",
+    )
     counts_options(solve, "; --live only", log=True)
     io_options(solve, "POSES.csv", stream=True)
     solve.set_defaults(run=_run_hal_solve)
@@ -103,6 +109,8 @@ def add_hal(sub) -> None:
 
 
 def _run_hal_solve(args: argparse.Namespace) -> int:
+    if args.view and not args.live:
+        raise InputError("--view: needs --live")
     if args.live:
         from ecompass.live_hal import solve_live
 

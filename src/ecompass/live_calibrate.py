@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from ecompass import _core, motioncal
+from ecompass import _core, live_view, motioncal
 from ecompass.errors import InputError
 from ecompass.live_stream import command_parser
 from ecompass.sources import LineParser, open_source
@@ -238,6 +238,7 @@ def calibrate_live(args) -> int:
     parser = command_parser(
         args, source.name, ("mag",), () if args.no_aided else ("accel",), on_line=session.echo
     )
+    view = live_view.open_view(source.name) if args.view else None
     ended = "end of input"
     try:
         if tty:
@@ -270,6 +271,8 @@ def calibrate_live(args) -> int:
                         ended = "standard output closed"  # the reader has what it wanted
             if ended == "standard output closed":
                 break
+            if view is not None:
+                live_view.publish_calibrate(view, session)
             if live_display is not None and now - last_draw > 0.25:
                 live_display.update(_render(session, parser, source.name))
                 last_draw = now
@@ -304,6 +307,8 @@ def calibrate_live(args) -> int:
         # every sample kept, not only those up to the last acceptance; with
         # --send the board holds the one sent, and the file must match it
         session.best = session.refit() or session.best
+    if view is not None:
+        live_view.finish_calibrate(view, session, ended)
     counts = parser.counts()
     best = session.best
     if best is None:

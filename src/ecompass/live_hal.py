@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from ecompass import live_view
 from ecompass.errors import InputError
 from ecompass.sources import LineParser, open_source
 
@@ -45,6 +46,7 @@ class _PoseState:
     def __init__(self, name: str):
         self.name, self.why_not, self.seen = name, _NEVER_STILL, False
         self.prompted = time.monotonic()
+        self.view: live_view.LiveView | None = None  # --view: the browser's page
 
     def next(self, name: str) -> None:
         self.name, self.why_not, self.prompted = name, _NEVER_STILL, time.monotonic()
@@ -70,6 +72,8 @@ def _steady_windows(source, parser, args, state: _PoseState):
             if not np.all(np.isfinite(row)):
                 continue
             state.seen = True
+            if state.view is not None:
+                state.view.add(row)
             window.append(row)
             if len(window) > STILL_WINDOW:
                 del window[0]
@@ -86,6 +90,8 @@ def _steady_windows(source, parser, args, state: _PoseState):
                 continue
             armed = False
             yield w.mean(axis=0)
+        if state.view is not None:
+            live_view.publish_hal(state.view, state.name, state.why_not)
 
 
 #: The extra pose that tells one swapped pair from the others: product x
@@ -127,6 +133,7 @@ class _GuidedSession:
             counts_per_ut=args.counts_per_ut,
         )
         state = _PoseState(f"pose {hal.POSES[0]}")
+        state.view = live_view.open_view(source.name) if args.view else None
         try:
             windows = _steady_windows(source, parser, args, state)
             recorded = self._six(windows, state)
@@ -138,6 +145,8 @@ class _GuidedSession:
             except hal.SwappedLabels as swap:
                 return self._resolve(swap, windows, state, source.name, parser)
         finally:
+            if state.view is not None:
+                live_view.finish_hal(state.view, len(self.recorded), sys.exc_info()[1])
             source.close()
 
     def _ended(self, name: str) -> InputError:
