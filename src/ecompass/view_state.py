@@ -48,7 +48,10 @@ def _number(x: object) -> float | None:
 def _rows(a: NDArray[Any] | None, digits: int = 5) -> list[list[float]] | None:
     if a is None:
         return None
-    return [[round(float(v), digits) for v in row] for row in np.asarray(a, dtype=np.float64)]
+    # one NumPy call, not a Python round per value: the live view makes a
+    # state of up to 4000 samples ten times a second
+    rows: list[list[float]] = np.round(np.asarray(a, dtype=np.float64), digits).tolist()
+    return rows
 
 
 def _matrix(a: ArrayLike) -> list[list[float | None]]:
