@@ -37,6 +37,8 @@ PUSH_INTERVAL_S = 0.1
 #: A comment line every KEEPALIVE_S without a new state, so that a stream
 #: whose page has gone is noticed (the write fails) and its thread ends.
 KEEPALIVE_S = 5.0
+#: How long close() waits for the open streams to send the last state, s.
+FLUSH_S = 5.0
 #: The token's entropy, bytes (secrets.token_urlsafe: 43 characters).
 TOKEN_BYTES = 32
 
@@ -162,6 +164,7 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         sent = -1
         quiet_since = time.monotonic()
         deadline = time.monotonic()
+        stream = view.stream_opened()
         try:
             while not view.closed:
                 deadline += PUSH_INTERVAL_S
@@ -173,11 +176,11 @@ class _Handler(http.server.BaseHTTPRequestHandler):
                 seq, data = view.wait_newer(sent, deadline - now)
                 now = time.monotonic()
                 if seq != sent and data is not None:
-                    view.count_push()
                     # a comment with the server's clock (EventSource ignores it)
                     self.wfile.write(f": server_s={now:.6f}\nid: {seq}\ndata: {data}\n\n".encode())
                     self.wfile.flush()
                     sent, quiet_since = seq, now
+                    view.stream_sent(stream, seq)
                 elif now - quiet_since > KEEPALIVE_S:
                     self.wfile.write(b": keep-alive\n\n")
                     self.wfile.flush()
@@ -186,6 +189,8 @@ class _Handler(http.server.BaseHTTPRequestHandler):
                     view.wait_closed(deadline - now)
         except (BrokenPipeError, ConnectionResetError, ConnectionAbortedError):
             return  # the page went away
+        finally:
+            view.stream_closed(stream)
 
 
 class ViewServer:
@@ -208,6 +213,8 @@ class ViewServer:
         self._state = state
         self._data: str | None = json.dumps(state, separators=(",", ":"), allow_nan=False)
         self._pushes = 0
+        self._streams: dict[int, int] = {}  # open streams: the last state each sent
+        self._next_stream = 0
         self.closed = False
         self._servers: list[_Server] = []
         self._threads: list[threading.Thread] = []
@@ -264,9 +271,22 @@ class ViewServer:
         with self._cond:
             return self._pushes
 
-    def count_push(self) -> None:
+    def stream_opened(self) -> int:
+        with self._cond:
+            self._next_stream += 1
+            self._streams[self._next_stream] = -1
+            return self._next_stream
+
+    def stream_sent(self, stream: int, seq: int) -> None:
         with self._cond:
             self._pushes += 1
+            self._streams[stream] = seq
+            self._cond.notify_all()
+
+    def stream_closed(self, stream: int) -> None:
+        with self._cond:
+            self._streams.pop(stream, None)
+            self._cond.notify_all()
 
     def wait_newer(self, seq: int, timeout_s: float) -> tuple[int, str | None]:
         """(sequence number, JSON) of the newest state, once it is newer
@@ -287,8 +307,13 @@ class ViewServer:
             flush=True,
         )
 
-    def close(self) -> None:
+    def close(self, flush_s: float = FLUSH_S) -> None:
+        """Stop serving, once each open stream has sent the last state
+        published (the session's end), or after ``flush_s``."""
         with self._cond:
+            self._cond.wait_for(
+                lambda: all(v == self._seq for v in self._streams.values()), flush_s
+            )
             self.closed = True
             self._cond.notify_all()
         for s in self._servers:

@@ -294,21 +294,28 @@ def test_the_stream_pushes_new_states_at_5_hz_or_more(server):
     assert all(b > a for a, b in zip(ns, ns[1:], strict=False))
 
 
+def _wait_for(condition):
+    end = time.monotonic() + WAIT_S
+    while not condition():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.01)
+
+
 def test_the_stream_sends_a_state_once_and_no_more_than_the_tick(server):
     server.publish({"n": 1})
     stream = _Stream(server)
     try:
         assert stream.next()[2] == {"n": 1}
-        before = server.pushes
+        _wait_for(lambda: server.pushes == 1)  # counted once written out
         # no new state: nothing more is pushed over a few ticks (states, not
         # keep-alives, are counted) while the stream stays open
         deadline = time.monotonic() + 5 * view_server.PUSH_INTERVAL_S
         while time.monotonic() < deadline:
             time.sleep(view_server.PUSH_INTERVAL_S)
-        assert server.pushes == before
+        assert server.pushes == 1
         server.publish({"n": 2})
         assert stream.next()[2] == {"n": 2}
-        assert server.pushes == before + 1
+        _wait_for(lambda: server.pushes == 2)
     finally:
         stream.close()
 
@@ -331,3 +338,15 @@ def test_close_ends_an_open_stream():
     assert b"data: " in rest or rest == b""
     with socket.socket() as c:
         assert c.connect_ex(("127.0.0.1", s.port)) == errno.ECONNREFUSED
+
+
+def test_close_sends_the_last_state_to_an_open_stream_first():
+    s = ViewServer({"n": 0}, render=_page)
+    stream = _Stream(s)
+    try:
+        assert stream.next()[2] == {"n": 0}
+        s.publish({"n": 99, "end": True})  # the session's last state, then close at once
+        s.close()
+        assert stream.next()[2] == {"n": 99, "end": True}
+    finally:
+        stream.close()
