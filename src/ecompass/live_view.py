@@ -85,7 +85,12 @@ def open_view(source_name: str) -> LiveView:
     empty = build_view_state(
         np.zeros((0, 3)),
         source=source_name,
-        live={"samples": 0, "accepted": False, "message": "waiting for the first sample"},
+        live={
+            "samples": 0,
+            "accepted": False,
+            "message": "waiting for the first sample",
+            "ended": False,
+        },
     )
     view = LiveView(ViewServer(empty), source_name)
     view.server.announce()
@@ -94,6 +99,7 @@ def open_view(source_name: str) -> LiveView:
 
 def _live_section(snapshot: Any, message: str | None = None) -> dict[str, Any]:
     live = {k: snapshot.get(k) for k in LIVE_KEYS}
+    live["ended"] = message is not None  # the last state: the page stops listening
     if message is not None:
         live["message"] = message
     return live
@@ -157,6 +163,7 @@ def hal_state(view: LiveView, message: str, solved: bool | None = None) -> dict[
         "pitch_deg": None,
         "accepted": solved,
         "message": message,
+        "ended": solved is not None,
     }
     return build_view_state(accel, sensor="accel", source=view.source_name, live=live)
 

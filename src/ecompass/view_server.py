@@ -39,6 +39,8 @@ PUSH_INTERVAL_S = 0.1
 KEEPALIVE_S = 5.0
 #: How long close() waits for the open streams to send the last state, s.
 FLUSH_S = 5.0
+#: Refused requests remembered (ViewServer.refused), the first ones.
+MAX_REFUSED = 1000
 #: The token's entropy, bytes (secrets.token_urlsafe: 43 characters).
 TOKEN_BYTES = 32
 
@@ -93,25 +95,36 @@ class _Handler(http.server.BaseHTTPRequestHandler):
         if self.command != "HEAD":
             self.wfile.write(body)
 
+    def _forbid(self, path: str, why: str) -> None:
+        self.server.view.note_refused(self.command, path, why)
+        self._refuse(403, f"forbidden: {why}")
+
     def _allowed(self) -> tuple[str, dict[str, list[str]]] | None:
         """The request's path and query when it passes the server's checks;
         None after a 403 naming the failed one."""
         view = self.server.view
+        url = urllib.parse.urlsplit(self.path)
         host = self.headers.get("Host")
         if host is None or host.lower() not in view.hosts:
-            self._refuse(403, "forbidden: Host is not this server's loopback address")
+            self._forbid(url.path, "Host is not this server's loopback address")
             return None
         origin = self.headers.get("Origin")
         if origin is not None and origin.lower() != "http://" + host.lower():
-            self._refuse(403, "forbidden: Origin is not this server's")
+            self._forbid(url.path, "Origin is not this server's")
             return None
-        url = urllib.parse.urlsplit(self.path)
+        # a browser names where a request comes from (Fetch Metadata): only
+        # this server's own page, or the user opening the URL, may use it;
+        # this covers what carries no Origin (a no-cors GET, an <img>)
+        site = self.headers.get("Sec-Fetch-Site")
+        if site is not None and site.lower() not in ("same-origin", "none"):
+            self._forbid(url.path, f"Sec-Fetch-Site is {site}")
+            return None
         query = urllib.parse.parse_qs(url.query)
         tokens = query.get("token", [])
         if len(tokens) != 1 or not secrets.compare_digest(
             tokens[0].encode("utf-8", "replace"), view.token.encode()
         ):
-            self._refuse(403, "forbidden: no valid token")
+            self._forbid(url.path, "no valid token")
             return None
         return url.path, query
 
@@ -213,6 +226,8 @@ class ViewServer:
         self._state = state
         self._data: str | None = json.dumps(state, separators=(",", ":"), allow_nan=False)
         self._pushes = 0
+        #: requests refused with 403: (method, path without the query, why)
+        self.refused: list[tuple[str, str, str]] = []
         self._streams: dict[int, int] = {}  # open streams: the last state each sent
         self._next_stream = 0
         self.closed = False
@@ -270,6 +285,11 @@ class ViewServer:
         """States sent so far, over every stream."""
         with self._cond:
             return self._pushes
+
+    def note_refused(self, method: str, path: str, why: str) -> None:
+        with self._cond:
+            if len(self.refused) < MAX_REFUSED:
+                self.refused.append((method, path, why))
 
     def stream_opened(self) -> int:
         with self._cond:

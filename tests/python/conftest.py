@@ -35,6 +35,11 @@ def pytest_configure(config):
         "where one is not on PATH, as in make test's wheel venvs (scripts/wheels.py), so make "
         "test runs these in .venv with -m needs_cc",
     )
+    config.addinivalue_line(
+        "markers",
+        "browser: the test drives headless chromium through playwright (tests/python/"
+        "browser.py); skipped, naming what is missing, without them",
+    )
 
 
 def pytest_collection_modifyitems(config, items):

@@ -37,11 +37,13 @@ def server():
         yield s
 
 
-def _request(server, path, *, host=None, origin=None, method="GET", address="127.0.0.1"):
+def _request(server, path, *, host=None, origin=None, method="GET", address="127.0.0.1", site=None):
     conn = http.client.HTTPConnection(address, server.port, timeout=WAIT_S)
     headers = {"Host": host if host is not None else f"127.0.0.1:{server.port}"}
     if origin is not None:
         headers["Origin"] = origin
+    if site is not None:
+        headers["Sec-Fetch-Site"] = site
     try:
         conn.request(method, path, headers=headers)
         r = conn.getresponse()
@@ -101,6 +103,19 @@ def test_a_request_with_a_wrong_token_is_forbidden(server, where):
 def test_a_request_with_a_foreign_origin_is_forbidden(server, origin):
     status, body = _request(server, _path(server), origin=origin.format(port=server.port))
     assert status == 403 and "Origin" in body
+
+
+@pytest.mark.parametrize("site", ["cross-site", "same-site"])
+def test_a_request_a_browser_marks_as_from_another_site_is_forbidden(server, site):
+    # same-site: another port of 127.0.0.1 is the same site to a browser
+    status, body = _request(server, _path(server), site=site)
+    assert status == 403 and "Sec-Fetch-Site" in body
+    assert server.refused[-1] == ("GET", "/", f"Sec-Fetch-Site is {site}")
+
+
+@pytest.mark.parametrize("site", ["same-origin", "none"])
+def test_the_servers_own_page_and_the_user_opening_the_url_are_allowed(server, site):
+    assert _request(server, _path(server), site=site)[0] == 200
 
 
 def test_the_servers_own_origin_is_allowed(server):
@@ -220,11 +235,11 @@ def test_a_non_loopback_address_of_the_machine_is_refused(server):
 class _Stream:
     """The event stream, read message by message: (server_s, id, state)."""
 
-    def __init__(self, server):
-        self.conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=WAIT_S)
-        self.conn.request(
-            "GET", _path(server, where="/events"), headers={"Host": f"127.0.0.1:{server.port}"}
-        )
+    def __init__(self, server=None, *, port=None, token=None):
+        port = server.port if server is not None else port
+        token = server.token if server is not None else token
+        self.conn = http.client.HTTPConnection("127.0.0.1", port, timeout=WAIT_S)
+        self.conn.request("GET", f"/events?token={token}", headers={"Host": f"127.0.0.1:{port}"})
         self.r = self.conn.getresponse()
         assert self.r.status == 200
         assert self.r.getheader("Content-Type").startswith("text/event-stream")
@@ -350,3 +365,43 @@ def test_close_sends_the_last_state_to_an_open_stream_first():
         assert stream.next()[2] == {"n": 99, "end": True}
     finally:
         stream.close()
+
+
+def test_a_live_session_pushes_states_at_5_hz_or_more_on_its_own_clock(tmp_path):
+    """calibrate --live --view on a simulated 50 Hz board (a pty): the
+    states its stream brings while the board streams, counted per second
+    of the session's own clock (each state's elapsed_s)."""
+    pytest.importorskip("serial")
+    pytest.importorskip("plotly")
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from live_view_session import ViewSession
+
+    from ecompass import live_view
+
+    assert live_view.VIEW_INTERVAL_S <= 1 / 5
+    session = ViewSession(tmp_path, 800, 50.0)
+    try:
+        url = urllib.parse.urlsplit(session.url)
+        token = urllib.parse.parse_qs(url.query)["token"][0]
+        stream = _Stream(port=url.port, token=token)
+        try:
+            session.go()
+            states = []
+            while not states or not states[-1]["ended"]:
+                states.append(stream.next()[2]["live"])
+        finally:
+            stream.close()
+        code, _ = session.finish()
+        assert code == 0, "".join(session.stderr)
+    finally:
+        session.kill()
+    streaming = [x for x in states if 0 < x["samples"] < 800 and not x["ended"]]
+    span_s = streaming[-1]["elapsed_s"] - streaming[0]["elapsed_s"]
+    rate_hz = (len(streaming) - 1) / span_s
+    print(f"{len(streaming)} states over {span_s:.1f} s of the session: {rate_hz:.1f} Hz")
+    assert span_s > 5.0  # the board streams 16 s: the count covers most of it
+    assert rate_hz >= 5.0
+    assert states[-1]["samples"] == 800
