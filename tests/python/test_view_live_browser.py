@@ -27,6 +27,10 @@ if _MISSING is not None:
 
 ARTIFACTS = Path(os.environ.get("ECOMPASS_ARTIFACTS", HERE.parent.parent / "build" / "artifacts"))
 ACCEPTED = "accepted: you can stop now, or keep turning to refine"
+#: The page's waits: polled on a timer (a busy page's animation frames can
+#: be throttled), each bounded generously: a 3-D draw in software WebGL
+#: takes 0.05-1 s, and seconds on a loaded machine.
+_POLL = {"polling": 250, "timeout": 300_000}
 
 #: Records what the stream brings: each state's live section, as the page's
 #: own EventSource handler passes it to ecompassView.update.
@@ -41,7 +45,7 @@ _RECORD = """() => {
 def session(tmp_path):
     started = []
 
-    def start(n=800, rate=50.0, extra=()):
+    def start(n=800, rate=25.0, extra=()):
         s = ViewSession(tmp_path, n, rate, extra)
         started.append(s)
         return s
@@ -57,7 +61,8 @@ def _samples(page):
 
 
 def test_the_live_page_follows_the_board_to_acceptance(session, tmp_path):
-    """A 50 Hz board turned through a calibration dance: the page the
+    """A 25 Hz board (32 s: slow enough for a loaded machine's page to
+    draw many states before acceptance) turned through a calibration dance: the page the
     session serves shows the sample count rising, then acceptance, and
     its last state is the calibration written to -o."""
     s = session()
@@ -74,18 +79,22 @@ def test_the_live_page_follows_the_board_to_acceptance(session, tmp_path):
             page.wait_for_function(
                 "(prev) => Number(document.getElementById('live-samples').textContent) > prev",
                 arg=max(seen, default=0),
+                **_POLL,
             )
             seen.append(_samples(page))
+        # acceptance drawn: the page has shown a state with the message
+        # (it draws the newest state each time, so it may pass quickly)
         page.wait_for_function(
-            "(want) => document.getElementById('live-message').textContent.includes(want)",
+            "(want) => window.liveSeen.some((x) => x.message.includes(want))",
             arg=ACCEPTED,
+            **_POLL,
         )
-        assert "accepted" in page.locator("#status").get_attribute("class")
         code, _ = s.finish()
         assert code == 0, "".join(s.stderr)
         # the session's last state reaches the page before the server closes
         page.wait_for_function(
-            "() => document.getElementById('live-message').textContent.startsWith('session ended')"
+            "() => document.getElementById('live-message').textContent.startsWith('session ended')",
+            **_POLL,
         )
         live = page.evaluate("() => window.liveSeen")
         received = page.evaluate("() => window.ecompassView.received")
@@ -94,6 +103,7 @@ def test_the_live_page_follows_the_board_to_acceptance(session, tmp_path):
         page.screenshot(path=str(shot))
         print(f"screenshot: {shot}; {received} states received, {len(live)} drawn")
         fit_error = page.locator("#figures").get_attribute("data-fit-error")
+        final_status = page.locator("#status").get_attribute("class")
         errors = loaded.console_errors()
     assert 0 < seen[0] < seen[1], seen
     cal = json.loads(s.out.read_text())
@@ -105,6 +115,12 @@ def test_the_live_page_follows_the_board_to_acceptance(session, tmp_path):
     assert counts == sorted(counts) and counts[-1] == 800
     accepted = [x["accepted"] for x in live]
     assert accepted[-1] and accepted == sorted(accepted)
+    first = accepted.index(True)
+    assert ACCEPTED in live[first]["message"]
+    # the count rose on the page before acceptance appeared
+    rising = sorted({x["samples"] for x in live[:first] if x["samples"] > 0})
+    assert len(rising) >= 2, rising
+    assert final_status == "accepted", final_status
     elapsed = [x["elapsed_s"] for x in live]
     assert elapsed == sorted(elapsed)
     assert received >= len(live)
