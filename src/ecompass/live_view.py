@@ -14,8 +14,10 @@ import numpy as np
 from ecompass.errors import InputError
 
 if TYPE_CHECKING:
-    from ecompass.live_calibrate import Session
     from ecompass.view_server import ViewServer
+
+#: live_calibrate.Session (that module calls this one: named, not imported)
+Session = Any
 
 #: How often the session makes a new view state, s (10 Hz; the server
 #: pushes each one, and the page needs 5 Hz to follow a turning board).
