@@ -405,3 +405,53 @@ def test_a_live_session_pushes_states_at_5_hz_or_more_on_its_own_clock(tmp_path)
     assert span_s > 5.0  # the board streams 16 s: the count covers most of it
     assert rate_hz >= 5.0
     assert states[-1]["samples"] == 800
+
+
+def test_hal_solve_live_with_view_serves_the_poses_and_solves_as_without(tmp_path):
+    """hal solve --live --view on a simulated six-pose log: the URL on
+    stderr, stdout the same mapping as without --view, and the stream's
+    states are the accelerometer's readings with what is awaited."""
+    pytest.importorskip("plotly")
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import live_board
+
+    sim = live_board.board_samples(1000, 1, "six-pose", "ned", "-z,+x,-y", "+y,+z,+x")
+    log = tmp_path / "poses.txt"
+    log.write_text(
+        "".join(live_board.raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut, strict=True))
+    )
+    cmd = [sys.executable, "-m", "ecompass", "hal", "solve", "--live", str(log), "--frame", "ned"]
+    plain = subprocess.run(cmd, capture_output=True, text=True, timeout=WAIT_S)
+    viewed = subprocess.run([*cmd, "--view"], capture_output=True, text=True, timeout=WAIT_S)
+    assert plain.returncode == 0, plain.stderr
+    assert viewed.returncode == 0, viewed.stderr
+    assert json.loads(viewed.stdout) == json.loads(plain.stdout)
+    assert json.loads(plain.stdout)["accel"] == ["-z", "+x", "-y"]
+    url = [x for x in viewed.stderr.splitlines() if x.startswith("ecompass: view: ")]
+    assert len(url) == 1 and url[0].split()[2].startswith("http://127.0.0.1:")
+    assert "view:" not in plain.stderr
+
+
+def test_hal_state_draws_the_readings_and_names_the_pose_awaited():
+    pytest.importorskip("plotly")
+    import numpy as np
+
+    from ecompass import live_view
+
+    view = live_view.LiveView(ViewServer({}, render=_page), "board")
+    try:
+        for k in range(30):
+            view.add(np.r_[0.0, 0.0, 1.0 + 0.001 * k, 20.0, 0.0, 40.0])
+        state = live_view.hal_state(view, "waiting for pose x_down")
+    finally:
+        view.close()
+    assert state["sensor"] == "accel"
+    assert len(state["points"]["raw"]) == 30
+    assert state["points"]["raw"][-1] == pytest.approx([0.0, 0.0, 1.029])
+    assert state["live"]["samples"] == 30
+    assert state["live"]["message"] == "waiting for pose x_down"
+    assert state["live"]["ended"] is False
