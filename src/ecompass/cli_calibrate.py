@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import TYPE_CHECKING
 
 from ecompass import cli_sensors
 from ecompass._arrays import MAX_STATIC_WINDOW
@@ -23,14 +24,20 @@ from ecompass.cli_common import (
 )
 from ecompass.cli_types import integer, number, wait_seconds
 from ecompass.csvio import read_text
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 from ecompass.exports import FORMATS, export
 from ecompass.logs import COUNTS_PER_G
-from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, calibrate
+from ecompass.magcal import REFERENCE_FIELD_RANGE_UT, CalibrationResult, calibrate
 from ecompass.poses import pose_header, read_poses
 
+if TYPE_CHECKING:
+    from ecompass.accelcal import AccelCalibration
+    from ecompass.cli_common import Subcommands
+    from ecompass.geomag import GeoField
+    from ecompass.logs import Log
 
-def add_calibrate(sub) -> None:
+
+def add_calibrate(sub: Subcommands) -> None:
     """The ``calibrate`` command."""
     cal = command(
         sub,
@@ -52,6 +59,75 @@ def add_calibrate(sub) -> None:
         ],
         frame=False,
     )
+    add_fit_options(cal)
+    cal.add_argument(
+        "--format",
+        default="json",
+        choices=list(FORMATS),
+        help="json (default), a C header, or the conventions of x-io Fusion, "
+        "MATLAB magcal or ArduPilot",
+    )
+    add_sensor_options(
+        cal,
+        sensor_help="accel: fit the accelerometer's offset, scale and cross-axis to the "
+        "static rows of a log (accel_* columns), or offset and scale to the "
+        "six-pose file of 'hal solve' (a pose column; raw values divided by "
+        "--counts-per-g); --model 7 or 10 (auto by default); --format json, "
+        "c, fusion or ardupilot (matlab has no place for it) (default mag)",
+        force_help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
+        "that was not accepted (marked NOT ACCEPTED in its first line); apply "
+        "an --accel-calibration whose JSON says it was not accepted",
+    )
+    cal.add_argument(
+        "--live",
+        action="store_true",
+        help="calibrate as the samples arrive (online engine; docs/live.md)",
+    )
+    cal.add_argument(
+        "--until-accepted",
+        action="store_true",
+        help="--live: stop at the first accepted calibration",
+    )
+    cal.add_argument(
+        "--timeout-s",
+        type=wait_seconds,
+        default=None,
+        metavar="T",
+        help="--live: the first sample must come within T s; with "
+        "--until-accepted, give up after T s",
+    )
+    cal.add_argument(
+        "--send",
+        choices=["motioncal"],
+        help="--live --serial: send the accepted calibration to the board in "
+        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo; sent again "
+        "only when a newer one differs by more than 0.25 deg (docs/live.md)",
+    )
+    cal.add_argument(
+        "--send-once",
+        action="store_true",
+        help="--live --serial: send only the final calibration, on stopping "
+        "(Ctrl-C, --until-accepted); implies --send motioncal",
+    )
+    cal.add_argument(
+        "--view",
+        action="store_true",
+        help="--live: show the session in the browser, served on this machine "
+        f"only; the URL goes to stderr (docs/live.md); needs plotly: {install_hint('view')}",
+    )
+    cal.add_argument(
+        "--report",
+        metavar="PAGE.html",
+        help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
+        f"needs plotly: {install_hint('view')}",
+    )
+    io_options(cal, "IN.csv", stream=True)
+    cal.set_defaults(run=_run_calibrate)
+
+
+def add_fit_options(cal: argparse.ArgumentParser) -> None:
+    """How calibrate reads a log and fits it: the options ``view`` takes too,
+    defined once (the same names, defaults and help)."""
     cal.add_argument(
         "--model",
         default="auto",
@@ -64,8 +140,9 @@ def add_calibrate(sub) -> None:
         "--field-ut",
         type=number(*REFERENCE_FIELD_RANGE_UT),
         metavar="B",
-        help="reference field strength in [%g, %g] uT: scale W^-1 so that "
-        "|Bc| = B (default: det W^-1 = 1)" % REFERENCE_FIELD_RANGE_UT,
+        help=f"reference field strength in [{REFERENCE_FIELD_RANGE_UT[0]:g}, "
+        f"{REFERENCE_FIELD_RANGE_UT[1]:g}] uT: scale W^-1 so that "
+        "|Bc| = B (default: det W^-1 = 1)",
     )
     cli_sensors.add_location_options(
         cal,
@@ -108,22 +185,16 @@ def add_calibrate(sub) -> None:
         default="ned",
         help="aided: only the sign of dip_deg (the inclination in ned and win8)",
     )
-    cal.add_argument(
-        "--format",
-        default="json",
-        choices=list(FORMATS),
-        help="json (default), a C header, or the conventions of x-io Fusion, "
-        "MATLAB magcal or ArduPilot",
-    )
+
+
+def add_sensor_options(cal: argparse.ArgumentParser, *, sensor_help: str, force_help: str) -> None:
+    """--sensor, --accel-calibration and --force, with the command's own
+    help for the first and the last."""
     cal.add_argument(
         "--sensor",
         choices=["mag", "accel"],
         default="mag",
-        help="accel: fit the accelerometer's offset, scale and cross-axis to the "
-        "static rows of a log (accel_* columns), or offset and scale to the "
-        "six-pose file of 'hal solve' (a pose column; raw values divided by "
-        "--counts-per-g); --model 7 or 10 (auto by default); --format json, "
-        "c, fusion or ardupilot (matlab has no place for it) (default mag)",
+        help=sensor_help,
     )
     cal.add_argument(
         "--accel-calibration",
@@ -133,52 +204,15 @@ def add_calibrate(sub) -> None:
     cal.add_argument(
         "--force",
         action="store_true",
-        help="write a c/fusion/matlab/ardupilot export of a fit (either sensor) "
-        "that was not accepted (marked NOT ACCEPTED in its first line); apply "
-        "an --accel-calibration whose JSON says it was not accepted",
+        help=force_help,
     )
-    cal.add_argument(
-        "--live",
-        action="store_true",
-        help="calibrate as the samples arrive (online engine; docs/live.md)",
-    )
-    cal.add_argument(
-        "--until-accepted",
-        action="store_true",
-        help="--live: stop at the first accepted calibration",
-    )
-    cal.add_argument(
-        "--timeout-s",
-        type=wait_seconds,
-        default=None,
-        metavar="T",
-        help="--live: the first sample must come within T s; with "
-        "--until-accepted, give up after T s",
-    )
-    cal.add_argument(
-        "--send",
-        choices=["motioncal"],
-        help="--live --serial: send the accepted calibration to the board in "
-        "MotionCal's 68-byte packet and check its Cal1:/Cal2: echo; sent again "
-        "only when a newer one differs by more than 0.25 deg (docs/live.md)",
-    )
-    cal.add_argument(
-        "--send-once",
-        action="store_true",
-        help="--live --serial: send only the final calibration, on stopping "
-        "(Ctrl-C, --until-accepted); implies --send motioncal",
-    )
-    cal.add_argument(
-        "--view",
-        action="store_true",
-        help="--live: show the session in the browser, served on this machine "
-        "only; the URL goes to stderr (needs the view extra; docs/live.md)",
-    )
-    io_options(cal, "IN.csv", stream=True)
-    cal.set_defaults(run=_run_calibrate)
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
+    if args.report is not None:
+        from ecompass.cli_pages import check_report
+
+        check_report(args)  # before anything is read or written
     reference = cli_sensors.reference_field(args, "--field-ut", "field_ut")
     if reference is not None:
         if args.live:
@@ -211,6 +245,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     if refuse_accel_calibration(args):
         return EXIT_FAIL
     log, result = fit_log(args)
+    _report(args, log, result, reference)
     if reference is not None:
         measured = (
             f"; measured dip {result.dip_deg:.2f} deg"
@@ -238,10 +273,11 @@ def refuse_accel_calibration(args: argparse.Namespace) -> bool:
     return False
 
 
-def fit_log(args: argparse.Namespace):
+def fit_log(args: argparse.Namespace) -> tuple[Log, CalibrationResult]:
     """calibrate's magnetometer fit of the input log with the options as
     parsed (``view`` fits as calibrate does): (the log, the result)."""
     log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
+    assert log.mag is not None  # needed, units known: the reader refuses a log without it
     result = calibrate(
         log.mag,
         accel=log.accel,
@@ -258,7 +294,7 @@ def fit_log(args: argparse.Namespace):
 
 
 #: --model for the accelerometer: the ellipsoid models (six poses give 6).
-_ACCEL_MODELS = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
+_ACCEL_MODELS: dict[str, str | int] = {"auto": "auto", "7": 7, "diag": 7, "10": 10, "sym": 10}
 
 
 def accel_model(args: argparse.Namespace) -> str | int:
@@ -271,7 +307,7 @@ def accel_model(args: argparse.Namespace) -> str | int:
     return _ACCEL_MODELS[args.model]
 
 
-def _run_calibrate_accel(args) -> int:
+def _run_calibrate_accel(args: argparse.Namespace) -> int:
     from ecompass.accelcal import calibrate_accel
     from ecompass.exports import check_accel_format
 
@@ -284,6 +320,8 @@ def _run_calibrate_accel(args) -> int:
             raise InputError(
                 f"--model {args.model}: six poses give offset and per-axis scale (model 6) only"
             )
+        if args.report is not None:
+            raise InputError("--report: six poses are no cloud of samples to draw")
         poses, styles = read_poses(source, text, ("accel",))
         if styles["accel"] == "float":  # accel_*_g: already in g
             if args.counts_per_g is not None:
@@ -294,7 +332,9 @@ def _run_calibrate_accel(args) -> int:
         result = calibrate_accel(poses=poses, counts_per_g=scale)
     else:
         log = read_log(args, ("accel",), text=text)
+        assert log.accel is not None  # needed, units known: the reader refuses a log without it
         result = calibrate_accel(log.accel, static_window=args.static_window, model=model)
+        _report(args, log, result, None)
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)
     if not result.usable:
         say(args, f"ecompass: no accelerometer calibration written: {verdict}")
@@ -311,7 +351,21 @@ def _run_calibrate_accel(args) -> int:
     return EXIT_OK if result.accepted else EXIT_FAIL
 
 
-def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
+def _report(
+    args: argparse.Namespace,
+    log: Log,
+    result: CalibrationResult | AccelCalibration,
+    reference: GeoField | None,
+) -> None:
+    """--report: the page of this fit, written (atomically) before the
+    calibration itself, whatever the verdict."""
+    if args.report is not None:
+        from ecompass.cli_pages import write_report
+
+        write_report(args, log, result, reference)
+
+
+def _refuse_unaccepted(args: argparse.Namespace, model: int, verdict: str, accepted: bool) -> bool:
     """True (and one stderr line) for a firmware export of a refused fit
     without --force: JSON carries its verdict, a header would not be read."""
     if accepted or args.format == "json" or args.force:
@@ -324,7 +378,7 @@ def _refuse_unaccepted(args, model, verdict: str, accepted: bool) -> bool:
     return True
 
 
-def _emit_calibration(args, result) -> int:
+def _emit_calibration(args: argparse.Namespace, result: CalibrationResult) -> int:
     """Write a calibration, unless it has no numbers (exit 1, nothing
     written) or is a firmware export of a refused fit without --force."""
     verdict = "accepted" if result.accepted else "not accepted: " + ", ".join(result.reasons)

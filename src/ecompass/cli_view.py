@@ -1,50 +1,19 @@
 """The ``view`` command: the calibration page of a log (ecompass.view_state,
 ecompass.view_page), fitted as ``calibrate`` fits it or under a given
-calibration; and the page ``calibrate --report`` writes beside its JSON."""
+calibration (the pages themselves: cli_pages)."""
 
 from __future__ import annotations
 
 import argparse
-from typing import Any, TextIO
+from typing import Any
 
-from ecompass import cli_calibrate, cli_sensors
-from ecompass.cli_common import EXIT_FAIL, EXIT_OK, Parser, command, emit, io_options, read_log
+from ecompass import cli_calibrate, cli_pages, cli_sensors
+from ecompass.cli_common import EXIT_FAIL, EXIT_OK, command, emit, io_options, read_log
 from ecompass.errors import InputError
 
-#: calibrate's options that view takes too, as calibrate defines them (the
-#: same names, defaults and help): how to read the log and how to fit it.
-SHARED_OPTIONS = (
-    "model",
-    "field_ut",
-    "location",
-    "date",
-    "no_refine",
-    "counts_per_g",
-    "counts_per_ut",
-    "columns",
-    "accel_unit",
-    "mag_unit",
-    "accel_hal",
-    "mag_hal",
-    "hal",
-    "no_aided",
-    "fit_rotation",
-    "static_window",
-    "frame",
-    "sensor",
-    "accel_calibration",
-    "force",
-)
 #: The fit options a given --calibration makes meaningless, with their
 #: defaults: refused when changed rather than silently ignored.
 _FIT_ONLY = {"model": "auto", "field_ut": None, "no_refine": False, "fit_rotation": False}
-
-
-def _calibrate_parser() -> argparse.ArgumentParser:
-    sub = Parser(prog="ecompass").add_subparsers(dest="command", parser_class=Parser)
-    cli_calibrate.add_calibrate(sub)
-    parser: argparse.ArgumentParser = sub.choices["calibrate"]
-    return parser
 
 
 def add_view(sub: Any) -> None:
@@ -77,12 +46,16 @@ def add_view(sub: Any) -> None:
         help="show this calibration (the JSON of 'calibrate') on the log instead of fitting; "
         "the figures and the magnetometer-only verdict are the core's on this log",
     )
-    # calibrate's own actions: one definition of each option, so view cannot
-    # drift from calibrate (argparse shares actions between parsers safely:
-    # an action holds no parsed state)
-    for action in _calibrate_parser()._actions:
-        if action.dest in SHARED_OPTIONS:
-            view._add_action(action)
+    # calibrate's own definitions of how to read and fit a log, so that view
+    # cannot drift from calibrate
+    cli_calibrate.add_fit_options(view)
+    cli_calibrate.add_sensor_options(
+        view,
+        sensor_help="accel: draw the accelerometer's gravity directions and its "
+        "ellipsoid fit (accel_* columns), as 'calibrate --sensor accel' fits "
+        "them (default mag)",
+        force_help="apply an --accel-calibration whose JSON says it was not accepted",
+    )
     io_options(view, "LOG", "PAGE.html")
     view.set_defaults(run=run_view)
 
@@ -114,18 +87,6 @@ def run_view(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _expected(reference: Any) -> dict[str, Any] | None:
-    if reference is None:
-        return None
-    from ecompass.geomag import MODEL
-
-    return {
-        "field_ut": reference.field_ut,
-        "inclination_deg": reference.inclination_deg,
-        "model": f"{MODEL} ({reference.decimal_year:.3f})",
-    }
-
-
 def view_page_of_args(args: argparse.Namespace, reference: Any) -> str:
     """view's page of the input log: fitted as calibrate fits it, or under
     --calibration."""
@@ -139,76 +100,14 @@ def view_page_of_args(args: argparse.Namespace, reference: Any) -> str:
         log = read_log(args, ("accel",))
         if given is not None:
             cal: Any = as_accel_calibration(given, given)
-            return render_page(state_of_fit(args, log, cal, reference, given))
+            return render_page(cli_pages.state_of_fit(args, log, cal, reference, given))
         fit = calibrate_accel(log.accel, static_window=args.static_window, model=model)
-        return render_page(state_of_fit(args, log, fit, reference))
+        return render_page(cli_pages.state_of_fit(args, log, fit, reference))
     if given is not None:
         from ecompass.calibration import load_calibration
 
         cal = load_calibration(given)
         log = read_log(args, ("mag",), () if args.no_aided else ("accel",))
-        return render_page(state_of_fit(args, log, cal, reference, given))
+        return render_page(cli_pages.state_of_fit(args, log, cal, reference, given))
     log, result = cli_calibrate.fit_log(args)
-    return render_page(state_of_fit(args, log, result, reference))
-
-
-def state_of_fit(
-    args: argparse.Namespace,
-    log: Any,
-    calibration: Any,
-    reference: Any,
-    given: str | None = None,
-) -> dict[str, Any]:
-    """The view state of a log read under args (view's or calibrate's
-    options) and its calibration: the fit of these samples, or the file
-    ``given``."""
-    from ecompass.view_state import build_view_state
-
-    common: dict[str, Any] = dict(
-        source="<stdin>" if args.input == "-" else args.input,
-        expected=_expected(reference),
-        static_window=args.static_window,
-        time_s=log.time_s,
-        calibration=calibration,
-        fitted=given is None,
-    )
-    if given is not None:
-        from ecompass.calibration import read_json_object
-
-        values = read_json_object(given)
-        common["calibration_source"] = given
-        common["file_values"] = {
-            k: values[k]
-            for k in ("model", "field_ut", "fitted_field_ut", "accepted", "reasons")
-            if k in values
-        }
-    if args.sensor == "accel":
-        if given is None:
-            common["calibration_source"] = "fitted here (calibrate --sensor accel)"
-        return build_view_state(log.accel, sensor="accel", **common)
-    if given is None:
-        common["calibration_source"] = "fitted here (calibrate's fit)"
-    return build_view_state(log.mag, accel=_accel_of(args, log), saturated=log.saturated, **common)
-
-
-def _accel_of(args: argparse.Namespace, log: Any) -> Any:
-    """The accelerometer rows the aided fit sees: --accel-calibration applied."""
-    if log.accel is None or args.no_aided:
-        return None
-    if args.accel_calibration is not None:
-        return args.accel_calibration.apply(log.accel)
-    return log.accel
-
-
-def write_report(args: argparse.Namespace, log: Any, result: Any, reference: Any) -> None:
-    """calibrate --report: the page of this fit, written atomically to
-    args.report (after the calibration itself)."""
-    from ecompass.csvio import write_output
-    from ecompass.view_page import render_page
-
-    page = render_page(state_of_fit(args, log, result, reference))
-
-    def write(out: TextIO) -> None:
-        out.write(page)
-
-    write_output(args.report, write)
+    return render_page(cli_pages.state_of_fit(args, log, result, reference))

@@ -36,11 +36,9 @@ KEEP = 4000
 #: Arrival times kept for the line rate: about 2.5 s at 100 Hz.
 RATE_WINDOW = 256
 #: A newly accepted calibration is sent again only when it moves the
-#: calibrated field's direction of some kept sample by more than this
-#: (a heading change of at most RESEND_DEG / cos(dip): 0.6 deg at 65 deg
-#: of dip); smaller changes are below what a user reads off a compass and
-#: not worth a write of the board's flash (docs/live.md).
-RESEND_DEG = 0.25
+#: calibrated field's direction of some kept sample by more than this, deg
+#: (the core's EC_MAGCAL_RESEND_MIN_CHANGE_DEG, magcal.h says why).
+RESEND_DEG = _core.EC_MAGCAL_RESEND_MIN_CHANGE_DEG
 #: With --send-once, how long the session waits for the board's echo of
 #: the one packet it sends on stopping (a board that echoes answers in
 #: milliseconds; one that does not is reported as not echoing).
@@ -126,14 +124,14 @@ def direction_change_deg(
     a: CalibrationResult, b: CalibrationResult, mag_ut: NDArray[np.float64]
 ) -> float:
     """The largest angle between the calibrated field directions that ``a``
-    and ``b`` give to the same raw reading, over ``mag_ut`` (n, 3), deg."""
-    ca, cb = a.apply(mag_ut), b.apply(mag_ut)
-    na, nb = np.linalg.norm(ca, axis=1), np.linalg.norm(cb, axis=1)
-    ok = (na > 0) & (nb > 0)
-    if not np.any(ok):
-        return float("inf")
-    cos = np.sum(ca[ok] * cb[ok], axis=1) / (na[ok] * nb[ok])
-    return float(np.degrees(np.max(np.arccos(np.clip(cos, -1.0, 1.0)))))
+    and ``b`` give to the same raw reading, over ``mag_ut`` (n, 3), deg
+    (ec_magcal_direction_change_deg); inf when no sample has a direction."""
+    st, deg = _core.direction_change_deg(
+        np.ascontiguousarray(mag_ut, dtype=np.float32),
+        {"hard_iron_ut": a.hard_iron_ut, "inv_soft_iron": np.ravel(a.inv_soft_iron)},
+        {"hard_iron_ut": b.hard_iron_ut, "inv_soft_iron": np.ravel(b.inv_soft_iron)},
+    )
+    return deg if st == _core.EC_OK else float("inf")
 
 
 class Session:
@@ -156,10 +154,12 @@ class Session:
         # the regions ever reached, and how many of the samples fed they include
         self.seen = np.zeros(MAP_BANDS * MAP_SECTORS, dtype=bool)
         self._seen_upto = 0
+        self._seen_with: CalibrationResult | None = None  # the calibration they were seen with
         self.sent_cal: CalibrationResult | None = None  # the last calibration sent
         self.n_sent = 0
-        # the expected (Cal1, Cal2) echo of the last packet sent
+        # the expected (Cal1, Cal2) echo of the last packet sent, and of the one before
         self.sent: tuple[list[float], list[float]] | None = None
+        self.sent_before: tuple[list[float], list[float]] | None = None
         self.echo_ok: bool | None = None
         self.echo_problem: str | None = None
         self.echo_seen: set[str] = set()
@@ -228,7 +228,7 @@ class Session:
                 "inv_soft_iron": np.eye(3, dtype=np.float32).reshape(9),
             }
         # the core takes None for "no calibration yet" (ec_magcal_coverage_map's NULL)
-        _, words = _core.coverage_map(b32, cal)  # type: ignore[arg-type]  # None is accepted
+        _, words = _core.coverage_map(b32, cal)
         r = np.arange(MAP_BANDS * MAP_SECTORS)
         bits = np.array(words, dtype=np.uint64)[r // 32] >> (r % 32).astype(np.uint64)
         out: NDArray[np.bool_] = (bits & np.uint64(1)) == 1
@@ -242,9 +242,15 @@ class Session:
     def update_seen(self) -> None:
         """Add the regions the samples fed since the last call reach (about
         the best calibration's V, before one about the kept samples' mean)
-        to those ever seen. A sample dropped from the kept ones before a
-        call is not counted: the session calls this on every chunk read."""
+        to those ever seen; after a new calibration, those every kept sample
+        reaches about its V. A sample dropped from the kept ones before a
+        call is not counted: the session calls this on every chunk read
+        and on each acceptance."""
         new = min(self.n_fed - self._seen_upto, len(self.mag))
+        if self.best is not self._seen_with:
+            # a new calibration: the kept samples again, about its V, so that
+            # every region the kept samples reach is among those seen
+            new, self._seen_with = len(self.mag), self.best
         self._seen_upto = self.n_fed
         if new <= 0:
             return
@@ -369,7 +375,7 @@ class Session:
         v, b, w = cal.hard_iron_ut, cal.field_ut, cal.inv_soft_iron
         source.write(motioncal.packet(v, b, w))
         self.sent_cal, self.n_sent = cal, self.n_sent + 1
-        self.sent = motioncal.expected_echo(v, b, w)
+        self.sent_before, self.sent = self.sent, motioncal.expected_echo(v, b, w)
         self.echo_ok, self.echo_problem, self.echo_seen = None, None, set()
 
     def echo(self, line: str) -> bool:
@@ -379,10 +385,15 @@ class Session:
         if self.sent is None:
             return True
         tag, vals = hit
-        want = self.sent[0] if tag == "Cal1" else self.sent[1]
-        if tag == "Cal1":
-            vals, want = vals[6:], want[6:]  # MotionCal's sketches echo their own accel/gyro
-        bad = motioncal.echo_mismatch(tag, vals, want)
+        k = 0 if tag == "Cal1" else 1
+        skip = 6 if tag == "Cal1" else 0  # MotionCal's sketches echo their own accel/gyro
+        bad = motioncal.echo_mismatch(tag, vals[skip:], self.sent[k][skip:])
+        if (
+            bad
+            and self.sent_before is not None
+            and motioncal.echo_mismatch(tag, vals[skip:], self.sent_before[k][skip:]) is None
+        ):
+            return True  # the echo of the packet before, still on its way
         self.echo_seen.add(tag)
         if bad:
             self.echo_ok, self.echo_problem = False, bad
@@ -451,6 +462,15 @@ def _render(session: Session, source_name: str) -> Panel:
         + "\nrows: z of the field's direction (+z up); columns: its azimuth, deg"
         "\n# reached by the kept samples, + reached earlier, . never reached",
     )
+    if session.accel and session.accel[-1] is None:
+        t.add_row("attitude", "no accelerometer in the lines: no heading, roll or pitch")
+    else:
+        heading, roll, pitch = snap["heading_deg"], snap["roll_deg"], snap["pitch_deg"]
+        t.add_row(
+            "attitude",
+            f"heading {'after a calibration' if heading is None else f'{heading:.1f} deg'} "
+            f"({session.frame}), roll {_fmt(roll, ' deg', 1)}, pitch {_fmt(pitch, ' deg', 1)}",
+        )
     t.add_row(
         "figures",
         f"gaps {_fmt(snap['gaps_pct'], ' %', 1)}, variance {_fmt(snap['variance_pct'], ' %')}, "
@@ -467,7 +487,11 @@ def _render(session: Session, source_name: str) -> Panel:
         sigma = r.heading_sigma_deg
         t.add_row("heading sigma", "unknown" if sigma is None else f"{sigma:.2f} deg")
         dip = session.dip_spread_deg()
-        t.add_row("dip spread", "no accelerometer" if dip is None else f"{dip:.2f} deg")
+        if dip is not None:
+            t.add_row("dip spread", f"{dip:.2f} deg")
+        else:
+            has_accel = any(a is not None for a in session.accel)
+            t.add_row("dip spread", "too few static samples" if has_accel else "no accelerometer")
         t.add_row(
             "calibrations",
             f"{snap['n_accepted']} accepted by the engine so far"
@@ -478,6 +502,19 @@ def _render(session: Session, source_name: str) -> Panel:
         why = ", ".join(st["last_reasons"]) or "collecting"
         t.add_row("accepted", Text(f"not yet: {why}", style="yellow"))
         t.add_row("status", Text(snap["message"], style="yellow"))
+    sent = session.sent_cal
+    if sent is not None:
+        t.add_row(
+            "board holds",
+            "V = "
+            + ", ".join(f"{v:.1f}" for v in sent.hard_iron_ut)
+            + f" uT, B = {sent.field_ut:.1f} uT"
+            + (
+                ": the latest"
+                if sent is r
+                else f": later ones moved no direction by more than {RESEND_DEG} deg, not sent"
+            ),
+        )
     if session.echo_ok is not None:
         t.add_row(
             "board echo", "matches" if session.echo_ok else f"MISMATCH: {session.echo_problem}"
@@ -487,11 +524,12 @@ def _render(session: Session, source_name: str) -> Panel:
 
 def _wait_echo(session: Session, source: Source, parser: LineParser) -> None:
     """Read the board until it has echoed the packet just sent, or for at
-    most ECHO_WAIT_S (the samples read meanwhile still count)."""
+    most ECHO_WAIT_S; the samples read meanwhile are counted, not fitted
+    (the calibration sent is the one written)."""
     end = time.monotonic() + ECHO_WAIT_S
     for chunk in source.chunks(0.05):
-        for s in parser.feed(chunk):
-            session.add(s)
+        for _ in parser.feed(chunk):  # the echo lines reach session.echo; no more fitting
+            pass
         if session.echo_ok is not None or time.monotonic() > end:
             return
 

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ecompass.errors import InputError
+from ecompass.errors import InputError, install_hint
 
 if TYPE_CHECKING:
     from ecompass.view_server import ViewServer
@@ -38,7 +38,6 @@ LIVE_KEYS = (
 )
 #: hal solve --live: readings drawn (the last ones; 80 s at 50 Hz).
 KEEP_ROWS = 4000
-VIEW_EXTRA = "pip install 'ecompass[view]'"
 
 
 def _require_view() -> None:
@@ -46,7 +45,7 @@ def _require_view() -> None:
     import importlib.util
 
     if importlib.util.find_spec("plotly") is None:
-        raise InputError(f"--view needs 'plotly': {VIEW_EXTRA}")
+        raise InputError(f"--view needs plotly: {install_hint('view')}")
 
 
 class LiveView:

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from ecompass import _core
 from ecompass._arrays import as_float32, real_array, sensor_array, static_flags
 from ecompass.errors import InputError
+from ecompass.jsontext import json_safe
 
 #: The state's format name; a reader checks it before drawing.
 SCHEMA = "ecompass-view/1"
@@ -99,7 +100,7 @@ def _given(values: Mapping[str, Any], key: str, default: float) -> float:
     v = values.get(key)
     if v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
         return default
-    return float(v)
+    return float(v) if math.isfinite(v) else default  # JSON's NaN/Infinity: not known
 
 
 def _mag_fit_record(cal: Any, values: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -206,6 +207,7 @@ def build_view_state(
             "kept": int(np.count_nonzero(kept)),
             **{f: int(np.count_nonzero(flags == f)) for f in FLAGS[1:] + ("non_finite",)},
             "static": None if static is None else int(np.count_nonzero(static & kept)),
+            "fit_samples": None,
         },
         "points": {
             "index": [int(i) for i in idx],
@@ -237,8 +239,9 @@ def build_view_state(
             "expected_model": None,
         },
         "verdict": {"accepted": None, "reasons": [], "advice": [], "rules": None},
-        "file": None if file_values is None else dict(file_values),
-        "live": None if live is None else dict(live),
+        # a file's or a caller's values may hold NaN (Python's JSON reads it): null
+        "file": None if file_values is None else json_safe(dict(file_values)),
+        "live": None if live is None else json_safe(dict(live)),
     }
     if expected is not None:
         state["field"]["expected_field_ut"] = _number(expected.get("field_ut"))
@@ -273,14 +276,17 @@ def _mag_state(
             _verdict(state, cal, "calibrate")
         return
     rec = _mag_fit_record(cal, values)
-    _, words = _core.coverage_map(b_kept, cal.as_record())
-    cover["filled"], cover["about"] = region_bits(words), "V"
+    if len(b_kept):
+        _, words = _core.coverage_map(b_kept, cal.as_record())
+        cover["filled"], cover["about"] = region_bits(words), "V"
     v = np.asarray(cal.hard_iron_ut, dtype=np.float64)
     w_inv = np.asarray(cal.inv_soft_iron, dtype=np.float64)
     q = getattr(cal, "accel_to_mag_rotation", None)
     field_ut = float(rec["field_ut"])
     fig = state["figures"]
     if values is None:  # the fit of these samples: its own figures and verdict
+        # the aided fit takes at most AIDED_MAX_SAMPLES of them, evenly spaced
+        state["counts"]["fit_samples"] = int(cal.n_samples)
         fig["coverage_pct"] = _number(cal.coverage_pct)
         fig["variance_pct"] = _number(cal.field_spread_pct)
         fig["wobble_pct"] = _number(cal.wobble_pct)
@@ -290,7 +296,7 @@ def _mag_state(
         fld = state["field"]
         for k in ("dip_deg", "dip_std_deg", "raw_dip_std_deg", "n_static"):
             fld[k] = _number(getattr(cal, k, None))
-    else:
+    elif len(b_kept):  # no samples (a live session's start): no figures yet
         out = _core.magcal_quality(b_kept, rec)
         if out.status:
             raise InputError(f"calibration on these samples: {_core.status_str(out.status)}")
@@ -373,8 +379,9 @@ def _accel_state(
         "hard_iron_ut": np.zeros(3, np.float32),
         "inv_soft_iron": np.eye(3, dtype=np.float32).reshape(9),
     }
-    _, words = _core.coverage_map(b_kept, rec)
-    cover["filled"], cover["about"] = region_bits(words), "origin"
+    if len(b_kept):
+        _, words = _core.coverage_map(b_kept, rec)
+        cover["filled"], cover["about"] = region_bits(words), "origin"
     fig = state["figures"]
     if fitted:
         fig["coverage_pct"] = _number(cal.coverage_pct)
@@ -399,11 +406,17 @@ def _accel_state(
     state["points"]["corrected"] = _rows(cal.apply(b[idx].astype(np.float64)))
 
 
-def _verdict(state: State, cal: Any, rules: str) -> None:
+def _verdict(state: State, cal: Any, command: str) -> None:
     advice = getattr(cal, "advice", [])
+    if getattr(cal, "aided", False):
+        rules = "accelerometer-aided rules (the static dip spread)"
+    elif getattr(cal, "fallback_reason", None):
+        rules = f"magnetometer-only rules ({cal.fallback_reason})"
+    else:
+        rules = "its own rules"
     state["verdict"] = {
         "accepted": bool(cal.accepted),
         "reasons": [str(r) for r in cal.reasons],
         "advice": [str(a) for a in advice] if not cal.accepted else [],
-        "rules": f"{rules} (the fit's own verdict)",
+        "rules": f"{command}'s verdict of this fit, {rules}",
     }

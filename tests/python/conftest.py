@@ -38,7 +38,7 @@ def pytest_configure(config):
     config.addinivalue_line(
         "markers",
         "browser: the test drives headless chromium through playwright (tests/python/"
-        "browser.py); skipped, naming what is missing, without them",
+        "browser.py); skipped, naming what is missing, without playwright or chromium",
     )
 
 

@@ -101,7 +101,7 @@ def decode(packet):
 def raw_line(a_g, m_ut):
     a = [int(round(x * 8192)) for x in a_g]
     m = [int(round(x * 10)) for x in m_ut]
-    return "Raw:%d,%d,%d,0,0,0,%d,%d,%d\r\n" % (a[0], a[1], a[2], m[0], m[1], m[2])
+    return f"Raw:{a[0]:d},{a[1]:d},{a[2]:d},0,0,0,{m[0]:d},{m[1]:d},{m[2]:d}\r\n"
 
 
 def main():
@@ -132,8 +132,8 @@ def main():
     p.add_argument(
         "--log-out",
         help="JSON: the start and each line's send time "
-        "(time.monotonic, s; line i waits for t0 + i / rate) and "
-        "the lines sent when the packet arrived",
+        "(time.monotonic, s; line i waits for t0 + i / rate), "
+        "the lines sent when the first packet arrived and every packet (hex)",
     )
     p.add_argument("--script", help="send this file's lines (N: how many, 0 = all)")
     args = p.parse_args()
@@ -148,8 +148,9 @@ def main():
         sim = board_samples(
             args.n, args.seed, args.motion, args.frame, args.accel_hal, args.mag_hal
         )
-        lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut)]
+        lines = [raw_line(a, m) for a, m in zip(sim.accel_g, sim.mag_ut, strict=True)]
     sent_s = []
+    packets = []  # every packet received, as hex, in order
     packet_after = None
     received = b""
     period = 1.0 / args.rate
@@ -163,11 +164,15 @@ def main():
                 received += os.read(fd, 4096)
             except OSError:
                 return
-        k = received.find(bytes((117, 84)))
-        if k >= 0 and len(received) >= k + 68:
+        while True:  # every whole packet that has arrived, in order
+            k = received.find(bytes((117, 84)))
+            if k < 0 or len(received) < k + 68:
+                return
             pkt, received = received[k : k + 68], received[k + 68 :]
+            packets.append(pkt.hex())
             if packet_after is None:
                 packet_after = len(sent_s)
+            finish()  # the log so far: a board killed later still tells what it got
             if args.packet_out:
                 with open(args.packet_out, "wb") as f:
                     f.write(pkt)
@@ -175,11 +180,9 @@ def main():
             if ok:
                 if args.bad_echo:
                     v = [v[0] + 1.0] + v[1:]
-                echo = "Cal1:0,0,0,0,0,0,%s,%s\r\nCal2:%s\r\n" % (
-                    ",".join("%.4f" % x for x in v),
-                    "%.4f" % b,
-                    ",".join("%.5f" % x for row in w for x in row),
-                )
+                cal1 = ",".join(f"{x:.4f}" for x in v)
+                cal2 = ",".join(f"{x:.5f}" for row in w for x in row)
+                echo = f"Cal1:0,0,0,0,0,0,{cal1},{b:.4f}\r\nCal2:{cal2}\r\n"
                 send(echo.encode())
 
     def wait_until(deadline):
@@ -195,7 +198,15 @@ def main():
     def finish():
         if args.log_out:
             with open(args.log_out, "w") as f:
-                json.dump({"t0_s": t0, "sent_s": sent_s, "packet_after_lines": packet_after}, f)
+                json.dump(
+                    {
+                        "t0_s": t0,
+                        "sent_s": sent_s,
+                        "packet_after_lines": packet_after,
+                        "packets": packets,
+                    },
+                    f,
+                )
 
     def send(data):
         # the host may have gone (--until-accepted): never block on a full pty

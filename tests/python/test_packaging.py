@@ -232,10 +232,10 @@ def test_the_installed_sdist_imports_and_runs(installed, tmp_path):
     ).stdout.splitlines()
     header = rows[0].split(",")
     assert len(rows) == 1 + len(angles_deg)
-    for line, truth in zip(rows[1:], angles_deg):
-        got = dict(zip(header, line.split(",")))
+    for line, truth in zip(rows[1:], angles_deg, strict=True):
+        got = dict(zip(header, line.split(","), strict=True))
         assert got["status"] == "ok"
-        for name, want in zip(("roll_deg", "pitch_deg", "yaw_deg"), truth):
+        for name, want in zip(("roll_deg", "pitch_deg", "yaw_deg"), truth, strict=True):
             err = (float(got[name]) - want + 180.0) % 360.0 - 180.0
             assert abs(err) < 1e-3, (name, want, got[name])
 
@@ -262,7 +262,7 @@ def test_the_readme_names_every_extra_a_user_installs():
     meta = tomllib_loads((ROOT / "pyproject.toml").read_text())
     user_extras = set(meta["project"]["optional-dependencies"]) - {"test", "bench", "dist", "lint"}
     hints = _readme_install_hints()
-    assert set(hints) == user_extras == {"live", "geo", "report"}
+    assert set(hints) == user_extras == {"live", "geo", "report", "view"}
     for extra, hint in hints.items():
         assert hint == f"pip install 'ecompass[{extra}]' (from a clone: pip install '.[{extra}]')"
 
@@ -299,6 +299,8 @@ n = 50
         ("live", "serial", ["calibrate", "--live", "--serial", "/dev/ttyUSB9"]),
         ("geo", "pygeomag", ["simulate", "--frame", "ned", "--n", "1", "--location", "45,7"]),
         ("report", "matplotlib", ["validate", "--suite", "suite.toml", "--report", "r.html"]),
+        ("view", "plotly", ["calibrate", "suite.toml", "--report", "r.html"]),
+        ("view", "plotly", ["view", "suite.toml", "-o", "r.html"]),
     ],
 )
 def test_a_missing_extra_is_one_line_with_the_readme_install_command(extra, module, args, tmp_path):
