@@ -1,6 +1,6 @@
-"""The live view's local web server (``calibrate --live --view``, ``hal
-solve --live --view``; docs/live.md): it serves the view page and pushes
-each new view state to it by server-sent events while the board streams.
+"""The live view's local web server, which serves the view page and pushes
+each new view state to it by server-sent events while the board streams
+(``calibrate --live --view``, ``hal solve --live --view``: docs/live.md).
 
 The standard library's ``http.server.ThreadingHTTPServer`` runs in its own
 threads beside the session's synchronous read loop, which only calls
@@ -38,7 +38,7 @@ PUSH_INTERVAL_S = 0.1
 #: whose page has gone is noticed (the write fails) and its thread ends.
 KEEPALIVE_S = 5.0
 #: How long close() waits for the open streams to send the last state, s.
-FLUSH_S = 5.0
+FLUSH_S = 15.0
 #: Refused requests remembered (ViewServer.refused), the first ones.
 MAX_REFUSED = 1000
 #: The token's entropy, bytes (secrets.token_urlsafe: 43 characters).
