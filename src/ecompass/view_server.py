@@ -1,6 +1,6 @@
 """The live view's local web server, which serves the view page and pushes
 each new view state to it by server-sent events while the board streams
-(``calibrate --live --view``, ``hal solve --live --view``: docs/live.md).
+(``calibrate --live --view`` and ``hal solve --live --view``; see the live docs).
 
 The standard library's ``http.server.ThreadingHTTPServer`` runs in its own
 threads beside the session's synchronous read loop, which only calls
