@@ -110,6 +110,12 @@ def add_calibrate(sub: Subcommands) -> None:
         "(Ctrl-C, --until-accepted); implies --send motioncal",
     )
     cal.add_argument(
+        "--view",
+        action="store_true",
+        help="--live: show the session in the browser, served on this machine "
+        f"only; the URL goes to stderr (docs/live.md); needs plotly: {install_hint('view')}",
+    )
+    cal.add_argument(
         "--report",
         metavar="PAGE.html",
         help="also write the fit's 3-D page, as 'ecompass view' draws it (docs/view.md); "
@@ -214,6 +220,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
                 "--location: not with --live (the online engine takes no reference field)"
             )
         args.field_ut = reference.field_ut
+    if args.view and not args.live:
+        raise InputError("--view: needs --live (a log's page: ecompass view LOG)")
     if args.live:
         from ecompass.live_calibrate import calibrate_live
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, TextIO, TypedDict
 import numpy as np
 from numpy.typing import NDArray
 
-from ecompass import _core, motioncal
+from ecompass import _core, live_view, motioncal
 from ecompass.errors import InputError
 from ecompass.live_stream import command_parser
 from ecompass.sources import LineParser, Sample, Source, open_source
@@ -569,6 +569,7 @@ def calibrate_live(args: argparse.Namespace) -> int:
     )
     session.parser = parser
     sending = args.send == "motioncal"
+    view = live_view.open_view(source.name) if args.view else None
     ended = "end of input"
     try:
         if tty:
@@ -605,6 +606,8 @@ def calibrate_live(args: argparse.Namespace) -> int:
             session.update_seen()
             if ended == "standard output closed":
                 break
+            if view is not None:
+                live_view.publish_calibrate(view, session)
             if live_display is not None and now - last_draw > 0.25:
                 live_display.update(_render(session, source.name))
                 last_draw = now
@@ -659,6 +662,8 @@ def calibrate_live(args: argparse.Namespace) -> int:
             source.close()
         if not tty and unsent is None:
             write_stdout(_json_line(session.best, True) + "\n")
+    if view is not None:
+        live_view.finish_calibrate(view, session, ended)
     counts = parser.counts()
     best = session.best
     if best is None:
