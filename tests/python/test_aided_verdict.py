@@ -19,12 +19,13 @@ from ecompass import _core
 N = 200
 
 
-def _cap_poses(seed, tilt_deg):
-    """N poses with the body field within 60 deg of +z; the accelerometer
-    turned tilt_deg about x against the magnetometer (a misaligned mount)."""
-    pool = ecompass.simulate("ned", n=20000, seed=seed, orientations="uniform", field_ut=1.0)
-    keep = np.flatnonzero(pool.mag_ut[:, 2] >= 0.5)[:N]
-    assert keep.size == N
+def _cap_log(pool_seed, seed, n_poses, hold, noise_g):
+    """n_poses poses with the body field within 60 deg of +z, each held for
+    hold samples: (mag_ut, accel_g) as float32."""
+    pool = ecompass.simulate("ned", n=20000, seed=pool_seed, orientations="uniform", field_ut=1.0)
+    keep = np.flatnonzero(pool.mag_ut[:, 2] >= 0.5)[:n_poses]
+    assert keep.size == n_poses
+    keep = np.repeat(keep, hold)
     sim = ecompass.simulate(
         "ned",
         roll_deg=pool.roll_deg[keep],
@@ -33,12 +34,19 @@ def _cap_poses(seed, tilt_deg):
         hard_iron_ut=(150, -60, 20),
         soft_iron=[[1.1, 0.05, 0], [0.05, 0.95, 0], [0, 0, 1.0]],
         mag_noise_ut=0.2,
-        accel_noise_g=0.002,
-        seed=seed + 1,
+        accel_noise_g=noise_g,
+        seed=seed,
     )
+    return sim.mag_ut.astype(np.float32), sim.accel_g.astype(np.float32)
+
+
+def _cap_poses(seed, tilt_deg):
+    """N separate poses; the accelerometer turned tilt_deg about x against
+    the magnetometer (a misaligned mount)."""
+    mag, acc = _cap_log(seed, seed + 1, N, 1, 0.002)
     t = np.radians(tilt_deg)
     q = np.array([[1, 0, 0], [0, np.cos(t), -np.sin(t)], [0, np.sin(t), np.cos(t)]])
-    return sim.mag_ut.astype(np.float32), (sim.accel_g @ q.T).astype(np.float32)
+    return mag, (acc.astype(np.float64) @ q.T).astype(np.float32)
 
 
 def _online_verdict(mag, acc):
@@ -79,23 +87,9 @@ HOLD_POSES, HOLD_SAMPLES = 160, 25
 
 
 def _held_cap_poses(noise_g):
-    """An ordered log: HOLD_POSES poses (field within 60 deg of +z) held
-    still for HOLD_SAMPLES samples each, accelerometer noise noise_g per
-    axis."""
-    pool = ecompass.simulate("ned", n=20000, seed=3, orientations="uniform", field_ut=1.0)
-    keep = np.repeat(np.flatnonzero(pool.mag_ut[:, 2] >= 0.5)[:HOLD_POSES], HOLD_SAMPLES)
-    sim = ecompass.simulate(
-        "ned",
-        roll_deg=pool.roll_deg[keep],
-        pitch_deg=pool.pitch_deg[keep],
-        yaw_deg=pool.yaw_deg[keep],
-        hard_iron_ut=(150, -60, 20),
-        soft_iron=[[1.1, 0.05, 0], [0.05, 0.95, 0], [0, 0, 1.0]],
-        mag_noise_ut=0.2,
-        accel_noise_g=noise_g,
-        seed=4,
-    )
-    return sim.mag_ut.astype(np.float32), sim.accel_g.astype(np.float32)
+    """An ordered log: HOLD_POSES poses held still for HOLD_SAMPLES samples
+    each, accelerometer noise noise_g per axis."""
+    return _cap_log(3, 4, HOLD_POSES, HOLD_SAMPLES, noise_g)
 
 
 def _hold_noise_g(acc):
