@@ -542,8 +542,12 @@ static int job_check(ec_aided_job *j)
     if (!(ec_mc_lm_plausible(P->model, j->th0, th) && wrot <= 10.0f * EC_I_DEG2RAD_F &&
           ec_mc_det3(l) > 0.0f))
         return 0;
+    {
+        ec_magcal_result fit = j->out.fit; /* kept unless finite */
+        if (!ec_mc_unscale(P->model, &P->s, th, l, j->field_ut, &fit)) return 0;
+        j->out.fit = fit;
+    }
     j->out.rotation_deg = wrot * EC_I_RAD2DEG_F;
-    ec_mc_unscale(P->model, &P->s, th, l, j->field_ut, &j->out.fit);
     j->out.fit.refined = 1;
     if (P->rot) rodrigues(th + P->np - 3, j->out.accel_to_mag_rotation);
     return 1;

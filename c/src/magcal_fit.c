@@ -322,8 +322,8 @@ int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], f
 }
 
 /* From scaled (c, L) to uT; det W^-1 = 1 or |Bc| = field_ut. */
-void ec_mc_unscale(int32_t model, const ec_magcal_sample_set *s, const float c[3], const float l[9],
-                   float field_ut, ec_magcal_result *out)
+int ec_mc_unscale(int32_t model, const ec_magcal_sample_set *s, const float c[3], const float l[9],
+                  float field_ut, ec_magcal_result *out)
 {
     const float det = ec_mc_det3(l); /* > 0: L is positive definite */
     const float b_scaled = 1.0f / ec_i_cbrt_pos(det);
@@ -342,6 +342,11 @@ void ec_mc_unscale(int32_t model, const ec_magcal_sample_set *s, const float c[3
     }
     out->field_ut = field_ut > 0.0f ? field_ut : b_ut;
     out->fitted_field_ut = b_ut;
+    {
+        float sum = out->hard_iron_ut.x + out->hard_iron_ut.y + out->hard_iron_ut.z + b_ut;
+        for (i = 0; i < 9; ++i) sum += out->inv_soft_iron.m[i / 3][i % 3];
+        return isfinite(sum) && isfinite(out->field_ut); /* an inf or NaN anywhere fails */
+    }
 }
 
 void ec_mc_fit_to_samples(const ec_magcal_result *fit, const float *mag, size_t n, ec_magcal_sample_set *s)
@@ -403,8 +408,9 @@ ec_status ec_magcal_fit_algebraic(ec_magcal_model model, const float *mag_ut, si
     memset(&s, 0, sizeof s);
     s.b = mag_ut;
     s.n = n;
-    if (!ec_mc_normalise(&s) || !ec_mc_fit_scaled((int32_t)model, &s, c, l)) return EC_ERR_DEGENERATE;
-    ec_mc_unscale((int32_t)model, &s, c, l, field_ut, out);
+    if (!ec_mc_normalise(&s) || !ec_mc_fit_scaled((int32_t)model, &s, c, l) ||
+        !ec_mc_unscale((int32_t)model, &s, c, l, field_ut, out))
+        return EC_ERR_DEGENERATE;
     out->refined = 0;
     out->fit_error_pct = ec_mc_fit_error_pct(out, mag_ut, n);
     return EC_OK;

@@ -170,8 +170,10 @@ void ec_mc_acc_geo_costs(const ec_magcal_sample_set *s, const float ca[3], const
 /* Which of two solved quadrics to keep: 0 (a), 1 (b) or -1 (neither solved). */
 int ec_mc_pick_quadric(int ok_a, float cost_a, int ok_b, float cost_b);
 int ec_mc_fit_scaled(int32_t model, const ec_magcal_sample_set *s, float c[3], float l[9]);
-void ec_mc_unscale(int32_t model, const ec_magcal_sample_set *s, const float c[3],
-                   const float l[9], float field_ut, ec_magcal_result *out);
+/* 1 when V, W^-1 and B came out finite (an extreme sample's scale can
+ * carry a finite scaled fit past float range: then no calibration). */
+int ec_mc_unscale(int32_t model, const ec_magcal_sample_set *s, const float c[3], const float l[9],
+                  float field_ut, ec_magcal_result *out);
 void ec_mc_fit_to_samples(const ec_magcal_result *fit, const float *mag, size_t n,
                           ec_magcal_sample_set *s);
 void ec_mc_acc_fit_error(const ec_magcal_result *fit, const float *mag, size_t i0, size_t i1,

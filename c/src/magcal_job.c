@@ -34,7 +34,10 @@ ec_status ec_magcal_job_start(ec_magcal_job *j, ec_magcal_model model, const flo
 /* The algebraic fit from scaled (c, L); the quality passes follow. */
 static void job_solved(ec_magcal_job *j, const float c[3], const float l[9])
 {
-    ec_mc_unscale(j->model, &j->raw, c, l, j->field_ut, &j->fit);
+    if (!ec_mc_unscale(j->model, &j->raw, c, l, j->field_ut, &j->fit)) {
+        job_finish(j, EC_ERR_DEGENERATE);
+        return;
+    }
     j->fit.refined = 0;
     ec_mc_fit_to_samples(&j->fit, j->raw.b, j->raw.n, &j->cal);
     j->acc = 0.0f;

@@ -191,7 +191,7 @@ ec_status ec_magcal_refine(const float *mag_ut, size_t n, float field_ut, ec_mag
     {
         ec_magcal_result refined;
         refined = *fit;
-        ec_mc_unscale(fit->model, &s, th, l_scaled, field_ut, &refined);
+        if (!ec_mc_unscale(fit->model, &s, th, l_scaled, field_ut, &refined)) return EC_OK;
         refined.refined = 1;
         refined.fit_error_pct = ec_mc_fit_error_pct(&refined, mag_ut, n);
         if (diagnostic && !(ec_mc_coverage_pct(&refined, mag_ut, n) <

@@ -3,6 +3,7 @@ ec_accelcal through ecompass.calibrate_accel and the CLI, and what it
 changes for the aided fit and the heading. Truths come from the simulation."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,8 +11,11 @@ from calib_peers import orientations, random_distortion
 from scipy.spatial.transform import Rotation
 
 import ecompass
+from ecompass import _core
 from ecompass.cli import main
 from ecompass.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _board(rng):
@@ -633,3 +637,24 @@ def test_magnetometer_coverage_counts_the_field_directions_about_the_hard_iron()
         assert cal.coverage_pct == _regions(sim.mag_ut - cal.hard_iron_ut)
         # below every model's coverage bound (40 % for the 10-element one)
         assert cal.coverage_pct < 40, (model, cal.coverage_pct, truth)
+
+
+def test_a_fit_whose_offset_overflows_is_a_failed_fit_not_an_inf():
+    """Samples with two outliers (3e9 and 2.6e10 g among unit vectors)
+    whose scaled fit is finite but whose offset, scaled back, overflows
+    float32: the core reports fit_failed with NaN, as its contract says,
+    never an infinite offset under a plain refusal. The input is the
+    fuzz seed that found it (fuzz/corpus/accelcal, ec_accelcal_fit's byte
+    layout: a head byte, then float32 triples)."""
+    seed = (ROOT / "fuzz" / "corpus" / "accelcal" / "fit_overflowing_offset").read_bytes()
+    model = 7 if seed[0] & 2 else 10
+    n = min((len(seed) - 1) // 12, 64)
+    samples = np.frombuffer(seed[1 : 1 + 12 * n], dtype="<f4").reshape(n, 3)
+    assert np.abs(samples).max() > 1e10  # the outlier that overflows
+    rec = _core.accelcal_fit(model, np.ascontiguousarray(samples, dtype=np.float32))
+    assert rec.status == _core.EC_OK
+    offset, gain = np.array(rec.offset), np.array(rec.gain)
+    if rec.reasons & _core.EC_ACCELCAL_FIT_FAILED:
+        assert np.isnan(offset).all() and np.isnan(gain).all()
+    else:
+        assert np.isfinite(offset).all() and np.isfinite(gain).all()
