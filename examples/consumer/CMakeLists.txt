@@ -14,7 +14,7 @@ if(ECOMPASS_SOURCE_DIR AND ECOMPASS_FETCHCONTENT)
 elseif(ECOMPASS_SOURCE_DIR)
   add_subdirectory(${ECOMPASS_SOURCE_DIR} ecompass)
 else()
-  find_package(ecompass 0.1 CONFIG REQUIRED)
+  find_package(ecompass 0.2 CONFIG REQUIRED)
 endif()
 message(STATUS "ecompass ${ecompass_VERSION}")
 
