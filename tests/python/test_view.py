@@ -391,9 +391,12 @@ def test_the_page_holds_no_address_to_fetch(sim_log, tmp_path, capsys):
     page = tmp_path / "page.html"
     assert run(["view", log, "-o", page], capsys)[0] == 0
     text = page.read_text()
-    # every script is inline: no src= and no stylesheet link to load
+    # every script is inline: no src=, and a link only to a data: URI (the
+    # empty icon that keeps the browser from asking the server for one)
     assert not re.search(r"<script[^>]*\bsrc=", text)
-    assert not re.search(r"<link[^>]*\bhref=", text)
+    hrefs = re.findall(r"<link[^>]*\bhref=\"([^\"]*)\"", text)
+    assert all(h.startswith("data:") for h in hrefs), hrefs
+    assert not re.search(r"<link[^>]*\bhref=[^\"]", text)  # every href quoted, so all seen
 
 
 def test_each_drawn_sample_keeps_its_time(tmp_path, capsys):
