@@ -27,9 +27,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-from common import callgrind_inclusive, machine  # noqa: E402
+from common import build_host, build_m4f, callgrind_inclusive, machine  # noqa: E402
 
-HOST = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
 NXP_X86_PER_SAMPLE = 425
 NXP_WALL_US = {100: 20.0, 300: 25.0, 1000: 45.0}
 FN = "ec_magcal_fit_algebraic"
@@ -53,30 +52,11 @@ def build(c_dir: Path, out: Path) -> tuple[Path, Path | None]:
     srcs = [*map(str, sorted((c_dir / "src").glob("*.c"))), str(HERE / "c" / "bench_fit.c")]
     inc = f"-I{c_dir / 'include'}"
     host = out / "bench_fit"
-    subprocess.run(["cc", *HOST, inc, *srcs, "-lm", "-o", str(host)], check=True)
+    build_host([inc, *srcs], host)
     if not shutil.which("arm-none-eabi-gcc"):
         return host, None
-    from ecompass.target import M4F_CFLAGS
-
     elf = out / "bench_fit.elf"
-    subprocess.run(
-        [
-            "arm-none-eabi-gcc",
-            *M4F_CFLAGS,
-            inc,
-            *srcs,
-            "-nostartfiles",
-            "--specs=nano.specs",
-            "--specs=nosys.specs",
-            "-T",
-            str(HERE / "m4f" / "m4f_bench.ld"),
-            "-Wl,--gc-sections",
-            "-lm",
-            "-o",
-            str(elf),
-        ],
-        check=True,
-    )
+    build_m4f([inc, *srcs], elf)
     return host, elf
 
 

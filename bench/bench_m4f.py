@@ -25,13 +25,12 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT / "cmake" / "m4f"))
-from common import callgrind_inclusive, machine  # noqa: E402
+from common import build_host, build_m4f, callgrind_inclusive, machine  # noqa: E402
 from m4f_count import count_calls  # noqa: E402
 
 from ecompass.target import M4F_CFLAGS  # noqa: E402
 
 M4F = list(M4F_CFLAGS)  # validate --target m4f's flags (the toolchain file's)
-HOST = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
 NC, NSTREAM = 200, 3000  # bench_cost.c
 # case id (bench_cost.c) -> (row, measured function, samples per call, calls of a host run)
 CASES = {
@@ -93,25 +92,8 @@ def build(out: Path, fusion: Path | None):
         if "FusionCompassCalculateHeading" in (fusion / "FusionCompass.c").read_text():
             defs.append("-DFUSION_HEADING=FusionCompassCalculateHeading")
     elf, host = out / "bench_cost.elf", out / "bench_cost_host"
-    subprocess.run(
-        [
-            "arm-none-eabi-gcc",
-            *M4F,
-            *defs,
-            *srcs,
-            "-nostartfiles",
-            "--specs=nano.specs",
-            "--specs=nosys.specs",
-            "-T",
-            str(HERE / "m4f" / "m4f_bench.ld"),
-            "-Wl,--gc-sections",
-            "-lm",
-            "-o",
-            str(elf),
-        ],
-        check=True,
-    )
-    subprocess.run(["cc", *HOST, *defs, *srcs, "-lm", "-o", str(host)], check=True)
+    build_m4f([*defs, *srcs], elf)
+    build_host([*defs, *srcs], host)
     return elf, host
 
 

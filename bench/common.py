@@ -1,5 +1,6 @@
 """Shared helpers of the benchmarks: machine description, best-of timing,
-callgrind instruction counts and Cortex-M4F code size."""
+callgrind instruction counts, Cortex-M4F code size, and the builds of a
+benchmark program for the host and for the counter's M4F image."""
 
 from __future__ import annotations
 
@@ -82,3 +83,38 @@ def arm_text_bytes(build: Path, object_pattern: str) -> list[int]:
         ["arm-none-eabi-size", str(lib)], check=True, capture_output=True, text=True
     ).stdout
     return [int(line.split()[0]) for line in out.splitlines() if re.search(object_pattern, line)]
+
+
+#: The host build of a benchmark program: the package's own flags (setup.py),
+#: no contraction, so host and target compute the same floats.
+HOST_CFLAGS = ["-std=c99", "-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
+
+
+def build_host(args: Sequence[str], exe: Path) -> None:
+    """cc with HOST_CFLAGS: args are flags and sources."""
+    subprocess.run(["cc", *HOST_CFLAGS, *args, "-lm", "-o", str(exe)], check=True)
+
+
+def build_m4f(args: Sequence[str], elf: Path) -> None:
+    """arm-none-eabi-gcc with validate --target m4f's flags, linked for the
+    instruction counter (bench/m4f/m4f_bench.ld, no start files)."""
+    from ecompass.target import M4F_CFLAGS
+
+    ld = Path(__file__).resolve().parent / "m4f" / "m4f_bench.ld"
+    subprocess.run(
+        [
+            "arm-none-eabi-gcc",
+            *M4F_CFLAGS,
+            *args,
+            "-nostartfiles",
+            "--specs=nano.specs",
+            "--specs=nosys.specs",
+            "-T",
+            str(ld),
+            "-Wl,--gc-sections",
+            "-lm",
+            "-o",
+            str(elf),
+        ],
+        check=True,
+    )
